@@ -1,0 +1,1 @@
+//! Criterion benches for osmc live in `benches/benches/`; this crate has no library code.

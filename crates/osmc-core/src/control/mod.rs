@@ -1,0 +1,1 @@
+//! The thesis's controllers (filled by the coordinate-runtime issue).

@@ -1,0 +1,46 @@
+//! Self-motion coordinates ξ = φ(q) ∈ ℝʳ with Jacobian N(q) (r × n) and Ṅ(q, q̇) q̇
+//! (thesis chapters 4–5). The learned MLP (eq. 5.5) and analytic coordinates for tests
+//! and baselines implement [`SelfMotionCoordinates`].
+
+use crate::error::Result;
+use nalgebra::DMatrix;
+
+/// A coordinate function ξ = φ(q) on the joint space of an n-joint chain.
+///
+/// Like the chain algorithms, implementations are immutable and evaluate into a
+/// preallocated workspace (`Self::Workspace`, made once by [`Self::workspace`]); no call
+/// allocates after that.
+pub trait SelfMotionCoordinates {
+    /// Scratch space for one evaluation.
+    type Workspace;
+
+    /// n, the number of joints (input size).
+    fn input_dim(&self) -> usize;
+
+    /// r, the number of coordinates (output size).
+    fn output_dim(&self) -> usize;
+
+    /// Allocates the workspace.
+    fn workspace(&self) -> Self::Workspace;
+
+    /// ξ = φ(q) into `phi` (length r).
+    fn value(&self, ws: &mut Self::Workspace, q: &[f64], phi: &mut [f64]) -> Result<()>;
+
+    /// ξ = φ(q) into `phi` (length r) and N(q) = ∂φ/∂q into `jac` (r × n).
+    fn value_and_jacobian(
+        &self,
+        ws: &mut Self::Workspace,
+        q: &[f64],
+        phi: &mut [f64],
+        jac: &mut DMatrix<f64>,
+    ) -> Result<()>;
+
+    /// Ṅ(q, q̇) q̇ = Σ_{k,l} ∂²φ/∂q_k∂q_l q̇_k q̇_l into `out` (length r).
+    fn jacobian_dot_times(
+        &self,
+        ws: &mut Self::Workspace,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> Result<()>;
+}

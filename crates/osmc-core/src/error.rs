@@ -1,0 +1,148 @@
+//! The one error type of osmc. Every variant carries the offending values so that a
+//! message can name the culprit without the caller having to reconstruct it.
+
+use thiserror::Error;
+
+/// Errors returned by every fallible osmc function.
+///
+/// Variants carry the values that were wrong (`expected`/`got`, the index of a bad
+/// number, the name of a URDF joint). Nothing in osmc panics on user input; bad input
+/// comes back as one of these.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum OsmcError {
+    /// An argument has the wrong length or shape.
+    #[error("{what}: expected {expected}, got {got}")]
+    DimensionMismatch {
+        /// The argument, e.g. `"q"` or `"tau"`.
+        what: String,
+        /// The expected shape, e.g. `"3"` or `"(3, 3)"`.
+        expected: String,
+        /// The shape that was passed.
+        got: String,
+    },
+    /// A number that must be finite is NaN or infinite.
+    #[error("{what}[{index}] is not finite ({value})")]
+    NonFinite {
+        /// The argument, e.g. `"q"` or `"lengths"`.
+        what: String,
+        /// Position of the first non-finite entry.
+        index: usize,
+        /// The value found there.
+        value: f64,
+    },
+    /// A parameter is outside its allowed range (a length ≤ 0, a mass ≤ 0, ...).
+    #[error("{what}[{index}] = {value} is invalid: {reason}")]
+    InvalidParameter {
+        /// The parameter, e.g. `"lengths"` or `"masses"`.
+        what: String,
+        /// Index of the offending entry (0 for scalars).
+        index: usize,
+        /// The value found.
+        value: f64,
+        /// What it must satisfy.
+        reason: String,
+    },
+    /// The number of joints is outside 1..=16.
+    #[error("a chain needs between 1 and {max} joints, got {got}")]
+    DofOutOfRange {
+        /// The number of joints asked for.
+        got: usize,
+        /// The largest supported number of joints.
+        max: usize,
+    },
+    /// A task string is not an ordered, non-empty subset of `x`, `y`, `phi`.
+    #[error("invalid task {task:?}: {reason}")]
+    InvalidTask {
+        /// The string that was given.
+        task: String,
+        /// Why it was refused.
+        reason: String,
+    },
+    /// The mass matrix (or another SPD matrix) could not be factorised.
+    #[error("{what} is not positive definite")]
+    NotPositiveDefinite {
+        /// Which matrix.
+        what: String,
+    },
+    /// A matrix that must be inverted is (nearly) singular: the edge of a coordinate chart.
+    #[error("{what} is singular: smallest singular value {sigma_min:.3e} below {threshold:.3e}")]
+    Singular {
+        /// Which matrix, e.g. `"J_a"`.
+        what: String,
+        /// Its smallest singular value.
+        sigma_min: f64,
+        /// The threshold it fell below.
+        threshold: f64,
+    },
+    /// A URDF file could not be turned into a planar chain.
+    #[error("URDF {element}: {reason}")]
+    Urdf {
+        /// The joint or link (`"joint 'j2'"`, `"link 'l3'"`) or `"file"`.
+        element: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A file could not be read or written.
+    #[error("{path}: {reason}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The operating system's message.
+        reason: String,
+    },
+    /// A weight file is malformed.
+    #[error("weights {tensor}: {reason}")]
+    Weights {
+        /// The tensor or metadata key concerned (`"layers.1.weight"`, `"metadata"`).
+        tensor: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A sampler could not collect the requested number of samples.
+    #[error(
+        "sampling: only {got} of {wanted} samples accepted after {draws} draws; \
+         the region or threshold rejects almost everything"
+    )]
+    SamplingExhausted {
+        /// Samples requested.
+        wanted: usize,
+        /// Samples accepted.
+        got: usize,
+        /// Draws made before giving up.
+        draws: usize,
+    },
+}
+
+/// Result alias used throughout osmc.
+pub type Result<T> = std::result::Result<T, OsmcError>;
+
+impl OsmcError {
+    pub(crate) fn dim(what: &str, expected: impl ToString, got: impl ToString) -> Self {
+        OsmcError::DimensionMismatch {
+            what: what.to_string(),
+            expected: expected.to_string(),
+            got: got.to_string(),
+        }
+    }
+}
+
+/// Checks that `v` has length `n` and holds only finite numbers.
+pub(crate) fn check_vec(what: &str, v: &[f64], n: usize) -> Result<()> {
+    if v.len() != n {
+        return Err(OsmcError::dim(what, n, v.len()));
+    }
+    check_finite(what, v)
+}
+
+/// Checks that every entry of `v` is finite.
+pub(crate) fn check_finite(what: &str, v: &[f64]) -> Result<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(OsmcError::NonFinite {
+            what: what.to_string(),
+            index,
+            value: v[index],
+        }),
+        None => Ok(()),
+    }
+}

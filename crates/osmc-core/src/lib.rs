@@ -1,0 +1,36 @@
+//! # osmc-core
+//!
+//! The math of osmc: planar chain kinematics and rigid-body dynamics (thesis chapter 3,
+//! appendix B), learned orthogonal self-motion coordinates ξ = φ(q) (chapters 4–5), and
+//! the controllers that use them (chapters 4, 6, 7).
+//!
+//! Algorithms follow Pinocchio's Model/Data split: an immutable [`PlanarChain`] and a
+//! preallocated [`Workspace`]; nothing allocates once the workspace exists.
+//!
+//! ```
+//! use osmc_core::{PlanarChain, Workspace, Task, kinematics, dynamics};
+//! let chain = PlanarChain::thesis(3)?;           // three links of 1/3 m, 1/3 kg each
+//! let mut ws = Workspace::new(&chain);
+//! let q = [0.3, -0.2, 0.5];
+//! let [x, y, phi] = kinematics::forward_kinematics(&chain, &mut ws, &q)?;
+//! assert!((phi - 0.6).abs() < 1e-12);
+//! let m = dynamics::crba(&chain, &mut ws, &q)?;
+//! assert_eq!(m.shape(), (3, 3));
+//! # let _ = (x, y, Task::parse("xy")?);
+//! # Ok::<(), osmc_core::OsmcError>(())
+//! ```
+
+pub mod chain;
+pub mod control;
+pub mod coords;
+pub mod dynamics;
+pub mod error;
+pub mod kinematics;
+pub mod linalg;
+pub mod sampling;
+pub mod task;
+pub mod urdf;
+
+pub use chain::{Link, MAX_DOF, PlanarChain, STANDARD_GRAVITY, Workspace};
+pub use error::{OsmcError, Result};
+pub use task::{Task, TaskAxis};

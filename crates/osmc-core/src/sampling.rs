@@ -1,0 +1,1 @@
+//! Rejection sampling of training configurations, thesis Algorithm 1 (filled by the Python-package issue).

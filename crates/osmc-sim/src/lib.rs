@@ -1,0 +1,1 @@
+//! Closed-loop simulation of the OSMC controllers (filled by the simulator issue).
