@@ -20,6 +20,7 @@
 //! # Ok::<(), osmc_core::OsmcError>(())
 //! ```
 
+pub mod batch;
 pub mod chain;
 pub mod control;
 pub mod coords;
@@ -28,6 +29,7 @@ pub mod error;
 pub mod kinematics;
 pub mod linalg;
 pub mod sampling;
+pub mod singular;
 pub mod task;
 pub mod urdf;
 
