@@ -1,7 +1,18 @@
-//! Python bindings (filled by the Python-package issue).
+//! Python bindings of osmc (`osmc._osmc`, re-exported by the `osmc` package).
+//!
+//! This crate only converts: NumPy arrays in, osmc-core calls, NumPy arrays out. All math
+//! lives in osmc-core. Batched calls release the GIL and run on rayon's pool.
+
+mod chain;
+mod convert;
+mod errors;
+
 use pyo3::prelude::*;
 
 #[pymodule]
-fn _osmc(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+fn _osmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    errors::register(m)?;
+    m.add_class::<chain::PyPlanarChain>()?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
