@@ -49,7 +49,11 @@ pub fn array_any(obj: &Bound<'_, PyAny>, what: &str, allow_infinite: bool) -> Py
             )));
         }
     }
-    let arr = np.call_method1("ascontiguousarray", (arr, "float64"))?;
+    // `ascontiguousarray` would turn a 0-d array into shape (1,); `asarray(order="C")` keeps it.
+    let kwargs = pyo3::types::PyDict::new(py);
+    kwargs.set_item("dtype", "float64")?;
+    kwargs.set_item("order", "C")?;
+    let arr = np.call_method("asarray", (arr,), Some(&kwargs))?;
     let arr = arr
         .cast_into::<PyArrayDyn<f64>>()
         .map_err(|e| value_error(format!("{what}: {e}")))?;

@@ -1,9 +1,10 @@
 """Type stubs of the compiled module ``osmc._osmc`` (checked by ``python -m mypy.stubtest``)."""
 
-from os import PathLike
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from typing_extensions import disjoint_base, final
+
+__all__: list[str]
 
 __version__: str
 
@@ -22,6 +23,8 @@ class OsmcSamplingError(OsmcError, RuntimeError):
 class OsmcNumericalError(OsmcError, ArithmeticError):
     """A matrix is singular or not positive definite where it must be invertible."""
 
+@final
+@disjoint_base
 class PlanarChain:
     def __new__(
         cls,

@@ -1,0 +1,83 @@
+"""Bad input of every kind raises the right exception class, naming the culprit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import osmc
+
+ARM = osmc.PlanarChain([0.5, 0.3, 0.2])
+
+
+def test_hierarchy():
+    assert issubclass(osmc.OsmcValueError, osmc.OsmcError) and issubclass(osmc.OsmcValueError, ValueError)
+    assert issubclass(osmc.OsmcFileError, osmc.OsmcError) and issubclass(osmc.OsmcFileError, OSError)
+    assert issubclass(osmc.OsmcSamplingError, osmc.OsmcError)
+    assert issubclass(osmc.OsmcNumericalError, osmc.OsmcError)
+    assert osmc.OsmcError.__module__ == "osmc"
+
+
+@pytest.mark.parametrize(
+    "call, pattern",
+    [
+        (lambda: ARM.fk([0.0, 0.0]), r"q: expected shape \(3,\), got \(2,\)"),
+        (lambda: ARM.fk(np.zeros((3, 1))), r"q: expected shape \(3,\), got \(3, 1\)"),
+        (lambda: ARM.fk(0.0), r"q: expected shape \(3,\), got \(\)"),
+        (lambda: ARM.jacobian_dot([0, 0, 0], [0, 0]), r"qd: expected shape \(3,\), got \(2,\)"),
+        (lambda: ARM.inverse_dynamics([0, 0, 0], [0, 0, 0], [0]), r"qdd: expected shape"),
+        (lambda: ARM.forward_dynamics([0, 0, 0], [0, 0, 0], [[0, 0, 0]]), r"tau: expected shape \(3,\), got \(1, 3\)"),
+        (lambda: ARM.fk([0.0, np.nan, 0.0]), r"q\[1\] is not finite \(NaN\)"),
+        (lambda: ARM.fk([0.0, 0.0, np.inf]), r"q\[2\] is not finite \(inf\)"),
+        (lambda: ARM.fk(np.array([1j, 0, 0])), r"q: expected real numbers, got a complex array"),
+        (lambda: ARM.fk(["a", "b", "c"]), r"q: expected real numbers"),
+        (lambda: ARM.fk([True, False, True]), r"q: expected real numbers .* got dtype bool"),
+        (lambda: ARM.fk([[0.0], [0.0, 1.0]]), r"q: cannot be read as an array of numbers"),
+        (lambda: ARM.fk(None), r"q: expected real numbers"),
+        (lambda: ARM.jacobian([0, 0, 0], "xz"), r"invalid task \"xz\""),
+        (lambda: ARM.jacobian([0, 0, 0], ""), r"invalid task"),
+        (lambda: ARM.jacobians(np.zeros((4, 2))), r"Q: expected shape \(K, 3\), got \(4, 2\)"),
+        (lambda: ARM.jacobians(np.zeros(3)), r"Q: expected shape \(K, 3\), got \(3,\)"),
+        (lambda: ARM.mass_matrices(np.array([[0, 0, 0], [0, np.nan, 0]])), r"Q\[1, 1\] is not finite"),
+        (lambda: ARM.inverse_mass_matrices(np.zeros((2, 3), complex)), r"Q: expected real numbers"),
+        (lambda: ARM.min_singular_values(np.zeros((2, 3)), "w"), r"invalid task"),
+        (lambda: osmc.PlanarChain([0.5, -0.1]), r"lengths\[1\] = -0.1 is invalid: must be > 0"),
+        (lambda: osmc.PlanarChain([]), r"between 1 and 16 joints, got 0"),
+        (lambda: osmc.PlanarChain([0.1] * 17), r"got 17"),
+        (lambda: osmc.PlanarChain([0.5, 0.5], [1.0]), r"masses: expected shape \(2,\)"),
+        (lambda: osmc.PlanarChain([0.5, 0.5], [1.0, 0.0]), r"masses\[1\] = 0 is invalid"),
+        (lambda: osmc.PlanarChain([0.5, 0.5], com=[0.1, 0.2]), r"com: expected shape \(2, 2\), got \(2,\)"),
+        (lambda: osmc.PlanarChain([0.5, 0.5], com=[[0.1, np.nan], [0, 0]]), r"com\[0, 1\] is not finite"),
+        (lambda: osmc.PlanarChain([0.5, 0.5], inertia=[0.1, -1.0]), r"inertia\[1\] = -1 is invalid"),
+        (lambda: osmc.PlanarChain([0.5, 0.5], inertia=[0.1]), r"inertia: expected shape \(2,\)"),
+        (lambda: osmc.PlanarChain([0.5], gravity=float("nan")), r"gravity is not finite"),
+        (lambda: osmc.PlanarChain([[0.5, 0.5]]), r"lengths: expected shape \(n,\), got \(1, 2\)"),
+        (lambda: ARM.sample_configurations(-1), r"count: expected a non-negative integer, got -1"),
+        (lambda: ARM.sample_configurations(5, seed=-3), r"seed: expected a non-negative integer"),
+        (lambda: ARM.sample_configurations(5, threshold=-0.1), r"threshold\[0\] = -0.1 is invalid"),
+        (lambda: ARM.sample_configurations(5, threshold=float("inf")), r"threshold is not finite"),
+        (lambda: ARM.sample_configurations(5, bounds=[[0, 1]] * 2), r"bounds: expected shape \(3, 2\), got \(2, 2\)"),
+        (lambda: ARM.sample_configurations(5, bounds=[[0, 1], [1, 0], [0, 1]]), r"bounds\[1\] = 1 is invalid: lower end"),
+        (lambda: ARM.sample_configurations(5, bounds=[[0, np.inf]] * 3), r"bounds\[0, 1\] is not finite"),
+        (lambda: ARM.sample_configurations(5, "xy", region=[[0, 1]] * 3), r"region: expected shape \(2, 2\), got \(3, 2\)"),
+        (lambda: ARM.sample_configurations(5, "xy", region=[[0, np.nan], [0, 1]]), r"region\[0, 1\] is not finite"),
+    ],
+)
+def test_value_errors_name_the_culprit(call, pattern):
+    with pytest.raises(osmc.OsmcValueError, match=pattern) as info:
+        call()
+    assert isinstance(info.value, ValueError) and isinstance(info.value, osmc.OsmcError)
+
+
+def test_integers_are_converted():
+    np.testing.assert_array_equal(ARM.fk(np.array([0, 1, 2])), ARM.fk([0.0, 1.0, 2.0]))
+    np.testing.assert_array_equal(ARM.fk(np.array([0, 1, 2], np.uint8)), ARM.fk([0.0, 1.0, 2.0]))
+    np.testing.assert_array_equal(ARM.fk(np.array([0, 1, 2], np.float32)), ARM.fk([0.0, 1.0, 2.0]))
+    assert osmc.PlanarChain([1, 2], [3, 4], gravity=0).gravity == 0.0
+
+
+def test_wrong_types_of_scalars_are_type_errors():
+    with pytest.raises(TypeError):
+        osmc.PlanarChain([1.0], gravity="strong")  # type: ignore[arg-type]
+    with pytest.raises(TypeError):
+        ARM.jacobian([0, 0, 0], 3)  # type: ignore[arg-type]
