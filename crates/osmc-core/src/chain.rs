@@ -50,6 +50,42 @@ pub struct PlanarChain {
     gravity: f64,
     joint_names: Vec<String>,
     limits: Vec<Option<(f64, f64)>>,
+    placement: Placement,
+}
+
+/// How a chain read from a URDF sits in the plane, beyond the plain convention of
+/// appendix B (which is the default: base at the origin, no offsets, all axes +z).
+///
+/// θᵢ = Σ_{k≤i} (s_k q_k + o_k) with axis signs s_k = ±1 (a joint about −z turns the other
+/// way) and constant angle offsets o_k (from joint-origin yaws and links whose next
+/// joint is not on their x axis); p₀ = `base`; the tip orientation is φ = θ_n + `phi_offset`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Placement {
+    /// Position of joint 1 in the base frame (m).
+    pub base: [f64; 2],
+    /// Constant offsets o_k added to each joint angle (rad).
+    pub offsets: Vec<f64>,
+    /// Axis signs s_k ∈ {+1, −1}.
+    pub signs: Vec<f64>,
+    /// Tip-frame orientation minus the direction of the last link (rad).
+    pub phi_offset: f64,
+}
+
+impl Placement {
+    /// The plain convention for n joints.
+    pub fn identity(n: usize) -> Self {
+        Placement {
+            base: [0.0; 2],
+            offsets: vec![0.0; n],
+            signs: vec![1.0; n],
+            phi_offset: 0.0,
+        }
+    }
+
+    /// True when this is the plain convention (no URDF offsets).
+    pub fn is_identity(&self) -> bool {
+        *self == Self::identity(self.signs.len())
+    }
 }
 
 impl PlanarChain {
@@ -100,6 +136,7 @@ impl PlanarChain {
         Ok(PlanarChain {
             joint_names: (1..=n).map(|i| format!("joint{i}")).collect(),
             limits: vec![None; n],
+            placement: Placement::identity(n),
             links,
             gravity,
         })
@@ -122,7 +159,7 @@ impl PlanarChain {
         )
     }
 
-    /// The thesis's robots (Fig. 6.1): n equal links summing to length 1 and total mass 1,
+    /// The thesis's robots (Fig. 6.1): n equal links summing to length 1 m, 1 kg each,
     /// uniform rods.
     pub fn thesis(n: usize) -> Result<Self> {
         if n == 0 || n > MAX_DOF {
@@ -132,7 +169,7 @@ impl PlanarChain {
             });
         }
         let l = 1.0 / n as f64;
-        Self::from_lengths_masses(&vec![l; n], &vec![l; n], STANDARD_GRAVITY)
+        Self::from_lengths_masses(&vec![l; n], &vec![1.0; n], STANDARD_GRAVITY)
     }
 
     /// Attaches joint names and position limits (as read from a URDF).
@@ -163,6 +200,36 @@ impl PlanarChain {
         self.joint_names = names;
         self.limits = limits;
         Ok(self)
+    }
+
+    /// Places the chain in the plane (base position, angle offsets, axis signs); see
+    /// [`Placement`].
+    pub fn with_placement(mut self, placement: Placement) -> Result<Self> {
+        let n = self.dof();
+        if placement.offsets.len() != n {
+            return Err(OsmcError::dim("placement offsets", n, placement.offsets.len()));
+        }
+        if placement.signs.len() != n {
+            return Err(OsmcError::dim("placement signs", n, placement.signs.len()));
+        }
+        check_finite("placement base", &placement.base)?;
+        check_finite("placement offsets", &placement.offsets)?;
+        check_finite("placement phi_offset", &[placement.phi_offset])?;
+        if let Some(i) = placement.signs.iter().position(|s| s.abs() != 1.0) {
+            return Err(OsmcError::InvalidParameter {
+                what: "placement signs".into(),
+                index: i,
+                value: placement.signs[i],
+                reason: "must be +1 or -1".into(),
+            });
+        }
+        self.placement = placement;
+        Ok(self)
+    }
+
+    /// Where the chain sits in the plane (identity unless read from a URDF).
+    pub fn placement(&self) -> &Placement {
+        &self.placement
     }
 
     /// A copy with another gravity constant (a URDF carries none).
@@ -273,8 +340,6 @@ pub struct Workspace {
     pub tau: DVector<f64>,
     /// Joint accelerations of the last forward-dynamics call.
     pub qdd: DVector<f64>,
-    /// Scratch vector of length n.
-    pub(crate) tmp: DVector<f64>,
 }
 
 impl Workspace {
@@ -305,7 +370,6 @@ impl Workspace {
             gravity: DVector::zeros(n),
             tau: DVector::zeros(n),
             qdd: DVector::zeros(n),
-            tmp: DVector::zeros(n),
         }
     }
 

@@ -3,7 +3,8 @@
 //!
 //! Everything is analytic. With θᵢ = Σ_{k≤i} q_k and dᵢ = pᵢ − p_{i−1} = lᵢ(cos θᵢ, sin θᵢ):
 //!
-//! * tip p_n = Σ dᵢ, φ = θ_n;
+//! * tip p_n = p₀ + Σ dᵢ, φ = θ_n (+ the placement's constant offsets, see [`crate::chain::Placement`]);
+//! * with axis signs s_j = ±1 every column j below is multiplied by s_j;
 //! * column j of J: ∂p_n/∂q_j = ẑ × (p_n − p_{j−1}) = (−(y_n − y_{j−1}), x_n − x_{j−1}),
 //!   ∂φ/∂q_j = 1;
 //! * column j of J̇: ẑ × (ṗ_n − ṗ_{j−1}), with ṗ_k = Σ_{i≤k} ωᵢ ẑ × dᵢ, ωᵢ = θ̇ᵢ; the φ row is 0;
@@ -16,11 +17,12 @@ use nalgebra::DMatrix;
 
 /// Fills θ, joint positions and centres of mass for `q` (unchecked; callers validate).
 pub(crate) fn update_positions(chain: &PlanarChain, ws: &mut Workspace, q: &[f64]) {
+    let pl = chain.placement();
     let mut theta = 0.0;
-    let mut p = [0.0, 0.0];
+    let mut p = pl.base;
     ws.p[0] = p;
     for (i, link) in chain.links().iter().enumerate() {
-        theta += q[i];
+        theta += pl.signs[i] * q[i] + pl.offsets[i];
         let (s, c) = theta.sin_cos();
         ws.theta[i] = theta;
         ws.c[i] = [
@@ -33,12 +35,13 @@ pub(crate) fn update_positions(chain: &PlanarChain, ws: &mut Workspace, q: &[f64
 }
 
 /// Fills ω, joint-origin and centre-of-mass velocities for `qd` (after [`update_positions`]).
-pub(crate) fn update_velocities(ws: &mut Workspace, qd: &[f64]) {
+pub(crate) fn update_velocities(chain: &PlanarChain, ws: &mut Workspace, qd: &[f64]) {
+    let signs = &chain.placement().signs;
     let mut omega = 0.0;
     let mut v = [0.0, 0.0];
     ws.pd[0] = v;
     for i in 0..ws.n {
-        omega += qd[i];
+        omega += signs[i] * qd[i];
         ws.omega[i] = omega;
         let base = ws.p[i];
         let rc = [ws.c[i][0] - base[0], ws.c[i][1] - base[1]];
@@ -54,12 +57,12 @@ pub fn forward_kinematics(chain: &PlanarChain, ws: &mut Workspace, q: &[f64]) ->
     ws.check(chain)?;
     check_vec("q", q, chain.dof())?;
     update_positions(chain, ws, q);
-    Ok(tip_pose(ws))
+    Ok(tip_pose(chain, ws))
 }
 
-pub(crate) fn tip_pose(ws: &Workspace) -> [f64; 3] {
+pub(crate) fn tip_pose(chain: &PlanarChain, ws: &Workspace) -> [f64; 3] {
     let tip = ws.p[ws.n];
-    [tip[0], tip[1], ws.theta[ws.n - 1]]
+    [tip[0], tip[1], ws.theta[ws.n - 1] + chain.placement().phi_offset]
 }
 
 /// Positions of the base, every joint and the tip: n + 1 points (x, y).
@@ -79,17 +82,18 @@ pub fn jacobian<'w>(
     q: &[f64],
 ) -> Result<&'w DMatrix<f64>> {
     forward_kinematics(chain, ws, q)?;
-    fill_jacobian(ws);
+    fill_jacobian(chain, ws);
     Ok(&ws.jacobian)
 }
 
-pub(crate) fn fill_jacobian(ws: &mut Workspace) {
+pub(crate) fn fill_jacobian(chain: &PlanarChain, ws: &mut Workspace) {
+    let signs = &chain.placement().signs;
     let tip = ws.p[ws.n];
     for j in 0..ws.n {
-        let pj = ws.p[j];
-        ws.jacobian[(0, j)] = -(tip[1] - pj[1]);
-        ws.jacobian[(1, j)] = tip[0] - pj[0];
-        ws.jacobian[(2, j)] = 1.0;
+        let (pj, s) = (ws.p[j], signs[j]);
+        ws.jacobian[(0, j)] = -s * (tip[1] - pj[1]);
+        ws.jacobian[(1, j)] = s * (tip[0] - pj[0]);
+        ws.jacobian[(2, j)] = s;
     }
 }
 
@@ -102,17 +106,18 @@ pub fn jacobian_dot<'w>(
 ) -> Result<&'w DMatrix<f64>> {
     forward_kinematics(chain, ws, q)?;
     check_vec("qd", qd, chain.dof())?;
-    update_velocities(ws, qd);
-    fill_jacobian_dot(ws);
+    update_velocities(chain, ws, qd);
+    fill_jacobian_dot(chain, ws);
     Ok(&ws.jacobian_dot)
 }
 
-pub(crate) fn fill_jacobian_dot(ws: &mut Workspace) {
+pub(crate) fn fill_jacobian_dot(chain: &PlanarChain, ws: &mut Workspace) {
+    let signs = &chain.placement().signs;
     let tipd = ws.pd[ws.n];
     for j in 0..ws.n {
-        let pdj = ws.pd[j];
-        ws.jacobian_dot[(0, j)] = -(tipd[1] - pdj[1]);
-        ws.jacobian_dot[(1, j)] = tipd[0] - pdj[0];
+        let (pdj, s) = (ws.pd[j], signs[j]);
+        ws.jacobian_dot[(0, j)] = -s * (tipd[1] - pdj[1]);
+        ws.jacobian_dot[(1, j)] = s * (tipd[0] - pdj[0]);
         ws.jacobian_dot[(2, j)] = 0.0;
     }
 }
@@ -126,15 +131,16 @@ pub fn jacobian_dot_times_qdot(
 ) -> Result<[f64; 3]> {
     forward_kinematics(chain, ws, q)?;
     check_vec("qd", qd, chain.dof())?;
-    Ok(jdot_qd_unchecked(ws, qd))
+    Ok(jdot_qd_unchecked(chain, ws, qd))
 }
 
 /// −Σ ωᵢ² dᵢ after [`update_positions`].
-pub(crate) fn jdot_qd_unchecked(ws: &mut Workspace, qd: &[f64]) -> [f64; 3] {
+pub(crate) fn jdot_qd_unchecked(chain: &PlanarChain, ws: &mut Workspace, qd: &[f64]) -> [f64; 3] {
+    let signs = &chain.placement().signs;
     let mut omega = 0.0;
     let mut a = [0.0, 0.0];
     for i in 0..ws.n {
-        omega += qd[i];
+        omega += signs[i] * qd[i];
         ws.omega[i] = omega;
         let w2 = omega * omega;
         a[0] -= w2 * (ws.p[i + 1][0] - ws.p[i][0]);

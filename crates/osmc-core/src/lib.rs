@@ -31,6 +31,6 @@ pub mod sampling;
 pub mod task;
 pub mod urdf;
 
-pub use chain::{Link, MAX_DOF, PlanarChain, STANDARD_GRAVITY, Workspace};
+pub use chain::{Link, MAX_DOF, Placement, PlanarChain, STANDARD_GRAVITY, Workspace};
 pub use error::{OsmcError, Result};
 pub use task::{Task, TaskAxis};

@@ -11,7 +11,8 @@
 //!
 //! (the cross products drop out: a rotation by 90° preserves dot products). With the
 //! composite sums Mᶜ, hᶜ = Σ m c, vᶜ = Σ m ċ, xᶜ = Σ m c·ċ over k ≥ K = max(i, j):
-//! C_ij = xᶜ − p_{i−1}·vᶜ − ṗ_{j−1}·hᶜ + Mᶜ p_{i−1}·ṗ_{j−1}. Cost O(n²).
+//! C_ij = xᶜ − p_{i−1}·vᶜ − ṗ_{j−1}·hᶜ + Mᶜ p_{i−1}·ṗ_{j−1} (times s_i s_j for axis signs).
+//! Cost O(n²).
 
 use crate::chain::{PlanarChain, Workspace};
 use crate::error::{Result, check_vec};
@@ -29,7 +30,7 @@ pub fn coriolis_matrix<'w>(
     check_vec("q", q, chain.dof())?;
     check_vec("qd", qd, chain.dof())?;
     update_positions(chain, ws, q);
-    update_velocities(ws, qd);
+    update_velocities(chain, ws, qd);
     fill_coriolis(chain, ws);
     Ok(&ws.coriolis)
 }
@@ -50,14 +51,15 @@ pub(crate) fn fill_coriolis(chain: &PlanarChain, ws: &mut Workspace) {
         ws.comp_vel[k] = v;
         ws.comp_cross[k] = x;
     }
+    let signs = &chain.placement().signs;
     for i in 0..n {
         let pi = ws.p[i];
         for j in 0..n {
             let k = i.max(j);
             let pdj = ws.pd[j];
             let (mc, h, v, x) = (ws.comp_mass[k], ws.comp_first[k], ws.comp_vel[k], ws.comp_cross[k]);
-            ws.coriolis[(i, j)] = x - (pi[0] * v[0] + pi[1] * v[1]) - (pdj[0] * h[0] + pdj[1] * h[1])
-                + mc * (pi[0] * pdj[0] + pi[1] * pdj[1]);
+            ws.coriolis[(i, j)] = signs[i] * signs[j] * (x - (pi[0] * v[0] + pi[1] * v[1]) - (pdj[0] * h[0] + pdj[1] * h[1])
+                + mc * (pi[0] * pdj[0] + pi[1] * pdj[1]));
         }
     }
 }

@@ -8,7 +8,7 @@
 //!
 //! M_ij = Iᶜ_j − (p_{i−1} + p_{j−1})·hᶜ_j + Mᶜ_j p_{i−1}·p_{j−1},
 //!
-//! which is the rotational inertia of bodies j..n about the pair of points — the planar
+//! (times s_i s_j for axis signs s = ±1), which is the rotational inertia of bodies j..n about the pair of points — the planar
 //! form of M_ij = S_iᵀ Iᶜ_j S_j. Cost: O(n) composites plus O(n²) entries.
 
 use crate::chain::{PlanarChain, Workspace};
@@ -40,6 +40,7 @@ pub(crate) fn fill_mass(chain: &PlanarChain, ws: &mut Workspace) {
         ws.comp_first[k] = h;
         ws.comp_second[k] = io;
     }
+    let signs = &chain.placement().signs;
     for j in 0..n {
         let pj = ws.p[j];
         let (mc, h, io) = (ws.comp_mass[j], ws.comp_first[j], ws.comp_second[j]);
@@ -47,6 +48,7 @@ pub(crate) fn fill_mass(chain: &PlanarChain, ws: &mut Workspace) {
             let pi = ws.p[i];
             let v = io - (pi[0] + pj[0]) * h[0] - (pi[1] + pj[1]) * h[1]
                 + mc * (pi[0] * pj[0] + pi[1] * pj[1]);
+            let v = signs[i] * signs[j] * v;
             ws.mass[(i, j)] = v;
             ws.mass[(j, i)] = v;
         }

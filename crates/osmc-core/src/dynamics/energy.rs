@@ -13,7 +13,7 @@ pub fn kinetic_energy(chain: &PlanarChain, ws: &mut Workspace, q: &[f64], qd: &[
     check_vec("q", q, chain.dof())?;
     check_vec("qd", qd, chain.dof())?;
     update_positions(chain, ws, q);
-    update_velocities(ws, qd);
+    update_velocities(chain, ws, qd);
     Ok(chain
         .links()
         .iter()

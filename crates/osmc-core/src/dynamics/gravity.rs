@@ -25,11 +25,12 @@ pub fn gravity_torques<'w>(
 /// Fills `ws.gravity` after [`update_positions`].
 pub(crate) fn fill_gravity(chain: &PlanarChain, ws: &mut Workspace) {
     let g = chain.gravity();
+    let signs = &chain.placement().signs;
     let (mut mc, mut hx) = (0.0, 0.0);
     for k in (0..ws.n).rev() {
         let m = chain.links()[k].mass;
         mc += m;
         hx += m * ws.c[k][0];
-        ws.gravity[k] = g * (hx - mc * ws.p[k][0]);
+        ws.gravity[k] = signs[k] * g * (hx - mc * ws.p[k][0]);
     }
 }

@@ -5,7 +5,7 @@
 //! (the usual trick that replaces gravity); joint-origin and centre-of-mass accelerations
 //! a = a_{i−1} + αᵢ ẑ × r − ωᵢ² r. Backward pass, tip to base: the force on link i is
 //! fᵢ = mᵢ a_{cᵢ} + f_{i+1}, its moment about joint i
-//! nᵢ = Iᵢ αᵢ + rᵢ × mᵢ a_{cᵢ} + dᵢ × f_{i+1} + n_{i+1}, and τᵢ = nᵢ.
+//! nᵢ = Iᵢ αᵢ + rᵢ × mᵢ a_{cᵢ} + dᵢ × f_{i+1} + n_{i+1}, and τᵢ = sᵢ nᵢ (axis sign sᵢ = ±1).
 //! An independent second route to M (column by column), C q̇ and g.
 
 use crate::chain::{PlanarChain, Workspace};
@@ -38,12 +38,13 @@ fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
 /// RNEA with gravity `g` after [`update_positions`]; result in `ws.tau`.
 pub(crate) fn fill_rnea(chain: &PlanarChain, ws: &mut Workspace, qd: &[f64], qdd: &[f64], g: f64) {
     let n = ws.n;
+    let signs = &chain.placement().signs;
     let (mut omega, mut alpha) = (0.0, 0.0);
     let mut a = [0.0, g];
     ws.acc[0] = a;
     for i in 0..n {
-        omega += qd[i];
-        alpha += qdd[i];
+        omega += signs[i] * qd[i];
+        alpha += signs[i] * qdd[i];
         ws.omega[i] = omega;
         ws.alpha[i] = alpha;
         let base = ws.p[i];
@@ -70,6 +71,6 @@ pub(crate) fn fill_rnea(chain: &PlanarChain, ws: &mut Workspace, qd: &[f64], qdd
             chain.links()[i].inertia * ws.alpha[i] + cross(r, fb) + cross(d, f_next) + n_next;
         f_next = [fb[0] + f_next[0], fb[1] + f_next[1]];
         n_next = moment;
-        ws.tau[i] = moment;
+        ws.tau[i] = signs[i] * moment;
     }
 }
