@@ -41,19 +41,40 @@ fn passive_chain_conserves_energy() {
         let chain = PlanarChain::thesis(n).expect("chain");
         let mut ws = Workspace::new(&chain);
         let mut r = rng(30 + n as u64);
-        // Released from rest near the horizontal stretch (relative angles within ±0.5 rad):
-        // the chain falls and swings through, exchanging energy of the order m g L.
-        let mut q = random_vec(&mut r, n, 0.5);
-        let mut qd = vec![0.0; n];
-        let e0 = energy(&chain, &mut ws, &q, &qd);
-        // Relative to the energy exchanged between T and V, which is what the integrator moves.
-        let scale = chain.links().iter().map(|l| l.mass).sum::<f64>() * chain.gravity() * chain.reach();
-        let mut worst: f64 = 0.0;
-        for _ in 0..(DURATION / STEP) as usize {
-            rk4(&chain, &mut ws, &mut q, &mut qd, STEP);
-            worst = worst.max((energy(&chain, &mut ws, &q, &qd) - e0).abs() / scale);
-        }
+        // Released from rest, hanging down with every relative angle perturbed by up to
+        // ±0.5 rad: a swinging multiple pendulum.
+        let mut q0 = random_vec(&mut r, n, 0.5);
+        q0[0] -= std::f64::consts::FRAC_PI_2;
+        let (worst, qd) = max_drift(&chain, &mut ws, &q0, STEP);
         assert!(worst < DRIFT_TOL, "n={n}: relative energy drift {worst:e}");
         assert!(qd.iter().any(|v| v.abs() > 0.1), "the chain must actually move");
     }
+}
+
+/// Largest |E(t) − E₀| / (m g L) over the run, and the final velocity.
+fn max_drift(chain: &PlanarChain, ws: &mut Workspace, q0: &[f64], h: f64) -> (f64, Vec<f64>) {
+    let mut q = q0.to_vec();
+    let mut qd = vec![0.0; q.len()];
+    let e0 = energy(chain, ws, &q, &qd);
+    let scale = chain.links().iter().map(|l| l.mass).sum::<f64>() * chain.gravity() * chain.reach();
+    let mut worst: f64 = 0.0;
+    for _ in 0..(DURATION / h).round() as usize {
+        rk4(chain, ws, &mut q, &mut qd, h);
+        worst = worst.max((energy(chain, ws, &q, &qd) - e0).abs() / scale);
+    }
+    (worst, qd)
+}
+
+#[test]
+fn violent_fall_drift_is_integration_error_of_fourth_order() {
+    // Falling from the horizontal stretch the tip whips; at 1 ms RK4 the drift reaches
+    // ~1e-8. That it is the integrator's and not the model's shows in its order: halving
+    // the step divides it by ≈ 2⁴ (a wrong C or g would leave a drift that does not vanish).
+    let chain = PlanarChain::thesis(2).expect("chain");
+    let mut ws = Workspace::new(&chain);
+    let q0 = random_vec(&mut rng(32), 2, 0.5);
+    let (coarse, _) = max_drift(&chain, &mut ws, &q0, STEP);
+    let (fine, _) = max_drift(&chain, &mut ws, &q0, STEP / 2.0);
+    assert!(coarse > 0.0 && coarse / fine > 10.0, "drift {coarse:e} -> {fine:e} when halving the step");
+    assert!(fine < DRIFT_TOL, "{fine:e}");
 }
