@@ -1,0 +1,80 @@
+//! Once the workspace exists, f, J, J̇, J̇q̇, M, C, g, RNEA, forward dynamics and the
+//! energies allocate nothing (a counting global allocator proves it).
+
+use osmc_core::{PlanarChain, Task, Workspace, dynamics as dyn_, kinematics as kin};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct Counting;
+
+thread_local! {
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+// SAFETY: forwards to the system allocator; only counts, per thread, while armed.
+#[allow(unsafe_code)]
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if ARMED.with(Cell::get) {
+            COUNT.with(|c| c.set(c.get() + 1));
+        }
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if ARMED.with(Cell::get) {
+            COUNT.with(|c| c.set(c.get() + 1));
+        }
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations(f: impl FnOnce()) -> usize {
+    COUNT.with(|c| c.set(0));
+    ARMED.with(|a| a.set(true));
+    f();
+    ARMED.with(|a| a.set(false));
+    COUNT.with(Cell::get)
+}
+
+#[test]
+fn chain_algorithms_do_not_allocate() {
+    for n in [2, 3, 7, 16] {
+        let chain = PlanarChain::thesis(n).expect("chain");
+        let mut ws = Workspace::new(&chain);
+        let task = Task::parse("xy").expect("task");
+        let mut jt = nalgebra::DMatrix::zeros(2, n);
+        let q: Vec<f64> = (0..n).map(|i| 0.3 * i as f64 - 0.5).collect();
+        let qd: Vec<f64> = (0..n).map(|i| 0.1 * i as f64 + 0.2).collect();
+        let tau = vec![0.1; n];
+        // Sanity: the counter sees an allocation when there is one.
+        assert_eq!(allocations(|| drop(std::hint::black_box(vec![1u8; 8]))), 1);
+        let count = allocations(|| {
+            for _ in 0..3 {
+                kin::forward_kinematics(&chain, &mut ws, &q).expect("f");
+                kin::joint_positions(&chain, &mut ws, &q).expect("p");
+                kin::jacobian(&chain, &mut ws, &q).expect("J");
+                kin::task_jacobian(&chain, &mut ws, &q, &task, &mut jt).expect("task J");
+                kin::jacobian_dot(&chain, &mut ws, &q, &qd).expect("Jdot");
+                kin::jacobian_dot_times_qdot(&chain, &mut ws, &q, &qd).expect("Jdot qd");
+                dyn_::crba(&chain, &mut ws, &q).expect("M");
+                dyn_::coriolis_matrix(&chain, &mut ws, &q, &qd).expect("C");
+                dyn_::gravity_torques(&chain, &mut ws, &q).expect("g");
+                dyn_::rnea(&chain, &mut ws, &q, &qd, &tau).expect("rnea");
+                dyn_::forward_dynamics(&chain, &mut ws, &q, &qd, &tau).expect("fd");
+                dyn_::kinetic_energy(&chain, &mut ws, &q, &qd).expect("T");
+                dyn_::potential_energy(&chain, &mut ws, &q).expect("V");
+            }
+        });
+        assert_eq!(count, 0, "n={n}: {count} allocations");
+    }
+}
