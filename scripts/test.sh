@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Runs every test of osmc from a fresh clone: sets up what is needed (scripts/setup.sh),
+# then the Rust tests (cargo test) and the Python suites (pytest: bindings against NumPy
+# references and Pinocchio, stubs, the trainer, end-to-end).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh
+echo "== cargo test ==" >&2
+cargo test --workspace --exclude osmc-py
+export OSMC_WHEEL=$(cat .venv/.osmc-wheel)
+suites=()
+for d in crates/osmc-py/tests trainer/tests tests; do
+  if compgen -G "$d/test_*.py" >/dev/null; then suites+=("$d"); fi
+done
+echo "== pytest ${suites[*]} ==" >&2
+.venv/bin/python -m pytest -q "${suites[@]}"
