@@ -32,7 +32,10 @@ fn mass_matrix_naive(chain: &PlanarChain, q: &[f64], m: &mut DMatrix<f64>, jk: &
     for (k, l) in chain.links().iter().enumerate() {
         theta += q[k];
         let (s, c) = theta.sin_cos();
-        let com = [joints[k][0] + c * l.com[0] - s * l.com[1], joints[k][1] + s * l.com[0] + c * l.com[1]];
+        let com = [
+            joints[k][0] + c * l.com[0] - s * l.com[1],
+            joints[k][1] + s * l.com[0] + c * l.com[1],
+        ];
         jk.fill(0.0);
         for i in 0..=k {
             jk[(0, i)] = -(com[1] - joints[i][1]);
@@ -56,9 +59,7 @@ fn bench(c: &mut Criterion) {
         let (q, qd) = state(n);
         let qdd = vec![0.1; n];
         g.bench_with_input(BenchmarkId::new("fk_jacobian", n), &n, |b, _| {
-            b.iter(|| {
-                kin::jacobian(&chain, &mut ws, black_box(&q)).expect("J")[(0, 0)]
-            })
+            b.iter(|| kin::jacobian(&chain, &mut ws, black_box(&q)).expect("J")[(0, 0)])
         });
         g.bench_with_input(BenchmarkId::new("crba", n), &n, |b, _| {
             b.iter(|| dyn_::crba(&chain, &mut ws, black_box(&q)).expect("M")[(0, 0)])
@@ -72,14 +73,33 @@ fn bench(c: &mut Criterion) {
             })
         });
         g.bench_with_input(BenchmarkId::new("coriolis", n), &n, |b, _| {
-            b.iter(|| dyn_::coriolis_matrix(&chain, &mut ws, black_box(&q), black_box(&qd)).expect("C")[(0, 0)])
+            b.iter(|| {
+                dyn_::coriolis_matrix(&chain, &mut ws, black_box(&q), black_box(&qd)).expect("C")
+                    [(0, 0)]
+            })
         });
         g.bench_with_input(BenchmarkId::new("rnea", n), &n, |b, _| {
-            b.iter(|| dyn_::rnea(&chain, &mut ws, black_box(&q), black_box(&qd), black_box(&qdd)).expect("tau")[0])
+            b.iter(|| {
+                dyn_::rnea(
+                    &chain,
+                    &mut ws,
+                    black_box(&q),
+                    black_box(&qd),
+                    black_box(&qdd),
+                )
+                .expect("tau")[0]
+            })
         });
         g.bench_with_input(BenchmarkId::new("forward_dynamics", n), &n, |b, _| {
             b.iter(|| {
-                dyn_::forward_dynamics(&chain, &mut ws, black_box(&q), black_box(&qd), black_box(&qdd)).expect("qdd")[0]
+                dyn_::forward_dynamics(
+                    &chain,
+                    &mut ws,
+                    black_box(&q),
+                    black_box(&qd),
+                    black_box(&qdd),
+                )
+                .expect("qdd")[0]
             })
         });
     }

@@ -19,7 +19,10 @@ fn main() -> ExitCode {
 
 fn run() -> Result<(), OsmcError> {
     let mut args = std::env::args().skip(1);
-    let path = PathBuf::from(args.next().unwrap_or_else(|| "models/urdf/planar3.urdf".into()));
+    let path = PathBuf::from(
+        args.next()
+            .unwrap_or_else(|| "models/urdf/planar3.urdf".into()),
+    );
     let chain = load_urdf(&path, None)?;
     let n = chain.dof();
     let rest: Vec<String> = args.collect();
@@ -40,15 +43,30 @@ fn run() -> Result<(), OsmcError> {
     };
     let qd = vec![0.5; n];
     let mut ws = Workspace::new(&chain);
-    println!("robot   {} ({} joints, reach {:.3} m, gravity {} m/s²)", path.display(), n, chain.reach(), chain.gravity());
+    println!(
+        "robot   {} ({} joints, reach {:.3} m, gravity {} m/s²)",
+        path.display(),
+        n,
+        chain.reach(),
+        chain.gravity()
+    );
     println!("q       {q:?} rad");
     println!("q̇       {qd:?} rad/s");
     let f = kin::forward_kinematics(&chain, &mut ws, &q)?;
-    println!("f(q)    x = {:.6} m, y = {:.6} m, φ = {:.6} rad", f[0], f[1], f[2]);
+    println!(
+        "f(q)    x = {:.6} m, y = {:.6} m, φ = {:.6} rad",
+        f[0], f[1], f[2]
+    );
     print!("J(q) (rows x, y, φ){}", kin::jacobian(&chain, &mut ws, &q)?);
     print!("J̇(q, q̇){}", kin::jacobian_dot(&chain, &mut ws, &q, &qd)?);
     print!("M(q) (CRBA){}", dyn_::crba(&chain, &mut ws, &q)?);
-    print!("C(q, q̇) (Christoffel){}", dyn_::coriolis_matrix(&chain, &mut ws, &q, &qd)?);
-    print!("g(q){}", dyn_::gravity_torques(&chain, &mut ws, &q)?.transpose());
+    print!(
+        "C(q, q̇) (Christoffel){}",
+        dyn_::coriolis_matrix(&chain, &mut ws, &q, &qd)?
+    );
+    print!(
+        "g(q){}",
+        dyn_::gravity_torques(&chain, &mut ws, &q)?.transpose()
+    );
     Ok(())
 }

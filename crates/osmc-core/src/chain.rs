@@ -207,7 +207,11 @@ impl PlanarChain {
     pub fn with_placement(mut self, placement: Placement) -> Result<Self> {
         let n = self.dof();
         if placement.offsets.len() != n {
-            return Err(OsmcError::dim("placement offsets", n, placement.offsets.len()));
+            return Err(OsmcError::dim(
+                "placement offsets",
+                n,
+                placement.offsets.len(),
+            ));
         }
         if placement.signs.len() != n {
             return Err(OsmcError::dim("placement signs", n, placement.signs.len()));

@@ -62,7 +62,11 @@ pub fn forward_kinematics(chain: &PlanarChain, ws: &mut Workspace, q: &[f64]) ->
 
 pub(crate) fn tip_pose(chain: &PlanarChain, ws: &Workspace) -> [f64; 3] {
     let tip = ws.p[ws.n];
-    [tip[0], tip[1], ws.theta[ws.n - 1] + chain.placement().phi_offset]
+    [
+        tip[0],
+        tip[1],
+        ws.theta[ws.n - 1] + chain.placement().phi_offset,
+    ]
 }
 
 /// Positions of the base, every joint and the tip: n + 1 points (x, y).
@@ -153,10 +157,18 @@ pub(crate) fn jdot_qd_unchecked(chain: &PlanarChain, ws: &mut Workspace, qd: &[f
 pub fn select_task_rows(task: &Task, full: &DMatrix<f64>, out: &mut DMatrix<f64>) -> Result<()> {
     let (m, n) = (task.dim(), full.ncols());
     if full.nrows() != 3 {
-        return Err(OsmcError::dim("full Jacobian", format!("(3, {n})"), format!("{:?}", full.shape())));
+        return Err(OsmcError::dim(
+            "full Jacobian",
+            format!("(3, {n})"),
+            format!("{:?}", full.shape()),
+        ));
     }
     if out.shape() != (m, n) {
-        return Err(OsmcError::dim("task Jacobian", format!("({m}, {n})"), format!("{:?}", out.shape())));
+        return Err(OsmcError::dim(
+            "task Jacobian",
+            format!("({m}, {n})"),
+            format!("{:?}", out.shape()),
+        ));
     }
     for (r, row) in task.rows().enumerate() {
         for j in 0..n {

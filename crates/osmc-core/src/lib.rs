@@ -31,6 +31,11 @@ pub mod sampling;
 pub mod task;
 pub mod urdf;
 
+/// The README's examples, compiled and run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctests;
+
 pub use chain::{Link, MAX_DOF, Placement, PlanarChain, STANDARD_GRAVITY, Workspace};
 pub use error::{OsmcError, Result};
 pub use task::{Task, TaskAxis};

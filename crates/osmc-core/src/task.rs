@@ -54,7 +54,9 @@ impl Task {
         let mut len = 0;
         let mut rest = s.trim();
         if rest.is_empty() {
-            return Err(err("empty; use an ordered subset of x, y, phi such as \"xy\""));
+            return Err(err(
+                "empty; use an ordered subset of x, y, phi such as \"xy\"",
+            ));
         }
         while !rest.is_empty() {
             let (axis, tail) = if let Some(t) = rest.strip_prefix("phi") {

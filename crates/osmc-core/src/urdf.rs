@@ -84,7 +84,10 @@ fn link_el(name: &str) -> String {
 
 fn finite(element: &str, what: &str, values: &[f64]) -> Result<()> {
     if let Some(v) = values.iter().find(|v| !v.is_finite()) {
-        return Err(urdf_err(element, format!("{what} holds a non-finite number ({v})")));
+        return Err(urdf_err(
+            element,
+            format!("{what} holds a non-finite number ({v})"),
+        ));
     }
     Ok(())
 }
@@ -169,7 +172,10 @@ pub fn parse_urdf(xml: &str, tip: Option<&str>) -> Result<PlanarChain> {
     if let Some(t) = tip
         && !links.contains_key(t)
     {
-        return Err(urdf_err(link_el(t), "the requested tip link does not exist"));
+        return Err(urdf_err(
+            link_el(t),
+            "the requested tip link does not exist",
+        ));
     }
 
     // Walk from the root: leading fixed joints, revolute joints, trailing fixed joints.
@@ -321,7 +327,10 @@ pub fn parse_urdf(xml: &str, tip: Option<&str>) -> Result<PlanarChain> {
         }
         let gamma = d.y.atan2(d.x);
         if !with_inertial.contains(lname) {
-            return Err(urdf_err(lel, "has no <inertial>; a moving link needs mass and inertia"));
+            return Err(urdf_err(
+                lel,
+                "has no <inertial>; a moving link needs mass and inertia",
+            ));
         }
         let inertial = &links[lname].inertial;
         let mass = inertial.mass.value;
@@ -331,8 +340,16 @@ pub fn parse_urdf(xml: &str, tip: Option<&str>) -> Result<PlanarChain> {
         }
         let (xyz, rpy) = (inertial.origin.xyz.0, inertial.origin.rpy.0);
         let ii = &inertial.inertia;
-        finite(&lel, "inertial origin", &[xyz[0], xyz[1], xyz[2], rpy[0], rpy[1], rpy[2]])?;
-        finite(&lel, "inertia", &[ii.ixx, ii.ixy, ii.ixz, ii.iyy, ii.iyz, ii.izz])?;
+        finite(
+            &lel,
+            "inertial origin",
+            &[xyz[0], xyz[1], xyz[2], rpy[0], rpy[1], rpy[2]],
+        )?;
+        finite(
+            &lel,
+            "inertia",
+            &[ii.ixx, ii.ixy, ii.ixz, ii.iyy, ii.iyz, ii.izz],
+        )?;
         // zz entry of R I Rᵀ: only the third row of R = Rz Ry Rx matters.
         let (sr, cr) = rpy[0].sin_cos();
         let (sp, cp) = rpy[1].sin_cos();
@@ -346,7 +363,10 @@ pub fn parse_urdf(xml: &str, tip: Option<&str>) -> Result<PlanarChain> {
             .map(|a| (0..3).map(|b| r3[a] * im[a][b] * r3[b]).sum::<f64>())
             .sum();
         if izz < 0.0 {
-            return Err(urdf_err(lel, format!("inertia about z is {izz}, must be >= 0")));
+            return Err(urdf_err(
+                lel,
+                format!("inertia about z is {izz}, must be >= 0"),
+            ));
         }
         let (sg, cg) = gamma.sin_cos();
         chain_links.push(Link {

@@ -35,14 +35,22 @@ fn crba_equals_rnea_columns_and_is_spd() {
             let zero = vec![0.0; n];
             let mut g0 = Workspace::new(&chain);
             // M e_k = RNEA(q, 0, e_k) − g(q).
-            let g = dyn_::rnea(&chain, &mut g0, &q, &zero, &zero).expect("g").clone();
+            let g = dyn_::rnea(&chain, &mut g0, &q, &zero, &zero)
+                .expect("g")
+                .clone();
             for k in 0..n {
-                let col = dyn_::rnea(&chain, &mut ws, &q, &zero, &unit(n, k)).expect("tau").clone() - &g;
+                let col = dyn_::rnea(&chain, &mut ws, &q, &zero, &unit(n, k))
+                    .expect("tau")
+                    .clone()
+                    - &g;
                 let err = (col - m.column(k)).amax();
                 assert!(err < EXACT_TOL, "n={n} column {k}: {err:e}");
             }
             assert!((&m - m.transpose()).amax() < EXACT_TOL);
-            assert!(m.clone().cholesky().is_some(), "M must be positive definite");
+            assert!(
+                m.clone().cholesky().is_some(),
+                "M must be positive definite"
+            );
         }
     }
 }
@@ -57,8 +65,14 @@ fn mdot_equals_c_plus_ct_and_mdot_minus_2c_is_skew() {
         for _ in 0..5 {
             let q = random_vec(&mut r, n, 3.0);
             let qd = random_vec(&mut r, n, 2.0);
-            let c = dyn_::coriolis_matrix(&chain, &mut ws, &q, &qd).expect("C").clone();
-            let mdot = fd_matrix(&mut |x| dyn_::crba(&chain, &mut w2, x).expect("M").clone(), &q, &qd);
+            let c = dyn_::coriolis_matrix(&chain, &mut ws, &q, &qd)
+                .expect("C")
+                .clone();
+            let mdot = fd_matrix(
+                &mut |x| dyn_::crba(&chain, &mut w2, x).expect("M").clone(),
+                &q,
+                &qd,
+            );
             let err = rel_err(&(&c + c.transpose()), &mdot);
             assert!(err < FD_TOL, "n={n}: Mdot vs C + Ct {err:e}");
             let s = &mdot - 2.0 * &c;
@@ -81,7 +95,13 @@ fn coriolis_equals_christoffel_symbols_of_m() {
         let q = random_vec(&mut r, n, 3.0);
         let qd = random_vec(&mut r, n, 2.0);
         let dm: Vec<DMatrix<f64>> = (0..n)
-            .map(|k| fd_matrix(&mut |x| dyn_::crba(&chain, &mut ws, x).expect("M").clone(), &q, &unit(n, k)))
+            .map(|k| {
+                fd_matrix(
+                    &mut |x| dyn_::crba(&chain, &mut ws, x).expect("M").clone(),
+                    &q,
+                    &unit(n, k),
+                )
+            })
             .collect();
         let mut chr = DMatrix::zeros(n, n);
         for i in 0..n {
@@ -91,7 +111,9 @@ fn coriolis_equals_christoffel_symbols_of_m() {
                     .sum();
             }
         }
-        let c = dyn_::coriolis_matrix(&chain, &mut ws, &q, &qd).expect("C").clone();
+        let c = dyn_::coriolis_matrix(&chain, &mut ws, &q, &qd)
+            .expect("C")
+            .clone();
         assert!(rel_err(&c, &chr) < FD_TOL, "n={n}: {:e}", rel_err(&c, &chr));
     }
 }
@@ -105,11 +127,18 @@ fn rnea_bias_equals_c_qdot_plus_g() {
         let q = random_vec(&mut r, n, 3.0);
         let qd = random_vec(&mut r, n, 2.0);
         let qdd = random_vec(&mut r, n, 2.0);
-        let tau = dyn_::rnea(&chain, &mut ws, &q, &qd, &qdd).expect("tau").clone();
+        let tau = dyn_::rnea(&chain, &mut ws, &q, &qd, &qdd)
+            .expect("tau")
+            .clone();
         let m = dyn_::crba(&chain, &mut ws, &q).expect("M").clone();
-        let c = dyn_::coriolis_matrix(&chain, &mut ws, &q, &qd).expect("C").clone();
-        let g = dyn_::gravity_torques(&chain, &mut ws, &q).expect("g").clone();
-        let want = &m * DVector::from_column_slice(&qdd) + &c * DVector::from_column_slice(&qd) + &g;
+        let c = dyn_::coriolis_matrix(&chain, &mut ws, &q, &qd)
+            .expect("C")
+            .clone();
+        let g = dyn_::gravity_torques(&chain, &mut ws, &q)
+            .expect("g")
+            .clone();
+        let want =
+            &m * DVector::from_column_slice(&qdd) + &c * DVector::from_column_slice(&qd) + &g;
         let err = (&tau - &want).amax() / want.amax().max(1.0);
         assert!(err < EXACT_TOL, "n={n}: {err:e}");
     }
@@ -122,10 +151,18 @@ fn gravity_is_the_gradient_of_the_potential() {
         let n = chain.dof();
         let mut ws = Workspace::new(&chain);
         let q = random_vec(&mut r, n, 3.0);
-        let g = dyn_::gravity_torques(&chain, &mut ws, &q).expect("g").clone();
+        let g = dyn_::gravity_torques(&chain, &mut ws, &q)
+            .expect("g")
+            .clone();
         let grad = DMatrix::from_fn(n, 1, |k, _| {
             fd_matrix(
-                &mut |x| DMatrix::from_element(1, 1, dyn_::potential_energy(&chain, &mut ws, x).expect("V")),
+                &mut |x| {
+                    DMatrix::from_element(
+                        1,
+                        1,
+                        dyn_::potential_energy(&chain, &mut ws, x).expect("V"),
+                    )
+                },
                 &q,
                 &unit(n, k),
             )[(0, 0)]
@@ -157,8 +194,18 @@ fn two_link_arm_matches_the_textbook_closed_form() {
     let (l1, l2, m1, m2, lc1, lc2, i1, i2, g0) = (0.7, 0.4, 2.0, 1.3, 0.3, 0.25, 0.05, 0.02, 9.81);
     let chain = PlanarChain::new(
         vec![
-            Link { length: l1, mass: m1, com: [lc1, 0.0], inertia: i1 },
-            Link { length: l2, mass: m2, com: [lc2, 0.0], inertia: i2 },
+            Link {
+                length: l1,
+                mass: m1,
+                com: [lc1, 0.0],
+                inertia: i1,
+            },
+            Link {
+                length: l2,
+                mass: m2,
+                com: [lc2, 0.0],
+                inertia: i2,
+            },
         ],
         g0,
     )
@@ -174,17 +221,23 @@ fn two_link_arm_matches_the_textbook_closed_form() {
         let d22 = m2 * lc2 * lc2 + i2;
         let want_m = DMatrix::from_row_slice(2, 2, &[d11, d12, d12, d22]);
         let h = -m2 * l1 * lc2 * s2;
-        let want_c = DMatrix::from_row_slice(2, 2, &[h * qd[1], h * (qd[0] + qd[1]), -h * qd[0], 0.0]);
+        let want_c =
+            DMatrix::from_row_slice(2, 2, &[h * qd[1], h * (qd[0] + qd[1]), -h * qd[0], 0.0]);
         let want_g = [
             (m1 * lc1 + m2 * l1) * g0 * q[0].cos() + m2 * lc2 * g0 * (q[0] + q[1]).cos(),
             m2 * lc2 * g0 * (q[0] + q[1]).cos(),
         ];
         let m = dyn_::crba(&chain, &mut ws, &q).expect("M").clone();
         assert!(rel_err(&m, &want_m) < EXACT_TOL);
-        let c = dyn_::coriolis_matrix(&chain, &mut ws, &q, &qd).expect("C").clone();
+        let c = dyn_::coriolis_matrix(&chain, &mut ws, &q, &qd)
+            .expect("C")
+            .clone();
         assert!(rel_err(&c, &want_c) < EXACT_TOL);
         let g = dyn_::gravity_torques(&chain, &mut ws, &q).expect("g");
-        assert!((g[0] - want_g[0]).abs() < EXACT_TOL * 10.0 && (g[1] - want_g[1]).abs() < EXACT_TOL * 10.0);
+        assert!(
+            (g[0] - want_g[0]).abs() < EXACT_TOL * 10.0
+                && (g[1] - want_g[1]).abs() < EXACT_TOL * 10.0
+        );
     }
 }
 
@@ -197,9 +250,15 @@ fn forward_dynamics_inverts_inverse_dynamics() {
         let q = random_vec(&mut r, n, 3.0);
         let qd = random_vec(&mut r, n, 2.0);
         let qdd = random_vec(&mut r, n, 2.0);
-        let tau = dyn_::rnea(&chain, &mut ws, &q, &qd, &qdd).expect("tau").clone();
+        let tau = dyn_::rnea(&chain, &mut ws, &q, &qd, &qdd)
+            .expect("tau")
+            .clone();
         let back = dyn_::forward_dynamics(&chain, &mut ws, &q, &qd, tau.as_slice()).expect("qdd");
-        let err = back.iter().zip(&qdd).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let err = back
+            .iter()
+            .zip(&qdd)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
         // M's condition number grows with n; 1e-9 leaves room for n = 16.
         assert!(err < 1e-9, "n={n}: {err:e}");
     }
@@ -214,8 +273,12 @@ fn dynamics_refuse_bad_input() {
     assert!(matches!(e, OsmcError::NonFinite { index: 1, .. }), "{e}");
     let e = dyn_::coriolis_matrix(&chain, &mut ws, &ok, &[0.0; 2]).expect_err("short qd");
     assert!(e.to_string().contains("qd: expected 3, got 2"), "{e}");
-    let e = dyn_::rnea(&chain, &mut ws, &ok, &ok, &[f64::NEG_INFINITY, 0.0, 0.0]).expect_err("inf qdd");
-    assert!(matches!(e, OsmcError::NonFinite { ref what, .. } if what == "qdd"), "{e}");
+    let e =
+        dyn_::rnea(&chain, &mut ws, &ok, &ok, &[f64::NEG_INFINITY, 0.0, 0.0]).expect_err("inf qdd");
+    assert!(
+        matches!(e, OsmcError::NonFinite { ref what, .. } if what == "qdd"),
+        "{e}"
+    );
     let e = dyn_::forward_dynamics(&chain, &mut ws, &ok, &ok, &[0.0; 4]).expect_err("long tau");
     assert!(e.to_string().contains("tau: expected 3, got 4"), "{e}");
     assert!(dyn_::gravity_torques(&chain, &mut ws, &[]).is_err());

@@ -12,15 +12,22 @@ const STEP: f64 = 1e-3;
 const DURATION: f64 = 10.0;
 
 fn energy(chain: &PlanarChain, ws: &mut Workspace, q: &[f64], qd: &[f64]) -> f64 {
-    dyn_::kinetic_energy(chain, ws, q, qd).expect("T") + dyn_::potential_energy(chain, ws, q).expect("V")
+    dyn_::kinetic_energy(chain, ws, q, qd).expect("T")
+        + dyn_::potential_energy(chain, ws, q).expect("V")
 }
 
 /// One RK4 step of (q, q̇)' = (q̇, FD(q, q̇, 0)).
 fn rk4(chain: &PlanarChain, ws: &mut Workspace, q: &mut [f64], qd: &mut [f64], h: f64) {
     let n = q.len();
     let zero = vec![0.0; n];
-    let mut acc = |q: &[f64], qd: &[f64]| dyn_::forward_dynamics(chain, ws, q, qd, &zero).expect("FD").as_slice().to_vec();
-    let add = |a: &[f64], b: &[f64], s: f64| a.iter().zip(b).map(|(x, y)| x + s * y).collect::<Vec<_>>();
+    let mut acc = |q: &[f64], qd: &[f64]| {
+        dyn_::forward_dynamics(chain, ws, q, qd, &zero)
+            .expect("FD")
+            .as_slice()
+            .to_vec()
+    };
+    let add =
+        |a: &[f64], b: &[f64], s: f64| a.iter().zip(b).map(|(x, y)| x + s * y).collect::<Vec<_>>();
     let k1v = qd.to_vec();
     let k1a = acc(q, qd);
     let (q2, v2) = (add(q, &k1v, h / 2.0), add(qd, &k1a, h / 2.0));
@@ -47,7 +54,10 @@ fn passive_chain_conserves_energy() {
         q0[0] -= std::f64::consts::FRAC_PI_2;
         let (worst, qd) = max_drift(&chain, &mut ws, &q0, STEP);
         assert!(worst < DRIFT_TOL, "n={n}: relative energy drift {worst:e}");
-        assert!(qd.iter().any(|v| v.abs() > 0.1), "the chain must actually move");
+        assert!(
+            qd.iter().any(|v| v.abs() > 0.1),
+            "the chain must actually move"
+        );
     }
 }
 
@@ -75,6 +85,9 @@ fn violent_fall_drift_is_integration_error_of_fourth_order() {
     let q0 = random_vec(&mut rng(32), 2, 0.5);
     let (coarse, _) = max_drift(&chain, &mut ws, &q0, STEP);
     let (fine, _) = max_drift(&chain, &mut ws, &q0, STEP / 2.0);
-    assert!(coarse > 0.0 && coarse / fine > 10.0, "drift {coarse:e} -> {fine:e} when halving the step");
+    assert!(
+        coarse > 0.0 && coarse / fine > 10.0,
+        "drift {coarse:e} -> {fine:e} when halving the step"
+    );
     assert!(fine < DRIFT_TOL, "{fine:e}");
 }

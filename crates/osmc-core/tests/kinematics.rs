@@ -15,7 +15,11 @@ fn jacobian_matches_finite_differences_of_fk() {
     let mut r = rng(1);
     for n in [1, 2, 3, 4, 7, 16] {
         for placed in [false, true] {
-            let chain = if placed { random_placed_chain(&mut r, n) } else { random_chain(&mut r, n) };
+            let chain = if placed {
+                random_placed_chain(&mut r, n)
+            } else {
+                random_chain(&mut r, n)
+            };
             let mut ws = Workspace::new(&chain);
             for _ in 0..5 {
                 let q = random_vec(&mut r, n, 3.0);
@@ -43,13 +47,19 @@ fn jacobian_dot_matches_finite_differences_along_qdot() {
     let mut r = rng(2);
     for n in [2, 3, 4, 7] {
         for placed in [false, true] {
-            let chain = if placed { random_placed_chain(&mut r, n) } else { random_chain(&mut r, n) };
+            let chain = if placed {
+                random_placed_chain(&mut r, n)
+            } else {
+                random_chain(&mut r, n)
+            };
             let mut ws = Workspace::new(&chain);
             let mut w2 = Workspace::new(&chain);
             for _ in 0..5 {
                 let q = random_vec(&mut r, n, 3.0);
                 let qd = random_vec(&mut r, n, 2.0);
-                let jd = kin::jacobian_dot(&chain, &mut ws, &q, &qd).expect("Jdot").clone();
+                let jd = kin::jacobian_dot(&chain, &mut ws, &q, &qd)
+                    .expect("Jdot")
+                    .clone();
                 let fd = fd_matrix(
                     &mut |x| kin::jacobian(&chain, &mut w2, x).expect("J").clone(),
                     &q,
@@ -84,7 +94,12 @@ fn fk_of_appendix_b_by_chained_transforms() {
     assert!((f[0] - t[(0, 2)]).abs() < EXACT_TOL);
     assert!((f[1] - t[(1, 2)]).abs() < EXACT_TOL);
     let phi = t[(1, 0)].atan2(t[(0, 0)]);
-    assert!(((f[2] - phi + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < EXACT_TOL);
+    assert!(
+        ((f[2] - phi + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+            - std::f64::consts::PI)
+            .abs()
+            < EXACT_TOL
+    );
     let p = kin::joint_positions(&chain, &mut ws, &q).expect("positions");
     assert_eq!(p.len(), 6);
     assert_eq!(p[0], [0.0, 0.0]);
@@ -98,7 +113,12 @@ fn task_rows_are_selected_in_order() {
     let mut ws = Workspace::new(&chain);
     let q = random_vec(&mut r, 4, 3.0);
     let full = kin::jacobian(&chain, &mut ws, &q).expect("J").clone();
-    for (s, rows) in [("x", vec![0]), ("yx", vec![1, 0]), ("phi", vec![2]), ("xyphi", vec![0, 1, 2])] {
+    for (s, rows) in [
+        ("x", vec![0]),
+        ("yx", vec![1, 0]),
+        ("phi", vec![2]),
+        ("xyphi", vec![0, 1, 2]),
+    ] {
         let task = Task::parse(s).expect("task");
         let mut out = DMatrix::zeros(task.dim(), 4);
         kin::task_jacobian(&chain, &mut ws, &q, &task, &mut out).expect("task J");
@@ -119,13 +139,24 @@ fn bad_input_is_an_error_not_nan() {
     let chain = random_chain(&mut r, 3);
     let mut ws = Workspace::new(&chain);
     let e = kin::forward_kinematics(&chain, &mut ws, &[0.0, f64::NAN, 0.0]).expect_err("NaN");
-    assert!(matches!(e, OsmcError::NonFinite { ref what, index: 1, .. } if what == "q"), "{e}");
+    assert!(
+        matches!(e, OsmcError::NonFinite { ref what, index: 1, .. } if what == "q"),
+        "{e}"
+    );
     let e = kin::jacobian(&chain, &mut ws, &[0.0, 0.0]).expect_err("short");
-    assert!(matches!(e, OsmcError::DimensionMismatch { ref what, .. } if what == "q"), "{e}");
+    assert!(
+        matches!(e, OsmcError::DimensionMismatch { ref what, .. } if what == "q"),
+        "{e}"
+    );
     assert!(e.to_string().contains("expected 3, got 2"), "{e}");
-    let e = kin::jacobian_dot(&chain, &mut ws, &[0.0; 3], &[f64::INFINITY, 0.0, 0.0]).expect_err("inf");
-    assert!(matches!(e, OsmcError::NonFinite { ref what, index: 0, .. } if what == "qd"), "{e}");
+    let e =
+        kin::jacobian_dot(&chain, &mut ws, &[0.0; 3], &[f64::INFINITY, 0.0, 0.0]).expect_err("inf");
+    assert!(
+        matches!(e, OsmcError::NonFinite { ref what, index: 0, .. } if what == "qd"),
+        "{e}"
+    );
     let other = random_chain(&mut r, 4);
-    let e = kin::forward_kinematics(&other, &mut ws, &[0.0; 4]).expect_err("workspace of another chain");
+    let e = kin::forward_kinematics(&other, &mut ws, &[0.0; 4])
+        .expect_err("workspace of another chain");
     assert!(matches!(e, OsmcError::DimensionMismatch { .. }), "{e}");
 }

@@ -13,7 +13,9 @@ const PARSE_TOL: f64 = 1e-14;
 const EXACT_TOL: f64 = 1e-12;
 
 fn repo_file(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").join(rel)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel)
 }
 
 /// Asserts that f, J, J̇, M, C, g of two chains agree at random states.
@@ -31,22 +33,42 @@ fn assert_same_model(a: &PlanarChain, b: &PlanarChain, seed: u64) {
             assert!((fa[i] - fb[i]).abs() < EXACT_TOL, "f[{i}]");
         }
         let pairs: [(&str, DMatrix<f64>, DMatrix<f64>); 5] = [
-            ("J", kin::jacobian(a, &mut wa, &q).expect("J").clone(), kin::jacobian(b, &mut wb, &q).expect("J").clone()),
+            (
+                "J",
+                kin::jacobian(a, &mut wa, &q).expect("J").clone(),
+                kin::jacobian(b, &mut wb, &q).expect("J").clone(),
+            ),
             (
                 "Jdot",
                 kin::jacobian_dot(a, &mut wa, &q, &qd).expect("Jd").clone(),
                 kin::jacobian_dot(b, &mut wb, &q, &qd).expect("Jd").clone(),
             ),
-            ("M", dyn_::crba(a, &mut wa, &q).expect("M").clone(), dyn_::crba(b, &mut wb, &q).expect("M").clone()),
+            (
+                "M",
+                dyn_::crba(a, &mut wa, &q).expect("M").clone(),
+                dyn_::crba(b, &mut wb, &q).expect("M").clone(),
+            ),
             (
                 "C",
-                dyn_::coriolis_matrix(a, &mut wa, &q, &qd).expect("C").clone(),
-                dyn_::coriolis_matrix(b, &mut wb, &q, &qd).expect("C").clone(),
+                dyn_::coriolis_matrix(a, &mut wa, &q, &qd)
+                    .expect("C")
+                    .clone(),
+                dyn_::coriolis_matrix(b, &mut wb, &q, &qd)
+                    .expect("C")
+                    .clone(),
             ),
             (
                 "g",
-                DMatrix::from_column_slice(n, 1, dyn_::gravity_torques(a, &mut wa, &q).expect("g").as_slice()),
-                DMatrix::from_column_slice(n, 1, dyn_::gravity_torques(b, &mut wb, &q).expect("g").as_slice()),
+                DMatrix::from_column_slice(
+                    n,
+                    1,
+                    dyn_::gravity_torques(a, &mut wa, &q).expect("g").as_slice(),
+                ),
+                DMatrix::from_column_slice(
+                    n,
+                    1,
+                    dyn_::gravity_torques(b, &mut wb, &q).expect("g").as_slice(),
+                ),
             ),
         ];
         for (name, x, y) in pairs {
@@ -58,7 +80,8 @@ fn assert_same_model(a: &PlanarChain, b: &PlanarChain, seed: u64) {
 #[test]
 fn shipped_robots_are_the_thesis_robots() {
     for n in 2..=4 {
-        let chain = load_urdf(&repo_file(&format!("models/urdf/planar{n}.urdf")), None).expect("shipped URDF");
+        let chain = load_urdf(&repo_file(&format!("models/urdf/planar{n}.urdf")), None)
+            .expect("shipped URDF");
         assert_eq!(chain.dof(), n);
         assert!((chain.reach() - 1.0).abs() < PARSE_TOL);
         assert!(chain.placement().is_identity(), "{:?}", chain.placement());
@@ -74,8 +97,11 @@ fn shipped_robots_are_the_thesis_robots() {
     }
 }
 
-/// A URDF of a chain given per joint: (origin x, origin y, origin yaw, axis z, CoM x, CoM y, mass, izz).
-fn urdf_text(joints: &[(f64, f64, f64, f64, f64, f64, f64, f64)], tip: (f64, f64, f64)) -> String {
+/// One joint of a test URDF: (origin x, origin y, origin yaw, axis z, CoM x, CoM y, mass, izz).
+type JointSpec = (f64, f64, f64, f64, f64, f64, f64, f64);
+
+/// A URDF of a chain given per joint.
+fn urdf_text(joints: &[JointSpec], tip: (f64, f64, f64)) -> String {
     let mut s = String::from("<robot name=\"r\"><link name=\"base\"/>\n");
     let mut parent = "base".to_string();
     for (i, &(x, y, yaw, az, cx, cy, m, izz)) in joints.iter().enumerate() {
@@ -105,7 +131,16 @@ fn urdf_equals_the_same_chain_from_parameters() {
         let joints: Vec<_> = (0..n)
             .map(|i| {
                 let x = if i == 0 { 0.0 } else { ls[i - 1].length };
-                (x, 0.0, 0.0, 1.0, ls[i].com[0], ls[i].com[1], ls[i].mass, ls[i].inertia)
+                (
+                    x,
+                    0.0,
+                    0.0,
+                    1.0,
+                    ls[i].com[0],
+                    ls[i].com[1],
+                    ls[i].mass,
+                    ls[i].inertia,
+                )
             })
             .collect();
         let xml = urdf_text(&joints, (ls[n - 1].length, 0.0, 0.0));
@@ -119,9 +154,18 @@ fn urdf_equals_the_same_chain_from_parameters() {
 #[test]
 fn mirrored_axes_flip_the_joint_variables() {
     // All axes −z: the arm turns the other way, so f(q) = f₊(−q), J = −J₊(−q), M = M₊(−q), g = −g₊(−q).
-    let plus = urdf_text(&[(0.0, 0.0, 0.0, 1.0, 0.2, 0.0, 1.0, 0.01), (0.4, 0.0, 0.0, 1.0, 0.1, 0.02, 2.0, 0.02)], (0.3, 0.0, 0.0));
+    let plus = urdf_text(
+        &[
+            (0.0, 0.0, 0.0, 1.0, 0.2, 0.0, 1.0, 0.01),
+            (0.4, 0.0, 0.0, 1.0, 0.1, 0.02, 2.0, 0.02),
+        ],
+        (0.3, 0.0, 0.0),
+    );
     let minus = plus.replace("axis xyz=\"0 0 1\"", "axis xyz=\"0 0 -1\"");
-    let (p, m) = (parse_urdf(&plus, None).expect("+z"), parse_urdf(&minus, None).expect("-z"));
+    let (p, m) = (
+        parse_urdf(&plus, None).expect("+z"),
+        parse_urdf(&minus, None).expect("-z"),
+    );
     let (mut wp, mut wm) = (Workspace::new(&p), Workspace::new(&m));
     let q = [0.4, -1.1];
     let nq = [-0.4, 1.1];
@@ -166,7 +210,8 @@ fn offset_origins_and_yaws_place_the_chain_like_the_urdf_transforms() {
         let f = kin::forward_kinematics(&chain, &mut ws, &q).expect("f");
         assert!((f[0] - t[(0, 2)]).abs() < EXACT_TOL && (f[1] - t[(1, 2)]).abs() < EXACT_TOL);
         let phi = t[(1, 0)].atan2(t[(0, 0)]);
-        let dphi = (f[2] - phi + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
+        let dphi = (f[2] - phi + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+            - std::f64::consts::PI;
         assert!(dphi.abs() < EXACT_TOL, "phi {} vs {}", f[2], phi);
     }
     // The CoM of link 1 (URDF frame (0.2, 0.05)) sits where the transforms put it.
@@ -189,7 +234,10 @@ fn refused(xml: &str, tip: Option<&str>) -> String {
 
 fn base_xml() -> String {
     urdf_text(
-        &[(0.0, 0.0, 0.0, 1.0, 0.2, 0.0, 1.0, 0.01), (0.4, 0.0, 0.0, 1.0, 0.1, 0.0, 1.0, 0.01)],
+        &[
+            (0.0, 0.0, 0.0, 1.0, 0.2, 0.0, 1.0, 0.01),
+            (0.4, 0.0, 0.0, 1.0, 0.1, 0.0, 1.0, 0.01),
+        ],
         (0.3, 0.0, 0.0),
     )
 }
@@ -197,13 +245,20 @@ fn base_xml() -> String {
 #[test]
 fn base_document_is_accepted() {
     assert_eq!(parse_urdf(&base_xml(), None).expect("base").dof(), 2);
-    assert_eq!(parse_urdf(&base_xml(), Some("tip")).expect("named tip").dof(), 2);
+    assert_eq!(
+        parse_urdf(&base_xml(), Some("tip"))
+            .expect("named tip")
+            .dof(),
+        2
+    );
 }
 
 #[test]
 fn refuses_non_revolute_joints() {
     for kind in ["prismatic", "floating", "planar"] {
-        let xml = base_xml().replacen("type=\"revolute\"", &format!("type=\"{kind}\""), 2).replacen(&format!("type=\"{kind}\""), "type=\"revolute\"", 1);
+        let xml = base_xml()
+            .replacen("type=\"revolute\"", &format!("type=\"{kind}\""), 2)
+            .replacen(&format!("type=\"{kind}\""), "type=\"revolute\"", 1);
         let msg = refused(&xml, None);
         assert!(msg.contains("joint 'j1'") && msg.contains(kind), "{msg}");
     }
@@ -217,17 +272,28 @@ fn refuses_a_branch() {
          <axis xyz=\"0 0 1\"/></joint><link name=\"side\"/>",
     );
     let msg = refused(&xml, None);
-    assert!(msg.contains("link 'l0'") && msg.contains("branches") && msg.contains("extra"), "{msg}");
+    assert!(
+        msg.contains("link 'l0'") && msg.contains("branches") && msg.contains("extra"),
+        "{msg}"
+    );
 }
 
 #[test]
 fn refuses_a_tilted_axis_and_a_rolled_origin() {
-    let xml = base_xml().replacen("axis xyz=\"0 0 1\"", "axis xyz=\"0 0.1 1\"", 2).replacen("axis xyz=\"0 0.1 1\"", "axis xyz=\"0 0 1\"", 1);
+    let xml = base_xml()
+        .replacen("axis xyz=\"0 0 1\"", "axis xyz=\"0 0.1 1\"", 2)
+        .replacen("axis xyz=\"0 0.1 1\"", "axis xyz=\"0 0 1\"", 1);
     let msg = refused(&xml, None);
-    assert!(msg.contains("joint 'j1'") && msg.contains("tilted"), "{msg}");
+    assert!(
+        msg.contains("joint 'j1'") && msg.contains("tilted"),
+        "{msg}"
+    );
     let xml = base_xml().replacen("rpy=\"0 0 0\"/><axis", "rpy=\"0.2 0 0\"/><axis", 1);
     let msg = refused(&xml, None);
-    assert!(msg.contains("joint 'j0'") && msg.contains("roll 0.2"), "{msg}");
+    assert!(
+        msg.contains("joint 'j0'") && msg.contains("roll 0.2"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -238,15 +304,32 @@ fn refuses_missing_inertial_and_bad_masses() {
         1,
     );
     let msg = refused(&xml, None);
-    assert!(msg.contains("link 'l1'") && msg.contains("no <inertial>"), "{msg}");
-    for (mass, what) in [("0", "mass 0 must be > 0"), ("-2", "mass -2 must be > 0"), ("NaN", "non-finite")] {
-        let xml = base_xml().replacen("<mass value=\"1\"/>", &format!("<mass value=\"{mass}\"/>"), 1);
+    assert!(
+        msg.contains("link 'l1'") && msg.contains("no <inertial>"),
+        "{msg}"
+    );
+    for (mass, what) in [
+        ("0", "mass 0 must be > 0"),
+        ("-2", "mass -2 must be > 0"),
+        ("NaN", "non-finite"),
+    ] {
+        let xml = base_xml().replacen(
+            "<mass value=\"1\"/>",
+            &format!("<mass value=\"{mass}\"/>"),
+            1,
+        );
         let msg = refused(&xml, None);
-        assert!(msg.contains("link 'l0'") && msg.contains(what), "{mass}: {msg}");
+        assert!(
+            msg.contains("link 'l0'") && msg.contains(what),
+            "{mass}: {msg}"
+        );
     }
     let xml = base_xml().replacen("<origin xyz=\"0.4 0 0.1\"", "<origin xyz=\"inf 0 0.1\"", 1);
     let msg = refused(&xml, None);
-    assert!(msg.contains("joint 'j1'") && msg.contains("non-finite"), "{msg}");
+    assert!(
+        msg.contains("joint 'j1'") && msg.contains("non-finite"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -254,18 +337,30 @@ fn refuses_chains_without_a_fixed_tip_and_other_shapes() {
     // No fixed tip joint: the last link has no length.
     let xml = base_xml().replace("type=\"fixed\">", "type=\"continuous\"><axis xyz=\"0 0 1\"/>").replace("<link name=\"tip\"/>", "<link name=\"tip\"><inertial><mass value=\"1\"/><inertia ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"0\" iyz=\"0\" izz=\"0\"/></inertial></link>");
     let msg = refused(&xml, None);
-    assert!(msg.contains("joint 'tip_joint'") && msg.contains("fixed joint to a tip"), "{msg}");
+    assert!(
+        msg.contains("joint 'tip_joint'") && msg.contains("fixed joint to a tip"),
+        "{msg}"
+    );
     // Mass beyond the last joint.
     let xml = base_xml().replace("<link name=\"tip\"/>", "<link name=\"tip\"><inertial><mass value=\"0.5\"/><inertia ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"0\" iyz=\"0\" izz=\"0\"/></inertial></link>");
     let msg = refused(&xml, None);
-    assert!(msg.contains("link 'tip'") && msg.contains("carries mass 0.5"), "{msg}");
+    assert!(
+        msg.contains("link 'tip'") && msg.contains("carries mass 0.5"),
+        "{msg}"
+    );
     // A zero-length link.
     let xml = base_xml().replacen("<origin xyz=\"0.4 0 0.1\"", "<origin xyz=\"0 0 0.1\"", 1);
     let msg = refused(&xml, None);
-    assert!(msg.contains("joint 'j1'") && msg.contains("zero length"), "{msg}");
+    assert!(
+        msg.contains("joint 'j1'") && msg.contains("zero length"),
+        "{msg}"
+    );
     // A tip that does not exist, and one that is not on the chain.
     let msg = refused(&base_xml(), Some("gripper"));
-    assert!(msg.contains("link 'gripper'") && msg.contains("does not exist"), "{msg}");
+    assert!(
+        msg.contains("link 'gripper'") && msg.contains("does not exist"),
+        "{msg}"
+    );
     let msg = refused(&base_xml(), Some("base"));
     assert!(msg.contains("link 'base'"), "{msg}");
 }
@@ -273,9 +368,15 @@ fn refuses_chains_without_a_fixed_tip_and_other_shapes() {
 #[test]
 fn refuses_broken_files() {
     let msg = refused("<robot name=\"r\"><link name=\"a\"></robot>", None);
-    assert!(msg.contains("file") && msg.contains("XML does not parse"), "{msg}");
+    assert!(
+        msg.contains("file") && msg.contains("XML does not parse"),
+        "{msg}"
+    );
     let e = load_urdf(std::path::Path::new("/nonexistent/robot.urdf"), None).expect_err("missing");
-    assert!(matches!(e, OsmcError::Io { ref path, .. } if path.contains("robot.urdf")), "{e}");
+    assert!(
+        matches!(e, OsmcError::Io { ref path, .. } if path.contains("robot.urdf")),
+        "{e}"
+    );
     let msg = refused("<robot name=\"r\"><link name=\"a\"/></robot>", None);
     assert!(msg.contains("no revolute"), "{msg}");
     let msg = refused("<notarobot/>", None);

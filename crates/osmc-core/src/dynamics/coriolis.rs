@@ -57,9 +57,16 @@ pub(crate) fn fill_coriolis(chain: &PlanarChain, ws: &mut Workspace) {
         for j in 0..n {
             let k = i.max(j);
             let pdj = ws.pd[j];
-            let (mc, h, v, x) = (ws.comp_mass[k], ws.comp_first[k], ws.comp_vel[k], ws.comp_cross[k]);
-            ws.coriolis[(i, j)] = signs[i] * signs[j] * (x - (pi[0] * v[0] + pi[1] * v[1]) - (pdj[0] * h[0] + pdj[1] * h[1])
-                + mc * (pi[0] * pdj[0] + pi[1] * pdj[1]));
+            let (mc, h, v, x) = (
+                ws.comp_mass[k],
+                ws.comp_first[k],
+                ws.comp_vel[k],
+                ws.comp_cross[k],
+            );
+            ws.coriolis[(i, j)] = signs[i]
+                * signs[j]
+                * (x - (pi[0] * v[0] + pi[1] * v[1]) - (pdj[0] * h[0] + pdj[1] * h[1])
+                    + mc * (pi[0] * pdj[0] + pi[1] * pdj[1]));
         }
     }
 }

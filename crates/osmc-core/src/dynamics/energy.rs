@@ -8,7 +8,12 @@ use crate::error::{Result, check_vec};
 use crate::kinematics::{update_positions, update_velocities};
 
 /// Kinetic energy T(q, q̇) (J).
-pub fn kinetic_energy(chain: &PlanarChain, ws: &mut Workspace, q: &[f64], qd: &[f64]) -> Result<f64> {
+pub fn kinetic_energy(
+    chain: &PlanarChain,
+    ws: &mut Workspace,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<f64> {
     ws.check(chain)?;
     check_vec("q", q, chain.dof())?;
     check_vec("qd", qd, chain.dof())?;

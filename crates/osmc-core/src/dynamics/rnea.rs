@@ -58,7 +58,10 @@ pub(crate) fn fill_rnea(chain: &PlanarChain, ws: &mut Workspace, qd: &[f64], qdd
         // Newton: the net force on body i, kept in `force[i]` until the backward pass.
         ws.force[i] = [m * ac[0], m * ac[1]];
         let d = [ws.p[i + 1][0] - base[0], ws.p[i + 1][1] - base[1]];
-        a = [a[0] - alpha * d[1] - w2 * d[0], a[1] + alpha * d[0] - w2 * d[1]];
+        a = [
+            a[0] - alpha * d[1] - w2 * d[0],
+            a[1] + alpha * d[0] - w2 * d[1],
+        ];
         ws.acc[i + 1] = a;
     }
     let (mut f_next, mut n_next) = ([0.0, 0.0], 0.0);

@@ -53,7 +53,11 @@ pub fn random_vec(rng: &mut ChaCha8Rng, n: usize, scale: f64) -> Vec<f64> {
 }
 
 /// Central difference of a matrix-valued function along direction `dir`.
-pub fn fd_matrix(f: &mut dyn FnMut(&[f64]) -> DMatrix<f64>, q: &[f64], dir: &[f64]) -> DMatrix<f64> {
+pub fn fd_matrix(
+    f: &mut dyn FnMut(&[f64]) -> DMatrix<f64>,
+    q: &[f64],
+    dir: &[f64],
+) -> DMatrix<f64> {
     let plus: Vec<f64> = q.iter().zip(dir).map(|(a, d)| a + FD_STEP * d).collect();
     let minus: Vec<f64> = q.iter().zip(dir).map(|(a, d)| a - FD_STEP * d).collect();
     (f(&plus) - f(&minus)) / (2.0 * FD_STEP)
