@@ -2,6 +2,16 @@
 //! (thesis chapters 4–5). The learned MLP (eq. 5.5) and analytic coordinates for tests
 //! and baselines implement [`SelfMotionCoordinates`].
 
+pub mod mlp;
+pub mod tanh;
+pub mod weights;
+
+pub use mlp::{Accumulation, Mlp, MlpWorkspace, Normalisation};
+pub use weights::{
+    Metric, ModelMetadata, RobotParams, load_weights, load_weights_from_bytes, save_weights,
+    weights_to_bytes,
+};
+
 use crate::error::Result;
 use nalgebra::DMatrix;
 

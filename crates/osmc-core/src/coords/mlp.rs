@@ -1,0 +1,636 @@
+//! The learned self-motion coordinates: a tanh multilayer perceptron (thesis eq. 5.5,
+//! generalised to any number of hidden layers of any width) with its Jacobian N(q) and the
+//! directional second derivative Ṅ(q, q̇) q̇, both derived by hand.
+//!
+//! Network, with L layers (L − 1 hidden), input normalisation q̃ = (q − o) ⊙ s:
+//!
+//! ```text
+//! a₀ = q̃,   z_l = W_l a_{l−1} + b_l,   a_l = tanh z_l  (l = 1 … L−1),   φ(q) = z_L
+//! ```
+//!
+//! (in code the layers are numbered from 0, as in the weight file). Derivatives:
+//!
+//! - **N(q) = ∂φ/∂q** by the chain rule, N = W_L D_{L−1} W_{L−1} ⋯ D_1 W_1 S with
+//!   D_l = diag(1 − a_l²) and S = diag(s). The product is evaluated in the cheaper order
+//!   for its shape: *forward* accumulation carries the n input directions (a width × n
+//!   matrix) through the layers together with the value, one product W [a | A] per layer;
+//!   *reverse* accumulation runs the value pass and then carries the r output rows
+//!   backwards (Gᵀ ← W_lᵀ D_l Gᵀ, a width × r matrix). Forward when n ≤ r, reverse when
+//!   r < n ([`Accumulation::Auto`]).
+//! - **Ṅ(q, q̇) q̇ = d²/dt² φ(q + t q̇) at t = 0**, by propagating value, first and second
+//!   derivative along the line (one product W [a | ȧ | ä] per layer):
+//!   z = W a + b, ż = W ȧ, z̈ = W ä; a' = tanh z, ȧ' = (1 − a'²) ż,
+//!   ä' = (1 − a'²) z̈ − 2 a' (1 − a'²) ż²; input ȧ₀ = s ⊙ q̇, ä₀ = 0; output z̈_L = Ṅ q̇.
+//!
+//! Layer products use faer (single-threaded, `Par::Seq`), elementwise work (tanh, the
+//! derivative factors) runs vectorised under `pulp`'s runtime dispatch. Evaluation is f64;
+//! all scratch lives in an [`MlpWorkspace`], so no call allocates once it exists.
+
+use super::SelfMotionCoordinates;
+use super::tanh::{tanh, tanh_in_place};
+use crate::error::{OsmcError, Result, check_vec};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, MatMut, MatRef, Par};
+use nalgebra::DMatrix;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Input normalisation q̃ = (q − offset) ⊙ scale, applied elementwise before layer 0.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Normalisation {
+    /// Subtracted from q (length n).
+    pub offset: Vec<f64>,
+    /// Multiplies q − offset (length n).
+    pub scale: Vec<f64>,
+}
+
+/// The order in which N(q) = ∂φ/∂q is accumulated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Accumulation {
+    /// Forward when n ≤ r, reverse when r < n (the fewer directions to carry).
+    Auto,
+    /// Carry the n input directions forwards (cost ∝ n per layer).
+    Forward,
+    /// Carry the r output rows backwards after the value pass (cost ∝ r per layer).
+    Reverse,
+}
+
+/// A tanh multilayer perceptron ξ = φ(q) ∈ ℝʳ on ℝⁿ (thesis eq. 5.5): immutable, evaluated
+/// into an [`MlpWorkspace`].
+#[derive(Debug, Clone)]
+pub struct Mlp {
+    /// W_l, shape out_l × in_l (faer, column-major).
+    weights: Vec<Mat<f64>>,
+    /// b_l, length out_l.
+    biases: Vec<Vec<f64>>,
+    /// o and s; identity (o = 0, s = 1) when absent.
+    offset: Vec<f64>,
+    scale: Vec<f64>,
+    normalised: bool,
+    arch: pulp::Arch,
+}
+
+/// Preallocated scratch of one [`Mlp`] evaluation (see [`Mlp::workspace`]).
+#[derive(Debug)]
+pub struct MlpWorkspace {
+    /// Network input block, n × COLS column-major: [q̃ | directions …].
+    input: Vec<f64>,
+    /// Per layer l, out_l × COLS column-major: [a_l | derivatives …].
+    layer: Vec<Vec<f64>>,
+    /// Reverse accumulation ping-pong buffers, max width × r.
+    back: [Vec<f64>; 2],
+    /// Columns allocated per block.
+    cols: usize,
+}
+
+fn weights_err(tensor: impl Into<String>, reason: impl Into<String>) -> OsmcError {
+    OsmcError::Weights {
+        tensor: tensor.into(),
+        reason: reason.into(),
+    }
+}
+
+impl Mlp {
+    /// Builds a network from `(W_l, b_l)` pairs, W_l of shape out_l × in_l, and an optional
+    /// input normalisation. Layers 0 … L−2 are followed by tanh, layer L−1 is linear.
+    ///
+    /// Errors ([`OsmcError::Weights`], naming the tensor as in the weight file,
+    /// `layers.{l}.weight` / `.bias` / `normalisation.offset` …): no layers, an empty
+    /// matrix, a bias of the wrong length, shapes that do not chain (in_{l+1} ≠ out_l), a
+    /// normalisation of the wrong length, any non-finite number.
+    pub fn new(
+        layers: Vec<(DMatrix<f64>, Vec<f64>)>,
+        normalisation: Option<Normalisation>,
+    ) -> Result<Self> {
+        let mut weights = Vec::with_capacity(layers.len());
+        let mut biases = Vec::with_capacity(layers.len());
+        for (l, (w, b)) in layers.into_iter().enumerate() {
+            let name = format!("layers.{l}.weight");
+            check_finite_tensor(&name, w.as_slice())?;
+            weights.push(Mat::from_fn(w.nrows(), w.ncols(), |i, j| w[(i, j)]));
+            biases.push(b);
+        }
+        Self::from_parts(weights, biases, normalisation)
+    }
+
+    /// Builds a network from row-major weight data (as stored in a weight file):
+    /// `(data, [out, in], bias)` per layer. Same checks as [`Mlp::new`].
+    pub fn from_row_major(
+        layers: Vec<(Vec<f64>, [usize; 2], Vec<f64>)>,
+        normalisation: Option<Normalisation>,
+    ) -> Result<Self> {
+        let mut weights = Vec::with_capacity(layers.len());
+        let mut biases = Vec::with_capacity(layers.len());
+        for (l, (data, [rows, cols], b)) in layers.into_iter().enumerate() {
+            let name = format!("layers.{l}.weight");
+            if rows.checked_mul(cols) != Some(data.len()) {
+                return Err(weights_err(
+                    name,
+                    format!(
+                        "shape ({rows}, {cols}) needs {} numbers, got {}",
+                        rows * cols,
+                        data.len()
+                    ),
+                ));
+            }
+            check_finite_tensor(&name, &data)?;
+            weights.push(Mat::from_fn(rows, cols, |i, j| data[i * cols + j]));
+            biases.push(b);
+        }
+        Self::from_parts(weights, biases, normalisation)
+    }
+
+    fn from_parts(
+        weights: Vec<Mat<f64>>,
+        biases: Vec<Vec<f64>>,
+        normalisation: Option<Normalisation>,
+    ) -> Result<Self> {
+        if weights.is_empty() {
+            return Err(weights_err(
+                "layers.0.weight",
+                "a network needs at least one layer",
+            ));
+        }
+        for (l, (w, b)) in weights.iter().zip(&biases).enumerate() {
+            let (rows, cols) = (w.nrows(), w.ncols());
+            if rows == 0 || cols == 0 {
+                return Err(weights_err(
+                    format!("layers.{l}.weight"),
+                    format!("shape ({rows}, {cols}) is empty"),
+                ));
+            }
+            if b.len() != rows {
+                return Err(weights_err(
+                    format!("layers.{l}.bias"),
+                    format!(
+                        "shape ({},) does not match layers.{l}.weight of shape ({rows}, {cols}): expected ({rows},)",
+                        b.len()
+                    ),
+                ));
+            }
+            check_finite_tensor(&format!("layers.{l}.bias"), b)?;
+            if l > 0 {
+                let prev = weights[l - 1].nrows();
+                if cols != prev {
+                    return Err(weights_err(
+                        format!("layers.{l}.weight"),
+                        format!(
+                            "shape ({rows}, {cols}) does not chain: layers.{}.weight has {prev} outputs, so {prev} inputs are expected",
+                            l - 1
+                        ),
+                    ));
+                }
+            }
+        }
+        let n = weights[0].ncols();
+        let (offset, scale, normalised) = match normalisation {
+            None => (vec![0.0; n], vec![1.0; n], false),
+            Some(Normalisation { offset, scale }) => {
+                for (what, v) in [
+                    ("normalisation.offset", &offset),
+                    ("normalisation.scale", &scale),
+                ] {
+                    if v.len() != n {
+                        return Err(weights_err(
+                            what,
+                            format!(
+                                "length {} does not match the network input size n = {n}",
+                                v.len()
+                            ),
+                        ));
+                    }
+                    check_finite_tensor(what, v)?;
+                }
+                (offset, scale, true)
+            }
+        };
+        Ok(Mlp {
+            weights,
+            biases,
+            offset,
+            scale,
+            normalised,
+            arch: pulp::Arch::new(),
+        })
+    }
+
+    /// A network with seeded random weights for tests and benches: `sizes` = [n, width₁, …,
+    /// r], Xavier-uniform weights U(±√(6/(in+out))), biases U(±0.1).
+    pub fn random(sizes: &[usize], seed: u64) -> Result<Self> {
+        if sizes.len() < 2 {
+            return Err(weights_err(
+                "layers.0.weight",
+                format!("sizes {sizes:?} need at least an input and an output size"),
+            ));
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut layers = Vec::with_capacity(sizes.len() - 1);
+        for w in sizes.windows(2) {
+            let (fan_in, fan_out) = (w[0], w[1]);
+            let bound = (6.0 / (fan_in + fan_out).max(1) as f64).sqrt();
+            let weight = DMatrix::from_fn(fan_out, fan_in, |_, _| rng.random_range(-bound..bound));
+            let bias = (0..fan_out).map(|_| rng.random_range(-0.1..0.1)).collect();
+            layers.push((weight, bias));
+        }
+        Self::new(layers, None)
+    }
+
+    /// The same network with another input normalisation (`None` removes it).
+    pub fn with_normalisation(self, normalisation: Option<Normalisation>) -> Result<Self> {
+        Self::from_parts(self.weights, self.biases, normalisation)
+    }
+
+    /// L, the number of layers (hidden layers + the linear output layer).
+    pub fn num_layers(&self) -> usize {
+        self.weights.len()
+    }
+
+    /// Layer sizes [n, width₁, …, r].
+    pub fn sizes(&self) -> Vec<usize> {
+        let mut s = vec![self.weights[0].ncols()];
+        s.extend(self.weights.iter().map(|w| w.nrows()));
+        s
+    }
+
+    /// W_l (out_l × in_l).
+    pub fn weight(&self, l: usize) -> Option<MatRef<'_, f64>> {
+        self.weights.get(l).map(|w| w.as_ref())
+    }
+
+    /// b_l (length out_l).
+    pub fn bias(&self, l: usize) -> Option<&[f64]> {
+        self.biases.get(l).map(|b| b.as_slice())
+    }
+
+    /// The input normalisation, if any.
+    pub fn normalisation(&self) -> Option<Normalisation> {
+        self.normalised.then(|| Normalisation {
+            offset: self.offset.clone(),
+            scale: self.scale.clone(),
+        })
+    }
+
+    fn n(&self) -> usize {
+        self.weights[0].ncols()
+    }
+
+    fn r(&self) -> usize {
+        self.weights[self.weights.len() - 1].nrows()
+    }
+
+    /// Allocates the workspace. It also runs one evaluation of each kind, because faer's
+    /// matrix–matrix kernel allocates a per-thread packing buffer on its first use; after
+    /// this (on the same thread) no call allocates.
+    pub fn workspace(&self) -> MlpWorkspace {
+        let (n, r) = (self.n(), self.r());
+        let cols = (n + 1).max(3);
+        let max_width = self.weights.iter().map(|w| w.ncols()).max().unwrap_or(n);
+        let mut ws = MlpWorkspace {
+            input: vec![0.0; n * cols],
+            layer: self
+                .weights
+                .iter()
+                .map(|w| vec![0.0; w.nrows() * cols])
+                .collect(),
+            back: [vec![0.0; max_width * r], vec![0.0; max_width * r]],
+            cols,
+        };
+        let q = vec![0.0; n];
+        let mut phi = vec![0.0; r];
+        let mut jac = DMatrix::zeros(r, n);
+        for mode in [Accumulation::Forward, Accumulation::Reverse] {
+            // Cannot fail: every shape was made to match above.
+            let _ = self.value_and_jacobian_with(&mut ws, &q, &mut phi, &mut jac, mode);
+        }
+        let _ = self.jacobian_dot_times(&mut ws, &q, &q, &mut phi);
+        ws
+    }
+
+    fn check_workspace(&self, ws: &MlpWorkspace) -> Result<()> {
+        let n = self.n();
+        let expected = (n + 1).max(3);
+        if ws.cols != expected
+            || ws.input.len() != n * expected
+            || ws.layer.len() != self.weights.len()
+            || ws.back[0].len() < self.r()
+        {
+            return Err(OsmcError::dim(
+                "MLP workspace",
+                format!(
+                    "one made by this network (n = {n}, {} layers)",
+                    self.weights.len()
+                ),
+                format!("{} layers, {} columns", ws.layer.len(), ws.cols),
+            ));
+        }
+        for (l, w) in self.weights.iter().enumerate() {
+            if ws.layer[l].len() != w.nrows() * expected {
+                return Err(OsmcError::dim(
+                    "MLP workspace",
+                    format!("layer {l} of {} units", w.nrows()),
+                    format!("{} entries", ws.layer[l].len()),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The forward sweep on `k` columns: the input block [q̃ | …] must be filled in
+    /// `ws.input`; afterwards `ws.layer[l]` holds [a_l | …], with `hidden` applied to the
+    /// hidden layers' blocks after adding the bias to column 0. The output layer gets
+    /// its bias added to column 0 only.
+    fn sweep(
+        &self,
+        ws: &mut MlpWorkspace,
+        k: usize,
+        hidden: impl Fn(pulp::Arch, &mut [f64], usize),
+    ) {
+        let n = self.n();
+        let last = self.weights.len() - 1;
+        for (l, (w, b)) in self.weights.iter().zip(&self.biases).enumerate() {
+            let out = w.nrows();
+            let (before, rest) = ws.layer.split_at_mut(l);
+            let rhs: &[f64] = if l == 0 {
+                &ws.input[..n * k]
+            } else {
+                &before[l - 1][..w.ncols() * k]
+            };
+            let dst = &mut rest[0][..out * k];
+            matmul(
+                MatMut::from_column_major_slice_mut(dst, out, k),
+                Accum::Replace,
+                w.as_ref(),
+                MatRef::from_column_major_slice(rhs, w.ncols(), k),
+                1.0,
+                Par::Seq,
+            );
+            for (z, bi) in dst[..out].iter_mut().zip(b) {
+                *z += bi;
+            }
+            if l < last {
+                hidden(self.arch, dst, out);
+            }
+        }
+    }
+
+    fn check_phi(&self, phi: &[f64]) -> Result<()> {
+        if phi.len() != self.r() {
+            return Err(OsmcError::dim("phi", self.r(), phi.len()));
+        }
+        Ok(())
+    }
+
+    fn check_jac(&self, jac: &DMatrix<f64>) -> Result<()> {
+        let (r, n) = (self.r(), self.n());
+        if jac.shape() != (r, n) {
+            return Err(OsmcError::dim(
+                "jacobian",
+                format!("({r}, {n})"),
+                format!("({}, {})", jac.nrows(), jac.ncols()),
+            ));
+        }
+        Ok(())
+    }
+
+    fn load_input(&self, ws: &mut MlpWorkspace, q: &[f64]) {
+        for ((x, &qi), (&o, &s)) in ws
+            .input
+            .iter_mut()
+            .zip(q)
+            .zip(self.offset.iter().zip(&self.scale))
+        {
+            *x = (qi - o) * s;
+        }
+    }
+
+    /// φ(q) and N(q) with a chosen accumulation order (the trait method uses
+    /// [`Accumulation::Auto`]). Both orders give the same N to rounding.
+    pub fn value_and_jacobian_with(
+        &self,
+        ws: &mut MlpWorkspace,
+        q: &[f64],
+        phi: &mut [f64],
+        jac: &mut DMatrix<f64>,
+        mode: Accumulation,
+    ) -> Result<()> {
+        let (n, r) = (self.n(), self.r());
+        check_vec("q", q, n)?;
+        self.check_phi(phi)?;
+        self.check_jac(jac)?;
+        self.check_workspace(ws)?;
+        let forward = match mode {
+            Accumulation::Auto => n <= r,
+            Accumulation::Forward => true,
+            Accumulation::Reverse => false,
+        };
+        if forward {
+            self.jacobian_forward(ws, q, phi, jac);
+        } else {
+            self.jacobian_reverse(ws, q, phi, jac);
+        }
+        Ok(())
+    }
+
+    /// Forward accumulation: blocks [a | A] with A = ∂a/∂q, k = 1 + n columns.
+    fn jacobian_forward(
+        &self,
+        ws: &mut MlpWorkspace,
+        q: &[f64],
+        phi: &mut [f64],
+        jac: &mut DMatrix<f64>,
+    ) {
+        let n = self.n();
+        let k = n + 1;
+        self.load_input(ws, q);
+        // ∂q̃/∂q = diag(s).
+        for j in 0..n {
+            let col = &mut ws.input[(j + 1) * n..(j + 2) * n];
+            col.fill(0.0);
+            col[j] = self.scale[j];
+        }
+        self.sweep(ws, k, |arch, block, out| {
+            let (a, dirs) = block.split_at_mut(out);
+            arch.dispatch(
+                #[inline(always)]
+                || {
+                    for x in a.iter_mut() {
+                        *x = tanh(*x);
+                    }
+                    for col in dirs.chunks_exact_mut(out) {
+                        for (d, &h) in col.iter_mut().zip(a.iter()) {
+                            *d *= 1.0 - h * h;
+                        }
+                    }
+                },
+            );
+        });
+        let outb = &ws.layer[self.weights.len() - 1];
+        let r = self.r();
+        phi.copy_from_slice(&outb[..r]);
+        for j in 0..n {
+            for i in 0..r {
+                jac[(i, j)] = outb[(j + 1) * r + i];
+            }
+        }
+    }
+
+    /// Reverse accumulation: value pass, then Gᵀ ← W_lᵀ D_l Gᵀ from the output backwards.
+    fn jacobian_reverse(
+        &self,
+        ws: &mut MlpWorkspace,
+        q: &[f64],
+        phi: &mut [f64],
+        jac: &mut DMatrix<f64>,
+    ) {
+        let (n, r) = (self.n(), self.r());
+        self.forward_value(ws, q);
+        let last = self.weights.len() - 1;
+        phi.copy_from_slice(&ws.layer[last][..r]);
+        // Gᵀ starts as W_Lᵀ (in_L × r); the hidden layers then scale and multiply it.
+        let w_out = &self.weights[last];
+        let mut width = w_out.ncols();
+        {
+            let g = &mut ws.back[0][..width * r];
+            for c in 0..r {
+                for j in 0..width {
+                    g[c * width + j] = w_out[(c, j)];
+                }
+            }
+        }
+        let mut cur = 0;
+        for l in (0..last).rev() {
+            let w = &self.weights[l];
+            let h = &ws.layer[l][..width];
+            let [b0, b1] = &mut ws.back;
+            let (src, dst) = if cur == 0 { (b0, b1) } else { (b1, b0) };
+            let src = &mut src[..width * r];
+            self.arch.dispatch(
+                #[inline(always)]
+                || {
+                    for col in src.chunks_exact_mut(width) {
+                        for (g, &hi) in col.iter_mut().zip(h) {
+                            *g *= 1.0 - hi * hi;
+                        }
+                    }
+                },
+            );
+            let inw = w.ncols();
+            let dst = &mut dst[..inw * r];
+            matmul(
+                MatMut::from_column_major_slice_mut(dst, inw, r),
+                Accum::Replace,
+                w.as_ref().transpose(),
+                MatRef::from_column_major_slice(src, width, r),
+                1.0,
+                Par::Seq,
+            );
+            width = inw;
+            cur = 1 - cur;
+        }
+        let g = &ws.back[cur][..n * r];
+        for j in 0..n {
+            for i in 0..r {
+                jac[(i, j)] = g[i * n + j] * self.scale[j];
+            }
+        }
+    }
+
+    /// Value pass only (one column): afterwards ws.layer[l][..out_l] = a_l, and the output
+    /// block holds φ.
+    fn forward_value(&self, ws: &mut MlpWorkspace, q: &[f64]) {
+        self.load_input(ws, q);
+        self.sweep(ws, 1, |arch, block, out| {
+            tanh_in_place(arch, &mut block[..out])
+        });
+    }
+}
+
+fn check_finite_tensor(name: &str, v: &[f64]) -> Result<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(weights_err(
+            name,
+            format!("element {i} is not finite ({})", v[i]),
+        )),
+        None => Ok(()),
+    }
+}
+
+impl SelfMotionCoordinates for Mlp {
+    type Workspace = MlpWorkspace;
+
+    fn input_dim(&self) -> usize {
+        self.n()
+    }
+
+    fn output_dim(&self) -> usize {
+        self.r()
+    }
+
+    fn workspace(&self) -> MlpWorkspace {
+        Mlp::workspace(self)
+    }
+
+    fn value(&self, ws: &mut MlpWorkspace, q: &[f64], phi: &mut [f64]) -> Result<()> {
+        check_vec("q", q, self.n())?;
+        self.check_phi(phi)?;
+        self.check_workspace(ws)?;
+        self.forward_value(ws, q);
+        phi.copy_from_slice(&ws.layer[self.weights.len() - 1][..self.r()]);
+        Ok(())
+    }
+
+    fn value_and_jacobian(
+        &self,
+        ws: &mut MlpWorkspace,
+        q: &[f64],
+        phi: &mut [f64],
+        jac: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        self.value_and_jacobian_with(ws, q, phi, jac, Accumulation::Auto)
+    }
+
+    fn jacobian_dot_times(
+        &self,
+        ws: &mut MlpWorkspace,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
+        let (n, r) = (self.n(), self.r());
+        check_vec("q", q, n)?;
+        check_vec("qd", qd, n)?;
+        if out.len() != r {
+            return Err(OsmcError::dim("jacobian_dot_times out", r, out.len()));
+        }
+        self.check_workspace(ws)?;
+        // Input block [q̃ | s ⊙ q̇ | 0].
+        self.load_input(ws, q);
+        for j in 0..n {
+            ws.input[n + j] = self.scale[j] * qd[j];
+            ws.input[2 * n + j] = 0.0;
+        }
+        self.sweep(ws, 3, |arch, block, out| {
+            let (a, rest) = block.split_at_mut(out);
+            let (ad, add) = rest.split_at_mut(out);
+            let add = &mut add[..out];
+            arch.dispatch(
+                #[inline(always)]
+                || {
+                    for ((x, zd), zdd) in a.iter_mut().zip(ad.iter_mut()).zip(add.iter_mut()) {
+                        let h = tanh(*x);
+                        let d = 1.0 - h * h;
+                        let v = *zd;
+                        *x = h;
+                        *zd = d * v;
+                        *zdd = d * *zdd - 2.0 * h * d * v * v;
+                    }
+                },
+            );
+        });
+        // The output layer is linear: z̈_L = W_L ä_{L−1} (the bias only entered column 0).
+        let outb = &ws.layer[self.weights.len() - 1];
+        out.copy_from_slice(&outb[2 * r..3 * r]);
+        Ok(())
+    }
+}

@@ -1,0 +1,534 @@
+//! The weight file of a learned coordinate model: safetensors with tensors
+//! `layers.{i}.weight` (out × in, row-major, F32 or F64) and `layers.{i}.bias` (out), and one
+//! JSON document under the metadata key `"osmc"` describing the robot, task, metric,
+//! activation, input normalisation and training record. Specified in docs/weights.md.
+//!
+//! Loading validates everything a controller relies on and returns
+//! [`OsmcError::Weights`] naming the tensor or metadata key and the shapes involved (or
+//! [`OsmcError::Io`] when the file cannot be read). F32 tensors are widened to f64.
+
+use super::mlp::{Mlp, Normalisation};
+use crate::chain::{Link, PlanarChain};
+use crate::error::{OsmcError, Result};
+use crate::task::Task;
+use safetensors::{Dtype, SafeTensorError, SafeTensors, tensor::TensorView};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use std::collections::{BTreeSet, HashMap};
+use std::path::Path;
+
+/// The only format version this osmc reads and writes.
+pub const FORMAT_VERSION: u64 = 1;
+
+/// The safetensors metadata key holding osmc's JSON document.
+pub const METADATA_KEY: &str = "osmc";
+
+/// The metric A(q) under which the coordinates were trained to be orthogonal to the task
+/// (thesis eq. 4.14): J A Nᵀ = 0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Metric {
+    /// A = I: kinematic decoupling.
+    Identity,
+    /// A = M⁻¹(q): dynamic decoupling.
+    InverseMass,
+}
+
+impl Metric {
+    /// The name used in the file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Metric::Identity => "identity",
+            Metric::InverseMass => "inverse_mass",
+        }
+    }
+}
+
+/// Chain parameters as stored in the file (one entry per link, base to tip).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotParams {
+    /// Link lengths (m).
+    pub lengths: Vec<f64>,
+    /// Link masses (kg).
+    pub masses: Vec<f64>,
+    /// Centres of mass in the link frames (m).
+    pub com: Vec<[f64; 2]>,
+    /// Inertias about the centres of mass (kg·m²).
+    pub inertia: Vec<f64>,
+    /// Gravity along −y (m/s²).
+    pub gravity: f64,
+}
+
+impl RobotParams {
+    /// The parameters of an existing chain.
+    pub fn from_chain(chain: &PlanarChain) -> Self {
+        let links = chain.links();
+        RobotParams {
+            lengths: links.iter().map(|l| l.length).collect(),
+            masses: links.iter().map(|l| l.mass).collect(),
+            com: links.iter().map(|l| l.com).collect(),
+            inertia: links.iter().map(|l| l.inertia).collect(),
+            gravity: chain.gravity(),
+        }
+    }
+
+    /// The chain these parameters describe (validated by [`PlanarChain::new`]; problems are
+    /// reported as [`OsmcError::Weights`] on `metadata.robot…`).
+    pub fn chain(&self) -> Result<PlanarChain> {
+        let n = self.lengths.len();
+        for (key, len) in [
+            ("masses", self.masses.len()),
+            ("com", self.com.len()),
+            ("inertia", self.inertia.len()),
+        ] {
+            if len != n {
+                return Err(weights_err(
+                    format!("metadata.robot.{key}"),
+                    format!("has {len} entries but robot.lengths has {n}"),
+                ));
+            }
+        }
+        let links = (0..n)
+            .map(|i| Link {
+                length: self.lengths[i],
+                mass: self.masses[i],
+                com: self.com[i],
+                inertia: self.inertia[i],
+            })
+            .collect();
+        PlanarChain::new(links, self.gravity)
+            .map_err(|e| weights_err("metadata.robot", e.to_string()))
+    }
+}
+
+/// The JSON document stored under the metadata key `"osmc"` (see docs/weights.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelMetadata {
+    /// Format version; only [`FORMAT_VERSION`] is known.
+    pub format_version: u64,
+    /// The robot the coordinates belong to.
+    pub robot: RobotParams,
+    /// The task string (`"x"`, `"xy"`, …); m = its size, r = n − m.
+    pub task: String,
+    /// The orthogonality metric.
+    pub metric: Metric,
+    /// Hidden-layer activation; only `"tanh"`.
+    pub activation: String,
+    /// Input normalisation q̃ = (q − offset) ⊙ scale, or `None`.
+    pub normalisation: Option<Normalisation>,
+    /// Free-form training record (config, final losses, angle statistics, …).
+    pub training: Value,
+}
+
+impl ModelMetadata {
+    /// Metadata for coordinates of `chain` and `task` (version [`FORMAT_VERSION`], tanh, no
+    /// normalisation; [`save_weights`] writes the network's own normalisation anyway).
+    pub fn new(chain: &PlanarChain, task: &Task, metric: Metric, training: Value) -> Self {
+        ModelMetadata {
+            format_version: FORMAT_VERSION,
+            robot: RobotParams::from_chain(chain),
+            task: task.to_string(),
+            metric,
+            activation: "tanh".to_string(),
+            normalisation: None,
+            training,
+        }
+    }
+
+    /// The chain the model was trained for.
+    pub fn chain(&self) -> Result<PlanarChain> {
+        self.robot.chain()
+    }
+
+    /// The task space the coordinates complete.
+    pub fn task_space(&self) -> Result<Task> {
+        Task::parse(&self.task).map_err(|e| weights_err("metadata.task", e.to_string()))
+    }
+
+    /// Parses and validates the JSON document (every key present, known version,
+    /// activation and metric; a valid chain and task with m < n).
+    pub fn from_json(json: &str) -> Result<Self> {
+        let value: Value = serde_json::from_str(json).map_err(|e| {
+            weights_err(
+                "metadata",
+                format!("the \"{METADATA_KEY}\" entry is not valid JSON: {e}"),
+            )
+        })?;
+        let Value::Object(map) = &value else {
+            return Err(weights_err(
+                "metadata",
+                "the \"osmc\" entry must be a JSON object",
+            ));
+        };
+        // Version first: a newer file may have other keys.
+        let version = map
+            .get("format_version")
+            .ok_or_else(|| weights_err("metadata.format_version", "missing key"))?;
+        match version.as_u64() {
+            Some(FORMAT_VERSION) => {}
+            _ => {
+                return Err(weights_err(
+                    "metadata.format_version",
+                    format!(
+                        "unknown format version {version}; this osmc reads version {FORMAT_VERSION}"
+                    ),
+                ));
+            }
+        }
+        for key in [
+            "robot",
+            "task",
+            "metric",
+            "activation",
+            "normalisation",
+            "training",
+        ] {
+            if !map.contains_key(key) {
+                return Err(weights_err(format!("metadata.{key}"), "missing key"));
+            }
+        }
+        if map["activation"] != "tanh" {
+            return Err(weights_err(
+                "metadata.activation",
+                format!(
+                    "unknown activation {}; only \"tanh\" is supported",
+                    map["activation"]
+                ),
+            ));
+        }
+        match map["metric"].as_str() {
+            Some("identity" | "inverse_mass") => {}
+            _ => {
+                return Err(weights_err(
+                    "metadata.metric",
+                    format!(
+                        "unknown metric {}; expected \"identity\" or \"inverse_mass\"",
+                        map["metric"]
+                    ),
+                ));
+            }
+        }
+        if let Value::Object(robot) = &map["robot"] {
+            for key in ["lengths", "masses", "com", "inertia", "gravity"] {
+                if !robot.contains_key(key) {
+                    return Err(weights_err(format!("metadata.robot.{key}"), "missing key"));
+                }
+            }
+        }
+        let field = |key: &str| -> String { format!("metadata.{key}") };
+        let meta = ModelMetadata {
+            format_version: FORMAT_VERSION,
+            robot: serde_json::from_value(map["robot"].clone())
+                .map_err(|e| weights_err(field("robot"), e.to_string()))?,
+            task: serde_json::from_value(map["task"].clone())
+                .map_err(|e| weights_err(field("task"), e.to_string()))?,
+            metric: serde_json::from_value(map["metric"].clone())
+                .map_err(|e| weights_err(field("metric"), e.to_string()))?,
+            activation: "tanh".to_string(),
+            normalisation: serde_json::from_value(map["normalisation"].clone())
+                .map_err(|e| weights_err(field("normalisation"), e.to_string()))?,
+            training: map["training"].clone(),
+        };
+        let chain = meta.chain()?;
+        let task = meta.task_space()?;
+        let (n, m) = (chain.dof(), task.dim());
+        if m >= n {
+            return Err(weights_err(
+                "metadata.task",
+                format!(
+                    "task {:?} has m = {m} coordinates but the robot only n = {n} joints: no redundancy",
+                    meta.task
+                ),
+            ));
+        }
+        Ok(meta)
+    }
+
+    /// The JSON document as written into the file.
+    pub fn to_json(&self) -> Result<String> {
+        serde_json::to_string(self).map_err(|e| weights_err("metadata", e.to_string()))
+    }
+}
+
+fn weights_err(tensor: impl Into<String>, reason: impl Into<String>) -> OsmcError {
+    OsmcError::Weights {
+        tensor: tensor.into(),
+        reason: reason.into(),
+    }
+}
+
+fn shape_str(shape: &[usize]) -> String {
+    match shape {
+        [a] => format!("({a},)"),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|s| s.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+/// Reads `path` with [`load_weights_from_bytes`]; a file that cannot be read is
+/// [`OsmcError::Io`].
+pub fn load_weights(path: impl AsRef<Path>) -> Result<(Mlp, ModelMetadata)> {
+    let path = path.as_ref();
+    let bytes = std::fs::read(path).map_err(|e| OsmcError::Io {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })?;
+    load_weights_from_bytes(&bytes)
+}
+
+/// Parses a weight file held in memory and validates it against its own metadata: the
+/// layers chain, in₀ = n (the robot's joints), out_{L−1} = r = n − m, every number is
+/// finite, and the metadata is complete and of a known version.
+pub fn load_weights_from_bytes(bytes: &[u8]) -> Result<(Mlp, ModelMetadata)> {
+    let (_, header) = SafeTensors::read_metadata(bytes).map_err(|e| file_error(bytes, e))?;
+    let tensors = SafeTensors::deserialize(bytes).map_err(|e| file_error(bytes, e))?;
+    let json = header
+        .metadata()
+        .as_ref()
+        .and_then(|m| m.get(METADATA_KEY))
+        .ok_or_else(|| {
+            weights_err(
+                "metadata",
+                format!("the safetensors metadata has no \"{METADATA_KEY}\" entry"),
+            )
+        })?;
+    let meta = ModelMetadata::from_json(json)?;
+    let n = meta.robot.lengths.len();
+    let m = meta.task_space()?.dim();
+    let r = n - m;
+
+    // Collect layer indices; everything else is refused.
+    let mut indices = BTreeSet::new();
+    for name in tensors.names() {
+        let index = name
+            .strip_prefix("layers.")
+            .and_then(|rest| {
+                rest.strip_suffix(".weight")
+                    .or_else(|| rest.strip_suffix(".bias"))
+            })
+            .and_then(|i| i.parse::<usize>().ok());
+        match index {
+            Some(i) => {
+                indices.insert(i);
+            }
+            None => {
+                return Err(weights_err(
+                    name,
+                    "unexpected tensor; an osmc file holds only layers.{i}.weight and layers.{i}.bias",
+                ));
+            }
+        }
+    }
+    let count = indices.len();
+    if count == 0 {
+        return Err(weights_err(
+            "layers.0.weight",
+            "missing: the file holds no layers",
+        ));
+    }
+    if let Some(i) = (0..count).find(|i| !indices.contains(i)) {
+        return Err(weights_err(
+            format!("layers.{i}.weight"),
+            format!(
+                "missing layer: the file has layers {:?}, which must be numbered contiguously from 0",
+                indices.iter().collect::<Vec<_>>()
+            ),
+        ));
+    }
+
+    let mut layers = Vec::with_capacity(count);
+    let mut prev_out = n;
+    for l in 0..count {
+        let wname = format!("layers.{l}.weight");
+        let bname = format!("layers.{l}.bias");
+        let w = get_tensor(&tensors, &wname)?;
+        let b = get_tensor(&tensors, &bname)?;
+        let (ws, bs) = (w.shape().to_vec(), b.shape().to_vec());
+        let [rows, cols] = ws[..] else {
+            return Err(weights_err(
+                &wname,
+                format!("shape {} must have 2 dimensions (out, in)", shape_str(&ws)),
+            ));
+        };
+        if bs.len() != 1 {
+            return Err(weights_err(
+                &bname,
+                format!("shape {} must have 1 dimension (out,)", shape_str(&bs)),
+            ));
+        }
+        if bs[0] != rows {
+            return Err(weights_err(
+                &bname,
+                format!(
+                    "shape {} does not match {wname} of shape {}: expected ({rows},)",
+                    shape_str(&bs),
+                    shape_str(&ws)
+                ),
+            ));
+        }
+        if cols != prev_out {
+            let reason = if l == 0 {
+                format!(
+                    "shape {}: input size {cols} does not match the robot's n = {n} joints",
+                    shape_str(&ws)
+                )
+            } else {
+                format!(
+                    "shape {} does not chain: layers.{}.weight has {prev_out} outputs, so {prev_out} inputs are expected",
+                    shape_str(&ws),
+                    l - 1
+                )
+            };
+            return Err(weights_err(&wname, reason));
+        }
+        if l == count - 1 && rows != r {
+            return Err(weights_err(
+                &wname,
+                format!(
+                    "shape {}: output size {rows} does not match r = n - m = {n} - {m} = {r} (task {:?})",
+                    shape_str(&ws),
+                    meta.task
+                ),
+            ));
+        }
+        let wdata = to_f64(&wname, &w)?;
+        let bdata = to_f64(&bname, &b)?;
+        layers.push((wdata, [rows, cols], bdata));
+        prev_out = rows;
+    }
+    let mlp = Mlp::from_row_major(layers, meta.normalisation.clone())?;
+    Ok((mlp, meta))
+}
+
+fn get_tensor<'a>(tensors: &SafeTensors<'a>, name: &str) -> Result<TensorView<'a>> {
+    tensors
+        .tensor(name)
+        .map_err(|_| weights_err(name, "missing tensor"))
+}
+
+/// Widens an F32/F64 tensor to f64 and checks every element is finite.
+fn to_f64(name: &str, t: &TensorView<'_>) -> Result<Vec<f64>> {
+    let data = t.data();
+    let values: Vec<f64> = match t.dtype() {
+        Dtype::F64 => data
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
+            .collect(),
+        Dtype::F32 => data
+            .chunks_exact(4)
+            .map(|c| f64::from(f32::from_le_bytes([c[0], c[1], c[2], c[3]])))
+            .collect(),
+        other => {
+            return Err(weights_err(
+                name,
+                format!(
+                    "dtype {other:?} of shape {} is not supported; use F32 or F64",
+                    shape_str(t.shape())
+                ),
+            ));
+        }
+    };
+    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        let shape = t.shape();
+        let at = if shape.len() == 2 {
+            format!("row {}, column {}", i / shape[1], i % shape[1])
+        } else {
+            format!("index {i}")
+        };
+        return Err(weights_err(
+            name,
+            format!(
+                "element at {at} of shape {} is not finite ({})",
+                shape_str(shape),
+                values[i]
+            ),
+        ));
+    }
+    Ok(values)
+}
+
+/// Classifies a safetensors parse failure: a file whose header announces more bytes than
+/// it has is truncated; anything else is not a safetensors file.
+fn file_error(bytes: &[u8], e: SafeTensorError) -> OsmcError {
+    let declared = bytes
+        .get(..8)
+        .map(|h| u64::from_le_bytes([h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7]]));
+    let looks_like_header = bytes.get(8) == Some(&b'{');
+    let reason = match (&e, declared) {
+        (SafeTensorError::MetadataIncompleteBuffer, _) => {
+            format!(
+                "truncated or padded file ({} bytes): the header's tensor offsets do not end at the end of the file",
+                bytes.len()
+            )
+        }
+        (SafeTensorError::InvalidHeaderLength, Some(n)) if looks_like_header => format!(
+            "truncated file: the header declares {n} bytes of JSON but only {} bytes follow the 8-byte length",
+            bytes.len() - 8
+        ),
+        (SafeTensorError::HeaderTooSmall, _) => {
+            format!(
+                "not a safetensors file: {} bytes, shorter than the 8-byte header length",
+                bytes.len()
+            )
+        }
+        _ => format!("not a safetensors file: {e}"),
+    };
+    weights_err("file", reason)
+}
+
+/// Serialises a network and its metadata (tensors as F64). The JSON's `normalisation` is
+/// taken from the network. The result is validated by loading it back, so this never
+/// produces a file [`load_weights`] refuses.
+pub fn weights_to_bytes(mlp: &Mlp, meta: &ModelMetadata) -> Result<Vec<u8>> {
+    let mut meta = meta.clone();
+    meta.normalisation = mlp.normalisation();
+    let json = meta.to_json()?;
+    let mut owned: Vec<(String, Vec<usize>, Vec<u8>)> = Vec::with_capacity(2 * mlp.num_layers());
+    for l in 0..mlp.num_layers() {
+        let (Some(w), Some(b)) = (mlp.weight(l), mlp.bias(l)) else {
+            continue;
+        };
+        let mut wb = Vec::with_capacity(w.nrows() * w.ncols() * 8);
+        for i in 0..w.nrows() {
+            for j in 0..w.ncols() {
+                wb.extend_from_slice(&w[(i, j)].to_le_bytes());
+            }
+        }
+        owned.push((format!("layers.{l}.weight"), vec![w.nrows(), w.ncols()], wb));
+        owned.push((
+            format!("layers.{l}.bias"),
+            vec![b.len()],
+            b.iter().flat_map(|x| x.to_le_bytes()).collect(),
+        ));
+    }
+    let views = owned
+        .iter()
+        .map(|(name, shape, data)| {
+            TensorView::new(Dtype::F64, shape.clone(), data)
+                .map(|v| (name.clone(), v))
+                .map_err(|e| weights_err(name, e.to_string()))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let info = HashMap::from([(METADATA_KEY.to_string(), json)]);
+    let bytes = safetensors::serialize(views, Some(info))
+        .map_err(|e| weights_err("file", e.to_string()))?;
+    load_weights_from_bytes(&bytes)?;
+    Ok(bytes)
+}
+
+/// Writes [`weights_to_bytes`] to `path` ([`OsmcError::Io`] when that fails).
+pub fn save_weights(path: impl AsRef<Path>, mlp: &Mlp, meta: &ModelMetadata) -> Result<()> {
+    let bytes = weights_to_bytes(mlp, meta)?;
+    let path = path.as_ref();
+    std::fs::write(path, bytes).map_err(|e| OsmcError::Io {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })
+}
