@@ -99,6 +99,20 @@ pub enum OsmcError {
         /// What is wrong with it.
         reason: String,
     },
+    /// An iterative solver (inverse kinematics) stopped at its iteration cap.
+    #[error(
+        "{what} did not converge: residual {residual:.3e} above {tolerance:.3e} after {iterations} iterations"
+    )]
+    NotConverged {
+        /// The solver, e.g. `"inverse kinematics"`.
+        what: String,
+        /// Iterations made.
+        iterations: usize,
+        /// The residual norm reached.
+        residual: f64,
+        /// The tolerance it had to fall below.
+        tolerance: f64,
+    },
     /// A sampler could not collect the requested number of samples.
     #[error(
         "sampling: only {got} of {wanted} samples accepted after {draws} draws; \

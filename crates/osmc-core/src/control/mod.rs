@@ -1,1 +1,37 @@
-//! The thesis's controllers (filled by the coordinate-runtime issue).
+//! The thesis's controllers (chapters 3.4, 4.3, 6, 7), one per file, each with an
+//! immutable configuration, a preallocated workspace and an allocation-free step that
+//! returns the command together with the quantities a log needs.
+//!
+//! * [`damping`] — damping design (3.29) with an in-place Jacobi eigensolver
+//!   ([`symmetric_eigen`]).
+//! * [`impedance`] — task impedance (3.31).
+//! * [`augmented`] — augmented impedance on J_a = [J; N] (4.27–4.29) with the
+//!   acceleration decomposition of eq. 6.5.
+//! * [`feedforward`] — feed-forward + feedback (6.12 and the overall controller).
+//! * [`prefilter`] — the second-order set-point prefilter (6.13).
+//! * [`kinematic`] — the first-order kinematic controller (6.2) and its linearisation (6.3).
+//! * [`nullspace`] — the state-of-the-art baseline (3.33) with the dynamically consistent
+//!   projector.
+//! * [`resolve`] — position-level resolvers for square tracing (7.3, 7.4) and numerical IK.
+//!
+//! Controllers that invert J, J_a or their masses refuse a (near-)singular matrix — the
+//! edge of a coordinate chart — with `OsmcError::Singular { what, sigma_min, threshold }`
+//! (threshold configurable, default [`DEFAULT_SINGULAR_THRESHOLD`]).
+
+pub mod augmented;
+pub(crate) mod augmented_state;
+pub mod damping;
+pub(crate) mod dense;
+pub mod gains;
+pub mod kinematic;
+pub mod symmetric_eigen;
+
+pub use augmented::{
+    AugmentedImpedance, AugmentedImpedanceConfig, AugmentedImpedanceOutput,
+    AugmentedImpedanceWorkspace,
+};
+pub use augmented_state::DEFAULT_SINGULAR_THRESHOLD;
+pub use damping::{DampingDesign, INVERSE_MASS_RELATIVE_FLOOR};
+pub use gains::{Gains, Stiffness};
+pub use kinematic::{KinematicConfig, KinematicController, KinematicOutput, KinematicWorkspace};
+pub use symmetric_eigen::{JACOBI_MAX_SWEEPS, SymmetricEigen};

@@ -44,3 +44,6 @@ pub trait SelfMotionCoordinates {
         out: &mut [f64],
     ) -> Result<()>;
 }
+
+pub mod analytic;
+pub use analytic::{JointDifferences, JointSubset, TwoLinkInverseMassPhi};

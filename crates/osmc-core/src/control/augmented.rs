@@ -1,0 +1,257 @@
+//! Augmented impedance control (thesis eq. 4.27–4.29, 6.4):
+//!
+//! f_a = −K_a (f_a(q) − x_{a,d}) − D_a(q) J_a q̇,   τ = J_aᵀ f_a + g(q),
+//!
+//! on the augmented coordinates x_a = [f(q); φ(q)] with J_a = [J; N] (n × n),
+//! M_a = (J_a M⁻¹ J_aᵀ)⁻¹ and D_a by damping design (3.29/4.28). Besides τ the step
+//! reports the task-acceleration decomposition of eq. 6.5,
+//!
+//! ẍ = M_x⁻¹ f + ẍ_err + ẍ_curv − ẍ_CC,  ẍ_err = J M⁻¹ Nᵀ η,  ẍ_curv = J̇ q̇,
+//! ẍ_CC = J M⁻¹ C q̇,
+//!
+//! with f_a = [f; η]. ẍ_err is the block (1, 2) of Λ_a = J_a M⁻¹ J_aᵀ times η: zero for
+//! exactly orthogonal coordinates (eq. 4.14).
+
+use crate::chain::PlanarChain;
+use crate::control::augmented_state::{
+    AugmentedState, DEFAULT_SINGULAR_THRESHOLD, check_coords, check_threshold,
+};
+use crate::control::damping::DampingDesign;
+use crate::control::dense::{mat_vec, tr_mat_vec};
+use crate::control::gains::{Gains, check_gain_dim};
+use crate::coords::SelfMotionCoordinates;
+use crate::dynamics::coriolis::fill_coriolis;
+use crate::dynamics::gravity::fill_gravity;
+use crate::error::{Result, check_vec};
+use crate::kinematics::{jdot_qd_unchecked, update_velocities};
+use crate::linalg::cholesky_solve_in_place;
+use crate::task::Task;
+
+/// Immutable configuration of [`AugmentedImpedance`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct AugmentedImpedanceConfig {
+    /// Task space (m coordinates).
+    pub task: Task,
+    /// K_a and ζ per augmented coordinate (n entries: the m task ones, then the r of ξ).
+    pub gains: Gains,
+    /// σ_min(J_a) below which the step returns `OsmcError::Singular`.
+    pub singular_threshold: f64,
+}
+
+impl AugmentedImpedanceConfig {
+    /// A configuration with [`DEFAULT_SINGULAR_THRESHOLD`].
+    pub fn new(task: Task, gains: Gains) -> Self {
+        AugmentedImpedanceConfig {
+            task,
+            gains,
+            singular_threshold: DEFAULT_SINGULAR_THRESHOLD,
+        }
+    }
+}
+
+/// Everything a log needs from one augmented-impedance step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AugmentedImpedanceOutput {
+    /// Joint torques τ (n).
+    pub tau: Vec<f64>,
+    /// Task coordinates x = f(q) (m).
+    pub x: Vec<f64>,
+    /// Self-motion coordinates ξ = φ(q) (r).
+    pub xi: Vec<f64>,
+    /// f(q) − x_d (m).
+    pub x_error: Vec<f64>,
+    /// φ(q) − ξ_d (r).
+    pub xi_error: Vec<f64>,
+    /// ẋ_a = J_a q̇ = [ẋ; ξ̇] (n).
+    pub xa_dot: Vec<f64>,
+    /// f_a = [f; η] (n).
+    pub f_a: Vec<f64>,
+    /// Smallest singular value of J_a.
+    pub sigma_min_ja: f64,
+    /// ẍ_err = J M⁻¹ Nᵀ η (m), eq. 6.5.
+    pub xdd_err: Vec<f64>,
+    /// ẍ_curv = J̇ q̇ (m), eq. 6.5.
+    pub xdd_curv: Vec<f64>,
+    /// ẍ_CC = J M⁻¹ C q̇ (m), eq. 6.5.
+    pub xdd_cc: Vec<f64>,
+}
+
+impl AugmentedImpedanceOutput {
+    pub(crate) fn new(n: usize, m: usize) -> Self {
+        let r = n - m;
+        AugmentedImpedanceOutput {
+            tau: vec![0.0; n],
+            x: vec![0.0; m],
+            xi: vec![0.0; r],
+            x_error: vec![0.0; m],
+            xi_error: vec![0.0; r],
+            xa_dot: vec![0.0; n],
+            f_a: vec![0.0; n],
+            sigma_min_ja: 0.0,
+            xdd_err: vec![0.0; m],
+            xdd_curv: vec![0.0; m],
+            xdd_cc: vec![0.0; m],
+        }
+    }
+}
+
+/// Preallocated workspace of [`AugmentedImpedance`]; `W` is the coordinates' workspace.
+#[derive(Debug, Clone)]
+pub struct AugmentedImpedanceWorkspace<W> {
+    pub(crate) state: AugmentedState<W>,
+    pub(crate) damping: DampingDesign,
+    pub(crate) e: Vec<f64>,
+    pub(crate) v: Vec<f64>,
+    pub(crate) out: AugmentedImpedanceOutput,
+}
+
+impl<W> AugmentedImpedanceWorkspace<W> {
+    /// The output of the last step.
+    pub fn output(&self) -> &AugmentedImpedanceOutput {
+        &self.out
+    }
+
+    /// M_a of the last step (n × n).
+    pub fn augmented_mass(&self) -> &nalgebra::DMatrix<f64> {
+        self.damping.mass()
+    }
+
+    /// D_a of the last step (n × n).
+    pub fn augmented_damping(&self) -> &nalgebra::DMatrix<f64> {
+        self.damping.damping()
+    }
+
+    /// J_a of the last step (n × n).
+    pub fn augmented_jacobian(&self) -> &nalgebra::DMatrix<f64> {
+        &self.state.ja
+    }
+
+    /// Λ_a = J_a M⁻¹ J_aᵀ of the last step (n × n).
+    pub fn inverse_augmented_mass(&self) -> &nalgebra::DMatrix<f64> {
+        &self.state.lambda
+    }
+}
+
+/// The augmented impedance controller (4.27–4.29) for coordinates `C`.
+#[derive(Debug, Clone)]
+pub struct AugmentedImpedance<C> {
+    chain: PlanarChain,
+    coords: C,
+    config: AugmentedImpedanceConfig,
+}
+
+impl<C: SelfMotionCoordinates> AugmentedImpedance<C> {
+    /// Checks that the coordinates map n joints to r = n − m values and that the gains
+    /// have n entries. The controller keeps its own copy of the chain model.
+    pub fn new(chain: &PlanarChain, coords: C, config: AugmentedImpedanceConfig) -> Result<Self> {
+        check_coords(chain, &config.task, &coords)?;
+        check_gain_dim("augmented gains", config.gains.dim(), chain.dof())?;
+        check_threshold(config.singular_threshold)?;
+        Ok(AugmentedImpedance {
+            chain: chain.clone(),
+            coords,
+            config,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &AugmentedImpedanceConfig {
+        &self.config
+    }
+
+    /// The coordinates.
+    pub fn coords(&self) -> &C {
+        &self.coords
+    }
+
+    /// The chain model the controller uses.
+    pub fn chain(&self) -> &PlanarChain {
+        &self.chain
+    }
+
+    /// Allocates the workspace.
+    pub fn workspace(&self) -> AugmentedImpedanceWorkspace<C::Workspace> {
+        let (n, m) = (self.chain.dof(), self.config.task.dim());
+        AugmentedImpedanceWorkspace {
+            state: AugmentedState::new(&self.chain, &self.config.task, &self.coords),
+            damping: DampingDesign::new(n),
+            e: vec![0.0; n],
+            v: vec![0.0; n],
+            out: AugmentedImpedanceOutput::new(n, m),
+        }
+    }
+
+    /// One control step: τ for the state (q, q̇) and the set points x_d (m), ξ_d (r).
+    /// Allocation-free. Errors: wrong lengths / non-finite inputs, `Singular` when
+    /// σ_min(J_a) < threshold or Λ_a is numerically singular.
+    pub fn torque<'w>(
+        &self,
+        ws: &'w mut AugmentedImpedanceWorkspace<C::Workspace>,
+        q: &[f64],
+        qd: &[f64],
+        x_d: &[f64],
+        xi_d: &[f64],
+    ) -> Result<&'w AugmentedImpedanceOutput> {
+        let chain = &self.chain;
+        let (n, m) = (chain.dof(), self.config.task.dim());
+        check_vec("q", q, n)?;
+        check_vec("qd", qd, n)?;
+        check_vec("x_d", x_d, m)?;
+        check_vec("xi_d", xi_d, n - m)?;
+        let st = &mut ws.state;
+        st.kinematics(
+            chain,
+            &self.config.task,
+            &self.coords,
+            q,
+            Some(self.config.singular_threshold),
+        )?;
+        st.inverse_mass(chain)?;
+        let d = ws
+            .damping
+            .from_inverse_mass(&st.lambda, &self.config.gains, "J_a M⁻¹ J_aᵀ")?;
+        let out = &mut ws.out;
+        for i in 0..m {
+            out.x[i] = st.x[i];
+            out.x_error[i] = st.x[i] - x_d[i];
+            ws.e[i] = out.x_error[i];
+        }
+        for i in 0..n - m {
+            out.xi[i] = st.xi[i];
+            out.xi_error[i] = st.xi[i] - xi_d[i];
+            ws.e[m + i] = out.xi_error[i];
+        }
+        mat_vec(&st.ja, qd, &mut out.xa_dot);
+        // f_a = −K e − D_a ẋ_a  (4.27)
+        mat_vec(d, &out.xa_dot, &mut ws.v);
+        let k = self.config.gains.stiffness();
+        for i in 0..n {
+            out.f_a[i] = -k[i] * ws.e[i] - ws.v[i];
+        }
+        // τ = J_aᵀ f_a + g  (4.29)
+        fill_gravity(chain, &mut st.chain);
+        tr_mat_vec(&st.ja, &out.f_a, &mut out.tau);
+        for i in 0..n {
+            out.tau[i] += st.chain.gravity[i];
+        }
+        out.sigma_min_ja = st.sigma_min;
+        // Eq. 6.5: ẍ_err = Λ_a[x, ξ] η.
+        for i in 0..m {
+            let mut s = 0.0;
+            for j in m..n {
+                s += st.lambda[(i, j)] * out.f_a[j];
+            }
+            out.xdd_err[i] = s;
+        }
+        let jdqd = jdot_qd_unchecked(&mut st.chain, qd);
+        for (o, r) in out.xdd_curv.iter_mut().zip(self.config.task.rows()) {
+            *o = jdqd[r];
+        }
+        update_velocities(&mut st.chain, qd);
+        fill_coriolis(chain, &mut st.chain);
+        mat_vec(&st.chain.coriolis, qd, &mut st.col);
+        cholesky_solve_in_place(&st.chol, &mut st.col);
+        mat_vec(&st.j, &st.col, &mut out.xdd_cc);
+        Ok(&ws.out)
+    }
+}

@@ -1,0 +1,180 @@
+//! The augmented coordinates x_a = f_a(q) = [f(q); φ(q)] (thesis eq. 4.25), their
+//! Jacobian J_a = [J; N] (4.26), its smallest singular value, and the inverse augmented
+//! mass Λ_a = M_a⁻¹ = J_a M⁻¹ J_aᵀ (4.28), shared by the augmented, feed-forward,
+//! kinematic controllers and the resolvers. Everything lives in preallocated buffers.
+
+use crate::chain::{PlanarChain, Workspace};
+use crate::control::dense::{mul, symmetrize};
+use crate::control::symmetric_eigen::{SymmetricEigen, sigma_min};
+use crate::coords::SelfMotionCoordinates;
+use crate::dynamics::crba::fill_mass;
+use crate::error::{OsmcError, Result};
+use crate::kinematics::{fill_jacobian, select_task, select_task_rows, tip_pose, update_positions};
+use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::task::Task;
+use nalgebra::DMatrix;
+
+/// Default threshold on the smallest singular value of J_a (or J) below which a
+/// controller that must invert it refuses with `OsmcError::Singular`: the edge of a
+/// coordinate chart. Configurable per controller.
+pub const DEFAULT_SINGULAR_THRESHOLD: f64 = 1e-6;
+
+/// Checks that a configured singularity threshold is finite and ≥ 0.
+pub(crate) fn check_threshold(t: f64) -> Result<()> {
+    if !t.is_finite() {
+        return Err(OsmcError::NonFinite {
+            what: "singular_threshold".into(),
+            index: 0,
+            value: t,
+        });
+    }
+    if t < 0.0 {
+        return Err(OsmcError::InvalidParameter {
+            what: "singular_threshold".into(),
+            index: 0,
+            value: t,
+            reason: "must be >= 0".into(),
+        });
+    }
+    Ok(())
+}
+
+/// Checks that `coords` maps the chain's n joints to r = n − m coordinates.
+pub(crate) fn check_coords<C: SelfMotionCoordinates>(
+    chain: &PlanarChain,
+    task: &Task,
+    coords: &C,
+) -> Result<()> {
+    let n = chain.dof();
+    if coords.input_dim() != n {
+        return Err(OsmcError::dim("coordinates input size (n)", n, coords.input_dim()));
+    }
+    if task.dim() >= n {
+        return Err(OsmcError::dim(
+            "task dimension m (must be < n for a redundant arm)",
+            format!("< {n}"),
+            task.dim(),
+        ));
+    }
+    let r = n - task.dim();
+    if coords.output_dim() != r {
+        return Err(OsmcError::dim("coordinates output size (r = n - m)", r, coords.output_dim()));
+    }
+    Ok(())
+}
+
+/// Buffers and results for x_a, J_a and Λ_a at one configuration.
+#[derive(Debug, Clone)]
+pub(crate) struct AugmentedState<W> {
+    pub chain: Workspace,
+    pub coords: W,
+    pub m: usize,
+    pub x: Vec<f64>,
+    pub xi: Vec<f64>,
+    pub j: DMatrix<f64>,
+    pub n_mat: DMatrix<f64>,
+    pub ja: DMatrix<f64>,
+    pub gram: DMatrix<f64>,
+    pub eig: SymmetricEigen,
+    pub sigma_min: f64,
+    pub chol: DMatrix<f64>,
+    /// M⁻¹ J_aᵀ (n × n).
+    pub minv_jat: DMatrix<f64>,
+    /// Λ_a = J_a M⁻¹ J_aᵀ (n × n).
+    pub lambda: DMatrix<f64>,
+    pub col: Vec<f64>,
+}
+
+impl<W> AugmentedState<W> {
+    pub fn new<C: SelfMotionCoordinates<Workspace = W>>(
+        chain: &PlanarChain,
+        task: &Task,
+        coords: &C,
+    ) -> Self {
+        let n = chain.dof();
+        let m = task.dim();
+        let r = n.saturating_sub(m);
+        AugmentedState {
+            chain: Workspace::new(chain),
+            coords: coords.workspace(),
+            m,
+            x: vec![0.0; m],
+            xi: vec![0.0; r],
+            j: DMatrix::zeros(m, n),
+            n_mat: DMatrix::zeros(r, n),
+            ja: DMatrix::zeros(n, n),
+            gram: DMatrix::zeros(n, n),
+            eig: SymmetricEigen::new(n),
+            sigma_min: 0.0,
+            chol: DMatrix::zeros(n, n),
+            minv_jat: DMatrix::zeros(n, n),
+            lambda: DMatrix::zeros(n, n),
+            col: vec![0.0; n],
+        }
+    }
+
+    /// x = f(q), J, ξ = φ(q), N, J_a and σ_min(J_a); with `threshold`, refuses
+    /// σ_min < threshold. Leaves the chain positions of q in the chain workspace.
+    /// `q` must already be validated.
+    pub fn kinematics<C: SelfMotionCoordinates<Workspace = W>>(
+        &mut self,
+        chain: &PlanarChain,
+        task: &Task,
+        coords: &C,
+        q: &[f64],
+        threshold: Option<f64>,
+    ) -> Result<()> {
+        update_positions(chain, &mut self.chain, q);
+        fill_jacobian(&mut self.chain);
+        let pose = tip_pose(&self.chain);
+        select_task(task, &pose, &mut self.x)?;
+        select_task_rows(task, &self.chain.jacobian, &mut self.j)?;
+        coords.value_and_jacobian(&mut self.coords, q, &mut self.xi, &mut self.n_mat)?;
+        let (m, n) = (self.m, self.ja.ncols());
+        for c in 0..n {
+            for i in 0..m {
+                self.ja[(i, c)] = self.j[(i, c)];
+            }
+            for i in m..n {
+                self.ja[(i, c)] = self.n_mat[(i - m, c)];
+            }
+        }
+        crate::error::check_finite("N", self.n_mat.as_slice())?;
+        self.sigma_min = sigma_min(&self.ja, &mut self.gram, &mut self.eig)?;
+        if let Some(t) = threshold
+            && !(self.sigma_min >= t)
+        {
+            return Err(OsmcError::Singular {
+                what: "J_a = [J; N]".into(),
+                sigma_min: self.sigma_min,
+                threshold: t,
+            });
+        }
+        Ok(())
+    }
+
+    /// M (in the chain workspace), its Cholesky factor, M⁻¹J_aᵀ and Λ_a, after
+    /// [`Self::kinematics`].
+    pub fn inverse_mass(&mut self, chain: &PlanarChain) -> Result<()> {
+        fill_mass(chain, &mut self.chain);
+        self.chol.copy_from(&self.chain.mass);
+        if !cholesky_in_place(&mut self.chol) {
+            return Err(OsmcError::NotPositiveDefinite {
+                what: "mass matrix".into(),
+            });
+        }
+        let n = self.ja.ncols();
+        for i in 0..n {
+            for k in 0..n {
+                self.col[k] = self.ja[(i, k)];
+            }
+            cholesky_solve_in_place(&self.chol, &mut self.col);
+            for k in 0..n {
+                self.minv_jat[(k, i)] = self.col[k];
+            }
+        }
+        mul(&self.ja, &self.minv_jat, &mut self.lambda);
+        symmetrize(&mut self.lambda);
+        Ok(())
+    }
+}

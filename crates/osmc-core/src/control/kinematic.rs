@@ -1,0 +1,163 @@
+//! First-order kinematic controller (thesis eq. 6.2), the transposed-Jacobian law on the
+//! augmented coordinates:
+//!
+//! q̇ = Jᵀ K_x (x_d − f(q)) + Nᵀ K_ξ (ξ_d − φ(q)) = J_aᵀ K_a (x_{a,d} − f_a(q)),
+//!
+//! with the pseudo-dynamics "τ = q̇" of §6.2. Its linearisation at fixed Jacobians (6.3)
+//! is Δq̇ = Ã Δq with Ã = −J_aᵀ diag(K_a) J_a, negative definite wherever J_a has full
+//! rank; [`KinematicController::linearisation`] returns it. Nothing is inverted, so a
+//! singular J_a is not an error here: σ_min(J_a) is reported for the log.
+
+use crate::chain::PlanarChain;
+use crate::control::augmented_state::{AugmentedState, check_coords};
+use crate::control::dense::tr_mat_vec;
+use crate::control::gains::{Stiffness, check_gain_dim};
+use crate::coords::SelfMotionCoordinates;
+use crate::error::{Result, check_vec};
+use crate::task::Task;
+use nalgebra::DMatrix;
+
+/// Immutable configuration of [`KinematicController`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct KinematicConfig {
+    /// Task space (m coordinates).
+    pub task: Task,
+    /// K_a = diag(K_x, K_ξ): n entries, task first.
+    pub stiffness: Stiffness,
+}
+
+/// Everything a log needs from one kinematic step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KinematicOutput {
+    /// Commanded joint velocities q̇ (n).
+    pub qd: Vec<f64>,
+    /// x = f(q) (m).
+    pub x: Vec<f64>,
+    /// ξ = φ(q) (r).
+    pub xi: Vec<f64>,
+    /// f(q) − x_d (m).
+    pub x_error: Vec<f64>,
+    /// φ(q) − ξ_d (r).
+    pub xi_error: Vec<f64>,
+    /// Smallest singular value of J_a.
+    pub sigma_min_ja: f64,
+}
+
+/// Preallocated workspace of [`KinematicController`].
+#[derive(Debug, Clone)]
+pub struct KinematicWorkspace<W> {
+    pub(crate) state: AugmentedState<W>,
+    ke: Vec<f64>,
+    linear: DMatrix<f64>,
+    out: KinematicOutput,
+}
+
+impl<W> KinematicWorkspace<W> {
+    /// The output of the last step.
+    pub fn output(&self) -> &KinematicOutput {
+        &self.out
+    }
+}
+
+/// The first-order controller (6.2) for coordinates `C`.
+#[derive(Debug, Clone)]
+pub struct KinematicController<C> {
+    chain: PlanarChain,
+    coords: C,
+    config: KinematicConfig,
+}
+
+impl<C: SelfMotionCoordinates> KinematicController<C> {
+    /// Checks the coordinate sizes and that K has n entries.
+    pub fn new(chain: &PlanarChain, coords: C, config: KinematicConfig) -> Result<Self> {
+        check_coords(chain, &config.task, &coords)?;
+        check_gain_dim("kinematic stiffness", config.stiffness.dim(), chain.dof())?;
+        Ok(KinematicController {
+            chain: chain.clone(),
+            coords,
+            config,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &KinematicConfig {
+        &self.config
+    }
+
+    /// The coordinates.
+    pub fn coords(&self) -> &C {
+        &self.coords
+    }
+
+    /// Allocates the workspace.
+    pub fn workspace(&self) -> KinematicWorkspace<C::Workspace> {
+        let (n, m) = (self.chain.dof(), self.config.task.dim());
+        KinematicWorkspace {
+            state: AugmentedState::new(&self.chain, &self.config.task, &self.coords),
+            ke: vec![0.0; n],
+            linear: DMatrix::zeros(n, n),
+            out: KinematicOutput {
+                qd: vec![0.0; n],
+                x: vec![0.0; m],
+                xi: vec![0.0; n - m],
+                x_error: vec![0.0; m],
+                xi_error: vec![0.0; n - m],
+                sigma_min_ja: 0.0,
+            },
+        }
+    }
+
+    /// q̇ of eq. 6.2 at q for the set points x_d (m), ξ_d (r). Allocation-free.
+    pub fn velocity<'w>(
+        &self,
+        ws: &'w mut KinematicWorkspace<C::Workspace>,
+        q: &[f64],
+        x_d: &[f64],
+        xi_d: &[f64],
+    ) -> Result<&'w KinematicOutput> {
+        let (n, m) = (self.chain.dof(), self.config.task.dim());
+        check_vec("q", q, n)?;
+        check_vec("x_d", x_d, m)?;
+        check_vec("xi_d", xi_d, n - m)?;
+        let st = &mut ws.state;
+        st.kinematics(&self.chain, &self.config.task, &self.coords, q, None)?;
+        let k = self.config.stiffness.values();
+        let out = &mut ws.out;
+        for i in 0..m {
+            out.x[i] = st.x[i];
+            out.x_error[i] = st.x[i] - x_d[i];
+            ws.ke[i] = -k[i] * out.x_error[i];
+        }
+        for i in 0..n - m {
+            out.xi[i] = st.xi[i];
+            out.xi_error[i] = st.xi[i] - xi_d[i];
+            ws.ke[m + i] = -k[m + i] * out.xi_error[i];
+        }
+        tr_mat_vec(&st.ja, &ws.ke, &mut out.qd);
+        out.sigma_min_ja = st.sigma_min;
+        Ok(&ws.out)
+    }
+
+    /// Ã(q) = −J_aᵀ diag(K_a) J_a of eq. 6.3 (n × n, symmetric).
+    pub fn linearisation<'w>(
+        &self,
+        ws: &'w mut KinematicWorkspace<C::Workspace>,
+        q: &[f64],
+    ) -> Result<&'w DMatrix<f64>> {
+        let n = self.chain.dof();
+        check_vec("q", q, n)?;
+        let st = &mut ws.state;
+        st.kinematics(&self.chain, &self.config.task, &self.coords, q, None)?;
+        let k = self.config.stiffness.values();
+        for i in 0..n {
+            for j in 0..n {
+                let mut s = 0.0;
+                for l in 0..n {
+                    s += st.ja[(l, i)] * k[l] * st.ja[(l, j)];
+                }
+                ws.linear[(i, j)] = -s;
+            }
+        }
+        Ok(&ws.linear)
+    }
+}

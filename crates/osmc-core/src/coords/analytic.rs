@@ -1,0 +1,357 @@
+//! Analytic self-motion coordinates for tests and baselines.
+//!
+//! * [`JointSubset`] — ξ = (q_k)_{k ∈ indices}: the naive augmentation of thesis §7.4.
+//!   N is a constant selection matrix, Ṅq̇ = 0. Not orthogonal to J in general.
+//! * [`JointDifferences`] — ξ_k = q_k − q_{k+1}, k = 1..n−1, on any n-joint chain. Every
+//!   row of N is ⟂ 𝟙, so for the task "phi" (J = [1 … 1]) it is *exactly* orthogonal
+//!   under the identity metric: J Nᵀ = 0 (thesis eq. 4.8). N constant, Ṅq̇ = 0.
+//! * [`TwoLinkInverseMassPhi`] — on a 2-link chain with the task "phi", the coordinate
+//!   that is exactly orthogonal under the inverse-mass metric, J M⁻¹ Nᵀ = 0 (eq. 4.14),
+//!   in closed form (derivation on the type).
+
+use crate::chain::PlanarChain;
+use crate::coords::SelfMotionCoordinates;
+use crate::error::{OsmcError, Result, check_vec};
+use nalgebra::DMatrix;
+use std::f64::consts::PI;
+
+fn check_jac(jac: &DMatrix<f64>, r: usize, n: usize) -> Result<()> {
+    if jac.shape() != (r, n) {
+        return Err(OsmcError::dim(
+            "N",
+            format!("({r}, {n})"),
+            format!("{:?}", jac.shape()),
+        ));
+    }
+    Ok(())
+}
+
+fn check_out(what: &str, out: &[f64], r: usize) -> Result<()> {
+    if out.len() != r {
+        return Err(OsmcError::dim(what, r, out.len()));
+    }
+    Ok(())
+}
+
+/// ξ = (q_{k₁}, …, q_{k_r}): a subset of the joint angles (thesis §7.4, the naive
+/// augmentation). N has a single 1 per row (column k_i), Ṅq̇ = 0.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct JointSubset {
+    n: usize,
+    indices: Vec<usize>,
+}
+
+impl JointSubset {
+    /// Selects the joints `indices` (0-based, distinct, each < n, at least one) of an
+    /// n-joint chain.
+    pub fn new(n: usize, indices: &[usize]) -> Result<Self> {
+        if n == 0 || n > crate::chain::MAX_DOF {
+            return Err(OsmcError::DofOutOfRange {
+                got: n,
+                max: crate::chain::MAX_DOF,
+            });
+        }
+        if indices.is_empty() || indices.len() > n {
+            return Err(OsmcError::dim(
+                "joint subset indices",
+                format!("1..={n} indices"),
+                indices.len(),
+            ));
+        }
+        for (i, &k) in indices.iter().enumerate() {
+            if k >= n {
+                return Err(OsmcError::InvalidParameter {
+                    what: "joint subset indices".into(),
+                    index: i,
+                    value: k as f64,
+                    reason: format!("must be < n = {n}"),
+                });
+            }
+            if indices[..i].contains(&k) {
+                return Err(OsmcError::InvalidParameter {
+                    what: "joint subset indices".into(),
+                    index: i,
+                    value: k as f64,
+                    reason: "appears twice".into(),
+                });
+            }
+        }
+        Ok(JointSubset {
+            n,
+            indices: indices.to_vec(),
+        })
+    }
+
+    /// The selected joints.
+    pub fn indices(&self) -> &[usize] {
+        &self.indices
+    }
+}
+
+impl SelfMotionCoordinates for JointSubset {
+    type Workspace = ();
+
+    fn input_dim(&self) -> usize {
+        self.n
+    }
+
+    fn output_dim(&self) -> usize {
+        self.indices.len()
+    }
+
+    fn workspace(&self) -> Self::Workspace {}
+
+    fn value(&self, _ws: &mut (), q: &[f64], phi: &mut [f64]) -> Result<()> {
+        check_vec("q", q, self.n)?;
+        check_out("phi", phi, self.indices.len())?;
+        for (p, &k) in phi.iter_mut().zip(&self.indices) {
+            *p = q[k];
+        }
+        Ok(())
+    }
+
+    fn value_and_jacobian(
+        &self,
+        ws: &mut (),
+        q: &[f64],
+        phi: &mut [f64],
+        jac: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        check_jac(jac, self.indices.len(), self.n)?;
+        self.value(ws, q, phi)?;
+        jac.fill(0.0);
+        for (i, &k) in self.indices.iter().enumerate() {
+            jac[(i, k)] = 1.0;
+        }
+        Ok(())
+    }
+
+    fn jacobian_dot_times(
+        &self,
+        _ws: &mut (),
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
+        check_vec("q", q, self.n)?;
+        check_vec("qd", qd, self.n)?;
+        check_out("Ndot qd", out, self.indices.len())?;
+        out.fill(0.0);
+        Ok(())
+    }
+}
+
+/// ξ_k = q_k − q_{k+1}, k = 1..n−1 (r = n − 1): rows of N are eᵀ_k − eᵀ_{k+1} ⟂ 𝟙, so for
+/// the task "phi" (J = 𝟙ᵀ) J Nᵀ = 0 exactly — orthogonal under the identity metric on any
+/// chain with n ≥ 2. Together with φ = Σ q the coordinates (φ, ξ) are a global linear
+/// chart of ℝⁿ. N constant, Ṅq̇ = 0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct JointDifferences {
+    n: usize,
+}
+
+impl JointDifferences {
+    /// Coordinates for an n-joint chain, 2 ≤ n ≤ 16.
+    pub fn new(n: usize) -> Result<Self> {
+        if !(2..=crate::chain::MAX_DOF).contains(&n) {
+            return Err(OsmcError::InvalidParameter {
+                what: "joint differences n".into(),
+                index: 0,
+                value: n as f64,
+                reason: format!("needs 2..={} joints", crate::chain::MAX_DOF),
+            });
+        }
+        Ok(JointDifferences { n })
+    }
+}
+
+impl SelfMotionCoordinates for JointDifferences {
+    type Workspace = ();
+
+    fn input_dim(&self) -> usize {
+        self.n
+    }
+
+    fn output_dim(&self) -> usize {
+        self.n - 1
+    }
+
+    fn workspace(&self) -> Self::Workspace {}
+
+    fn value(&self, _ws: &mut (), q: &[f64], phi: &mut [f64]) -> Result<()> {
+        check_vec("q", q, self.n)?;
+        check_out("phi", phi, self.n - 1)?;
+        for k in 0..self.n - 1 {
+            phi[k] = q[k] - q[k + 1];
+        }
+        Ok(())
+    }
+
+    fn value_and_jacobian(
+        &self,
+        ws: &mut (),
+        q: &[f64],
+        phi: &mut [f64],
+        jac: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        check_jac(jac, self.n - 1, self.n)?;
+        self.value(ws, q, phi)?;
+        jac.fill(0.0);
+        for k in 0..self.n - 1 {
+            jac[(k, k)] = 1.0;
+            jac[(k, k + 1)] = -1.0;
+        }
+        Ok(())
+    }
+
+    fn jacobian_dot_times(
+        &self,
+        _ws: &mut (),
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
+        check_vec("q", q, self.n)?;
+        check_vec("qd", qd, self.n)?;
+        check_out("Ndot qd", out, self.n - 1)?;
+        out.fill(0.0);
+        Ok(())
+    }
+}
+
+/// The exactly dynamically orthogonal coordinate of a 2-link chain for the task "phi"
+/// (J = [1 1]) under the metric M⁻¹ (thesis eq. 4.14).
+///
+/// **Derivation.** With link-2 centre of mass r₂ (link frame), β = m₂ l₁ |r₂|,
+/// δ = atan2(r₂y, r₂x), u = q₂ + δ, b(u) = β cos u, c = I₂ + m₂|r₂|² and
+/// α = I₁ + m₁|r₁|² + m₂ l₁², the mass matrix depends on q₂ only:
+/// M = [[α + c + 2b, c + b], [c + b, c]], det M = αc − b². Hence
+/// M⁻¹𝟙 = (−b, α + b)/det M, and a row N ⟂_{M⁻¹} J needs N·(−b, α + b) = 0, i.e.
+/// N ∝ (α + b, b). The integrating factor 1/(α + b) makes it a gradient:
+///
+/// ξ = φ(q) = q₁ + q₂ − α F(u),  F(u) = ∫₀ᵘ dv/(α + β cos v),
+/// N = (1, 1 − α/(α + β cos u)),  Ṅq̇ = φ₂₂ q̇₂² with φ₂₂ = −αβ sin u/(α + β cos u)².
+///
+/// For α > β ≥ 0, with s = √(α² − β²) and k = √((α − β)/(α + β)),
+/// F(u) = (2/s) atan(k tan(u/2)) on (−π, π).
+///
+/// **Chart.** tan(u/2) jumps at u = ±π, where that primitive drops by 2π/s. We use the
+/// continuous primitive on all of ℝ: with w = u − 2π·round(u/2π) ∈ [−π, π],
+/// F(u) = (2/s) atan2(k sin(w/2), cos(w/2)) + (2π/s) round(u/2π), which is smooth and
+/// strictly increasing (F' = 1/(α + β cos u) > 0). So the chart is global on the joint
+/// angles taken in ℝ² (not wrapped): ξ is *not* 2π-periodic in q₂
+/// (φ(q₁, q₂ + 2π) = φ(q) + 2π(1 − α/s)), and N never vanishes (N₁ = 1), so J_a = [J; N]
+/// is invertible everywhere: det J_a = N₂ − 1 = −α/(α + b) ≠ 0.
+///
+/// Chains other than two links, or with α ≤ β (where α + β cos u can vanish and the
+/// coordinate does not exist globally), are refused.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TwoLinkInverseMassPhi {
+    alpha: f64,
+    beta: f64,
+    delta: f64,
+}
+
+impl TwoLinkInverseMassPhi {
+    /// Builds the coordinate from the chain's inertial parameters.
+    pub fn new(chain: &PlanarChain) -> Result<Self> {
+        if chain.dof() != 2 {
+            return Err(OsmcError::InvalidParameter {
+                what: "two-link inverse-mass coordinate: chain dof".into(),
+                index: 0,
+                value: chain.dof() as f64,
+                reason: "the closed form exists for 2-link chains with the task \"phi\" only"
+                    .into(),
+            });
+        }
+        let [l1, l2] = [chain.links()[0], chain.links()[1]];
+        let r1sq = l1.com[0] * l1.com[0] + l1.com[1] * l1.com[1];
+        let r2 = (l2.com[0] * l2.com[0] + l2.com[1] * l2.com[1]).sqrt();
+        let alpha = l1.inertia + l1.mass * r1sq + l2.mass * l1.length * l1.length;
+        let beta = l2.mass * l1.length * r2;
+        let delta = l2.com[1].atan2(l2.com[0]);
+        if !(alpha > beta) {
+            return Err(OsmcError::InvalidParameter {
+                what: "two-link inverse-mass coordinate: alpha".into(),
+                index: 0,
+                value: alpha,
+                reason: format!(
+                    "needs alpha = I1 + m1|r1|^2 + m2 l1^2 > beta = m2 l1 |r2| = {beta}"
+                ),
+            });
+        }
+        Ok(TwoLinkInverseMassPhi { alpha, beta, delta })
+    }
+
+    /// (α, β, δ) of the derivation.
+    pub fn parameters(&self) -> (f64, f64, f64) {
+        (self.alpha, self.beta, self.delta)
+    }
+
+    /// The continuous primitive F(u) = ∫₀ᵘ dv/(α + β cos v).
+    fn primitive(&self, u: f64) -> f64 {
+        let (a, b) = (self.alpha, self.beta);
+        let s = (a * a - b * b).sqrt();
+        let k = ((a - b) / (a + b)).sqrt();
+        let turns = (u / (2.0 * PI)).round();
+        let w = u - 2.0 * PI * turns;
+        let (sh, ch) = (0.5 * w).sin_cos();
+        (2.0 / s) * (k * sh).atan2(ch) + (2.0 * PI / s) * turns
+    }
+
+    fn eval_value(&self, q: &[f64]) -> f64 {
+        q[0] + q[1] - self.alpha * self.primitive(q[1] + self.delta)
+    }
+}
+
+impl SelfMotionCoordinates for TwoLinkInverseMassPhi {
+    type Workspace = ();
+
+    fn input_dim(&self) -> usize {
+        2
+    }
+
+    fn output_dim(&self) -> usize {
+        1
+    }
+
+    fn workspace(&self) -> Self::Workspace {}
+
+    fn value(&self, _ws: &mut (), q: &[f64], phi: &mut [f64]) -> Result<()> {
+        check_vec("q", q, 2)?;
+        check_out("phi", phi, 1)?;
+        phi[0] = self.eval_value(q);
+        Ok(())
+    }
+
+    fn value_and_jacobian(
+        &self,
+        ws: &mut (),
+        q: &[f64],
+        phi: &mut [f64],
+        jac: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        check_jac(jac, 1, 2)?;
+        self.value(ws, q, phi)?;
+        let den = self.alpha + self.beta * (q[1] + self.delta).cos();
+        jac[(0, 0)] = 1.0;
+        jac[(0, 1)] = 1.0 - self.alpha / den;
+        Ok(())
+    }
+
+    fn jacobian_dot_times(
+        &self,
+        _ws: &mut (),
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
+        check_vec("q", q, 2)?;
+        check_vec("qd", qd, 2)?;
+        check_out("Ndot qd", out, 1)?;
+        let u = q[1] + self.delta;
+        let den = self.alpha + self.beta * u.cos();
+        out[0] = -self.alpha * self.beta * u.sin() / (den * den) * qd[1] * qd[1];
+        Ok(())
+    }
+}
