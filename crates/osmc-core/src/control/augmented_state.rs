@@ -47,7 +47,11 @@ pub(crate) fn check_coords<C: SelfMotionCoordinates>(
 ) -> Result<()> {
     let n = chain.dof();
     if coords.input_dim() != n {
-        return Err(OsmcError::dim("coordinates input size (n)", n, coords.input_dim()));
+        return Err(OsmcError::dim(
+            "coordinates input size (n)",
+            n,
+            coords.input_dim(),
+        ));
     }
     if task.dim() >= n {
         return Err(OsmcError::dim(
@@ -58,7 +62,11 @@ pub(crate) fn check_coords<C: SelfMotionCoordinates>(
     }
     let r = n - task.dim();
     if coords.output_dim() != r {
-        return Err(OsmcError::dim("coordinates output size (r = n - m)", r, coords.output_dim()));
+        return Err(OsmcError::dim(
+            "coordinates output size (r = n - m)",
+            r,
+            coords.output_dim(),
+        ));
     }
     Ok(())
 }
@@ -142,7 +150,7 @@ impl<W> AugmentedState<W> {
         crate::error::check_finite("N", self.n_mat.as_slice())?;
         self.sigma_min = sigma_min(&self.ja, &mut self.gram, &mut self.eig)?;
         if let Some(t) = threshold
-            && !(self.sigma_min >= t)
+            && (self.sigma_min.is_nan() || self.sigma_min < t)
         {
             return Err(OsmcError::Singular {
                 what: "J_a = [J; N]".into(),

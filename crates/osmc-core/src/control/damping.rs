@@ -56,7 +56,7 @@ impl DampingDesign {
         self.eig.compute(inverse_mass)?;
         let (lo, hi) = (self.eig.min_value(), self.eig.max_value());
         let floor = INVERSE_MASS_RELATIVE_FLOOR * hi.abs();
-        if !(lo > floor) {
+        if lo.is_nan() || lo <= floor {
             return Err(OsmcError::Singular {
                 what: what.to_string(),
                 sigma_min: lo,
@@ -64,7 +64,8 @@ impl DampingDesign {
             });
         }
         self.eig.apply_function(|l| 1.0 / l, &mut self.mass);
-        self.eig.apply_function(|l| 1.0 / l.sqrt(), &mut self.mass_sqrt);
+        self.eig
+            .apply_function(|l| 1.0 / l.sqrt(), &mut self.mass_sqrt);
         self.fill_damping(gains);
         Ok(&self.damping)
     }
@@ -73,7 +74,7 @@ impl DampingDesign {
     pub fn from_mass(&mut self, mass: &DMatrix<f64>, gains: &Gains) -> Result<&DMatrix<f64>> {
         self.check_gains(gains)?;
         self.eig.compute(mass)?;
-        if !(self.eig.min_value() > 0.0) {
+        if self.eig.min_value().is_nan() || self.eig.min_value() <= 0.0 {
             return Err(OsmcError::NotPositiveDefinite {
                 what: "mass for damping design".into(),
             });
@@ -136,13 +137,21 @@ mod tests {
         let mut d = DampingDesign::new(1);
         for (m, k, z) in [(2.0, 50.0, 0.7), (0.01, 3.0, 1.0), (7.5, 0.2, 0.0)] {
             let gains = Gains::new(&[k], &[z]).expect("valid");
-            let want = 2.0 * z * (m * k as f64).sqrt();
-            let got = d.from_mass(&DMatrix::from_element(1, 1, m), &gains).expect("spd")[(0, 0)];
-            assert!((got - want).abs() <= DAMPING_TOL * want.max(1.0), "{got} vs {want}");
+            let want = 2.0 * z * (m * k).sqrt();
+            let got = d
+                .from_mass(&DMatrix::from_element(1, 1, m), &gains)
+                .expect("spd")[(0, 0)];
+            assert!(
+                (got - want).abs() <= DAMPING_TOL * want.max(1.0),
+                "{got} vs {want}"
+            );
             let got = d
                 .from_inverse_mass(&DMatrix::from_element(1, 1, 1.0 / m), &gains, "Λ")
                 .expect("spd")[(0, 0)];
-            assert!((got - want).abs() <= DAMPING_TOL * want.max(1.0), "{got} vs {want}");
+            assert!(
+                (got - want).abs() <= DAMPING_TOL * want.max(1.0),
+                "{got} vs {want}"
+            );
         }
     }
 
@@ -151,10 +160,14 @@ mod tests {
         let n = m.nrows();
         let minv = m.clone().try_inverse().expect("invertible");
         let mut a = DMatrix::zeros(2 * n, 2 * n);
-        a.view_mut((0, n), (n, n)).copy_from(&DMatrix::identity(n, n));
+        a.view_mut((0, n), (n, n))
+            .copy_from(&DMatrix::identity(n, n));
         a.view_mut((n, 0), (n, n)).copy_from(&(-&minv * k));
         a.view_mut((n, n), (n, n)).copy_from(&(-&minv * d));
-        a.complex_eigenvalues().iter().map(|l| -l.re / l.norm()).collect()
+        a.complex_eigenvalues()
+            .iter()
+            .map(|l| -l.re / l.norm())
+            .collect()
     }
 
     #[test]
@@ -169,7 +182,10 @@ mod tests {
                 let gains = Gains::uniform(40.0, z, n).expect("valid");
                 let mut dd = DampingDesign::new(n);
                 let minv = m.clone().try_inverse().expect("spd");
-                let d = dd.from_inverse_mass(&minv, &gains, "Λ").expect("spd").clone();
+                let d = dd
+                    .from_inverse_mass(&minv, &gains, "Λ")
+                    .expect("spd")
+                    .clone();
                 assert!((dd.mass() - &m).amax() < 1e-10 * m.amax());
                 for r in damping_ratios(&m, &d, &(DMatrix::identity(n, n) * 40.0)) {
                     assert!((r - z).abs() < RATIO_TOL, "n = {n}, ζ = {z}: {r}");
@@ -189,11 +205,8 @@ mod tests {
         let kk = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(&k));
         let mut got = damping_ratios(&m, &d, &kk);
         got.sort_by(f64::total_cmp);
-        let mut want = vec![0.2, 0.2, 0.7, 0.7];
-        want.retain(|_| true);
         // ζ = 1 is a double real root: both eigenvalues give ratio 1.
-        want.extend([1.0, 1.0]);
-        want.sort_by(f64::total_cmp);
+        let want = [0.2, 0.2, 0.7, 0.7, 1.0, 1.0];
         for (g, w) in got.iter().zip(&want) {
             assert!((g - w).abs() < 1e-6, "{got:?} vs {want:?}");
         }
@@ -204,8 +217,13 @@ mod tests {
         let mut dd = DampingDesign::new(2);
         let gains = Gains::uniform(1.0, 0.7, 2).expect("valid");
         let lam = DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 1.0, 1.0]);
-        let e = dd.from_inverse_mass(&lam, &gains, "J_a M⁻¹ J_aᵀ").expect_err("singular");
-        assert!(matches!(e, OsmcError::Singular { ref what, .. } if what == "J_a M⁻¹ J_aᵀ"), "{e}");
+        let e = dd
+            .from_inverse_mass(&lam, &gains, "J_a M⁻¹ J_aᵀ")
+            .expect_err("singular");
+        assert!(
+            matches!(e, OsmcError::Singular { ref what, .. } if what == "J_a M⁻¹ J_aᵀ"),
+            "{e}"
+        );
         let wrong = Gains::uniform(1.0, 0.7, 3).expect("valid");
         assert!(matches!(
             dd.from_inverse_mass(&DMatrix::identity(2, 2), &wrong, "Λ"),

@@ -125,7 +125,7 @@ impl Lu {
                     piv = i;
                 }
             }
-            if !(best > 0.0) || !best.is_finite() {
+            if best == 0.0 || !best.is_finite() {
                 return false;
             }
             if piv != k {
@@ -180,7 +180,11 @@ mod tests {
     #[test]
     fn products_match_nalgebra() {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
-        let (a, b, c) = (random(&mut rng, 4, 7), random(&mut rng, 7, 3), random(&mut rng, 5, 7));
+        let (a, b, c) = (
+            random(&mut rng, 4, 7),
+            random(&mut rng, 7, 3),
+            random(&mut rng, 5, 7),
+        );
         let mut out = DMatrix::zeros(4, 3);
         mul(&a, &b, &mut out);
         assert!((&out - &a * &b).amax() < TOL);
@@ -214,7 +218,11 @@ mod tests {
             assert!(lu.factor(&a));
             let mut x = vec![0.0; n];
             lu.solve(&b, &mut x);
-            let err = x.iter().zip(&xs).map(|(u, v)| (u - v).abs()).fold(0.0, f64::max);
+            let err = x
+                .iter()
+                .zip(&xs)
+                .map(|(u, v)| (u - v).abs())
+                .fold(0.0, f64::max);
             assert!(err < 1e-9, "n = {n}: {err}");
         }
         let mut lu = Lu::new(2);

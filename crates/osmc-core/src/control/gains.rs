@@ -131,7 +131,10 @@ mod tests {
             "{e}"
         );
         let e = Gains::new(&[1.0, -2.0], &[0.7, 0.7]).expect_err("k < 0");
-        assert!(matches!(e, OsmcError::InvalidParameter { index: 1, .. }), "{e}");
+        assert!(
+            matches!(e, OsmcError::InvalidParameter { index: 1, .. }),
+            "{e}"
+        );
         let e = Gains::new(&[1.0, f64::NAN], &[0.7, 0.7]).expect_err("k NaN");
         assert!(matches!(e, OsmcError::NonFinite { index: 1, .. }), "{e}");
         let e = Gains::new(&[1.0], &[-0.1]).expect_err("zeta < 0");

@@ -137,7 +137,10 @@ impl SymmetricEigen {
 
     /// The largest eigenvalue.
     pub fn max_value(&self) -> f64 {
-        self.values.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        self.values
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max)
     }
 
     /// out = V diag(h(λ)) Vᵀ: a matrix function of the last decomposed matrix, e.g.
@@ -193,7 +196,13 @@ mod tests {
             assert!((rec - &a).amax() < EIGEN_TOL * scale, "n = {n}");
             assert!((v.transpose() * v - DMatrix::identity(n, n)).amax() < EIGEN_TOL);
             // Agrees with nalgebra's (allocating) solver.
-            let mut want: Vec<f64> = a.clone().symmetric_eigen().eigenvalues.iter().copied().collect();
+            let mut want: Vec<f64> = a
+                .clone()
+                .symmetric_eigen()
+                .eigenvalues
+                .iter()
+                .copied()
+                .collect();
             let mut got = eig.values().to_vec();
             want.sort_by(f64::total_cmp);
             got.sort_by(f64::total_cmp);
@@ -214,7 +223,10 @@ mod tests {
         assert!((&r * &r - &a).amax() < EIGEN_TOL * 4.0);
         let mut bad = a.clone();
         bad[(1, 2)] = f64::NAN;
-        assert!(matches!(eig.compute(&bad), Err(OsmcError::NonFinite { .. })));
+        assert!(matches!(
+            eig.compute(&bad),
+            Err(OsmcError::NonFinite { .. })
+        ));
         assert!(matches!(
             eig.compute(&DMatrix::zeros(2, 2)),
             Err(OsmcError::DimensionMismatch { .. })

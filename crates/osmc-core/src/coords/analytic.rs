@@ -270,7 +270,7 @@ impl TwoLinkInverseMassPhi {
         let alpha = l1.inertia + l1.mass * r1sq + l2.mass * l1.length * l1.length;
         let beta = l2.mass * l1.length * r2;
         let delta = l2.com[1].atan2(l2.com[0]);
-        if !(alpha > beta) {
+        if alpha.is_nan() || alpha <= beta {
             return Err(OsmcError::InvalidParameter {
                 what: "two-link inverse-mass coordinate: alpha".into(),
                 index: 0,
