@@ -20,11 +20,8 @@ use crate::control::damping::DampingDesign;
 use crate::control::dense::{mat_vec, tr_mat_vec};
 use crate::control::gains::{Gains, check_gain_dim};
 use crate::coords::SelfMotionCoordinates;
-use crate::dynamics::coriolis::fill_coriolis;
 use crate::dynamics::gravity::fill_gravity;
 use crate::error::{Result, check_vec};
-use crate::kinematics::{jdot_qd_unchecked, update_velocities};
-use crate::linalg::cholesky_solve_in_place;
 use crate::task::Task;
 
 /// Immutable configuration of [`AugmentedImpedance`].
@@ -235,23 +232,15 @@ impl<C: SelfMotionCoordinates> AugmentedImpedance<C> {
             out.tau[i] += st.chain.gravity[i];
         }
         out.sigma_min_ja = st.sigma_min;
-        // Eq. 6.5: ẍ_err = Λ_a[x, ξ] η.
-        for i in 0..m {
-            let mut s = 0.0;
-            for j in m..n {
-                s += st.lambda[(i, j)] * out.f_a[j];
-            }
-            out.xdd_err[i] = s;
-        }
-        let jdqd = jdot_qd_unchecked(&mut st.chain, qd);
-        for (o, r) in out.xdd_curv.iter_mut().zip(self.config.task.rows()) {
-            *o = jdqd[r];
-        }
-        update_velocities(&mut st.chain, qd);
-        fill_coriolis(chain, &mut st.chain);
-        mat_vec(&st.chain.coriolis, qd, &mut st.col);
-        cholesky_solve_in_place(&st.chol, &mut st.col);
-        mat_vec(&st.j, &st.col, &mut out.xdd_cc);
+        st.decomposition(
+            chain,
+            &self.config.task,
+            qd,
+            &out.f_a,
+            &mut out.xdd_err,
+            &mut out.xdd_curv,
+            &mut out.xdd_cc,
+        );
         Ok(&ws.out)
     }
 }

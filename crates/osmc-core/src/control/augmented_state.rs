@@ -7,9 +7,13 @@ use crate::chain::{PlanarChain, Workspace};
 use crate::control::dense::{mul, symmetrize};
 use crate::control::symmetric_eigen::{SymmetricEigen, sigma_min};
 use crate::coords::SelfMotionCoordinates;
+use crate::dynamics::coriolis::fill_coriolis;
 use crate::dynamics::crba::fill_mass;
 use crate::error::{OsmcError, Result};
-use crate::kinematics::{fill_jacobian, select_task, select_task_rows, tip_pose, update_positions};
+use crate::kinematics::{
+    fill_jacobian, fill_jacobian_dot, select_task, select_task_rows, tip_pose, update_positions,
+    update_velocities,
+};
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
 use crate::task::Task;
 use nalgebra::DMatrix;
@@ -184,5 +188,60 @@ impl<W> AugmentedState<W> {
         mul(&self.ja, &self.minv_jat, &mut self.lambda);
         symmetrize(&mut self.lambda);
         Ok(())
+    }
+
+    /// J̇(q, q̇) (full) and C(q, q̇) into the chain workspace, after
+    /// [`Self::kinematics`]. `qd` validated.
+    pub fn velocity_terms(&mut self, chain: &PlanarChain, qd: &[f64]) {
+        update_velocities(&mut self.chain, qd);
+        fill_jacobian_dot(&mut self.chain);
+        fill_coriolis(chain, &mut self.chain);
+    }
+
+    /// The task-acceleration decomposition of eq. 6.5 for f_a = [f; η], after
+    /// [`Self::inverse_mass`]: ẍ_err = Λ_a[x, ξ] η, ẍ_curv = J̇ q̇, ẍ_CC = J M⁻¹ C q̇.
+    /// Computes [`Self::velocity_terms`] first. `qd` validated.
+    pub fn decomposition(
+        &mut self,
+        chain: &PlanarChain,
+        task: &Task,
+        qd: &[f64],
+        f_a: &[f64],
+        xdd_err: &mut [f64],
+        xdd_curv: &mut [f64],
+        xdd_cc: &mut [f64],
+    ) {
+        self.velocity_terms(chain, qd);
+        self.decomposition_terms(task, qd, f_a, xdd_err, xdd_curv, xdd_cc);
+    }
+
+    /// [`Self::decomposition`] with the velocity terms already computed.
+    pub fn decomposition_terms(
+        &mut self,
+        task: &Task,
+        qd: &[f64],
+        f_a: &[f64],
+        xdd_err: &mut [f64],
+        xdd_curv: &mut [f64],
+        xdd_cc: &mut [f64],
+    ) {
+        let (m, n) = (self.m, self.ja.ncols());
+        for i in 0..m {
+            let mut s = 0.0;
+            for j in m..n {
+                s += self.lambda[(i, j)] * f_a[j];
+            }
+            xdd_err[i] = s;
+        }
+        for (o, r) in xdd_curv.iter_mut().zip(task.rows()) {
+            let mut s = 0.0;
+            for k in 0..n {
+                s += self.chain.jacobian_dot[(r, k)] * qd[k];
+            }
+            *o = s;
+        }
+        crate::control::dense::mat_vec(&self.chain.coriolis, qd, &mut self.col);
+        cholesky_solve_in_place(&self.chol, &mut self.col);
+        crate::control::dense::mat_vec(&self.j, &self.col, xdd_cc);
     }
 }

@@ -36,21 +36,6 @@ pub(crate) fn mul_tr(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>)
     }
 }
 
-/// out = aᵀ b.
-pub(crate) fn tr_mul(a: &DMatrix<f64>, b: &DMatrix<f64>, out: &mut DMatrix<f64>) {
-    debug_assert_eq!(a.nrows(), b.nrows());
-    debug_assert_eq!(out.shape(), (a.ncols(), b.ncols()));
-    for i in 0..a.ncols() {
-        for j in 0..b.ncols() {
-            let mut s = 0.0;
-            for k in 0..a.nrows() {
-                s += a[(k, i)] * b[(k, j)];
-            }
-            out[(i, j)] = s;
-        }
-    }
-}
-
 /// y = a x.
 pub(crate) fn mat_vec(a: &DMatrix<f64>, x: &[f64], y: &mut [f64]) {
     debug_assert_eq!(a.ncols(), x.len());
@@ -191,9 +176,6 @@ mod tests {
         let mut out = DMatrix::zeros(4, 5);
         mul_tr(&a, &c, &mut out);
         assert!((&out - &a * c.transpose()).amax() < TOL);
-        let mut out = DMatrix::zeros(7, 7);
-        tr_mul(&a, &a, &mut out);
-        assert!((&out - a.transpose() * &a).amax() < TOL);
         let x: Vec<f64> = (0..7).map(|i| i as f64 - 3.0).collect();
         let mut y = vec![0.0; 4];
         mat_vec(&a, &x, &mut y);

@@ -111,6 +111,88 @@ impl Gains {
     }
 }
 
+/// A diagonal joint impedance τ₀ = −K₀ (q − q_d) − D₀ q̇ (thesis eq. 3.25): stiffness
+/// k₀ᵢ > 0 and damping d₀ᵢ ≥ 0 (N·m·s/rad), finite.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointImpedance {
+    stiffness: Stiffness,
+    damping: Vec<f64>,
+}
+
+impl JointImpedance {
+    /// Validates K₀ and D₀ (same length, named errors `"joint stiffness"` /
+    /// `"joint damping"`).
+    pub fn new(k: &[f64], d: &[f64]) -> Result<Self> {
+        let stiffness = Stiffness::new(k).map_err(|e| rename(e, "joint stiffness"))?;
+        if d.len() != k.len() {
+            return Err(OsmcError::dim("joint damping", k.len(), d.len()));
+        }
+        for (i, &v) in d.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(OsmcError::NonFinite {
+                    what: "joint damping".into(),
+                    index: i,
+                    value: v,
+                });
+            }
+            if v < 0.0 {
+                return Err(OsmcError::InvalidParameter {
+                    what: "joint damping".into(),
+                    index: i,
+                    value: v,
+                    reason: "must be >= 0".into(),
+                });
+            }
+        }
+        Ok(JointImpedance {
+            stiffness,
+            damping: d.to_vec(),
+        })
+    }
+
+    /// k₀ᵢ.
+    pub fn stiffness(&self) -> &[f64] {
+        self.stiffness.values()
+    }
+
+    /// d₀ᵢ.
+    pub fn damping(&self) -> &[f64] {
+        &self.damping
+    }
+
+    /// The number of joints.
+    pub fn dim(&self) -> usize {
+        self.damping.len()
+    }
+}
+
+fn rename(e: OsmcError, what: &str) -> OsmcError {
+    match e {
+        OsmcError::NonFinite { index, value, .. } => OsmcError::NonFinite {
+            what: what.into(),
+            index,
+            value,
+        },
+        OsmcError::InvalidParameter {
+            index,
+            value,
+            reason,
+            ..
+        } => OsmcError::InvalidParameter {
+            what: what.into(),
+            index,
+            value,
+            reason,
+        },
+        OsmcError::DimensionMismatch { expected, got, .. } => OsmcError::DimensionMismatch {
+            what: what.into(),
+            expected,
+            got,
+        },
+        e => e,
+    }
+}
+
 /// Checks that a gain vector has the size the controller needs.
 pub(crate) fn check_gain_dim(what: &str, got: usize, expected: usize) -> Result<()> {
     if got != expected {

@@ -22,8 +22,13 @@ pub mod augmented;
 pub(crate) mod augmented_state;
 pub mod damping;
 pub(crate) mod dense;
+pub mod feedforward;
 pub mod gains;
+pub mod impedance;
 pub mod kinematic;
+pub mod nullspace;
+pub mod prefilter;
+pub mod resolve;
 pub mod symmetric_eigen;
 
 pub use augmented::{
@@ -32,6 +37,22 @@ pub use augmented::{
 };
 pub use augmented_state::DEFAULT_SINGULAR_THRESHOLD;
 pub use damping::{DampingDesign, INVERSE_MASS_RELATIVE_FLOOR};
-pub use gains::{Gains, Stiffness};
+pub use feedforward::{
+    FeedforwardConfig, FeedforwardController, FeedforwardOutput, FeedforwardWorkspace,
+};
+pub use gains::{Gains, JointImpedance, Stiffness};
+pub use impedance::{
+    TaskImpedance, TaskImpedanceConfig, TaskImpedanceOutput, TaskImpedanceWorkspace,
+};
 pub use kinematic::{KinematicConfig, KinematicController, KinematicOutput, KinematicWorkspace};
+pub use nullspace::{
+    NullspaceImpedance, NullspaceImpedanceConfig, NullspaceImpedanceOutput,
+    NullspaceImpedanceWorkspace,
+};
+pub use prefilter::{Prefilter, PrefilterState, THESIS_OMEGA0, THESIS_ZETA};
+pub use resolve::{
+    AugmentedResolver, AugmentedResolverConfig, AugmentedResolverWorkspace, IkConfig,
+    PseudoInverseResolver, PseudoInverseWorkspace, ResolverOutput, solve_augmented_ik,
+    solve_task_ik,
+};
 pub use symmetric_eigen::{JACOBI_MAX_SWEEPS, SymmetricEigen};

@@ -1,0 +1,276 @@
+//! Feed-forward + feedback control on the augmented coordinates (thesis §6.3.1, eq. 6.7,
+//! 6.12 and the overall controller after it):
+//!
+//! τ = J_aᵀ (f_FF + f_FB) + g(q),
+//! f_FF = M_a [ẍ_d − J̇_a J_a⁻¹ ẋ_d + J_a M⁻¹ C J_a⁻¹ ẋ_d],
+//! f_FB = K_a (x_d − f_a(q)) + D_a(q) (ẋ_d − J_a q̇),
+//!
+//! where x_d, ẋ_d, ẍ_d are the desired *augmented* coordinates [x; ξ] (n each), e.g. from
+//! the prefilter (6.13). J̇_a = J̇_a(q, q̇) and C = C(q, q̇) at the actual velocity, as
+//! written in 6.12; with q̇_d = J_a⁻¹ ẋ_d the term J̇_a q̇_d = [J̇ q̇_d; Ṅ(q, q̇) q̇_d].
+//! The coordinates only provide the quadratic form H(v) = Ṅ(q, v) v, which is symmetric
+//! bilinear in the velocity, so Ṅ(q, q̇) q̇_d = ¼ [H(q̇ + q̇_d) − H(q̇ − q̇_d)] exactly
+//! (polarisation). On the desired trajectory (f_a(q) = x_d, J_a q̇ = ẋ_d) the closed loop
+//! has ẍ_a = ẍ_d exactly.
+//!
+//! J_a⁻¹ is applied by an in-place LU with partial pivoting after the σ_min(J_a) check.
+
+use crate::chain::PlanarChain;
+use crate::control::augmented_state::{
+    AugmentedState, DEFAULT_SINGULAR_THRESHOLD, check_coords, check_threshold,
+};
+use crate::control::damping::DampingDesign;
+use crate::control::dense::{Lu, mat_vec, tr_mat_vec};
+use crate::control::gains::{Gains, check_gain_dim};
+use crate::coords::SelfMotionCoordinates;
+use crate::dynamics::gravity::fill_gravity;
+use crate::error::{OsmcError, Result, check_vec};
+use crate::linalg::cholesky_solve_in_place;
+use crate::task::Task;
+
+/// Immutable configuration of [`FeedforwardController`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeedforwardConfig {
+    /// Task space (m coordinates).
+    pub task: Task,
+    /// K_a and ζ of the feedback part (n entries, task first).
+    pub gains: Gains,
+    /// σ_min(J_a) below which the step returns `OsmcError::Singular`.
+    pub singular_threshold: f64,
+}
+
+impl FeedforwardConfig {
+    /// A configuration with [`DEFAULT_SINGULAR_THRESHOLD`].
+    pub fn new(task: Task, gains: Gains) -> Self {
+        FeedforwardConfig {
+            task,
+            gains,
+            singular_threshold: DEFAULT_SINGULAR_THRESHOLD,
+        }
+    }
+}
+
+/// Everything a log needs from one feed-forward step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeedforwardOutput {
+    /// Joint torques τ (n).
+    pub tau: Vec<f64>,
+    /// x = f(q) (m).
+    pub x: Vec<f64>,
+    /// ξ = φ(q) (r).
+    pub xi: Vec<f64>,
+    /// f_a(q) − x_d (n).
+    pub xa_error: Vec<f64>,
+    /// J_a q̇ − ẋ_d (n).
+    pub xa_dot_error: Vec<f64>,
+    /// Feed-forward force f_FF (n).
+    pub f_ff: Vec<f64>,
+    /// Feedback force f_FB (n).
+    pub f_fb: Vec<f64>,
+    /// Desired joint velocity q̇_d = J_a⁻¹ ẋ_d (n).
+    pub qd_d: Vec<f64>,
+    /// J̇_a(q, q̇) q̇_d = [J̇ q̇_d; Ṅ q̇_d] (n).
+    pub ja_dot_qd_d: Vec<f64>,
+    /// Smallest singular value of J_a.
+    pub sigma_min_ja: f64,
+    /// ẍ_err = J M⁻¹ Nᵀ η (m), eq. 6.5 with f_a = f_FF + f_FB.
+    pub xdd_err: Vec<f64>,
+    /// ẍ_curv = J̇ q̇ (m), eq. 6.5.
+    pub xdd_curv: Vec<f64>,
+    /// ẍ_CC = J M⁻¹ C q̇ (m), eq. 6.5.
+    pub xdd_cc: Vec<f64>,
+}
+
+/// Preallocated workspace of [`FeedforwardController`].
+#[derive(Debug, Clone)]
+pub struct FeedforwardWorkspace<W> {
+    state: AugmentedState<W>,
+    damping: DampingDesign,
+    lu: Lu,
+    f_a: Vec<f64>,
+    rhs: Vec<f64>,
+    vp: Vec<f64>,
+    vm: Vec<f64>,
+    hp: Vec<f64>,
+    hm: Vec<f64>,
+    out: FeedforwardOutput,
+}
+
+impl<W> FeedforwardWorkspace<W> {
+    /// The output of the last step.
+    pub fn output(&self) -> &FeedforwardOutput {
+        &self.out
+    }
+
+    /// M_a of the last step (n × n).
+    pub fn augmented_mass(&self) -> &nalgebra::DMatrix<f64> {
+        self.damping.mass()
+    }
+
+    /// J_a of the last step (n × n).
+    pub fn augmented_jacobian(&self) -> &nalgebra::DMatrix<f64> {
+        &self.state.ja
+    }
+}
+
+/// The feed-forward + feedback controller of §6.3.1 for coordinates `C`.
+#[derive(Debug, Clone)]
+pub struct FeedforwardController<C> {
+    chain: PlanarChain,
+    coords: C,
+    config: FeedforwardConfig,
+}
+
+impl<C: SelfMotionCoordinates> FeedforwardController<C> {
+    /// Checks the coordinate sizes and that the gains have n entries.
+    pub fn new(chain: &PlanarChain, coords: C, config: FeedforwardConfig) -> Result<Self> {
+        check_coords(chain, &config.task, &coords)?;
+        check_gain_dim("feed-forward gains", config.gains.dim(), chain.dof())?;
+        check_threshold(config.singular_threshold)?;
+        Ok(FeedforwardController {
+            chain: chain.clone(),
+            coords,
+            config,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &FeedforwardConfig {
+        &self.config
+    }
+
+    /// The coordinates.
+    pub fn coords(&self) -> &C {
+        &self.coords
+    }
+
+    /// Allocates the workspace.
+    pub fn workspace(&self) -> FeedforwardWorkspace<C::Workspace> {
+        let (n, m) = (self.chain.dof(), self.config.task.dim());
+        let r = n - m;
+        FeedforwardWorkspace {
+            state: AugmentedState::new(&self.chain, &self.config.task, &self.coords),
+            damping: DampingDesign::new(n),
+            lu: Lu::new(n),
+            f_a: vec![0.0; n],
+            rhs: vec![0.0; n],
+            vp: vec![0.0; n],
+            vm: vec![0.0; n],
+            hp: vec![0.0; r],
+            hm: vec![0.0; r],
+            out: FeedforwardOutput {
+                tau: vec![0.0; n],
+                x: vec![0.0; m],
+                xi: vec![0.0; r],
+                xa_error: vec![0.0; n],
+                xa_dot_error: vec![0.0; n],
+                f_ff: vec![0.0; n],
+                f_fb: vec![0.0; n],
+                qd_d: vec![0.0; n],
+                ja_dot_qd_d: vec![0.0; n],
+                sigma_min_ja: 0.0,
+                xdd_err: vec![0.0; m],
+                xdd_curv: vec![0.0; m],
+                xdd_cc: vec![0.0; m],
+            },
+        }
+    }
+
+    /// One step for (q, q̇) and the desired augmented trajectory x_d, ẋ_d, ẍ_d (n each,
+    /// [task; ξ]). Allocation-free.
+    pub fn torque<'w>(
+        &self,
+        ws: &'w mut FeedforwardWorkspace<C::Workspace>,
+        q: &[f64],
+        qd: &[f64],
+        xa_d: &[f64],
+        xa_d_dot: &[f64],
+        xa_d_ddot: &[f64],
+    ) -> Result<&'w FeedforwardOutput> {
+        let chain = &self.chain;
+        let (n, m) = (chain.dof(), self.config.task.dim());
+        check_vec("q", q, n)?;
+        check_vec("qd", qd, n)?;
+        check_vec("xa_d", xa_d, n)?;
+        check_vec("xa_d_dot", xa_d_dot, n)?;
+        check_vec("xa_d_ddot", xa_d_ddot, n)?;
+        let st = &mut ws.state;
+        let thr = self.config.singular_threshold;
+        st.kinematics(chain, &self.config.task, &self.coords, q, Some(thr))?;
+        st.inverse_mass(chain)?;
+        ws.damping
+            .from_inverse_mass(&st.lambda, &self.config.gains, "J_a M⁻¹ J_aᵀ")?;
+        if !ws.lu.factor(&st.ja) {
+            return Err(OsmcError::Singular {
+                what: "J_a = [J; N] (LU pivot)".into(),
+                sigma_min: st.sigma_min,
+                threshold: thr,
+            });
+        }
+        let out = &mut ws.out;
+        out.sigma_min_ja = st.sigma_min;
+        out.x.copy_from_slice(&st.x);
+        out.xi.copy_from_slice(&st.xi);
+        // q̇_d = J_a⁻¹ ẋ_d
+        ws.lu.solve(xa_d_dot, &mut out.qd_d);
+        st.velocity_terms(chain, qd);
+        // J̇_a(q, q̇) q̇_d: task rows of J̇, then Ṅ(q, q̇) q̇_d by polarisation.
+        for (i, r) in self.config.task.rows().enumerate() {
+            let mut s = 0.0;
+            for k in 0..n {
+                s += st.chain.jacobian_dot[(r, k)] * out.qd_d[k];
+            }
+            out.ja_dot_qd_d[i] = s;
+        }
+        for k in 0..n {
+            ws.vp[k] = qd[k] + out.qd_d[k];
+            ws.vm[k] = qd[k] - out.qd_d[k];
+        }
+        self.coords
+            .jacobian_dot_times(&mut st.coords, q, &ws.vp, &mut ws.hp)?;
+        self.coords
+            .jacobian_dot_times(&mut st.coords, q, &ws.vm, &mut ws.hm)?;
+        for i in 0..n - m {
+            out.ja_dot_qd_d[m + i] = 0.25 * (ws.hp[i] - ws.hm[i]);
+        }
+        // J_a M⁻¹ C(q, q̇) q̇_d
+        mat_vec(&st.chain.coriolis, &out.qd_d, &mut st.col);
+        cholesky_solve_in_place(&st.chol, &mut st.col);
+        mat_vec(&st.ja, &st.col, &mut ws.vp);
+        for i in 0..n {
+            ws.rhs[i] = xa_d_ddot[i] - out.ja_dot_qd_d[i] + ws.vp[i];
+        }
+        mat_vec(ws.damping.mass(), &ws.rhs, &mut out.f_ff);
+        // Feedback (6.7)
+        for i in 0..m {
+            out.xa_error[i] = st.x[i] - xa_d[i];
+        }
+        for i in m..n {
+            out.xa_error[i] = st.xi[i - m] - xa_d[i];
+        }
+        mat_vec(&st.ja, qd, &mut ws.vm);
+        for i in 0..n {
+            out.xa_dot_error[i] = ws.vm[i] - xa_d_dot[i];
+        }
+        mat_vec(ws.damping.damping(), &out.xa_dot_error, &mut ws.vp);
+        let k = self.config.gains.stiffness();
+        for i in 0..n {
+            out.f_fb[i] = -k[i] * out.xa_error[i] - ws.vp[i];
+            ws.f_a[i] = out.f_ff[i] + out.f_fb[i];
+        }
+        fill_gravity(chain, &mut st.chain);
+        tr_mat_vec(&st.ja, &ws.f_a, &mut out.tau);
+        for i in 0..n {
+            out.tau[i] += st.chain.gravity[i];
+        }
+        st.decomposition_terms(
+            &self.config.task,
+            qd,
+            &ws.f_a,
+            &mut out.xdd_err,
+            &mut out.xdd_curv,
+            &mut out.xdd_cc,
+        );
+        Ok(&ws.out)
+    }
+}

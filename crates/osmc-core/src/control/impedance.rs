@@ -1,0 +1,268 @@
+//! Task impedance control (thesis eq. 3.31):
+//!
+//! τ = Jᵀ [−K (f(q) − x_d) − D(q) (J q̇ − ẋ_d)] + g(q),
+//!
+//! with D(q) by damping design (3.29) on the task mass M_x = (J M⁻¹ Jᵀ)⁻¹ (3.19).
+//! The self-motion is left uncontrolled (§3.4.3); [`crate::control::nullspace`] adds
+//! the projected joint impedance of the state-of-the-art baseline.
+
+use crate::chain::{PlanarChain, Workspace};
+use crate::control::augmented_state::{DEFAULT_SINGULAR_THRESHOLD, check_threshold};
+use crate::control::damping::DampingDesign;
+use crate::control::dense::{mat_vec, mul, symmetrize, tr_mat_vec};
+use crate::control::gains::{Gains, check_gain_dim};
+use crate::control::symmetric_eigen::{SymmetricEigen, sigma_min};
+use crate::dynamics::crba::fill_mass;
+use crate::dynamics::gravity::fill_gravity;
+use crate::error::{OsmcError, Result, check_vec};
+use crate::kinematics::{fill_jacobian, select_task, select_task_rows, tip_pose, update_positions};
+use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::task::Task;
+use nalgebra::DMatrix;
+
+/// Immutable configuration of [`TaskImpedance`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskImpedanceConfig {
+    /// Task space (m coordinates, 1 ≤ m ≤ n).
+    pub task: Task,
+    /// K and ζ per task coordinate (m entries).
+    pub gains: Gains,
+    /// σ_min(J) below which the step returns `OsmcError::Singular`.
+    pub singular_threshold: f64,
+}
+
+impl TaskImpedanceConfig {
+    /// A configuration with [`DEFAULT_SINGULAR_THRESHOLD`].
+    pub fn new(task: Task, gains: Gains) -> Self {
+        TaskImpedanceConfig {
+            task,
+            gains,
+            singular_threshold: DEFAULT_SINGULAR_THRESHOLD,
+        }
+    }
+}
+
+/// Everything a log needs from one task-impedance step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskImpedanceOutput {
+    /// Joint torques τ (n).
+    pub tau: Vec<f64>,
+    /// x = f(q) (m).
+    pub x: Vec<f64>,
+    /// f(q) − x_d (m).
+    pub x_error: Vec<f64>,
+    /// ẋ = J q̇ (m).
+    pub x_dot: Vec<f64>,
+    /// Task force f (m).
+    pub f: Vec<f64>,
+    /// Smallest singular value of J.
+    pub sigma_min_j: f64,
+}
+
+impl TaskImpedanceOutput {
+    /// Copies `o` into `self` without allocating (same sizes).
+    pub(crate) fn copy_from(&mut self, o: &Self) {
+        self.tau.copy_from_slice(&o.tau);
+        self.x.copy_from_slice(&o.x);
+        self.x_error.copy_from_slice(&o.x_error);
+        self.x_dot.copy_from_slice(&o.x_dot);
+        self.f.copy_from_slice(&o.f);
+        self.sigma_min_j = o.sigma_min_j;
+    }
+}
+
+/// Preallocated workspace of [`TaskImpedance`].
+#[derive(Debug, Clone)]
+pub struct TaskImpedanceWorkspace {
+    pub(crate) chain: Workspace,
+    pub(crate) j: DMatrix<f64>,
+    pub(crate) x: Vec<f64>,
+    pub(crate) gram: DMatrix<f64>,
+    pub(crate) eig: SymmetricEigen,
+    pub(crate) chol: DMatrix<f64>,
+    /// M⁻¹ Jᵀ (n × m).
+    pub(crate) minv_jt: DMatrix<f64>,
+    /// Λ_x = J M⁻¹ Jᵀ (m × m).
+    pub(crate) lambda: DMatrix<f64>,
+    pub(crate) damping: DampingDesign,
+    pub(crate) col: Vec<f64>,
+    pub(crate) v: Vec<f64>,
+    pub(crate) out: TaskImpedanceOutput,
+}
+
+impl TaskImpedanceWorkspace {
+    pub(crate) fn new(chain: &PlanarChain, m: usize) -> Self {
+        let n = chain.dof();
+        TaskImpedanceWorkspace {
+            chain: Workspace::new(chain),
+            j: DMatrix::zeros(m, n),
+            x: vec![0.0; m],
+            gram: DMatrix::zeros(m, m),
+            eig: SymmetricEigen::new(m),
+            chol: DMatrix::zeros(n, n),
+            minv_jt: DMatrix::zeros(n, m),
+            lambda: DMatrix::zeros(m, m),
+            damping: DampingDesign::new(m),
+            col: vec![0.0; n],
+            v: vec![0.0; m],
+            out: TaskImpedanceOutput {
+                tau: vec![0.0; n],
+                x: vec![0.0; m],
+                x_error: vec![0.0; m],
+                x_dot: vec![0.0; m],
+                f: vec![0.0; m],
+                sigma_min_j: 0.0,
+            },
+        }
+    }
+
+    /// The output of the last step.
+    pub fn output(&self) -> &TaskImpedanceOutput {
+        &self.out
+    }
+
+    /// The task mass M_x of the last step (m × m).
+    pub fn task_mass(&self) -> &DMatrix<f64> {
+        self.damping.mass()
+    }
+
+    /// The designed damping D(q) of the last step (m × m).
+    pub fn task_damping(&self) -> &DMatrix<f64> {
+        self.damping.damping()
+    }
+
+    /// The task Jacobian J of the last step (m × n).
+    pub fn task_jacobian(&self) -> &DMatrix<f64> {
+        &self.j
+    }
+
+    /// M⁻¹ Jᵀ of the last step (n × m).
+    pub fn inverse_mass_times_jacobian_transpose(&self) -> &DMatrix<f64> {
+        &self.minv_jt
+    }
+}
+
+/// The task impedance controller (3.31).
+#[derive(Debug, Clone)]
+pub struct TaskImpedance {
+    chain: PlanarChain,
+    config: TaskImpedanceConfig,
+}
+
+impl TaskImpedance {
+    /// Checks that the gains have m entries and m ≤ n.
+    pub fn new(chain: &PlanarChain, config: TaskImpedanceConfig) -> Result<Self> {
+        let (n, m) = (chain.dof(), config.task.dim());
+        if m > n {
+            return Err(OsmcError::dim("task dimension m", format!("<= {n}"), m));
+        }
+        check_gain_dim("task gains", config.gains.dim(), m)?;
+        check_threshold(config.singular_threshold)?;
+        Ok(TaskImpedance {
+            chain: chain.clone(),
+            config,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &TaskImpedanceConfig {
+        &self.config
+    }
+
+    /// The chain model the controller uses.
+    pub fn chain(&self) -> &PlanarChain {
+        &self.chain
+    }
+
+    /// Allocates the workspace.
+    pub fn workspace(&self) -> TaskImpedanceWorkspace {
+        TaskImpedanceWorkspace::new(&self.chain, self.config.task.dim())
+    }
+
+    /// One step: τ of eq. 3.31 for (q, q̇), x_d (m) and ẋ_d (m). Allocation-free.
+    pub fn torque<'w>(
+        &self,
+        ws: &'w mut TaskImpedanceWorkspace,
+        q: &[f64],
+        qd: &[f64],
+        x_d: &[f64],
+        xd_d: &[f64],
+    ) -> Result<&'w TaskImpedanceOutput> {
+        task_impedance_step(&self.chain, &self.config, ws, q, qd, x_d, xd_d)?;
+        Ok(&ws.out)
+    }
+}
+
+/// The body of [`TaskImpedance::torque`], shared with the null-space baseline. Leaves
+/// J, M (chain workspace), its Cholesky factor, M⁻¹Jᵀ, Λ_x and M_x in `ws`.
+pub(crate) fn task_impedance_step(
+    chain: &PlanarChain,
+    config: &TaskImpedanceConfig,
+    ws: &mut TaskImpedanceWorkspace,
+    q: &[f64],
+    qd: &[f64],
+    x_d: &[f64],
+    xd_d: &[f64],
+) -> Result<()> {
+    let (n, m) = (chain.dof(), config.task.dim());
+    check_vec("q", q, n)?;
+    check_vec("qd", qd, n)?;
+    check_vec("x_d", x_d, m)?;
+    check_vec("xd_d", xd_d, m)?;
+    update_positions(chain, &mut ws.chain, q);
+    fill_jacobian(&mut ws.chain);
+    let pose = tip_pose(&ws.chain);
+    select_task(&config.task, &pose, &mut ws.x)?;
+    select_task_rows(&config.task, &ws.chain.jacobian, &mut ws.j)?;
+    let smin = sigma_min(&ws.j, &mut ws.gram, &mut ws.eig)?;
+    if smin.is_nan() || smin < config.singular_threshold {
+        return Err(OsmcError::Singular {
+            what: "J".into(),
+            sigma_min: smin,
+            threshold: config.singular_threshold,
+        });
+    }
+    fill_mass(chain, &mut ws.chain);
+    ws.chol.copy_from(&ws.chain.mass);
+    if !cholesky_in_place(&mut ws.chol) {
+        return Err(OsmcError::NotPositiveDefinite {
+            what: "mass matrix".into(),
+        });
+    }
+    for i in 0..m {
+        for k in 0..n {
+            ws.col[k] = ws.j[(i, k)];
+        }
+        cholesky_solve_in_place(&ws.chol, &mut ws.col);
+        for k in 0..n {
+            ws.minv_jt[(k, i)] = ws.col[k];
+        }
+    }
+    mul(&ws.j, &ws.minv_jt, &mut ws.lambda);
+    symmetrize(&mut ws.lambda);
+    let d = ws
+        .damping
+        .from_inverse_mass(&ws.lambda, &config.gains, "J M⁻¹ Jᵀ")?;
+    let out = &mut ws.out;
+    mat_vec(&ws.j, qd, &mut out.x_dot);
+    for i in 0..m {
+        out.x[i] = ws.x[i];
+        out.x_error[i] = ws.x[i] - x_d[i];
+        ws.v[i] = out.x_dot[i] - xd_d[i];
+    }
+    let k = config.gains.stiffness();
+    for i in 0..m {
+        let mut s = 0.0;
+        for j in 0..m {
+            s += d[(i, j)] * ws.v[j];
+        }
+        out.f[i] = -k[i] * out.x_error[i] - s;
+    }
+    fill_gravity(chain, &mut ws.chain);
+    tr_mat_vec(&ws.j, &out.f, &mut out.tau);
+    for i in 0..n {
+        out.tau[i] += ws.chain.gravity[i];
+    }
+    out.sigma_min_j = smin;
+    Ok(())
+}
