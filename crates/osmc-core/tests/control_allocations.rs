@@ -3,8 +3,10 @@
 #![allow(unsafe_code)] // a GlobalAlloc impl is unsafe by definition; it only forwards.
 
 use osmc_core::control::{
-    AugmentedImpedance, AugmentedImpedanceConfig, Gains, KinematicConfig, KinematicController,
-    Stiffness,
+    AugmentedImpedance, AugmentedImpedanceConfig, AugmentedResolver, AugmentedResolverConfig,
+    FeedforwardConfig, FeedforwardController, Gains, JointImpedance, KinematicConfig,
+    KinematicController, NullspaceImpedance, NullspaceImpedanceConfig, Prefilter, PrefilterState,
+    PseudoInverseResolver, Stiffness, TaskImpedance, TaskImpedanceConfig,
 };
 use osmc_core::coords::{JointSubset, TwoLinkInverseMassPhi};
 use osmc_core::{PlanarChain, Task};
@@ -117,4 +119,103 @@ fn controller_steps_do_not_allocate() {
         kin.linearisation(&mut kws, &q[..3]).expect("valid");
     });
     assert_eq!(n, 0, "kinematic controller allocated {n} times");
+
+    let imp = TaskImpedance::new(
+        &chain3,
+        TaskImpedanceConfig::new(xy, Gains::uniform(30.0, 0.7, 2).expect("ok")),
+    )
+    .expect("ok");
+    let mut iws = imp.workspace();
+    let n = count(|i| {
+        let q = wiggle(i, &[0.3, 0.8, -0.5]);
+        imp.torque(
+            &mut iws,
+            &q[..3],
+            &[0.1, -0.2, 0.3],
+            &[0.2, 0.3],
+            &[0.0, 0.1],
+        )
+        .expect("regular");
+    });
+    assert_eq!(n, 0, "task impedance allocated {n} times");
+
+    let ns = NullspaceImpedance::new(
+        &chain3,
+        NullspaceImpedanceConfig {
+            task: TaskImpedanceConfig::new(xy, Gains::uniform(30.0, 0.7, 2).expect("ok")),
+            joint: JointImpedance::new(&[2.0; 3], &[0.3; 3]).expect("ok"),
+        },
+    )
+    .expect("ok");
+    let mut nws = ns.workspace();
+    let n = count(|i| {
+        let q = wiggle(i, &[0.3, 0.8, -0.5]);
+        ns.torque(
+            &mut nws,
+            &q[..3],
+            &[0.1, -0.2, 0.3],
+            &[0.2, 0.3],
+            &[0.0; 2],
+            &[0.0; 3],
+        )
+        .expect("regular");
+    });
+    assert_eq!(n, 0, "null-space baseline allocated {n} times");
+
+    let ff = FeedforwardController::new(
+        &chain2,
+        TwoLinkInverseMassPhi::new(&chain2).expect("ok"),
+        FeedforwardConfig::new(phi, Gains::uniform(30.0, 0.7, 2).expect("ok")),
+    )
+    .expect("ok");
+    let mut fws = ff.workspace();
+    let n = count(|i| {
+        let q = wiggle(i, &[0.3, 0.8]);
+        ff.torque(
+            &mut fws,
+            &q[..2],
+            &[0.1, -0.2],
+            &[0.2, 0.1],
+            &[0.1, 0.0],
+            &[0.0, 0.3],
+        )
+        .expect("regular");
+    });
+    assert_eq!(n, 0, "feed-forward allocated {n} times");
+
+    let filter = Prefilter::thesis(3).expect("ok");
+    let mut pstate = PrefilterState::new(filter, &[0.0; 3]).expect("ok");
+    let mut deriv = [0.0; 6];
+    let (mut xd, mut vd, mut ad) = ([0.0; 3], [0.0; 3], [0.0; 3]);
+    let n = count(|_| {
+        pstate.step_rk4(&[1.0, 0.5, -0.2], 1e-3).expect("ok");
+        filter
+            .derivative(pstate.state(), &[1.0, 0.5, -0.2], &mut deriv)
+            .expect("ok");
+        filter
+            .desired(pstate.state(), &[1.0, 0.5, -0.2], &mut xd, &mut vd, &mut ad)
+            .expect("ok");
+    });
+    assert_eq!(n, 0, "prefilter allocated {n} times");
+
+    let pinv = PseudoInverseResolver::with_default_threshold(&chain3, xy).expect("ok");
+    let mut rws = pinv.workspace();
+    let aug_r = AugmentedResolver::new(
+        &chain3,
+        JointSubset::new(3, &[2]).expect("ok"),
+        AugmentedResolverConfig::open_loop(xy),
+    )
+    .expect("ok");
+    let mut arws = aug_r.workspace();
+    let n = count(|i| {
+        let q = wiggle(i, &[0.3, 0.8, -0.5]);
+        pinv.toward(&mut rws, &q[..3], &[0.4, 0.3])
+            .expect("regular");
+        pinv.delta(&mut rws, &q[..3], &[0.001, 0.0])
+            .expect("regular");
+        aug_r
+            .toward(&mut arws, &q[..3], &[0.4, 0.3], &[-0.5])
+            .expect("regular");
+    });
+    assert_eq!(n, 0, "resolvers allocated {n} times");
 }
