@@ -1,6 +1,8 @@
 //! `osmc.PlanarChain`: the planar chain model of osmc-core with NumPy in and out.
 
-use crate::convert::{any_vector, boxes, finite, non_negative, out1, out_matrix, out_nd, rows, vector};
+use crate::convert::{
+    any_vector, boxes, finite, non_negative, out_matrix, out_nd, out1, rows, vector,
+};
 use crate::errors::{IntoPyResult, value_error};
 use numpy::{PyArray1, PyArrayDyn};
 use osmc_core::sampling::{SamplingOptions, sample_configurations};
@@ -105,6 +107,23 @@ impl PyPlanarChain {
         Ok(Self::wrap(PlanarChain::new(links, gravity).py_err()?))
     }
 
+    /// Reads a planar chain from a URDF file (a URDF carries no gravity: pass ``gravity``).
+    ///
+    /// Accepted: a serial chain of revolute/continuous joints about ±z, ending in fixed
+    /// joints to the tip link (the leaf, or the link named ``tip``). Raises
+    /// :class:`OsmcFileError` naming the joint or link when the file is unreadable or not
+    /// a planar chain.
+    ///
+    /// Example:
+    ///     >>> arm = osmc.PlanarChain.from_urdf("models/planar3.urdf", tip="tip")  # doctest: +SKIP
+    #[staticmethod]
+    #[pyo3(signature = (path, tip=None, gravity=9.81))]
+    fn from_urdf(path: std::path::PathBuf, tip: Option<&str>, gravity: f64) -> PyResult<Self> {
+        let gravity = finite(gravity, "gravity")?;
+        let chain = osmc_core::urdf::load_urdf(&path, tip).py_err()?;
+        Ok(Self::wrap(chain.with_gravity(gravity).py_err()?))
+    }
+
     /// Number of joints n.
     #[getter]
     fn dof(&self) -> usize {
@@ -178,7 +197,11 @@ impl PyPlanarChain {
     /// Example:
     ///     >>> osmc.PlanarChain([1.0, 1.0]).fk([0.0, 1.5707963267948966]).round(12).tolist()
     ///     [1.0, 1.0, 1.570796326795]
-    fn fk<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn fk<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let q = self.q(q, "q")?;
         let f = kinematics::forward_kinematics(&self.chain, &mut self.ws(), &q).py_err()?;
         Ok(out1(py, &f))
@@ -189,7 +212,11 @@ impl PyPlanarChain {
     /// Example:
     ///     >>> osmc.PlanarChain([1.0, 1.0]).joint_positions([0.0, 0.0]).tolist()
     ///     [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]
-    fn joint_positions<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn joint_positions<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let q = self.q(q, "q")?;
         let mut ws = self.ws();
         let p = kinematics::joint_positions(&self.chain, &mut ws, &q).py_err()?;
@@ -204,7 +231,12 @@ impl PyPlanarChain {
     ///     >>> osmc.PlanarChain([1.0, 1.0]).jacobian([0.0, 0.0], "xy").tolist()
     ///     [[-0.0, -0.0], [2.0, 1.0]]
     #[pyo3(signature = (q, task="xy"))]
-    fn jacobian<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>, task: &str) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        task: &str,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let t = Self::task(task)?;
         let q = self.q(q, "q")?;
         let mut out = nalgebra::DMatrix::zeros(t.dim(), self.chain.dof());
@@ -224,7 +256,8 @@ impl PyPlanarChain {
         let t = Self::task(task)?;
         let (q, qd) = (self.q(q, "q")?, self.q(qd, "qd")?);
         let mut out = nalgebra::DMatrix::zeros(t.dim(), self.chain.dof());
-        kinematics::task_jacobian_dot(&self.chain, &mut self.ws(), &q, &qd, &t, &mut out).py_err()?;
+        kinematics::task_jacobian_dot(&self.chain, &mut self.ws(), &q, &qd, &t, &mut out)
+            .py_err()?;
         out_matrix(py, &out)
     }
 
@@ -245,7 +278,11 @@ impl PyPlanarChain {
     ///     >>> M = osmc.PlanarChain([1.0]).mass_matrix([0.3])  # rod about its end: m l²/3
     ///     >>> round(float(M[0, 0]), 12)
     ///     0.333333333333
-    fn mass_matrix<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let q = self.q(q, "q")?;
         let mut ws = self.ws();
         out_matrix(py, dynamics::crba(&self.chain, &mut ws, &q).py_err()?)
@@ -261,14 +298,26 @@ impl PyPlanarChain {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (q, qd) = (self.q(q, "q")?, self.q(qd, "qd")?);
         let mut ws = self.ws();
-        out_matrix(py, dynamics::coriolis_matrix(&self.chain, &mut ws, &q, &qd).py_err()?)
+        out_matrix(
+            py,
+            dynamics::coriolis_matrix(&self.chain, &mut ws, &q, &qd).py_err()?,
+        )
     }
 
     /// Gravity torques g(q) = ∂V/∂q, shape (n,).
-    fn gravity_torques<'py>(&self, py: Python<'py>, q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn gravity_torques<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let q = self.q(q, "q")?;
         let mut ws = self.ws();
-        Ok(out1(py, dynamics::gravity_torques(&self.chain, &mut ws, &q).py_err()?.as_slice()))
+        Ok(out1(
+            py,
+            dynamics::gravity_torques(&self.chain, &mut ws, &q)
+                .py_err()?
+                .as_slice(),
+        ))
     }
 
     /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + g(q), shape (n,) (RNEA).
@@ -281,7 +330,12 @@ impl PyPlanarChain {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (q, qd, qdd) = (self.q(q, "q")?, self.q(qd, "qd")?, self.q(qdd, "qdd")?);
         let mut ws = self.ws();
-        Ok(out1(py, dynamics::rnea(&self.chain, &mut ws, &q, &qd, &qdd).py_err()?.as_slice()))
+        Ok(out1(
+            py,
+            dynamics::rnea(&self.chain, &mut ws, &q, &qd, &qdd)
+                .py_err()?
+                .as_slice(),
+        ))
     }
 
     /// Forward dynamics q̈ = M⁻¹ (τ − C q̇ − g), shape (n,) (thesis eq. 3.17).
@@ -294,7 +348,12 @@ impl PyPlanarChain {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (q, qd, tau) = (self.q(q, "q")?, self.q(qd, "qd")?, self.q(tau, "tau")?);
         let mut ws = self.ws();
-        Ok(out1(py, dynamics::forward_dynamics(&self.chain, &mut ws, &q, &qd, &tau).py_err()?.as_slice()))
+        Ok(out1(
+            py,
+            dynamics::forward_dynamics(&self.chain, &mut ws, &q, &qd, &tau)
+                .py_err()?
+                .as_slice(),
+        ))
     }
 
     /// Kinetic energy T = ½ q̇ᵀ M(q) q̇ in J (computed from the link velocities).
@@ -318,33 +377,49 @@ impl PyPlanarChain {
     ///     (5, 2, 2)
     #[pyo3(signature = (Q, task="xy"))]
     #[allow(non_snake_case)]
-    fn jacobians<'py>(&self, py: Python<'py>, Q: &Bound<'py, PyAny>, task: &str) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn jacobians<'py>(
+        &self,
+        py: Python<'py>,
+        Q: &Bound<'py, PyAny>,
+        task: &str,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let t = Self::task(task)?;
         let n = self.chain.dof();
         let (k, qs) = rows(Q, "Q", n)?;
         let mut out = vec![0.0; k * t.dim() * n];
-        py.detach(|| batch::jacobians(&self.chain, &t, &qs, &mut out)).py_err()?;
+        py.detach(|| batch::jacobians(&self.chain, &t, &qs, &mut out))
+            .py_err()?;
         out_nd(py, out, &[k, t.dim(), n])
     }
 
     /// Mass matrices of K configurations Q (K, n), shape (K, n, n); parallel, GIL released.
     #[allow(non_snake_case)]
-    fn mass_matrices<'py>(&self, py: Python<'py>, Q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn mass_matrices<'py>(
+        &self,
+        py: Python<'py>,
+        Q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.chain.dof();
         let (k, qs) = rows(Q, "Q", n)?;
         let mut out = vec![0.0; k * n * n];
-        py.detach(|| batch::mass_matrices(&self.chain, &qs, &mut out)).py_err()?;
+        py.detach(|| batch::mass_matrices(&self.chain, &qs, &mut out))
+            .py_err()?;
         out_nd(py, out, &[k, n, n])
     }
 
     /// Inverse mass matrices M⁻¹ of K configurations Q (K, n), shape (K, n, n), by Cholesky;
     /// parallel, GIL released.
     #[allow(non_snake_case)]
-    fn inverse_mass_matrices<'py>(&self, py: Python<'py>, Q: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn inverse_mass_matrices<'py>(
+        &self,
+        py: Python<'py>,
+        Q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.chain.dof();
         let (k, qs) = rows(Q, "Q", n)?;
         let mut out = vec![0.0; k * n * n];
-        py.detach(|| batch::inverse_mass_matrices(&self.chain, &qs, &mut out)).py_err()?;
+        py.detach(|| batch::inverse_mass_matrices(&self.chain, &qs, &mut out))
+            .py_err()?;
         out_nd(py, out, &[k, n, n])
     }
 
@@ -352,11 +427,17 @@ impl PyPlanarChain {
     /// :meth:`min_singular_value`. Parallel, GIL released.
     #[pyo3(signature = (Q, task="xy"))]
     #[allow(non_snake_case)]
-    fn min_singular_values<'py>(&self, py: Python<'py>, Q: &Bound<'py, PyAny>, task: &str) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    fn min_singular_values<'py>(
+        &self,
+        py: Python<'py>,
+        Q: &Bound<'py, PyAny>,
+        task: &str,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let t = Self::task(task)?;
         let (k, qs) = rows(Q, "Q", self.chain.dof())?;
         let mut out = vec![0.0; k];
-        py.detach(|| batch::min_singular_values(&self.chain, &t, &qs, &mut out)).py_err()?;
+        py.detach(|| batch::min_singular_values(&self.chain, &t, &qs, &mut out))
+            .py_err()?;
         out_nd(py, out, &[k])
     }
 
@@ -397,12 +478,17 @@ impl PyPlanarChain {
             count: non_negative(count, "count")?,
             threshold: finite(threshold, "threshold")?,
             bounds: bounds.map(|b| boxes(b, "bounds", n, false)).transpose()?,
-            region: region.map(|r| boxes(r, "region", t.dim(), true)).transpose()?,
+            region: region
+                .map(|r| boxes(r, "region", t.dim(), true))
+                .transpose()?,
             seed: non_negative(seed, "seed")? as u64,
-            max_draws: max_draws.map(|d| non_negative(d, "max_draws")).transpose()?,
+            max_draws: max_draws
+                .map(|d| non_negative(d, "max_draws"))
+                .transpose()?,
         };
-        let out = py.detach(|| sample_configurations(&self.chain, &t, &opts)).py_err()?;
+        let out = py
+            .detach(|| sample_configurations(&self.chain, &t, &opts))
+            .py_err()?;
         out_nd(py, out, &[opts.count, n])
     }
 }
-

@@ -4,8 +4,8 @@
 //! in every message.
 
 use crate::errors::value_error;
-use numpy::prelude::*;
 use nalgebra::DMatrix;
+use numpy::prelude::*;
 use numpy::{PyArray1, PyArrayDyn};
 use pyo3::prelude::*;
 
@@ -21,7 +21,11 @@ fn shape_str(shape: &[usize]) -> String {
         [a] => format!("({a},)"),
         _ => format!(
             "({})",
-            shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")
+            shape
+                .iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
     }
 }
@@ -30,9 +34,11 @@ fn shape_str(shape: &[usize]) -> String {
 pub fn array_any(obj: &Bound<'_, PyAny>, what: &str, allow_infinite: bool) -> PyResult<Array> {
     let py = obj.py();
     let np = py.import("numpy")?;
-    let arr = np
-        .call_method1("asarray", (obj,))
-        .map_err(|e| value_error(format!("{what}: cannot be read as an array of numbers ({e})")))?;
+    let arr = np.call_method1("asarray", (obj,)).map_err(|e| {
+        value_error(format!(
+            "{what}: cannot be read as an array of numbers ({e})"
+        ))
+    })?;
     let kind: String = arr.getattr("dtype")?.getattr("kind")?.extract()?;
     match kind.as_str() {
         "f" | "i" | "u" => {}
@@ -74,15 +80,25 @@ pub fn array_any(obj: &Bound<'_, PyAny>, what: &str, allow_infinite: bool) -> Py
             idx[d] = rest % shape[d];
             rest /= shape[d];
         }
-        let idx = idx.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ");
-        return Err(value_error(format!("{what}[{idx}] is not finite ({})", data[i])));
+        let idx = idx
+            .iter()
+            .map(|d| d.to_string())
+            .collect::<Vec<_>>()
+            .join(", ");
+        return Err(value_error(format!(
+            "{what}[{idx}] is not finite ({})",
+            data[i]
+        )));
     }
     Ok(Array { shape, data })
 }
 
 fn expect_shape(a: &Array, what: &str, want: &[Option<usize>], expected: &str) -> PyResult<()> {
     let ok = a.shape.len() == want.len()
-        && a.shape.iter().zip(want).all(|(&d, w)| w.is_none_or(|w| w == d));
+        && a.shape
+            .iter()
+            .zip(want)
+            .all(|(&d, w)| w.is_none_or(|w| w == d));
     if ok {
         Ok(())
     } else {
@@ -115,7 +131,12 @@ pub fn rows(obj: &Bound<'_, PyAny>, what: &str, cols: usize) -> PyResult<(usize,
 }
 
 /// A box (len, 2) of [lo, hi] pairs.
-pub fn boxes(obj: &Bound<'_, PyAny>, what: &str, len: usize, allow_infinite: bool) -> PyResult<Vec<[f64; 2]>> {
+pub fn boxes(
+    obj: &Bound<'_, PyAny>,
+    what: &str,
+    len: usize,
+    allow_infinite: bool,
+) -> PyResult<Vec<[f64; 2]>> {
     let a = array_any(obj, what, allow_infinite)?;
     expect_shape(&a, what, &[Some(len), Some(2)], &format!("({len}, 2)"))?;
     Ok(a.data.chunks_exact(2).map(|c| [c[0], c[1]]).collect())
@@ -131,7 +152,8 @@ pub fn finite(v: f64, what: &str) -> PyResult<f64> {
 
 /// A non-negative integer.
 pub fn non_negative(v: i64, what: &str) -> PyResult<usize> {
-    usize::try_from(v).map_err(|_| value_error(format!("{what}: expected a non-negative integer, got {v}")))
+    usize::try_from(v)
+        .map_err(|_| value_error(format!("{what}: expected a non-negative integer, got {v}")))
 }
 
 /// A 1-D float64 array from a slice.
@@ -140,7 +162,11 @@ pub fn out1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
 }
 
 /// An array of `shape` from row-major data.
-pub fn out_nd<'py>(py: Python<'py>, data: Vec<f64>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+pub fn out_nd<'py>(
+    py: Python<'py>,
+    data: Vec<f64>,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     PyArray1::from_vec(py, data).reshape(shape.to_vec())
 }
 
@@ -155,4 +181,3 @@ pub fn out_matrix<'py>(py: Python<'py>, m: &DMatrix<f64>) -> PyResult<Bound<'py,
     }
     out_nd(py, data, &[r, c])
 }
-

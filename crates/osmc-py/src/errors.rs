@@ -53,9 +53,9 @@ fn create(py: Python<'_>) -> PyResult<Exceptions> {
     let ns = PyDict::new(py);
     py.run(DEFINITIONS, Some(&ns), None)?;
     let get = |name: &str| -> PyResult<Py<PyType>> {
-        let obj = ns
-            .get_item(name)?
-            .ok_or_else(|| pyo3::exceptions::PyRuntimeError::new_err(format!("{name} not defined")))?;
+        let obj = ns.get_item(name)?.ok_or_else(|| {
+            pyo3::exceptions::PyRuntimeError::new_err(format!("{name} not defined"))
+        })?;
         Ok(obj.cast_into::<PyType>()?.unbind())
     };
     Ok(Exceptions {
@@ -101,9 +101,13 @@ pub fn value_error(msg: impl Into<String>) -> PyErr {
 pub fn to_py(err: OsmcError) -> PyErr {
     let msg = err.to_string();
     match err {
-        OsmcError::Io { .. } | OsmcError::Urdf { .. } | OsmcError::Weights { .. } => raise(|e| &e.file, msg),
+        OsmcError::Io { .. } | OsmcError::Urdf { .. } | OsmcError::Weights { .. } => {
+            raise(|e| &e.file, msg)
+        }
         OsmcError::SamplingExhausted { .. } => raise(|e| &e.sampling, msg),
-        OsmcError::NotPositiveDefinite { .. } | OsmcError::Singular { .. } => raise(|e| &e.numerical, msg),
+        OsmcError::NotPositiveDefinite { .. } | OsmcError::Singular { .. } => {
+            raise(|e| &e.numerical, msg)
+        }
         OsmcError::DimensionMismatch { .. }
         | OsmcError::NonFinite { .. }
         | OsmcError::InvalidParameter { .. }

@@ -11,7 +11,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 
 import osmc  # noqa: E402
-import reference as ref  # noqa: E402
+import osmc_reference as ref  # noqa: E402
 
 #: Seeds of the random chains every cross-check runs on.
 CHAIN_SEEDS = [0, 1, 2, 3, 4, 5]

@@ -1,10 +1,20 @@
 """Type stubs of the compiled module ``osmc._osmc`` (checked by ``python -m mypy.stubtest``)."""
 
+from os import PathLike
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from typing_extensions import disjoint_base, final
+from typing_extensions import final
 
-__all__: list[str]
+__all__ = [
+    "OsmcError",
+    "OsmcFileError",
+    "OsmcNumericalError",
+    "OsmcSamplingError",
+    "OsmcValueError",
+    "PlanarChain",
+    "__version__",
+]
 
 __version__: str
 
@@ -24,7 +34,6 @@ class OsmcNumericalError(OsmcError, ArithmeticError):
     """A matrix is singular or not positive definite where it must be invertible."""
 
 @final
-@disjoint_base
 class PlanarChain:
     def __new__(
         cls,
@@ -34,6 +43,8 @@ class PlanarChain:
         inertia: ArrayLike | None = None,
         gravity: float = 9.81,
     ) -> PlanarChain: ...
+    @staticmethod
+    def from_urdf(path: str | PathLike[str], tip: str | None = None, gravity: float = 9.81) -> PlanarChain: ...
     @property
     def dof(self) -> int: ...
     @property

@@ -81,3 +81,24 @@ def test_wrong_types_of_scalars_are_type_errors():
         osmc.PlanarChain([1.0], gravity="strong")  # type: ignore[arg-type]
     with pytest.raises(TypeError):
         ARM.jacobian([0, 0, 0], 3)  # type: ignore[arg-type]
+
+
+def test_file_errors_are_oserrors(tmp_path):
+    with pytest.raises(osmc.OsmcFileError, match="missing.urdf") as info:
+        osmc.PlanarChain.from_urdf(tmp_path / "missing.urdf")
+    assert isinstance(info.value, OSError)
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='x'><link name='a'/>")
+    with pytest.raises(osmc.OsmcFileError, match="bad.urdf"):
+        osmc.PlanarChain.from_urdf(str(bad))
+    prismatic = tmp_path / "prismatic.urdf"
+    prismatic.write_text(
+        "<robot name='p'><link name='base'/><joint name='slide' type='prismatic'><parent link='base'/>"
+        "<child link='l1'/><axis xyz='1 0 0'/><limit lower='0' upper='1' effort='1' velocity='1'/></joint>"
+        "<link name='l1'><inertial><mass value='1'/><inertia ixx='1' ixy='0' ixz='0' iyy='1' iyz='0' izz='1'/>"
+        "</inertial></link></robot>"
+    )
+    with pytest.raises(osmc.OsmcFileError, match="slide"):
+        osmc.PlanarChain.from_urdf(prismatic)
+    with pytest.raises(osmc.OsmcValueError, match="gravity is not finite"):
+        osmc.PlanarChain.from_urdf(prismatic, gravity=float("nan"))

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import osmc
-import reference as ref
+import osmc_reference as ref
 
 #: Analytic vs analytic (different formulas): round-off only.
 EXACT = 1e-11

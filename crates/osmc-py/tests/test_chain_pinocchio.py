@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 import osmc
-import reference as ref
+import osmc_reference as ref
 from conftest import to_osmc
 
 #: Agreement with Pinocchio (two independent implementations, round-off only).
@@ -26,10 +26,14 @@ def pinocchio_model(ch: ref.Chain, path):
 
 
 def osmc_chain(ch: ref.Chain, path) -> osmc.PlanarChain:
-    """From the URDF when the loader is available, else from the same parameters."""
-    if hasattr(osmc.PlanarChain, "from_urdf"):
-        return osmc.PlanarChain.from_urdf(str(path), tip="tip", gravity=ch.gravity)
-    return to_osmc(ch)
+    """The chain read by osmc's URDF loader from the same file Pinocchio read."""
+    arm = osmc.PlanarChain.from_urdf(path, tip="tip", gravity=ch.gravity)
+    same = to_osmc(ch)
+    for name in ["lengths", "masses", "com", "inertia"]:
+        np.testing.assert_allclose(getattr(arm, name), getattr(same, name), atol=1e-15, rtol=0)
+    assert arm.gravity == ch.gravity
+    assert arm.joint_names == [f"joint{i + 1}" for i in range(ch.n)]
+    return arm
 
 
 def test_against_pinocchio(chains, tmp_path):
@@ -49,19 +53,20 @@ def test_against_pinocchio(chains, tmp_path):
         rot = oMf.rotation
         assert abs(np.angle(np.exp(1j * (f[2] - np.arctan2(rot[1, 0], rot[0, 0]))))) < PIN_TOL
 
-        J6 = pin.computeFrameJacobian(model, data, q, tip, LWA)
+        # eigenpy returns 1-D arrays for single-column matrices: reshape.
+        J6 = np.reshape(pin.computeFrameJacobian(model, data, q, tip, LWA), (6, ch.n))
         np.testing.assert_allclose(arm.jacobian(q, "xyphi"), J6[PLANAR_ROWS], atol=PIN_TOL, rtol=0)
 
         pin.computeJointJacobiansTimeVariation(model, data, q, v)
         pin.updateFramePlacements(model, data)
-        dJ6 = pin.getFrameJacobianTimeVariation(model, data, tip, LWA)
+        dJ6 = np.reshape(pin.getFrameJacobianTimeVariation(model, data, tip, LWA), (6, ch.n))
         np.testing.assert_allclose(arm.jacobian_dot(q, v, "xyphi"), dJ6[PLANAR_ROWS], atol=PIN_TOL, rtol=0)
 
-        M = pin.crba(model, data, q)
+        M = np.reshape(pin.crba(model, data, q), (ch.n, ch.n))
         M = np.triu(M) + np.triu(M, 1).T
         np.testing.assert_allclose(arm.mass_matrix(q), M, atol=PIN_TOL, rtol=0)
 
-        C = pin.computeCoriolisMatrix(model, data, q, v)
+        C = np.reshape(pin.computeCoriolisMatrix(model, data, q, v), (ch.n, ch.n))
         np.testing.assert_allclose(arm.coriolis_matrix(q, v), C, atol=PIN_TOL, rtol=0)
 
         g = pin.computeGeneralizedGravity(model, data, q)
