@@ -8,6 +8,7 @@
 //! Every entry of Q is checked first, so an error names the row (`Q[k]`) and column.
 
 use crate::chain::{PlanarChain, Workspace};
+use crate::coords::SelfMotionCoordinates;
 use crate::dynamics::crba::fill_mass;
 use crate::error::{OsmcError, Result};
 use crate::kinematics::{fill_jacobian, update_positions};
@@ -22,7 +23,11 @@ pub const BATCH_CHUNK: usize = 256;
 
 /// Checks that `qs` is K × n for the chain's n and finite; returns K.
 pub fn check_configurations(chain: &PlanarChain, what: &str, qs: &[f64]) -> Result<usize> {
-    let n = chain.dof();
+    check_rows(chain.dof(), what, qs)
+}
+
+/// Checks that `qs` is K × n and finite; returns K.
+pub fn check_rows(n: usize, what: &str, qs: &[f64]) -> Result<usize> {
     if qs.len() % n != 0 {
         return Err(OsmcError::dim(
             what,
@@ -155,6 +160,58 @@ pub fn min_singular_values(
     })
 }
 
+/// ξ = φ(q_k) of self-motion coordinates for all rows of `qs` (K × n) into `out` (K·r),
+/// in parallel chunks with one coordinate workspace each.
+pub fn coordinate_values<C>(coords: &C, qs: &[f64], out: &mut [f64]) -> Result<()>
+where
+    C: SelfMotionCoordinates + Sync,
+{
+    let (n, r) = (coords.input_dim(), coords.output_dim());
+    let k = check_rows(n, "Q", qs)?;
+    check_out("coordinate values output", out, k, r)?;
+    if k == 0 {
+        return Ok(());
+    }
+    qs.par_chunks(BATCH_CHUNK * n)
+        .zip(out.par_chunks_mut(BATCH_CHUNK * r))
+        .try_for_each(|(qc, oc)| {
+            let mut ws = coords.workspace();
+            for (q, o) in qc.chunks_exact(n).zip(oc.chunks_exact_mut(r)) {
+                coords.value(&mut ws, q, o)?;
+            }
+            Ok(())
+        })
+}
+
+/// N(q_k) = ∂φ/∂q (r × n each) for all rows of `qs` into `out` (K·r·n, row-major).
+pub fn coordinate_jacobians<C>(coords: &C, qs: &[f64], out: &mut [f64]) -> Result<()>
+where
+    C: SelfMotionCoordinates + Sync,
+{
+    let (n, r) = (coords.input_dim(), coords.output_dim());
+    let k = check_rows(n, "Q", qs)?;
+    check_out("coordinate jacobians output", out, k, r * n)?;
+    if k == 0 {
+        return Ok(());
+    }
+    qs.par_chunks(BATCH_CHUNK * n)
+        .zip(out.par_chunks_mut(BATCH_CHUNK * r * n))
+        .try_for_each(|(qc, oc)| {
+            let mut ws = coords.workspace();
+            let mut phi = vec![0.0; r];
+            let mut jac = DMatrix::zeros(r, n);
+            for (q, o) in qc.chunks_exact(n).zip(oc.chunks_exact_mut(r * n)) {
+                coords.value_and_jacobian(&mut ws, q, &mut phi, &mut jac)?;
+                for i in 0..r {
+                    for j in 0..n {
+                        o[i * n + j] = jac[(i, j)];
+                    }
+                }
+            }
+            Ok(())
+        })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -242,5 +299,31 @@ mod tests {
         let e = mass_matrices(&chain, &[0.0; 12], &mut out[..5]).expect_err("short output");
         assert!(matches!(e, OsmcError::DimensionMismatch { .. }), "{e}");
         assert!(mass_matrices(&chain, &[], &mut []).is_ok());
+    }
+
+    #[test]
+    fn batched_coordinates_equal_looped() {
+        use crate::coords::Mlp;
+        let mlp = Mlp::random(&[4, 16, 16, 2], 9).expect("valid sizes");
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let k = BATCH_CHUNK + 31;
+        let qs: Vec<f64> = (0..k * 4).map(|_| rng.random_range(-3.0..3.0)).collect();
+        let (mut val, mut jac) = (vec![0.0; k * 2], vec![0.0; k * 8]);
+        coordinate_values(&mlp, &qs, &mut val).expect("valid");
+        coordinate_jacobians(&mlp, &qs, &mut jac).expect("valid");
+        let mut ws = mlp.workspace();
+        let (mut phi, mut nj) = (vec![0.0; 2], DMatrix::zeros(2, 4));
+        for (r, q) in qs.chunks_exact(4).enumerate() {
+            mlp.value_and_jacobian(&mut ws, q, &mut phi, &mut nj)
+                .expect("valid");
+            for i in 0..2 {
+                assert!((val[r * 2 + i] - phi[i]).abs() <= SAME);
+                for j in 0..4 {
+                    assert!((jac[r * 8 + i * 4 + j] - nj[(i, j)]).abs() <= SAME);
+                }
+            }
+        }
+        let e = coordinate_values(&mlp, &qs[..7], &mut val).expect_err("ragged");
+        assert!(matches!(e, OsmcError::DimensionMismatch { .. }), "{e}");
     }
 }

@@ -5,6 +5,7 @@
 
 mod chain;
 mod convert;
+mod coords;
 mod errors;
 
 use pyo3::prelude::*;
@@ -13,6 +14,7 @@ use pyo3::prelude::*;
 fn _osmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<chain::PyPlanarChain>()?;
+    m.add_class::<coords::PyCoordinates>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

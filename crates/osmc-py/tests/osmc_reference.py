@@ -203,3 +203,70 @@ def urdf(ch: Chain, name: str = "planar") -> str:
         "</robot>",
     ]
     return "\n".join(parts) + "\n"
+
+
+# --- learned coordinates: a tanh MLP (thesis eq. 5.5) and its weight file -------------
+
+
+def random_mlp(rng: np.random.Generator, sizes: list[int]) -> list[tuple[np.ndarray, np.ndarray]]:
+    return [(rng.normal(0, 1 / np.sqrt(a), (b, a)), rng.normal(0, 0.3, b)) for a, b in zip(sizes[:-1], sizes[1:])]
+
+
+def mlp_value_and_jacobian(layers, q, offset=None, scale=None):
+    """φ(q) and N(q) by the chain rule: tanh hidden layers, linear output layer."""
+    q = np.asarray(q, float)
+    n = len(q)
+    offset = np.zeros(n) if offset is None else np.asarray(offset)
+    scale = np.ones(n) if scale is None else np.asarray(scale)
+    a, D = (q - offset) * scale, np.diag(scale)
+    for i, (W, b) in enumerate(layers):
+        z, D = W @ a + b, W @ D
+        if i < len(layers) - 1:
+            a, D = np.tanh(z), (1 - np.tanh(z) ** 2)[:, None] * D
+        else:
+            a = z
+    return a, D
+
+
+def mlp_jacobian_dot_times(layers, q, qd, offset=None, scale=None, h=1e-5):
+    """Ṅ q̇ = d/dt N(q + t q̇) q̇ at t = 0, by central differences."""
+    q, qd = np.asarray(q, float), np.asarray(qd, float)
+    Np = mlp_value_and_jacobian(layers, q + h * qd, offset, scale)[1]
+    Nm = mlp_value_and_jacobian(layers, q - h * qd, offset, scale)[1]
+    return (Np - Nm) @ qd / (2 * h)
+
+
+def write_weights(path, layers, chain: Chain, task: str, metric: str = "inverse_mass",
+                  normalisation=None, dtype: str = "F64", training=None) -> None:
+    """A safetensors file in the agreed format (WEIGHTS_FORMAT.md), written by hand."""
+    import json
+    import struct
+
+    np_dtype = {"F64": "<f8", "F32": "<f4"}[dtype]
+    header, blobs, offset = {}, [], 0
+    for i, (W, b) in enumerate(layers):
+        for name, arr in [(f"layers.{i}.weight", W), (f"layers.{i}.bias", b)]:
+            data = np.ascontiguousarray(arr, dtype=np_dtype).tobytes()
+            header[name] = {"dtype": dtype, "shape": list(arr.shape), "data_offsets": [offset, offset + len(data)]}
+            blobs.append(data)
+            offset += len(data)
+    meta = {
+        "format_version": 1,
+        "robot": {
+            "lengths": [float(x) for x in chain.lengths],
+            "masses": [float(x) for x in chain.masses],
+            "com": [[float(x) for x in c] for c in chain.com],
+            "inertia": [float(x) for x in chain.inertia],
+            "gravity": float(chain.gravity),
+        },
+        "task": task,
+        "metric": metric,
+        "activation": "tanh",
+        "normalisation": normalisation,
+        "training": training or {"note": "written by the osmc-py tests"},
+    }
+    header["__metadata__"] = {"osmc": json.dumps(meta)}
+    h = json.dumps(header).encode()
+    h += b" " * ((8 - len(h) % 8) % 8)
+    with open(path, "wb") as f:
+        f.write(struct.pack("<Q", len(h)) + h + b"".join(blobs))

@@ -13,6 +13,7 @@ Example:
 """
 
 from osmc._osmc import (
+    Coordinates,
     OsmcError,
     OsmcFileError,
     OsmcNumericalError,
@@ -23,6 +24,7 @@ from osmc._osmc import (
 )
 
 __all__ = [
+    "Coordinates",
     "OsmcError",
     "OsmcFileError",
     "OsmcNumericalError",

@@ -1,0 +1,82 @@
+"""osmc.Coordinates against a NumPy MLP reference, on weight files written by hand."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import osmc
+import osmc_reference as ref
+
+#: Same network, two implementations (faer matmuls vs NumPy): round-off only.
+EXACT = 1e-12
+#: Ṅq̇ against central differences of N.
+FD = 1e-7
+
+
+@pytest.fixture(params=[("F64", False), ("F32", True)], ids=["f64", "f32-normalised"])
+def model(request, tmp_path):
+    dtype, normalised = request.param
+    rng = np.random.default_rng(21)
+    chain = ref.random_chain(rng, 4)
+    layers = ref.random_mlp(rng, [4, 12, 10, 2])
+    if dtype == "F32":  # the file stores f32: the reference must use the stored values
+        layers = [(W.astype(np.float32).astype(float), b.astype(np.float32).astype(float)) for W, b in layers]
+    norm = {"offset": [0.1, -0.2, 0.0, 0.3], "scale": [1 / np.pi, 0.5, 1.0, 2.0]} if normalised else None
+    path = tmp_path / "coords.safetensors"
+    ref.write_weights(path, layers, chain, "xy", normalisation=norm, dtype=dtype, training={"epochs": 3})
+    kw = {"offset": norm["offset"], "scale": norm["scale"]} if norm else {}
+    return osmc.Coordinates.load(path), layers, kw, chain, rng
+
+
+def test_values_and_derivatives(model):
+    xi, layers, kw, _, rng = model
+    assert (xi.dof, xi.dim, xi.task, xi.metric) == (4, 2, "xy", "inverse_mass")
+    for _ in range(10):
+        q, qd = rng.uniform(-np.pi, np.pi, 4), rng.uniform(-2, 2, 4)
+        phi, N = ref.mlp_value_and_jacobian(layers, q, **kw)
+        np.testing.assert_allclose(xi.phi(q), phi, atol=EXACT, rtol=0)
+        np.testing.assert_allclose(xi.jacobian(q), N, atol=EXACT, rtol=0)
+        np.testing.assert_allclose(xi.jacobian_dot_times(q, qd), ref.mlp_jacobian_dot_times(layers, q, qd, **kw), atol=FD, rtol=0)
+
+
+def test_batched_equals_looped(model):
+    xi, _, _, _, rng = model
+    Q = rng.uniform(-np.pi, np.pi, (700, 4))
+    P, Ns = xi.phis(Q), xi.jacobians(Q)
+    assert P.shape == (700, 2) and Ns.shape == (700, 2, 4)
+    for q, p, N in zip(Q[::29], P[::29], Ns[::29]):
+        np.testing.assert_allclose(p, xi.phi(q), atol=1e-14, rtol=0)
+        np.testing.assert_allclose(N, xi.jacobian(q), atol=1e-14, rtol=0)
+
+
+def test_metadata_and_chain(model):
+    xi, _, _, chain, _ = model
+    meta = xi.metadata
+    assert meta["format_version"] == 1 and meta["task"] == "xy" and meta["training"] == {"epochs": 3}
+    arm = xi.chain()
+    np.testing.assert_allclose(arm.lengths, chain.lengths, atol=1e-15)
+    np.testing.assert_allclose(arm.com, chain.com, atol=1e-15)
+    assert "Coordinates(" in repr(xi) and "dim=2" in repr(xi)
+
+
+def test_bad_files_and_inputs(model, tmp_path):
+    xi = model[0]
+    with pytest.raises(osmc.OsmcFileError, match="nope.safetensors"):
+        osmc.Coordinates.load(tmp_path / "nope.safetensors")
+    junk = tmp_path / "junk.safetensors"
+    junk.write_bytes(b"\x10\x00\x00\x00\x00\x00\x00\x00{not json")
+    with pytest.raises(osmc.OsmcFileError, match="junk.safetensors"):
+        osmc.Coordinates.load(junk)
+    rng = np.random.default_rng(0)
+    wrong = tmp_path / "wrong.safetensors"  # r = 3 but n - m = 2
+    ref.write_weights(wrong, ref.random_mlp(rng, [4, 5, 3]), ref.random_chain(rng, 4), "xy")
+    with pytest.raises(osmc.OsmcFileError, match="wrong.safetensors") as info:
+        osmc.Coordinates.load(wrong)
+    assert isinstance(info.value, OSError)
+    with pytest.raises(osmc.OsmcValueError, match=r"q: expected shape \(4,\), got \(3,\)"):
+        xi.phi([0, 0, 0])
+    with pytest.raises(osmc.OsmcValueError, match=r"qd\[0\] is not finite"):
+        xi.jacobian_dot_times([0, 0, 0, 0], [np.nan, 0, 0, 0])
+    with pytest.raises(osmc.OsmcValueError, match=r"Q: expected shape \(K, 4\)"):
+        xi.jacobians(np.zeros((3, 3)))
