@@ -75,7 +75,7 @@ pub fn jacobians(chain: &PlanarChain, task: &Task, qs: &[f64], out: &mut [f64]) 
     check_out("jacobians output", out, k, m * n)?;
     for_each_row(chain, qs, out, m * n, |ws, _, q, o| {
         update_positions(chain, ws, q);
-        fill_jacobian(ws);
+        fill_jacobian(chain, ws);
         for (r, row) in task.rows().enumerate() {
             for j in 0..n {
                 o[r * n + j] = ws.jacobian[(row, j)];
@@ -149,7 +149,7 @@ pub fn min_singular_values(
     check_out("min singular values output", out, k, 1)?;
     for_each_row(chain, qs, out, 1, |ws, _, q, o| {
         update_positions(chain, ws, q);
-        fill_jacobian(ws);
+        fill_jacobian(chain, ws);
         o[0] = task_min_singular_value(&ws.jacobian, task);
         Ok(())
     })
