@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Sets up everything osmc needs on a fresh machine, idempotently:
-#   - the Rust crates (cargo fetch + build),
+#   - the Rust crates (cargo fetch; the builds happen where they are used),
 #   - a Python venv in .venv with the test/training dependencies (torch, Pinocchio, ...),
 #   - the osmc wheel (maturin, release) installed into it, and the trainer (editable).
 # Usage: scripts/setup.sh [--rust-only]
@@ -14,8 +14,8 @@ if ! command -v cargo >/dev/null; then
   echo "cargo not found: install Rust (https://rustup.rs) first" >&2
   exit 1
 fi
-log "building the Rust workspace (release)"
-cargo build --release --workspace --exclude osmc-py --quiet
+log "fetching the Rust crates"
+cargo fetch --quiet
 
 [ "${1:-}" = "--rust-only" ] && exit 0
 
