@@ -36,6 +36,11 @@ impl PyCoordinates {
         self.mlp.input_dim()
     }
 
+    /// n of the network (for the controllers' dof check).
+    pub(crate) fn mlp_dof(&self) -> usize {
+        self.mlp.input_dim()
+    }
+
     fn r(&self) -> usize {
         self.mlp.output_dim()
     }

@@ -4,6 +4,7 @@
 //! lives in osmc-core. Batched calls release the GIL and run on rayon's pool.
 
 mod chain;
+mod control;
 mod convert;
 mod coords;
 mod errors;
@@ -15,6 +16,14 @@ fn _osmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<chain::PyPlanarChain>()?;
     m.add_class::<coords::PyCoordinates>()?;
+    m.add_class::<control::PyAugmentedImpedance>()?;
+    m.add_class::<control::PyFeedforward>()?;
+    m.add_class::<control::PyPrefilter>()?;
+    m.add_class::<control::PyKinematic>()?;
+    m.add_class::<control::PyTaskImpedance>()?;
+    m.add_class::<control::PyNullspaceImpedance>()?;
+    m.add_class::<control::PyPseudoInverseResolver>()?;
+    m.add_class::<control::PyAugmentedResolver>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -13,6 +13,14 @@ Example:
 """
 
 from osmc._osmc import (
+    AugmentedImpedance,
+    AugmentedResolver,
+    FeedforwardController,
+    KinematicController,
+    NullspaceImpedance,
+    Prefilter,
+    PseudoInverseResolver,
+    TaskImpedance,
     Coordinates,
     OsmcError,
     OsmcFileError,
@@ -24,6 +32,14 @@ from osmc._osmc import (
 )
 
 __all__ = [
+    "AugmentedImpedance",
+    "AugmentedResolver",
+    "FeedforwardController",
+    "KinematicController",
+    "NullspaceImpedance",
+    "Prefilter",
+    "PseudoInverseResolver",
+    "TaskImpedance",
     "Coordinates",
     "OsmcError",
     "OsmcFileError",

@@ -1,13 +1,24 @@
 """Type stubs of the compiled module ``osmc._osmc`` (checked by ``python -m mypy.stubtest``)."""
 
 from os import PathLike
-from typing import Any
+from typing import Any, TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from typing_extensions import final
 
+_Log: TypeAlias = tuple[NDArray[np.float64], dict[str, Any]]
+_Gain: TypeAlias = float | ArrayLike
+
 __all__ = [
+    "AugmentedImpedance",
+    "AugmentedResolver",
+    "FeedforwardController",
+    "KinematicController",
+    "NullspaceImpedance",
+    "Prefilter",
+    "PseudoInverseResolver",
+    "TaskImpedance",
     "Coordinates",
     "OsmcError",
     "OsmcFileError",
@@ -108,3 +119,98 @@ class Coordinates:
     def jacobian_dot_times(self, q: ArrayLike, qd: ArrayLike) -> NDArray[np.float64]: ...
     def phis(self, Q: ArrayLike) -> NDArray[np.float64]: ...
     def jacobians(self, Q: ArrayLike) -> NDArray[np.float64]: ...
+
+@final
+class AugmentedImpedance:
+    def __new__(
+        cls,
+        chain: PlanarChain,
+        coords: Coordinates,
+        stiffness: _Gain,
+        damping_ratio: _Gain | None = None,
+        task: str | None = None,
+        singular_threshold: float = 1e-06,
+    ) -> AugmentedImpedance: ...
+    def torque(self, q: ArrayLike, qd: ArrayLike, x_d: ArrayLike, xi_d: ArrayLike) -> _Log: ...
+    def step(self, q: ArrayLike, qd: ArrayLike, x_d: ArrayLike, xi_d: ArrayLike) -> _Log: ...
+
+@final
+class FeedforwardController:
+    def __new__(
+        cls,
+        chain: PlanarChain,
+        coords: Coordinates,
+        stiffness: _Gain,
+        damping_ratio: _Gain | None = None,
+        task: str | None = None,
+        singular_threshold: float = 1e-06,
+    ) -> FeedforwardController: ...
+    def torque(
+        self, q: ArrayLike, qd: ArrayLike, xa_d: ArrayLike, xa_d_dot: ArrayLike, xa_d_ddot: ArrayLike
+    ) -> _Log: ...
+
+@final
+class Prefilter:
+    def __new__(cls, x0: ArrayLike, omega0: float = 6.283185307179586, zeta: float = 0.7) -> Prefilter: ...
+    @property
+    def position(self) -> NDArray[np.float64]: ...
+    @property
+    def velocity(self) -> NDArray[np.float64]: ...
+    def desired(self, target: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]: ...
+    def step(
+        self, target: ArrayLike, dt: float
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]: ...
+
+@final
+class KinematicController:
+    def __new__(
+        cls, chain: PlanarChain, coords: Coordinates, stiffness: _Gain, task: str | None = None
+    ) -> KinematicController: ...
+    def velocity(self, q: ArrayLike, x_d: ArrayLike, xi_d: ArrayLike) -> _Log: ...
+    def step(self, q: ArrayLike, x_d: ArrayLike, xi_d: ArrayLike) -> _Log: ...
+    def linearisation(self, q: ArrayLike) -> NDArray[np.float64]: ...
+
+@final
+class TaskImpedance:
+    def __new__(
+        cls,
+        chain: PlanarChain,
+        task: str,
+        stiffness: _Gain,
+        damping_ratio: _Gain | None = None,
+        singular_threshold: float = 1e-06,
+    ) -> TaskImpedance: ...
+    def torque(self, q: ArrayLike, qd: ArrayLike, x_d: ArrayLike, xd_d: ArrayLike) -> _Log: ...
+
+@final
+class NullspaceImpedance:
+    def __new__(
+        cls,
+        chain: PlanarChain,
+        task: str,
+        stiffness: _Gain,
+        joint_stiffness: _Gain,
+        joint_damping: _Gain,
+        damping_ratio: _Gain | None = None,
+        singular_threshold: float = 1e-06,
+    ) -> NullspaceImpedance: ...
+    def torque(self, q: ArrayLike, qd: ArrayLike, x_d: ArrayLike, xd_d: ArrayLike, q_d: ArrayLike) -> _Log: ...
+
+@final
+class PseudoInverseResolver:
+    def __new__(cls, chain: PlanarChain, task: str = "xy", singular_threshold: float = 1e-06) -> PseudoInverseResolver: ...
+    def delta(self, q: ArrayLike, dx: ArrayLike) -> _Log: ...
+    def toward(self, q: ArrayLike, x_target: ArrayLike) -> _Log: ...
+
+@final
+class AugmentedResolver:
+    def __new__(
+        cls,
+        chain: PlanarChain,
+        coords: Coordinates,
+        xi_gain: float = 0.0,
+        task: str | None = None,
+        singular_threshold: float = 1e-06,
+    ) -> AugmentedResolver: ...
+    def delta(self, q: ArrayLike, dx: ArrayLike, xi_ref: ArrayLike) -> _Log: ...
+    def toward(self, q: ArrayLike, x_target: ArrayLike, xi_ref: ArrayLike) -> _Log: ...

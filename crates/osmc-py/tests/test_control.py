@@ -1,0 +1,218 @@
+"""The controller classes against NumPy references of the thesis's control laws, and the
+closed-loop property of the feed-forward controller."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import osmc
+import osmc_reference as ref
+
+#: Same formulas, different linear algebra (eigh square roots vs Jacobi, solve vs LU).
+LAW_TOL = 1e-9
+#: Configurations per controller.
+SAMPLES = 6
+#: Keep test states away from singular J_a (a random MLP has singular spots).
+SIGMA_FLOOR = 0.05
+
+
+@pytest.fixture(scope="module")
+def setup(tmp_path_factory):
+    rng = np.random.default_rng(42)
+    ch = ref.random_chain(rng, 3)
+    path = tmp_path_factory.mktemp("coords") / "xi.safetensors"
+    ref.write_weights(path, ref.random_mlp(rng, [3, 16, 16, 1]), ch, "xy")
+    return osmc.PlanarChain(ch.lengths, ch.masses, ch.com, ch.inertia, gravity=ch.gravity), osmc.Coordinates.load(path), rng
+
+
+def sqrtm_spd(A):
+    w, V = np.linalg.eigh(A)
+    return V @ np.diag(np.sqrt(w)) @ V.T
+
+
+def damping_design(Minv_x, k, zeta):
+    """D = Λ^{1/2} D_ζ K^{1/2} + K^{1/2} D_ζ Λ^{1/2}, Λ = (J M⁻¹ Jᵀ)⁻¹ (thesis eq. 3.29)."""
+    L = sqrtm_spd(np.linalg.inv(Minv_x))
+    Ks, Dz = np.diag(np.sqrt(k)), np.diag(zeta)
+    return L @ Dz @ Ks + Ks @ Dz @ L
+
+
+def augmented(arm, xi, q):
+    return np.vstack([arm.jacobian(q, "xy"), xi.jacobian(q)])
+
+
+def states(arm, xi, rng):
+    got = 0
+    while got < SAMPLES:
+        q = rng.uniform(-np.pi, np.pi, 3)
+        if np.linalg.svd(augmented(arm, xi, q), compute_uv=False)[-1] < SIGMA_FLOOR:
+            continue
+        got += 1
+        yield q, rng.uniform(-1, 1, 3)
+
+
+def test_augmented_impedance(setup):
+    arm, xi, rng = setup
+    k, zeta = np.array([80.0, 60.0, 20.0]), np.array([0.7, 0.5, 1.0])
+    ctrl = osmc.AugmentedImpedance(arm, xi, stiffness=k, damping_ratio=zeta)
+    for q, qd in states(arm, xi, rng):
+        x_d, xi_d = arm.fk(q)[:2] + rng.normal(0, 0.05, 2), xi.phi(q) + 0.1
+        tau, log = ctrl.torque(q, qd, x_d, xi_d)
+        Ja = augmented(arm, xi, q)
+        Minv = np.linalg.inv(arm.mass_matrix(q))
+        e = np.concatenate([arm.fk(q)[:2] - x_d, xi.phi(q) - xi_d])
+        D = damping_design(Ja @ Minv @ Ja.T, k, zeta)
+        f = -k * e - D @ (Ja @ qd)
+        np.testing.assert_allclose(tau, Ja.T @ f + arm.gravity_torques(q), atol=LAW_TOL, rtol=0)
+        np.testing.assert_allclose(log["f_a"], f, atol=LAW_TOL, rtol=0)
+        np.testing.assert_allclose(log["xi_error"], e[2:], atol=1e-14, rtol=0)
+        assert log["sigma_min_ja"] == pytest.approx(np.linalg.svd(Ja, compute_uv=False)[-1], abs=1e-9)
+        np.testing.assert_array_equal(ctrl.step(q, qd, x_d, xi_d)[0], tau)
+    # Scalar gains broadcast; the default ζ is 0.7.
+    a = osmc.AugmentedImpedance(arm, xi, 50.0)
+    b = osmc.AugmentedImpedance(arm, xi, [50.0] * 3, [0.7] * 3)
+    np.testing.assert_array_equal(a.torque(q, qd, x_d, xi_d)[0], b.torque(q, qd, x_d, xi_d)[0])
+
+
+def test_feedforward_tracks_the_desired_acceleration(setup):
+    """On the desired trajectory the closed loop has ẍ_a = ẍ_d (thesis §6.3.1)."""
+    arm, xi, rng = setup
+    ctrl = osmc.FeedforwardController(arm, xi, stiffness=[100.0, 100.0, 30.0], damping_ratio=0.7)
+    for q, qd in states(arm, xi, rng):
+        Ja = augmented(arm, xi, q)
+        xa = np.concatenate([arm.fk(q)[:2], xi.phi(q)])
+        a_d = rng.normal(0, 1, 3)
+        tau, log = ctrl.torque(q, qd, xa, Ja @ qd, a_d)
+        qdd = arm.forward_dynamics(q, qd, tau)
+        jdot_qd = np.concatenate([arm.jacobian_dot(q, qd, "xy") @ qd, xi.jacobian_dot_times(q, qd)])
+        np.testing.assert_allclose(Ja @ qdd + jdot_qd, a_d, atol=1e-8, rtol=0)
+        np.testing.assert_allclose(log["f_fb"], 0.0, atol=1e-10)
+        np.testing.assert_allclose(tau, Ja.T @ (log["f_ff"] + log["f_fb"]) + arm.gravity_torques(q), atol=LAW_TOL)
+
+
+def test_prefilter_matches_numpy_rk4():
+    w, z, dt = 2 * np.pi, 0.7, 0.01
+    pf = osmc.Prefilter([0.0, 1.0])
+    target = np.array([1.0, -1.0])
+
+    def f(s):
+        x, v = s[:2], s[2:]
+        return np.concatenate([v, w * w * (target - x) - 2 * z * w * v])
+
+    s = np.array([0.0, 1.0, 0.0, 0.0])
+    for _ in range(50):
+        k1 = f(s)
+        k2 = f(s + dt / 2 * k1)
+        k3 = f(s + dt / 2 * k2)
+        k4 = f(s + dt * k3)
+        s = s + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        x, v, a = pf.step(target, dt)
+    np.testing.assert_allclose(x, s[:2], atol=1e-13)
+    np.testing.assert_allclose(v, s[2:], atol=1e-13)
+    np.testing.assert_allclose(a, f(s)[2:], atol=1e-12)
+    np.testing.assert_array_equal(pf.position, x)
+    with pytest.raises(osmc.OsmcValueError, match=r"target: expected shape \(2,\)"):
+        pf.step([1.0], dt)
+    with pytest.raises(osmc.OsmcValueError, match="dt must be > 0"):
+        pf.step(target, 0.0)
+
+
+def test_kinematic_controller(setup):
+    arm, xi, rng = setup
+    k = np.array([5.0, 4.0, 1.0])
+    ctrl = osmc.KinematicController(arm, xi, stiffness=k)
+    for q, _ in states(arm, xi, rng):
+        x_d, xi_d = np.array([0.3, 0.2]), np.array([0.1])
+        qd, log = ctrl.velocity(q, x_d, xi_d)
+        Ja = augmented(arm, xi, q)
+        e = np.concatenate([arm.fk(q)[:2] - x_d, xi.phi(q) - xi_d])
+        np.testing.assert_allclose(qd, Ja.T @ (-k * e), atol=1e-12, rtol=0)
+        np.testing.assert_allclose(ctrl.linearisation(q), -Ja.T @ np.diag(k) @ Ja, atol=1e-12, rtol=0)
+
+
+def test_task_and_nullspace_impedance(setup):
+    arm, _, rng = setup
+    k, zeta = np.array([100.0, 50.0]), np.array([0.7, 0.9])
+    kq, dq = np.array([3.0, 2.0, 1.0]), np.array([0.5, 0.4, 0.3])
+    task = osmc.TaskImpedance(arm, "xy", stiffness=k, damping_ratio=zeta)
+    null = osmc.NullspaceImpedance(arm, "xy", k, kq, dq, damping_ratio=zeta)
+    for _ in range(SAMPLES):
+        q, qd = rng.uniform(-2.5, 2.5, 3), rng.uniform(-1, 1, 3)
+        J = arm.jacobian(q, "xy")
+        if np.linalg.svd(J, compute_uv=False)[-1] < SIGMA_FLOOR:
+            continue
+        x_d, xd_d, q_d = arm.fk(q)[:2] + 0.05, np.array([0.1, -0.2]), q + 0.2
+        M = arm.mass_matrix(q)
+        Minv = np.linalg.inv(M)
+        D = damping_design(J @ Minv @ J.T, k, zeta)
+        f = -k * (arm.fk(q)[:2] - x_d) - D @ (J @ qd - xd_d)
+        g = arm.gravity_torques(q)
+        tau, log = task.torque(q, qd, x_d, xd_d)
+        np.testing.assert_allclose(tau, J.T @ f + g, atol=LAW_TOL, rtol=0)
+        np.testing.assert_allclose(log["f"], f, atol=LAW_TOL, rtol=0)
+        # Baseline (3.33): + P τ₀ with the dynamically consistent projector P = 1 − Jᵀ J̄ᵀ.
+        Lam = np.linalg.inv(J @ Minv @ J.T)
+        Jbar = Minv @ J.T @ Lam
+        P = np.eye(3) - J.T @ Jbar.T
+        tau0 = -kq * (q - q_d) - dq * qd
+        tau_n, log_n = null.torque(q, qd, x_d, xd_d, q_d)
+        np.testing.assert_allclose(log_n["tau0"], tau0, atol=1e-12)
+        np.testing.assert_allclose(tau_n, J.T @ f + P @ tau0 + g, atol=LAW_TOL, rtol=0)
+        # The null-space torque does not accelerate the task: J M⁻¹ P τ₀ = 0.
+        np.testing.assert_allclose(J @ Minv @ log_n["tau_null"], 0.0, atol=1e-10)
+
+
+def test_resolvers(setup):
+    arm, xi, rng = setup
+    pinv = osmc.PseudoInverseResolver(arm, "xy")
+    aug = osmc.AugmentedResolver(arm, xi, xi_gain=0.5)
+    for q, _ in states(arm, xi, rng):
+        dx, x_t, xi_ref = np.array([0.01, -0.02]), np.array([0.3, 0.4]), np.array([0.2])
+        J, Ja = arm.jacobian(q, "xy"), augmented(arm, xi, q)
+        dq, log = pinv.delta(q, dx)
+        np.testing.assert_allclose(dq, np.linalg.pinv(J) @ dx, atol=1e-11)
+        np.testing.assert_allclose(pinv.toward(q, x_t)[0], np.linalg.pinv(J) @ (x_t - arm.fk(q)[:2]), atol=1e-11)
+        rhs = np.concatenate([dx, 0.5 * (xi_ref - xi.phi(q))])
+        np.testing.assert_allclose(aug.delta(q, dx, xi_ref)[0], np.linalg.solve(Ja, rhs), atol=1e-10)
+        rhs = np.concatenate([x_t - arm.fk(q)[:2], 0.5 * (xi_ref - xi.phi(q))])
+        dq, log = aug.toward(q, x_t, xi_ref)
+        np.testing.assert_allclose(dq, np.linalg.solve(Ja, rhs), atol=1e-10)
+        np.testing.assert_allclose(log["xi"], xi.phi(q), atol=1e-14)
+
+
+def test_a_python_loop_drives_a_controller(setup):
+    """A user's own simulator: explicit Euler on forward_dynamics with the augmented impedance
+    converges to the set point (the set point is reachable: it is f_a of a configuration)."""
+    arm, xi, rng = setup
+    for q_goal, _ in states(arm, xi, rng):
+        break
+    x_d, xi_d = arm.fk(q_goal)[:2], xi.phi(q_goal)
+    ctrl = osmc.AugmentedImpedance(arm, xi, stiffness=[200.0, 200.0, 50.0], damping_ratio=1.0)
+    q, qd, dt = q_goal + 0.05, np.zeros(3), 1e-3
+    for _ in range(3000):
+        tau, log = ctrl.torque(q, qd, x_d, xi_d)
+        qdd = arm.forward_dynamics(q, qd, tau)
+        qd = qd + dt * qdd
+        q = q + dt * qd
+    assert np.abs(log["x_error"]).max() < 1e-3 and np.abs(log["xi_error"]).max() < 1e-3
+
+
+def test_controller_errors(setup, tmp_path):
+    arm, xi, _ = setup
+    with pytest.raises(osmc.OsmcValueError, match=r"stiffness: expected shape \(3,\), got \(2,\)"):
+        osmc.AugmentedImpedance(arm, xi, [1.0, 2.0])
+    with pytest.raises(osmc.OsmcValueError, match=r"stiffness\[1\]"):
+        osmc.AugmentedImpedance(arm, xi, [1.0, -2.0, 1.0])
+    with pytest.raises(osmc.OsmcValueError, match="the coordinates complete task"):
+        osmc.AugmentedImpedance(arm, xi, 1.0, task="x")
+    with pytest.raises(osmc.OsmcValueError, match="coordinates for 2 joints"):
+        osmc.KinematicController(osmc.PlanarChain([0.5, 0.5]), xi, 1.0)
+    ctrl = osmc.AugmentedImpedance(arm, xi, 10.0)
+    with pytest.raises(osmc.OsmcValueError, match=r"xi_d: expected shape \(1,\), got \(2,\)"):
+        ctrl.torque([0, 0, 0], [0, 0, 0], [0, 0], [0, 0])
+    with pytest.raises(osmc.OsmcValueError, match=r"qd\[2\] is not finite"):
+        ctrl.torque([0, 0, 0], [0, 0, np.nan], [0, 0], [0])
+    # Stretched straight arm: J loses rank, the controller refuses instead of exploding.
+    with pytest.raises(osmc.OsmcNumericalError, match="singular"):
+        osmc.TaskImpedance(arm, "xy", 10.0, singular_threshold=1e-3).torque([0, 0, 0], [0, 0, 0], [0, 0], [0, 0])
