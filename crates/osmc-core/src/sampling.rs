@@ -33,6 +33,9 @@ use std::f64::consts::PI;
 /// Draws per chunk (and per random stream).
 pub const SAMPLING_CHUNK: usize = 1024;
 
+/// Most numbers reserved before any sample is accepted.
+const PREALLOCATE_MAX: usize = 1 << 22;
+
 /// Most chunks evaluated in one parallel wave.
 const MAX_WAVE: usize = 256;
 
@@ -151,10 +154,27 @@ pub fn sample_configurations(
         .unwrap_or_else(|| default_max_draws(opts.count));
     let max_chunks = max_draws.div_ceil(SAMPLING_CHUNK);
 
-    let mut out = Vec::with_capacity(opts.count * n);
+    // The result must fit in one Vec<f64> (≤ isize::MAX bytes); anything larger is refused
+    // up front instead of running (practically) forever.
+    let total = opts
+        .count
+        .checked_mul(n)
+        .filter(|t| {
+            t.checked_mul(size_of::<f64>())
+                .is_some_and(|b| b <= isize::MAX as usize)
+        })
+        .ok_or_else(|| OsmcError::InvalidParameter {
+            what: "count".into(),
+            index: 0,
+            value: opts.count as f64,
+            reason: format!("count × {n} joints does not fit in memory"),
+        })?;
+    // Grow with the accepted samples instead of reserving `count` up front: an absurd count
+    // must end in SamplingExhausted or a normal allocation, never in an allocation abort.
+    let mut out = Vec::with_capacity(total.min(PREALLOCATE_MAX));
     let mut chunks_done = 0usize;
     let mut accepted_total = 0usize;
-    while out.len() < opts.count * n {
+    while out.len() < total {
         if chunks_done >= max_chunks {
             return Err(OsmcError::SamplingExhausted {
                 wanted: opts.count,
@@ -182,7 +202,7 @@ pub fn sample_configurations(
         chunks_done += wave;
         for r in results {
             accepted_total += r.len() / n;
-            let need = opts.count * n - out.len();
+            let need = total - out.len();
             out.extend_from_slice(&r[..need.min(r.len())]);
         }
     }

@@ -3,6 +3,10 @@
 //! and returns the command together with a dict of the quantities a log needs, so a user
 //! can drive it from a Python loop or from a simulator of their own (MuJoCo, PyBullet).
 
+// The Prefilter signature needs ω₀ = 2π as a literal (pyo3 shows constants as `...`);
+// the const check below ties it to THESIS_OMEGA0, so clippy's "use TAU" does not apply.
+#![allow(clippy::approx_constant)]
+
 use crate::chain::PyPlanarChain;
 use crate::convert::{finite, out_matrix, out1, vector};
 use crate::coords::PyCoordinates;

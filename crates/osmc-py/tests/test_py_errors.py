@@ -54,6 +54,7 @@ def test_hierarchy():
         (lambda: osmc.PlanarChain([[0.5, 0.5]]), r"lengths: expected shape \(n,\), got \(1, 2\)"),
         (lambda: ARM.sample_configurations(-1), r"count: expected a non-negative integer, got -1"),
         (lambda: ARM.sample_configurations(5, seed=-3), r"seed: expected a non-negative integer"),
+        (lambda: ARM.sample_configurations(2**62), r"count\[0\] = .* is invalid: count × 3 joints does not fit in memory"),
         (lambda: ARM.sample_configurations(5, threshold=-0.1), r"threshold\[0\] = -0.1 is invalid"),
         (lambda: ARM.sample_configurations(5, threshold=float("inf")), r"threshold is not finite"),
         (lambda: ARM.sample_configurations(5, bounds=[[0, 1]] * 2), r"bounds: expected shape \(3, 2\), got \(2, 2\)"),

@@ -73,3 +73,54 @@ def test_compiled_module_is_private(mod):
 
     m = importlib.import_module(mod)
     assert m.PlanarChain is osmc.PlanarChain
+
+
+def test_docstring_examples_run():
+    """The >>> examples in the docstrings (those not marked +SKIP) run and print what they show."""
+    import doctest
+
+    import numpy as np
+
+    finder, runner = doctest.DocTestFinder(), doctest.DocTestRunner(optionflags=doctest.ELLIPSIS)
+    globs = {"osmc": osmc, "np": np}
+    tests = finder.find(osmc, "osmc", globs=globs)
+    for cls in [osmc.PlanarChain, osmc.Coordinates, osmc.AugmentedImpedance]:
+        tests += finder.find(cls, cls.__name__, globs=globs)
+    ran = 0
+    for t in tests:
+        if t.examples:
+            runner.run(t)
+            ran += len(t.examples)
+    assert ran >= 10
+    assert runner.failures == 0, f"{runner.failures} docstring example(s) failed (see the output above)"
+
+
+def test_batched_calls_release_the_gil():
+    """While a long batched call runs in a thread, the main thread keeps executing Python:
+    main-thread ticks are seen strictly inside the call's time window."""
+    import threading
+    import time
+
+    import numpy as np
+
+    arm = osmc.PlanarChain([0.1] * 16)
+    Q = np.random.default_rng(0).uniform(-1, 1, (400_000, 16))
+    window: list[float] = []
+
+    def work():
+        window.append(time.perf_counter())
+        arm.mass_matrices(Q)
+        window.append(time.perf_counter())
+
+    worker = threading.Thread(target=work)
+    ticks: list[float] = []
+    worker.start()
+    while worker.is_alive():
+        ticks.append(time.perf_counter())
+        time.sleep(0)
+    worker.join()
+    start, end = window
+    margin = 0.2 * (end - start)
+    inside = [t for t in ticks if start + margin < t < end - margin]
+    # With the GIL held during the call, the main thread could not tick inside the window.
+    assert end - start > 0.01 and len(inside) > 10, (end - start, len(inside))
