@@ -8,7 +8,7 @@ use osmc_core::control::{
     KinematicController, NullspaceImpedance, NullspaceImpedanceConfig, Prefilter, PrefilterState,
     PseudoInverseResolver, Stiffness, TaskImpedance, TaskImpedanceConfig,
 };
-use osmc_core::coords::{JointSubset, TwoLinkInverseMassPhi};
+use osmc_core::coords::{JointSubset, Mlp, TwoLinkInverseMassPhi};
 use osmc_core::{PlanarChain, Task};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -218,4 +218,39 @@ fn controller_steps_do_not_allocate() {
             .expect("regular");
     });
     assert_eq!(n, 0, "resolvers allocated {n} times");
+
+    // With the learned coordinates (a random tanh network of the thesis's size).
+    let mlp = Mlp::random(&[3, 512, 256, 2], 3).expect("ok");
+    let x = Task::parse("x").expect("task");
+    let aug_mlp = AugmentedImpedance::new(
+        &chain3,
+        mlp.clone(),
+        AugmentedImpedanceConfig::new(x, Gains::uniform(30.0, 0.7, 3).expect("ok")),
+    )
+    .expect("ok");
+    let mut mws = aug_mlp.workspace();
+    let ff_mlp = FeedforwardController::new(
+        &chain3,
+        mlp,
+        FeedforwardConfig::new(x, Gains::uniform(30.0, 0.7, 3).expect("ok")),
+    )
+    .expect("ok");
+    let mut mfws = ff_mlp.workspace();
+    let n = count(|i| {
+        let q = wiggle(i, &[0.3, 0.8, -0.5]);
+        aug_mlp
+            .torque(&mut mws, &q[..3], &[0.1, -0.2, 0.3], &[0.2], &[0.1, 0.0])
+            .expect("regular");
+        ff_mlp
+            .torque(
+                &mut mfws,
+                &q[..3],
+                &[0.1, -0.2, 0.3],
+                &[0.2, 0.1, 0.0],
+                &[0.0; 3],
+                &[0.0; 3],
+            )
+            .expect("regular");
+    });
+    assert_eq!(n, 0, "controllers with the MLP allocated {n} times");
 }

@@ -12,7 +12,7 @@ use osmc_core::control::{
     AugmentedImpedance, AugmentedImpedanceConfig, FeedforwardConfig, FeedforwardController, Gains,
     Prefilter,
 };
-use osmc_core::coords::{JointSubset, SelfMotionCoordinates, TwoLinkInverseMassPhi};
+use osmc_core::coords::{JointSubset, Mlp, SelfMotionCoordinates, TwoLinkInverseMassPhi};
 use osmc_core::{OsmcError, PlanarChain, Task, Workspace, dynamics, kinematics};
 
 /// ẍ_a = ẍ_d on the trajectory, to rounding.
@@ -121,37 +121,47 @@ fn feedforward_tracks_exactly_on_the_trajectory() {
     check_exact_tracking(&c2, "phi", TwoLinkInverseMassPhi::new(&c2).expect("ok"), 71);
     let c3 = PlanarChain::thesis(3).expect("valid");
     check_exact_tracking(&c3, "x", JointSubset::new(3, &[1, 2]).expect("ok"), 72);
+    // A random tanh network: non-zero Ṅ, so the polarised Ṅ(q, q̇) q̇_d is exercised.
+    let mlp = Mlp::random(&[3, 16, 16, 2], 7).expect("valid sizes");
+    check_exact_tracking(&c3, "x", mlp, 74);
 }
 
 #[test]
 fn ja_dot_times_desired_velocity_matches_finite_differences() {
     // J̇_a(q, q̇) q̇_d = d/dt J_a(q + t q̇)|₀ q̇_d, with q̇_d ≠ q̇ (exercises polarisation).
     let chain = PlanarChain::thesis(2).expect("valid");
-    let task = Task::parse("phi").expect("task");
     let coords = TwoLinkInverseMassPhi::new(&chain).expect("ok");
-    let ctl = FeedforwardController::new(
-        &chain,
-        coords,
-        FeedforwardConfig::new(task, Gains::uniform(10.0, 0.7, 2).expect("ok")),
-    )
-    .expect("ok");
+    check_ja_dot(&chain, Task::parse("phi").expect("task"), coords, 73);
+    let chain3 = PlanarChain::thesis(3).expect("valid");
+    let mlp = Mlp::random(&[3, 16, 16, 2], 8).expect("ok");
+    check_ja_dot(&chain3, Task::parse("x").expect("task"), mlp, 75);
+}
+
+fn check_ja_dot<C: SelfMotionCoordinates>(chain: &PlanarChain, task: Task, coords: C, seed: u64) {
+    let n = chain.dof();
+    let gains = Gains::uniform(10.0, 0.7, n).expect("ok");
+    let ctl =
+        FeedforwardController::new(chain, coords, FeedforwardConfig::new(task, gains)).expect("ok");
     let mut ws = ctl.workspace();
-    let mut r = rng(73);
+    let mut r = rng(seed);
+    let mut checked = 0;
     for _ in 0..50 {
-        let q = uniform(&mut r, 2, -4.0, 4.0);
-        let qd = uniform(&mut r, 2, -2.0, 2.0);
-        let xad = uniform(&mut r, 2, -1.0, 1.0);
-        let out = ctl
-            .torque(&mut ws, &q, &qd, &[0.0, 0.0], &xad, &[0.0, 0.0])
-            .expect("regular")
-            .clone();
+        let q = uniform(&mut r, n, -2.5, 2.5);
+        let qd = uniform(&mut r, n, -2.0, 2.0);
+        let xad = uniform(&mut r, n, -1.0, 1.0);
+        let out = match ctl.torque(&mut ws, &q, &qd, &vec![0.0; n], &xad, &vec![0.0; n]) {
+            Ok(o) => o.clone(),
+            Err(OsmcError::Singular { .. }) => continue,
+            Err(e) => panic!("{e}"),
+        };
+        checked += 1;
         let qp: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + FD_STEP * b).collect();
         let qm: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a - FD_STEP * b).collect();
-        let (_, jp, _) = augmented_state(&chain, &task, ctl.coords(), &qp, &qd);
-        let (_, jm, _) = augmented_state(&chain, &task, ctl.coords(), &qm, &qd);
+        let (_, jp, _) = augmented_state(chain, &task, ctl.coords(), &qp, &qd);
+        let (_, jm, _) = augmented_state(chain, &task, ctl.coords(), &qm, &qd);
         let jdot = (jp - jm) / (2.0 * FD_STEP);
         let want = &jdot * nalgebra::DVector::from_column_slice(&out.qd_d);
-        for i in 0..2 {
+        for i in 0..n {
             assert!(
                 (out.ja_dot_qd_d[i] - want[i]).abs() < FD_TOL * (1.0 + want[i].abs()),
                 "{} vs {}",
@@ -160,6 +170,7 @@ fn ja_dot_times_desired_velocity_matches_finite_differences() {
             );
         }
     }
+    assert!(checked > 40, "only {checked} regular samples");
 }
 
 /// Max |f_a(q) − x_d| while following prefiltered steps, with or without feed-forward.
