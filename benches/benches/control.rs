@@ -1,0 +1,115 @@
+//! Controller steps for the thesis's 3-DoF robot (`PlanarChain::thesis(3)`, task "x")
+//! with a random 3→512→256→2 tanh network as ξ = φ(q) (thesis Table 6.1, model 5):
+//!
+//! * `phi_and_N` — the bare MLP value + Jacobian, the baseline of the ratios;
+//! * `augmented_step` — the full augmented impedance step (4.27–4.29): kinematics, CRBA,
+//!   Coriolis, gravity, φ + N, σ_min(J_a), Λ_a, damping design, torque, eq. 6.5 terms;
+//! * `feedforward_step` — feed-forward + feedback (6.12), incl. two Ṅ q̇ evaluations;
+//! * `kinematic_step` — the first-order controller (6.2);
+//! * `augmented_step_joint_subset` — the augmented step with ξ = (q₂, q₃): the controller
+//!   cost without the network.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::DMatrix;
+use osmc_core::control::{
+    AugmentedImpedance, AugmentedImpedanceConfig, FeedforwardConfig, FeedforwardController, Gains,
+    KinematicConfig, KinematicController, Stiffness,
+};
+use osmc_core::coords::{JointSubset, Mlp, SelfMotionCoordinates};
+use osmc_core::{PlanarChain, Task};
+use std::hint::black_box;
+
+fn controllers(c: &mut Criterion) {
+    let chain = PlanarChain::thesis(3).expect("valid chain");
+    let task = Task::parse("x").expect("valid task");
+    let mlp = Mlp::random(&[3, 512, 256, 2], 42).expect("valid sizes");
+    let gains = Gains::uniform(50.0, 0.7, 3).expect("valid gains");
+    let q = [0.4, 0.9, -0.7];
+    let qd = [0.3, -0.5, 0.8];
+    let (x_d, xi_d) = ([0.3], [0.1, -0.2]);
+
+    let mut g = c.benchmark_group("control/thesis3_x_mlp_3-512-256-2");
+
+    let mut mws = mlp.workspace();
+    let mut phi = [0.0; 2];
+    let mut jac = DMatrix::zeros(2, 3);
+    g.bench_function("phi_and_N", |b| {
+        b.iter(|| {
+            mlp.value_and_jacobian(&mut mws, black_box(&q), &mut phi, &mut jac)
+                .expect("valid");
+            black_box(&jac);
+        })
+    });
+
+    let aug = AugmentedImpedance::new(
+        &chain,
+        mlp.clone(),
+        AugmentedImpedanceConfig::new(task, gains.clone()),
+    )
+    .expect("valid controller");
+    let mut aws = aug.workspace();
+    g.bench_function("augmented_step", |b| {
+        b.iter(|| {
+            black_box(
+                aug.torque(&mut aws, black_box(&q), black_box(&qd), &x_d, &xi_d)
+                    .expect("regular"),
+            );
+        })
+    });
+
+    let ff = FeedforwardController::new(
+        &chain,
+        mlp.clone(),
+        FeedforwardConfig::new(task, gains.clone()),
+    )
+    .expect("valid controller");
+    let mut fws = ff.workspace();
+    let (xa_d, xa_dd, xa_ddd) = ([0.3, 0.1, -0.2], [0.1, 0.0, 0.05], [0.0, 0.2, 0.0]);
+    g.bench_function("feedforward_step", |b| {
+        b.iter(|| {
+            black_box(
+                ff.torque(&mut fws, black_box(&q), black_box(&qd), &xa_d, &xa_dd, &xa_ddd)
+                    .expect("regular"),
+            );
+        })
+    });
+
+    let kin = KinematicController::new(
+        &chain,
+        mlp,
+        KinematicConfig {
+            task,
+            stiffness: Stiffness::uniform(2.0, 3).expect("valid"),
+        },
+    )
+    .expect("valid controller");
+    let mut kws = kin.workspace();
+    g.bench_function("kinematic_step", |b| {
+        b.iter(|| {
+            black_box(
+                kin.velocity(&mut kws, black_box(&q), &x_d, &xi_d)
+                    .expect("valid"),
+            );
+        })
+    });
+
+    let sub = AugmentedImpedance::new(
+        &chain,
+        JointSubset::new(3, &[1, 2]).expect("valid"),
+        AugmentedImpedanceConfig::new(task, gains),
+    )
+    .expect("valid controller");
+    let mut sws = sub.workspace();
+    g.bench_function("augmented_step_joint_subset", |b| {
+        b.iter(|| {
+            black_box(
+                sub.torque(&mut sws, black_box(&q), black_box(&qd), &x_d, &xi_d)
+                    .expect("regular"),
+            );
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, controllers);
+criterion_main!(benches);
