@@ -20,6 +20,7 @@
 //! # Ok::<(), osmc_core::OsmcError>(())
 //! ```
 
+pub mod batch;
 pub mod chain;
 pub mod control;
 pub mod coords;
@@ -28,9 +29,15 @@ pub mod error;
 pub mod kinematics;
 pub mod linalg;
 pub mod sampling;
+pub mod singular;
 pub mod task;
 pub mod urdf;
 
-pub use chain::{Link, MAX_DOF, PlanarChain, STANDARD_GRAVITY, Workspace};
+/// The README's examples, compiled and run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctests;
+
+pub use chain::{Link, MAX_DOF, Placement, PlanarChain, STANDARD_GRAVITY, Workspace};
 pub use error::{OsmcError, Result};
 pub use task::{Task, TaskAxis};
