@@ -75,7 +75,7 @@ pub fn jacobians(chain: &PlanarChain, task: &Task, qs: &[f64], out: &mut [f64]) 
     check_out("jacobians output", out, k, m * n)?;
     for_each_row(chain, qs, out, m * n, |ws, _, q, o| {
         update_positions(chain, ws, q);
-        fill_jacobian(ws);
+        fill_jacobian(chain, ws);
         for (r, row) in task.rows().enumerate() {
             for j in 0..n {
                 o[r * n + j] = ws.jacobian[(row, j)];
@@ -118,7 +118,8 @@ pub fn inverse_mass_matrices(chain: &PlanarChain, qs: &[f64], out: &mut [f64]) -
                 what: "mass matrix".into(),
             });
         }
-        let col = ws.tmp.as_mut_slice();
+        // Scratch column: this per-thread workspace's q̈ buffer (length n; Workspace::tmp is gone).
+        let col = ws.qdd.as_mut_slice();
         for j in 0..n {
             col.fill(0.0);
             col[j] = 1.0;
@@ -149,7 +150,7 @@ pub fn min_singular_values(
     check_out("min singular values output", out, k, 1)?;
     for_each_row(chain, qs, out, 1, |ws, _, q, o| {
         update_positions(chain, ws, q);
-        fill_jacobian(ws);
+        fill_jacobian(chain, ws);
         o[0] = task_min_singular_value(&ws.jacobian, task);
         Ok(())
     })

@@ -208,12 +208,12 @@ fn sample_chunk(
             *qi = lo + (hi - lo) * unit_interval(&mut rng);
         }
         update_positions(chain, &mut ws, &q);
-        fill_jacobian(&mut ws);
+        fill_jacobian(chain, &mut ws);
         if task_min_singular_value(&ws.jacobian, task) < opts.threshold {
             continue;
         }
         if let Some(region) = &opts.region {
-            let pose = tip_pose(&ws);
+            let pose = tip_pose(chain, &ws);
             let inside = task
                 .rows()
                 .zip(region)

@@ -7,10 +7,11 @@ mod control_support;
 
 use control_support::{FD_TOL, fd_check_coords, rng, uniform};
 use nalgebra::DMatrix;
+use osmc_core::chain::Placement;
 use osmc_core::coords::{
     JointDifferences, JointSubset, SelfMotionCoordinates, TwoLinkInverseMassPhi,
 };
-use osmc_core::{Link, OsmcError, PlanarChain, Workspace, dynamics};
+use osmc_core::{Link, OsmcError, PlanarChain, Task, Workspace, dynamics, kinematics};
 
 /// J M⁻¹ Nᵀ relative to |J| |M⁻¹| |N|: rounding level.
 const ORTHOGONALITY_TOL: f64 = 1e-13;
@@ -104,6 +105,68 @@ fn two_link_coordinate_is_exactly_inverse_mass_orthogonal() {
             identity_max = identity_max.max((&j * n_mat.transpose())[(0, 0)].abs());
         }
         assert!(identity_max > 0.1, "J Nᵀ never far from 0: {identity_max}");
+    }
+}
+
+#[test]
+fn closed_forms_stay_orthogonal_on_a_placed_chain() {
+    // A URDF-like placement: a joint about −z and angle offsets. J of "phi" becomes the
+    // sign vector; the coordinates must follow.
+    let placement = Placement {
+        base: [0.1, -0.2],
+        offsets: vec![0.3, -0.2],
+        signs: vec![-1.0, 1.0],
+        phi_offset: 0.05,
+    };
+    let chain = offset_chain()
+        .with_placement(placement)
+        .expect("valid placement");
+    let c = TwoLinkInverseMassPhi::new(&chain).expect("ok");
+    let d = JointDifferences::for_chain(&chain).expect("ok");
+    let phi = Task::parse("phi").expect("task");
+    let mut ws = Workspace::new(&chain);
+    let mut r = rng(33);
+    for _ in 0..SAMPLES {
+        let q = uniform(&mut r, 2, -7.0, 7.0);
+        let qd = uniform(&mut r, 2, -2.0, 2.0);
+        let (en, ed) = fd_check_coords(&c, &q, &qd);
+        assert!(
+            en < FD_TOL && ed < FD_TOL,
+            "placed two-link: {en:e}, {ed:e}"
+        );
+        let mut j = DMatrix::zeros(1, 2);
+        kinematics::task_jacobian(&chain, &mut ws, &q, &phi, &mut j).expect("valid");
+        let minv = dynamics::crba(&chain, &mut ws, &q)
+            .expect("valid")
+            .clone()
+            .try_inverse()
+            .expect("spd");
+        for (nm, metric) in [
+            (c.clone_jacobian(&q), &minv),
+            (d.clone_jacobian(&q), &DMatrix::identity(2, 2)),
+        ] {
+            let prod = (&j * metric * nm.transpose())[(0, 0)];
+            assert!(
+                prod.abs() < ORTHOGONALITY_TOL * j.norm() * metric.norm() * nm.norm(),
+                "{prod:e}"
+            );
+        }
+    }
+}
+
+/// N(q) of any coordinates as a fresh matrix (test helper).
+trait CloneJacobian {
+    fn clone_jacobian(&self, q: &[f64]) -> DMatrix<f64>;
+}
+
+impl<C: SelfMotionCoordinates> CloneJacobian for C {
+    fn clone_jacobian(&self, q: &[f64]) -> DMatrix<f64> {
+        let mut ws = self.workspace();
+        let mut phi = vec![0.0; self.output_dim()];
+        let mut nm = DMatrix::zeros(self.output_dim(), self.input_dim());
+        self.value_and_jacobian(&mut ws, q, &mut phi, &mut nm)
+            .expect("valid");
+        nm
     }
 }
 

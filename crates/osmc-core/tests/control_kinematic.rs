@@ -89,7 +89,7 @@ fn velocity_is_the_transposed_jacobian_law() {
         stiffness: Stiffness::new(&[2.0, 3.0, 4.0]).expect("ok"),
     };
     let coords = JointDifferences::new(3).expect("ok");
-    let ctl = KinematicController::new(&chain, coords, config).expect("ok");
+    let ctl = KinematicController::new(&chain, coords.clone(), config).expect("ok");
     let mut ws = ctl.workspace();
     let q = [0.1, 0.5, -0.3];
     let out = ctl

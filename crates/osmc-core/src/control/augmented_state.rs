@@ -137,8 +137,8 @@ impl<W> AugmentedState<W> {
         threshold: Option<f64>,
     ) -> Result<()> {
         update_positions(chain, &mut self.chain, q);
-        fill_jacobian(&mut self.chain);
-        let pose = tip_pose(&self.chain);
+        fill_jacobian(chain, &mut self.chain);
+        let pose = tip_pose(chain, &self.chain);
         select_task(task, &pose, &mut self.x)?;
         select_task_rows(task, &self.chain.jacobian, &mut self.j)?;
         coords.value_and_jacobian(&mut self.coords, q, &mut self.xi, &mut self.n_mat)?;
@@ -193,8 +193,8 @@ impl<W> AugmentedState<W> {
     /// J̇(q, q̇) (full) and C(q, q̇) into the chain workspace, after
     /// [`Self::kinematics`]. `qd` validated.
     pub fn velocity_terms(&mut self, chain: &PlanarChain, qd: &[f64]) {
-        update_velocities(&mut self.chain, qd);
-        fill_jacobian_dot(&mut self.chain);
+        update_velocities(chain, &mut self.chain, qd);
+        fill_jacobian_dot(chain, &mut self.chain);
         fill_coriolis(chain, &mut self.chain);
     }
 

@@ -210,8 +210,8 @@ pub(crate) fn task_impedance_step(
     check_vec("x_d", x_d, m)?;
     check_vec("xd_d", xd_d, m)?;
     update_positions(chain, &mut ws.chain, q);
-    fill_jacobian(&mut ws.chain);
-    let pose = tip_pose(&ws.chain);
+    fill_jacobian(chain, &mut ws.chain);
+    let pose = tip_pose(chain, &ws.chain);
     select_task(&config.task, &pose, &mut ws.x)?;
     select_task_rows(&config.task, &ws.chain.jacobian, &mut ws.j)?;
     let smin = sigma_min(&ws.j, &mut ws.gram, &mut ws.eig)?;

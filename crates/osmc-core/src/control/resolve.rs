@@ -134,8 +134,8 @@ impl PseudoInverseResolver {
         check_vec("q", q, n)?;
         check_vec(if target { "x_target" } else { "dx" }, v, m)?;
         update_positions(&self.chain, &mut ws.chain, q);
-        fill_jacobian(&mut ws.chain);
-        let pose = tip_pose(&ws.chain);
+        fill_jacobian(&self.chain, &mut ws.chain);
+        let pose = tip_pose(&self.chain, &ws.chain);
         select_task(&self.task, &pose, &mut ws.out.x)?;
         select_task_rows(&self.task, &ws.chain.jacobian, &mut ws.j)?;
         let s = sigma_min(&ws.j, &mut ws.gram, &mut ws.eig)?;
@@ -420,8 +420,8 @@ pub fn solve_task_ik(
     damped_newton(q0, m, cfg, |q, e, jac| {
         check_vec("q (ik iterate)", q, n)?;
         update_positions(chain, &mut ws, q);
-        fill_jacobian(&mut ws);
-        select_task(task, &tip_pose(&ws), &mut x)?;
+        fill_jacobian(chain, &mut ws);
+        select_task(task, &tip_pose(chain, &ws), &mut x)?;
         select_task_rows(task, &ws.jacobian, jac)?;
         for i in 0..m {
             e[i] = x0[i] - x[i];

@@ -141,17 +141,18 @@ impl SelfMotionCoordinates for JointSubset {
     }
 }
 
-/// ξ_k = q_k − q_{k+1}, k = 1..n−1 (r = n − 1): rows of N are eᵀ_k − eᵀ_{k+1} ⟂ 𝟙, so for
-/// the task "phi" (J = 𝟙ᵀ) J Nᵀ = 0 exactly — orthogonal under the identity metric on any
-/// chain with n ≥ 2. Together with φ = Σ q the coordinates (φ, ξ) are a global linear
-/// chart of ℝⁿ. N constant, Ṅq̇ = 0.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// ξ_k = s_k q_k − s_{k+1} q_{k+1}, k = 1..n−1 (r = n − 1), with the axis signs s_k of
+/// the chain (all +1 by default): the rows s_k eᵀ_k − s_{k+1} eᵀ_{k+1} of N are ⟂ s, and
+/// for the task "phi" J = sᵀ, so J Nᵀ = s_k² − s_{k+1}² = 0 exactly — orthogonal under the
+/// identity metric on any chain with n ≥ 2. Together with φ the coordinates (φ, ξ) are a
+/// global linear chart of ℝⁿ. N constant, Ṅq̇ = 0.
+#[derive(Debug, Clone, PartialEq)]
 pub struct JointDifferences {
-    n: usize,
+    signs: Vec<f64>,
 }
 
 impl JointDifferences {
-    /// Coordinates for an n-joint chain, 2 ≤ n ≤ 16.
+    /// Coordinates for an n-joint chain with all axis signs +1, 2 ≤ n ≤ 16.
     pub fn new(n: usize) -> Result<Self> {
         if !(2..=crate::chain::MAX_DOF).contains(&n) {
             return Err(OsmcError::InvalidParameter {
@@ -161,7 +162,16 @@ impl JointDifferences {
                 reason: format!("needs 2..={} joints", crate::chain::MAX_DOF),
             });
         }
-        Ok(JointDifferences { n })
+        Ok(JointDifferences {
+            signs: vec![1.0; n],
+        })
+    }
+
+    /// Coordinates for `chain`, using its axis signs (URDF placement).
+    pub fn for_chain(chain: &PlanarChain) -> Result<Self> {
+        let mut c = Self::new(chain.dof())?;
+        c.signs.copy_from_slice(&chain.placement().signs);
+        Ok(c)
     }
 }
 
@@ -169,20 +179,22 @@ impl SelfMotionCoordinates for JointDifferences {
     type Workspace = ();
 
     fn input_dim(&self) -> usize {
-        self.n
+        self.signs.len()
     }
 
     fn output_dim(&self) -> usize {
-        self.n - 1
+        self.signs.len() - 1
     }
 
     fn workspace(&self) -> Self::Workspace {}
 
     fn value(&self, _ws: &mut (), q: &[f64], phi: &mut [f64]) -> Result<()> {
-        check_vec("q", q, self.n)?;
-        check_out("phi", phi, self.n - 1)?;
-        for k in 0..self.n - 1 {
-            phi[k] = q[k] - q[k + 1];
+        let n = self.signs.len();
+        check_vec("q", q, n)?;
+        check_out("phi", phi, n - 1)?;
+        let s = &self.signs;
+        for k in 0..n - 1 {
+            phi[k] = s[k] * q[k] - s[k + 1] * q[k + 1];
         }
         Ok(())
     }
@@ -194,12 +206,13 @@ impl SelfMotionCoordinates for JointDifferences {
         phi: &mut [f64],
         jac: &mut DMatrix<f64>,
     ) -> Result<()> {
-        check_jac(jac, self.n - 1, self.n)?;
+        let n = self.signs.len();
+        check_jac(jac, n - 1, n)?;
         self.value(ws, q, phi)?;
         jac.fill(0.0);
-        for k in 0..self.n - 1 {
-            jac[(k, k)] = 1.0;
-            jac[(k, k + 1)] = -1.0;
+        for k in 0..n - 1 {
+            jac[(k, k)] = self.signs[k];
+            jac[(k, k + 1)] = -self.signs[k + 1];
         }
         Ok(())
     }
@@ -211,9 +224,10 @@ impl SelfMotionCoordinates for JointDifferences {
         qd: &[f64],
         out: &mut [f64],
     ) -> Result<()> {
-        check_vec("q", q, self.n)?;
-        check_vec("qd", qd, self.n)?;
-        check_out("Ndot qd", out, self.n - 1)?;
+        let n = self.signs.len();
+        check_vec("q", q, n)?;
+        check_vec("qd", qd, n)?;
+        check_out("Ndot qd", out, n - 1)?;
         out.fill(0.0);
         Ok(())
     }
@@ -243,6 +257,12 @@ impl SelfMotionCoordinates for JointDifferences {
 /// (φ(q₁, q₂ + 2π) = φ(q) + 2π(1 − α/s)), and N never vanishes (N₁ = 1), so J_a = [J; N]
 /// is invertible everywhere: det J_a = N₂ − 1 = −α/(α + b) ≠ 0.
 ///
+/// **Placement.** For a chain with axis signs s_k and angle offsets o_k (a URDF
+/// placement) the derivation holds in the relative link angles r_k = s_k q_k + o_k, where
+/// M, J = [1 1] and N take the form above; in q, J_q = J S, N_q = N S and
+/// M_q = S M S with S = diag(s), so J_q M_q⁻¹ N_qᵀ = J M⁻¹ Nᵀ = 0 still. We evaluate
+/// φ(r(q)), N_q = (s₁, s₂(1 − α/(α + β cos u))) with u = r₂ + δ, and Ṅq̇ = φ₂₂ q̇₂² (s₂² = 1).
+///
 /// Chains other than two links, or with α ≤ β (where α + β cos u can vanish and the
 /// coordinate does not exist globally), are refused.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -250,6 +270,8 @@ pub struct TwoLinkInverseMassPhi {
     alpha: f64,
     beta: f64,
     delta: f64,
+    signs: [f64; 2],
+    offsets: [f64; 2],
 }
 
 impl TwoLinkInverseMassPhi {
@@ -280,7 +302,14 @@ impl TwoLinkInverseMassPhi {
                 ),
             });
         }
-        Ok(TwoLinkInverseMassPhi { alpha, beta, delta })
+        let pl = chain.placement();
+        Ok(TwoLinkInverseMassPhi {
+            alpha,
+            beta,
+            delta,
+            signs: [pl.signs[0], pl.signs[1]],
+            offsets: [pl.offsets[0], pl.offsets[1]],
+        })
     }
 
     /// (α, β, δ) of the derivation.
@@ -299,8 +328,17 @@ impl TwoLinkInverseMassPhi {
         (2.0 / s) * (k * sh).atan2(ch) + (2.0 * PI / s) * turns
     }
 
+    /// Relative link angles r_k = s_k q_k + o_k.
+    fn relative(&self, q: &[f64]) -> [f64; 2] {
+        [
+            self.signs[0] * q[0] + self.offsets[0],
+            self.signs[1] * q[1] + self.offsets[1],
+        ]
+    }
+
     fn eval_value(&self, q: &[f64]) -> f64 {
-        q[0] + q[1] - self.alpha * self.primitive(q[1] + self.delta)
+        let r = self.relative(q);
+        r[0] + r[1] - self.alpha * self.primitive(r[1] + self.delta)
     }
 }
 
@@ -333,9 +371,9 @@ impl SelfMotionCoordinates for TwoLinkInverseMassPhi {
     ) -> Result<()> {
         check_jac(jac, 1, 2)?;
         self.value(ws, q, phi)?;
-        let den = self.alpha + self.beta * (q[1] + self.delta).cos();
-        jac[(0, 0)] = 1.0;
-        jac[(0, 1)] = 1.0 - self.alpha / den;
+        let den = self.alpha + self.beta * (self.relative(q)[1] + self.delta).cos();
+        jac[(0, 0)] = self.signs[0];
+        jac[(0, 1)] = self.signs[1] * (1.0 - self.alpha / den);
         Ok(())
     }
 
@@ -349,7 +387,7 @@ impl SelfMotionCoordinates for TwoLinkInverseMassPhi {
         check_vec("q", q, 2)?;
         check_vec("qd", qd, 2)?;
         check_out("Ndot qd", out, 1)?;
-        let u = q[1] + self.delta;
+        let u = self.relative(q)[1] + self.delta;
         let den = self.alpha + self.beta * u.cos();
         out[0] = -self.alpha * self.beta * u.sin() / (den * den) * qd[1] * qd[1];
         Ok(())
