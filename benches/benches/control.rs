@@ -68,8 +68,15 @@ fn controllers(c: &mut Criterion) {
     g.bench_function("feedforward_step", |b| {
         b.iter(|| {
             black_box(
-                ff.torque(&mut fws, black_box(&q), black_box(&qd), &xa_d, &xa_dd, &xa_ddd)
-                    .expect("regular"),
+                ff.torque(
+                    &mut fws,
+                    black_box(&q),
+                    black_box(&qd),
+                    &xa_d,
+                    &xa_dd,
+                    &xa_ddd,
+                )
+                .expect("regular"),
             );
         })
     });
