@@ -5,6 +5,7 @@
 
 mod control_support;
 
+use nalgebra::DMatrix;
 use osmc_core::control::{
     AugmentedResolver, AugmentedResolverConfig, IkConfig, PseudoInverseResolver,
     solve_augmented_ik, solve_task_ik,
@@ -31,14 +32,22 @@ fn square(c: [f64; 2], a: f64, s: f64) -> [f64; 2] {
 /// Joint drift |q(after cycle k) − q(after cycle 1)|∞, k = 1..CYCLES, with the resolver
 /// `step`. (Against cycle 1, not q₀: each step is linearised, so the first cycle ends
 /// O(Δx²) away from q₀; an integrable resolver then repeats that cycle exactly.)
-fn trace(q0: &[f64], mut step: impl FnMut(&[f64], [f64; 2]) -> Vec<f64>) -> Vec<f64> {
+fn trace(q0: &[f64], step: impl FnMut(&[f64], [f64; 2]) -> Vec<f64>) -> Vec<f64> {
+    trace_with(q0, STEPS_PER_SIDE, step)
+}
+
+fn trace_with(
+    q0: &[f64],
+    steps_per_side: usize,
+    mut step: impl FnMut(&[f64], [f64; 2]) -> Vec<f64>,
+) -> Vec<f64> {
     let (c, a) = ([0.45, 0.25], 0.1);
     let mut q = q0.to_vec();
     let mut drift = Vec::new();
     let mut first: Option<Vec<f64>> = None;
     for _ in 0..CYCLES {
-        for k in 1..=4 * STEPS_PER_SIDE {
-            let x = square(c, a, k as f64 / STEPS_PER_SIDE as f64);
+        for k in 1..=4 * steps_per_side {
+            let x = square(c, a, k as f64 / steps_per_side as f64);
             let dq = step(&q, x);
             for i in 0..q.len() {
                 q[i] += dq[i];
@@ -116,6 +125,135 @@ fn augmented_inverse_is_integrable_and_the_pseudo_inverse_is_not() {
     // J_a⁻¹ returns to the same configuration every cycle. With ξ = q₃ the open loop
     // keeps ξ exactly (N Δq = 0), so both variants are exact here.
     assert!(drift_open[CYCLES - 1] < 1e-9, "{drift_open:?}");
+    assert!(drift_closed[CYCLES - 1] < 1e-9, "{drift_closed:?}");
+}
+
+/// A nonlinear coordinate transversal to the self-motion of the square's region:
+/// ξ = q₃ + a sin q₁ cos q₂ (a test-local implementation of the trait).
+#[derive(Clone)]
+struct Wavy {
+    a: f64,
+}
+
+impl SelfMotionCoordinates for Wavy {
+    type Workspace = ();
+    fn input_dim(&self) -> usize {
+        3
+    }
+    fn output_dim(&self) -> usize {
+        1
+    }
+    fn workspace(&self) {}
+    fn value(&self, _: &mut (), q: &[f64], phi: &mut [f64]) -> osmc_core::Result<()> {
+        phi[0] = q[2] + self.a * q[0].sin() * q[1].cos();
+        Ok(())
+    }
+    fn value_and_jacobian(
+        &self,
+        ws: &mut (),
+        q: &[f64],
+        phi: &mut [f64],
+        jac: &mut DMatrix<f64>,
+    ) -> osmc_core::Result<()> {
+        self.value(ws, q, phi)?;
+        jac[(0, 0)] = self.a * q[0].cos() * q[1].cos();
+        jac[(0, 1)] = -self.a * q[0].sin() * q[1].sin();
+        jac[(0, 2)] = 1.0;
+        Ok(())
+    }
+    fn jacobian_dot_times(
+        &self,
+        _: &mut (),
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> osmc_core::Result<()> {
+        let (s1, c1, s2, c2) = (q[0].sin(), q[0].cos(), q[1].sin(), q[1].cos());
+        out[0] = self.a
+            * (-s1 * c2 * qd[0] * qd[0] - 2.0 * c1 * s2 * qd[0] * qd[1] - s1 * c2 * qd[1] * qd[1]);
+        Ok(())
+    }
+}
+
+#[test]
+fn wavy_coordinate_derivatives_match_finite_differences() {
+    let c = Wavy { a: 0.4 };
+    let (en, ed) = control_support::fd_check_coords(&c, &[0.3, -0.8, 0.5], &[0.7, -1.1, 0.2]);
+    assert!(
+        en < control_support::FD_TOL && ed < control_support::FD_TOL,
+        "{en:e} {ed:e}"
+    );
+}
+
+#[test]
+fn nonlinear_coordinates_return_with_closed_loop_correction() {
+    // A nonlinear ξ. Open loop on ξ (7.4) lets ξ creep by O(h²) per step of size h, i.e.
+    // O(h) per cycle: the drift halves when the steps are halved (it vanishes for the
+    // continuous, integrable flow). The pseudo-inverse drift is a property of the
+    // continuous flow itself (non-integrability) and does not shrink with h. The
+    // closed-loop correction on ξ returns exactly.
+    let chain = PlanarChain::thesis(3).expect("valid");
+    let task = Task::parse("xy").expect("task");
+    let corner = square([0.45, 0.25], 0.1, 0.0);
+    let start = solve_task_ik(
+        &chain,
+        &task,
+        &[0.3, 0.9, 0.8],
+        &corner,
+        &IkConfig::default(),
+    )
+    .expect("reachable");
+    let wavy = Wavy { a: 0.4 };
+    let mut cws = wavy.workspace();
+    let mut xi0 = [0.0];
+    wavy.value(&mut cws, &start, &mut xi0).expect("valid");
+    let pinv = PseudoInverseResolver::with_default_threshold(&chain, task).expect("ok");
+    let mut pws = pinv.workspace();
+    let open = AugmentedResolver::new(
+        &chain,
+        wavy.clone(),
+        AugmentedResolverConfig::open_loop(task),
+    )
+    .expect("ok");
+    let mut ows = open.workspace();
+    let mut drift = |steps: usize| {
+        let p = trace_with(&start, steps, |q, x| {
+            pinv.toward(&mut pws, q, &x).expect("regular").dq.clone()
+        });
+        let o = trace_with(&start, steps, |q, x| {
+            open.toward(&mut ows, q, &x, &xi0)
+                .expect("regular")
+                .dq
+                .clone()
+        });
+        (p[CYCLES - 1], o[CYCLES - 1])
+    };
+    let (p1, o1) = drift(STEPS_PER_SIDE);
+    let (p2, o2) = drift(2 * STEPS_PER_SIDE);
+    eprintln!(
+        "wavy ξ, drift after {CYCLES} cycles (h, h/2): pinv {p1:.3e}, {p2:.3e}; open {o1:.3e}, {o2:.3e}"
+    );
+    assert!(
+        (1.7..2.3).contains(&(o1 / o2)),
+        "open-loop drift must be O(h): {o1:e}, {o2:e}"
+    );
+    assert!(
+        (0.8..1.25).contains(&(p1 / p2)),
+        "pseudo-inverse drift must not shrink: {p1:e}, {p2:e}"
+    );
+    assert!(o2 < 0.1 * p2);
+
+    let mut cfg = AugmentedResolverConfig::open_loop(task);
+    cfg.xi_gain = 1.0;
+    let closed = AugmentedResolver::new(&chain, wavy, cfg).expect("ok");
+    let mut clws = closed.workspace();
+    let drift_closed = trace(&start, |q, x| {
+        closed
+            .toward(&mut clws, q, &x, &xi0)
+            .expect("regular")
+            .dq
+            .clone()
+    });
     assert!(drift_closed[CYCLES - 1] < 1e-9, "{drift_closed:?}");
 }
 
