@@ -5,6 +5,7 @@
 //! * `augmented_step` — the full augmented impedance step (4.27–4.29): kinematics, CRBA,
 //!   Coriolis, gravity, φ + N, σ_min(J_a), Λ_a, damping design, torque, eq. 6.5 terms;
 //! * `feedforward_step` — feed-forward + feedback (6.12), incl. two Ṅ q̇ evaluations;
+//! * `feedforward_step_desired_velocity` — the same with J̇_a, C at q̇_d (one Ṅ q̇);
 //! * `kinematic_step` — the first-order controller (6.2);
 //! * `augmented_step_joint_subset` — the augmented step with ξ = (q₂, q₃): the controller
 //!   cost without the network.
@@ -12,8 +13,8 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::DMatrix;
 use osmc_core::control::{
-    AugmentedImpedance, AugmentedImpedanceConfig, FeedforwardConfig, FeedforwardController, Gains,
-    KinematicConfig, KinematicController, Stiffness,
+    AugmentedImpedance, AugmentedImpedanceConfig, FeedforwardConfig, FeedforwardController,
+    FeedforwardVelocity, Gains, KinematicConfig, KinematicController, Stiffness,
 };
 use osmc_core::coords::{JointSubset, Mlp, SelfMotionCoordinates};
 use osmc_core::{PlanarChain, Task};
@@ -70,6 +71,26 @@ fn controllers(c: &mut Criterion) {
             black_box(
                 ff.torque(
                     &mut fws,
+                    black_box(&q),
+                    black_box(&qd),
+                    &xa_d,
+                    &xa_dd,
+                    &xa_ddd,
+                )
+                .expect("regular"),
+            );
+        })
+    });
+
+    let mut desired = FeedforwardConfig::new(task, gains.clone());
+    desired.velocity = FeedforwardVelocity::Desired;
+    let ffd = FeedforwardController::new(&chain, mlp.clone(), desired).expect("valid controller");
+    let mut fdws = ffd.workspace();
+    g.bench_function("feedforward_step_desired_velocity", |b| {
+        b.iter(|| {
+            black_box(
+                ffd.torque(
+                    &mut fdws,
                     black_box(&q),
                     black_box(&qd),
                     &xa_d,

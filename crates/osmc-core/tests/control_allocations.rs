@@ -4,9 +4,9 @@
 
 use osmc_core::control::{
     AugmentedImpedance, AugmentedImpedanceConfig, AugmentedResolver, AugmentedResolverConfig,
-    FeedforwardConfig, FeedforwardController, Gains, JointImpedance, KinematicConfig,
-    KinematicController, NullspaceImpedance, NullspaceImpedanceConfig, Prefilter, PrefilterState,
-    PseudoInverseResolver, Stiffness, TaskImpedance, TaskImpedanceConfig,
+    FeedforwardConfig, FeedforwardController, FeedforwardVelocity, Gains, JointImpedance,
+    KinematicConfig, KinematicController, NullspaceImpedance, NullspaceImpedanceConfig, Prefilter,
+    PrefilterState, PseudoInverseResolver, Stiffness, TaskImpedance, TaskImpedanceConfig,
 };
 use osmc_core::coords::{JointSubset, Mlp, TwoLinkInverseMassPhi};
 use osmc_core::{PlanarChain, Task};
@@ -231,15 +231,29 @@ fn controller_steps_do_not_allocate() {
     let mut mws = aug_mlp.workspace();
     let ff_mlp = FeedforwardController::new(
         &chain3,
-        mlp,
+        mlp.clone(),
         FeedforwardConfig::new(x, Gains::uniform(30.0, 0.7, 3).expect("ok")),
     )
     .expect("ok");
     let mut mfws = ff_mlp.workspace();
+    let mut desired = FeedforwardConfig::new(x, Gains::uniform(30.0, 0.7, 3).expect("ok"));
+    desired.velocity = FeedforwardVelocity::Desired;
+    let ff_des = FeedforwardController::new(&chain3, mlp, desired).expect("ok");
+    let mut dfws = ff_des.workspace();
     let n = count(|i| {
         let q = wiggle(i, &[0.3, 0.8, -0.5]);
         aug_mlp
             .torque(&mut mws, &q[..3], &[0.1, -0.2, 0.3], &[0.2], &[0.1, 0.0])
+            .expect("regular");
+        ff_des
+            .torque(
+                &mut dfws,
+                &q[..3],
+                &[0.1, -0.2, 0.3],
+                &[0.2, 0.1, 0.0],
+                &[0.0; 3],
+                &[0.0; 3],
+            )
             .expect("regular");
         ff_mlp
             .torque(

@@ -9,8 +9,8 @@ mod control_support;
 use control_support::{FD_STEP, plant, rng, uniform};
 use nalgebra::DMatrix;
 use osmc_core::control::{
-    AugmentedImpedance, AugmentedImpedanceConfig, FeedforwardConfig, FeedforwardController, Gains,
-    Prefilter,
+    AugmentedImpedance, AugmentedImpedanceConfig, FeedforwardConfig, FeedforwardController,
+    FeedforwardVelocity, Gains, Prefilter,
 };
 use osmc_core::coords::{JointSubset, Mlp, SelfMotionCoordinates, TwoLinkInverseMassPhi};
 use osmc_core::{OsmcError, PlanarChain, Task, Workspace, dynamics, kinematics};
@@ -58,12 +58,24 @@ fn check_exact_tracking<C: SelfMotionCoordinates + Clone>(
     coords: C,
     seed: u64,
 ) {
+    for velocity in [FeedforwardVelocity::Measured, FeedforwardVelocity::Desired] {
+        check_exact_tracking_with(chain, task, coords.clone(), seed, velocity);
+    }
+}
+
+fn check_exact_tracking_with<C: SelfMotionCoordinates + Clone>(
+    chain: &PlanarChain,
+    task: &str,
+    coords: C,
+    seed: u64,
+    velocity: FeedforwardVelocity,
+) {
     let task = Task::parse(task).expect("task");
     let n = chain.dof();
     let gains = Gains::uniform(40.0, 0.7, n).expect("ok");
-    let ctl =
-        FeedforwardController::new(chain, coords.clone(), FeedforwardConfig::new(task, gains))
-            .expect("ok");
+    let mut config = FeedforwardConfig::new(task, gains);
+    config.velocity = velocity;
+    let ctl = FeedforwardController::new(chain, coords.clone(), config).expect("ok");
     let mut ws = ctl.workspace();
     let mut pws = Workspace::new(chain);
     let mut r = rng(seed);

@@ -28,6 +28,20 @@ use crate::error::{OsmcError, Result, check_vec};
 use crate::linalg::cholesky_solve_in_place;
 use crate::task::Task;
 
+/// At which joint velocity the velocity-dependent feed-forward terms of 6.12 are taken.
+/// Both agree on the desired trajectory (q̇ = q̇_d); they differ in how a tracking error
+/// feeds into f_FF.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FeedforwardVelocity {
+    /// As written in 6.12: J̇_a(q, q̇) q̇_d and C(q, q̇) q̇_d with the *measured* q̇ (Ṅ by
+    /// polarisation: two Ṅq̇ evaluations of the coordinates).
+    #[default]
+    Measured,
+    /// J̇_a(q, q̇_d) q̇_d and C(q, q̇_d) q̇_d: a pure function of q and the desired
+    /// trajectory, one Ṅq̇ evaluation (cheaper with an MLP).
+    Desired,
+}
+
 /// Immutable configuration of [`FeedforwardController`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct FeedforwardConfig {
@@ -37,15 +51,19 @@ pub struct FeedforwardConfig {
     pub gains: Gains,
     /// σ_min(J_a) below which the step returns `OsmcError::Singular`.
     pub singular_threshold: f64,
+    /// Velocity of the J̇_a and C terms (default: measured, as in 6.12).
+    pub velocity: FeedforwardVelocity,
 }
 
 impl FeedforwardConfig {
-    /// A configuration with [`DEFAULT_SINGULAR_THRESHOLD`].
+    /// A configuration with [`DEFAULT_SINGULAR_THRESHOLD`] and
+    /// [`FeedforwardVelocity::Measured`].
     pub fn new(task: Task, gains: Gains) -> Self {
         FeedforwardConfig {
             task,
             gains,
             singular_threshold: DEFAULT_SINGULAR_THRESHOLD,
+            velocity: FeedforwardVelocity::Measured,
         }
     }
 }
@@ -69,7 +87,7 @@ pub struct FeedforwardOutput {
     pub f_fb: Vec<f64>,
     /// Desired joint velocity q̇_d = J_a⁻¹ ẋ_d (n).
     pub qd_d: Vec<f64>,
-    /// J̇_a(q, q̇) q̇_d = [J̇ q̇_d; Ṅ q̇_d] (n).
+    /// J̇_a(q, v) q̇_d = [J̇ q̇_d; Ṅ q̇_d] (n), v = q̇ or q̇_d per [`FeedforwardVelocity`].
     pub ja_dot_qd_d: Vec<f64>,
     /// Smallest singular value of J_a.
     pub sigma_min_ja: f64,
@@ -213,8 +231,10 @@ impl<C: SelfMotionCoordinates> FeedforwardController<C> {
         out.xi.copy_from_slice(&st.xi);
         // q̇_d = J_a⁻¹ ẋ_d
         ws.lu.solve(xa_d_dot, &mut out.qd_d);
-        st.velocity_terms(chain, qd);
-        // J̇_a(q, q̇) q̇_d: task rows of J̇, then Ṅ(q, q̇) q̇_d by polarisation.
+        let desired = self.config.velocity == FeedforwardVelocity::Desired;
+        // J̇ and C at q̇ (measured) or q̇_d (desired).
+        st.velocity_terms(chain, if desired { &out.qd_d } else { qd });
+        // J̇_a(q, v) q̇_d: task rows of J̇, then Ṅ(q, v) q̇_d.
         for (i, r) in self.config.task.rows().enumerate() {
             let mut s = 0.0;
             for k in 0..n {
@@ -222,18 +242,25 @@ impl<C: SelfMotionCoordinates> FeedforwardController<C> {
             }
             out.ja_dot_qd_d[i] = s;
         }
-        for k in 0..n {
-            ws.vp[k] = qd[k] + out.qd_d[k];
-            ws.vm[k] = qd[k] - out.qd_d[k];
+        if desired {
+            self.coords
+                .jacobian_dot_times(&mut st.coords, q, &out.qd_d, &mut ws.hp)?;
+            out.ja_dot_qd_d[m..].copy_from_slice(&ws.hp);
+        } else {
+            // Polarisation of the symmetric bilinear form Ṅ(q, a) b.
+            for k in 0..n {
+                ws.vp[k] = qd[k] + out.qd_d[k];
+                ws.vm[k] = qd[k] - out.qd_d[k];
+            }
+            self.coords
+                .jacobian_dot_times(&mut st.coords, q, &ws.vp, &mut ws.hp)?;
+            self.coords
+                .jacobian_dot_times(&mut st.coords, q, &ws.vm, &mut ws.hm)?;
+            for i in 0..n - m {
+                out.ja_dot_qd_d[m + i] = 0.25 * (ws.hp[i] - ws.hm[i]);
+            }
         }
-        self.coords
-            .jacobian_dot_times(&mut st.coords, q, &ws.vp, &mut ws.hp)?;
-        self.coords
-            .jacobian_dot_times(&mut st.coords, q, &ws.vm, &mut ws.hm)?;
-        for i in 0..n - m {
-            out.ja_dot_qd_d[m + i] = 0.25 * (ws.hp[i] - ws.hm[i]);
-        }
-        // J_a M⁻¹ C(q, q̇) q̇_d
+        // J_a M⁻¹ C(q, v) q̇_d
         mat_vec(&st.chain.coriolis, &out.qd_d, &mut st.col);
         cholesky_solve_in_place(&st.chol, &mut st.col);
         mat_vec(&st.ja, &st.col, &mut ws.vp);
@@ -262,6 +289,10 @@ impl<C: SelfMotionCoordinates> FeedforwardController<C> {
         tr_mat_vec(&st.ja, &ws.f_a, &mut out.tau);
         for i in 0..n {
             out.tau[i] += st.chain.gravity[i];
+        }
+        if desired {
+            // The eq. 6.5 log terms are at the measured velocity.
+            st.velocity_terms(chain, qd);
         }
         st.decomposition_terms(
             &self.config.task,

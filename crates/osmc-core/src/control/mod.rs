@@ -38,7 +38,8 @@ pub use augmented::{
 pub use augmented_state::DEFAULT_SINGULAR_THRESHOLD;
 pub use damping::{DampingDesign, INVERSE_MASS_RELATIVE_FLOOR};
 pub use feedforward::{
-    FeedforwardConfig, FeedforwardController, FeedforwardOutput, FeedforwardWorkspace,
+    FeedforwardConfig, FeedforwardController, FeedforwardOutput, FeedforwardVelocity,
+    FeedforwardWorkspace,
 };
 pub use gains::{Gains, JointImpedance, Stiffness};
 pub use impedance::{
