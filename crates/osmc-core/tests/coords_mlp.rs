@@ -426,3 +426,15 @@ fn random_networks_are_reproducible() {
     assert_ne!(a.weight(0), c.weight(0));
     assert_eq!(a.sizes(), vec![3, 16, 2]);
 }
+
+#[test]
+fn automatic_order_follows_the_sweep_count() {
+    let auto = Accumulation::Auto;
+    // n ≤ r: always forward.
+    assert!(auto.is_forward(2, 5) && auto.is_forward(4, 4) && auto.is_forward(7, 9));
+    // r < n with 1 + n ≤ 4 columns: one forward sweep beats two reverse sweeps.
+    assert!(auto.is_forward(2, 1) && auto.is_forward(3, 1) && auto.is_forward(3, 2));
+    // Larger n with r < n: reverse.
+    assert!(!auto.is_forward(4, 2) && !auto.is_forward(7, 1) && !auto.is_forward(16, 3));
+    assert!(Accumulation::Forward.is_forward(16, 1) && !Accumulation::Reverse.is_forward(1, 16));
+}

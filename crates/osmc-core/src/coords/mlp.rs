@@ -15,8 +15,10 @@
 //!   for its shape: *forward* accumulation carries the n input directions (a width × n
 //!   matrix) through the layers together with the value, one product W [a | A] per layer;
 //!   *reverse* accumulation runs the value pass and then carries the r output rows
-//!   backwards (Gᵀ ← W_lᵀ D_l Gᵀ, a width × r matrix). Forward when n ≤ r, reverse when
-//!   r < n ([`Accumulation::Auto`]).
+//!   backwards (Gᵀ ← W_lᵀ D_l Gᵀ, a width × r matrix). [`Accumulation::Auto`] picks by
+//!   shape: forward when n ≤ r, and also when the 1 + n forward columns fit in one kernel
+//!   sweep over W (n ≤ 3) — on this hardware one sweep with 4 columns is cheaper than the
+//!   two sweeps of reverse mode; reverse otherwise.
 //! - **Ṅ(q, q̇) q̇ = d²/dt² φ(q + t q̇) at t = 0**, by propagating value, first and second
 //!   derivative along the line (one product W [a | ȧ | ä] per layer):
 //!   z = W a + b, ż = W ȧ, z̈ = W ä; a' = tanh z, ȧ' = (1 − a'²) ż,
@@ -48,12 +50,36 @@ pub struct Normalisation {
 /// The order in which N(q) = ∂φ/∂q is accumulated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Accumulation {
-    /// Forward when n ≤ r, reverse when r < n (the fewer directions to carry).
+    /// The cheaper order for the shape, counted in sweeps over the weight matrices:
+    /// forward needs ⌈(1 + n)/4⌉ sweeps (faer's kernel carries up to [`SWEEP_COLS`]
+    /// right-hand columns per sweep at almost the cost of one), reverse needs 1 + ⌈r/4⌉.
+    /// Forward when that is fewer or when n ≤ r, reverse otherwise. So forward whenever
+    /// n ≤ r (fewer directions to carry) and also for n ≤ 3 with r < n, where carrying
+    /// 1 + n ≤ 4 columns in one sweep beats the two sweeps of reverse accumulation
+    /// (measured: benches/BASELINES.md); reverse for larger n with r < n.
     Auto,
     /// Carry the n input directions forwards (cost ∝ n per layer).
     Forward,
     /// Carry the r output rows backwards after the value pass (cost ∝ r per layer).
     Reverse,
+}
+
+/// Right-hand columns that faer's f64 matrix–matrix kernel carries in one sweep over the
+/// left factor at nearly the cost of one column (measured on the thesis's sizes: 2–4
+/// columns cost 1.05–1.35 matrix–vector products, 5–6 columns ≈ 2.1).
+pub const SWEEP_COLS: usize = 4;
+
+impl Accumulation {
+    /// Whether this order accumulates forwards for a network with n inputs, r outputs.
+    pub fn is_forward(self, n: usize, r: usize) -> bool {
+        match self {
+            Accumulation::Forward => true,
+            Accumulation::Reverse => false,
+            Accumulation::Auto => {
+                n <= r || (1 + n).div_ceil(SWEEP_COLS) < 1 + r.div_ceil(SWEEP_COLS)
+            }
+        }
+    }
 }
 
 /// A tanh multilayer perceptron ξ = φ(q) ∈ ℝʳ on ℝⁿ (thesis eq. 5.5): immutable, evaluated
@@ -62,6 +88,9 @@ pub enum Accumulation {
 pub struct Mlp {
     /// W_l, shape out_l × in_l (faer, column-major).
     weights: Vec<Mat<f64>>,
+    /// W_lᵀ, shape in_l × out_l, column-major (i.e. W_l row-major): the same numbers in the
+    /// other layout, see [`Mlp::op`].
+    transposed: Vec<Mat<f64>>,
     /// b_l, length out_l.
     biases: Vec<Vec<f64>>,
     /// o and s; identity (o = 0, s = 1) when absent.
@@ -205,8 +234,10 @@ impl Mlp {
                 (offset, scale, true)
             }
         };
+        let transposed = weights.iter().map(|w| w.transpose().to_owned()).collect();
         Ok(Mlp {
             weights,
+            transposed,
             biases,
             offset,
             scale,
@@ -269,6 +300,21 @@ impl Mlp {
             offset: self.offset.clone(),
             scale: self.scale.clone(),
         })
+    }
+
+    /// W_l (or W_lᵀ when `transpose`) as the left factor of a product with `k` right-hand
+    /// columns, in the stored layout for which faer's kernel is fastest. Measured on the
+    /// thesis's sizes (benches/BASELINES.md): a matrix–vector product (k = 1) is ≈ 1.7×
+    /// faster with a row-major matrix (dot products) than with a column-major one (axpys),
+    /// while a k ≥ 2 product is 3–4× faster with a column-major left factor. Keeping both
+    /// layouts costs memory only.
+    fn op(&self, l: usize, transpose: bool, k: usize) -> MatRef<'_, f64> {
+        match (transpose, k == 1) {
+            (false, true) => self.transposed[l].transpose(),
+            (false, false) => self.weights[l].as_ref(),
+            (true, true) => self.weights[l].transpose(),
+            (true, false) => self.transposed[l].as_ref(),
+        }
     }
 
     fn n(&self) -> usize {
@@ -360,7 +406,7 @@ impl Mlp {
             matmul(
                 MatMut::from_column_major_slice_mut(dst, out, k),
                 Accum::Replace,
-                w.as_ref(),
+                self.op(l, false, k),
                 MatRef::from_column_major_slice(rhs, w.ncols(), k),
                 1.0,
                 Par::Seq,
@@ -419,12 +465,7 @@ impl Mlp {
         self.check_phi(phi)?;
         self.check_jac(jac)?;
         self.check_workspace(ws)?;
-        let forward = match mode {
-            Accumulation::Auto => n <= r,
-            Accumulation::Forward => true,
-            Accumulation::Reverse => false,
-        };
-        if forward {
+        if mode.is_forward(n, r) {
             self.jacobian_forward(ws, q, phi, jac);
         } else {
             self.jacobian_reverse(ws, q, phi, jac);
@@ -520,7 +561,7 @@ impl Mlp {
             matmul(
                 MatMut::from_column_major_slice_mut(dst, inw, r),
                 Accum::Replace,
-                w.as_ref().transpose(),
+                self.op(l, true, r),
                 MatRef::from_column_major_slice(src, width, r),
                 1.0,
                 Par::Seq,

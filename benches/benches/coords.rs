@@ -1,0 +1,182 @@
+//! The MLP coordinate runtime (thesis eq. 5.5) at the thesis's network sizes: φ, φ + N,
+//! Ṅq̇, and in the same run a roofline — the bare faer products the φ + N evaluation
+//! performs (same shapes, same memory layout, same kernels), without tanh, bias, derivative
+//! factors or bookkeeping. The ratio φ+N / roofline is the runtime's overhead (goal ≤ 2).
+//!
+//! Run: `cargo bench -p osmc-benches --bench coords -- --warm-up-time 1 --measurement-time 3`.
+//! Figures: benches/BASELINES.md, section "Coordinates (MLP)".
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, MatMut, MatRef, Par};
+use nalgebra::DMatrix;
+use osmc_core::coords::{Accumulation, Mlp, SelfMotionCoordinates};
+use std::hint::black_box;
+
+/// The thesis's networks: [n, hidden…, r].
+const SIZES: [&[usize]; 4] = [
+    &[2, 512, 128, 1],
+    &[3, 512, 256, 1],
+    &[3, 512, 256, 2],
+    &[4, 1024, 512, 2],
+];
+
+/// The products of one φ + N evaluation, on buffers of the runtime's layout and with the
+/// runtime's choice of stored copy (row-major W for one right-hand column, column-major
+/// for several): forward, W_l a (one column per layer); then, for reverse accumulation,
+/// W_lᵀ Gᵀ (r columns per hidden layer); for forward accumulation instead W_l [a | A]
+/// with 1 + n columns per layer.
+struct Roofline {
+    /// W_l column-major and W_lᵀ column-major (= W_l row-major).
+    weights: Vec<Mat<f64>>,
+    transposed: Vec<Mat<f64>>,
+    /// Per layer output buffers, out_l × cols.
+    out: Vec<Vec<f64>>,
+    input: Vec<f64>,
+    back: [Vec<f64>; 2],
+    n: usize,
+    r: usize,
+}
+
+impl Roofline {
+    fn new(mlp: &Mlp) -> Self {
+        let weights: Vec<Mat<f64>> = (0..mlp.num_layers())
+            .map(|l| mlp.weight(l).expect("layer").to_owned())
+            .collect();
+        let n = weights[0].ncols();
+        let r = weights[weights.len() - 1].nrows();
+        let cols = n + 3;
+        let max_width = weights.iter().map(|w| w.ncols()).max().unwrap_or(n);
+        Roofline {
+            transposed: weights.iter().map(|w| w.transpose().to_owned()).collect(),
+            out: weights
+                .iter()
+                .map(|w| vec![0.1; w.nrows() * cols])
+                .collect(),
+            input: vec![0.1; n * cols],
+            back: [vec![0.1; max_width * r], vec![0.1; max_width * r]],
+            weights,
+            n,
+            r,
+        }
+    }
+
+    fn op(&self, l: usize, transpose: bool, k: usize) -> MatRef<'_, f64> {
+        match (transpose, k == 1) {
+            (false, true) => self.transposed[l].transpose(),
+            (false, false) => self.weights[l].as_ref(),
+            (true, true) => self.weights[l].transpose(),
+            (true, false) => self.transposed[l].as_ref(),
+        }
+    }
+
+    /// W_l X_{l−1} for every layer, k columns.
+    fn products(&mut self, k: usize) {
+        for l in 0..self.weights.len() {
+            let (rows, cols) = (self.weights[l].nrows(), self.weights[l].ncols());
+            let lhs = self.op(l, false, k);
+            let (before, rest) = self.out.split_at_mut(l);
+            let rhs = if l == 0 {
+                &self.input[..]
+            } else {
+                &before[l - 1][..]
+            };
+            matmul(
+                MatMut::from_column_major_slice_mut(&mut rest[0][..rows * k], rows, k),
+                Accum::Replace,
+                lhs,
+                MatRef::from_column_major_slice(&rhs[..cols * k], cols, k),
+                1.0,
+                Par::Seq,
+            );
+        }
+    }
+
+    fn phi_and_jacobian(&mut self, mode: Accumulation) {
+        let (n, r) = (self.n, self.r);
+        if mode.is_forward(n, r) {
+            self.products(1 + n);
+            return;
+        }
+        self.products(1);
+        let last = self.weights.len() - 1;
+        let mut cur = 0;
+        for l in (0..last).rev() {
+            let (rows, cols) = (self.weights[l].nrows(), self.weights[l].ncols());
+            let lhs = self.op(l, true, r);
+            let [b0, b1] = &mut self.back;
+            let (src, dst) = if cur == 0 { (b0, b1) } else { (b1, b0) };
+            matmul(
+                MatMut::from_column_major_slice_mut(&mut dst[..cols * r], cols, r),
+                Accum::Replace,
+                lhs,
+                MatRef::from_column_major_slice(&src[..rows * r], rows, r),
+                1.0,
+                Par::Seq,
+            );
+            cur = 1 - cur;
+        }
+    }
+}
+
+fn label(sizes: &[usize]) -> String {
+    sizes
+        .iter()
+        .map(|s| s.to_string())
+        .collect::<Vec<_>>()
+        .join("-")
+}
+
+fn bench_coords(c: &mut Criterion) {
+    for sizes in SIZES {
+        let mlp = Mlp::random(sizes, 1).expect("valid sizes");
+        let (n, r) = (mlp.input_dim(), mlp.output_dim());
+        let mut ws = mlp.workspace();
+        let q: Vec<f64> = (0..n).map(|i| 0.4 - 0.3 * i as f64).collect();
+        let qd: Vec<f64> = (0..n).map(|i| 0.2 + 0.1 * i as f64).collect();
+        let mut phi = vec![0.0; r];
+        let mut jac = DMatrix::zeros(r, n);
+        let mut ndot = vec![0.0; r];
+        let mut roof = Roofline::new(&mlp);
+
+        let mut g = c.benchmark_group(format!("coords/{}", label(sizes)));
+        g.bench_function("phi", |b| {
+            b.iter(|| mlp.value(&mut ws, black_box(&q), &mut phi).expect("valid"))
+        });
+        g.bench_function("phi_n", |b| {
+            b.iter(|| {
+                mlp.value_and_jacobian(&mut ws, black_box(&q), &mut phi, &mut jac)
+                    .expect("valid")
+            })
+        });
+        g.bench_function("roofline_phi_n", |b| {
+            b.iter(|| roof.phi_and_jacobian(Accumulation::Auto))
+        });
+        for (name, mode) in [
+            ("forward", Accumulation::Forward),
+            ("reverse", Accumulation::Reverse),
+        ] {
+            g.bench_function(format!("phi_n_{name}"), |b| {
+                b.iter(|| {
+                    mlp.value_and_jacobian_with(&mut ws, black_box(&q), &mut phi, &mut jac, mode)
+                        .expect("valid")
+                })
+            });
+            g.bench_function(format!("roofline_phi_n_{name}"), |b| {
+                b.iter(|| roof.phi_and_jacobian(mode))
+            });
+        }
+        g.bench_function("roofline_phi", |b| b.iter(|| roof.products(1)));
+        g.bench_function("ndot_qd", |b| {
+            b.iter(|| {
+                mlp.jacobian_dot_times(&mut ws, black_box(&q), black_box(&qd), &mut ndot)
+                    .expect("valid")
+            })
+        });
+        g.bench_function("roofline_ndot_qd", |b| b.iter(|| roof.products(3)));
+        g.finish();
+    }
+}
+
+criterion_group!(benches, bench_coords);
+criterion_main!(benches);
