@@ -38,6 +38,16 @@ struct Roofline {
     r: usize,
 }
 
+/// The stored copy the runtime uses for a product with `k` right-hand columns.
+fn op<'a>(w: &'a Mat<f64>, wt: &'a Mat<f64>, transpose: bool, k: usize) -> MatRef<'a, f64> {
+    match (transpose, k == 1) {
+        (false, true) => wt.transpose(),
+        (false, false) => w.as_ref(),
+        (true, true) => w.transpose(),
+        (true, false) => wt.as_ref(),
+    }
+}
+
 impl Roofline {
     fn new(mlp: &Mlp) -> Self {
         let weights: Vec<Mat<f64>> = (0..mlp.num_layers())
@@ -61,20 +71,11 @@ impl Roofline {
         }
     }
 
-    fn op(&self, l: usize, transpose: bool, k: usize) -> MatRef<'_, f64> {
-        match (transpose, k == 1) {
-            (false, true) => self.transposed[l].transpose(),
-            (false, false) => self.weights[l].as_ref(),
-            (true, true) => self.weights[l].transpose(),
-            (true, false) => self.transposed[l].as_ref(),
-        }
-    }
-
     /// W_l X_{l−1} for every layer, k columns.
     fn products(&mut self, k: usize) {
         for l in 0..self.weights.len() {
             let (rows, cols) = (self.weights[l].nrows(), self.weights[l].ncols());
-            let lhs = self.op(l, false, k);
+            let lhs = op(&self.weights[l], &self.transposed[l], false, k);
             let (before, rest) = self.out.split_at_mut(l);
             let rhs = if l == 0 {
                 &self.input[..]
@@ -103,7 +104,7 @@ impl Roofline {
         let mut cur = 0;
         for l in (0..last).rev() {
             let (rows, cols) = (self.weights[l].nrows(), self.weights[l].ncols());
-            let lhs = self.op(l, true, r);
+            let lhs = op(&self.weights[l], &self.transposed[l], true, r);
             let [b0, b1] = &mut self.back;
             let (src, dst) = if cur == 0 { (b0, b1) } else { (b1, b0) };
             matmul(
