@@ -17,6 +17,26 @@
 //! Controllers that invert J, J_a or their masses refuse a (near-)singular matrix — the
 //! edge of a coordinate chart — with `OsmcError::Singular { what, sigma_min, threshold }`
 //! (threshold configurable, default [`DEFAULT_SINGULAR_THRESHOLD`]).
+//!
+//! Controllers keep their own copy of the chain model and own the coordinates; the step
+//! takes the workspace and the measured state and returns a reference to an output struct
+//! in the workspace (τ or q̇/Δq plus what a log needs). Gains of the augmented controllers
+//! have n entries: the m task coordinates first, then the r self-motion coordinates.
+//!
+//! ```
+//! use osmc_core::control::{AugmentedImpedance, AugmentedImpedanceConfig, Gains};
+//! use osmc_core::coords::TwoLinkInverseMassPhi;
+//! use osmc_core::{PlanarChain, Task};
+//! let chain = PlanarChain::thesis(2)?;
+//! let coords = TwoLinkInverseMassPhi::new(&chain)?; // exactly J M⁻¹ Nᵀ = 0 for "phi"
+//! let gains = Gains::new(&[50.0, 20.0], &[0.7, 0.7])?; // (φ, ξ)
+//! let ctl = AugmentedImpedance::new(&chain, coords, AugmentedImpedanceConfig::new(Task::parse("phi")?, gains))?;
+//! let mut ws = ctl.workspace(); // allocates once
+//! let out = ctl.torque(&mut ws, &[0.3, 0.8], &[0.1, -0.2], &[1.1], &[0.2])?; // allocation-free
+//! assert_eq!(out.tau.len(), 2);
+//! assert!(out.xdd_err[0].abs() < 1e-12); // η causes no task acceleration
+//! # Ok::<(), osmc_core::OsmcError>(())
+//! ```
 
 pub mod augmented;
 pub(crate) mod augmented_state;
