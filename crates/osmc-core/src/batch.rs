@@ -123,8 +123,7 @@ pub fn inverse_mass_matrices(chain: &PlanarChain, qs: &[f64], out: &mut [f64]) -
                 what: "mass matrix".into(),
             });
         }
-        // Scratch column: this per-thread workspace's q̈ buffer (length n; Workspace::tmp is gone).
-        let col = ws.qdd.as_mut_slice();
+        let col = ws.tmp.as_mut_slice();
         for j in 0..n {
             col.fill(0.0);
             col[j] = 1.0;
