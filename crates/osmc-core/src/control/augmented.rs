@@ -195,6 +195,7 @@ impl<C: SelfMotionCoordinates> AugmentedImpedance<C> {
         check_vec("qd", qd, n)?;
         check_vec("x_d", x_d, m)?;
         check_vec("xi_d", xi_d, n - m)?;
+        ws.state.check_dims(n, m)?;
         let st = &mut ws.state;
         st.kinematics(
             chain,

@@ -125,6 +125,19 @@ impl<W> AugmentedState<W> {
         }
     }
 
+    /// Refuses a workspace made for another chain size or task dimension (a workspace of
+    /// one controller passed to another of the same type).
+    pub fn check_dims(&self, n: usize, m: usize) -> Result<()> {
+        if self.ja.ncols() != n || self.m != m {
+            return Err(OsmcError::dim(
+                "controller workspace (n, m)",
+                format!("({n}, {m})"),
+                format!("({}, {})", self.ja.ncols(), self.m),
+            ));
+        }
+        Ok(())
+    }
+
     /// x = f(q), J, ξ = φ(q), N, J_a and σ_min(J_a); with `threshold`, refuses
     /// σ_min < threshold. Leaves the chain positions of q in the chain workspace.
     /// `q` must already be validated.

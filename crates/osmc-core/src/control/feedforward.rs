@@ -212,6 +212,7 @@ impl<C: SelfMotionCoordinates> FeedforwardController<C> {
         check_vec("xa_d", xa_d, n)?;
         check_vec("xa_d_dot", xa_d_dot, n)?;
         check_vec("xa_d_ddot", xa_d_ddot, n)?;
+        ws.state.check_dims(n, m)?;
         let st = &mut ws.state;
         let thr = self.config.singular_threshold;
         st.kinematics(chain, &self.config.task, &self.coords, q, Some(thr))?;

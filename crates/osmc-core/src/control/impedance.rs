@@ -209,6 +209,13 @@ pub(crate) fn task_impedance_step(
     check_vec("qd", qd, n)?;
     check_vec("x_d", x_d, m)?;
     check_vec("xd_d", xd_d, m)?;
+    if ws.j.shape() != (m, n) {
+        return Err(OsmcError::dim(
+            "controller workspace J",
+            format!("({m}, {n})"),
+            format!("{:?}", ws.j.shape()),
+        ));
+    }
     update_positions(chain, &mut ws.chain, q);
     fill_jacobian(chain, &mut ws.chain);
     let pose = tip_pose(chain, &ws.chain);

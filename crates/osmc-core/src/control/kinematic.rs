@@ -119,6 +119,7 @@ impl<C: SelfMotionCoordinates> KinematicController<C> {
         check_vec("q", q, n)?;
         check_vec("x_d", x_d, m)?;
         check_vec("xi_d", xi_d, n - m)?;
+        ws.state.check_dims(n, m)?;
         let st = &mut ws.state;
         st.kinematics(&self.chain, &self.config.task, &self.coords, q, None)?;
         let k = self.config.stiffness.values();
@@ -144,8 +145,9 @@ impl<C: SelfMotionCoordinates> KinematicController<C> {
         ws: &'w mut KinematicWorkspace<C::Workspace>,
         q: &[f64],
     ) -> Result<&'w DMatrix<f64>> {
-        let n = self.chain.dof();
+        let (n, m) = (self.chain.dof(), self.config.task.dim());
         check_vec("q", q, n)?;
+        ws.state.check_dims(n, m)?;
         let st = &mut ws.state;
         st.kinematics(&self.chain, &self.config.task, &self.coords, q, None)?;
         let k = self.config.stiffness.values();

@@ -121,6 +121,13 @@ impl NullspaceImpedance {
     ) -> Result<&'w NullspaceImpedanceOutput> {
         let n = self.chain.dof();
         check_vec("q_d", q_d, n)?;
+        if ws.projector.nrows() != n || ws.jsharp_t.nrows() != self.config.task.task.dim() {
+            return Err(crate::error::OsmcError::dim(
+                "controller workspace P",
+                format!("({n}, {n})"),
+                format!("{:?}", ws.projector.shape()),
+            ));
+        }
         task_impedance_step(
             &self.chain,
             &self.config.task,

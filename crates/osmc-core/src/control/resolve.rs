@@ -133,6 +133,13 @@ impl PseudoInverseResolver {
         let (n, m) = (self.chain.dof(), self.task.dim());
         check_vec("q", q, n)?;
         check_vec(if target { "x_target" } else { "dx" }, v, m)?;
+        if ws.j.shape() != (m, n) {
+            return Err(OsmcError::dim(
+                "resolver workspace J",
+                format!("({m}, {n})"),
+                format!("{:?}", ws.j.shape()),
+            ));
+        }
         update_positions(&self.chain, &mut ws.chain, q);
         fill_jacobian(&self.chain, &mut ws.chain);
         let pose = tip_pose(&self.chain, &ws.chain);
@@ -279,6 +286,7 @@ impl<C: SelfMotionCoordinates> AugmentedResolver<C> {
         check_vec(if target { "x_target" } else { "dx" }, v, m)?;
         check_vec("xi_ref", xi_ref, n - m)?;
         let thr = self.config.singular_threshold;
+        ws.state.check_dims(n, m)?;
         let st = &mut ws.state;
         st.kinematics(&self.chain, &self.config.task, &self.coords, q, Some(thr))?;
         ws.out.sigma_min = st.sigma_min;
