@@ -10,7 +10,8 @@
 //! scenario says.
 
 use crate::controller::{ControlFailure, ControlOutput, Controller, Desired, Kin};
-use crate::coordinates::Coordinates;
+use crate::coordinates::DynCoords;
+use osmc_core::coords::SelfMotionCoordinates;
 use crate::rk4::OdeSystem;
 use nalgebra::{DMatrix, DVector};
 use osmc_core::{OsmcError, PlanarChain, Task, Workspace, dynamics, kinematics};
@@ -61,7 +62,8 @@ pub struct ClosedLoop {
     /// The task space.
     pub task: Task,
     ws: Workspace,
-    coords: Option<Box<dyn Coordinates>>,
+    coords: Option<DynCoords>,
+    cws: Option<Box<dyn std::any::Any + Send>>,
     /// The control law.
     pub controller: Controller,
     /// The prefilter, if any.
@@ -111,7 +113,7 @@ impl ClosedLoop {
     pub fn new(
         chain: PlanarChain,
         task: Task,
-        coords: Option<Box<dyn Coordinates>>,
+        coords: Option<DynCoords>,
         controller: Controller,
         prefilter: Option<Prefilter>,
         zoh: bool,
@@ -124,6 +126,7 @@ impl ClosedLoop {
             ws: Workspace::new(&chain),
             chain,
             task,
+            cws: coords.as_ref().map(|c| c.workspace()),
             coords,
             controller,
             prefilter,
@@ -192,8 +195,8 @@ impl ClosedLoop {
                 self.kin.ja[(i, j)] = jfull[(row, j)];
             }
         }
-        if let Some(c) = self.coords.as_mut() {
-            c.value_and_jacobian(q, &mut self.xi, &mut self.nbuf)?;
+        if let (Some(c), Some(cws)) = (self.coords.as_ref(), self.cws.as_mut()) {
+            c.value_and_jacobian(cws, q, &mut self.xi, &mut self.nbuf)?;
             for i in 0..r {
                 self.kin.xa[m + i] = self.xi[i];
                 for j in 0..n {
@@ -216,8 +219,8 @@ impl ClosedLoop {
             for (i, row) in self.task.rows().enumerate() {
                 self.kin.jad_qd[i] = jdq[row];
             }
-            if let Some(c) = self.coords.as_mut() {
-                c.jacobian_dot_times(q, qd, &mut self.ndot)?;
+            if let (Some(c), Some(cws)) = (self.coords.as_ref(), self.cws.as_mut()) {
+                c.jacobian_dot_times(cws, q, qd, &mut self.ndot)?;
                 for i in 0..r {
                     self.kin.jad_qd[m + i] = self.ndot[i];
                 }

@@ -1,67 +1,117 @@
-//! Object-safe access to any [`SelfMotionCoordinates`] together with its workspace, so a
-//! scenario can pick the coordinates at run time (a trained model or an analytic one).
+//! Type-erased self-motion coordinates: [`DynCoords`] implements the core's
+//! [`SelfMotionCoordinates`] for any coordinate function chosen at run time (a trained
+//! model or an analytic one), so the core's generic controllers can be instantiated once
+//! with `C = DynCoords`. The workspace is a boxed `Any` downcast on every call (cheap
+//! against a network evaluation).
 
 use nalgebra::DMatrix;
-use osmc_core::Result;
 use osmc_core::coords::SelfMotionCoordinates;
+use osmc_core::{OsmcError, Result};
+use std::any::Any;
+use std::sync::Arc;
 
-/// ξ = φ(q), N(q) and Ṅq̇ of some coordinate function, with its workspace inside.
-pub trait Coordinates: Send {
-    /// n, the number of joints.
+/// Object-safe mirror of [`SelfMotionCoordinates`].
+pub trait ErasedCoordinates: Send + Sync {
+    /// n.
     fn input_dim(&self) -> usize;
-    /// r, the number of coordinates.
+    /// r.
     fn output_dim(&self) -> usize;
-    /// ξ into `xi` (length r) and N into `jac` (r × n).
-    fn value_and_jacobian(&mut self, q: &[f64], xi: &mut [f64], jac: &mut DMatrix<f64>) -> Result<()>;
-    /// Ṅ(q, q̇) q̇ into `out` (length r).
-    fn jacobian_dot_times(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<()>;
-    /// A short description for logs and listings.
-    fn describe(&self) -> String;
+    /// A fresh workspace.
+    fn workspace(&self) -> Box<dyn Any + Send>;
+    /// ξ.
+    fn value(&self, ws: &mut dyn Any, q: &[f64], phi: &mut [f64]) -> Result<()>;
+    /// ξ and N.
+    fn value_and_jacobian(&self, ws: &mut dyn Any, q: &[f64], phi: &mut [f64], jac: &mut DMatrix<f64>) -> Result<()>;
+    /// Ṅ q̇.
+    fn jacobian_dot_times(&self, ws: &mut dyn Any, q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<()>;
 }
 
-/// A [`SelfMotionCoordinates`] bundled with its workspace.
-pub struct WithWorkspace<C: SelfMotionCoordinates> {
-    coords: C,
-    ws: C::Workspace,
+fn wrong_workspace() -> OsmcError {
+    OsmcError::DimensionMismatch {
+        what: "coordinate workspace".into(),
+        expected: "the workspace made by these coordinates".into(),
+        got: "another type".into(),
+    }
+}
+
+impl<C> ErasedCoordinates for C
+where
+    C: SelfMotionCoordinates + Send + Sync,
+    C::Workspace: Send + 'static,
+{
+    fn input_dim(&self) -> usize {
+        SelfMotionCoordinates::input_dim(self)
+    }
+    fn output_dim(&self) -> usize {
+        SelfMotionCoordinates::output_dim(self)
+    }
+    fn workspace(&self) -> Box<dyn Any + Send> {
+        Box::new(SelfMotionCoordinates::workspace(self))
+    }
+    fn value(&self, ws: &mut dyn Any, q: &[f64], phi: &mut [f64]) -> Result<()> {
+        let ws = ws.downcast_mut::<C::Workspace>().ok_or_else(wrong_workspace)?;
+        SelfMotionCoordinates::value(self, ws, q, phi)
+    }
+    fn value_and_jacobian(&self, ws: &mut dyn Any, q: &[f64], phi: &mut [f64], jac: &mut DMatrix<f64>) -> Result<()> {
+        let ws = ws.downcast_mut::<C::Workspace>().ok_or_else(wrong_workspace)?;
+        SelfMotionCoordinates::value_and_jacobian(self, ws, q, phi, jac)
+    }
+    fn jacobian_dot_times(&self, ws: &mut dyn Any, q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<()> {
+        let ws = ws.downcast_mut::<C::Workspace>().ok_or_else(wrong_workspace)?;
+        SelfMotionCoordinates::jacobian_dot_times(self, ws, q, qd, out)
+    }
+}
+
+/// Coordinates chosen at run time, cheap to clone (shared).
+#[derive(Clone)]
+pub struct DynCoords {
+    inner: Arc<dyn ErasedCoordinates>,
     label: String,
 }
 
-impl<C: SelfMotionCoordinates> std::fmt::Debug for WithWorkspace<C> {
+impl std::fmt::Debug for DynCoords {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("WithWorkspace").field("label", &self.label).finish()
+        f.debug_struct("DynCoords").field("label", &self.label).finish()
     }
 }
 
-impl<C: SelfMotionCoordinates> WithWorkspace<C> {
-    /// Makes the workspace of `coords`.
-    pub fn new(coords: C, label: impl Into<String>) -> Self {
-        let ws = coords.workspace();
-        WithWorkspace {
-            coords,
-            ws,
+impl DynCoords {
+    /// Wraps concrete coordinates; `label` describes them in logs.
+    pub fn new<C>(coords: C, label: impl Into<String>) -> Self
+    where
+        C: SelfMotionCoordinates + Send + Sync + 'static,
+        C::Workspace: Send + 'static,
+    {
+        DynCoords {
+            inner: Arc::new(coords),
             label: label.into(),
         }
     }
+
+    /// The description given at construction.
+    pub fn label(&self) -> &str {
+        &self.label
+    }
 }
 
-impl<C> Coordinates for WithWorkspace<C>
-where
-    C: SelfMotionCoordinates + Send,
-    C::Workspace: Send,
-{
+impl SelfMotionCoordinates for DynCoords {
+    type Workspace = Box<dyn Any + Send>;
     fn input_dim(&self) -> usize {
-        self.coords.input_dim()
+        self.inner.input_dim()
     }
     fn output_dim(&self) -> usize {
-        self.coords.output_dim()
+        self.inner.output_dim()
     }
-    fn value_and_jacobian(&mut self, q: &[f64], xi: &mut [f64], jac: &mut DMatrix<f64>) -> Result<()> {
-        self.coords.value_and_jacobian(&mut self.ws, q, xi, jac)
+    fn workspace(&self) -> Self::Workspace {
+        self.inner.workspace()
     }
-    fn jacobian_dot_times(&mut self, q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<()> {
-        self.coords.jacobian_dot_times(&mut self.ws, q, qd, out)
+    fn value(&self, ws: &mut Self::Workspace, q: &[f64], phi: &mut [f64]) -> Result<()> {
+        self.inner.value(ws.as_mut(), q, phi)
     }
-    fn describe(&self) -> String {
-        self.label.clone()
+    fn value_and_jacobian(&self, ws: &mut Self::Workspace, q: &[f64], phi: &mut [f64], jac: &mut DMatrix<f64>) -> Result<()> {
+        self.inner.value_and_jacobian(ws.as_mut(), q, phi, jac)
+    }
+    fn jacobian_dot_times(&self, ws: &mut Self::Workspace, q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<()> {
+        self.inner.jacobian_dot_times(ws.as_mut(), q, qd, out)
     }
 }

@@ -1,7 +1,8 @@
 //! Inverse kinematics for the initial state: Newton iterations on the task (damped
 //! pseudo-inverse, the minimum-norm step) or on the augmented coordinates (J_a⁻¹).
 
-use crate::coordinates::Coordinates;
+use crate::coordinates::DynCoords;
+use osmc_core::coords::SelfMotionCoordinates;
 use nalgebra::{DMatrix, DVector};
 use osmc_core::{PlanarChain, Task, Workspace, kinematics};
 
@@ -19,7 +20,7 @@ const IK_MAX_STEP: f64 = 0.2;
 pub fn solve(
     chain: &PlanarChain,
     task: &Task,
-    coords: Option<&mut Box<dyn Coordinates>>,
+    coords: Option<&DynCoords>,
     x0: &[f64],
     xi0: Option<&[f64]>,
     q_guess: &[f64],
@@ -28,7 +29,7 @@ pub fn solve(
     let m = task.dim();
     let mut ws = Workspace::new(chain);
     let mut q = DVector::from_column_slice(q_guess);
-    let mut coords = coords;
+    let mut cws = coords.map(|c| c.workspace());
     let r = n - m;
     let mut xi = vec![0.0; r];
     let mut nj = DMatrix::zeros(r, n);
@@ -42,9 +43,9 @@ pub fn solve(
         for (i, row) in task.rows().enumerate() {
             e[i] = x0[i] - pose[row];
         }
-        let step = match (xi0, coords.as_deref_mut()) {
-            (Some(xi0), Some(c)) => {
-                c.value_and_jacobian(q.as_slice(), &mut xi, &mut nj)?;
+        let step = match (xi0, coords, cws.as_mut()) {
+            (Some(xi0), Some(c), Some(cws)) => {
+                c.value_and_jacobian(cws, q.as_slice(), &mut xi, &mut nj)?;
                 let mut ea = DVector::zeros(n);
                 ea.rows_mut(0, m).copy_from(&e);
                 for i in 0..r {

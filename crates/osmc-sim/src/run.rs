@@ -8,7 +8,8 @@
 use crate::analytic::JointSubset;
 use crate::closed_loop::{ClosedLoop, Prefilter, TaskPath};
 use crate::controller::Controller;
-use crate::coordinates::{Coordinates, WithWorkspace};
+use crate::coordinates::DynCoords;
+use osmc_core::coords::SelfMotionCoordinates;
 use crate::error::{SimError, SimResult};
 use crate::ik;
 use crate::log::{Energy, RunLog, Stamp, StateMsg, StatusMsg};
@@ -167,11 +168,11 @@ pub fn load_coordinates(
     chain: &PlanarChain,
     task: &Task,
     model: Option<&Path>,
-) -> SimResult<Option<Box<dyn Coordinates>>> {
+) -> SimResult<Option<DynCoords>> {
     let n = chain.dof();
     let r = n - task.dim();
     let c = &sc.spec.coordinates;
-    let coords: Box<dyn Coordinates> = if let Some(p) = model.map(Path::to_path_buf).or_else(|| c.model.as_deref().map(|m| sc.resolve(m))) {
+    let coords: DynCoords = if let Some(p) = model.map(Path::to_path_buf).or_else(|| c.model.as_deref().map(|m| sc.resolve(m))) {
         crate::model_support::load(&p, chain, task)?
     } else if let Some(kind) = &c.analytic {
         match kind.as_str() {
@@ -194,7 +195,7 @@ pub fn load_coordinates(
                 }
                 let js = JointSubset::new(n, joints.iter().map(|j| j - 1).collect())
                     .map_err(|e| sc.bad("coordinates.joints", e))?;
-                Box::new(WithWorkspace::new(js, format!("joint_subset {joints:?}")))
+                DynCoords::new(js, format!("joint_subset {joints:?}"))
             }
             other => {
                 return Err(sc.bad(
@@ -286,7 +287,7 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
         ));
     }
     let r = n - m;
-    let mut coords = load_coordinates(sc, &chain, &task, opts.model.as_deref())?;
+    let coords = load_coordinates(sc, &chain, &task, opts.model.as_deref())?;
     let kind = spec.controller.kind;
     if coords.is_none() && kind != ControllerKind::Passive {
         return Err(sc.bad("coordinates", "this controller needs coordinates (model or analytic)"));
@@ -343,7 +344,7 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
             if let Some(xi0) = &init.xi0 {
                 check_len(sc, "initial.xi0", xi0, r)?;
             }
-            let (q, res) = ik::solve(&chain, &task, coords.as_mut(), x0, init.xi0.as_deref(), &guess)
+            let (q, res) = ik::solve(&chain, &task, coords.as_ref(), x0, init.xi0.as_deref(), &guess)
                 .map_err(|e| sc.bad("initial", format!("inverse kinematics failed: {e}")))?;
             if !(res < IK_ACCEPT) {
                 return Err(sc.bad(

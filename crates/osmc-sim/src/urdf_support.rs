@@ -3,8 +3,7 @@
 use osmc_core::PlanarChain;
 use std::path::Path;
 
-/// Loads a planar chain from a URDF file.
+/// Loads a planar chain from a URDF file (`osmc_core::urdf::load_urdf`).
 pub fn load(path: &Path, tip: Option<&str>) -> Result<PlanarChain, String> {
-    let _ = (path, tip);
-    Err("URDF loading is not available in this build (osmc_core::urdf::load_urdf pending)".into())
+    osmc_core::urdf::load_urdf(path, tip).map_err(|e| e.to_string())
 }

@@ -1,1 +1,186 @@
-fn main() {}
+//! `osmc`: simulate the thesis's experiments and inspect coordinate models.
+//!
+//! Exit codes: 0 ok, 2 bad input (one line naming the file, the field and the problem),
+//! 1 the run failed (the time and the reason; the log keeps what was simulated).
+
+use clap::{Parser, Subcommand};
+use osmc_sim::{RunOptions, RunResult, SimError, run_scenario_file, scenario::Scenario};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// The scenario `osmc demo` runs: experiment (d), the long 3-DoF schedule with
+/// feed-forward and prefilter, on the shipped model 5 (Fig. 6.17).
+const DEMO_SCENARIO: &str = "d_feedforward_long_3dof.toml";
+
+#[derive(Parser, Debug)]
+#[command(name = "osmc", version, about = "Orthogonal self-motion coordinates: closed-loop simulation (thesis ch. 6-7)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run the main demo: scenario (d) with the shipped 3-DoF model, write demo.mcap, print the metrics.
+    Demo {
+        /// Where to write the log.
+        #[arg(long, default_value = "demo.mcap")]
+        out: PathBuf,
+        /// Print the metrics as JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Use another coordinate model.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Simulate only this long (s).
+        #[arg(long)]
+        duration: Option<f64>,
+    },
+    /// Simulate a scenario file.
+    Simulate {
+        /// The scenario (TOML).
+        scenario: PathBuf,
+        /// Replace the scenario's coordinate model.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Write the MCAP log here (default: <scenario name>.mcap in the current directory).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Do not write a log.
+        #[arg(long, conflicts_with = "out")]
+        no_log: bool,
+        /// Print the metrics as JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Simulate only this long (s).
+        #[arg(long)]
+        duration: Option<f64>,
+    },
+    /// List the shipped scenarios, one line each.
+    Scenarios {
+        /// The directory to list (default: scenarios/ of the repository).
+        #[arg(long)]
+        dir: Option<PathBuf>,
+    },
+    /// Print a coordinate model's metadata.
+    Inspect {
+        /// The model (.safetensors).
+        model: PathBuf,
+    },
+}
+
+/// scenarios/ in the current directory (the repository root), else the one next to the
+/// sources this binary was built from.
+fn scenarios_dir() -> PathBuf {
+    let local = PathBuf::from("scenarios");
+    if local.is_dir() {
+        return local;
+    }
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
+}
+
+fn report(res: &RunResult, json: bool) -> ExitCode {
+    if json {
+        let v = serde_json::json!({
+            "name": res.name,
+            "status": if res.failure.is_some() { "failed" } else { "ok" },
+            "reason": res.failure.as_ref().map(|f| f.to_string()),
+            "log": res.log_path.as_ref().map(|p| p.display().to_string()),
+            "metrics": res.metrics,
+        });
+        println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+    } else {
+        println!("scenario {}", res.name);
+        print!("{}", res.metrics.table());
+        if let Some(p) = &res.log_path {
+            println!("log: {}", p.display());
+        }
+    }
+    match &res.failure {
+        Some(f) => {
+            eprintln!("error: {f}");
+            ExitCode::from(1)
+        }
+        None => ExitCode::SUCCESS,
+    }
+}
+
+fn fail(e: &SimError) -> ExitCode {
+    eprintln!("error: {e}");
+    ExitCode::from(e.exit_code() as u8)
+}
+
+fn run(path: &Path, model: Option<PathBuf>, out: Option<PathBuf>, duration: Option<f64>, json: bool) -> ExitCode {
+    let opts = RunOptions {
+        model,
+        out,
+        duration,
+        progress: true,
+    };
+    match run_scenario_file(path, &opts) {
+        Ok(res) => report(&res, json),
+        Err(e) => fail(&e),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Demo {
+            out,
+            json,
+            model,
+            duration,
+        } => run(&scenarios_dir().join(DEMO_SCENARIO), model, Some(out), duration, json),
+        Command::Simulate {
+            scenario,
+            model,
+            out,
+            no_log,
+            json,
+            duration,
+        } => {
+            let out = if no_log {
+                None
+            } else {
+                match out {
+                    Some(o) => Some(o),
+                    None => match Scenario::from_file(&scenario) {
+                        Ok(sc) => Some(PathBuf::from(format!("{}.mcap", sc.spec.name))),
+                        Err(e) => return fail(&e),
+                    },
+                }
+            };
+            run(&scenario, model, out, duration, json)
+        }
+        Command::Scenarios { dir } => {
+            let dir = dir.unwrap_or_else(scenarios_dir);
+            let mut files: Vec<PathBuf> = match std::fs::read_dir(&dir) {
+                Ok(rd) => rd
+                    .filter_map(|e| e.ok().map(|e| e.path()))
+                    .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+                    .collect(),
+                Err(e) => {
+                    eprintln!("error: {}: cannot list: {e}", dir.display());
+                    return ExitCode::from(2);
+                }
+            };
+            files.sort();
+            for f in files {
+                let fname = f.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+                match Scenario::from_file(&f) {
+                    Ok(sc) => println!("{fname:<40} {}", sc.spec.description),
+                    Err(e) => println!("{fname:<40} (invalid: {e})"),
+                }
+            }
+            ExitCode::SUCCESS
+        }
+        Command::Inspect { model } => match osmc_sim::model_support::describe(&model) {
+            Ok(text) => {
+                print!("{text}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => fail(&e),
+        },
+    }
+}
