@@ -1,0 +1,153 @@
+//! The `osmc` binary end to end: exit codes, messages, logs.
+
+mod common;
+
+use common::{read_mcap, scenario_text, scenarios, temp_dir};
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn osmc(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_osmc"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("run osmc")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+const GOOD_CONTROLLER: &str = r#"kind = "augmented_impedance"
+stiffness_x = 50.0
+stiffness_xi = 5.0
+damping_ratio = 0.7"#;
+
+/// Writes `text` as a scenario and runs `osmc simulate` on it.
+fn simulate_text(tag: &str, text: &str, extra_args: &[&str]) -> (Output, std::path::PathBuf) {
+    let dir = temp_dir(tag);
+    let file = dir.join("scenario.toml");
+    std::fs::write(&file, text).expect("write scenario");
+    let out = dir.join("run.mcap");
+    let file_s = file.display().to_string();
+    let out_s = out.display().to_string();
+    let mut args = vec!["simulate", file_s.as_str(), "--out", out_s.as_str()];
+    args.extend_from_slice(extra_args);
+    (osmc(&args, &dir), out)
+}
+
+#[test]
+fn scenarios_lists_every_shipped_file() {
+    let o = osmc(&["scenarios"], &common::repo());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let n_files = std::fs::read_dir(scenarios())
+        .expect("scenarios/")
+        .filter(|e| e.as_ref().is_ok_and(|e| e.path().extension().is_some_and(|x| x == "toml")))
+        .count();
+    assert!(n_files >= 12, "expected the shipped scenarios, found {n_files}");
+    assert_eq!(text.lines().count(), n_files, "{text}");
+    assert!(!text.contains("invalid"), "{text}");
+}
+
+#[test]
+fn good_run_exits_zero_and_writes_log() {
+    let (o, out) = simulate_text("good", &scenario_text(GOOD_CONTROLLER, ""), &["--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("--json prints JSON");
+    assert_eq!(v["status"], "ok");
+    assert!(v["metrics"]["phases"].is_array());
+    let msgs = read_mcap(&out);
+    assert!(msgs.iter().any(|(t, s, _)| t == "/state" && s == "osmc.State"));
+    assert!(msgs.iter().any(|(t, s, _)| t == "/arm" && s == "foxglove.SceneUpdate"));
+    assert!(!out.with_extension("mcap.partial").exists());
+}
+
+/// Each bad input: exit code 2 and one line naming the file, the field and the problem.
+#[test]
+fn bad_inputs_exit_two_with_the_field() {
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "unknown-key",
+            scenario_text(&format!("{GOOD_CONTROLLER}\nzeta = 0.5"), ""),
+            "controller.zeta",
+        ),
+        (
+            "wrong-type",
+            scenario_text(GOOD_CONTROLLER, "").replace("duration = 0.5", "duration = \"long\""),
+            "duration",
+        ),
+        (
+            "missing-urdf",
+            scenario_text(GOOD_CONTROLLER, "").replace("links = 3", "urdf = \"nowhere/robot.urdf\""),
+            "robot.urdf",
+        ),
+        (
+            "missing-model",
+            scenario_text(GOOD_CONTROLLER, "")
+                .replace("analytic = \"joint_subset\"\njoints = [2, 3]", "model = \"nowhere/model.safetensors\""),
+            "coordinates.model",
+        ),
+        (
+            "coords-for-another-robot",
+            scenario_text(GOOD_CONTROLLER, "").replace("joints = [2, 3]", "joints = [2]"),
+            "coordinates.joints",
+        ),
+        (
+            "bad-task",
+            scenario_text(GOOD_CONTROLLER, "").replace("task = \"x\"", "task = \"xz\""),
+            "robot.task",
+        ),
+        (
+            "wrong-q0-length",
+            scenario_text(GOOD_CONTROLLER, "").replace("q0 = [1.2, 0.6, 0.4]", "q0 = [1.2, 0.6]"),
+            "initial.q0",
+        ),
+        (
+            "feedforward-without-prefilter",
+            scenario_text(&GOOD_CONTROLLER.replace("augmented_impedance", "augmented_feedforward"), ""),
+            "prefilter",
+        ),
+    ];
+    for (tag, text, field) in cases {
+        let (o, out) = simulate_text(tag, &text, &[]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{tag}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{tag}: one line expected: {err}");
+        assert!(err.contains(field), "{tag}: {err} should name {field}");
+        assert!(!out.exists(), "{tag}: no log for bad input");
+    }
+}
+
+#[test]
+fn missing_scenario_file_exits_two() {
+    let dir = temp_dir("nofile");
+    let o = osmc(&["simulate", "does-not-exist.toml"], &dir);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("does-not-exist.toml"));
+}
+
+/// A run that diverges (stiffness far beyond what RK4 at 1 ms can integrate, no damping):
+/// exit 1 with the time and the reason, and a finished, readable log up to the failure.
+#[test]
+fn divergent_run_exits_one_and_keeps_a_readable_log() {
+    let ctrl = r#"kind = "augmented_impedance"
+stiffness_x = 1.0e8
+stiffness_xi = 1.0e8
+damping_ratio = 0.0"#;
+    let text = scenario_text(ctrl, "[[schedule]]\nt = 0.01\ndx = [0.05]\n");
+    let (o, out) = simulate_text("diverge", &text, &[]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("run failed at t ="), "{err}");
+    let msgs = read_mcap(&out);
+    let states: Vec<_> = msgs.iter().filter(|(t, _, _)| t == "/state").collect();
+    assert!(!states.is_empty(), "the log keeps what was simulated");
+    let status = msgs
+        .iter()
+        .find(|(t, _, _)| t == "/status")
+        .expect("a /status message");
+    assert_eq!(status.2["status"], "failed");
+    let last_t = states.last().map(|(_, _, v)| v["t"].as_f64().unwrap_or(f64::NAN)).unwrap_or(f64::NAN);
+    assert!(last_t < 0.5, "failed before the end, last sample at {last_t}");
+}
