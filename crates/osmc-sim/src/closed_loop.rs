@@ -11,9 +11,9 @@
 
 use crate::controller::{ControlFailure, ControlOutput, Controller, Desired, Kin};
 use crate::coordinates::DynCoords;
-use osmc_core::coords::SelfMotionCoordinates;
 use crate::rk4::OdeSystem;
 use nalgebra::{DMatrix, DVector};
+use osmc_core::coords::SelfMotionCoordinates;
 use osmc_core::{OsmcError, PlanarChain, Task, Workspace, dynamics, kinematics};
 
 /// Why a derivative evaluation failed.
@@ -169,12 +169,21 @@ impl ClosedLoop {
 
     /// Offset of the prefilter state in y.
     pub fn prefilter_offset(&self) -> usize {
-        if self.kinematic { self.dof() } else { 2 * self.dof() }
+        if self.kinematic {
+            self.dof()
+        } else {
+            2 * self.dof()
+        }
     }
 
     /// Length of the state vector.
     pub fn state_dim(&self) -> usize {
-        self.prefilter_offset() + if self.prefilter.is_some() { 2 * self.dof() } else { 0 }
+        self.prefilter_offset()
+            + if self.prefilter.is_some() {
+                2 * self.dof()
+            } else {
+                0
+            }
     }
 
     /// Call at the start of each step: a zero-order-hold controller is re-evaluated once.
@@ -209,9 +218,12 @@ impl ClosedLoop {
             self.kin
                 .mass
                 .copy_from(dynamics::crba(&self.chain, &mut self.ws, q)?);
-            self.kin
-                .coriolis
-                .copy_from(dynamics::coriolis_matrix(&self.chain, &mut self.ws, q, qd)?);
+            self.kin.coriolis.copy_from(dynamics::coriolis_matrix(
+                &self.chain,
+                &mut self.ws,
+                q,
+                qd,
+            )?);
             self.kin
                 .gravity
                 .copy_from(dynamics::gravity_torques(&self.chain, &mut self.ws, q)?);
@@ -277,12 +289,11 @@ impl ClosedLoop {
                 vec![0.0; m],
             )
         } else {
-            let chol = self
-                .kin
-                .mass
-                .clone()
-                .cholesky()
-                .ok_or_else(|| LoopFailure::Core(OsmcError::NotPositiveDefinite { what: "mass matrix".into() }))?;
+            let chol = self.kin.mass.clone().cholesky().ok_or_else(|| {
+                LoopFailure::Core(OsmcError::NotPositiveDefinite {
+                    what: "mass matrix".into(),
+                })
+            })?;
             let minv_uself = chol.solve(&self.out.u_self);
             let cq = &self.kin.coriolis * &self.kin.qd;
             let minv_cq = chol.solve(&cq);
@@ -357,7 +368,11 @@ impl OdeSystem for ClosedLoop {
         let off = self.prefilter_offset();
         let (q, rest) = y.split_at(n);
         let zeros = [0.0; osmc_core::MAX_DOF];
-        let qd: &[f64] = if self.kinematic { &zeros[..n] } else { &rest[..n] };
+        let qd: &[f64] = if self.kinematic {
+            &zeros[..n]
+        } else {
+            &rest[..n]
+        };
         self.fill_kin(q, qd)?;
         self.fill_desired(t, &y[off..]);
         if !self.held {
@@ -377,7 +392,8 @@ impl OdeSystem for ClosedLoop {
             for i in 0..n {
                 self.tau_total[i] = self.out.u[i] + self.tau_ext[i];
             }
-            let qdd = dynamics::forward_dynamics(&self.chain, &mut self.ws, q, qd, &self.tau_total)?;
+            let qdd =
+                dynamics::forward_dynamics(&self.chain, &mut self.ws, q, qd, &self.tau_total)?;
             self.qdd.copy_from(qdd);
             dy[..n].copy_from_slice(qd);
             dy[n..2 * n].copy_from_slice(self.qdd.as_slice());

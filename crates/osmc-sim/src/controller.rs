@@ -131,7 +131,8 @@ impl Controller {
             }
             ControllerKind::ResolvedRate => {
                 // Eq. 7.3 / 7.4 with the correctional velocity ẋ_d + k (x_d − x) ([39], eq. 20).
-                let xdot = d.vel.rows(0, m) + (d.pos.rows(0, m) - k.xa.rows(0, m)) * self.correction_gain;
+                let xdot =
+                    d.vel.rows(0, m) + (d.pos.rows(0, m) - k.xa.rows(0, m)) * self.correction_gain;
                 let u = match self.resolver {
                     Resolver::Pseudoinverse => {
                         let j = k.j();
@@ -145,8 +146,7 @@ impl Controller {
                     Resolver::AugmentedInverse => {
                         let mut rhs = DVector::zeros(n);
                         rhs.rows_mut(0, m).copy_from(&xdot);
-                        k.ja
-                            .clone()
+                        k.ja.clone()
                             .lu()
                             .solve(&rhs)
                             .ok_or(ControlFailure::Singular("J_a"))?
@@ -227,10 +227,15 @@ impl Controller {
 
 /// Damping design (eq. 3.29 / 4.28): D = M^{1/2} D_ζ K^{1/2} + K^{1/2} D_ζ M^{1/2} for a
 /// diagonal stiffness K and diagonal damping ratios D_ζ, M symmetric positive definite.
-pub fn damping_design(mass: &DMatrix<f64>, stiffness: &DVector<f64>, zeta: &DVector<f64>) -> DMatrix<f64> {
+pub fn damping_design(
+    mass: &DMatrix<f64>,
+    stiffness: &DVector<f64>,
+    zeta: &DVector<f64>,
+) -> DMatrix<f64> {
     let eig = mass.clone().symmetric_eigen();
     let sqrt_vals = eig.eigenvalues.map(|v| v.max(0.0).sqrt());
-    let m_half = &eig.eigenvectors * DMatrix::from_diagonal(&sqrt_vals) * eig.eigenvectors.transpose();
+    let m_half =
+        &eig.eigenvectors * DMatrix::from_diagonal(&sqrt_vals) * eig.eigenvectors.transpose();
     let k_half = stiffness.map(|v| v.max(0.0).sqrt());
     let dz_kh = DMatrix::from_diagonal(&zeta.component_mul(&k_half));
     &m_half * &dz_kh + &dz_kh * &m_half
@@ -239,7 +244,12 @@ pub fn damping_design(mass: &DMatrix<f64>, stiffness: &DVector<f64>, zeta: &DVec
 /// Feed-forward force (eq. 6.11/6.12): f_FF = M_a [ẍ_d − J̇_a q̇ + J_a M⁻¹ C q̇]. The thesis
 /// substitutes q̇ = J_a⁻¹ ẋ_d (perfect tracking); using the measured q̇ instead cancels the
 /// disturbing terms of eq. 6.5 exactly, so that J_a q̈ + J̇_a q̇ = ẍ_d + M_a⁻¹ f_FB.
-fn feedforward(k: &Kin, d: &Desired, ma: &DMatrix<f64>, minv: &DMatrix<f64>) -> CResult<DVector<f64>> {
+fn feedforward(
+    k: &Kin,
+    d: &Desired,
+    ma: &DMatrix<f64>,
+    minv: &DMatrix<f64>,
+) -> CResult<DVector<f64>> {
     let cc = &k.ja * minv * (&k.coriolis * &k.qd);
     Ok(ma * (&d.acc - &k.jad_qd + cc))
 }

@@ -21,9 +21,21 @@ pub trait ErasedCoordinates: Send + Sync {
     /// ξ.
     fn value(&self, ws: &mut dyn Any, q: &[f64], phi: &mut [f64]) -> Result<()>;
     /// ξ and N.
-    fn value_and_jacobian(&self, ws: &mut dyn Any, q: &[f64], phi: &mut [f64], jac: &mut DMatrix<f64>) -> Result<()>;
+    fn value_and_jacobian(
+        &self,
+        ws: &mut dyn Any,
+        q: &[f64],
+        phi: &mut [f64],
+        jac: &mut DMatrix<f64>,
+    ) -> Result<()>;
     /// Ṅ q̇.
-    fn jacobian_dot_times(&self, ws: &mut dyn Any, q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<()>;
+    fn jacobian_dot_times(
+        &self,
+        ws: &mut dyn Any,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> Result<()>;
 }
 
 fn wrong_workspace() -> OsmcError {
@@ -49,15 +61,33 @@ where
         Box::new(SelfMotionCoordinates::workspace(self))
     }
     fn value(&self, ws: &mut dyn Any, q: &[f64], phi: &mut [f64]) -> Result<()> {
-        let ws = ws.downcast_mut::<C::Workspace>().ok_or_else(wrong_workspace)?;
+        let ws = ws
+            .downcast_mut::<C::Workspace>()
+            .ok_or_else(wrong_workspace)?;
         SelfMotionCoordinates::value(self, ws, q, phi)
     }
-    fn value_and_jacobian(&self, ws: &mut dyn Any, q: &[f64], phi: &mut [f64], jac: &mut DMatrix<f64>) -> Result<()> {
-        let ws = ws.downcast_mut::<C::Workspace>().ok_or_else(wrong_workspace)?;
+    fn value_and_jacobian(
+        &self,
+        ws: &mut dyn Any,
+        q: &[f64],
+        phi: &mut [f64],
+        jac: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        let ws = ws
+            .downcast_mut::<C::Workspace>()
+            .ok_or_else(wrong_workspace)?;
         SelfMotionCoordinates::value_and_jacobian(self, ws, q, phi, jac)
     }
-    fn jacobian_dot_times(&self, ws: &mut dyn Any, q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<()> {
-        let ws = ws.downcast_mut::<C::Workspace>().ok_or_else(wrong_workspace)?;
+    fn jacobian_dot_times(
+        &self,
+        ws: &mut dyn Any,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
+        let ws = ws
+            .downcast_mut::<C::Workspace>()
+            .ok_or_else(wrong_workspace)?;
         SelfMotionCoordinates::jacobian_dot_times(self, ws, q, qd, out)
     }
 }
@@ -71,7 +101,9 @@ pub struct DynCoords {
 
 impl std::fmt::Debug for DynCoords {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("DynCoords").field("label", &self.label).finish()
+        f.debug_struct("DynCoords")
+            .field("label", &self.label)
+            .finish()
     }
 }
 
@@ -108,10 +140,22 @@ impl SelfMotionCoordinates for DynCoords {
     fn value(&self, ws: &mut Self::Workspace, q: &[f64], phi: &mut [f64]) -> Result<()> {
         self.inner.value(ws.as_mut(), q, phi)
     }
-    fn value_and_jacobian(&self, ws: &mut Self::Workspace, q: &[f64], phi: &mut [f64], jac: &mut DMatrix<f64>) -> Result<()> {
+    fn value_and_jacobian(
+        &self,
+        ws: &mut Self::Workspace,
+        q: &[f64],
+        phi: &mut [f64],
+        jac: &mut DMatrix<f64>,
+    ) -> Result<()> {
         self.inner.value_and_jacobian(ws.as_mut(), q, phi, jac)
     }
-    fn jacobian_dot_times(&self, ws: &mut Self::Workspace, q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<()> {
+    fn jacobian_dot_times(
+        &self,
+        ws: &mut Self::Workspace,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
         self.inner.jacobian_dot_times(ws.as_mut(), q, qd, out)
     }
 }

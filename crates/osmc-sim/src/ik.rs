@@ -2,8 +2,8 @@
 //! pseudo-inverse, the minimum-norm step) or on the augmented coordinates (J_a⁻¹).
 
 use crate::coordinates::DynCoords;
-use osmc_core::coords::SelfMotionCoordinates;
 use nalgebra::{DMatrix, DVector};
+use osmc_core::coords::SelfMotionCoordinates;
 use osmc_core::{PlanarChain, Task, Workspace, kinematics};
 
 /// Converged when the residual norm falls below this.
@@ -73,7 +73,11 @@ pub fn solve(
             break;
         }
         let norm = step.amax();
-        let scale = if norm > IK_MAX_STEP { IK_MAX_STEP / norm } else { 1.0 };
+        let scale = if norm > IK_MAX_STEP {
+            IK_MAX_STEP / norm
+        } else {
+            1.0
+        };
         q += step * scale;
     }
     Ok((q.as_slice().to_vec(), res))

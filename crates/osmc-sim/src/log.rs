@@ -244,11 +244,17 @@ impl RunLog {
             let sid = w
                 .add_schema(name, "jsonschema", schema.as_bytes())
                 .map_err(|e| mcap_err(&tmp, e))?;
-            w.add_channel(sid, topic, "json", &none).map_err(|e| mcap_err(&tmp, e))
+            w.add_channel(sid, topic, "json", &none)
+                .map_err(|e| mcap_err(&tmp, e))
         };
         let state = channel(&mut w, "osmc.State", STATE_SCHEMA, STATE_TOPIC)?;
         let scene_id = if scene {
-            Some(channel(&mut w, "foxglove.SceneUpdate", SCENE_SCHEMA, SCENE_TOPIC)?)
+            Some(channel(
+                &mut w,
+                "foxglove.SceneUpdate",
+                SCENE_SCHEMA,
+                SCENE_TOPIC,
+            )?)
         } else {
             None
         };
@@ -336,9 +342,15 @@ impl RunLog {
             .enumerate()
             .map(|(i, p)| {
                 let (size, color) = if i == last {
-                    (0.04, serde_json::json!({"r": 0.9, "g": 0.3, "b": 0.1, "a": 1.0}))
+                    (
+                        0.04,
+                        serde_json::json!({"r": 0.9, "g": 0.3, "b": 0.1, "a": 1.0}),
+                    )
                 } else {
-                    (0.05, serde_json::json!({"r": 0.2, "g": 0.2, "b": 0.2, "a": 1.0}))
+                    (
+                        0.05,
+                        serde_json::json!({"r": 0.2, "g": 0.2, "b": 0.2, "a": 1.0}),
+                    )
                 };
                 serde_json::json!({
                     "pose": {"position": {"x": p[0], "y": p[1], "z": 0.0},

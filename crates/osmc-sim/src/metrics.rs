@@ -105,7 +105,11 @@ pub(crate) struct MetricsAcc {
 }
 
 fn norm_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt()
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
 }
 
 impl MetricsAcc {
@@ -190,7 +194,9 @@ impl MetricsAcc {
     /// Records the exact state at time t: f_a(q) = [x; ξ], q, and the energy.
     pub(crate) fn record(&mut self, t: f64, xa: &[f64], q: &[f64], energy: f64) {
         self.t_end = t;
-        while self.current + 1 < self.phases.len() && t >= self.phases[self.current + 1].m.start - self.half_step {
+        while self.current + 1 < self.phases.len()
+            && t >= self.phases[self.current + 1].m.start - self.half_step
+        {
             self.current += 1;
         }
         let m = self.m;
@@ -237,7 +243,8 @@ impl MetricsAcc {
             .filter(|p| p.seen)
             .map(|p| {
                 let mut m = p.m.clone();
-                let changed = !matches!(m.kind, PhaseKind::None) && (m.task_jump > 0.0 || m.self_jump > 0.0);
+                let changed =
+                    !matches!(m.kind, PhaseKind::None) && (m.task_jump > 0.0 || m.self_jump > 0.0);
                 let horizon = m.end.min(self.t_end);
                 m.settling_time = match p.last_out {
                     _ if !changed => None,
@@ -249,7 +256,11 @@ impl MetricsAcc {
             })
             .collect();
         let cycles = self.cycle_period.map(|_| CycleMetrics {
-            joint_distance: self.cycle_q.windows(2).map(|w| norm_diff(&w[1], &w[0])).collect(),
+            joint_distance: self
+                .cycle_q
+                .windows(2)
+                .map(|w| norm_diff(&w[1], &w[0]))
+                .collect(),
             distance_from_start: self
                 .cycle_q
                 .iter()
@@ -276,7 +287,14 @@ impl Metrics {
         let _ = writeln!(
             s,
             "{:>8} {:>8}  {:<8} {:>9} {:>9} {:>13} {:>13} {:>9}",
-            "start/s", "end/s", "change", "|dx_set|", "|dxi_set|", "max|x-x_d|", "max|xi-xi_d|", "settle/s"
+            "start/s",
+            "end/s",
+            "change",
+            "|dx_set|",
+            "|dxi_set|",
+            "max|x-x_d|",
+            "max|xi-xi_d|",
+            "settle/s"
         );
         for p in &self.phases {
             let kind = match p.kind {
@@ -306,7 +324,10 @@ impl Metrics {
                 settle
             );
         }
-        let _ = writeln!(s, "(* = coupling: deviation of the coordinates that were not commanded)");
+        let _ = writeln!(
+            s,
+            "(* = coupling: deviation of the coordinates that were not commanded)"
+        );
         if let Some(e) = &self.energy_drift {
             let _ = writeln!(
                 s,
@@ -315,9 +336,22 @@ impl Metrics {
             );
         }
         if let Some(c) = &self.cycles {
-            let list = |v: &[f64]| v.iter().map(|d| format!("{d:.2e}")).collect::<Vec<_>>().join(" ");
-            let _ = writeln!(s, "cycle-to-cycle |q_k+1 - q_k| (rad): {}", list(&c.joint_distance));
-            let _ = writeln!(s, "drift from start |q_k - q_0| (rad): {}", list(&c.distance_from_start));
+            let list = |v: &[f64]| {
+                v.iter()
+                    .map(|d| format!("{d:.2e}"))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            };
+            let _ = writeln!(
+                s,
+                "cycle-to-cycle |q_k+1 - q_k| (rad): {}",
+                list(&c.joint_distance)
+            );
+            let _ = writeln!(
+                s,
+                "drift from start |q_k - q_0| (rad): {}",
+                list(&c.distance_from_start)
+            );
         }
         let _ = writeln!(
             s,
@@ -325,7 +359,11 @@ impl Metrics {
             self.steps,
             self.t_end,
             self.wall_time,
-            if self.wall_time > 0.0 { self.t_end / self.wall_time } else { f64::INFINITY }
+            if self.wall_time > 0.0 {
+                self.t_end / self.wall_time
+            } else {
+                f64::INFINITY
+            }
         );
         s
     }

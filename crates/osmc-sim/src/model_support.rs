@@ -1,25 +1,130 @@
-//! Trained coordinate models (.safetensors, docs/weights.md) for scenarios.
+//! Trained coordinate models (.safetensors, docs/weights.md) for scenarios, loaded with the
+//! core's `load_weights` and checked against the scenario's robot and task.
 
 use crate::coordinates::DynCoords;
 use crate::error::{SimError, SimResult};
+use osmc_core::coords::load_weights;
 use osmc_core::{PlanarChain, Task};
 use std::path::Path;
 
-/// Loads a model and checks it against the robot and the task.
+/// Relative tolerance when comparing the model's robot parameters with the scenario's.
+pub const ROBOT_MATCH_RTOL: f64 = 1e-6;
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= ROBOT_MATCH_RTOL * a.abs().max(b.abs()).max(1e-12)
+}
+
+/// Loads a model and checks it is for this robot (same links and gravity) and task.
 pub fn load(path: &Path, chain: &PlanarChain, task: &Task) -> SimResult<DynCoords> {
     let file = path.display().to_string();
     if !path.exists() {
         return Err(SimError::bad(&file, "coordinates.model", "file not found"));
     }
-    let _ = (chain, task);
-    Err(SimError::bad(&file, "coordinates.model", "model loading is not available in this build"))
+    let (mlp, meta) =
+        load_weights(path).map_err(|e| SimError::bad(&file, "coordinates.model", e))?;
+    let mchain = meta
+        .chain()
+        .map_err(|e| SimError::bad(&file, "coordinates.model", e))?;
+    let mtask = meta
+        .task_space()
+        .map_err(|e| SimError::bad(&file, "coordinates.model", e))?;
+    if mtask != *task {
+        return Err(SimError::bad(
+            &file,
+            "coordinates.model",
+            format!(
+                "model is for task {:?}, the scenario's robot.task is {:?}",
+                mtask.to_string(),
+                task.to_string()
+            ),
+        ));
+    }
+    if mchain.dof() != chain.dof() {
+        return Err(SimError::bad(
+            &file,
+            "coordinates.model",
+            format!(
+                "model is for a {}-joint robot, the scenario's robot has {}",
+                mchain.dof(),
+                chain.dof()
+            ),
+        ));
+    }
+    for (i, (a, b)) in mchain.links().iter().zip(chain.links()).enumerate() {
+        let pairs = [
+            ("length", a.length, b.length),
+            ("mass", a.mass, b.mass),
+            ("com x", a.com[0], b.com[0]),
+            ("com y", a.com[1], b.com[1]),
+            ("inertia", a.inertia, b.inertia),
+        ];
+        for (what, x, y) in pairs {
+            if !close(x, y) {
+                return Err(SimError::bad(
+                    &file,
+                    "coordinates.model",
+                    format!(
+                        "model is for another robot: link {} {what} {x} vs {y} in the scenario",
+                        i + 1
+                    ),
+                ));
+            }
+        }
+    }
+    if !close(mchain.gravity(), chain.gravity()) {
+        return Err(SimError::bad(
+            &file,
+            "coordinates.model",
+            format!(
+                "model was trained with gravity {} but the scenario uses {}",
+                mchain.gravity(),
+                chain.gravity()
+            ),
+        ));
+    }
+    let label = format!(
+        "model {} ({}, metric {})",
+        file,
+        meta.task,
+        meta.metric.name()
+    );
+    Ok(DynCoords::new(mlp, label))
 }
 
 /// A human-readable description of a model file: its metadata.
 pub fn describe(path: &Path) -> SimResult<String> {
+    use std::fmt::Write;
     let file = path.display().to_string();
     if !path.exists() {
         return Err(SimError::bad(&file, "model", "file not found"));
     }
-    Err(SimError::bad(&file, "model", "model loading is not available in this build"))
+    let (mlp, meta) = load_weights(path).map_err(|e| SimError::bad(&file, "model", e))?;
+    let mut s = String::new();
+    let r = &meta.robot;
+    let _ = writeln!(s, "model        {file}");
+    let _ = writeln!(s, "format       {}", meta.format_version);
+    let _ = writeln!(
+        s,
+        "robot        {} joints, gravity {} m/s^2",
+        r.lengths.len(),
+        r.gravity
+    );
+    let _ = writeln!(s, "  lengths    {:?}", r.lengths);
+    let _ = writeln!(s, "  masses     {:?}", r.masses);
+    let _ = writeln!(s, "  com        {:?}", r.com);
+    let _ = writeln!(s, "  inertia    {:?}", r.inertia);
+    let _ = writeln!(s, "task         {}", meta.task);
+    let _ = writeln!(s, "metric       {}", meta.metric.name());
+    let _ = writeln!(s, "architecture {:?} ({})", mlp.sizes(), meta.activation);
+    match &meta.normalisation {
+        Some(nm) => {
+            let _ = writeln!(s, "normalise    {nm:?}");
+        }
+        None => {
+            let _ = writeln!(s, "normalise    none");
+        }
+    }
+    let training = serde_json::to_string_pretty(&meta.training).unwrap_or_default();
+    let _ = writeln!(s, "training     {training}");
+    Ok(s)
 }

@@ -5,11 +5,10 @@
 //! [`run_scenario`]; both return a [`RunResult`] with the logged samples and the metrics —
 //! also for a run that failed (then `failure` is set and the log holds what was simulated).
 
-use crate::analytic::JointSubset;
+use crate::analytic::{JointDifferences, JointSubset};
 use crate::closed_loop::{ClosedLoop, Prefilter, TaskPath};
 use crate::controller::Controller;
 use crate::coordinates::DynCoords;
-use osmc_core::coords::SelfMotionCoordinates;
 use crate::error::{SimError, SimResult};
 use crate::ik;
 use crate::log::{Energy, RunLog, Stamp, StateMsg, StatusMsg};
@@ -17,6 +16,7 @@ use crate::metrics::{Metrics, MetricsAcc};
 use crate::rk4::Rk4;
 use crate::scenario::{ControlRate, ControllerKind, Resolver, Scenario, finite_list};
 use nalgebra::DVector;
+use osmc_core::coords::SelfMotionCoordinates;
 use osmc_core::{PlanarChain, STANDARD_GRAVITY, Task};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -87,7 +87,10 @@ impl RunResult {
         };
         let width = match self.samples.first() {
             Some(s) => pick(s)?.len(),
-            None => pick(&dummy_sample())?.len().min(0),
+            None => {
+                pick(&dummy_sample())?;
+                0
+            }
         };
         let mut data = Vec::with_capacity(width * self.samples.len());
         for s in &self.samples {
@@ -98,8 +101,22 @@ impl RunResult {
 
     /// Names accepted by [`RunResult::array`].
     pub const FIELDS: [&'static str; 16] = [
-        "t", "q", "qd", "tau", "tau_ext", "x", "x_d", "x_set", "xi", "xi_d", "xi_set", "xdd_err", "xdd_curv",
-        "xdd_cc", "energy", "sigma_min",
+        "t",
+        "q",
+        "qd",
+        "tau",
+        "tau_ext",
+        "x",
+        "x_d",
+        "x_set",
+        "xi",
+        "xi_d",
+        "xi_set",
+        "xdd_err",
+        "xdd_curv",
+        "xdd_cc",
+        "energy",
+        "sigma_min",
     ];
 }
 
@@ -146,7 +163,9 @@ pub fn build_chain(sc: &Scenario) -> SimResult<PlanarChain> {
         }
         let chain = crate::urdf_support::load(&path, r.tip.as_deref())
             .map_err(|e| SimError::bad(&path.display().to_string(), "robot.urdf", e))?;
-        return chain.with_gravity(gravity).map_err(|e| sc.bad("robot.gravity", e));
+        return chain
+            .with_gravity(gravity)
+            .map_err(|e| sc.bad("robot.gravity", e));
     }
     if let Some(n) = r.links {
         return PlanarChain::thesis(n)
@@ -158,7 +177,8 @@ pub fn build_chain(sc: &Scenario) -> SimResult<PlanarChain> {
         Some(m) => m.clone(),
         None => return Err(sc.bad("robot.masses", "required with robot.lengths")),
     };
-    PlanarChain::from_lengths_masses(&lengths, &masses, gravity).map_err(|e| sc.bad("robot.lengths", e))
+    PlanarChain::from_lengths_masses(&lengths, &masses, gravity)
+        .map_err(|e| sc.bad("robot.lengths", e))
 }
 
 /// Loads the coordinates of a scenario (or the `model` override) and checks them against
@@ -172,7 +192,10 @@ pub fn load_coordinates(
     let n = chain.dof();
     let r = n - task.dim();
     let c = &sc.spec.coordinates;
-    let coords: DynCoords = if let Some(p) = model.map(Path::to_path_buf).or_else(|| c.model.as_deref().map(|m| sc.resolve(m))) {
+    let coords: DynCoords = if let Some(p) = model
+        .map(Path::to_path_buf)
+        .or_else(|| c.model.as_deref().map(|m| sc.resolve(m)))
+    {
         crate::model_support::load(&p, chain, task)?
     } else if let Some(kind) = &c.analytic {
         match kind.as_str() {
@@ -184,7 +207,10 @@ pub fn load_coordinates(
                 if joints.len() != r {
                     return Err(sc.bad(
                         "coordinates.joints",
-                        format!("{} joints given, but the robot has r = n - m = {r} redundant DoF", joints.len()),
+                        format!(
+                            "{} joints given, but the robot has r = n - m = {r} redundant DoF",
+                            joints.len()
+                        ),
                     ));
                 }
                 if let Some(i) = joints.iter().position(|&j| j == 0 || j > n) {
@@ -193,14 +219,19 @@ pub fn load_coordinates(
                         format!("{} is not a joint number in 1..={n}", joints[i]),
                     ));
                 }
-                let js = JointSubset::new(n, joints.iter().map(|j| j - 1).collect())
-                    .map_err(|e| sc.bad("coordinates.joints", e))?;
+                let idx: Vec<usize> = joints.iter().map(|j| j - 1).collect();
+                let js = JointSubset::new(n, idx).map_err(|e| sc.bad("coordinates.joints", e))?;
                 DynCoords::new(js, format!("joint_subset {joints:?}"))
+            }
+            "joint_differences" => {
+                no_joints(sc)?;
+                let jd = JointDifferences::new(n).map_err(|e| sc.bad("coordinates.analytic", e))?;
+                DynCoords::new(jd, "joint_differences")
             }
             other => {
                 return Err(sc.bad(
                     "coordinates.analytic",
-                    format!("unknown analytic coordinate {other:?}; known: \"joint_subset\""),
+                    format!("unknown analytic coordinate {other:?}; known: \"joint_subset\", \"joint_differences\""),
                 ));
             }
         }
@@ -220,7 +251,20 @@ pub fn load_coordinates(
     Ok(Some(coords))
 }
 
-fn expand(sc: &Scenario, field: &str, v: &Option<crate::scenario::OneOrMany>, len: usize, default: Option<f64>) -> SimResult<Vec<f64>> {
+fn no_joints(sc: &Scenario) -> SimResult<()> {
+    if sc.spec.coordinates.joints.is_some() {
+        return Err(sc.bad("coordinates.joints", "only joint_subset takes joints"));
+    }
+    Ok(())
+}
+
+fn expand(
+    sc: &Scenario,
+    field: &str,
+    v: &Option<crate::scenario::OneOrMany>,
+    len: usize,
+    default: Option<f64>,
+) -> SimResult<Vec<f64>> {
     let v = match (v, default) {
         (Some(v), _) => v.expand(len).map_err(|e| sc.bad(field, e))?,
         (None, Some(d)) => vec![d; len],
@@ -290,16 +334,28 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
     let coords = load_coordinates(sc, &chain, &task, opts.model.as_deref())?;
     let kind = spec.controller.kind;
     if coords.is_none() && kind != ControllerKind::Passive {
-        return Err(sc.bad("coordinates", "this controller needs coordinates (model or analytic)"));
+        return Err(sc.bad(
+            "coordinates",
+            "this controller needs coordinates (model or analytic)",
+        ));
     }
     if kind == ControllerKind::AugmentedFeedforward && spec.prefilter.is_none() {
-        return Err(sc.bad("prefilter", "augmented_feedforward needs a [prefilter] section"));
+        return Err(sc.bad(
+            "prefilter",
+            "augmented_feedforward needs a [prefilter] section",
+        ));
     }
     if kind == ControllerKind::ResolvedRate && spec.controller.resolver.is_none() {
-        return Err(sc.bad("controller.resolver", "resolved_rate needs resolver = \"pseudoinverse\" or \"augmented_inverse\""));
+        return Err(sc.bad(
+            "controller.resolver",
+            "resolved_rate needs resolver = \"pseudoinverse\" or \"augmented_inverse\"",
+        ));
     }
     if spec.square.is_some() && task.to_string() != "xy" {
-        return Err(sc.bad("square", format!("square tracing needs task \"xy\", not {task:?}")));
+        return Err(sc.bad(
+            "square",
+            format!("square tracing needs task \"xy\", not {task:?}"),
+        ));
     }
     if kind.is_kinematic() && spec.controller.rate == ControlRate::Zoh {
         return Err(sc.bad("controller.rate", "zoh applies to the dynamic loop only"));
@@ -311,10 +367,28 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
     // Gains.
     let passive = kind == ControllerKind::Passive;
     let needs_k = !passive && kind != ControllerKind::ResolvedRate;
-    let kx = expand(sc, "controller.stiffness_x", &spec.controller.stiffness_x, m, (!needs_k).then_some(0.0))?;
-    let kxi = expand(sc, "controller.stiffness_xi", &spec.controller.stiffness_xi, r, (!needs_k).then_some(0.0))?;
+    let kx = expand(
+        sc,
+        "controller.stiffness_x",
+        &spec.controller.stiffness_x,
+        m,
+        (!needs_k).then_some(0.0),
+    )?;
+    let kxi = expand(
+        sc,
+        "controller.stiffness_xi",
+        &spec.controller.stiffness_xi,
+        r,
+        (!needs_k).then_some(0.0),
+    )?;
     let needs_zeta = !passive && !kind.is_kinematic();
-    let zeta = expand(sc, "controller.damping_ratio", &spec.controller.damping_ratio, n, (!needs_zeta).then_some(0.0))?;
+    let zeta = expand(
+        sc,
+        "controller.damping_ratio",
+        &spec.controller.damping_ratio,
+        n,
+        (!needs_zeta).then_some(0.0),
+    )?;
     let mut stiffness = DVector::zeros(n);
     for i in 0..m {
         stiffness[i] = kx[i];
@@ -326,8 +400,14 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
         kind,
         stiffness,
         damping_ratio: DVector::from_vec(zeta),
-        resolver: spec.controller.resolver.unwrap_or(Resolver::AugmentedInverse),
-        correction_gain: spec.controller.correction_gain.unwrap_or(DEFAULT_CORRECTION_GAIN),
+        resolver: spec
+            .controller
+            .resolver
+            .unwrap_or(Resolver::AugmentedInverse),
+        correction_gain: spec
+            .controller
+            .correction_gain
+            .unwrap_or(DEFAULT_CORRECTION_GAIN),
     };
 
     // Initial state.
@@ -344,9 +424,16 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
             if let Some(xi0) = &init.xi0 {
                 check_len(sc, "initial.xi0", xi0, r)?;
             }
-            let (q, res) = ik::solve(&chain, &task, coords.as_ref(), x0, init.xi0.as_deref(), &guess)
-                .map_err(|e| sc.bad("initial", format!("inverse kinematics failed: {e}")))?;
-            if !(res < IK_ACCEPT) {
+            let (q, res) = ik::solve(
+                &chain,
+                &task,
+                coords.as_ref(),
+                x0,
+                init.xi0.as_deref(),
+                &guess,
+            )
+            .map_err(|e| sc.bad("initial", format!("inverse kinematics failed: {e}")))?;
+            if res.is_nan() || res >= IK_ACCEPT {
                 return Err(sc.bad(
                     "initial.x0",
                     format!("inverse kinematics from q_guess did not converge (residual {res:.3e}); unreachable or singular"),
@@ -366,7 +453,14 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
         omega: p.omega,
         zeta: p.zeta,
     });
-    let mut lp = ClosedLoop::new(chain, task, coords, controller, prefilter, spec.controller.rate == ControlRate::Zoh);
+    let mut lp = ClosedLoop::new(
+        chain,
+        task,
+        coords,
+        controller,
+        prefilter,
+        spec.controller.rate == ControlRate::Zoh,
+    );
     lp.fill_kin(&q0, &qd0).map_err(|e| sc.bad("initial", e))?;
     let xa0: Vec<f64> = lp.kin.xa.iter().copied().collect();
 
@@ -477,7 +571,10 @@ fn simulate(
             meta.insert("name".to_string(), spec.name.clone());
             meta.insert("description".to_string(), spec.description.clone());
             meta.insert("file".to_string(), sc.file.clone());
-            meta.insert("controller".to_string(), format!("{:?}", spec.controller.kind));
+            meta.insert(
+                "controller".to_string(),
+                format!("{:?}", spec.controller.kind),
+            );
             meta.insert("task".to_string(), lp.task.to_string());
             meta.insert("dof".to_string(), n.to_string());
             meta.insert("step".to_string(), h.to_string());
@@ -522,7 +619,11 @@ fn simulate(
                 break;
             }
             let q = &y[..n];
-            let qd: Vec<f64> = if kinematic { lp.out.u.iter().copied().collect() } else { y[n..2 * n].to_vec() };
+            let qd: Vec<f64> = if kinematic {
+                lp.out.u.iter().copied().collect()
+            } else {
+                y[n..2 * n].to_vec()
+            };
             let d = match lp.diagnostics(q, &qd) {
                 Ok(d) => d,
                 Err(e) => {
@@ -562,7 +663,9 @@ fn simulate(
             if lp.has_coordinates() && sig < min_sigma {
                 failure = Some(SimError::failed(
                     t,
-                    format!("J_a is singular: smallest singular value {sig:.3e} below {min_sigma:.3e}"),
+                    format!(
+                        "J_a is singular: smallest singular value {sig:.3e} below {min_sigma:.3e}"
+                    ),
                 ));
                 break;
             }
@@ -570,7 +673,11 @@ fn simulate(
         if last {
             // Record the final state exactly.
             // Record the final state exactly (the evaluation above refreshed the snapshot).
-            let energy = if passive { lp.energy(&y[..n], &y[n..2 * n]).unwrap_or(f64::NAN) } else { 0.0 };
+            let energy = if passive {
+                lp.energy(&y[..n], &y[n..2 * n]).unwrap_or(f64::NAN)
+            } else {
+                0.0
+            };
             snap.copy_from_slice(lp.snapshot.as_slice());
             acc.record(t, &snap, &y[..n], energy);
             break;
@@ -592,15 +699,19 @@ fn simulate(
         k += 1;
         let tn = k as f64 * h;
         if let Some(i) = y.iter().position(|v| !v.is_finite()) {
-            failure = Some(SimError::failed(tn, format!("state y[{i}] = {} is not finite", y[i])));
-            break;
-        }
-        if !kinematic
-            && let Some(i) = y[n..2 * n].iter().position(|v| v.abs() > qd_bound)
-        {
             failure = Some(SimError::failed(
                 tn,
-                format!("|qd[{i}]| = {:.3e} rad/s exceeds the bound {qd_bound}", y[n + i].abs()),
+                format!("state y[{i}] = {} is not finite", y[i]),
+            ));
+            break;
+        }
+        if !kinematic && let Some(i) = y[n..2 * n].iter().position(|v| v.abs() > qd_bound) {
+            failure = Some(SimError::failed(
+                tn,
+                format!(
+                    "|qd[{i}]| = {:.3e} rad/s exceeds the bound {qd_bound}",
+                    y[n + i].abs()
+                ),
             ));
             break;
         }
@@ -612,8 +723,10 @@ fn simulate(
                     indicatif::ProgressDrawTarget::stderr(),
                 );
                 b.set_style(
-                    indicatif::ProgressStyle::with_template("{spinner} [{bar:40}] {pos}/{len} steps, {eta} left")
-                        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                    indicatif::ProgressStyle::with_template(
+                        "{spinner} [{bar:40}] {pos}/{len} steps, {eta} left",
+                    )
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
                 );
                 bar = Some(b);
             }
@@ -635,7 +748,11 @@ fn simulate(
             let status = StatusMsg {
                 timestamp: Stamp::from_secs(t_reached),
                 t: t_reached,
-                status: if failure.is_some() { "failed".into() } else { "ok".into() },
+                status: if failure.is_some() {
+                    "failed".into()
+                } else {
+                    "ok".into()
+                },
                 reason: failure.as_ref().map(|f| f.to_string()).unwrap_or_default(),
                 metrics_json,
             };

@@ -145,7 +145,10 @@ pub enum ControllerKind {
 impl ControllerKind {
     /// True for the first-order loops q̇ = u.
     pub fn is_kinematic(self) -> bool {
-        matches!(self, ControllerKind::Kinematic | ControllerKind::ResolvedRate)
+        matches!(
+            self,
+            ControllerKind::Kinematic | ControllerKind::ResolvedRate
+        )
     }
 }
 
@@ -442,10 +445,13 @@ impl Scenario {
                 format!("give exactly one of urdf, links, lengths (got {sources})"),
             ));
         }
-        let csources = [s.coordinates.model.is_some(), s.coordinates.analytic.is_some()]
-            .iter()
-            .filter(|&&b| b)
-            .count();
+        let csources = [
+            s.coordinates.model.is_some(),
+            s.coordinates.analytic.is_some(),
+        ]
+        .iter()
+        .filter(|&&b| b)
+        .count();
         if csources != 1 && s.controller.kind != ControllerKind::Passive {
             return Err(self.bad(
                 "coordinates",
@@ -484,7 +490,11 @@ impl Scenario {
                 return Err(self.bad("square.cycles", "must be >= 1"));
             }
         }
-        positive(self, "limits.max_joint_velocity", s.limits.max_joint_velocity)?;
+        positive(
+            self,
+            "limits.max_joint_velocity",
+            s.limits.max_joint_velocity,
+        )?;
         Ok(())
     }
 }
@@ -509,12 +519,17 @@ fn field_at(text: &str, pos: usize) -> String {
     let pos = pos.min(text.len());
     let before = &text[..pos];
     let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
-    let line_end = text[pos..].find('\n').map(|i| pos + i).unwrap_or(text.len());
+    let line_end = text[pos..]
+        .find('\n')
+        .map(|i| pos + i)
+        .unwrap_or(text.len());
     let line = text[line_start..line_end].trim();
     let key = if line.starts_with('[') {
         None
     } else {
-        line.split('=').next().map(|k| k.trim().trim_matches('"').to_string())
+        line.split('=')
+            .next()
+            .map(|k| k.trim().trim_matches('"').to_string())
     };
     let table = before[..line_start]
         .lines()
@@ -522,9 +537,11 @@ fn field_at(text: &str, pos: usize) -> String {
         .map(str::trim)
         .find(|l| l.starts_with('['))
         .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
-    let header_here = line
-        .starts_with('[')
-        .then(|| line.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    let header_here = line.starts_with('[').then(|| {
+        line.trim_matches(|c| c == '[' || c == ']')
+            .trim()
+            .to_string()
+    });
     match (header_here.or(table), key) {
         (Some(t), Some(k)) if !k.is_empty() => format!("{t}.{k}"),
         (Some(t), _) => t,
@@ -595,8 +612,13 @@ q0 = [0.1, 0.2, 0.3]
 
     #[test]
     fn unsorted_schedule_is_refused() {
-        let text = format!("{MINIMAL}\n[[schedule]]\nt = 2.0\ndx = [0.1]\n[[schedule]]\nt = 1.0\ndx = [0.0]\n");
+        let text = format!(
+            "{MINIMAL}\n[[schedule]]\nt = 2.0\ndx = [0.1]\n[[schedule]]\nt = 1.0\ndx = [0.0]\n"
+        );
         let e = parse(&text).expect_err("unsorted");
-        assert!(matches!(e, SimError::BadInput { ref field, .. } if field == "schedule[1].t"), "{e}");
+        assert!(
+            matches!(e, SimError::BadInput { ref field, .. } if field == "schedule[1].t"),
+            "{e}"
+        );
     }
 }

@@ -43,9 +43,15 @@ fn scenarios_lists_every_shipped_file() {
     let text = String::from_utf8_lossy(&o.stdout);
     let n_files = std::fs::read_dir(scenarios())
         .expect("scenarios/")
-        .filter(|e| e.as_ref().is_ok_and(|e| e.path().extension().is_some_and(|x| x == "toml")))
+        .filter(|e| {
+            e.as_ref()
+                .is_ok_and(|e| e.path().extension().is_some_and(|x| x == "toml"))
+        })
         .count();
-    assert!(n_files >= 12, "expected the shipped scenarios, found {n_files}");
+    assert!(
+        n_files >= 12,
+        "expected the shipped scenarios, found {n_files}"
+    );
     assert_eq!(text.lines().count(), n_files, "{text}");
     assert!(!text.contains("invalid"), "{text}");
 }
@@ -58,8 +64,14 @@ fn good_run_exits_zero_and_writes_log() {
     assert_eq!(v["status"], "ok");
     assert!(v["metrics"]["phases"].is_array());
     let msgs = read_mcap(&out);
-    assert!(msgs.iter().any(|(t, s, _)| t == "/state" && s == "osmc.State"));
-    assert!(msgs.iter().any(|(t, s, _)| t == "/arm" && s == "foxglove.SceneUpdate"));
+    assert!(
+        msgs.iter()
+            .any(|(t, s, _)| t == "/state" && s == "osmc.State")
+    );
+    assert!(
+        msgs.iter()
+            .any(|(t, s, _)| t == "/arm" && s == "foxglove.SceneUpdate")
+    );
     assert!(!out.with_extension("mcap.partial").exists());
 }
 
@@ -79,13 +91,16 @@ fn bad_inputs_exit_two_with_the_field() {
         ),
         (
             "missing-urdf",
-            scenario_text(GOOD_CONTROLLER, "").replace("links = 3", "urdf = \"nowhere/robot.urdf\""),
+            scenario_text(GOOD_CONTROLLER, "")
+                .replace("links = 3", "urdf = \"nowhere/robot.urdf\""),
             "robot.urdf",
         ),
         (
             "missing-model",
-            scenario_text(GOOD_CONTROLLER, "")
-                .replace("analytic = \"joint_subset\"\njoints = [2, 3]", "model = \"nowhere/model.safetensors\""),
+            scenario_text(GOOD_CONTROLLER, "").replace(
+                "analytic = \"joint_subset\"\njoints = [2, 3]",
+                "model = \"nowhere/model.safetensors\"",
+            ),
             "coordinates.model",
         ),
         (
@@ -105,7 +120,10 @@ fn bad_inputs_exit_two_with_the_field() {
         ),
         (
             "feedforward-without-prefilter",
-            scenario_text(&GOOD_CONTROLLER.replace("augmented_impedance", "augmented_feedforward"), ""),
+            scenario_text(
+                &GOOD_CONTROLLER.replace("augmented_impedance", "augmented_feedforward"),
+                "",
+            ),
             "prefilter",
         ),
     ];
@@ -113,7 +131,11 @@ fn bad_inputs_exit_two_with_the_field() {
         let (o, out) = simulate_text(tag, &text, &[]);
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{tag}: {err}");
-        assert_eq!(err.trim().lines().count(), 1, "{tag}: one line expected: {err}");
+        assert_eq!(
+            err.trim().lines().count(),
+            1,
+            "{tag}: one line expected: {err}"
+        );
         assert!(err.contains(field), "{tag}: {err} should name {field}");
         assert!(!out.exists(), "{tag}: no log for bad input");
     }
@@ -148,6 +170,12 @@ damping_ratio = 0.0"#;
         .find(|(t, _, _)| t == "/status")
         .expect("a /status message");
     assert_eq!(status.2["status"], "failed");
-    let last_t = states.last().map(|(_, _, v)| v["t"].as_f64().unwrap_or(f64::NAN)).unwrap_or(f64::NAN);
-    assert!(last_t < 0.5, "failed before the end, last sample at {last_t}");
+    let last_t = states
+        .last()
+        .map(|(_, _, v)| v["t"].as_f64().unwrap_or(f64::NAN))
+        .unwrap_or(f64::NAN);
+    assert!(
+        last_t < 0.5,
+        "failed before the end, last sample at {last_t}"
+    );
 }

@@ -12,8 +12,10 @@ fn parse(text: &str) -> Scenario {
 
 /// Final joint angles of a passive run (3-DoF pendulum from a bent pose) with step `h`.
 fn passive_final_q(h: f64, duration: f64) -> Vec<f64> {
-    let text = scenario_text("kind = \"passive\"", "")
-        .replace("duration = 0.5", &format!("duration = {duration}\nstep = {h}\n[log]\nevery = {duration}"));
+    let text = scenario_text("kind = \"passive\"", "").replace(
+        "duration = 0.5",
+        &format!("duration = {duration}\nstep = {h}\n[log]\nevery = {duration}"),
+    );
     let res = run_scenario(&parse(&text), &RunOptions::default()).expect("runs");
     assert!(res.failure.is_none(), "{:?}", res.failure);
     res.samples.last().expect("a final sample").q.clone()
@@ -29,7 +31,10 @@ fn passive_pendulum_error_is_fourth_order() {
     let reference = passive_final_q(0.16e-3, DURATION);
     let err = |h: f64| {
         let q = passive_final_q(h, DURATION);
-        q.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+        q.iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
     };
     let (e1, e2, e3) = (err(8e-3), err(4e-3), err(2e-3));
     for (a, b) in [(e1, e2), (e2, e3)] {
@@ -47,9 +52,15 @@ fn passive_run_conserves_energy() {
     const MAX_DRIFT: f64 = 1e-4; // J, with E(0) ≈ 1 J and 1 ms steps
     let text = scenario_text("kind = \"passive\"", "").replace("duration = 0.5", "duration = 3.0");
     let res = run_scenario(&parse(&text), &RunOptions::default()).expect("runs");
-    let e = res.metrics.energy_drift.expect("passive runs report the energy drift");
+    let e = res
+        .metrics
+        .energy_drift
+        .expect("passive runs report the energy drift");
     assert!(e.max_abs < MAX_DRIFT, "energy drift {e:?}");
-    assert!(e.max_abs > 0.0, "a moving pendulum shows some integration error");
+    assert!(
+        e.max_abs > 0.0,
+        "a moving pendulum shows some integration error"
+    );
 }
 
 /// With the naive augmentation (ξ = joint angles, not orthogonal) a ξ jump disturbs x,
@@ -65,9 +76,17 @@ fn metrics_report_coupling_per_phase() {
     assert_eq!(p.len(), 3, "{p:?}");
     assert_eq!(p[1].kind, osmc_sim::metrics::PhaseKind::TaskOnly);
     assert!((p[1].task_jump - 0.05).abs() < 1e-12);
-    assert!(p[1].settling_time.is_some_and(|s| s > 0.0 && s < 2.0), "{:?}", p[1]);
+    assert!(
+        p[1].settling_time.is_some_and(|s| s > 0.0 && s < 2.0),
+        "{:?}",
+        p[1]
+    );
     assert_eq!(p[2].kind, osmc_sim::metrics::PhaseKind::SelfOnly);
-    assert!(p[2].peak_task_deviation > 1e-3, "naive coordinates couple: {:?}", p[2]);
+    assert!(
+        p[2].peak_task_deviation > 1e-3,
+        "naive coordinates couple: {:?}",
+        p[2]
+    );
 }
 
 /// ZOH and continuous evaluation agree to O(h) on a smooth run.
@@ -75,15 +94,25 @@ fn metrics_report_coupling_per_phase() {
 fn zero_order_hold_is_close_to_continuous() {
     const TOL: f64 = 1e-3;
     let ctrl = |rate: &str| {
-        format!("kind = \"augmented_impedance\"\nstiffness_x = 50.0\nstiffness_xi = 5.0\ndamping_ratio = 0.7\nrate = \"{rate}\"")
+        format!(
+            "kind = \"augmented_impedance\"\nstiffness_x = 50.0\nstiffness_xi = 5.0\ndamping_ratio = 0.7\nrate = \"{rate}\""
+        )
     };
     let sched = "[[schedule]]\nt = 0.1\ndx = [0.05]\n";
     let run = |rate: &str| {
-        let res = run_scenario(&parse(&scenario_text(&ctrl(rate), sched)), &RunOptions::default()).expect("runs");
+        let res = run_scenario(
+            &parse(&scenario_text(&ctrl(rate), sched)),
+            &RunOptions::default(),
+        )
+        .expect("runs");
         res.samples.last().expect("samples").q.clone()
     };
     let (a, b) = (run("continuous"), run("zoh"));
-    let d = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    let d = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
     assert!(d < TOL && d > 0.0, "continuous vs zoh differ by {d}");
 }
 
@@ -112,7 +141,12 @@ fn shipped_scenarios_parse_and_run_briefly() {
             ..Default::default()
         };
         let res = run_scenario(&sc, &opts).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        assert!(res.failure.is_none(), "{}: {:?}", path.display(), res.failure);
+        assert!(
+            res.failure.is_none(),
+            "{}: {:?}",
+            path.display(),
+            res.failure
+        );
         assert!(out.exists());
         ran += 1;
     }

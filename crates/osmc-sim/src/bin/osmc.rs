@@ -13,7 +13,11 @@ use std::process::ExitCode;
 const DEMO_SCENARIO: &str = "d_feedforward_long_3dof.toml";
 
 #[derive(Parser, Debug)]
-#[command(name = "osmc", version, about = "Orthogonal self-motion coordinates: closed-loop simulation (thesis ch. 6-7)")]
+#[command(
+    name = "osmc",
+    version,
+    about = "Orthogonal self-motion coordinates: closed-loop simulation (thesis ch. 6-7)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -110,7 +114,13 @@ fn fail(e: &SimError) -> ExitCode {
     ExitCode::from(e.exit_code() as u8)
 }
 
-fn run(path: &Path, model: Option<PathBuf>, out: Option<PathBuf>, duration: Option<f64>, json: bool) -> ExitCode {
+fn run(
+    path: &Path,
+    model: Option<PathBuf>,
+    out: Option<PathBuf>,
+    duration: Option<f64>,
+    json: bool,
+) -> ExitCode {
     let opts = RunOptions {
         model,
         out,
@@ -131,7 +141,13 @@ fn main() -> ExitCode {
             json,
             model,
             duration,
-        } => run(&scenarios_dir().join(DEMO_SCENARIO), model, Some(out), duration, json),
+        } => run(
+            &scenarios_dir().join(DEMO_SCENARIO),
+            model,
+            Some(out),
+            duration,
+            json,
+        ),
         Command::Simulate {
             scenario,
             model,
@@ -167,7 +183,10 @@ fn main() -> ExitCode {
             };
             files.sort();
             for f in files {
-                let fname = f.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+                let fname = f
+                    .file_name()
+                    .map(|s| s.to_string_lossy().to_string())
+                    .unwrap_or_default();
                 match Scenario::from_file(&f) {
                     Ok(sc) => println!("{fname:<40} {}", sc.spec.description),
                     Err(e) => println!("{fname:<40} (invalid: {e})"),
