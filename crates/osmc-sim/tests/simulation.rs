@@ -176,3 +176,52 @@ fn run_result_arrays_have_documented_shapes() {
     }
     assert!(res.array("nonsense").is_none());
 }
+
+/// Kinematic loop (eq. 6.2) with exactly orthogonal coordinates (ξ_k = q_k − q_{k+1} for the
+/// task φ, J Nᵀ = 0): a ξ jump moves x by no more than integration (rounding) error, while
+/// the non-orthogonal joint-subset coordinates move it visibly.
+#[test]
+fn orthogonal_coordinates_decouple_in_the_kinematic_loop() {
+    const ORTHOGONAL_TOL: f64 = 1e-10; // rad; the loop is linear, RK4 leaves rounding only
+    const NAIVE_MIN: f64 = 1e-3; // rad
+    let text = |coords: &str| {
+        format!(
+            r#"
+name = "orth"
+duration = 3.0
+[robot]
+links = 3
+task = "phi"
+[coordinates]
+{coords}
+[controller]
+kind = "kinematic"
+stiffness_x = 2.0
+stiffness_xi = 2.0
+[initial]
+q0 = [0.4, 0.7, -0.3]
+[[schedule]]
+t = 0.5
+dxi = [0.4, -0.3]
+"#
+        )
+    };
+    let peak = |coords: &str| {
+        let res = run_scenario(&parse(&text(coords)), &RunOptions::default()).expect("runs");
+        assert!(res.failure.is_none(), "{:?}", res.failure);
+        let phase = res
+            .metrics
+            .phases
+            .iter()
+            .find(|p| p.kind == osmc_sim::metrics::PhaseKind::SelfOnly)
+            .expect("a self-only phase")
+            .clone();
+        phase
+    };
+    let orth_phase = peak("analytic = \"joint_differences\"");
+    assert!(orth_phase.settling_time.is_some(), "the xi jump settles: {orth_phase:?}");
+    let orth = orth_phase.peak_task_deviation;
+    assert!(orth < ORTHOGONAL_TOL, "orthogonal coordinates moved x by {orth:e}");
+    let naive = peak("analytic = \"joint_subset\"\njoints = [2, 3]").peak_task_deviation;
+    assert!(naive > NAIVE_MIN, "joint-subset coordinates should couple, moved x by {naive:e}");
+}
