@@ -1,0 +1,270 @@
+"""Plots of osmc simulation logs (MCAP, docs/logs.md).
+
+``python -m osmc.plot run.mcap -o run.png`` draws thesis Fig. 6.13-style panels: task
+coordinates (desired dashed), self-motion coordinates (desired dashed), the disturbing task
+accelerations of eq. 6.5, and the joint angles. ``--gif [run.gif]`` animates the arm from the
+``/arm`` scene messages.
+
+Pure Python: reads the log with the ``mcap`` package, draws with matplotlib (Pillow for GIFs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+STATE_TOPIC = "/state"
+SCENE_TOPIC = "/arm"
+STATUS_TOPIC = "/status"
+
+#: Fields of ``osmc.State`` that are arrays (docs/logs.md).
+ARRAY_FIELDS = (
+    "q", "qd", "tau", "tau_ext", "x", "x_d", "x_set", "xi", "xi_d", "xi_set",
+    "xdd_err", "xdd_curv", "xdd_cc",
+)
+
+
+@dataclass
+class Log:
+    """The content of one simulation log as NumPy arrays (samples along axis 0)."""
+
+    t: np.ndarray
+    arrays: dict[str, np.ndarray]
+    energy: np.ndarray  # (samples, 3): kinetic, potential, total
+    sigma_min: np.ndarray
+    scenario: dict[str, str] = field(default_factory=dict)
+    status: dict[str, Any] = field(default_factory=dict)
+    arm_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    arm_points: list[np.ndarray] = field(default_factory=list)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.arrays[name]
+
+    @property
+    def kinematic(self) -> bool:
+        """True for logs of the first-order kinematic loop (eq. 6.2)."""
+        return self.scenario.get("controller", "") in ("Kinematic", "ResolvedRate")
+
+    @property
+    def task(self) -> str:
+        return self.scenario.get("task", "")
+
+
+def read_log(path: str | Path) -> Log:
+    """Reads an osmc MCAP log; raises ``ValueError`` naming the file when it is not one."""
+    from mcap.exceptions import McapError
+
+    try:
+        return _read_log(Path(path))
+    except McapError as e:
+        raise ValueError(f"{path}: not a readable MCAP file: {e}") from e
+
+
+def _read_log(path: Path) -> Log:
+    from mcap.reader import make_reader
+
+    rows: list[dict[str, Any]] = []
+    arm_t: list[float] = []
+    arm_points: list[np.ndarray] = []
+    status: dict[str, Any] = {}
+    scenario: dict[str, str] = {}
+    with path.open("rb") as f:
+        reader = make_reader(f)
+        for _schema, channel, message in reader.iter_messages():
+            if channel.topic == STATE_TOPIC:
+                rows.append(json.loads(message.data))
+            elif channel.topic == SCENE_TOPIC:
+                msg = json.loads(message.data)
+                for ent in msg.get("entities", []):
+                    for line in ent.get("lines", []):
+                        pts = np.array([[p["x"], p["y"]] for p in line["points"]], dtype=float)
+                        arm_points.append(pts)
+                        arm_t.append(message.log_time * 1e-9)
+            elif channel.topic == STATUS_TOPIC:
+                status = json.loads(message.data)
+        f.seek(0)
+        try:
+            for rec in make_reader(f).iter_metadata():
+                if rec.name == "scenario":
+                    scenario = dict(rec.metadata)
+        except Exception:  # noqa: BLE001 - metadata is optional for plotting
+            pass
+    if not rows:
+        raise ValueError(f"{path}: no {STATE_TOPIC} messages; is this an osmc log?")
+    t = np.array([r["t"] for r in rows], dtype=float)
+    arrays = {k: np.array([r[k] for r in rows], dtype=float) for k in ARRAY_FIELDS}
+    energy = np.array(
+        [[r["energy"]["kinetic"], r["energy"]["potential"], r["energy"]["total"]] for r in rows],
+        dtype=float,
+    )
+    sigma = np.array([r["sigma_min"] for r in rows], dtype=float)
+    if "metrics_json" in status and status["metrics_json"]:
+        status["metrics"] = json.loads(status["metrics_json"])
+    return Log(t, arrays, energy, sigma, scenario, status, np.array(arm_t), arm_points)
+
+
+def _task_names(log: Log) -> list[str]:
+    task = log.task
+    names: list[str] = []
+    i = 0
+    while i < len(task):
+        if task.startswith("phi", i):
+            names.append("φ")
+            i += 3
+        else:
+            names.append(task[i])
+            i += 1
+    m = log["x"].shape[1]
+    return names if len(names) == m else [f"x{k + 1}" for k in range(m)]
+
+
+def _task_unit(name: str) -> str:
+    return "rad" if name == "φ" else "m"
+
+
+def plot_panels(log: Log, out: str | Path | None = None, title: str | None = None):
+    """Fig. 6.13-style panels; saves to ``out`` if given and returns the figure."""
+    import matplotlib
+
+    if out is not None:
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = log.t
+    names = _task_names(log)
+    fig, ax = plt.subplots(4, 1, figsize=(9, 11), sharex=True)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+
+    for k, name in enumerate(names):
+        c = colors[k % len(colors)]
+        ax[0].plot(t, log["x"][:, k], color=c, label=f"{name}")
+        ax[0].plot(t, log["x_set"][:, k], "--", color=c, lw=1, label=f"{name} desired")
+        if not np.allclose(log["x_d"][:, k], log["x_set"][:, k]):
+            ax[0].plot(t, log["x_d"][:, k], ":", color=c, lw=1, label=f"{name} prefiltered")
+    units = sorted({_task_unit(n) for n in names})
+    ax[0].set_ylabel(f"task coordinates ({', '.join(units)})")
+    ax[0].set_title("(a) task coordinates x = f(q)")
+
+    for k in range(log["xi"].shape[1]):
+        c = colors[k % len(colors)]
+        ax[1].plot(t, log["xi"][:, k], color=c, label=f"ξ{k + 1}")
+        ax[1].plot(t, log["xi_set"][:, k], "--", color=c, lw=1, label=f"ξ{k + 1} desired")
+    ax[1].set_ylabel("self-motion coordinates (1)")
+    ax[1].set_title("(b) self-motion coordinates ξ = φ(q)")
+
+    if log.kinematic:
+        for k, name in enumerate(names):
+            ax[2].plot(t, log["xdd_err"][:, k], color="tab:orange", label=f"J u_self ({name})")
+        ax[2].set_ylabel("task velocity (m/s)")
+        ax[2].set_title("(c) task velocity caused by the self-motion command")
+    else:
+        for k, name in enumerate(names):
+            ax[2].plot(t, log["xdd_curv"][:, k], color="tab:blue", label=f"ẍ_curv = J̇q̇ ({name})")
+            ax[2].plot(t, log["xdd_cc"][:, k], "--", color="tab:blue", label=f"ẍ_CC = JM⁻¹Cq̇ ({name})")
+            ax[2].plot(t, log["xdd_err"][:, k], color="tab:orange", label=f"ẍ_err = JM⁻¹Nᵀη ({name})")
+        unit = "rad/s²" if units == ["rad"] else "m/s²"
+        ax[2].set_ylabel(f"task acceleration ({unit})")
+        ax[2].set_title("(c) disturbing task accelerations (eq. 6.5)")
+
+    for k in range(log["q"].shape[1]):
+        ax[3].plot(t, log["q"][:, k], label=f"q{k + 1}")
+    ax[3].set_ylabel("joint angles (rad)")
+    ax[3].set_xlabel("time (s)")
+    ax[3].set_title("(d) joint angles")
+
+    for a in ax:
+        a.grid(True, alpha=0.3)
+        a.legend(loc="upper right", fontsize=7, ncol=3)
+    name = title or log.scenario.get("name", "")
+    state = log.status.get("status")
+    if state == "failed":
+        name = f"{name} — FAILED: {log.status.get('reason', '')}"
+    if name:
+        fig.suptitle(name, fontsize=10)
+    fig.tight_layout()
+    if out is not None:
+        fig.savefig(out, dpi=110)
+    return fig
+
+
+def animate_arm(log: Log, out: str | Path, fps: int = 25, speed: float = 1.0):
+    """Writes a GIF of the arm from the ``/arm`` drawings (Pillow writer)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    if not log.arm_points:
+        raise ValueError("the log has no /arm scene messages (log.scene = false?)")
+    times = log.arm_t
+    dt_frame = speed / fps
+    frames: list[int] = []
+    next_t = times[0]
+    for i, ti in enumerate(times):
+        if ti >= next_t - 1e-12:
+            frames.append(i)
+            next_t = ti + dt_frame
+    reach = max(float(np.abs(p).max()) for p in log.arm_points) * 1.1
+    fig, ax = plt.subplots(figsize=(5, 5))
+    ax.set_xlim(-reach, reach)
+    ax.set_ylim(-reach, reach)
+    ax.set_aspect("equal")
+    ax.grid(True, alpha=0.3)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    (line,) = ax.plot([], [], "-o", color="tab:blue", lw=3, ms=6, mfc="0.2")
+    (trace,) = ax.plot([], [], "-", color="tab:orange", lw=1)
+    label = ax.text(0.02, 0.95, "", transform=ax.transAxes)
+    tips: list[np.ndarray] = []
+
+    def draw(i: int):
+        pts = log.arm_points[i]
+        line.set_data(pts[:, 0], pts[:, 1])
+        tips.append(pts[-1])
+        tr = np.array(tips)
+        trace.set_data(tr[:, 0], tr[:, 1])
+        label.set_text(f"t = {times[i]:.2f} s")
+        return line, trace, label
+
+    anim = FuncAnimation(fig, draw, frames=frames, blit=True)
+    anim.save(str(out), writer=PillowWriter(fps=fps))
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m osmc.plot", description=__doc__.splitlines()[0])
+    p.add_argument("log", help="an osmc MCAP log")
+    p.add_argument("-o", "--out", help="PNG of the panels (default: <log>.png)")
+    p.add_argument("--gif", nargs="?", const="", default=None,
+                   help="also animate the arm into this GIF (default name: <log>.gif)")
+    p.add_argument("--fps", type=int, default=25, help="GIF frames per second")
+    p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per second of GIF")
+    args = p.parse_args(argv)
+    try:
+        log = read_log(args.log)
+    except (OSError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    out = args.out or str(Path(args.log).with_suffix(".png"))
+    plot_panels(log, out)
+    print(out)
+    if args.gif is not None:
+        gif = args.gif or str(Path(args.log).with_suffix(".gif"))
+        try:
+            animate_arm(log, gif, fps=args.fps, speed=args.speed)
+        except (ValueError, RuntimeError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        print(gif)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

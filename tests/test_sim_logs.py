@@ -1,0 +1,138 @@
+"""End-to-end: the `osmc` binary writes MCAP logs that the Python `mcap` reader opens, with a
+schema on every channel and JSON messages carrying the fields of docs/logs.md; osmc.plot
+draws them. Needs no trained model (the naive-augmentation scenario) and no osmc wheel
+(plot.py is loaded from its file)."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PLOT_PY = ROOT / "crates" / "osmc-py" / "python" / "osmc" / "plot.py"
+
+STATE_FIELDS = {
+    "timestamp": dict, "t": float, "q": list, "qd": list, "tau": list, "tau_ext": list,
+    "x": list, "x_d": list, "x_set": list, "xi": list, "xi_d": list, "xi_set": list,
+    "xdd_err": list, "xdd_curv": list, "xdd_cc": list, "energy": dict, "sigma_min": float,
+}
+SCHEMAS = {
+    "/state": "osmc.State",
+    "/arm": "foxglove.SceneUpdate",
+    "/tf": "foxglove.FrameTransforms",
+    "/status": "osmc.Status",
+}
+
+
+def osmc_binary() -> Path:
+    """The osmc binary: $OSMC_BIN, the release build of scripts/setup.sh, or a fresh debug build."""
+    if os.environ.get("OSMC_BIN"):
+        return Path(os.environ["OSMC_BIN"])
+    release = ROOT / "target" / "release" / "osmc"
+    if release.exists():
+        return release
+    subprocess.run(["cargo", "build", "--quiet", "-p", "osmc-sim", "--bin", "osmc"], cwd=ROOT, check=True)
+    return ROOT / "target" / "debug" / "osmc"
+
+
+def load_plot():
+    spec = importlib.util.spec_from_file_location("osmc_plot_under_test", PLOT_PY)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def naive_log(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("logs") / "naive.mcap"
+    scenario = ROOT / "scenarios" / "e_naive_joint_subset_3dof.toml"
+    res = subprocess.run(
+        [str(osmc_binary()), "simulate", str(scenario), "--out", str(out), "--duration", "2.0", "--json"],
+        cwd=ROOT, capture_output=True, text=True,
+    )
+    assert res.returncode == 0, res.stderr
+    report = json.loads(res.stdout)
+    assert report["status"] == "ok"
+    return out
+
+
+def test_every_channel_has_a_schema_and_every_message_parses(naive_log: Path):
+    from mcap.reader import make_reader
+
+    counts: dict[str, int] = {}
+    with naive_log.open("rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages():
+            assert schema is not None, f"{channel.topic} has no schema"
+            assert schema.encoding == "jsonschema"
+            assert channel.message_encoding == "json"
+            assert SCHEMAS[channel.topic] == schema.name
+            json.loads(schema.data)  # the schema itself is valid JSON
+            msg = json.loads(message.data)
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            if channel.topic == "/state":
+                for key, typ in STATE_FIELDS.items():
+                    assert isinstance(msg[key], typ), (key, msg[key])
+                assert set(msg["energy"]) == {"kinetic", "potential", "total"}
+                n, m = len(msg["q"]), len(msg["x"])
+                assert (n, m, len(msg["xi"])) == (3, 1, 2)
+                for key in ("qd", "tau", "tau_ext"):
+                    assert len(msg[key]) == n
+                for key in ("x_d", "x_set", "xdd_err", "xdd_curv", "xdd_cc"):
+                    assert len(msg[key]) == m
+                assert message.log_time == msg["timestamp"]["sec"] * 10**9 + msg["timestamp"]["nsec"]
+            elif channel.topic == "/arm":
+                ent = msg["entities"][0]
+                assert ent["frame_id"] == "base"
+                assert len(ent["lines"][0]["points"]) == 4  # base, 2 joints, tip
+                assert len(ent["spheres"]) == 4
+            elif channel.topic == "/status":
+                assert msg["status"] == "ok"
+                metrics = json.loads(msg["metrics_json"])
+                assert metrics["phases"][1]["kind"] == "task_only"
+    assert counts["/state"] == 201  # 2 s every 10 ms, both ends
+    assert counts["/arm"] == counts["/state"]
+    assert counts["/status"] == 1
+
+
+def test_plot_panels_and_gif(naive_log: Path, tmp_path: Path):
+    plot = load_plot()
+    log = plot.read_log(naive_log)
+    assert log["q"].shape == (201, 3) and log.t.shape == (201,)
+    assert log.scenario["name"] == "e_naive_joint_subset_3dof"
+    png, gif = tmp_path / "run.png", tmp_path / "run.gif"
+    rc = plot.main([str(naive_log), "-o", str(png), "--gif", str(gif), "--fps", "10", "--speed", "1.0"])
+    assert rc == 0
+    assert png.stat().st_size > 10_000
+    assert gif.read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+
+
+def test_plot_refuses_a_non_log(tmp_path: Path):
+    plot = load_plot()
+    bad = tmp_path / "not.mcap"
+    bad.write_bytes(b"not an mcap file")
+    assert plot.main([str(bad), "-o", str(tmp_path / "x.png")]) == 2
+
+
+def test_divergent_run_leaves_a_readable_log(tmp_path: Path):
+    from mcap.reader import make_reader
+
+    text = (ROOT / "scenarios" / "e_naive_joint_subset_3dof.toml").read_text()
+    text = text.replace("stiffness_x = 50.0", "stiffness_x = 1.0e8").replace("damping_ratio = 0.7", "damping_ratio = 0.0")
+    sc = tmp_path / "diverge.toml"
+    # Paths in a scenario are relative to its file: point the URDF back at the repository.
+    sc.write_text(text.replace("../models/urdf/planar3.urdf", str(ROOT / "models" / "urdf" / "planar3.urdf")))
+    out = tmp_path / "diverge.mcap"
+    res = subprocess.run([str(osmc_binary()), "simulate", str(sc), "--out", str(out)], capture_output=True, text=True)
+    assert res.returncode == 1, res.stderr
+    assert "run failed at t =" in res.stderr
+    with out.open("rb") as f:
+        topics = [ch.topic for _s, ch, _m in make_reader(f).iter_messages()]
+    assert "/state" in topics and topics[-1] == "/status"
