@@ -9,27 +9,27 @@
 //! re-evaluated at every stage (continuous) or once per step (zero-order hold), as the
 //! scenario says.
 
-use crate::controller::{ControlFailure, ControlOutput, Controller, Desired, Kin};
 use crate::coordinates::DynCoords;
+use crate::kin::Kin;
+use crate::law::{Desired, Law, LawOutput};
 use crate::rk4::OdeSystem;
 use nalgebra::{DMatrix, DVector};
+use osmc_core::control::Prefilter;
 use osmc_core::coords::SelfMotionCoordinates;
 use osmc_core::{OsmcError, PlanarChain, Task, Workspace, dynamics, kinematics};
 
 /// Why a derivative evaluation failed.
 #[derive(Debug, Clone, PartialEq)]
 pub enum LoopFailure {
-    /// A core algorithm refused (non-finite state, M not positive definite, ...).
+    /// A core algorithm or controller refused (non-finite state, M not positive definite,
+    /// J_a singular, ...).
     Core(OsmcError),
-    /// The controller hit a singular matrix.
-    Control(ControlFailure),
 }
 
 impl std::fmt::Display for LoopFailure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             LoopFailure::Core(e) => write!(f, "{e}"),
-            LoopFailure::Control(e) => write!(f, "{e}"),
         }
     }
 }
@@ -38,15 +38,6 @@ impl From<OsmcError> for LoopFailure {
     fn from(e: OsmcError) -> Self {
         LoopFailure::Core(e)
     }
-}
-
-/// Second-order prefilter parameters (eq. 6.13), applied per augmented coordinate.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Prefilter {
-    /// ω₀ (rad/s).
-    pub omega: f64,
-    /// ζ_p.
-    pub zeta: f64,
 }
 
 /// A reference path for the task coordinates (square tracing): position and velocity at t.
@@ -64,9 +55,9 @@ pub struct ClosedLoop {
     ws: Workspace,
     coords: Option<DynCoords>,
     cws: Option<Box<dyn std::any::Any + Send>>,
-    /// The control law.
-    pub controller: Controller,
-    /// The prefilter, if any.
+    /// The control law (an osmc-core controller).
+    pub law: Law,
+    /// The prefilter (eq. 6.13, osmc-core), if any, over the n augmented coordinates.
     pub prefilter: Option<Prefilter>,
     /// True for the first-order loop q̇ = u.
     pub kinematic: bool,
@@ -82,8 +73,8 @@ pub struct ClosedLoop {
     pub kin: Kin,
     /// Desired trajectory of the last evaluation.
     pub desired: Desired,
-    /// Controller output of the last evaluation.
-    pub out: ControlOutput,
+    /// Law output of the last evaluation.
+    pub out: LawOutput,
     /// q̈ (dynamic) of the last evaluation.
     pub qdd: DVector<f64>,
     held: bool,
@@ -102,7 +93,7 @@ impl std::fmt::Debug for ClosedLoop {
         f.debug_struct("ClosedLoop")
             .field("n", &self.chain.dof())
             .field("task", &self.task.to_string())
-            .field("controller", &self.controller.kind)
+            .field("law", &self.law)
             .field("kinematic", &self.kinematic)
             .finish()
     }
@@ -114,21 +105,21 @@ impl ClosedLoop {
         chain: PlanarChain,
         task: Task,
         coords: Option<DynCoords>,
-        controller: Controller,
+        law: Law,
+        kinematic: bool,
         prefilter: Option<Prefilter>,
         zoh: bool,
     ) -> Self {
         let n = chain.dof();
         let m = task.dim();
         let r = n - m;
-        let kinematic = controller.kind.is_kinematic();
         ClosedLoop {
             ws: Workspace::new(&chain),
             chain,
             task,
             cws: coords.as_ref().map(|c| c.workspace()),
             coords,
-            controller,
+            law,
             prefilter,
             kinematic,
             zoh: zoh && !kinematic,
@@ -136,15 +127,8 @@ impl ClosedLoop {
             tau_ext: DVector::zeros(n),
             path: None,
             kin: Kin::new(n, m),
-            desired: Desired {
-                pos: DVector::zeros(n),
-                vel: DVector::zeros(n),
-                acc: DVector::zeros(n),
-            },
-            out: ControlOutput {
-                u: DVector::zeros(n),
-                u_self: DVector::zeros(n),
-            },
+            desired: Desired::zeros(n),
+            out: LawOutput::new(n, m),
             qdd: DVector::zeros(n),
             held: false,
             snapshot: DVector::zeros(n),
@@ -242,21 +226,21 @@ impl ClosedLoop {
     }
 
     /// The desired trajectory at t from the prefilter state (or the raw set point) and the path.
-    fn fill_desired(&mut self, t: f64, pf: &[f64]) {
-        let n = self.dof();
+    fn fill_desired(&mut self, t: f64, pf: &[f64]) -> Result<(), LoopFailure> {
         let m = self.task.dim();
-        match self.prefilter {
+        match &self.prefilter {
             Some(p) => {
-                let w2 = p.omega * p.omega;
-                for i in 0..n {
-                    let (x, v) = (pf[i], pf[n + i]);
-                    self.desired.pos[i] = x;
-                    self.desired.vel[i] = v;
-                    self.desired.acc[i] = w2 * (self.setpoint[i] - x) - 2.0 * p.zeta * p.omega * v;
-                }
+                let d = &mut self.desired;
+                p.desired(
+                    pf,
+                    self.setpoint.as_slice(),
+                    &mut d.pos,
+                    &mut d.vel,
+                    &mut d.acc,
+                )?;
             }
             None => {
-                self.desired.pos.copy_from(&self.setpoint);
+                self.desired.pos.copy_from_slice(self.setpoint.as_slice());
                 self.desired.vel.fill(0.0);
                 self.desired.acc.fill(0.0);
             }
@@ -269,6 +253,7 @@ impl ClosedLoop {
                 self.desired.acc[i] = 0.0;
             }
         }
+        Ok(())
     }
 
     /// Evaluates everything at (t, y) without advancing (used before logging).
@@ -276,25 +261,49 @@ impl ClosedLoop {
         self.derivative(t, y, scratch)
     }
 
-    /// Diagnostics of the last evaluation at joint state (q, q̇): the disturbing task
-    /// accelerations of eq. 6.5, σ_min(J_a), energies and joint positions.
+    /// Diagnostics of the state (q, q̇) after [`Self::evaluate`] there: the disturbing task
+    /// accelerations of eq. 6.5 (from the controller when it reports them, else
+    /// ẍ_err = J M⁻¹ τ_self, ẍ_curv = J̇ q̇, ẍ_CC = J M⁻¹ C q̇ from the chain quantities),
+    /// σ_min(J_a), energies and joint positions. Allocates (logging rate only).
     pub fn diagnostics(&mut self, q: &[f64], qd: &[f64]) -> Result<Diagnostics, LoopFailure> {
         let n = self.dof();
         let m = self.task.dim();
+        let kinematic = self.kinematic;
+        let saved = self.kinematic;
+        // Full chain quantities (M, C, J̇q̇) also for the kinematic loop's log.
+        self.kinematic = false;
+        let filled = self.fill_kin(q, qd);
+        self.kinematic = saved;
+        filled?;
         let j = self.kin.j();
-        let (err, curv, cc) = if self.kinematic {
+        // The self-motion part of the command.
+        let u_self: DVector<f64> = if let Some(us) = &self.out.u_self {
+            DVector::from_column_slice(us)
+        } else if let Some(kxi) = self.law.kinematic_xi_stiffness(m) {
+            let nj = self.kin.n_jac();
+            let e = DVector::from_iterator(
+                n - m,
+                (0..n - m).map(|i| kxi[i] * (self.desired.pos[m + i] - self.kin.xa[m + i])),
+            );
+            nj.transpose() * e
+        } else {
+            DVector::zeros(n)
+        };
+        let (err, curv, cc) = if kinematic {
             (
-                (&j * &self.out.u_self).as_slice().to_vec(),
+                (&j * &u_self).as_slice().to_vec(),
                 vec![0.0; m],
                 vec![0.0; m],
             )
+        } else if let Some([a, b, c]) = &self.out.accelerations {
+            (a.clone(), b.clone(), c.clone())
         } else {
             let chol = self.kin.mass.clone().cholesky().ok_or_else(|| {
                 LoopFailure::Core(OsmcError::NotPositiveDefinite {
                     what: "mass matrix".into(),
                 })
             })?;
-            let minv_uself = chol.solve(&self.out.u_self);
+            let minv_uself = chol.solve(&u_self);
             let cq = &self.kin.coriolis * &self.kin.qd;
             let minv_cq = chol.solve(&cq);
             (
@@ -303,22 +312,22 @@ impl ClosedLoop {
                 (&j * minv_cq).as_slice().to_vec(),
             )
         };
-        let sigma_min = if self.coords.is_some() {
-            self.kin
+        let sigma_min = match (self.out.sigma_min, self.coords.is_some()) {
+            (Some(s), true) => s,
+            (_, true) => self
+                .kin
                 .ja
                 .clone()
                 .svd(false, false)
                 .singular_values
                 .iter()
                 .copied()
-                .fold(f64::INFINITY, f64::min)
-        } else {
-            0.0
+                .fold(f64::INFINITY, f64::min),
+            _ => 0.0,
         };
         let kinetic = dynamics::kinetic_energy(&self.chain, &mut self.ws, q, qd)?;
         let potential = dynamics::potential_energy(&self.chain, &mut self.ws, q)?;
         let points = kinematics::joint_positions(&self.chain, &mut self.ws, q)?.to_vec();
-        let _ = n;
         Ok(Diagnostics {
             xdd_err: err,
             xdd_curv: curv,
@@ -365,6 +374,7 @@ impl OdeSystem for ClosedLoop {
 
     fn derivative(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), LoopFailure> {
         let n = self.dof();
+        let m = self.task.dim();
         let off = self.prefilter_offset();
         let (q, rest) = y.split_at(n);
         let zeros = [0.0; osmc_core::MAX_DOF];
@@ -373,21 +383,23 @@ impl OdeSystem for ClosedLoop {
         } else {
             &rest[..n]
         };
-        self.fill_kin(q, qd)?;
-        self.fill_desired(t, &y[off..]);
-        if !self.held {
-            // First stage of a step: the exact state on the step grid, kept for metrics.
-            self.snapshot.copy_from(&self.kin.xa);
-        }
+        self.fill_desired(t, &y[off..])?;
+        let first = !self.held;
         if !(self.zoh && self.held) {
-            self.out = self
-                .controller
-                .evaluate(&self.kin, &self.desired)
-                .map_err(LoopFailure::Control)?;
+            self.law.evaluate(m, q, qd, &self.desired, &mut self.out)?;
             self.held = true;
         }
+        if first {
+            // First stage of a step: the exact state on the step grid, kept for metrics.
+            if self.out.has_xa {
+                self.snapshot.copy_from_slice(&self.out.xa);
+            } else {
+                self.fill_kin(q, qd)?;
+                self.snapshot.copy_from(&self.kin.xa);
+            }
+        }
         if self.kinematic {
-            dy[..n].copy_from_slice(self.out.u.as_slice());
+            dy[..n].copy_from_slice(&self.out.u);
         } else {
             for i in 0..n {
                 self.tau_total[i] = self.out.u[i] + self.tau_ext[i];
@@ -398,11 +410,8 @@ impl OdeSystem for ClosedLoop {
             dy[..n].copy_from_slice(qd);
             dy[n..2 * n].copy_from_slice(self.qdd.as_slice());
         }
-        if self.prefilter.is_some() {
-            for i in 0..n {
-                dy[off + i] = self.desired.vel[i];
-                dy[off + n + i] = self.desired.acc[i];
-            }
+        if let Some(p) = &self.prefilter {
+            p.derivative(&y[off..], self.setpoint.as_slice(), &mut dy[off..])?;
         }
         Ok(())
     }

@@ -10,10 +10,10 @@
 
 pub mod analytic;
 pub mod closed_loop;
-pub mod controller;
 pub mod coordinates;
 pub mod error;
-pub mod ik;
+pub mod kin;
+pub mod law;
 pub mod log;
 pub mod metrics;
 pub mod model_support;

@@ -6,16 +6,15 @@
 //! also for a run that failed (then `failure` is set and the log holds what was simulated).
 
 use crate::analytic::{JointDifferences, JointSubset};
-use crate::closed_loop::{ClosedLoop, Prefilter, TaskPath};
-use crate::controller::Controller;
+use crate::closed_loop::{ClosedLoop, TaskPath};
 use crate::coordinates::DynCoords;
 use crate::error::{SimError, SimResult};
-use crate::ik;
+use crate::law::{Law, LawGains};
 use crate::log::{Energy, RunLog, Stamp, StateMsg, StatusMsg};
 use crate::metrics::{Metrics, MetricsAcc};
 use crate::rk4::Rk4;
 use crate::scenario::{ControlRate, ControllerKind, Resolver, Scenario, finite_list};
-use nalgebra::DVector;
+use osmc_core::control::{IkConfig, Prefilter, solve_augmented_ik, solve_task_ik};
 use osmc_core::coords::SelfMotionCoordinates;
 use osmc_core::{PlanarChain, STANDARD_GRAVITY, Task};
 use std::collections::BTreeMap;
@@ -389,26 +388,22 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
         n,
         (!needs_zeta).then_some(0.0),
     )?;
-    let mut stiffness = DVector::zeros(n);
-    for i in 0..m {
-        stiffness[i] = kx[i];
-    }
-    for i in 0..r {
-        stiffness[m + i] = kxi[i];
-    }
-    let controller = Controller {
-        kind,
+    let mut stiffness = kx.clone();
+    stiffness.extend_from_slice(&kxi);
+    let gains = LawGains {
         stiffness,
-        damping_ratio: DVector::from_vec(zeta),
-        resolver: spec
-            .controller
-            .resolver
-            .unwrap_or(Resolver::AugmentedInverse),
+        damping_ratio: zeta,
         correction_gain: spec
             .controller
             .correction_gain
             .unwrap_or(DEFAULT_CORRECTION_GAIN),
     };
+    if !(gains.correction_gain.is_finite() && gains.correction_gain > 0.0) {
+        return Err(sc.bad(
+            "controller.correction_gain",
+            format!("{} must be > 0", gains.correction_gain),
+        ));
+    }
 
     // Initial state.
     let init = &spec.initial;
@@ -424,21 +419,18 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
             if let Some(xi0) = &init.xi0 {
                 check_len(sc, "initial.xi0", xi0, r)?;
             }
-            let (q, res) = ik::solve(
-                &chain,
-                &task,
-                coords.as_ref(),
-                x0,
-                init.xi0.as_deref(),
-                &guess,
-            )
-            .map_err(|e| sc.bad("initial", format!("inverse kinematics failed: {e}")))?;
-            if res.is_nan() || res >= IK_ACCEPT {
-                return Err(sc.bad(
+            let cfg = IkConfig::default();
+            let solved = match (&init.xi0, coords.as_ref()) {
+                (Some(xi0), Some(c)) => solve_augmented_ik(&chain, &task, c, &guess, x0, xi0, &cfg),
+                (Some(_), None) => return Err(sc.bad("initial.xi0", "needs coordinates")),
+                (None, _) => solve_task_ik(&chain, &task, &guess, x0, &cfg),
+            };
+            let q = solved.map_err(|e| {
+                sc.bad(
                     "initial.x0",
-                    format!("inverse kinematics from q_guess did not converge (residual {res:.3e}); unreachable or singular"),
-                ));
-            }
+                    format!("inverse kinematics from q_guess failed: {e}"),
+                )
+            })?;
             q
         }
         _ => return Err(sc.bad("initial", "give exactly one of q0, x0")),
@@ -449,15 +441,17 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
         return Err(sc.bad("initial.qd0", "the kinematic loop has no velocity state"));
     }
 
-    let prefilter = spec.prefilter.as_ref().map(|p| Prefilter {
-        omega: p.omega,
-        zeta: p.zeta,
-    });
+    let prefilter = match &spec.prefilter {
+        Some(p) => Some(Prefilter::new(n, p.omega, p.zeta).map_err(|e| sc.bad("prefilter", e))?),
+        None => None,
+    };
+    let law = build_law(sc, kind, &chain, task, coords.clone(), &gains, &q0)?;
     let mut lp = ClosedLoop::new(
         chain,
         task,
         coords,
-        controller,
+        law,
+        kind.is_kinematic(),
         prefilter,
         spec.controller.rate == ControlRate::Zoh,
     );
@@ -511,6 +505,62 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
     }
 
     simulate(sc, lp, &q0, &qd0, &xa0, &changes, opts)
+}
+
+/// The osmc-core controller for `kind`.
+fn build_law(
+    sc: &Scenario,
+    kind: ControllerKind,
+    chain: &PlanarChain,
+    task: Task,
+    coords: Option<DynCoords>,
+    gains: &LawGains,
+    q0: &[f64],
+) -> SimResult<Law> {
+    let need = |c: Option<DynCoords>| {
+        c.ok_or_else(|| sc.bad("coordinates", "this controller needs coordinates"))
+    };
+    let ctl = |e: osmc_core::OsmcError| sc.bad("controller", e);
+    Ok(match kind {
+        ControllerKind::Passive => Law::passive(),
+        ControllerKind::Kinematic => {
+            Law::kinematic(chain, task, need(coords)?, gains).map_err(ctl)?
+        }
+        ControllerKind::AugmentedImpedance => {
+            Law::augmented(chain, task, need(coords)?, gains).map_err(ctl)?
+        }
+        ControllerKind::AugmentedFeedforward => {
+            Law::feedforward(chain, task, need(coords)?, gains).map_err(ctl)?
+        }
+        ControllerKind::Nullspace => {
+            let c = &sc.spec.coordinates;
+            let joints = match (c.analytic.as_deref(), &c.joints) {
+                (Some("joint_subset"), Some(j)) => j.iter().map(|k| k - 1).collect::<Vec<_>>(),
+                _ => {
+                    return Err(sc.bad(
+                        "coordinates",
+                        "the null-space baseline (eq. 3.33) projects a joint impedance: use analytic = \"joint_subset\"",
+                    ));
+                }
+            };
+            let mut ws = osmc_core::Workspace::new(chain);
+            let mass =
+                osmc_core::dynamics::crba(chain, &mut ws, q0).map_err(|e| sc.bad("initial", e))?;
+            let diag: Vec<f64> = (0..chain.dof()).map(|i| mass[(i, i)]).collect();
+            Law::nullspace(chain, task, joints, gains, &diag, q0).map_err(ctl)?
+        }
+        ControllerKind::ResolvedRate => match sc
+            .spec
+            .controller
+            .resolver
+            .unwrap_or(Resolver::AugmentedInverse)
+        {
+            Resolver::Pseudoinverse => Law::pseudo_inverse(chain, task, gains).map_err(ctl)?,
+            Resolver::AugmentedInverse => {
+                Law::augmented_inverse(chain, task, need(coords)?, gains).map_err(ctl)?
+            }
+        },
+    })
 }
 
 fn simulate(
@@ -636,13 +686,13 @@ fn simulate(
                 t,
                 q: q.to_vec(),
                 qd: qd.clone(),
-                tau: lp.out.u.iter().copied().collect(),
+                tau: lp.out.u.clone(),
                 tau_ext: lp.tau_ext.iter().copied().collect(),
                 x: lp.kin.xa.rows(0, m).iter().copied().collect(),
-                x_d: lp.desired.pos.rows(0, m).iter().copied().collect(),
+                x_d: lp.desired.pos[..m].to_vec(),
                 x_set: lp.setpoint.rows(0, m).iter().copied().collect(),
                 xi: lp.kin.xa.rows(m, r).iter().copied().collect(),
-                xi_d: lp.desired.pos.rows(m, r).iter().copied().collect(),
+                xi_d: lp.desired.pos[m..].to_vec(),
                 xi_set: lp.setpoint.rows(m, r).iter().copied().collect(),
                 xdd_err: d.xdd_err,
                 xdd_curv: d.xdd_curv,

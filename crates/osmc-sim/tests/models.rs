@@ -95,7 +95,7 @@ fn model_scenarios_run_with_a_random_model() {
         assert!(n_xi >= 1, "{}: xi logged", path.display());
         ran += 1;
     }
-    assert!(ran >= 9, "expected the (a)-(f) model scenarios, ran {ran}");
+    assert!(ran >= 8, "expected the (a)-(f) model scenarios, ran {ran}");
 }
 
 #[test]

@@ -219,9 +219,18 @@ dxi = [0.4, -0.3]
         phase
     };
     let orth_phase = peak("analytic = \"joint_differences\"");
-    assert!(orth_phase.settling_time.is_some(), "the xi jump settles: {orth_phase:?}");
+    assert!(
+        orth_phase.settling_time.is_some(),
+        "the xi jump settles: {orth_phase:?}"
+    );
     let orth = orth_phase.peak_task_deviation;
-    assert!(orth < ORTHOGONAL_TOL, "orthogonal coordinates moved x by {orth:e}");
+    assert!(
+        orth < ORTHOGONAL_TOL,
+        "orthogonal coordinates moved x by {orth:e}"
+    );
     let naive = peak("analytic = \"joint_subset\"\njoints = [2, 3]").peak_task_deviation;
-    assert!(naive > NAIVE_MIN, "joint-subset coordinates should couple, moved x by {naive:e}");
+    assert!(
+        naive > NAIVE_MIN,
+        "joint-subset coordinates should couple, moved x by {naive:e}"
+    );
 }
