@@ -8,7 +8,6 @@
 //! Entry points: [`run_scenario_file`] / [`run_scenario`] with [`RunOptions`], returning a
 //! [`RunResult`] (logged arrays via [`RunResult::array`], [`Metrics`], failure if any).
 
-pub mod analytic;
 pub mod closed_loop;
 pub mod coordinates;
 pub mod error;

@@ -5,7 +5,6 @@
 //! [`run_scenario`]; both return a [`RunResult`] with the logged samples and the metrics —
 //! also for a run that failed (then `failure` is set and the log holds what was simulated).
 
-use crate::analytic::{JointDifferences, JointSubset};
 use crate::closed_loop::{ClosedLoop, TaskPath};
 use crate::coordinates::DynCoords;
 use crate::error::{SimError, SimResult};
@@ -16,6 +15,7 @@ use crate::rk4::Rk4;
 use crate::scenario::{ControlRate, ControllerKind, Resolver, Scenario, finite_list};
 use osmc_core::control::{IkConfig, Prefilter, solve_augmented_ik, solve_task_ik};
 use osmc_core::coords::SelfMotionCoordinates;
+use osmc_core::coords::{JointDifferences, JointSubset, TwoLinkInverseMassPhi};
 use osmc_core::{PlanarChain, STANDARD_GRAVITY, Task};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -219,7 +219,7 @@ pub fn load_coordinates(
                     ));
                 }
                 let idx: Vec<usize> = joints.iter().map(|j| j - 1).collect();
-                let js = JointSubset::new(n, idx).map_err(|e| sc.bad("coordinates.joints", e))?;
+                let js = JointSubset::new(n, &idx).map_err(|e| sc.bad("coordinates.joints", e))?;
                 DynCoords::new(js, format!("joint_subset {joints:?}"))
             }
             "joint_differences" => {
@@ -227,10 +227,16 @@ pub fn load_coordinates(
                 let jd = JointDifferences::new(n).map_err(|e| sc.bad("coordinates.analytic", e))?;
                 DynCoords::new(jd, "joint_differences")
             }
+            "two_link_inverse_mass_phi" => {
+                no_joints(sc)?;
+                let tl = TwoLinkInverseMassPhi::new(chain)
+                    .map_err(|e| sc.bad("coordinates.analytic", e))?;
+                DynCoords::new(tl, "two_link_inverse_mass_phi")
+            }
             other => {
                 return Err(sc.bad(
                     "coordinates.analytic",
-                    format!("unknown analytic coordinate {other:?}; known: \"joint_subset\", \"joint_differences\""),
+                    format!("unknown analytic coordinate {other:?}; known: \"joint_subset\", \"joint_differences\", \"two_link_inverse_mass_phi\""),
                 ));
             }
         }

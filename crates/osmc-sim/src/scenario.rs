@@ -117,8 +117,10 @@ pub struct RobotSpec {
 pub struct CoordSpec {
     /// A weight file (.safetensors, docs/weights.md), relative to the scenario file.
     pub model: Option<String>,
-    /// An analytic coordinate: "joint_subset" (ξ = q_k for k in `joints`, the naive
-    /// augmentation of §7.4) or "orthogonal" (closed-form exactly orthogonal coordinates).
+    /// An analytic coordinate (osmc-core `coords::analytic`): "joint_subset" (ξ = q_k for k
+    /// in `joints`, the naive augmentation of §7.4), "joint_differences" (ξ_k = q_k − q_{k+1},
+    /// exactly orthogonal to the task "phi" under the identity metric) or
+    /// "two_link_inverse_mass_phi" (2 links, task "phi", exactly orthogonal under M⁻¹).
     pub analytic: Option<String>,
     /// For "joint_subset": the joints (1-based) whose angles are the coordinates.
     pub joints: Option<Vec<usize>>,

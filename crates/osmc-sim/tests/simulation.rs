@@ -234,3 +234,60 @@ dxi = [0.4, -0.3]
         "joint-subset coordinates should couple, moved x by {naive:e}"
     );
 }
+
+/// Dynamic loop with the closed-form M⁻¹-orthogonal coordinate of the 2-link arm (task φ):
+/// with feed-forward and prefilter the ξ jump leaves φ at integration-error level; the plain
+/// augmented impedance controller shows the velocity couplings of eq. 6.5 (J̇q̇, Coriolis).
+#[test]
+fn inverse_mass_orthogonal_coordinate_with_feedforward_decouples() {
+    const FEEDFORWARD_TOL: f64 = 1e-6; // rad
+    let text = |kind: &str, prefilter: &str| {
+        format!(
+            r#"
+name = "orth-dyn"
+duration = 3.0
+[robot]
+lengths = [0.5, 0.5]
+masses = [1.0, 1.0]
+task = "phi"
+[coordinates]
+analytic = "two_link_inverse_mass_phi"
+[controller]
+kind = "{kind}"
+stiffness_x = 20.0
+stiffness_xi = 20.0
+damping_ratio = 0.7
+[initial]
+q0 = [0.3, 0.9]
+{prefilter}
+[[schedule]]
+t = 0.5
+dxi = [0.4]
+"#
+        )
+    };
+    let peak = |kind: &str, prefilter: &str| {
+        let res =
+            run_scenario(&parse(&text(kind, prefilter)), &RunOptions::default()).expect("runs");
+        assert!(res.failure.is_none(), "{kind}: {:?}", res.failure);
+        res.metrics
+            .phases
+            .iter()
+            .find(|p| p.kind == osmc_sim::metrics::PhaseKind::SelfOnly)
+            .expect("self-only phase")
+            .peak_task_deviation
+    };
+    let ff = peak(
+        "augmented_feedforward",
+        "[prefilter]\nomega = 6.283185307179586\nzeta = 0.7",
+    );
+    assert!(
+        ff < FEEDFORWARD_TOL,
+        "feed-forward: xi jump moved phi by {ff:e}"
+    );
+    let fb = peak("augmented_impedance", "");
+    assert!(
+        fb > 10.0 * ff,
+        "feedback only should show velocity coupling: {fb:e} vs {ff:e}"
+    );
+}
