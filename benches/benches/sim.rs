@@ -5,7 +5,7 @@
 //! passive run of the same plant as the baseline measured in the same process.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use osmc_core::coords::{Metric, Mlp, ModelMetadata, save_weights};
+use osmc_core::coords::{Metric, Mlp, ModelMetadata, SelfMotionCoordinates, save_weights};
 use osmc_core::{PlanarChain, Task};
 use osmc_sim::{RunOptions, Scenario, run_scenario};
 use std::path::{Path, PathBuf};
@@ -17,7 +17,12 @@ fn model_file(dir: &Path) -> PathBuf {
     let chain = PlanarChain::thesis(3).expect("chain");
     let task = Task::parse("x").expect("task");
     let mlp = Mlp::random(&[3, 512, 256, 2], 7).expect("mlp");
-    let meta = ModelMetadata::new(&chain, &task, Metric::InverseMass, serde_json::json!({"bench": true}));
+    let meta = ModelMetadata::new(
+        &chain,
+        &task,
+        Metric::InverseMass,
+        serde_json::json!({"bench": true}),
+    );
     let path = dir.join("bench_3_512_256_2.safetensors");
     save_weights(&path, &mlp, &meta).expect("save");
     path
@@ -66,7 +71,7 @@ fn bench_sim(c: &mut Criterion) {
     let mut g = c.benchmark_group("sim_10s_1ms_3dof_mlp512x256");
     g.sample_size(10);
     g.warm_up_time(Duration::from_secs(1));
-    g.measurement_time(Duration::from_secs(20));
+    g.measurement_time(Duration::from_secs(5));
     for (name, kind, rate) in [
         ("passive_baseline", "passive", "continuous"),
         ("augmented_zoh", "augmented_impedance", "zoh"),
@@ -81,6 +86,21 @@ fn bench_sim(c: &mut Criterion) {
             })
         });
     }
+    // Baseline: the network alone, one ξ, N evaluation per simulated step (10 000).
+    let mlp = Mlp::random(&[3, 512, 256, 2], 7).expect("mlp");
+    let mut ws = SelfMotionCoordinates::workspace(&mlp);
+    let mut xi = [0.0; 2];
+    let mut jac = nalgebra::DMatrix::zeros(2, 3);
+    g.bench_function("mlp_value_and_jacobian_x10000", |b| {
+        b.iter(|| {
+            for k in 0..10_000 {
+                let t = k as f64 * 1e-4;
+                let q = [1.2 + t, 0.6 - t, 0.4];
+                mlp.value_and_jacobian(&mut ws, &q, &mut xi, &mut jac).expect("eval");
+            }
+            xi[0]
+        })
+    });
     g.finish();
     let _ = std::fs::remove_dir_all(&dir);
 }

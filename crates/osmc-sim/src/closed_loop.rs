@@ -82,7 +82,6 @@ pub struct ClosedLoop {
     pub snapshot: DVector<f64>,
     xi: Vec<f64>,
     nbuf: DMatrix<f64>,
-    ndot: Vec<f64>,
     tau_total: Vec<f64>,
     path_pos: Vec<f64>,
     path_vel: Vec<f64>,
@@ -134,7 +133,6 @@ impl ClosedLoop {
             snapshot: DVector::zeros(n),
             xi: vec![0.0; r],
             nbuf: DMatrix::zeros(r, n),
-            ndot: vec![0.0; r],
             tau_total: vec![0.0; n],
             path_pos: vec![0.0; m],
             path_vel: vec![0.0; m],
@@ -173,6 +171,22 @@ impl ClosedLoop {
     /// Call at the start of each step: a zero-order-hold controller is re-evaluated once.
     pub fn begin_step(&mut self) {
         self.held = false;
+    }
+
+    /// f_a(q) = [x; ξ] into the snapshot, by values only (no Jacobians).
+    fn fill_xa(&mut self, q: &[f64]) -> Result<(), LoopFailure> {
+        let m = self.task.dim();
+        let pose = kinematics::forward_kinematics(&self.chain, &mut self.ws, q)?;
+        for (i, row) in self.task.rows().enumerate() {
+            self.snapshot[i] = pose[row];
+        }
+        if let (Some(c), Some(cws)) = (self.coords.as_ref(), self.cws.as_mut()) {
+            c.value(cws, q, &mut self.xi)?;
+            for (i, v) in self.xi.iter().enumerate() {
+                self.snapshot[m + i] = *v;
+            }
+        }
+        Ok(())
     }
 
     /// Fills [`Kin`] at (q, q̇): f_a, J_a, and for the dynamic loop M, C, g, J̇_a q̇.
@@ -215,12 +229,7 @@ impl ClosedLoop {
             for (i, row) in self.task.rows().enumerate() {
                 self.kin.jad_qd[i] = jdq[row];
             }
-            if let (Some(c), Some(cws)) = (self.coords.as_ref(), self.cws.as_mut()) {
-                c.jacobian_dot_times(cws, q, qd, &mut self.ndot)?;
-                for i in 0..r {
-                    self.kin.jad_qd[m + i] = self.ndot[i];
-                }
-            }
+            // Ṅq̇ is not needed by the log (ẍ_curv is the task term J̇q̇), so it is not evaluated.
         }
         Ok(())
     }
@@ -394,8 +403,7 @@ impl OdeSystem for ClosedLoop {
             if self.out.has_xa {
                 self.snapshot.copy_from_slice(&self.out.xa);
             } else {
-                self.fill_kin(q, qd)?;
-                self.snapshot.copy_from(&self.kin.xa);
+                self.fill_xa(q)?;
             }
         }
         if self.kinematic {

@@ -16,7 +16,7 @@ pub struct Kin {
     pub xa: DVector<f64>,
     /// Augmented Jacobian J_a = [J; N] (n × n).
     pub ja: DMatrix<f64>,
-    /// J̇ q̇ of the task rows and Ṅ q̇ (n), at the actual q̇.
+    /// J̇ q̇ of the task rows (first m entries; the rest unused), at the actual q̇.
     pub jad_qd: DVector<f64>,
     /// Mass matrix M (n × n).
     pub mass: DMatrix<f64>,

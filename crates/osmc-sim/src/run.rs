@@ -431,13 +431,13 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
                 (Some(_), None) => return Err(sc.bad("initial.xi0", "needs coordinates")),
                 (None, _) => solve_task_ik(&chain, &task, &guess, x0, &cfg),
             };
-            let q = solved.map_err(|e| {
+
+            solved.map_err(|e| {
                 sc.bad(
                     "initial.x0",
                     format!("inverse kinematics from q_guess failed: {e}"),
                 )
-            })?;
-            q
+            })?
         }
         _ => return Err(sc.bad("initial", "give exactly one of q0, x0")),
     };
@@ -676,7 +676,7 @@ fn simulate(
             }
             let q = &y[..n];
             let qd: Vec<f64> = if kinematic {
-                lp.out.u.iter().copied().collect()
+                lp.out.u.to_vec()
             } else {
                 y[n..2 * n].to_vec()
             };

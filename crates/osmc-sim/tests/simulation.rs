@@ -209,14 +209,13 @@ dxi = [0.4, -0.3]
     let peak = |coords: &str| {
         let res = run_scenario(&parse(&text(coords)), &RunOptions::default()).expect("runs");
         assert!(res.failure.is_none(), "{:?}", res.failure);
-        let phase = res
-            .metrics
+
+        res.metrics
             .phases
             .iter()
             .find(|p| p.kind == osmc_sim::metrics::PhaseKind::SelfOnly)
             .expect("a self-only phase")
-            .clone();
-        phase
+            .clone()
     };
     let orth_phase = peak("analytic = \"joint_differences\"");
     assert!(
