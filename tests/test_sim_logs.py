@@ -31,12 +31,13 @@ SCHEMAS = {
 
 
 def osmc_binary() -> Path:
-    """The osmc binary: $OSMC_BIN, the release build of scripts/setup.sh, or a fresh debug build."""
+    """The osmc binary: $OSMC_BIN, else the newest of the release build (scripts/setup.sh) and
+    the debug build; built (debug) if neither exists."""
     if os.environ.get("OSMC_BIN"):
         return Path(os.environ["OSMC_BIN"])
-    release = ROOT / "target" / "release" / "osmc"
-    if release.exists():
-        return release
+    builds = [p for p in (ROOT / "target" / "release" / "osmc", ROOT / "target" / "debug" / "osmc") if p.exists()]
+    if builds:
+        return max(builds, key=lambda p: p.stat().st_mtime)
     subprocess.run(["cargo", "build", "--quiet", "-p", "osmc-sim", "--bin", "osmc"], cwd=ROOT, check=True)
     return ROOT / "target" / "debug" / "osmc"
 
