@@ -286,8 +286,8 @@ impl ClosedLoop {
         filled?;
         let j = self.kin.j();
         // The self-motion part of the command.
-        let u_self: DVector<f64> = if let Some(us) = &self.out.u_self {
-            DVector::from_column_slice(us)
+        let u_self: DVector<f64> = if self.out.has_u_self {
+            DVector::from_column_slice(&self.out.u_self)
         } else if let Some(kxi) = self.law.kinematic_xi_stiffness(m) {
             let nj = self.kin.n_jac();
             let e = DVector::from_iterator(
