@@ -5,8 +5,13 @@
 //! by a TOML scenario, MCAP logs that Foxglove opens, and end-of-run metrics. The `osmc`
 //! binary (src/bin/osmc.rs) is the command-line front end.
 //!
-//! Entry points: [`run_scenario_file`] / [`run_scenario`] with [`RunOptions`], returning a
-//! [`RunResult`] (logged arrays via [`RunResult::array`], [`Metrics`], failure if any).
+//! Entry points (also for the Python binding `osmc.simulate(scenario, model=None, out=None)`):
+//! [`run_scenario_file`] / [`run_scenario`] with [`RunOptions`] (model override, log path,
+//! duration override, progress bar), returning a [`RunResult`]: the logged arrays via
+//! [`RunResult::array`] (names in [`RunResult::FIELDS`], row-major samples × width), the
+//! [`Metrics`] (serde; [`RunResult::metrics_json`]), the log path, and `failure` when the run
+//! diverged (the arrays and the log then hold what was simulated). Bad input is an
+//! `Err(SimError::BadInput)`; [`SimError::exit_code`] maps errors to the CLI's codes.
 
 pub mod closed_loop;
 pub mod coordinates;

@@ -98,6 +98,11 @@ impl RunResult {
         Some((self.samples.len(), width, data))
     }
 
+    /// The metrics as a JSON document (the `metrics` of `osmc simulate --json`).
+    pub fn metrics_json(&self) -> String {
+        serde_json::to_string(&self.metrics).unwrap_or_else(|_| "{}".to_string())
+    }
+
     /// Names accepted by [`RunResult::array`].
     pub const FIELDS: [&'static str; 16] = [
         "t",
