@@ -341,6 +341,15 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
         ));
     }
     let r = n - m;
+    if spec.controller.kind == ControllerKind::Nullspace
+        && let Some(mp) = &opts.model
+    {
+        return Err(SimError::bad(
+            &mp.display().to_string(),
+            "coordinates.model",
+            "the null-space baseline projects a joint impedance on joint_subset coordinates; a model cannot replace them",
+        ));
+    }
     let coords = load_coordinates(sc, &chain, &task, opts.model.as_deref())?;
     let kind = spec.controller.kind;
     if coords.is_none() && kind != ControllerKind::Passive {
