@@ -1,1 +1,32 @@
-//! Closed-loop simulation of the OSMC controllers (filled by the simulator issue).
+//! # osmc-sim
+//!
+//! Closed-loop simulation of the OSMC controllers (thesis chapter 6, §7.1): fixed-step RK4
+//! of the robot dynamics (or of the first-order kinematic loop) under a controller chosen
+//! by a TOML scenario, MCAP logs that Foxglove opens, and end-of-run metrics. The `osmc`
+//! binary (src/bin/osmc.rs) is the command-line front end.
+//!
+//! Entry points (also for the Python binding `osmc.simulate(scenario, model=None, out=None)`):
+//! [`run_scenario_file`] / [`run_scenario`] with [`RunOptions`] (model override, log path,
+//! duration override, progress bar), returning a [`RunResult`]: the logged arrays via
+//! [`RunResult::array`] (names in [`RunResult::FIELDS`], row-major samples × width), the
+//! [`Metrics`] (serde; [`RunResult::metrics_json`]), the log path, and `failure` when the run
+//! diverged (the arrays and the log then hold what was simulated). Bad input is an
+//! `Err(SimError::BadInput)`; [`SimError::exit_code`] maps errors to the CLI's codes.
+
+pub mod closed_loop;
+pub mod coordinates;
+pub mod error;
+pub mod kin;
+pub mod law;
+pub mod log;
+pub mod metrics;
+pub mod model_support;
+pub mod rk4;
+pub mod run;
+pub mod scenario;
+pub mod urdf_support;
+
+pub use error::{SimError, SimResult};
+pub use metrics::Metrics;
+pub use run::{RunOptions, RunResult, run_scenario, run_scenario_file};
+pub use scenario::Scenario;
