@@ -1,11 +1,10 @@
 """Type stubs of the compiled module ``osmc._osmc`` (checked by ``python -m mypy.stubtest``)."""
 
 from os import PathLike
-from typing import Any, TypeAlias
+from typing import Any, TypeAlias, final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from typing_extensions import final
 
 _Log: TypeAlias = tuple[NDArray[np.float64], dict[str, Any]]
 _Gain: TypeAlias = float | ArrayLike
