@@ -1,0 +1,73 @@
+"""Command line: ``python -m osmc_trainer train CONFIG [--set key=value ...] [--out DIR]`` and
+``python -m osmc_trainer evaluate MODEL_DIR_OR_FILE``. Exit 0 ok, 2 bad input, 1 run failed."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .config import ConfigError, TrainConfig
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m osmc_trainer", description=__doc__)
+    sub = p.add_subparsers(dest="command", required=True)
+    t = sub.add_parser("train", help="train a model from a TOML config")
+    t.add_argument("config", help="TOML config (trainer/configs/*.toml)")
+    t.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key (value parsed as TOML)")
+    t.add_argument("--out", default=None, help="output directory (default: out/<name> under the repository root)")
+    t.add_argument("--no-eval", action="store_true", help="skip the evaluation after training")
+    t.add_argument("--quiet", action="store_true", help="no progress bar")
+    e = sub.add_parser("evaluate", help="evaluate a trained model (directory or .safetensors file)")
+    e.add_argument("model")
+    e.add_argument("--samples", type=int, default=None, help="samples per set (default: the config's eval_samples)")
+    e.add_argument("--no-figures", action="store_true")
+    return p
+
+
+def _model_file(arg: str) -> Path:
+    p = Path(arg)
+    if p.is_dir():
+        p = p / "model.safetensors"
+    if not p.is_file():
+        raise ConfigError(f"model '{arg}' not found (expected a .safetensors file or a directory containing model.safetensors)")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "train":
+            cfg = TrainConfig.load(args.config, args.overrides)  # refuse bad configs before importing osmc/torch
+            from .data import repo_root
+            from .train import train
+
+            out = Path(args.out) if args.out else repo_root() / "out" / cfg.name
+            res = train(cfg, out, progress=not args.quiet)
+            print(f"trained {cfg.name}: final train loss {res.final_train_loss:.4e}, val loss {res.final_val_loss:.4e}, "
+                  f"{res.wall_time_s:.1f} s, {res.steps_per_s:.1f} steps/s -> {out}")
+            if not args.no_eval:
+                from .evaluate import evaluate
+
+                ev = evaluate(out / "model.safetensors")
+                _print_eval(ev)
+        else:
+            from .evaluate import evaluate
+
+            _print_eval(evaluate(_model_file(args.model), samples=args.samples, figures=not args.no_figures))
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except Exception as e:  # noqa: BLE001 - report, exit 1
+        print(f"error: {type(e).__name__}: {e}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _print_eval(ev: dict) -> None:
+    for key, s in ev["sets"].items():
+        t = s["task_vs_self_motion"]
+        print(f"  {key:9s}: |angle-90| median {t['median_abs_dev_deg']:.3f} deg, 5% {t['p5_abs_dev_deg']:.3f}, 95% {t['p95_abs_dev_deg']:.3f}, loss {s['loss']:.3e}")
+    print(json.dumps({"n_source": ev["n_source"]}))

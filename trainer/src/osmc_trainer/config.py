@@ -1,0 +1,297 @@
+"""The one training configuration (nanoGPT style): a dataclass read from TOML, overridable from
+the command line with ``--set key=value``, checked field by field, and saved beside every output.
+
+Unknown keys and values of the wrong type are refused with a :class:`ConfigError` whose message
+names the key, the expected type and the value that was given.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+METRICS = ("identity", "inverse_mass")
+TASK_LETTERS = ("x", "y", "phi")
+
+
+class ConfigError(ValueError):
+    """A configuration value is unknown, has the wrong type, or is out of range."""
+
+
+@dataclass
+class TrainConfig:
+    """Everything one training run depends on (thesis ch. 5, Algorithm 2)."""
+
+    #: Model name; also the default output directory name under ``models/``.
+    name: str = "model"
+    #: URDF of the robot, relative to the repository root (or absolute).
+    urdf: str = "models/urdf/planar2.urdf"
+    #: Tip link of the URDF chain (None = the last link).
+    tip: str | None = None
+    #: Gravity along -y of the base (a URDF carries none); M⁻¹ does not depend on it, it is recorded
+    #: in the exported robot metadata for the simulator.
+    gravity: float = 9.81
+    #: Task coordinates, an ordered subset of x, y, phi ("x", "xy", ...).
+    task: str = "x"
+    #: Metric A(q) of the orthogonality condition J A Nᵀ = 0 (eq. 5.1): "identity" or "inverse_mass".
+    metric: str = "identity"
+    #: Hidden layer widths of the tanh MLP (eq. 5.5 has two hidden layers; any depth works).
+    hidden: list[int] = field(default_factory=lambda: [512, 128])
+    #: Normalise the input: q̃ = (q - offset) * scale maps the sampling bounds onto [-1, 1].
+    normalise: bool = True
+    #: Joint sampling bounds (Algorithm 1, line 4): one value (all joints) or one per joint.
+    q_min: list[float] = field(default_factory=lambda: [-math.pi])
+    q_max: list[float] = field(default_factory=lambda: [math.pi])
+    #: Singularity threshold on the task Jacobian's smallest singular value (Algorithm 1, line 6),
+    #: as the osmc sampler interprets it.
+    threshold: float = 0.2
+    #: Axis-aligned task-space region (Algorithm 1, line 8): one [lo, hi] per task coordinate,
+    #: empty lists = no region.
+    region_min: list[float] = field(default_factory=list)
+    region_max: list[float] = field(default_factory=list)
+    #: Algorithm 2: number of epochs, Adam steps per epoch, fresh samples per epoch.
+    epochs: int = 100
+    steps_per_epoch: int = 50
+    samples_per_epoch: int = 1000
+    #: Fresh validation samples after each epoch.
+    val_samples: int = 1000
+    #: Adam learning rate; optional exponential decay to ``lr_final`` over the whole run.
+    lr: float = 1e-3
+    lr_final: float | None = None
+    #: Seed for the weights (torch) and, derived per epoch, for the osmc sampler.
+    seed: int = 0
+    #: torch intra-op threads (the machine has 2 shared cores).
+    threads: int = 2
+    #: Samples for the evaluation (thesis Fig. 6.3 uses 10⁴).
+    eval_samples: int = 10000
+    #: Weight dtype in the exported file: "float32" or "float64".
+    export_dtype: str = "float32"
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], source: str = "config") -> TrainConfig:
+        """Build a config from a dict, refusing unknown keys and wrong types (naming the key)."""
+        known = {f.name: f for f in dataclasses.fields(cls)}
+        values: dict[str, Any] = {}
+        for key, value in data.items():
+            if key not in known:
+                raise ConfigError(
+                    f"{source}: unknown key '{key}' (known keys: {', '.join(sorted(known))})"
+                )
+            values[key] = _check_type(key, value, _field_type(cls, key), source)
+        cfg = cls(**values)
+        cfg.validate(source)
+        return cfg
+
+    @classmethod
+    def load(cls, path: str | Path, overrides: list[str] | None = None) -> TrainConfig:
+        """Read a TOML file and apply ``key=value`` overrides (values parsed as TOML)."""
+        path = Path(path)
+        try:
+            data = tomllib.loads(path.read_text())
+        except FileNotFoundError as e:
+            raise ConfigError(f"config file '{path}' does not exist") from e
+        except tomllib.TOMLDecodeError as e:
+            raise ConfigError(f"config file '{path}' is not valid TOML: {e}") from e
+        for item in overrides or []:
+            key, value = parse_override(item)
+            data[key] = value
+        return cls.from_dict(data, source=str(path))
+
+    def replace(self, **changes: Any) -> TrainConfig:
+        """A checked copy with some fields changed."""
+        data = self.to_dict()
+        data.update(changes)
+        return TrainConfig.from_dict({k: v for k, v in data.items() if v is not None})
+
+    # ------------------------------------------------------------------ checks
+    def validate(self, source: str = "config") -> None:
+        """Range and consistency checks beyond the types; messages name the key."""
+
+        def bad(key: str, why: str) -> ConfigError:
+            return ConfigError(f"{source}: key '{key}' {why} (got {getattr(self, key)!r})")
+
+        if self.metric not in METRICS:
+            raise bad("metric", f"must be one of {METRICS}")
+        if not _task_ok(self.task):
+            raise bad("task", "must be a non-empty ordered subset of x, y, phi without repeats")
+        if not self.hidden or any(h < 1 for h in self.hidden):
+            raise bad("hidden", "must be a non-empty list of positive widths")
+        for key in ("epochs", "steps_per_epoch", "samples_per_epoch", "val_samples", "threads", "eval_samples"):
+            if getattr(self, key) < 1:
+                raise bad(key, "must be >= 1")
+        if self.seed < 0:
+            raise bad("seed", "must be >= 0")
+        for key in ("lr", "gravity", "threshold"):
+            if not math.isfinite(getattr(self, key)):
+                raise bad(key, "must be finite")
+        if self.lr <= 0:
+            raise bad("lr", "must be > 0")
+        if self.lr_final is not None and not (math.isfinite(self.lr_final) and self.lr_final > 0):
+            raise bad("lr_final", "must be finite and > 0")
+        if self.threshold < 0:
+            raise bad("threshold", "must be >= 0")
+        for key in ("q_min", "q_max"):
+            vals = getattr(self, key)
+            if len(vals) == 0 or not all(math.isfinite(v) for v in vals):
+                raise bad(key, "must be a non-empty list of finite numbers")
+        if len(self.region_min) != len(self.region_max):
+            raise bad("region_max", f"must have as many entries as region_min ({len(self.region_min)})")
+        if self.region_min and len(self.region_min) != len(task_letters(self.task)):
+            raise bad("region_min", f"must have one entry per task coordinate of '{self.task}'")
+        for lo, hi in zip(self.region_min, self.region_max):
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+                raise bad("region_max", "must be finite and above region_min entry by entry")
+        if self.export_dtype not in ("float32", "float64"):
+            raise bad("export_dtype", "must be 'float32' or 'float64'")
+
+    def bounds(self, dof: int) -> list[tuple[float, float]]:
+        """Per-joint sampling bounds, broadcasting a single value to all joints."""
+        lo, hi = self.q_min, self.q_max
+        for key, vals in (("q_min", lo), ("q_max", hi)):
+            if len(vals) not in (1, dof):
+                raise ConfigError(f"key '{key}' must have 1 or {dof} entries for a {dof}-dof robot (got {len(vals)})")
+        lo = lo * dof if len(lo) == 1 else lo
+        hi = hi * dof if len(hi) == 1 else hi
+        for i, (a, b) in enumerate(zip(lo, hi)):
+            if not a < b:
+                raise ConfigError(f"key 'q_max' entry {i} ({b}) must be above q_min ({a})")
+        return list(zip(lo, hi))
+
+    def region(self) -> list[tuple[float, float]] | None:
+        return list(zip(self.region_min, self.region_max)) if self.region_min else None
+
+    # ------------------------------------------------------------------ output
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def to_toml(self) -> str:
+        lines = ["# osmc_trainer configuration (written by the trainer; re-run with `train` on this file)"]
+        for key, value in self.to_dict().items():
+            if value is None:
+                continue  # TOML has no null: an omitted optional key means None
+            lines.append(f"{key} = {_toml_value(value)}")
+        return "\n".join(lines) + "\n"
+
+    def save(self, path: str | Path) -> None:
+        Path(path).write_text(self.to_toml())
+
+
+# ---------------------------------------------------------------------- helpers
+def task_letters(task: str) -> list[str]:
+    """Split a task string "xyphi" into ["x", "y", "phi"]; raise on anything else."""
+    out: list[str] = []
+    i = 0
+    while i < len(task):
+        if task.startswith("phi", i):
+            out.append("phi")
+            i += 3
+        elif task[i] in "xy":
+            out.append(task[i])
+            i += 1
+        else:
+            raise ConfigError(f"key 'task': '{task}' is not made of x, y, phi")
+    return out
+
+
+def _task_ok(task: str) -> bool:
+    try:
+        letters = task_letters(task)
+    except ConfigError:
+        return False
+    return 0 < len(letters) == len(set(letters))
+
+
+def parse_override(item: str) -> tuple[str, Any]:
+    """``key=value`` with the value parsed as TOML (``lr=3e-4``, ``hidden=[64, 32]``,
+    ``normalise=false``); a value that is not TOML is taken as a bare string (``task=xy``);
+    ``none`` / ``null`` clears an optional key."""
+    if "=" not in item:
+        raise ConfigError(f"override '{item}' is not of the form key=value")
+    key, raw = item.split("=", 1)
+    key, raw = key.strip(), raw.strip()
+    if not key:
+        raise ConfigError(f"override '{item}' has an empty key")
+    if raw.lower() in ("none", "null"):
+        return key, None
+    try:
+        return key, tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        return key, raw
+
+
+def _field_type(cls: type, name: str) -> Any:
+    return typing.get_type_hints(cls)[name]
+
+
+def _type_name(tp: Any) -> str:
+    return getattr(tp, "__name__", None) or str(tp).replace("typing.", "")
+
+
+def _check_type(key: str, value: Any, tp: Any, source: str) -> Any:
+    """Return ``value`` converted to ``tp`` (int -> float allowed) or raise naming the key."""
+
+    def fail() -> ConfigError:
+        return ConfigError(
+            f"{source}: key '{key}' must be of type {_type_name(tp)}, got {type(value).__name__} {value!r}"
+        )
+
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        args = typing.get_args(tp)
+        if value is None and type(None) in args:
+            return None
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                return _check_type(key, value, arg, source)
+            except ConfigError:
+                pass
+        raise fail()
+    if origin is list:
+        (inner,) = typing.get_args(tp)
+        if not isinstance(value, list):
+            raise fail()
+        try:
+            return [_check_type(key, v, inner, source) for v in value]
+        except ConfigError:
+            raise fail() from None
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise fail()
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise fail()
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise fail()
+        return float(value)
+    if tp is str:
+        if not isinstance(value, str):
+            raise fail()
+        return value
+    raise fail()
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, str):
+        escaped = value.replace("\\", "\\\\").replace('"', '\\"')
+        return f'"{escaped}"'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise ConfigError(f"cannot write {value!r} as TOML")

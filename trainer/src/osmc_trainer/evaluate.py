@@ -1,0 +1,177 @@
+"""Geometric evaluation of a trained model (thesis sec. 6.1, Fig. 6.3–6.6).
+
+The angle between every row v_i of J and every row n_j of N under the metric is
+arccos(v_iᵀ A n_j / (|A v_i| |n_j|)), the quotient of the loss (eq. 5.10). It is measured on fresh samples
+twice: over the whole sampling box with no singularity threshold ("all", near-singular configurations
+included) and over the training distribution (training threshold and task region, "training").
+N comes from the runtime (`osmc.Coordinates` on the exported file) when the installed osmc has it.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+import osmc
+
+from . import export, plots
+from .config import TrainConfig, task_letters
+from .data import STREAM_EVAL, Sampler, derive_seed
+from .loss import angles_deg, per_sample_loss, self_cosines, task_cosines
+
+#: Half-width of the task-space slabs used to draw self-motion manifolds (Fig. 6.5/6.6).
+SLAB_HALF_WIDTH = 0.004
+
+
+def chain_from_metadata(robot: dict[str, Any]) -> Any:
+    return osmc.PlanarChain(robot["lengths"], masses=robot["masses"], com=robot["com"], inertia=robot["inertia"], gravity=robot["gravity"])
+
+
+class Evaluator:
+    def __init__(self, model_path: str | Path) -> None:
+        self.path = Path(model_path)
+        self.model, self.meta = export.load_model(self.path)
+        self.model = self.model.double()
+        self.cfg = TrainConfig.from_dict(self.meta["training"]["config"], source=f"{self.path} metadata")
+        self.chain = chain_from_metadata(self.meta["robot"])
+        self.sampler = Sampler(self.cfg, self.chain, dtype=torch.float64)
+        self.runtime = osmc.Coordinates.load(str(self.path)) if hasattr(osmc, "Coordinates") else None
+
+    def phis_and_jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if self.runtime is not None:
+            return np.asarray(self.runtime.phis(q)), np.asarray(self.runtime.jacobians(q))
+        with torch.no_grad():
+            phi, n = self.model.phi_and_jacobian(torch.from_numpy(q))
+        return phi.numpy(), n.numpy()
+
+    def angles(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        batch = self.sampler.batch_at(q)
+        _, n = self.phis_and_jacobians(q)
+        nt = torch.from_numpy(n)
+        out = {
+            "task": angles_deg(task_cosines(batch.j, nt, batch.a)).numpy(),  # (K, m, r)
+            "loss": per_sample_loss(batch.j, nt, batch.a).numpy(),
+        }
+        r = n.shape[1]
+        if r >= 2:
+            c = angles_deg(self_cosines(nt, batch.a)).numpy()
+            i, j = np.tril_indices(r, -1)
+            out["self"] = c[:, i, j]  # (K, C(r,2))
+        return out
+
+
+def deviation_stats(angles: np.ndarray) -> dict[str, float]:
+    dev = np.abs(angles.ravel() - 90.0)
+    return {
+        "median_abs_dev_deg": float(np.median(dev)),
+        "p5_abs_dev_deg": float(np.percentile(dev, 5)),
+        "p95_abs_dev_deg": float(np.percentile(dev, 95)),
+        "mean_abs_dev_deg": float(dev.mean()),
+        "max_abs_dev_deg": float(dev.max()),
+        "fraction_within_1deg": float((dev <= 1.0).mean()),
+        "fraction_within_5deg": float((dev <= 5.0).mean()),
+        "pairs": int(dev.size),
+    }
+
+
+def evaluate(model_path: str | Path, out_dir: str | Path | None = None, samples: int | None = None, figures: bool = True, update_model: bool = True) -> dict[str, Any]:
+    """Evaluate, write evaluation.json + figures beside the model, and merge the numbers into its metadata."""
+    ev = Evaluator(model_path)
+    out = Path(out_dir) if out_dir is not None else ev.path.parent
+    out.mkdir(parents=True, exist_ok=True)
+    cfg, count = ev.cfg, samples or ev.cfg.eval_samples
+    q_all = ev.sampler.configurations(count, derive_seed(cfg.seed, STREAM_EVAL, 0), threshold=0.0, use_region=False)
+    q_train = ev.sampler.configurations(count, derive_seed(cfg.seed, STREAM_EVAL, 1))
+    sets = {"all": ev.angles(q_all), "training": ev.angles(q_train)}
+    result: dict[str, Any] = {
+        "model": ev.path.name,
+        "n_source": "osmc.Coordinates" if ev.runtime is not None else "torch (osmc.Coordinates unavailable)",
+        "samples": count,
+        "angle_definition": "arccos(v_i^T A n_j / (|A v_i| |n_j|)) in degrees, all rows of J against all rows of N",
+        "sets": {
+            "all": {"description": f"bounds only, threshold 0 (near-singular included), {count} samples"},
+            "training": {"description": f"training threshold {cfg.threshold} and region {cfg.region()}, {count} samples"},
+        },
+    }
+    for key, res in sets.items():
+        entry = result["sets"][key]
+        entry["task_vs_self_motion"] = deviation_stats(res["task"])
+        entry["loss"] = float(res["loss"].mean())
+        if "self" in res:
+            entry["self_motion_vs_self_motion"] = deviation_stats(res["self"])
+    if figures:
+        result["figures"] = make_figures(ev, sets, out)
+    (out / "evaluation.json").write_text(json.dumps(result, indent=2) + "\n")
+    if update_model:
+        summary = {k: {"task_vs_self_motion": v["task_vs_self_motion"], "loss": v["loss"]} for k, v in result["sets"].items()}
+        export.update_training_metadata(ev.path, export.load_model(ev.path)[0], {"evaluation": summary}, cfg.export_dtype)
+    return result
+
+
+def make_figures(ev: Evaluator, sets: dict[str, dict[str, np.ndarray]], out: Path) -> list[str]:
+    cfg, n = ev.cfg, ev.chain.dof
+    name = f"{cfg.name}: {n}-DoF, task {cfg.task}, metric {cfg.metric}"
+    files = ["angles.png"]
+    plots.angle_histogram(
+        {"all samples (threshold 0)": sets["all"]["task"], "training region": sets["training"]["task"]},
+        out / "angles.png",
+        f"{name}\nangles between rows of J and N",
+    )
+    if n == 2:
+        files.append("isolines.png")
+        isolines(ev, out / "isolines.png", name)
+    elif n == 3:
+        files.append("selfmotion.png")
+        self_motion_picture(ev, out / "selfmotion.png", name)
+    return files
+
+
+def isolines(ev: Evaluator, path: Path, title: str, points: int = 161) -> None:
+    (lo0, hi0), (lo1, hi1) = ev.sampler.bounds
+    g0, g1 = np.linspace(lo0, hi0, points), np.linspace(lo1, hi1, points)
+    if (lo0, hi0) != (lo1, hi1):
+        raise ValueError("isoline plot expects equal bounds for both joints")
+    a, b = np.meshgrid(g0, g1)  # rows: q2, cols: q1
+    q = np.stack([a.ravel(), b.ravel()], axis=1)
+    task_index = 0
+    x = np.array([ev.chain.fk(qi)[task_index] for qi in q]).reshape(a.shape)
+    phi, _ = ev.phis_and_jacobians(q)
+    ang = ev.angles(q)["task"][:, 0, 0]
+    plots.isolines_2dof(g0, x, phi[:, 0].reshape(a.shape), np.abs(ang - 90.0).reshape(a.shape), path, title + "\nisolines of f and φ")
+
+
+def self_motion_picture(ev: Evaluator, path: Path, title: str) -> None:
+    """Joint-space points on a few self-motion manifolds (thin task-space slabs drawn by the osmc sampler),
+    coloured by the first self-motion coordinate."""
+    cfg = ev.cfg
+    region = cfg.region()
+    dims = len(task_letters(cfg.task))
+    if region is None:
+        region = [(-0.8, 0.8)] * dims
+    targets = []
+    fractions = [0.2, 0.5, 0.8] if dims == 1 else [0.3, 0.7]
+    if dims == 1:
+        targets = [[lo + f * (hi - lo)] for f in fractions for (lo, hi) in region]
+    else:
+        (lx, hx), (ly, hy) = region[0], region[1]
+        targets = [[lx + f * (hx - lx), ly + g * (hy - ly)] for f in fractions for g in fractions]
+    pts, cols = [], []
+    per = 1500 if dims == 1 else 400
+    for k, t in enumerate(targets):
+        slab = [(v - SLAB_HALF_WIDTH * (3 if dims == 2 else 1), v + SLAB_HALF_WIDTH * (3 if dims == 2 else 1)) for v in t]
+        try:
+            q = np.asarray(
+                ev.chain.sample_configurations(per, cfg.task, threshold=cfg.threshold, bounds=ev.sampler.bounds, region=slab, seed=derive_seed(cfg.seed, STREAM_EVAL, 10 + k))
+            )
+        except Exception:  # a slab the sampler cannot fill within its draw limit is left out of the picture
+            continue
+        phi, _ = ev.phis_and_jacobians(q)
+        pts.append(q)
+        cols.append(phi[:, 0])
+    if not pts:
+        return
+    plots.scatter_3d(np.concatenate(pts), np.concatenate(cols), path, title + f"\nself-motion manifolds at task targets {np.round(targets, 2).tolist()}", "ξ₁ = φ₁(q)")

@@ -1,0 +1,98 @@
+"""Write and read the agreed safetensors weight format (docs/weights.md, WEIGHTS_FORMAT.md).
+
+Tensors ``layers.{i}.weight`` (out × in) and ``layers.{i}.bias``; layers 0..L−2 are followed by tanh,
+layer L−1 is linear. ``__metadata__`` has one key, ``"osmc"``, holding one JSON document with
+format_version, robot, task, metric, activation, normalisation and a free-form training record.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from safetensors import safe_open
+from safetensors.numpy import save_file
+
+from .model import CoordinateMLP
+
+FORMAT_VERSION = 1
+
+
+def robot_metadata(chain: Any) -> dict[str, Any]:
+    """Robot parameters as the osmc chain reports them (lengths, masses, CoM, inertia, gravity)."""
+    return {
+        "lengths": [float(v) for v in chain.lengths],
+        "masses": [float(v) for v in chain.masses],
+        "com": [[float(c) for c in row] for row in np.asarray(chain.com).reshape(-1, 2)],
+        "inertia": [float(v) for v in chain.inertia],
+        "gravity": float(chain.gravity),
+    }
+
+
+def build_metadata(model: CoordinateMLP, robot: dict[str, Any], task: str, metric: str, training: dict[str, Any]) -> dict[str, Any]:
+    return {
+        "format_version": FORMAT_VERSION,
+        "robot": robot,
+        "task": task,
+        "metric": metric,
+        "activation": "tanh",
+        "normalisation": model.normalisation(),
+        "training": training,
+    }
+
+
+def save_model(path: str | Path, model: CoordinateMLP, metadata: dict[str, Any], dtype: str = "float32") -> None:
+    np_dtype = {"float32": np.float32, "float64": np.float64}[dtype]
+    tensors: dict[str, np.ndarray] = {}
+    for i, layer in enumerate(model.layers):
+        tensors[f"layers.{i}.weight"] = layer.weight.detach().cpu().numpy().astype(np_dtype)
+        tensors[f"layers.{i}.bias"] = layer.bias.detach().cpu().numpy().astype(np_dtype)
+    save_file(tensors, str(path), metadata={"osmc": json.dumps(metadata, allow_nan=False)})
+
+
+def read_metadata(path: str | Path) -> dict[str, Any]:
+    with safe_open(str(path), framework="numpy") as f:
+        meta = f.metadata() or {}
+    if "osmc" not in meta:
+        raise ValueError(f"'{path}' has no 'osmc' metadata key")
+    return json.loads(meta["osmc"])
+
+
+def load_model(path: str | Path) -> tuple[CoordinateMLP, dict[str, Any]]:
+    """The torch model (float32 parameters as stored, or float64 for an f64 file) and its metadata."""
+    meta = read_metadata(path)
+    with safe_open(str(path), framework="numpy") as f:
+        keys = set(f.keys())
+        count = 0
+        while f"layers.{count}.weight" in keys:
+            count += 1
+        weights = [f.get_tensor(f"layers.{i}.weight") for i in range(count)]
+        biases = [f.get_tensor(f"layers.{i}.bias") for i in range(count)]
+    if count < 2:
+        raise ValueError(f"'{path}' has {count} layers; a coordinate MLP needs at least one hidden layer")
+    n, r = weights[0].shape[1], weights[-1].shape[0]
+    hidden = [w.shape[0] for w in weights[:-1]]
+    norm = meta.get("normalisation")
+    offset = None if norm is None else torch.tensor(norm["offset"])
+    scale = None if norm is None else torch.tensor(norm["scale"])
+    model = CoordinateMLP(n, r, hidden, offset, scale)
+    if weights[0].dtype == np.float64:
+        model = model.double()
+    with torch.no_grad():
+        for layer, w, b in zip(model.layers, weights, biases):
+            layer.weight.copy_(torch.from_numpy(w))
+            layer.bias.copy_(torch.from_numpy(b))
+    if norm is not None:  # keep the exact stored numbers
+        model.offset = torch.tensor(norm["offset"], dtype=model.offset.dtype)
+        model.scale = torch.tensor(norm["scale"], dtype=model.scale.dtype)
+    return model, meta
+
+
+def update_training_metadata(path: str | Path, model: CoordinateMLP, extra: dict[str, Any], dtype: str) -> None:
+    """Re-export with ``extra`` merged into the training record (e.g. the evaluation numbers)."""
+    meta = read_metadata(path)
+    meta["training"].update(extra)
+    save_model(path, model, meta, dtype)

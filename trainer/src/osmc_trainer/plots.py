@@ -1,0 +1,80 @@
+"""Figures: loss curves (thesis Fig. 5.4), angle histograms (Fig. 6.3), 2-DoF isolines (Fig. 6.4) and
+3-DoF self-motion pictures (Fig. 6.5/6.6). matplotlib with the Agg backend (no display)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def loss_curves(rows: list[dict[str, Any]], path: str | Path, title: str) -> None:
+    steps = [r["step"] for r in rows]
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    ax.semilogy(steps, [r["train_loss"] for r in rows], label="training loss (epoch mean)")
+    ax.semilogy(steps, [r["val_loss"] for r in rows], label="validation loss (fresh samples)")
+    ax.set_xlabel("Adam step")
+    ax.set_ylabel("loss L(θ), eq. 5.11")
+    ax.set_title(title)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def angle_histogram(sets: dict[str, np.ndarray], path: str | Path, title: str) -> None:
+    """Histograms of the angle between rows of J and rows of N under the metric, in degrees."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    bins = np.linspace(0.0, 180.0, 181)
+    for label, angles in sets.items():
+        ax.hist(angles.ravel(), bins=bins, histtype="step", linewidth=1.4, label=f"{label} ({angles.size} pairs)")
+    ax.set_yscale("log")
+    ax.set_xlim(45, 135)
+    ax.axvline(90.0, color="k", linewidth=0.6)
+    ax.set_xlabel("angle between rows of J and N under the metric A [deg]")
+    ax.set_ylabel("count")
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def isolines_2dof(grid: np.ndarray, x: np.ndarray, xi: np.ndarray, deviation: np.ndarray, path: str | Path, title: str) -> None:
+    """Fig. 6.4: isolines of f (task x) and of φ over the joint square, |angle − 90°| as background."""
+    fig, ax = plt.subplots(figsize=(6.4, 5.6))
+    mesh = ax.pcolormesh(grid, grid, deviation, cmap="Greys", vmin=0.0, vmax=20.0, shading="auto")
+    fig.colorbar(mesh, ax=ax, label="|angle(J, N) − 90°| [deg] (clipped at 20°)")
+    ax.contour(grid, grid, x, levels=15, colors="tab:blue", linewidths=0.8)
+    ax.contour(grid, grid, xi, levels=25, colors="tab:orange", linewidths=0.8)
+    ax.plot([], [], color="tab:blue", label="isolines of x = f(q)")
+    ax.plot([], [], color="tab:orange", label="isolines of ξ = φ(q)")
+    ax.set_xlabel("q₁ [rad]")
+    ax.set_ylabel("q₂ [rad]")
+    ax.set_title(title)
+    ax.legend(loc="upper right", fontsize=8, framealpha=0.9)
+    ax.set_aspect("equal")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def scatter_3d(points: np.ndarray, colour: np.ndarray, path: str | Path, title: str, colour_label: str) -> None:
+    """Fig. 6.5/6.6: joint-space points on self-motion manifolds, coloured by a self-motion coordinate."""
+    fig = plt.figure(figsize=(6.4, 5.6))
+    ax = fig.add_subplot(projection="3d")
+    sc = ax.scatter(points[:, 0], points[:, 1], points[:, 2], c=colour, s=2, cmap="viridis")
+    fig.colorbar(sc, ax=ax, shrink=0.7, label=colour_label)
+    ax.set_xlabel("q₁ [rad]")
+    ax.set_ylabel("q₂ [rad]")
+    ax.set_zlabel("q₃ [rad]")
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

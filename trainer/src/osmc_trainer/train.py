@@ -1,0 +1,135 @@
+"""The training loop, thesis Algorithm 2: per epoch fresh samples (Algorithm 1 through osmc), J and A
+from osmc, ``steps_per_epoch`` Adam steps on eq. 5.11, then the loss on fresh validation samples."""
+
+from __future__ import annotations
+
+import csv
+import math
+import platform
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import torch
+from tqdm import tqdm
+
+from . import export, plots
+from .config import ConfigError, TrainConfig, task_letters
+from .data import STREAM_TRAIN, STREAM_VAL, Sampler, load_chain
+from .loss import orthogonality_loss
+from .model import CoordinateMLP
+
+LOG_FIELDS = ["epoch", "step", "train_loss", "train_loss_mean", "val_loss", "lr", "elapsed_s"]
+
+
+@dataclass
+class TrainResult:
+    model: CoordinateMLP
+    rows: list[dict[str, Any]]
+    wall_time_s: float
+    steps_per_s: float
+    out_dir: Path | None
+    record: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def final_train_loss(self) -> float:
+        return float(self.rows[-1]["train_loss"])
+
+    @property
+    def final_val_loss(self) -> float:
+        return float(self.rows[-1]["val_loss"])
+
+
+def setup_torch(cfg: TrainConfig) -> None:
+    torch.set_num_threads(cfg.threads)
+    # Adam's second-moment estimates underflow into denormals, which are ~100x slower on x86.
+    torch.set_flush_denormal(True)
+    torch.manual_seed(cfg.seed)
+
+
+def build_model(cfg: TrainConfig, n: int, r: int, bounds: list[tuple[float, float]]) -> CoordinateMLP:
+    if cfg.normalise:
+        lo = torch.tensor([b[0] for b in bounds], dtype=torch.float64)
+        hi = torch.tensor([b[1] for b in bounds], dtype=torch.float64)
+        # (q - centre) * 2/(hi - lo) maps the sampling box onto [-1, 1]^n, where Xavier init is meant to work.
+        return CoordinateMLP(n, r, cfg.hidden, (lo + hi) / 2, 2.0 / (hi - lo))
+    return CoordinateMLP(n, r, cfg.hidden)
+
+
+def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = True) -> TrainResult:
+    """Train one model; with ``out_dir`` write config.toml, log.csv, loss.png and model.safetensors."""
+    setup_torch(cfg)
+    chain = load_chain(cfg)
+    n, m = chain.dof, len(task_letters(cfg.task))
+    r = n - m
+    if r < 1:
+        raise ConfigError(f"key 'task': '{cfg.task}' has m = {m} coordinates, the robot has n = {n} joints; need m < n")
+    sampler = Sampler(cfg, chain)
+    model = build_model(cfg, n, r, sampler.bounds)
+    optimiser = torch.optim.Adam(model.parameters(), lr=cfg.lr, fused=True)
+    total = cfg.epochs * cfg.steps_per_epoch
+    decay = 1.0 if cfg.lr_final is None else (cfg.lr_final / cfg.lr) ** (1.0 / max(total - 1, 1))
+    schedule = torch.optim.lr_scheduler.LambdaLR(optimiser, lambda k: decay**k)
+
+    out = Path(out_dir) if out_dir is not None else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        cfg.save(out / "config.toml")
+
+    rows: list[dict[str, Any]] = []
+    bar = tqdm(range(cfg.epochs), desc=cfg.name, disable=not progress, dynamic_ncols=True)
+    start = time.perf_counter()
+    for epoch in bar:
+        batch = sampler.batch(cfg.samples_per_epoch, STREAM_TRAIN, epoch)
+        running = torch.zeros(())
+        for _ in range(cfg.steps_per_epoch):
+            optimiser.zero_grad(set_to_none=True)
+            loss = orthogonality_loss(batch.j, model.jacobian(batch.q), batch.a)
+            loss.backward()
+            optimiser.step()
+            schedule.step()
+            running += loss.detach()
+        with torch.no_grad():
+            train_loss = float(orthogonality_loss(batch.j, model.jacobian(batch.q), batch.a))
+            val = sampler.batch(cfg.val_samples, STREAM_VAL, epoch)
+            val_loss = float(orthogonality_loss(val.j, model.jacobian(val.q), val.a))
+        if not (math.isfinite(train_loss) and math.isfinite(val_loss)):
+            raise FloatingPointError(f"loss became non-finite at epoch {epoch}: train {train_loss}, val {val_loss}")
+        rows.append(
+            {
+                "epoch": epoch + 1,
+                "step": (epoch + 1) * cfg.steps_per_epoch,
+                "train_loss": train_loss,
+                "train_loss_mean": float(running) / cfg.steps_per_epoch,
+                "val_loss": val_loss,
+                "lr": optimiser.param_groups[0]["lr"],
+                "elapsed_s": time.perf_counter() - start,
+            }
+        )
+        bar.set_postfix(train=f"{train_loss:.3e}", val=f"{val_loss:.3e}")
+    wall = time.perf_counter() - start
+    result = TrainResult(model, rows, wall, total / wall, out)
+    result.record = {
+        "config": cfg.to_dict(),
+        "final_train_loss": result.final_train_loss,
+        "final_val_loss": result.final_val_loss,
+        "total_steps": total,
+        "wall_time_s": wall,
+        "steps_per_s": result.steps_per_s,
+        "machine": f"{platform.machine()} {platform.python_implementation()} {platform.python_version()}, torch {torch.__version__}, {cfg.threads} threads",
+    }
+    if out is not None:
+        write_log(rows, out / "log.csv")
+        plots.loss_curves(rows, out / "loss.png", f"{cfg.name}: {n}-DoF, task {cfg.task}, {cfg.metric}, {cfg.hidden}")
+        meta = export.build_metadata(model, export.robot_metadata(chain), cfg.task, cfg.metric, result.record)
+        export.save_model(out / "model.safetensors", model, meta, cfg.export_dtype)
+    return result
+
+
+def write_log(rows: list[dict[str, Any]], path: Path) -> None:
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=LOG_FIELDS)
+        w.writeheader()
+        for row in rows:
+            w.writerow({k: (f"{v:.6e}" if isinstance(v, float) else v) for k, v in row.items()})

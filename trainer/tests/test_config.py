@@ -1,0 +1,107 @@
+"""Config: typed TOML + overrides; unknown keys and wrong types refused naming the key."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from osmc_trainer.config import ConfigError, TrainConfig, parse_override
+
+GOOD = """
+name = "tiny"
+urdf = "models/urdf/planar3.urdf"
+task = "x"
+metric = "inverse_mass"
+hidden = [8, 4]
+epochs = 2
+"""
+
+
+def _write(tmp_path, text):
+    p = tmp_path / "c.toml"
+    p.write_text(text)
+    return p
+
+
+def test_reads_and_overrides_typed(tmp_path):
+    cfg = TrainConfig.load(_write(tmp_path, GOOD), ["epochs=3", "lr=3e-4", "hidden=[16, 8, 4]", "task=xy", "normalise=false", "lr_final=1e-5"])
+    assert cfg.epochs == 3 and isinstance(cfg.epochs, int)
+    assert cfg.lr == 3e-4 and cfg.hidden == [16, 8, 4] and cfg.task == "xy" and cfg.normalise is False
+    assert cfg.lr_final == 1e-5
+    assert TrainConfig.load(_write(tmp_path, GOOD + "lr_final = 1e-5\n"), ["lr_final=none"]).lr_final is None
+    assert TrainConfig.load(_write(tmp_path, GOOD + "q_min = [-3]\n")).q_min == [-3.0]  # int -> float
+
+
+def test_round_trip_through_saved_toml(tmp_path):
+    cfg = TrainConfig.load(_write(tmp_path, GOOD), ["region_min=[-0.2]", "region_max=[0.7]"])
+    cfg.save(tmp_path / "saved.toml")
+    assert TrainConfig.load(tmp_path / "saved.toml") == cfg
+
+
+@pytest.mark.parametrize(
+    "text,key",
+    [
+        (GOOD + "epoch = 3\n", "epoch"),  # unknown (typo)
+        (GOOD + "learning_rate = 0.1\n", "learning_rate"),
+    ],
+)
+def test_unknown_key_refused(tmp_path, text, key):
+    with pytest.raises(ConfigError, match=f"unknown key '{key}'"):
+        TrainConfig.load(_write(tmp_path, text))
+
+
+@pytest.mark.parametrize(
+    "override,key",
+    [
+        ("epochs=1.5", "epochs"),
+        ("epochs=true", "epochs"),
+        ("hidden=[8, 'a']", "hidden"),
+        ("hidden=8", "hidden"),
+        ("normalise=yes", "normalise"),
+        ("lr=fast", "lr"),
+        ("task=3", "task"),
+        ("seed=-1", "seed"),
+        ("metric=euclid", "metric"),
+        ("task=xz", "task"),
+        ("task=xx", "task"),
+        ("hidden=[]", "hidden"),
+        ("region_min=[0.1]", "region_max"),
+        ("epochs=0", "epochs"),
+        ("lr=-1", "lr"),
+    ],
+)
+def test_wrong_type_or_value_refused_naming_key(tmp_path, override, key):
+    with pytest.raises(ConfigError, match=f"'{key}'"):
+        TrainConfig.load(_write(tmp_path, GOOD), [override])
+
+
+def test_override_syntax():
+    assert parse_override("a=1") == ("a", 1)
+    assert parse_override("a = [1, 2]") == ("a", [1, 2])
+    assert parse_override("task=xy") == ("task", "xy")
+    with pytest.raises(ConfigError, match="key=value"):
+        parse_override("novalue")
+
+
+def test_bounds_broadcast_and_checked():
+    cfg = TrainConfig(q_min=[-1.0], q_max=[1.0, 2.0, 3.0])
+    assert cfg.bounds(3) == [(-1.0, 1.0), (-1.0, 2.0), (-1.0, 3.0)]
+    with pytest.raises(ConfigError, match="'q_max'"):
+        TrainConfig(q_min=[-1.0], q_max=[1.0, 2.0]).bounds(3)
+
+
+def _cli(*args):
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1] / "src"))
+    return subprocess.run([sys.executable, "-m", "osmc_trainer", *args], capture_output=True, text=True, env=env)
+
+
+def test_cli_bad_config_exit_code_2_names_key(tmp_path):
+    p = _write(tmp_path, GOOD + "hiddne = [3]\n")
+    res = _cli("train", str(p), "--out", str(tmp_path / "o"))
+    assert res.returncode == 2
+    assert "hiddne" in res.stderr
+    res = _cli("train", str(_write(tmp_path, GOOD)), "--set", "epochs=abc", "--out", str(tmp_path / "o"))
+    assert res.returncode == 2
+    assert "'epochs'" in res.stderr
