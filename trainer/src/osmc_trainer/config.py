@@ -68,6 +68,9 @@ class TrainConfig:
     seed: int = 0
     #: torch intra-op threads (the machine has 2 shared cores).
     threads: int = 2
+    #: Arithmetic of the training steps: "float32", or "bf16" (autocast of the network's matrix
+    #: products to bfloat16; validation, evaluation and export stay float32).
+    precision: str = "float32"
     #: Samples for the evaluation (thesis Fig. 6.3 uses 10⁴).
     eval_samples: int = 10000
     #: Weight dtype in the exported file: "float32" or "float64".
@@ -148,6 +151,8 @@ class TrainConfig:
         for lo, hi in zip(self.region_min, self.region_max):
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
                 raise bad("region_max", "must be finite and above region_min entry by entry")
+        if self.precision not in ("float32", "bf16"):
+            raise bad("precision", "must be 'float32' or 'bf16'")
         if self.export_dtype not in ("float32", "float64"):
             raise bad("export_dtype", "must be 'float32' or 'float64'")
 

@@ -73,26 +73,42 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
     schedule = torch.optim.lr_scheduler.LambdaLR(optimiser, lambda k: decay**k)
 
     out = Path(out_dir) if out_dir is not None else None
+    log = None
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         cfg.save(out / "config.toml")
+        log = CsvLog(out / "log.csv")
 
+    # bf16 autocast runs the network's GEMMs on bfloat16 (AMX/AVX512-BF16) with float32 accumulation;
+    # the loss, the optimiser state and every evaluation stay float32.
+    mixed = cfg.precision == "bf16"
     rows: list[dict[str, Any]] = []
-    bar = tqdm(range(cfg.epochs), desc=cfg.name, disable=not progress, dynamic_ncols=True)
     start = time.perf_counter()
+    with torch.no_grad():  # step 0: the initialised network on the first epoch's data and the first validation set
+        first = sampler.batch(cfg.samples_per_epoch, STREAM_TRAIN, 0)
+        val0 = sampler.batch(cfg.val_samples, STREAM_VAL, 0)
+        loss0 = float(orthogonality_loss(first.j, model.jacobian(first.q), first.a))
+        rows.append({"epoch": 0, "step": 0, "train_loss": loss0, "train_loss_mean": loss0,
+                     "val_loss": float(orthogonality_loss(val0.j, model.jacobian(val0.q), val0.a)),
+                     "lr": cfg.lr, "elapsed_s": 0.0})
+    if log is not None:
+        log.write(rows[-1])
+    bar = tqdm(range(cfg.epochs), desc=cfg.name, disable=not progress, dynamic_ncols=True)
     for epoch in bar:
-        batch = sampler.batch(cfg.samples_per_epoch, STREAM_TRAIN, epoch)
+        batch = first if epoch == 0 else sampler.batch(cfg.samples_per_epoch, STREAM_TRAIN, epoch)
         running = torch.zeros(())
         for _ in range(cfg.steps_per_epoch):
             optimiser.zero_grad(set_to_none=True)
-            loss = orthogonality_loss(batch.j, model.jacobian(batch.q), batch.a)
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=mixed):
+                n_jac = model.jacobian(batch.q)
+            loss = orthogonality_loss(batch.j, n_jac.float(), batch.a)
             loss.backward()
             optimiser.step()
             schedule.step()
             running += loss.detach()
         with torch.no_grad():
             train_loss = float(orthogonality_loss(batch.j, model.jacobian(batch.q), batch.a))
-            val = sampler.batch(cfg.val_samples, STREAM_VAL, epoch)
+            val = sampler.batch(cfg.val_samples, STREAM_VAL, epoch + 1)
             val_loss = float(orthogonality_loss(val.j, model.jacobian(val.q), val.a))
         if not (math.isfinite(train_loss) and math.isfinite(val_loss)):
             raise FloatingPointError(f"loss became non-finite at epoch {epoch}: train {train_loss}, val {val_loss}")
@@ -108,6 +124,8 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
             }
         )
         bar.set_postfix(train=f"{train_loss:.3e}", val=f"{val_loss:.3e}")
+        if log is not None:
+            log.write(rows[-1])
     wall = time.perf_counter() - start
     result = TrainResult(model, rows, wall, total / wall, out)
     result.record = {
@@ -120,16 +138,25 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
         "machine": f"{platform.machine()} {platform.python_implementation()} {platform.python_version()}, torch {torch.__version__}, {cfg.threads} threads",
     }
     if out is not None:
-        write_log(rows, out / "log.csv")
+        assert log is not None
+        log.close()
         plots.loss_curves(rows, out / "loss.png", f"{cfg.name}: {n}-DoF, task {cfg.task}, {cfg.metric}, {cfg.hidden}")
         meta = export.build_metadata(model, export.robot_metadata(chain), cfg.task, cfg.metric, result.record)
         export.save_model(out / "model.safetensors", model, meta, cfg.export_dtype)
     return result
 
 
-def write_log(rows: list[dict[str, Any]], path: Path) -> None:
-    with path.open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=LOG_FIELDS)
-        w.writeheader()
-        for row in rows:
-            w.writerow({k: (f"{v:.6e}" if isinstance(v, float) else v) for k, v in row.items()})
+class CsvLog:
+    """log.csv, one row per epoch, flushed as training goes (so a long run can be watched)."""
+
+    def __init__(self, path: Path) -> None:
+        self.file = path.open("w", newline="")
+        self.writer = csv.DictWriter(self.file, fieldnames=LOG_FIELDS)
+        self.writer.writeheader()
+
+    def write(self, row: dict[str, Any]) -> None:
+        self.writer.writerow({k: (f"{v:.6e}" if isinstance(v, float) else v) for k, v in row.items()})
+        self.file.flush()
+
+    def close(self) -> None:
+        self.file.close()

@@ -1,0 +1,90 @@
+"""Training loop (Algorithm 2) through osmc: a short run lowers the loss, runs are deterministic per seed,
+the outputs are written, and the evaluation reports its statistics."""
+
+import csv
+import json
+
+import pytest
+import torch
+
+from osmc_trainer.config import ConfigError, TrainConfig
+from osmc_trainer.train import train
+
+
+def tiny(**changes) -> TrainConfig:
+    base = dict(
+        name="tiny",
+        urdf="models/urdf/planar3.urdf",
+        task="x",
+        metric="inverse_mass",
+        hidden=[24, 16],
+        epochs=16,
+        steps_per_epoch=15,
+        samples_per_epoch=128,
+        val_samples=128,
+        lr=1e-2,
+        seed=3,
+        threads=1,
+        eval_samples=300,
+    )
+    base.update(changes)
+    return TrainConfig.from_dict(base)
+
+
+def test_short_run_lowers_the_loss():
+    res = train(tiny(), progress=False)
+    first, last = res.rows[0], res.rows[-1]  # step 0 = the initialised network
+    assert last["val_loss"] < 0.6 * first["val_loss"], (first, last)
+    assert last["train_loss"] < 0.6 * first["train_loss"], (first, last)
+
+
+def test_identity_metric_2dof_short_run_lowers_the_loss():
+    res = train(tiny(urdf="models/urdf/planar2.urdf", metric="identity", hidden=[16, 8]), progress=False)
+    assert res.rows[-1]["val_loss"] < 0.5 * res.rows[0]["val_loss"]
+
+
+def test_deterministic_for_a_seed():
+    cfg = tiny(epochs=3)
+    a, b = train(cfg, progress=False), train(cfg, progress=False)
+    for pa, pb in zip(a.model.parameters(), b.model.parameters()):
+        assert torch.equal(pa, pb)
+    assert [r["val_loss"] for r in a.rows] == [r["val_loss"] for r in b.rows]
+    c = train(cfg.replace(seed=4), progress=False)
+    assert not torch.equal(a.model.layers[0].weight, c.model.layers[0].weight)
+
+
+def test_outputs_written(tmp_path):
+    res = train(tiny(epochs=2), tmp_path, progress=False)
+    for name in ("config.toml", "log.csv", "loss.png", "model.safetensors"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    assert TrainConfig.load(tmp_path / "config.toml") == tiny(epochs=2)
+    rows = list(csv.DictReader((tmp_path / "log.csv").open()))
+    assert len(rows) == 3 and float(rows[-1]["val_loss"]) == pytest.approx(res.final_val_loss, rel=1e-5)
+
+
+def test_task_without_redundancy_refused():
+    with pytest.raises(ConfigError, match="'task'"):
+        train(tiny(urdf="models/urdf/planar2.urdf", task="xy"), progress=False)
+
+
+def test_missing_urdf_refused():
+    with pytest.raises(ConfigError, match="'urdf'"):
+        train(tiny(urdf="models/urdf/nope.urdf"), progress=False)
+
+
+def test_evaluation_statistics(tmp_path):
+    from osmc_trainer.evaluate import evaluate
+
+    train(tiny(), tmp_path, progress=False)
+    ev = evaluate(tmp_path / "model.safetensors", figures=False)
+    saved = json.loads((tmp_path / "evaluation.json").read_text())
+    assert saved["sets"].keys() == {"all", "training"}
+    for s in saved["sets"].values():
+        t = s["task_vs_self_motion"]
+        assert 0.0 <= t["p5_abs_dev_deg"] <= t["median_abs_dev_deg"] <= t["p95_abs_dev_deg"] <= 90.0
+        assert t["pairs"] == 300 * 1 * 2  # K samples × m rows × r rows
+        assert "self_motion_vs_self_motion" in s  # r = 2
+    from osmc_trainer.export import read_metadata
+
+    meta = read_metadata(tmp_path / "model.safetensors")
+    assert meta["training"]["evaluation"]["training"]["task_vs_self_motion"] == ev["sets"]["training"]["task_vs_self_motion"]
