@@ -18,6 +18,7 @@ def tiny(**changes) -> TrainConfig:
         task="x",
         metric="inverse_mass",
         hidden=[24, 16],
+        normalise=True,
         epochs=16,
         steps_per_epoch=15,
         samples_per_epoch=128,

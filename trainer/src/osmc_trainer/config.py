@@ -44,7 +44,7 @@ class TrainConfig:
     #: Hidden layer widths of the tanh MLP (eq. 5.5 has two hidden layers; any depth works).
     hidden: list[int] = field(default_factory=lambda: [512, 128])
     #: Normalise the input: q̃ = (q - offset) * scale maps the sampling bounds onto [-1, 1].
-    normalise: bool = True
+    normalise: bool = False
     #: Joint sampling bounds (Algorithm 1, line 4): one value (all joints) or one per joint.
     q_min: list[float] = field(default_factory=lambda: [-math.pi])
     q_max: list[float] = field(default_factory=lambda: [math.pi])
