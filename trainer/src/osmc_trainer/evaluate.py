@@ -160,14 +160,18 @@ def self_motion_picture(ev: Evaluator, path: Path, title: str) -> None:
         (lx, hx), (ly, hy) = region[0], region[1]
         targets = [[lx + f * (hx - lx), ly + g * (hy - ly)] for f in fractions for g in fractions]
     pts, cols = [], []
-    per = 1500 if dims == 1 else 400
+    half = SLAB_HALF_WIDTH if dims == 1 else 4 * SLAB_HALF_WIDTH  # a 2-D window needs a wider box to fill
     for k, t in enumerate(targets):
-        slab = [(v - SLAB_HALF_WIDTH * (3 if dims == 2 else 1), v + SLAB_HALF_WIDTH * (3 if dims == 2 else 1)) for v in t]
-        try:
-            q = np.asarray(
-                ev.chain.sample_configurations(per, cfg.task, threshold=cfg.threshold, bounds=ev.sampler.bounds, region=slab, seed=derive_seed(cfg.seed, STREAM_EVAL, 10 + k))
-            )
-        except Exception:  # a slab the sampler cannot fill within its draw limit is left out of the picture
+        slab = [(v - half, v + half) for v in t]
+        for per in (1500, 300) if dims == 1 else (300, 100):
+            try:
+                q = np.asarray(
+                    ev.chain.sample_configurations(per, cfg.task, threshold=cfg.threshold, bounds=ev.sampler.bounds, region=slab, seed=derive_seed(cfg.seed, STREAM_EVAL, 10 + k))
+                )
+                break
+            except osmc.OsmcError:  # the sampler's draw budget ran out for this thin window: try fewer points
+                q = None
+        if q is None:
             continue
         phi, _ = ev.phis_and_jacobians(q)
         pts.append(q)
