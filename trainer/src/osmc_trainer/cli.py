@@ -24,6 +24,8 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("model")
     e.add_argument("--samples", type=int, default=None, help="samples per set (default: the config's eval_samples)")
     e.add_argument("--no-figures", action="store_true")
+    s = sub.add_parser("summary", help="markdown table of trained models (directories with model.safetensors)")
+    s.add_argument("dirs", nargs="+")
     return p
 
 
@@ -53,6 +55,8 @@ def main(argv: list[str] | None = None) -> int:
 
                 ev = evaluate(out / "model.safetensors")
                 _print_eval(ev)
+        elif args.command == "summary":
+            print(summary_table([Path(d) for d in args.dirs]))
         else:
             from .evaluate import evaluate
 
@@ -71,3 +75,28 @@ def _print_eval(ev: dict) -> None:
         t = s["task_vs_self_motion"]
         print(f"  {key:9s}: |angle-90| median {t['median_abs_dev_deg']:.3f} deg, 5% {t['p5_abs_dev_deg']:.3f}, 95% {t['p95_abs_dev_deg']:.3f}, loss {s['loss']:.3e}")
     print(json.dumps({"n_source": ev["n_source"]}))
+
+
+def summary_table(dirs: list[Path]) -> str:
+    """One markdown row per model: losses, |angle - 90°| statistics over both sets, time, steps/s."""
+    from .export import read_metadata
+
+    head = (
+        "| model | final train loss | final val loss | median / 5% / 95% abs(angle-90) training set [deg] "
+        "| same, all samples (threshold 0) [deg] | training time [s] | steps/s |\n|---|---|---|---|---|---|---|"
+    )
+    rows = [head]
+    for d in dirs:
+        f = _model_file(str(d))
+        t = read_metadata(f)["training"]
+        ev = json.loads((f.parent / "evaluation.json").read_text())["sets"]
+
+        def fmt(s: dict) -> str:
+            a = s["task_vs_self_motion"]
+            return f"{a['median_abs_dev_deg']:.2f} / {a['p5_abs_dev_deg']:.2f} / {a['p95_abs_dev_deg']:.1f}"
+
+        rows.append(
+            f"| {f.parent.name} | {t['final_train_loss']:.2e} | {t['final_val_loss']:.2e} | {fmt(ev['training'])} "
+            f"| {fmt(ev['all'])} | {t['wall_time_s']:.0f} | {t['steps_per_s']:.1f} |"
+        )
+    return "\n".join(rows)

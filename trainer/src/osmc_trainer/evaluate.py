@@ -178,4 +178,4 @@ def self_motion_picture(ev: Evaluator, path: Path, title: str) -> None:
         cols.append(phi[:, 0])
     if not pts:
         return
-    plots.scatter_3d(np.concatenate(pts), np.concatenate(cols), path, title + f"\nself-motion manifolds at task targets {np.round(targets, 2).tolist()}", "ξ₁ = φ₁(q)")
+    plots.scatter_3d(np.concatenate(pts), np.concatenate(cols), path, title + f"\nself-motion manifolds at {cfg.task} = {np.round(targets, 2).tolist()}", "ξ₁ = φ₁(q)")

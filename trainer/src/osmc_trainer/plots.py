@@ -74,7 +74,7 @@ def scatter_3d(points: np.ndarray, colour: np.ndarray, path: str | Path, title: 
     ax.set_xlabel("q₁ [rad]")
     ax.set_ylabel("q₂ [rad]")
     ax.set_zlabel("q₃ [rad]")
-    ax.set_title(title)
+    ax.set_title(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
