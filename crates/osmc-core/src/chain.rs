@@ -207,7 +207,11 @@ impl PlanarChain {
     pub fn with_placement(mut self, placement: Placement) -> Result<Self> {
         let n = self.dof();
         if placement.offsets.len() != n {
-            return Err(OsmcError::dim("placement offsets", n, placement.offsets.len()));
+            return Err(OsmcError::dim(
+                "placement offsets",
+                n,
+                placement.offsets.len(),
+            ));
         }
         if placement.signs.len() != n {
             return Err(OsmcError::dim("placement signs", n, placement.signs.len()));
@@ -340,6 +344,8 @@ pub struct Workspace {
     pub tau: DVector<f64>,
     /// Joint accelerations of the last forward-dynamics call.
     pub qdd: DVector<f64>,
+    /// Scratch vector of length n.
+    pub(crate) tmp: DVector<f64>,
 }
 
 impl Workspace {
@@ -370,6 +376,7 @@ impl Workspace {
             gravity: DVector::zeros(n),
             tau: DVector::zeros(n),
             qdd: DVector::zeros(n),
+            tmp: DVector::zeros(n),
         }
     }
 

@@ -20,6 +20,7 @@
 //! # Ok::<(), osmc_core::OsmcError>(())
 //! ```
 
+pub mod batch;
 pub mod chain;
 pub mod control;
 pub mod coords;
@@ -28,8 +29,14 @@ pub mod error;
 pub mod kinematics;
 pub mod linalg;
 pub mod sampling;
+pub mod singular;
 pub mod task;
 pub mod urdf;
+
+/// The README's examples, compiled and run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctests;
 
 pub use chain::{Link, MAX_DOF, Placement, PlanarChain, STANDARD_GRAVITY, Workspace};
 pub use error::{OsmcError, Result};
