@@ -11,7 +11,7 @@ import osmc
 from osmc_trainer.export import load_model, read_metadata
 from osmc_trainer.train import train
 
-from test_train import tiny
+from test_trainer_train import tiny
 
 #: float32 weights evaluated in float64 by both the runtime and torch: only summation order differs.
 PARITY_RTOL = 1e-6
