@@ -29,7 +29,9 @@
 //! all scratch lives in an [`MlpWorkspace`], so no call allocates once it exists.
 
 use super::SelfMotionCoordinates;
-use super::tanh::{tanh, tanh_in_place};
+use super::activation::{
+    scale_by_tanh_derivative, tanh_layer, tanh_layer_second_order, tanh_layer_with_directions,
+};
 use crate::error::{OsmcError, Result, check_vec};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
@@ -492,19 +494,7 @@ impl Mlp {
         }
         self.sweep(ws, k, |arch, block, out| {
             let (a, dirs) = block.split_at_mut(out);
-            arch.dispatch(
-                #[inline(always)]
-                || {
-                    for x in a.iter_mut() {
-                        *x = tanh(*x);
-                    }
-                    for col in dirs.chunks_exact_mut(out) {
-                        for (d, &h) in col.iter_mut().zip(a.iter()) {
-                            *d *= 1.0 - h * h;
-                        }
-                    }
-                },
-            );
+            tanh_layer_with_directions(arch, a, dirs);
         });
         let outb = &ws.layer[self.weights.len() - 1];
         let r = self.r();
@@ -546,16 +536,7 @@ impl Mlp {
             let [b0, b1] = &mut ws.back;
             let (src, dst) = if cur == 0 { (b0, b1) } else { (b1, b0) };
             let src = &mut src[..width * r];
-            self.arch.dispatch(
-                #[inline(always)]
-                || {
-                    for col in src.chunks_exact_mut(width) {
-                        for (g, &hi) in col.iter_mut().zip(h) {
-                            *g *= 1.0 - hi * hi;
-                        }
-                    }
-                },
-            );
+            scale_by_tanh_derivative(self.arch, src, h);
             let inw = w.ncols();
             let dst = &mut dst[..inw * r];
             matmul(
@@ -582,7 +563,7 @@ impl Mlp {
     fn forward_value(&self, ws: &mut MlpWorkspace, q: &[f64]) {
         self.load_input(ws, q);
         self.sweep(ws, 1, |arch, block, out| {
-            tanh_in_place(arch, &mut block[..out])
+            tanh_layer(arch, &mut block[..out])
         });
     }
 }
@@ -654,20 +635,7 @@ impl SelfMotionCoordinates for Mlp {
         self.sweep(ws, 3, |arch, block, out| {
             let (a, rest) = block.split_at_mut(out);
             let (ad, add) = rest.split_at_mut(out);
-            let add = &mut add[..out];
-            arch.dispatch(
-                #[inline(always)]
-                || {
-                    for ((x, zd), zdd) in a.iter_mut().zip(ad.iter_mut()).zip(add.iter_mut()) {
-                        let h = tanh(*x);
-                        let d = 1.0 - h * h;
-                        let v = *zd;
-                        *x = h;
-                        *zd = d * v;
-                        *zdd = d * *zdd - 2.0 * h * d * v * v;
-                    }
-                },
-            );
+            tanh_layer_second_order(arch, a, ad, &mut add[..out]);
         });
         // The output layer is linear: z̈_L = W_L ä_{L−1} (the bias only entered column 0).
         let outb = &ws.layer[self.weights.len() - 1];

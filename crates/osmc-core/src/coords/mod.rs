@@ -2,6 +2,7 @@
 //! (thesis chapters 4–5). The learned MLP (eq. 5.5) and analytic coordinates for tests
 //! and baselines implement [`SelfMotionCoordinates`].
 
+pub mod activation;
 pub mod mlp;
 pub mod tanh;
 pub mod weights;

@@ -12,9 +12,11 @@
 //! - |x| is clamped to 20 before the exponential: 1 − tanh 20 ≈ 8.5e-18 rounds to 0, so the
 //!   result saturates to ±1 exactly as `f64::tanh` does, and e^{40} cannot overflow.
 //!
-//! The sign is restored with `copysign`, so tanh(−0) = −0. Only plain multiplications and
-//! additions are used (no `mul_add`), so every dispatch level (scalar, AVX2, …) gives
-//! bit-identical results. Accuracy against `f64::tanh`: see the tests (≤ 2 ulp, ≤ 2.3e-16
+//! The sign is restored with `copysign`, so tanh(−0) = −0. The two formulas share one
+//! division (the slowest vector instruction here). Only plain multiplications and additions
+//! are used — no `mul_add`, which becomes a libm call wherever the compiler does not see
+//! the FMA target feature — so every dispatch level (scalar, AVX2, …) is fast and gives
+//! bit-identical results. Accuracy against `f64::tanh`: see the tests (≤ 2 ulp, ≤ 1e-15
 //! absolute).
 
 /// Clamp for |x|: beyond it tanh rounds to ±1 in f64.
@@ -52,20 +54,24 @@ fn exp_bounded(v: f64) -> f64 {
     let k = t - ROUND_SHIFT;
     let r = (v - k * LN2_HI) - k * LN2_LO;
     // Horner on Σ r^j / j!, j = 0..=13.
-    let mut p = 1.0 / 6_227_020_800.0; // 1/13!
-    p = p * r + 1.0 / 479_001_600.0;
-    p = p * r + 1.0 / 39_916_800.0;
-    p = p * r + 1.0 / 3_628_800.0;
-    p = p * r + 1.0 / 362_880.0;
-    p = p * r + 1.0 / 40_320.0;
-    p = p * r + 1.0 / 5_040.0;
-    p = p * r + 1.0 / 720.0;
-    p = p * r + 1.0 / 120.0;
-    p = p * r + 1.0 / 24.0;
-    p = p * r + 1.0 / 6.0;
-    p = p * r + 0.5;
-    p = p * r + 1.0;
-    p = p * r + 1.0;
+    let mut p: f64 = 1.0 / 6_227_020_800.0; // 1/13!
+    for c in [
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+        1.0,
+    ] {
+        p = p * r + c;
+    }
     // k is a small non-negative integer held in the low bits of t; build 2^k directly.
     let k_bits = t.to_bits().wrapping_sub(ROUND_SHIFT.to_bits());
     let scale = f64::from_bits(k_bits.wrapping_add(1023) << 52);
@@ -79,28 +85,26 @@ pub fn tanh(x: f64) -> f64 {
     let ax = x.abs();
     // A select, not `min`, so that a NaN propagates instead of becoming 20.
     let ax = if ax > SATURATION { SATURATION } else { ax };
-    // Large branch: 1 − 2/(e^{2|x|} + 1).
+    let small_arg = ax < SMALL;
+    // Large branch: 1 − 2/(e^{2|x|} + 1); small branch: x + x s P(s)/Q(s). Both need one
+    // division; selecting its operands first halves the divisions (the slowest vector
+    // instruction here) without changing either formula.
     let e = exp_bounded(2.0 * ax);
-    let large = 1.0 - 2.0 / (e + 1.0);
-    // Small branch: x + x s P(s)/Q(s), evaluated on the clamped |x| (harmless when unused).
     let s = ax * ax;
     let num = (P[0] * s + P[1]) * s + P[2];
     let den = ((s + Q[0]) * s + Q[1]) * s + Q[2];
-    let small = ax + ax * s * (num / den);
-    let y = if ax < SMALL { small } else { large };
+    let quotient = if small_arg { num } else { 2.0 } / if small_arg { den } else { e + 1.0 };
+    let y = if small_arg {
+        ax + ax * s * quotient
+    } else {
+        1.0 - quotient
+    };
     y.copysign(x)
 }
 
 /// Replaces every element of `xs` by its tanh, vectorised under runtime SIMD dispatch.
 pub fn tanh_in_place(arch: pulp::Arch, xs: &mut [f64]) {
-    arch.dispatch(
-        #[inline(always)]
-        || {
-            for x in xs.iter_mut() {
-                *x = tanh(*x);
-            }
-        },
-    );
+    super::activation::tanh_layer(arch, xs);
 }
 
 #[cfg(test)]
@@ -170,6 +174,7 @@ mod tests {
             check(x, &mut wu, &mut wa);
         }
         assert!(wu > 0.0, "the comparison must have measured something");
+        eprintln!("tanh against f64::tanh: worst {wu:.2} ulp, worst absolute error {wa:.2e}");
     }
 
     #[test]
