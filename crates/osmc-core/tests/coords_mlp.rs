@@ -428,13 +428,14 @@ fn random_networks_are_reproducible() {
 }
 
 #[test]
-fn automatic_order_follows_the_sweep_count() {
+fn automatic_order_follows_the_shape() {
     let auto = Accumulation::Auto;
     // n ≤ r: always forward.
     assert!(auto.is_forward(2, 5) && auto.is_forward(4, 4) && auto.is_forward(7, 9));
-    // r < n with 1 + n ≤ 4 columns: one forward sweep beats two reverse sweeps.
+    // r < n with few joints (the thesis's robots): one forward sweep beats two reverse ones.
     assert!(auto.is_forward(2, 1) && auto.is_forward(3, 1) && auto.is_forward(3, 2));
-    // Larger n with r < n: reverse.
-    assert!(!auto.is_forward(4, 2) && !auto.is_forward(7, 1) && !auto.is_forward(16, 3));
+    assert!(auto.is_forward(4, 2));
+    // More joints with r < n: reverse.
+    assert!(!auto.is_forward(5, 2) && !auto.is_forward(7, 1) && !auto.is_forward(16, 3));
     assert!(Accumulation::Forward.is_forward(16, 1) && !Accumulation::Reverse.is_forward(1, 16));
 }

@@ -470,3 +470,20 @@ fn metadata_json_must_be_json() {
     assert_eq!(tensor, "metadata");
     assert!(reason.contains("JSON"), "{reason}");
 }
+
+#[test]
+fn the_documented_example_metadata_is_accepted() {
+    // docs/weights.md shows an example document; it must be one the loader accepts.
+    let doc = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../docs/weights.md"
+    ))
+    .expect("docs/weights.md");
+    let start = doc.find("```json\n").expect("a json example") + "```json\n".len();
+    let end = start + doc[start..].find("```").expect("closed block");
+    let meta = ModelMetadata::from_json(&doc[start..end]).expect("the documented example loads");
+    assert_eq!(meta.chain().expect("chain").dof(), 3);
+    assert_eq!(meta.task, "xy");
+    assert_eq!(meta.metric, Metric::InverseMass);
+    assert!(meta.normalisation.is_some());
+}

@@ -16,9 +16,9 @@
 //!   matrix) through the layers together with the value, one product W [a | A] per layer;
 //!   *reverse* accumulation runs the value pass and then carries the r output rows
 //!   backwards (Gᵀ ← W_lᵀ D_l Gᵀ, a width × r matrix). [`Accumulation::Auto`] picks by
-//!   shape: forward when n ≤ r, and also when the 1 + n forward columns fit in one kernel
-//!   sweep over W (n ≤ 3) — on this hardware one sweep with 4 columns is cheaper than the
-//!   two sweeps of reverse mode; reverse otherwise.
+//!   shape: forward when n ≤ r, and also for small n (≤ 4, all the thesis's robots) with
+//!   r < n, where one sweep over W carrying 1 + n columns is measured to be cheaper than
+//!   the two sweeps of reverse accumulation; reverse otherwise.
 //! - **Ṅ(q, q̇) q̇ = d²/dt² φ(q + t q̇) at t = 0**, by propagating value, first and second
 //!   derivative along the line (one product W [a | ȧ | ä] per layer):
 //!   z = W a + b, ż = W ȧ, z̈ = W ä; a' = tanh z, ȧ' = (1 − a'²) ż,
@@ -52,13 +52,13 @@ pub struct Normalisation {
 /// The order in which N(q) = ∂φ/∂q is accumulated.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Accumulation {
-    /// The cheaper order for the shape, counted in sweeps over the weight matrices:
-    /// forward needs ⌈(1 + n)/4⌉ sweeps (faer's kernel carries up to [`SWEEP_COLS`]
-    /// right-hand columns per sweep at almost the cost of one), reverse needs 1 + ⌈r/4⌉.
-    /// Forward when that is fewer or when n ≤ r, reverse otherwise. So forward whenever
-    /// n ≤ r (fewer directions to carry) and also for n ≤ 3 with r < n, where carrying
-    /// 1 + n ≤ 4 columns in one sweep beats the two sweeps of reverse accumulation
-    /// (measured: benches/BASELINES.md); reverse for larger n with r < n.
+    /// The faster order for the shape: forward when n ≤ r (fewer directions to carry)
+    /// and also when n ≤ [`FORWARD_MAX_INPUTS`] with r < n; reverse otherwise. faer's
+    /// matrix–matrix kernel carries up to 4 right-hand columns in one sweep over W at
+    /// 1.05–1.35× the cost of one matrix–vector product (5 columns ≈ 2.1×, 8 ≈ 2.5×),
+    /// while reverse accumulation needs two sweeps (value, then the r rows back); measured
+    /// on the thesis's networks (benches/BASELINES.md), forward wins for all of them
+    /// (n ≤ 4), reverse from n = 7 with r = 1.
     Auto,
     /// Carry the n input directions forwards (cost ∝ n per layer).
     Forward,
@@ -66,10 +66,9 @@ pub enum Accumulation {
     Reverse,
 }
 
-/// Right-hand columns that faer's f64 matrix–matrix kernel carries in one sweep over the
-/// left factor at nearly the cost of one column (measured on the thesis's sizes: 2–4
-/// columns cost 1.05–1.35 matrix–vector products, 5–6 columns ≈ 2.1).
-pub const SWEEP_COLS: usize = 4;
+/// Up to this many joints [`Accumulation::Auto`] accumulates forwards even when r < n
+/// (see there for the measurements behind it).
+pub const FORWARD_MAX_INPUTS: usize = 4;
 
 impl Accumulation {
     /// Whether this order accumulates forwards for a network with n inputs, r outputs.
@@ -77,9 +76,7 @@ impl Accumulation {
         match self {
             Accumulation::Forward => true,
             Accumulation::Reverse => false,
-            Accumulation::Auto => {
-                n <= r || (1 + n).div_ceil(SWEEP_COLS) < 1 + r.div_ceil(SWEEP_COLS)
-            }
+            Accumulation::Auto => n <= r || n <= FORWARD_MAX_INPUTS,
         }
     }
 }
