@@ -1,9 +1,22 @@
 """Type stubs of the compiled module ``osmc._osmc`` (checked by ``python -m mypy.stubtest``)."""
 
 from os import PathLike
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from typing_extensions import final
+
+__all__ = [
+    "Coordinates",
+    "OsmcError",
+    "OsmcFileError",
+    "OsmcNumericalError",
+    "OsmcSamplingError",
+    "OsmcValueError",
+    "PlanarChain",
+    "__version__",
+]
 
 __version__: str
 
@@ -22,6 +35,7 @@ class OsmcSamplingError(OsmcError, RuntimeError):
 class OsmcNumericalError(OsmcError, ArithmeticError):
     """A matrix is singular or not positive definite where it must be invertible."""
 
+@final
 class PlanarChain:
     def __new__(
         cls,
@@ -31,6 +45,8 @@ class PlanarChain:
         inertia: ArrayLike | None = None,
         gravity: float = 9.81,
     ) -> PlanarChain: ...
+    @staticmethod
+    def from_urdf(path: str | PathLike[str], tip: str | None = None, gravity: float = 9.81) -> PlanarChain: ...
     @property
     def dof(self) -> int: ...
     @property
@@ -71,3 +87,24 @@ class PlanarChain:
         seed: int = 0,
         max_draws: int | None = None,
     ) -> NDArray[np.float64]: ...
+
+@final
+class Coordinates:
+    @staticmethod
+    def load(path: str | PathLike[str]) -> Coordinates: ...
+    @property
+    def dof(self) -> int: ...
+    @property
+    def dim(self) -> int: ...
+    @property
+    def task(self) -> str: ...
+    @property
+    def metric(self) -> str: ...
+    @property
+    def metadata(self) -> dict[str, Any]: ...
+    def chain(self) -> PlanarChain: ...
+    def phi(self, q: ArrayLike) -> NDArray[np.float64]: ...
+    def jacobian(self, q: ArrayLike) -> NDArray[np.float64]: ...
+    def jacobian_dot_times(self, q: ArrayLike, qd: ArrayLike) -> NDArray[np.float64]: ...
+    def phis(self, Q: ArrayLike) -> NDArray[np.float64]: ...
+    def jacobians(self, Q: ArrayLike) -> NDArray[np.float64]: ...
