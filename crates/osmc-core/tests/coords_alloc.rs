@@ -99,7 +99,10 @@ fn evaluations_allocate_nothing_after_the_workspace_exists() {
                 .expect("valid");
         }
         let during = allocations() - before;
-        assert_eq!(during, 0, "{sizes:?}: {during} allocations in 15 evaluations");
+        assert_eq!(
+            during, 0,
+            "{sizes:?}: {during} allocations in 15 evaluations"
+        );
         assert!(jac.norm() > 0.0 && ndot.iter().any(|x| *x != 0.0));
     }
 }
