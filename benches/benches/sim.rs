@@ -96,7 +96,8 @@ fn bench_sim(c: &mut Criterion) {
             for k in 0..10_000 {
                 let t = k as f64 * 1e-4;
                 let q = [1.2 + t, 0.6 - t, 0.4];
-                mlp.value_and_jacobian(&mut ws, &q, &mut xi, &mut jac).expect("eval");
+                mlp.value_and_jacobian(&mut ws, &q, &mut xi, &mut jac)
+                    .expect("eval");
             }
             xi[0]
         })

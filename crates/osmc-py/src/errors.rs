@@ -96,6 +96,11 @@ pub fn value_error(msg: impl Into<String>) -> PyErr {
     raise(|e| &e.value, msg.into())
 }
 
+/// An `OsmcFileError` (also `OSError`) with `msg`.
+pub fn file_error(msg: impl Into<String>) -> PyErr {
+    raise(|e| &e.file, msg.into())
+}
+
 /// Maps a core error onto the exception hierarchy; the message is the error's own
 /// (which names the culprit and carries the numbers).
 pub fn to_py(err: OsmcError) -> PyErr {

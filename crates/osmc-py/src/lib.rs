@@ -8,6 +8,7 @@ mod control;
 mod convert;
 mod coords;
 mod errors;
+mod sim;
 
 use pyo3::prelude::*;
 
@@ -24,6 +25,7 @@ fn _osmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::PyNullspaceImpedance>()?;
     m.add_class::<control::PyPseudoInverseResolver>()?;
     m.add_class::<control::PyAugmentedResolver>()?;
+    m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -30,6 +30,7 @@ from osmc._osmc import (
     TaskImpedance,
     __version__,
 )
+from osmc._osmc import simulate as _simulate
 
 __all__ = [
     "AugmentedImpedance",
@@ -48,4 +49,45 @@ __all__ = [
     "PseudoInverseResolver",
     "TaskImpedance",
     "__version__",
+    "simulate",
 ]
+
+
+def simulate(scenario, model=None, out=None, duration=None):
+    """Run a scenario file (TOML, see docs/logs.md) with the RK4 closed loop of osmc-sim.
+
+    Args:
+        scenario: path of the scenario file (e.g. ``scenarios/b_interleaved_3dof_zeta07.toml``).
+        model: coordinate model file replacing the scenario's ``coordinates.model``.
+        out: MCAP log to write (Foxglove opens it); ``None`` writes no log.
+        duration: simulated seconds replacing the scenario's duration.
+
+    Returns:
+        dict with ``name``, ``dims`` (n, m, r), ``log`` (path or None), ``metrics`` (dict:
+        per-phase peak deviations, settling times, ...), ``failure`` (None, or why the run
+        stopped — the arrays then hold what was simulated) and ``arrays``: one NumPy array
+        (samples × width) per logged field: ``t``, ``q``, ``qd``, ``tau``, ``tau_ext``, ``x``,
+        ``x_d``, ``x_set``, ``xi``, ``xi_d``, ``xi_set``, ``xdd_err``, ``xdd_curv``,
+        ``xdd_cc``, ``energy`` (kinetic, potential, total), ``sigma_min``.
+
+    Raises:
+        OsmcValueError: the scenario is malformed (the message names the file and field).
+        OsmcFileError: a file is missing or cannot be written.
+
+    Example:
+        >>> import osmc
+        >>> run = osmc.simulate("scenarios/p_passive_3dof.toml", duration=0.1)  # doctest: +SKIP
+        >>> run["arrays"]["q"].shape[1]  # doctest: +SKIP
+        3
+    """
+    import json
+    import os
+
+    run = _simulate(
+        os.fspath(scenario),
+        None if model is None else os.fspath(model),
+        None if out is None else os.fspath(out),
+        duration,
+    )
+    run["metrics"] = json.loads(run.pop("metrics_json"))
+    return run

@@ -26,6 +26,7 @@ __all__ = [
     "OsmcValueError",
     "PlanarChain",
     "__version__",
+    "simulate",
 ]
 
 __version__: str
@@ -213,3 +214,10 @@ class AugmentedResolver:
     ) -> AugmentedResolver: ...
     def delta(self, q: ArrayLike, dx: ArrayLike, xi_ref: ArrayLike) -> _Log: ...
     def toward(self, q: ArrayLike, x_target: ArrayLike, xi_ref: ArrayLike) -> _Log: ...
+
+def simulate(
+    scenario: str | PathLike[str],
+    model: str | PathLike[str] | None = None,
+    out: str | PathLike[str] | None = None,
+    duration: float | None = None,
+) -> dict[str, Any]: ...
