@@ -8,9 +8,10 @@ bash scripts/setup.sh
 echo "== cargo test ==" >&2
 cargo test --workspace --exclude osmc-py
 export OSMC_WHEEL=$(cat .venv/.osmc-wheel)
-suites=()
+# One pytest run per suite: each suite has its own conftest.py helpers.
 for d in crates/osmc-py/tests trainer/tests tests; do
-  if compgen -G "$d/test_*.py" >/dev/null; then suites+=("$d"); fi
+  if compgen -G "$d/test_*.py" >/dev/null; then
+    echo "== pytest $d ==" >&2
+    .venv/bin/python -m pytest -q "$d"
+  fi
 done
-echo "== pytest ${suites[*]} ==" >&2
-.venv/bin/python -m pytest -q "${suites[@]}"
