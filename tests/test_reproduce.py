@@ -1,0 +1,72 @@
+"""The report generator (scripts/reproduce.py, issue 7) in its fast mode on a tiny scenario set.
+
+Runs the generator end to end — shipped model 5, a dynamic scenario, the passive pendulum, and a
+scenario whose model file does not exist — and checks that it writes REPORT.md with every
+section, real numbers for the run that works, a readable figure, and a "not available" row naming
+the missing file instead of a traceback. Needs the `osmc` binary (cargo builds target/debug/osmc
+for its own tests; target/release/osmc or $OSMC_BIN are preferred).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SCRIPT = ROOT / "scripts" / "reproduce.py"
+SECTIONS = ("Training", "Kinematic decoupling", "Dynamic decoupling", "Feed-forward", "null-space projection", "Square tracing", "Performance")
+#: The generator's own budget in fast mode on this tiny set (the test must stay under 60 s).
+TIMEOUT_S = 55
+
+
+def osmc_binary() -> Path:
+    tgt = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    for c in (os.environ.get("OSMC_BIN"), tgt / "release/osmc", tgt / "debug/osmc"):
+        if c and Path(c).is_file():
+            return Path(c)
+    subprocess.run(["cargo", "build", "--quiet", "-p", "osmc-sim", "--bin", "osmc"], cwd=ROOT, check=True)
+    return tgt / "debug/osmc"
+
+
+def test_fast_report_on_tiny_inputs(tmp_path: Path) -> None:
+    scen = tmp_path / "scenarios"
+    scen.mkdir()
+    for name in ("b_interleaved_3dof_zeta07", "p_passive_3dof"):
+        text = (ROOT / "scenarios" / f"{name}.toml").read_text()
+        # Paths inside a scenario are relative to its file: point them back at the repository.
+        text = text.replace('"../', f'"{ROOT}/')
+        (scen / f"{name}.toml").write_text(text)
+    broken = (scen / "b_interleaved_3dof_zeta07.toml").read_text().replace("m5_3dof_x_inverse_mass/model.safetensors", "m9_missing/model.safetensors")
+    broken = re.sub(r'(?m)^name = ".*"', 'name = "b_interleaved_3dof_zeta03"', broken, count=1)
+    (scen / "b_interleaved_3dof_zeta03.toml").write_text(broken)
+    out = tmp_path / "docs"
+    p = subprocess.run(
+        [sys.executable, str(SCRIPT), "--fast", "--speed-steps", "0", "--osmc", str(osmc_binary()),
+         "--scenarios", str(scen), "--out", str(out), "--work", str(tmp_path / "work")],
+        capture_output=True, text=True, timeout=TIMEOUT_S, cwd=ROOT,
+    )
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "Traceback" not in p.stdout + p.stderr
+    assert f"report at {out / 'REPORT.md'}" in p.stdout
+    report = (out / "REPORT.md").read_text()
+    for s in SECTIONS:
+        assert re.search(rf"(?m)^## .*{re.escape(s)}", report), f"section {s!r} missing"
+    # The missing model is a row naming the file, not a crash.
+    assert re.search(r"ζ = 0\.3 \| — \| not available: .*m9_missing", report), report
+    # The run that works has numbers: the peak coupling of its xi-only phases, or states it has none in 1.5 s.
+    row = next(ln for ln in report.splitlines() if ln.startswith("| peak ‖x − x_set‖ during ξ₁ jumps"))
+    assert re.search(r"ζ=0\.7: ([0-9.]+|[0-9.]+·10\^-?\d+) m", row), row
+    # The energy row of the passive run carries a finite number.
+    assert re.search(r"max \|E − E\(0\)\| over the run \| .* \| [0-9.·^\-]+ J", report), report
+    # Figures exist, are PNGs, and are embedded.
+    figs = sorted((out / "report").glob("*.png"))
+    assert any(f.name == "dynamic_x_xi1.png" for f in figs), figs
+    for f in figs:
+        assert f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert f"report/{f.name}" in report
+    # Performance: the mass-matrix ratio against Pinocchio is measured (a finite speed-up).
+    assert re.search(r"Pinocchio .* `crba` per call from Python \| [0-9.]+ µs \| [0-9.]+×", report), report
