@@ -9,7 +9,7 @@ simulation speed), each as a ratio against a baseline measured beside it.
 
     python scripts/reproduce.py [--osmc target/release/osmc] [--out docs] [--fast]
 
-`--fast` (the test) runs every scenario for 1.5 s, tiny timing loops and 20 training steps.
+`--fast` (the test) runs every scenario for 5 s, tiny timing loops and 20 training steps.
 Anything missing (a model, a scenario, the binary, Pinocchio, torch) becomes a row saying
 "not available: ..." instead of an error. Usually called by scripts/reproduce.sh (`make reproduce`).
 """
@@ -89,7 +89,8 @@ class Section:
         self.rows.append((quantity, thesis, ours, holds))
 
     def missing(self, quantity: str, thesis: str, why: str) -> None:
-        self.rows.append((quantity, thesis, f"not available: {why}", "—"))
+        why = " ".join(why.split()).replace("|", "/")
+        self.rows.append((quantity, thesis, f"not available: {why[:400]}", "—"))
 
     def markdown(self, figdir: str) -> str:
         out = [f"## {self.title}", ""]
@@ -155,6 +156,25 @@ class Run:
     steps: int = 0
 
 
+def plot_module():
+    """osmc.plot from the installed wheel, else from the source tree (crates/osmc-py/python/osmc/plot.py)."""
+    try:
+        import osmc.plot as mod
+
+        return mod
+    except ImportError:
+        import importlib.util
+
+        src = ROOT / "crates" / "osmc-py" / "python" / "osmc" / "plot.py"
+        spec = importlib.util.spec_from_file_location("osmc_plot_src", src)
+        if spec is None or spec.loader is None or not src.is_file():
+            raise
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules["osmc_plot_src"] = mod
+        spec.loader.exec_module(mod)
+        return mod
+
+
 def find_osmc(arg: str | None) -> Path | None:
     tgt = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
     for c in [arg, os.environ.get("OSMC_BIN"), tgt / "release/osmc", ROOT / "target/release/osmc", shutil.which("osmc"), tgt / "debug/osmc"]:
@@ -202,9 +222,7 @@ def run_scenario(osmc_bin: Path, path: Path, out_dir: Path, duration: float | No
         run.why = f"run failed: {run.why}"
     if mcap.is_file():
         try:
-            from osmc.plot import read_log
-
-            run.log = read_log(mcap)
+            run.log = plot_module().read_log(mcap)
         except Exception as e:  # noqa: BLE001
             run.why += f" (log unreadable: {e})"
     return run
@@ -475,6 +493,9 @@ def section_dynamic(rep: Report, runs: dict[str, Run]) -> None:
 
 
 def fig_dynamic(rep: Report, s: Section, runs: dict[str, Run], ok: list[tuple[str, float]]) -> None:
+    ok = [(n, z) for n, z in ok if runs[n].log is not None]
+    if not ok:
+        raise ValueError("no readable logs of the b_* runs")
     p = plt()
     fig, ax = p.subplots(1, 1, figsize=(7, 6))
     for n, z in ok:
@@ -495,11 +516,32 @@ def fig_dynamic(rep: Report, s: Section, runs: dict[str, Run], ok: list[tuple[st
 
 
 def fig_panels(rep: Report, s: Section, run: Run, fname: str, caption: str) -> None:
-    from osmc.plot import plot_panels
-
-    fig = plot_panels(run.log, rep.fig_dir / fname, title=f"{run.name}: {caption}")
+    if run.log is None:
+        raise ValueError(f"no readable log of {run.name}")
+    fig = plot_module().plot_panels(run.log, rep.fig_dir / fname, title=f"{run.name}: {caption}")
     plt().close(fig) if fig is not None else None
     s.figures.append((fname, f"{run.name}: {caption} — task coordinate, ξ, disturbing accelerations (eq. 6.5), joint angles"))
+
+
+def section_long(rep: Report, runs: dict[str, Run]) -> None:
+    s = rep.add(Section(
+        "Long 3-DoF run with all coordinates (sec. 6.3, Fig. 6.13)",
+        "`c_long_3dof`: augmented impedance, ζ = 0.7, model 5, jumps in ξ₁, ξ₂ and x. The thesis: \"the major "
+        "contribution to the disturbances without the feed-forward controller is the acceleration corresponding "
+        "to the self-motion manifold curvature\" (sec. 6.3.1).",
+    ))
+    n = "c_long_3dof"
+    if not_run(s, runs, [n], "disturbing accelerations", "J̇q̇ dominates"):
+        return
+    lg = runs[n].log
+    if lg is not None:
+        c, cc, e = rms(lg["xdd_curv"]), rms(lg["xdd_cc"]), rms(lg["xdd_err"])
+        s.row("RMS ‖ẍ_curv‖ / ‖ẍ_CC‖ / ‖ẍ_err‖ (m/s²)", "curvature term J̇q̇ is the major contribution", f"{fmt(c)} / {fmt(cc)} / {fmt(e)}",
+              "yes" if c >= max(cc, e) else ("no: " + ("ẍ_CC" if cc > e else "ẍ_err") + " is larger"))
+    for kind, key, what in [("self_only", "peak_task_deviation", "peak ‖x − x_set‖ in ξ jumps (m)"), ("task_only", "peak_self_deviation", "peak ‖ξ − ξ_set‖ in x jumps")]:
+        v = peak(runs[n], kind, key)
+        s.row(what, "small, delayed disturbance after jumps through high curvature (t_AB)", fmt(v), "n/a (qualitative)")
+    guarded("Fig. 6.13 figure", s, lambda: fig_panels(rep, s, runs[n], "long_3dof_panels.png", "feedback only, all coordinates (cf. Fig. 6.13)"))
 
 
 def section_feedforward(rep: Report, runs: dict[str, Run]) -> None:
@@ -843,13 +885,22 @@ def section_performance(rep: Report, models_dir: Path, fast: bool, sim: tuple[fl
                 raise ImportError(f"{urdf} missing")
             model = pin.buildModelFromUrdf(str(urdf))
             data = model.createData()
-            Mp = pin.crba(model, data, Q[0].copy())
+            def pin_q(q: np.ndarray) -> np.ndarray:
+                """Pinocchio's configuration: continuous joints (nq = 2) take (cos θ, sin θ)."""
+                out, k = [], 0
+                for j in list(model.joints)[1:]:
+                    out += [math.cos(q[k]), math.sin(q[k])] if j.nq == 2 else [q[k]]
+                    k += 1
+                return np.array(out)
+
+            PQ = [pin_q(qq) for qq in Q[:1000]]
+            Mp = pin.crba(model, data, PQ[0])
             Mp = np.triu(Mp) + np.triu(Mp, 1).T
             d = float(np.max(np.abs(Mp - arm.mass_matrix(Q[0]))))
             rep.notes.append(f"Mass matrix of planar3.urdf: osmc vs Pinocchio crba differ by {fmt(d)} (max abs) at a random q.")
 
             def loop():
-                for qq in Q[:1000]:
+                for qq in PQ:
                     pin.crba(model, data, qq)
 
             t_p = timeit(loop, budget, 20) / 1000
@@ -958,7 +1009,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--models", default=str(ROOT / "models"))
     ap.add_argument("--scenarios", default=str(ROOT / "scenarios"))
     ap.add_argument("--work", default=None, help="directory for the MCAP logs (default: target/reproduce)")
-    ap.add_argument("--fast", action="store_true", help="1.5 s runs, tiny loops, 20 training steps (for the test)")
+    ap.add_argument("--fast", action="store_true", help="5 s runs, tiny loops, 20 training steps (for the test)")
     ap.add_argument("--speed-steps", type=int, default=None, help="training steps of the speed run, rounded up to whole epochs (default 500; fast: 20; 0: skip)")
     args = ap.parse_args(argv)
     started = time.time()
@@ -982,9 +1033,9 @@ def main(argv: list[str] | None = None) -> int:
         train_sec_wall[0] = section_training(rep, models_dir)
 
     tr_safe(rep, tr)
-    runs = run_all(osmc_bin, Path(args.scenarios), work, 1.5 if args.fast else None)
+    runs = run_all(osmc_bin, Path(args.scenarios), work, 5.0 if args.fast else None)
     say("simulation sections and figures")
-    for fn in (section_kinematic, section_dynamic, section_feedforward, section_baselines, section_square, section_passive):
+    for fn in (section_kinematic, section_dynamic, section_long, section_feedforward, section_baselines, section_square, section_passive):
         sec_before = len(rep.sections)
         try:
             fn(rep, runs)
