@@ -51,8 +51,10 @@ pub struct LawOutput {
     pub sigma_min: Option<f64>,
     /// The eq. 6.5 accelerations (ẍ_err, ẍ_curv, ẍ_CC; m each) when the law computes them.
     pub accelerations: Option<[Vec<f64>; 3]>,
-    /// The self-motion part of `u` when the law reports it (null-space torque P τ₀).
-    pub u_self: Option<Vec<f64>>,
+    /// The self-motion part of `u` (null-space torque P τ₀), valid when `has_u_self`.
+    pub u_self: Vec<f64>,
+    /// Whether the law reported `u_self`.
+    pub has_u_self: bool,
 }
 
 impl LawOutput {
@@ -64,7 +66,8 @@ impl LawOutput {
             has_xa: false,
             sigma_min: None,
             accelerations: Some([vec![0.0; m], vec![0.0; m], vec![0.0; m]]),
-            u_self: None,
+            u_self: vec![0.0; n],
+            has_u_self: false,
         }
     }
 }
@@ -266,7 +269,7 @@ impl Law {
         out: &mut LawOutput,
     ) -> Result<()> {
         let n = q.len();
-        out.u_self = None;
+        out.has_u_self = false;
         match self {
             Law::Passive => {
                 out.u.fill(0.0);
@@ -321,7 +324,8 @@ impl Law {
                 out.has_xa = true;
                 out.sigma_min = None;
                 out.accelerations = None;
-                out.u_self = Some(o.tau_null.clone());
+                out.u_self.copy_from_slice(&o.tau_null);
+                out.has_u_self = true;
             }
             Law::PseudoInverse(c, ws, gain, target) => {
                 // q̇ = J⁺ (ẋ_d + k (x_d − f)) = k J⁺ (x_d + ẋ_d / k − f).

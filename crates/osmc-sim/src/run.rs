@@ -98,6 +98,11 @@ impl RunResult {
         Some((self.samples.len(), width, data))
     }
 
+    /// The metrics as a JSON document (the `metrics` of `osmc simulate --json`).
+    pub fn metrics_json(&self) -> String {
+        serde_json::to_string(&self.metrics).unwrap_or_else(|_| "{}".to_string())
+    }
+
     /// Names accepted by [`RunResult::array`].
     pub const FIELDS: [&'static str; 16] = [
         "t",
@@ -336,6 +341,15 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
         ));
     }
     let r = n - m;
+    if spec.controller.kind == ControllerKind::Nullspace
+        && let Some(mp) = &opts.model
+    {
+        return Err(SimError::bad(
+            &mp.display().to_string(),
+            "coordinates.model",
+            "the null-space baseline projects a joint impedance on joint_subset coordinates; a model cannot replace them",
+        ));
+    }
     let coords = load_coordinates(sc, &chain, &task, opts.model.as_deref())?;
     let kind = spec.controller.kind;
     if coords.is_none() && kind != ControllerKind::Passive {
@@ -431,13 +445,13 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
                 (Some(_), None) => return Err(sc.bad("initial.xi0", "needs coordinates")),
                 (None, _) => solve_task_ik(&chain, &task, &guess, x0, &cfg),
             };
-            let q = solved.map_err(|e| {
+
+            solved.map_err(|e| {
                 sc.bad(
                     "initial.x0",
                     format!("inverse kinematics from q_guess failed: {e}"),
                 )
-            })?;
-            q
+            })?
         }
         _ => return Err(sc.bad("initial", "give exactly one of q0, x0")),
     };
@@ -676,7 +690,7 @@ fn simulate(
             }
             let q = &y[..n];
             let qd: Vec<f64> = if kinematic {
-                lp.out.u.iter().copied().collect()
+                lp.out.u.to_vec()
             } else {
                 y[n..2 * n].to_vec()
             };
