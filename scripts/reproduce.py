@@ -228,7 +228,14 @@ def run_scenario(osmc_bin: Path, path: Path, out_dir: Path, duration: float | No
     return run
 
 
-def run_all(osmc_bin: Path | None, scen_dir: Path, work: Path, duration: float | None) -> dict[str, Run]:
+def scenario_duration(path: Path) -> float | None:
+    try:
+        return float(tomllib.loads(path.read_text()).get("duration"))
+    except (OSError, ValueError, TypeError, tomllib.TOMLDecodeError):
+        return None
+
+
+def run_all(osmc_bin: Path | None, scen_dir: Path, work: Path, duration: float | None, max_duration: float | None = None, jobs: int = 1) -> dict[str, Run]:
     runs: dict[str, Run] = {}
     files = sorted(scen_dir.glob("*.toml"))
     if osmc_bin is None:
@@ -240,12 +247,24 @@ def run_all(osmc_bin: Path | None, scen_dir: Path, work: Path, duration: float |
         naive = naive_4dof_scenario(a, work)
         if naive is not None:
             files.append(naive)
-    for i, f in enumerate(files, 1):
-        say(f"simulate {i}/{len(files)}: {f.stem}")
-        r = run_scenario(osmc_bin, f, work, duration)
+    from concurrent.futures import ThreadPoolExecutor
+
+    def one(f: Path) -> Run:
+        d = duration
+        full = scenario_duration(f)
+        if max_duration is not None and (full is None or full > max_duration):
+            d = max_duration if d is None else min(d, max_duration)
+        say(f"simulate {f.stem}" + (f" (first {d:g} s of {full:g} s)" if d is not None and full else ""))
+        r = run_scenario(osmc_bin, f, work, d)
+        if r.ok and d is not None and full is not None and d < full:
+            r.why = f"truncated to {d:g} of {full:g} s"
         msg = f"ok, {r.duration:g} s simulated in {r.wall:.1f} s" if r.ok else r.why
         say(f"  {f.stem}: {msg}")
-        runs[f.stem] = r
+        return r
+
+    with ThreadPoolExecutor(max_workers=max(1, jobs)) as ex:
+        for f, r in zip(files, ex.map(one, files)):
+            runs[f.stem] = r
     return runs
 
 
@@ -732,7 +751,7 @@ def section_runs_table(rep: Report, runs: dict[str, Run]) -> tuple[float, float]
             w = float(r.metrics.get("wall_time", r.wall)) or r.wall
             sim_t += r.duration
             wall += w
-            tab.append(f"| `{n}` | ok | {fmt(r.duration)} | {r.steps} | {w:.2f} | {fmt(r.duration / w if w > 0 else None)} |")
+            tab.append(f"| `{n}` | ok{' (' + r.why + ')' if r.why else ''} | {fmt(r.duration)} | {r.steps} | {w:.2f} | {fmt(r.duration / w if w > 0 else None)} |")
         else:
             tab.append(f"| `{n}` | not available: {r.why} | | | | |")
     s.tables.append("\n".join(tab))
@@ -940,6 +959,12 @@ def section_performance(rep: Report, models_dir: Path, fast: bool, sim: tuple[fl
         shutil.rmtree(out, ignore_errors=True)
         extra = "" if steps == total else f"; ran {steps} of {total} steps ({epochs} epochs) and extrapolated linearly"
         tab.append(f"| 4-DoF hyper-parameter run (1024/512, {total} steps, 100 samples/epoch), CPU 1 thread | {sps:.1f} steps/s → {est:.0f} s for {total} steps{extra} | thesis, GPU | 162.6 s (2.71 min) | {THESIS_SPEED_RUN_S / est:.2f}× |")
+        full = ROOT / "trainer" / "results" / "speed_4dof_xy_hyper" / "log.csv"
+        if full.is_file():
+            fr = read_log_csv(full)
+            if fr and fr[-1].get("elapsed_s"):
+                fe, fs = fr[-1]["elapsed_s"], int(fr[-1].get("step", 0))
+                tab.append(f"| the same run in full, recorded by the trainer (`trainer/results/speed_4dof_xy_hyper/log.csv`, not re-run) | {fs} steps in {fe:.0f} s = {fs / fe:.1f} steps/s | thesis, GPU | 162.6 s | {THESIS_SPEED_RUN_S / fe:.2f}× |")
         s.row("training time of the 4-DoF hyper-parameter run", "2.71 min on a GPU", f"{est:.0f} s on 1 CPU thread ({sps:.1f} steps/s{extra})",
               "yes: faster" if est < THESIS_SPEED_RUN_S else f"no: {est / THESIS_SPEED_RUN_S:.1f}× slower than the thesis's GPU")
 
@@ -1010,7 +1035,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenarios", default=str(ROOT / "scenarios"))
     ap.add_argument("--work", default=None, help="directory for the MCAP logs (default: target/reproduce)")
     ap.add_argument("--fast", action="store_true", help="5 s runs, tiny loops, 20 training steps (for the test)")
-    ap.add_argument("--speed-steps", type=int, default=None, help="training steps of the speed run, rounded up to whole epochs (default 500; fast: 20; 0: skip)")
+    ap.add_argument("--max-duration", type=float, default=None, help="cap every run at this many simulated seconds (the report says which runs were truncated)")
+    ap.add_argument("--jobs", type=int, default=2, help="simulations run in parallel (default 2)")
+    ap.add_argument("--speed-steps", type=int, default=None, help="training steps of the speed run, rounded up to whole epochs (default 250; fast: 20; 0: skip)")
     args = ap.parse_args(argv)
     started = time.time()
     out = Path(args.out).resolve()
@@ -1033,7 +1060,10 @@ def main(argv: list[str] | None = None) -> int:
         train_sec_wall[0] = section_training(rep, models_dir)
 
     tr_safe(rep, tr)
-    runs = run_all(osmc_bin, Path(args.scenarios), work, 5.0 if args.fast else None)
+    runs = run_all(osmc_bin, Path(args.scenarios), work, 5.0 if args.fast else None, args.max_duration, args.jobs)
+    truncated = [n for n, r in runs.items() if r.ok and r.why.startswith("truncated")]
+    if truncated:
+        rep.notes.append("Truncated runs (--max-duration): " + ", ".join(f"`{n}` ({runs[n].why})" for n in truncated) + "; their rows cover only the simulated part of the schedule.")
     say("simulation sections and figures")
     for fn in (section_kinematic, section_dynamic, section_long, section_feedforward, section_baselines, section_square, section_passive):
         sec_before = len(rep.sections)
@@ -1045,7 +1075,7 @@ def main(argv: list[str] | None = None) -> int:
             say(f"{fn.__name__} failed: {e}")
     sim = section_runs_table(rep, runs)
     say("performance section")
-    section_performance(rep, models_dir, args.fast, sim, runs, args.speed_steps or (20 if args.fast else 500))
+    section_performance(rep, models_dir, args.fast, sim, runs, args.speed_steps if args.speed_steps is not None else (20 if args.fast else 250))
     path = write_report(rep, started, "python scripts/reproduce.py" + (" --fast" if args.fast else ""), train_sec_wall[0], args.fast)
     n_png = len(list(rep.fig_dir.glob("*.png")))
     say(f"done in {(time.time() - started) / 60:.1f} min: report at {path} ({n_png} figures in {rep.fig_dir})")
