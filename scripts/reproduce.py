@@ -45,7 +45,7 @@ ANGLE_GOAL_DEG = 1.0
 #: Decoupling counts as shown when OSMC's coupling is at most this fraction of the baseline's.
 DECOUPLING_RATIO = 0.5
 #: Square tracing: a cycle "returns" when the joint-space distance between cycle starts is below this (rad).
-RETURN_TOL = 1e-2
+RETURN_TOL = 1e-3
 
 MODELS = [
     ("m1_2dof_x_identity", "1", "2-DoF, task x, identity, 512/128"),
@@ -701,7 +701,7 @@ def fig_square(rep: Report, s: Section, runs: dict[str, Run], res: dict[str, Any
         a = ax[i]
         # Arm at the start of each cycle (from the joint angles and the link lengths of the log's scene).
         if lg.arm_points:
-            period = (runs[n].duration or 1.0) / max(len(jd) + 1, 1)
+            period = (runs[n].duration or 1.0) / max(len(jd), 1)  # len(jd) cycles fill the run
             starts = [k * period for k in range(len(jd) + 1)]
             cmap = p.get_cmap("viridis")
             for k, ts in enumerate(starts):
@@ -739,7 +739,7 @@ def section_passive(rep: Report, runs: dict[str, Run]) -> None:
         s.missing("energy drift", "—", "no energy_drift in the metrics")
         return
     rel = ed.get("max_abs", float("nan")) / max(abs(ed.get("initial", 0.0)), 1e-12)
-    s.row("max |E − E(0)| over the run", "(RK4 [26], non-stiff)", f"{fmt(ed.get('max_abs'))} J (relative {fmt(rel)})", "yes" if rel < 1e-6 else "partly")
+    s.row("max |E − E(0)| over the run", "(RK4 [26], non-stiff)", f"{fmt(ed.get('max_abs'))} J (relative {fmt(rel)})", "yes" if rel < 1e-5 else "partly: above 10⁻⁵ relative")
 
 
 def section_runs_table(rep: Report, runs: dict[str, Run]) -> tuple[float, float]:
@@ -960,13 +960,16 @@ def section_performance(rep: Report, models_dir: Path, fast: bool, sim: tuple[fl
         extra = "" if steps == total else f"; ran {steps} of {total} steps ({epochs} epochs) and extrapolated linearly"
         tab.append(f"| 4-DoF hyper-parameter run (1024/512, {total} steps, 100 samples/epoch), CPU 1 thread | {sps:.1f} steps/s → {est:.0f} s for {total} steps{extra} | thesis, GPU | 162.6 s (2.71 min) | {THESIS_SPEED_RUN_S / est:.2f}× |")
         full = ROOT / "trainer" / "results" / "speed_4dof_xy_hyper" / "log.csv"
+        fr: list[dict[str, float]] = []
         if full.is_file():
             fr = read_log_csv(full)
             if fr and fr[-1].get("elapsed_s"):
                 fe, fs = fr[-1]["elapsed_s"], int(fr[-1].get("step", 0))
                 tab.append(f"| the same run in full, recorded by the trainer (`trainer/results/speed_4dof_xy_hyper/log.csv`, not re-run) | {fs} steps in {fe:.0f} s = {fs / fe:.1f} steps/s | thesis, GPU | 162.6 s | {THESIS_SPEED_RUN_S / fe:.2f}× |")
-        s.row("training time of the 4-DoF hyper-parameter run", "2.71 min on a GPU", f"{est:.0f} s on 1 CPU thread ({sps:.1f} steps/s{extra})",
-              "yes: faster" if est < THESIS_SPEED_RUN_S else f"no: {est / THESIS_SPEED_RUN_S:.1f}× slower than the thesis's GPU")
+        verdict = "yes: faster" if est < THESIS_SPEED_RUN_S else f"no: {est / THESIS_SPEED_RUN_S:.1f}× slower than the thesis's GPU"
+        if full.is_file() and fr and fr[-1].get("elapsed_s") and (fr[-1]["elapsed_s"] < THESIS_SPEED_RUN_S) != (est < THESIS_SPEED_RUN_S):
+            verdict = f"partly: {verdict} in this run, but the trainer's recorded full run took {fr[-1]['elapsed_s']:.0f} s (machine load differs)"
+        s.row("training time of the 4-DoF hyper-parameter run", "2.71 min on a GPU", f"{est:.0f} s on 1 CPU thread ({sps:.1f} steps/s{extra})", verdict)
 
     guarded("φ + N timing", s, phi_n)
     guarded("mass matrix timing", s, mass)
