@@ -739,7 +739,7 @@ def section_passive(rep: Report, runs: dict[str, Run]) -> None:
         s.missing("energy drift", "—", "no energy_drift in the metrics")
         return
     rel = ed.get("max_abs", float("nan")) / max(abs(ed.get("initial", 0.0)), 1e-12)
-    s.row("max |E − E(0)| over the run", "(RK4 [26], non-stiff)", f"{fmt(ed.get('max_abs'))} J (relative {fmt(rel)})", "yes" if rel < 1e-5 else "partly: above 10⁻⁵ relative")
+    s.row("max abs(E − E(0)) over the run", "(RK4 [26], non-stiff)", f"{fmt(ed.get('max_abs'))} J (relative {fmt(rel)})", "yes" if rel < 1e-5 else "partly: above 10⁻⁵ relative")
 
 
 def section_runs_table(rep: Report, runs: dict[str, Run]) -> tuple[float, float]:

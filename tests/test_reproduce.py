@@ -65,7 +65,7 @@ def test_fast_report_on_tiny_inputs(tmp_path: Path) -> None:
     row = next(ln for ln in report.splitlines() if ln.startswith("| peak ‖x − x_set‖ during ξ₁ jumps"))
     assert re.search(r"ζ=0\.7: ([0-9.]+|[0-9.]+·10\^-?\d+) m", row), row
     # The energy row of the passive run carries a finite number.
-    assert re.search(r"max \|E − E\(0\)\| over the run \| .* \| [0-9.·^\-]+ J", report), report
+    assert re.search(r"max abs\(E − E\(0\)\) over the run \| .* \| [0-9.·^\-]+ J", report), report
     # Figures exist, are PNGs, and are embedded.
     figs = sorted((out / "report").glob("*.png"))
     assert any(f.name == "dynamic_x_xi1.png" for f in figs), figs
