@@ -70,6 +70,26 @@ fn task_of(task: Option<&str>, coords: &PyCoordinates) -> PyResult<Task> {
     Ok(t)
 }
 
+/// Task and per-coordinate gains (n entries: task first, then ξ) of the augmented
+/// controllers, after checking that the coordinates belong to the chain.
+fn augmented_gains(
+    chain: &PyPlanarChain,
+    coords: &PyCoordinates,
+    stiffness: &Bound<'_, PyAny>,
+    damping_ratio: Option<&Bound<'_, PyAny>>,
+    task: Option<&str>,
+) -> PyResult<(Task, Gains)> {
+    check_dof(chain, coords)?;
+    let n = chain.chain.dof();
+    let task = task_of(task, coords)?;
+    let gains = Gains::new(
+        &per_coordinate(stiffness, "stiffness", n)?,
+        &damping(damping_ratio, n)?,
+    )
+    .py_err()?;
+    Ok((task, gains))
+}
+
 fn check_dof(chain: &PyPlanarChain, coords: &PyCoordinates) -> PyResult<()> {
     if chain.chain.dof() != coords.mlp_dof() {
         return Err(value_error(format!(
@@ -124,14 +144,7 @@ impl PyAugmentedImpedance {
         task: Option<&str>,
         singular_threshold: f64,
     ) -> PyResult<Self> {
-        check_dof(&chain, &coords)?;
-        let n = chain.chain.dof();
-        let task = task_of(task, &coords)?;
-        let gains = Gains::new(
-            &per_coordinate(stiffness, "stiffness", n)?,
-            &damping(damping_ratio, n)?,
-        )
-        .py_err()?;
+        let (task, gains) = augmented_gains(&chain, &coords, stiffness, damping_ratio, task)?;
         let mut config = AugmentedImpedanceConfig::new(task, gains);
         config.singular_threshold = finite(singular_threshold, "singular_threshold")?;
         let ctrl = AugmentedImpedance::new(&chain.chain, coords.mlp.clone(), config).py_err()?;
@@ -210,14 +223,8 @@ impl PyFeedforward {
         task: Option<&str>,
         singular_threshold: f64,
     ) -> PyResult<Self> {
-        check_dof(&chain, &coords)?;
         let n = chain.chain.dof();
-        let task = task_of(task, &coords)?;
-        let gains = Gains::new(
-            &per_coordinate(stiffness, "stiffness", n)?,
-            &damping(damping_ratio, n)?,
-        )
-        .py_err()?;
+        let (task, gains) = augmented_gains(&chain, &coords, stiffness, damping_ratio, task)?;
         let mut config = FeedforwardConfig::new(task, gains);
         config.singular_threshold = finite(singular_threshold, "singular_threshold")?;
         let ctrl = FeedforwardController::new(&chain.chain, coords.mlp.clone(), config).py_err()?;
