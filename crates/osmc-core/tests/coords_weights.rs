@@ -3,7 +3,7 @@
 
 use nalgebra::DMatrix;
 use osmc_core::coords::{
-    Metric, Mlp, ModelMetadata, Normalisation, SelfMotionCoordinates, load_weights,
+    Domain, Metric, Mlp, ModelMetadata, Normalisation, SelfMotionCoordinates, load_weights,
     load_weights_from_bytes, save_weights, weights_to_bytes,
 };
 use osmc_core::{OsmcError, PlanarChain, Task};
@@ -486,4 +486,72 @@ fn the_documented_example_metadata_is_accepted() {
     assert_eq!(meta.task, "xy");
     assert_eq!(meta.metric, Metric::InverseMass);
     assert!(meta.normalisation.is_some());
+}
+
+/// The domain a model was trained on (joint box, σ_min threshold, task region).
+fn domain3() -> Domain {
+    Domain {
+        q_min: vec![0.0, -1.5, -1.5],
+        q_max: vec![2.5, 2.0, 2.0],
+        min_sigma: 0.1,
+        task_min: Some(vec![-0.25]),
+        task_max: Some(vec![0.75]),
+    }
+}
+
+#[test]
+fn domain_is_stored_and_read_back() {
+    let mlp = network();
+    let mut meta = metadata("x");
+    meta.domain = Some(domain3());
+    let bytes = weights_to_bytes(&mlp, &meta).expect("serialise");
+    let (_, back) = load_weights_from_bytes(&bytes).expect("load");
+    assert_eq!(back.domain, Some(domain3()));
+    // A file without a domain (written before it existed) still loads, with none.
+    let (_, t, j) = valid_parts();
+    assert!(j.get("domain").is_none());
+    assert_eq!(load(&t, &j).expect("load").1.domain, None);
+    // A domain without a task region.
+    let (_, t, mut j) = valid_parts();
+    j["domain"] = json!({"q_min": [-3, -3, -3], "q_max": [3, 3, 3], "min_sigma": 0.0});
+    let d = load(&t, &j).expect("load").1.domain.expect("domain");
+    assert_eq!((d.task_min, d.min_sigma), (None, 0.0));
+}
+
+#[test]
+fn malformed_domain_is_named() {
+    let cases = [
+        (
+            json!({"q_min": [0, 0], "q_max": [1, 1], "min_sigma": 0.1}),
+            "metadata.domain.q_min",
+            "3 entries",
+        ),
+        (
+            json!({"q_min": [0, 0, 2], "q_max": [1, 1, 1], "min_sigma": 0.1}),
+            "metadata.domain.q_min",
+            "entry 3",
+        ),
+        (
+            json!({"q_min": [0, 0, 0], "q_max": [1, 1, 1], "min_sigma": -1.0}),
+            "metadata.domain.min_sigma",
+            "-1",
+        ),
+        (
+            json!({"q_min": [0, 0, 0], "q_max": [1, 1, 1], "min_sigma": 0.1, "task_min": [0.0, 0.0], "task_max": [1.0, 1.0]}),
+            "metadata.domain.task_min",
+            "1 entries",
+        ),
+        (
+            json!({"q_min": "wide", "q_max": [1, 1, 1], "min_sigma": 0.1}),
+            "metadata.domain",
+            "invalid type",
+        ),
+    ];
+    for (domain, want_tensor, want_reason) in cases {
+        let (_, t, mut j) = valid_parts();
+        j["domain"] = domain.clone();
+        let (tensor, reason) = weights_error(load(&t, &j));
+        assert_eq!(tensor, want_tensor, "{domain}: {reason}");
+        assert!(reason.contains(want_reason), "{domain}: {reason}");
+    }
 }

@@ -15,6 +15,7 @@
 
 pub mod closed_loop;
 pub mod coordinates;
+pub mod domain_watch;
 pub mod error;
 pub mod kin;
 pub mod law;

@@ -98,6 +98,9 @@ pub struct StateMsg {
     pub energy: Energy,
     /// Smallest singular value of J_a = [J; N] (0 without coordinates).
     pub sigma_min: f64,
+    /// False while q lies outside the coordinate model's domain (joint box, σ_min(J)
+    /// threshold, task region of its training); true inside or when the model has none.
+    pub in_domain: bool,
 }
 
 /// `/status` (schema `osmc.Status`): written once at the end.

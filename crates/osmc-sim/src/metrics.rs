@@ -4,6 +4,7 @@
 //! for passive runs the energy drift. Recorded at every integration step (exact states at
 //! the step grid), against the commanded set points (before any prefilter).
 
+use crate::domain_watch::DomainReport;
 use serde::Serialize;
 
 /// What changed at the start of a phase.
@@ -79,6 +80,9 @@ pub struct Metrics {
     pub cycles: Option<CycleMetrics>,
     /// Wall-clock time of the run (s).
     pub wall_time: f64,
+    /// Whether the run stayed inside the coordinate model's domain (None: the coordinates
+    /// record no domain, e.g. analytic ones).
+    pub domain: Option<DomainReport>,
 }
 
 struct PhaseAcc {
@@ -275,6 +279,7 @@ impl MetricsAcc {
             energy_drift: self.energy.clone(),
             cycles,
             wall_time,
+            domain: None,
         }
     }
 }
@@ -333,6 +338,15 @@ impl Metrics {
                 s,
                 "energy: E(0) = {:.6} J, max |E - E(0)| = {:.3e} J, final drift {:.3e} J",
                 e.initial, e.max_abs, e.final_drift
+            );
+        }
+        if let Some(d) = &self.domain
+            && let (Some(t), Some(why)) = (d.first_exit, &d.first_reason)
+        {
+            let _ = writeln!(
+                s,
+                "warning: the state left the coordinates' domain at t = {t:.3} s ({why}); {:.3} s outside in all: the learned coordinates are not trustworthy there",
+                d.time_outside
             );
         }
         if let Some(c) = &self.cycles {

@@ -3,7 +3,7 @@
 
 use crate::coordinates::DynCoords;
 use crate::error::{SimError, SimResult};
-use osmc_core::coords::load_weights;
+use osmc_core::coords::{Domain, load_weights};
 use osmc_core::{PlanarChain, Task};
 use std::path::Path;
 
@@ -14,8 +14,13 @@ fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= ROBOT_MATCH_RTOL * a.abs().max(b.abs()).max(1e-12)
 }
 
-/// Loads a model and checks it is for this robot (same links and gravity) and task.
-pub fn load(path: &Path, chain: &PlanarChain, task: &Task) -> SimResult<DynCoords> {
+/// Loads a model and checks it is for this robot (same links and gravity) and task; returns
+/// the coordinates and the domain stored in the model (if any).
+pub fn load(
+    path: &Path,
+    chain: &PlanarChain,
+    task: &Task,
+) -> SimResult<(DynCoords, Option<Domain>)> {
     let file = path.display().to_string();
     if !path.exists() {
         return Err(SimError::bad(&file, "coordinates.model", "file not found"));
@@ -88,7 +93,7 @@ pub fn load(path: &Path, chain: &PlanarChain, task: &Task) -> SimResult<DynCoord
         meta.task,
         meta.metric.name()
     );
-    Ok(DynCoords::new(mlp, label))
+    Ok((DynCoords::new(mlp, label), meta.domain))
 }
 
 /// A human-readable description of a model file: its metadata.
@@ -122,6 +127,18 @@ pub fn describe(path: &Path) -> SimResult<String> {
         }
         None => {
             let _ = writeln!(s, "normalise    none");
+        }
+    }
+    match &meta.domain {
+        Some(d) => {
+            let _ = writeln!(
+                s,
+                "domain       q in [{:?}, {:?}], sigma_min(J) >= {}, task region {:?} .. {:?}",
+                d.q_min, d.q_max, d.min_sigma, d.task_min, d.task_max
+            );
+        }
+        None => {
+            let _ = writeln!(s, "domain       none recorded");
         }
     }
     let training = serde_json::to_string_pretty(&meta.training).unwrap_or_default();

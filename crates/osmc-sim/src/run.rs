@@ -7,6 +7,7 @@
 
 use crate::closed_loop::{ClosedLoop, TaskPath};
 use crate::coordinates::DynCoords;
+use crate::domain_watch::DomainWatch;
 use crate::error::{SimError, SimResult};
 use crate::law::{Law, LawGains};
 use crate::log::{Energy, RunLog, Stamp, StateMsg, StatusMsg};
@@ -14,7 +15,7 @@ use crate::metrics::{Metrics, MetricsAcc};
 use crate::rk4::Rk4;
 use crate::scenario::{ControlRate, ControllerKind, Resolver, Scenario, finite_list};
 use osmc_core::control::{IkConfig, Prefilter, solve_augmented_ik, solve_task_ik};
-use osmc_core::coords::SelfMotionCoordinates;
+use osmc_core::coords::{Domain, SelfMotionCoordinates};
 use osmc_core::coords::{JointDifferences, JointSubset, TwoLinkInverseMassPhi};
 use osmc_core::{PlanarChain, STANDARD_GRAVITY, Task};
 use std::collections::BTreeMap;
@@ -61,7 +62,8 @@ pub struct RunResult {
 impl RunResult {
     /// A logged field as a row-major (samples × width) array: `t`, `q`, `qd`, `tau`,
     /// `tau_ext`, `x`, `x_d`, `x_set`, `xi`, `xi_d`, `xi_set`, `xdd_err`, `xdd_curv`, `xdd_cc`,
-    /// `energy` (kinetic, potential, total), `sigma_min`.
+    /// `energy` (kinetic, potential, total), `sigma_min`, `in_domain` (1 inside the
+    /// coordinate model's domain, 0 outside).
     pub fn array(&self, field: &str) -> Option<(usize, usize, Vec<f64>)> {
         let pick = |s: &StateMsg| -> Option<Vec<f64>> {
             Some(match field {
@@ -81,6 +83,7 @@ impl RunResult {
                 "xdd_cc" => s.xdd_cc.clone(),
                 "energy" => vec![s.energy.kinetic, s.energy.potential, s.energy.total],
                 "sigma_min" => vec![s.sigma_min],
+                "in_domain" => vec![if s.in_domain { 1.0 } else { 0.0 }],
                 _ => return None,
             })
         };
@@ -104,7 +107,7 @@ impl RunResult {
     }
 
     /// Names accepted by [`RunResult::array`].
-    pub const FIELDS: [&'static str; 16] = [
+    pub const FIELDS: [&'static str; 17] = [
         "t",
         "q",
         "qd",
@@ -121,6 +124,7 @@ impl RunResult {
         "xdd_cc",
         "energy",
         "sigma_min",
+        "in_domain",
     ];
 }
 
@@ -147,6 +151,7 @@ fn dummy_sample() -> StateMsg {
             total: 0.0,
         },
         sigma_min: 0.0,
+        in_domain: true,
     }
 }
 
@@ -186,13 +191,14 @@ pub fn build_chain(sc: &Scenario) -> SimResult<PlanarChain> {
 }
 
 /// Loads the coordinates of a scenario (or the `model` override) and checks them against
-/// the robot (n inputs, r = n − m outputs, the model's robot and task).
+/// the robot (n inputs, r = n − m outputs, the model's robot and task). A trained model comes
+/// with the domain it was fitted on (if its file records one); analytic coordinates have none.
 pub fn load_coordinates(
     sc: &Scenario,
     chain: &PlanarChain,
     task: &Task,
     model: Option<&Path>,
-) -> SimResult<Option<DynCoords>> {
+) -> SimResult<Option<(DynCoords, Option<Domain>)>> {
     let n = chain.dof();
     let r = n - task.dim();
     let c = &sc.spec.coordinates;
@@ -200,7 +206,9 @@ pub fn load_coordinates(
         .map(Path::to_path_buf)
         .or_else(|| c.model.as_deref().map(|m| sc.resolve(m)))
     {
-        crate::model_support::load(&p, chain, task)?
+        let (coords, domain) = crate::model_support::load(&p, chain, task)?;
+        check_dims(sc, &coords, n, r)?;
+        return Ok(Some((coords, domain)));
     } else if let Some(kind) = &c.analytic {
         match kind.as_str() {
             "joint_subset" => {
@@ -248,6 +256,11 @@ pub fn load_coordinates(
     } else {
         return Ok(None);
     };
+    check_dims(sc, &coords, n, r)?;
+    Ok(Some((coords, None)))
+}
+
+fn check_dims(sc: &Scenario, coords: &DynCoords, n: usize, r: usize) -> SimResult<()> {
     if coords.input_dim() != n || coords.output_dim() != r {
         return Err(sc.bad(
             "coordinates",
@@ -258,7 +271,7 @@ pub fn load_coordinates(
             ),
         ));
     }
-    Ok(Some(coords))
+    Ok(())
 }
 
 fn no_joints(sc: &Scenario) -> SimResult<()> {
@@ -350,7 +363,11 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
             "the null-space baseline projects a joint impedance on joint_subset coordinates; a model cannot replace them",
         ));
     }
-    let coords = load_coordinates(sc, &chain, &task, opts.model.as_deref())?;
+    let (coords, domain) = match load_coordinates(sc, &chain, &task, opts.model.as_deref())? {
+        Some((c, d)) => (Some(c), d),
+        None => (None, None),
+    };
+    let watch = domain.map(|d| DomainWatch::new(d, &chain, &task));
     let kind = spec.controller.kind;
     if coords.is_none() && kind != ControllerKind::Passive {
         return Err(sc.bad(
@@ -524,7 +541,7 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
         }));
     }
 
-    simulate(sc, lp, &q0, &qd0, &xa0, &changes, opts)
+    simulate(sc, lp, watch, &q0, &qd0, &xa0, &changes, opts)
 }
 
 /// The osmc-core controller for `kind`.
@@ -583,9 +600,11 @@ fn build_law(
     })
 }
 
+#[allow(clippy::too_many_arguments)]
 fn simulate(
     sc: &Scenario,
     mut lp: ClosedLoop,
+    mut watch: Option<DomainWatch>,
     q0: &[f64],
     qd0: &[f64],
     xa0: &[f64],
@@ -665,6 +684,18 @@ fn simulate(
     let min_sigma = spec.limits.min_sigma;
     let mut q_prev = vec![0.0; n];
     let mut snap = vec![0.0; n];
+    if let Some(w) = watch.as_mut() {
+        // The initial state counts too (an initial configuration outside the domain is the
+        // most common way to leave it).
+        if let Some(v) = w.observe(0.0, 0.0, q0).map_err(|e| sc.bad("initial", e))?
+            && spec.limits.stop_outside_domain
+        {
+            return Err(sc.bad(
+                "initial",
+                format!("the initial configuration lies outside the coordinates' domain: {v}"),
+            ));
+        }
+    }
 
     loop {
         t = k as f64 * h;
@@ -723,6 +754,7 @@ fn simulate(
                     total: d.kinetic + d.potential,
                 },
                 sigma_min: d.sigma_min,
+                in_domain: watch.as_ref().is_none_or(|w| w.inside),
             };
             if let Some(l) = log.as_mut() {
                 l.write_state(&msg)?;
@@ -768,6 +800,22 @@ fn simulate(
         acc.count_step();
         k += 1;
         let tn = k as f64 * h;
+        if let Some(w) = watch.as_mut() {
+            match w.observe(tn, h, &y[..n]) {
+                Ok(Some(v)) if spec.limits.stop_outside_domain => {
+                    failure = Some(SimError::failed(
+                        tn,
+                        format!("left the coordinates' domain: {v} (limits.stop_outside_domain)"),
+                    ));
+                    break;
+                }
+                Ok(_) => {}
+                Err(e) => {
+                    failure = Some(SimError::failed(tn, e));
+                    break;
+                }
+            }
+        }
         if let Some(i) = y.iter().position(|v| !v.is_finite()) {
             failure = Some(SimError::failed(
                 tn,
@@ -810,7 +858,8 @@ fn simulate(
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let metrics = acc.finish(h, started.elapsed().as_secs_f64());
+    let mut metrics = acc.finish(h, started.elapsed().as_secs_f64());
+    metrics.domain = watch.as_ref().map(DomainWatch::report);
     let t_reached = if failure.is_some() { t } else { duration };
     let log_path = match log {
         Some(l) => {

@@ -318,6 +318,10 @@ pub struct LimitsSpec {
     /// Lower bound on σ_min(J_a).
     #[serde(default = "default_min_sigma")]
     pub min_sigma: f64,
+    /// Stop the run (as failed) when q leaves the coordinate model's domain; by default the
+    /// run goes on and the exit is reported in the metrics and the `/state` flag.
+    #[serde(default)]
+    pub stop_outside_domain: bool,
 }
 
 impl Default for LimitsSpec {
@@ -325,6 +329,7 @@ impl Default for LimitsSpec {
         LimitsSpec {
             max_joint_velocity: DEFAULT_MAX_JOINT_VELOCITY,
             min_sigma: DEFAULT_MIN_SIGMA,
+            stop_outside_domain: false,
         }
     }
 }

@@ -17,6 +17,10 @@ from pathlib import Path
 from typing import Any
 
 METRICS = ("identity", "inverse_mass")
+LR_SCHEDULES = ("exponential", "cosine")
+# The loss's choices (loss.py); here so that a config is checked without importing torch.
+NORMALISATIONS = ("metric", "thesis")
+RESIDUALS = ("l2", "l1", "huber", "logcosh")
 TASK_LETTERS = ("x", "y", "phi")
 
 
@@ -61,9 +65,17 @@ class TrainConfig:
     samples_per_epoch: int = 1000
     #: Fresh validation samples after each epoch.
     val_samples: int = 1000
-    #: Adam learning rate; optional exponential decay to ``lr_final`` over the whole run.
+    #: Adam learning rate; optional decay to ``lr_final`` over the whole run, along ``lr_schedule``:
+    #: "exponential" (geometric from lr to lr_final) or "cosine" (half a cosine from lr to lr_final).
     lr: float = 1e-3
     lr_final: float | None = None
+    lr_schedule: str = "exponential"
+    #: The loss (loss.py): cosine normalisation "metric" (vᵀAn/√(vᵀAv·nᵀAn), the angle that sets the
+    #: dynamic coupling) or "thesis" (eq. 5.10: vᵀAn/(|Av||n|)); residual "l2" (eq. 5.10), "l1",
+    #: "huber" or "logcosh" of the residual angle (sec. 8.2); weight of the ξ-vs-ξ term (1 = eq. 5.10).
+    normalisation: str = "thesis"
+    residual: str = "l2"
+    self_weight: float = 1.0
     #: Seed for the weights (torch) and, derived per epoch, for the osmc sampler.
     seed: int = 0
     #: torch intra-op threads (the machine has 2 shared cores).
@@ -151,6 +163,14 @@ class TrainConfig:
         for lo, hi in zip(self.region_min, self.region_max):
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
                 raise bad("region_max", "must be finite and above region_min entry by entry")
+        if self.lr_schedule not in LR_SCHEDULES:
+            raise bad("lr_schedule", f"must be one of {LR_SCHEDULES}")
+        if self.normalisation not in NORMALISATIONS:
+            raise bad("normalisation", f"must be one of {NORMALISATIONS}")
+        if self.residual not in RESIDUALS:
+            raise bad("residual", f"must be one of {RESIDUALS}")
+        if not (math.isfinite(self.self_weight) and self.self_weight >= 0):
+            raise bad("self_weight", "must be finite and >= 0")
         if self.precision not in ("float32", "bf16"):
             raise bad("precision", "must be 'float32' or 'bf16'")
         if self.export_dtype not in ("float32", "float64"):

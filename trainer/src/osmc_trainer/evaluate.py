@@ -1,10 +1,17 @@
 """Geometric evaluation of a trained model (thesis sec. 6.1, Fig. 6.3–6.6).
 
-The angle between every row v_i of J and every row n_j of N under the metric is
-arccos(v_iᵀ A n_j / (|A v_i| |n_j|)), the quotient of the loss (eq. 5.10). It is measured on fresh samples
-twice: over the whole sampling box with no singularity threshold ("all", near-singular configurations
-included) and over the training distribution (training threshold and task region, "training").
-N comes from the runtime (`osmc.Coordinates` on the exported file) when the installed osmc has it.
+The headline is the angle between every row v_i of J and every row n_j of N *in the metric A*,
+arccos(v_iᵀ A n_j / √(v_iᵀ A v_i · n_jᵀ A n_j)) — the angle that sets the dynamic coupling (J M⁻¹ Nᵀ
+enters ẍ, eq. 6.5). Beside it, for comparison with the thesis, the normalisation of eq. 5.10,
+arccos(v_iᵀ A n_j / (|A v_i| |n_j|)); both for task-vs-ξ and ξ-vs-ξ. The two agree for A = I.
+
+A row of N that vanishes at a sample has no direction: its angles are undefined, they are counted as
+90° off (never as orthogonal), and the model is reported as degenerate.
+
+It is measured on fresh samples twice: over the whole sampling box with no singularity threshold
+("all", near-singular configurations included) and over the model's domain, the training distribution
+(joint box, training threshold and task region, "training"). N comes from the runtime
+(`osmc.Coordinates` on the exported file) when the installed osmc has it.
 """
 
 from __future__ import annotations
@@ -22,6 +29,10 @@ from . import export, plots
 from .config import TrainConfig, task_letters
 from .data import STREAM_EVAL, Sampler, derive_seed
 from .loss import angles_deg, per_sample_loss, self_cosines, task_cosines
+
+#: A row of N at a sample is vanishing when its A-norm is below this fraction of the row's median
+#: A-norm over the set (or exactly zero): a smooth network's rows vary by a few orders at most.
+VANISHING_ROW_FRACTION = 1e-6
 
 #: Half-width of the task-space slabs used to draw self-motion manifolds (Fig. 6.5/6.6).
 SLAB_HALF_WIDTH = 0.004
@@ -49,19 +60,34 @@ class Evaluator:
         return phi.numpy(), n.numpy()
 
     def angles(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        """Angles (deg) for samples q: "task" (K, m, r) and "self" (K, C(r,2)) in the metric, the same
+        with the thesis's normalisation ("task_thesis", "self_thesis"), eq. 5.10 per sample ("loss"),
+        and the (K, r) mask of vanishing rows ("vanishing"), whose angles are set to 90° off."""
         batch = self.sampler.batch_at(q)
         _, n = self.phis_and_jacobians(q)
         nt = torch.from_numpy(n)
-        out = {
-            "task": angles_deg(task_cosines(batch.j, nt, batch.a)).numpy(),  # (K, m, r)
-            "loss": per_sample_loss(batch.j, nt, batch.a).numpy(),
-        }
+        vanishing = vanishing_rows(nt, batch.a)
+        out: dict[str, np.ndarray] = {"loss": per_sample_loss(batch.j, nt, batch.a).numpy(), "vanishing": vanishing}
         r = n.shape[1]
-        if r >= 2:
-            c = angles_deg(self_cosines(nt, batch.a)).numpy()
-            i, j = np.tril_indices(r, -1)
-            out["self"] = c[:, i, j]  # (K, C(r,2))
+        i, j = np.tril_indices(r, -1)
+        for suffix, norm in (("", "metric"), ("_thesis", "thesis")):
+            task = angles_deg(task_cosines(batch.j, nt, batch.a, norm)).numpy()
+            task[np.broadcast_to(vanishing[:, None, :], task.shape)] = 0.0  # undefined: counted 90° off
+            out["task" + suffix] = task
+            if r >= 2:
+                c = angles_deg(self_cosines(nt, batch.a, norm)).numpy()[:, i, j]  # (K, C(r,2))
+                c[vanishing[:, i] | vanishing[:, j]] = 0.0
+                out["self" + suffix] = c
         return out
+
+
+def vanishing_rows(n: torch.Tensor, a: torch.Tensor | None) -> np.ndarray:
+    """(K, r) mask: row j of N at sample k vanishes (A-norm zero or below VANISHING_ROW_FRACTION of the
+    row's median A-norm over the samples)."""
+    an = n if a is None else n @ a
+    norms = torch.sqrt((n * an).sum(-1).clamp_min(0.0)).numpy()  # (K, r)
+    med = np.median(norms, axis=0, keepdims=True)
+    return ~(norms > VANISHING_ROW_FRACTION * med) | ~(norms > 0.0)
 
 
 def deviation_stats(angles: np.ndarray) -> dict[str, float]:
@@ -91,7 +117,9 @@ def evaluate(model_path: str | Path, out_dir: str | Path | None = None, samples:
         "model": ev.path.name,
         "n_source": "osmc.Coordinates" if ev.runtime is not None else "torch (osmc.Coordinates unavailable)",
         "samples": count,
-        "angle_definition": "arccos(v_i^T A n_j / (|A v_i| |n_j|)) in degrees, all rows of J against all rows of N",
+        "angle_definition": "arccos(v_i^T A n_j / sqrt(v_i^T A v_i * n_j^T A n_j)) in degrees (the angle in the metric A), all rows of J against all rows of N",
+        "angle_definition_thesis": "arccos(v_i^T A n_j / (|A v_i| |n_j|)) in degrees (thesis eq. 5.10), in the *_thesis entries",
+        "loss_definition": "thesis eq. 5.10 (least squares, thesis normalisation, self term weight 1), mean over the samples",
         "sets": {
             "all": {"description": f"bounds only, threshold 0 (near-singular included), {count} samples"},
             "training": {"description": f"training threshold {cfg.threshold} and region {cfg.region()}, {count} samples"},
@@ -100,14 +128,22 @@ def evaluate(model_path: str | Path, out_dir: str | Path | None = None, samples:
     for key, res in sets.items():
         entry = result["sets"][key]
         entry["task_vs_self_motion"] = deviation_stats(res["task"])
+        entry["task_vs_self_motion_thesis"] = deviation_stats(res["task_thesis"])
         entry["loss"] = float(res["loss"].mean())
         if "self" in res:
             entry["self_motion_vs_self_motion"] = deviation_stats(res["self"])
+            entry["self_motion_vs_self_motion_thesis"] = deviation_stats(res["self_thesis"])
+        entry["vanishing_row_fraction"] = float(res["vanishing"].mean())
+        entry["degenerate"] = bool(res["vanishing"].any())
+    # The model's domain is the training distribution: a vanishing row there makes it degenerate.
+    result["degenerate"] = result["sets"]["training"]["degenerate"]
     if figures:
         result["figures"] = make_figures(ev, sets, out)
     (out / "evaluation.json").write_text(json.dumps(result, indent=2) + "\n")
     if update_model:
-        summary = {k: {"task_vs_self_motion": v["task_vs_self_motion"], "loss": v["loss"]} for k, v in result["sets"].items()}
+        keep = ("task_vs_self_motion", "task_vs_self_motion_thesis", "self_motion_vs_self_motion", "self_motion_vs_self_motion_thesis", "loss", "degenerate")
+        summary = {k: {f: v[f] for f in keep if f in v} for k, v in result["sets"].items()}
+        summary["degenerate"] = result["degenerate"]
         export.update_training_metadata(ev.path, export.load_model(ev.path)[0], {"evaluation": summary}, cfg.export_dtype)
     return result
 

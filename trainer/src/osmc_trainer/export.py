@@ -32,8 +32,27 @@ def robot_metadata(chain: Any) -> dict[str, Any]:
     }
 
 
-def build_metadata(model: CoordinateMLP, robot: dict[str, Any], task: str, metric: str, training: dict[str, Any]) -> dict[str, Any]:
+def domain_metadata(bounds: list[tuple[float, float]], threshold: float, region: list[tuple[float, float]] | None) -> dict[str, Any]:
+    """The model's domain (docs/weights.md): the training distribution of Algorithm 1 — joint box,
+    σ_min(J) threshold and task region — where the coordinates were fitted and may be trusted."""
     return {
+        "q_min": [float(lo) for lo, _ in bounds],
+        "q_max": [float(hi) for _, hi in bounds],
+        "min_sigma": float(threshold),
+        "task_min": None if region is None else [float(lo) for lo, _ in region],
+        "task_max": None if region is None else [float(hi) for _, hi in region],
+    }
+
+
+def build_metadata(
+    model: CoordinateMLP,
+    robot: dict[str, Any],
+    task: str,
+    metric: str,
+    training: dict[str, Any],
+    domain: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    meta = {
         "format_version": FORMAT_VERSION,
         "robot": robot,
         "task": task,
@@ -42,6 +61,9 @@ def build_metadata(model: CoordinateMLP, robot: dict[str, Any], task: str, metri
         "normalisation": model.normalisation(),
         "training": training,
     }
+    if domain is not None:
+        meta["domain"] = domain
+    return meta
 
 
 def save_model(path: str | Path, model: CoordinateMLP, metadata: dict[str, Any], dtype: str = "float32") -> None:

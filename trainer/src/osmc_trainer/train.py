@@ -69,8 +69,8 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
     model = build_model(cfg, n, r, sampler.bounds)
     optimiser = torch.optim.Adam(model.parameters(), lr=cfg.lr, fused=True)
     total = cfg.epochs * cfg.steps_per_epoch
-    decay = 1.0 if cfg.lr_final is None else (cfg.lr_final / cfg.lr) ** (1.0 / max(total - 1, 1))
-    schedule = torch.optim.lr_scheduler.LambdaLR(optimiser, lambda k: decay**k)
+    schedule = torch.optim.lr_scheduler.LambdaLR(optimiser, lr_factor(cfg, total))
+    loss_of = lambda b, n_jac: orthogonality_loss(b.j, n_jac, b.a, cfg.normalisation, cfg.residual, cfg.self_weight)  # noqa: E731
 
     out = Path(out_dir) if out_dir is not None else None
     log = None
@@ -87,9 +87,9 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
     with torch.no_grad():  # step 0: the initialised network on the first epoch's data and the first validation set
         first = sampler.batch(cfg.samples_per_epoch, STREAM_TRAIN, 0)
         val0 = sampler.batch(cfg.val_samples, STREAM_VAL, 0)
-        loss0 = float(orthogonality_loss(first.j, model.jacobian(first.q), first.a))
+        loss0 = float(loss_of(first, model.jacobian(first.q)))
         rows.append({"epoch": 0, "step": 0, "train_loss": loss0, "train_loss_mean": loss0,
-                     "val_loss": float(orthogonality_loss(val0.j, model.jacobian(val0.q), val0.a)),
+                     "val_loss": float(loss_of(val0, model.jacobian(val0.q))),
                      "lr": cfg.lr, "elapsed_s": 0.0})
     if log is not None:
         log.write(rows[-1])
@@ -101,17 +101,25 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
             optimiser.zero_grad(set_to_none=True)
             with torch.autocast("cpu", dtype=torch.bfloat16, enabled=mixed):
                 n_jac = model.jacobian(batch.q)
-            loss = orthogonality_loss(batch.j, n_jac.float(), batch.a)
+            loss = loss_of(batch, n_jac.float())
             loss.backward()
             optimiser.step()
             schedule.step()
             running += loss.detach()
         with torch.no_grad():
-            train_loss = float(orthogonality_loss(batch.j, model.jacobian(batch.q), batch.a))
+            train_loss = float(loss_of(batch, model.jacobian(batch.q)))
             val = sampler.batch(cfg.val_samples, STREAM_VAL, epoch + 1)
-            val_loss = float(orthogonality_loss(val.j, model.jacobian(val.q), val.a))
+            n_val = model.jacobian(val.q)
+            val_loss = float(loss_of(val, n_val))
+            degenerate = vanishing_rows(n_val)
         if not (math.isfinite(train_loss) and math.isfinite(val_loss)):
             raise FloatingPointError(f"loss became non-finite at epoch {epoch}: train {train_loss}, val {val_loss}")
+        if degenerate:
+            # A vanishing row of N scores as "orthogonal" (cosine 0/0 → 0) but is no coordinate at all.
+            raise DegenerateModelError(
+                f"epoch {epoch + 1}: row(s) {degenerate} of N vanish on the validation set (median |n_j| below "
+                f"{DEGENERATE_ROW_NORM:.0e}): the network collapsed to a constant coordinate; lower lr (now {cfg.lr:g})"
+            )
         rows.append(
             {
                 "epoch": epoch + 1,
@@ -141,9 +149,36 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
         assert log is not None
         log.close()
         plots.loss_curves(rows, out / "loss.png", f"{cfg.name}: {n}-DoF, task {cfg.task}, {cfg.metric}, {cfg.hidden}")
-        meta = export.build_metadata(model, export.robot_metadata(chain), cfg.task, cfg.metric, result.record)
+        domain = export.domain_metadata(sampler.bounds, cfg.threshold, sampler.region)
+        meta = export.build_metadata(model, export.robot_metadata(chain), cfg.task, cfg.metric, result.record, domain)
         export.save_model(out / "model.safetensors", model, meta, cfg.export_dtype)
     return result
+
+
+#: A row of N whose median norm over a batch is below this is "vanishing": the coordinate is constant.
+#: Trained rows are O(0.1–10); float32 rounding noise of a zero network is ~1e-38.
+DEGENERATE_ROW_NORM = 1e-8
+
+
+class DegenerateModelError(RuntimeError):
+    """Training ended in a model whose N has a vanishing row (a constant coordinate)."""
+
+
+def vanishing_rows(n_jac: torch.Tensor) -> list[int]:
+    """Rows j of N (K, r, n) whose median norm over the batch is below DEGENERATE_ROW_NORM."""
+    med = torch.linalg.vector_norm(n_jac, dim=-1).median(dim=0).values
+    return [int(i) for i in torch.nonzero(~(med >= DEGENERATE_ROW_NORM)).flatten()]
+
+
+def lr_factor(cfg: TrainConfig, total: int):
+    """The step-size factor after k steps: 1 without lr_final, else exponential or cosine to lr_final/lr."""
+    if cfg.lr_final is None:
+        return lambda k: 1.0
+    ratio, span = cfg.lr_final / cfg.lr, max(total - 1, 1)
+    if cfg.lr_schedule == "cosine":
+        return lambda k: ratio + (1.0 - ratio) * 0.5 * (1.0 + math.cos(math.pi * min(k, span) / span))
+    decay = ratio ** (1.0 / span)
+    return lambda k: decay**k
 
 
 class CsvLog:

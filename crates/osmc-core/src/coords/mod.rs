@@ -3,10 +3,12 @@
 //! and baselines implement [`SelfMotionCoordinates`].
 
 pub mod activation;
+pub mod domain;
 pub mod mlp;
 pub mod tanh;
 pub mod weights;
 
+pub use domain::{Domain, DomainViolation};
 pub use mlp::{Accumulation, Mlp, MlpWorkspace, Normalisation};
 pub use weights::{
     Metric, ModelMetadata, RobotParams, load_weights, load_weights_from_bytes, save_weights,

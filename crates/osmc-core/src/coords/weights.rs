@@ -7,6 +7,7 @@
 //! [`OsmcError::Weights`] naming the tensor or metadata key and the shapes involved (or
 //! [`OsmcError::Io`] when the file cannot be read). F32 tensors are widened to f64.
 
+use super::domain::Domain;
 use super::mlp::{Mlp, Normalisation};
 use crate::chain::{Link, PlanarChain};
 use crate::error::{OsmcError, Result};
@@ -119,6 +120,10 @@ pub struct ModelMetadata {
     pub normalisation: Option<Normalisation>,
     /// Free-form training record (config, final losses, angle statistics, …).
     pub training: Value,
+    /// Where the coordinates were fitted (joint box, σ_min threshold, task region); optional,
+    /// files written before it existed have none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub domain: Option<Domain>,
 }
 
 impl ModelMetadata {
@@ -133,6 +138,7 @@ impl ModelMetadata {
             activation: "tanh".to_string(),
             normalisation: None,
             training,
+            domain: None,
         }
     }
 
@@ -229,6 +235,13 @@ impl ModelMetadata {
             normalisation: serde_json::from_value(map["normalisation"].clone())
                 .map_err(|e| weights_err(field("normalisation"), e.to_string()))?,
             training: map["training"].clone(),
+            domain: match map.get("domain") {
+                None | Some(Value::Null) => None,
+                Some(d) => Some(
+                    serde_json::from_value(d.clone())
+                        .map_err(|e| weights_err(field("domain"), e.to_string()))?,
+                ),
+            },
         };
         let chain = meta.chain()?;
         let task = meta.task_space()?;
@@ -241,6 +254,9 @@ impl ModelMetadata {
                     meta.task
                 ),
             ));
+        }
+        if let Some(d) = &meta.domain {
+            d.validate(n, m)?;
         }
         Ok(meta)
     }

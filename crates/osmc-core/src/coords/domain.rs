@@ -1,0 +1,275 @@
+//! The domain of a coordinate model: where its ξ = φ(q) were fitted and may be trusted.
+//!
+//! Learned coordinates cannot exist on the whole joint space: on a closed self-motion manifold
+//! a coordinate function has extrema where N vanishes (thesis Theorems 4/5, Fig. 6.6), and near
+//! singular configurations the fit is poor (sec. 8.2). A model therefore carries its domain — the
+//! training distribution of thesis Algorithm 1 —
+//!
+//! * a joint box q_min ≤ q ≤ q_max (line 4),
+//! * a threshold on the task Jacobian's smallest singular value σ_min(J) ≥ min_sigma (line 6),
+//! * optionally an axis-aligned task-space region task_min ≤ f(q) ≤ task_max (line 8),
+//!
+//! stored under `domain` in the weight file's metadata (docs/weights.md). [`Domain::check`]
+//! tells whether a configuration lies inside and, if not, which bound it violates; the simulator
+//! uses it to flag states that leave the model's domain.
+
+use crate::chain::{PlanarChain, Workspace};
+use crate::error::{OsmcError, Result};
+use crate::kinematics::{forward_kinematics, jacobian};
+use crate::singular::task_min_singular_value;
+use crate::task::Task;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// Where a coordinate model is valid (see the module docs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Domain {
+    /// Lower joint bounds (rad), one per joint.
+    pub q_min: Vec<f64>,
+    /// Upper joint bounds (rad), one per joint.
+    pub q_max: Vec<f64>,
+    /// Smallest admissible σ_min(J) of the task Jacobian (osmc's convention: σ_min itself).
+    pub min_sigma: f64,
+    /// Lower task-space bounds, one per task coordinate, or `None` for no region.
+    #[serde(default)]
+    pub task_min: Option<Vec<f64>>,
+    /// Upper task-space bounds, one per task coordinate, or `None` for no region.
+    #[serde(default)]
+    pub task_max: Option<Vec<f64>>,
+}
+
+/// The first bound a configuration violates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DomainViolation {
+    /// Joint `joint` (0-based) at `value` outside [lo, hi].
+    Joint {
+        joint: usize,
+        value: f64,
+        lo: f64,
+        hi: f64,
+    },
+    /// σ_min(J) = `sigma` below the model's `min_sigma`.
+    Singular { sigma: f64, min_sigma: f64 },
+    /// Task coordinate `axis` (its name) at `value` outside [lo, hi].
+    Task {
+        axis: &'static str,
+        value: f64,
+        lo: f64,
+        hi: f64,
+    },
+}
+
+impl fmt::Display for DomainViolation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            DomainViolation::Joint {
+                joint,
+                value,
+                lo,
+                hi,
+            } => write!(
+                f,
+                "q{} = {value:.4} rad outside the model's joint box [{lo:.4}, {hi:.4}]",
+                joint + 1
+            ),
+            DomainViolation::Singular { sigma, min_sigma } => write!(
+                f,
+                "sigma_min(J) = {sigma:.4} below the model's threshold {min_sigma:.4} (near-singular)"
+            ),
+            DomainViolation::Task {
+                axis,
+                value,
+                lo,
+                hi,
+            } => write!(
+                f,
+                "{axis} = {value:.4} outside the model's task region [{lo:.4}, {hi:.4}]"
+            ),
+        }
+    }
+}
+
+impl Domain {
+    /// Checks the shapes (n joints, m task coordinates) and values (finite, lo < hi,
+    /// min_sigma ≥ 0); errors name the field as `metadata.domain.<field>`.
+    pub fn validate(&self, n: usize, m: usize) -> Result<()> {
+        let err = |field: &str, reason: String| OsmcError::Weights {
+            tensor: format!("metadata.domain.{field}"),
+            reason,
+        };
+        let boxes = |lo_name: &str, lo: &[f64], hi: &[f64], want: usize| -> Result<()> {
+            if lo.len() != want || hi.len() != want {
+                return Err(err(
+                    lo_name,
+                    format!("needs {want} entries (got {} and {})", lo.len(), hi.len()),
+                ));
+            }
+            for (i, (&a, &b)) in lo.iter().zip(hi).enumerate() {
+                if !(a.is_finite() && b.is_finite() && a < b) {
+                    return Err(err(
+                        lo_name,
+                        format!(
+                            "entry {} must be finite with min < max (got [{a}, {b}])",
+                            i + 1
+                        ),
+                    ));
+                }
+            }
+            Ok(())
+        };
+        boxes("q_min", &self.q_min, &self.q_max, n)?;
+        if !(self.min_sigma.is_finite() && self.min_sigma >= 0.0) {
+            return Err(err(
+                "min_sigma",
+                format!("must be finite and >= 0 (got {})", self.min_sigma),
+            ));
+        }
+        match (&self.task_min, &self.task_max) {
+            (None, None) => Ok(()),
+            (Some(lo), Some(hi)) => boxes("task_min", lo, hi, m),
+            _ => Err(err(
+                "task_min",
+                "task_min and task_max must be given together".to_string(),
+            )),
+        }
+    }
+
+    /// `None` when `q` lies in the domain, else the first violated bound (joint box, then
+    /// σ_min, then the task region). Evaluates f and J into `ws`; allocation-free.
+    pub fn check(
+        &self,
+        chain: &PlanarChain,
+        ws: &mut Workspace,
+        task: &Task,
+        q: &[f64],
+    ) -> Result<Option<DomainViolation>> {
+        if q.len() != self.q_min.len() {
+            return Err(OsmcError::dim("q", self.q_min.len(), q.len()));
+        }
+        for (joint, ((&value, &lo), &hi)) in q.iter().zip(&self.q_min).zip(&self.q_max).enumerate()
+        {
+            if !(value >= lo && value <= hi) {
+                return Ok(Some(DomainViolation::Joint {
+                    joint,
+                    value,
+                    lo,
+                    hi,
+                }));
+            }
+        }
+        let pose = forward_kinematics(chain, ws, q)?;
+        let sigma = task_min_singular_value(jacobian(chain, ws, q)?, task);
+        if !(sigma >= self.min_sigma) {
+            return Ok(Some(DomainViolation::Singular {
+                sigma,
+                min_sigma: self.min_sigma,
+            }));
+        }
+        if let (Some(lo), Some(hi)) = (&self.task_min, &self.task_max) {
+            for ((axis, &lo), &hi) in task.axes().iter().zip(lo).zip(hi) {
+                let value = pose[axis.row()];
+                if !(value >= lo && value <= hi) {
+                    return Ok(Some(DomainViolation::Task {
+                        axis: axis.name(),
+                        value,
+                        lo,
+                        hi,
+                    }));
+                }
+            }
+        }
+        Ok(None)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn domain3() -> Domain {
+        Domain {
+            q_min: vec![-1.0, 0.1, 0.1],
+            q_max: vec![2.0, 2.5, 2.5],
+            min_sigma: 0.1,
+            task_min: Some(vec![-0.25]),
+            task_max: Some(vec![0.75]),
+        }
+    }
+
+    #[test]
+    fn inside_and_each_kind_of_violation() {
+        let chain = PlanarChain::thesis(3).unwrap();
+        let mut ws = Workspace::new(&chain);
+        let task = Task::parse("x").unwrap();
+        let d = domain3();
+        // q = (1.2, 0.6, 0.4): x = −0.15, σ_min = |J| ≈ 1.6, inside.
+        assert_eq!(
+            d.check(&chain, &mut ws, &task, &[1.2, 0.6, 0.4]).unwrap(),
+            None
+        );
+        match d.check(&chain, &mut ws, &task, &[1.2, 2.6, 0.4]).unwrap() {
+            Some(DomainViolation::Joint {
+                joint: 1, value, ..
+            }) => assert_eq!(value, 2.6),
+            other => panic!("expected joint 2 out of its box, got {other:?}"),
+        }
+        // Nearly stretched along +x: x ≈ 0.93 lies beyond the task region (σ_min ≈ 0.3 is fine).
+        match d.check(&chain, &mut ws, &task, &[-0.6, 0.3, 0.3]).unwrap() {
+            Some(DomainViolation::Task {
+                axis: "x", value, ..
+            }) => assert!(value > 0.75),
+            other => panic!("expected x outside the task region, got {other:?}"),
+        }
+        // Almost straight along +x: σ_min = |J| ≈ 0.17, below a stricter threshold of 0.5.
+        let strict = Domain {
+            min_sigma: 0.5,
+            ..d.clone()
+        };
+        match strict
+            .check(&chain, &mut ws, &task, &[0.0, 0.11, 0.11])
+            .unwrap()
+        {
+            Some(DomainViolation::Singular { sigma, min_sigma }) => {
+                assert!(sigma < min_sigma && min_sigma == 0.5)
+            }
+            other => panic!("expected a near-singular violation, got {other:?}"),
+        }
+        // NaN never counts as inside.
+        assert!(matches!(
+            d.check(&chain, &mut ws, &task, &[f64::NAN, 0.6, 0.4])
+                .unwrap(),
+            Some(DomainViolation::Joint { joint: 0, .. })
+        ));
+    }
+
+    #[test]
+    fn validate_names_the_field() {
+        let mut d = domain3();
+        assert!(d.validate(3, 1).is_ok());
+        assert!(
+            d.validate(2, 1)
+                .unwrap_err()
+                .to_string()
+                .contains("metadata.domain.q_min")
+        );
+        d.q_max[2] = 0.0;
+        let e = d.validate(3, 1).unwrap_err().to_string();
+        assert!(e.contains("entry 3") && e.contains("q_min"), "{e}");
+        let mut d = domain3();
+        d.task_max = None;
+        assert!(
+            d.validate(3, 1)
+                .unwrap_err()
+                .to_string()
+                .contains("together")
+        );
+        let mut d = domain3();
+        d.min_sigma = f64::NAN;
+        assert!(
+            d.validate(3, 1)
+                .unwrap_err()
+                .to_string()
+                .contains("min_sigma")
+        );
+    }
+}

@@ -1,0 +1,79 @@
+//! Watching a run against the coordinate model's domain (the joint box, σ_min threshold and
+//! task region it was trained on, stored in its metadata): learned coordinates are only
+//! trustworthy there, so a run that leaves it says so — a flag on every `/state` sample, a
+//! summary in the metrics (first exit, time outside, the bound that was crossed), and, when
+//! the scenario sets `limits.stop_outside_domain`, the end of the run.
+
+use osmc_core::coords::{Domain, DomainViolation};
+use osmc_core::{PlanarChain, Result, Task, Workspace};
+use serde::Serialize;
+
+/// What the metrics report about the domain (absent when the coordinates have none).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct DomainReport {
+    /// True while every checked state lay inside the domain.
+    pub stayed_inside: bool,
+    /// Time (s) of the first state outside, if any.
+    pub first_exit: Option<f64>,
+    /// The bound crossed at the first exit (e.g. "q2 = 2.61 rad outside the model's joint box
+    /// [-1.5, 2.0]").
+    pub first_reason: Option<String>,
+    /// Simulated time spent outside (s), counted on the integration grid.
+    pub time_outside: f64,
+}
+
+/// Checks states against a [`Domain`] and accumulates a [`DomainReport`].
+pub(crate) struct DomainWatch {
+    domain: Domain,
+    chain: PlanarChain,
+    task: Task,
+    ws: Workspace,
+    report: DomainReport,
+    /// Whether the last observed state was inside.
+    pub inside: bool,
+}
+
+impl DomainWatch {
+    pub(crate) fn new(domain: Domain, chain: &PlanarChain, task: &Task) -> Self {
+        DomainWatch {
+            domain,
+            ws: Workspace::new(chain),
+            chain: chain.clone(),
+            task: task.clone(),
+            report: DomainReport {
+                stayed_inside: true,
+                first_exit: None,
+                first_reason: None,
+                time_outside: 0.0,
+            },
+            inside: true,
+        }
+    }
+
+    /// Observes the state at time `t`, held for `dt` seconds; returns the violation if
+    /// `q` lies outside. Allocates only on the first exit (the message).
+    pub(crate) fn observe(
+        &mut self,
+        t: f64,
+        dt: f64,
+        q: &[f64],
+    ) -> Result<Option<DomainViolation>> {
+        let v = self
+            .domain
+            .check(&self.chain, &mut self.ws, &self.task, q)?;
+        self.inside = v.is_none();
+        if let Some(v) = &v {
+            self.report.time_outside += dt;
+            if self.report.first_exit.is_none() {
+                self.report.stayed_inside = false;
+                self.report.first_exit = Some(t);
+                self.report.first_reason = Some(v.to_string());
+            }
+        }
+        Ok(v)
+    }
+
+    pub(crate) fn report(&self) -> DomainReport {
+        self.report.clone()
+    }
+}
