@@ -5,7 +5,7 @@ import math
 import numpy as np
 import torch
 
-from osmc_trainer.loss import angles_deg, orthogonality_loss, per_sample_loss, task_cosines
+from osmc_trainer.loss import HUBER_DELTA_RAD, angles_deg, orthogonality_loss, per_sample_loss, residual, self_cosines, task_cosines
 
 #: Both sides are float64 evaluations of the same few terms.
 EXACT = 1e-14
@@ -75,3 +75,51 @@ def test_scale_invariant_in_rows_of_n():
     base = per_sample_loss(j, n, None)
     scaled = per_sample_loss(j, n * torch.tensor([[[7.0], [0.01]]], dtype=torch.float64), None)
     torch.testing.assert_close(base, scaled, rtol=1e-12, atol=0)
+
+
+def test_metric_angle_hand_made_case():
+    # A = diag(1, 4), v = J = [1, 1], n = [4, -1]: vᵀAn = 4 − 4 = 0 → orthogonal in the metric,
+    # while the thesis normalisation agrees (the numerator is the same).
+    j = torch.tensor([[[1.0, 1.0]]], dtype=torch.float64)
+    a = torch.diag(torch.tensor([1.0, 4.0], dtype=torch.float64)).unsqueeze(0)
+    n = torch.tensor([[[4.0, -1.0]]], dtype=torch.float64)
+    assert abs(float(task_cosines(j, n, a, "metric")[0, 0, 0])) < EXACT
+    # n = [1, 0]: vᵀAn = 1, vᵀAv = 5, nᵀAn = 1 → cos = 1/√5 in the metric (63.43°), while the
+    # thesis's quotient is 1/(|Av| |n|) = 1/√17 (75.96°): the thesis normalisation under-reports.
+    n = torch.tensor([[[1.0, 0.0]]], dtype=torch.float64)
+    cm = float(task_cosines(j, n, a, "metric")[0, 0, 0])
+    ct = float(task_cosines(j, n, a, "thesis")[0, 0, 0])
+    assert abs(cm - 1 / math.sqrt(5)) < EXACT and abs(ct - 1 / math.sqrt(17)) < EXACT
+    assert abs(float(angles_deg(torch.tensor(cm, dtype=torch.float64))) - math.degrees(math.acos(1 / math.sqrt(5)))) < 1e-12
+    # Self term in the metric: n1 = [1, 0], n2 = [0, 1] are A-orthogonal for diagonal A;
+    # n2 = [1, 1]: n1ᵀAn2 = 1, |n1|_A = 1, |n2|_A = √5.
+    nn = torch.tensor([[[1.0, 0.0], [1.0, 1.0]]], dtype=torch.float64)
+    c = self_cosines(nn, a, "metric")
+    assert abs(float(c[0, 1, 0]) - 1 / math.sqrt(5)) < EXACT and abs(float(c[0, 0, 0]) - 1.0) < EXACT
+
+
+def test_metric_equals_thesis_for_identity():
+    rng = np.random.default_rng(11)
+    j = torch.from_numpy(rng.normal(size=(5, 2, 4)))
+    n = torch.from_numpy(rng.normal(size=(5, 2, 4)))
+    torch.testing.assert_close(task_cosines(j, n, None, "metric"), task_cosines(j, n, None, "thesis"), rtol=1e-12, atol=0)
+
+
+def test_residuals_and_self_weight():
+    c = torch.tensor([0.0, math.sin(math.radians(1.0)), math.sin(math.radians(30.0))], dtype=torch.float64)
+    torch.testing.assert_close(residual(c, "l2"), 0.5 * c * c)
+    torch.testing.assert_close(residual(c, "l1"), torch.tensor([0.0, math.radians(1.0), math.radians(30.0)], dtype=torch.float64))
+    d = HUBER_DELTA_RAD
+    hub = residual(c, "huber")
+    assert abs(float(hub[1]) - 0.5 * math.radians(1.0) ** 2 / d) < 1e-12  # quadratic below δ
+    assert abs(float(hub[2]) - (math.radians(30.0) - 0.5 * d)) < 1e-12  # linear above
+    lc = residual(c, "logcosh")
+    assert float(lc[0]) == 0.0 and abs(float(lc[2]) - d * math.log(math.cosh(math.radians(30.0) / d))) < 1e-12
+    # the self term scales with self_weight and vanishes at 0
+    rng = np.random.default_rng(5)
+    j = torch.from_numpy(rng.normal(size=(3, 1, 3)))
+    n = torch.from_numpy(rng.normal(size=(3, 2, 3)))
+    base = per_sample_loss(j, n, None, self_weight=0.0)
+    full = per_sample_loss(j, n, None, self_weight=1.0)
+    half = per_sample_loss(j, n, None, self_weight=0.5)
+    torch.testing.assert_close(half - base, 0.5 * (full - base), rtol=1e-12, atol=1e-15)

@@ -89,3 +89,57 @@ def test_evaluation_statistics(tmp_path):
 
     meta = read_metadata(tmp_path / "model.safetensors")
     assert meta["training"]["evaluation"]["training"]["task_vs_self_motion"] == ev["sets"]["training"]["task_vs_self_motion"]
+    # both normalisations, and the domain, are recorded
+    assert {"task_vs_self_motion_thesis", "self_motion_vs_self_motion_thesis"} <= saved["sets"]["training"].keys()
+    assert saved["degenerate"] is False and meta["training"]["evaluation"]["degenerate"] is False
+    assert meta["domain"] == {"q_min": [-3.141592653589793] * 3, "q_max": [3.141592653589793] * 3,
+                              "min_sigma": 0.2, "task_min": None, "task_max": None}
+
+
+def test_domain_stored_and_read_back_by_the_runtime(tmp_path):
+    import osmc
+
+    cfg = tiny(epochs=1, q_min=[0.0, -1.5, -1.5], q_max=[2.5, 2.0, 2.0], threshold=0.1, region_min=[-0.3], region_max=[0.3])
+    train(cfg, tmp_path, progress=False)
+    dom = osmc.Coordinates.load(str(tmp_path / "model.safetensors")).metadata["domain"]
+    assert dom == {"q_min": [0.0, -1.5, -1.5], "q_max": [2.5, 2.0, 2.0], "min_sigma": 0.1, "task_min": [-0.3], "task_max": [0.3]}
+
+
+def test_unit_scale_gives_unit_median_rows():
+    from osmc_trainer.data import STREAM_EVAL, Sampler, load_chain
+
+    cfg = tiny(epochs=2)
+    res = train(cfg, progress=False)
+    s = Sampler(cfg, load_chain(cfg))
+    with torch.no_grad():
+        med = torch.linalg.vector_norm(res.model.jacobian(s.batch(2000, STREAM_EVAL, 7).q), dim=-1).median(dim=0).values
+    torch.testing.assert_close(med, torch.ones(2), rtol=0.1, atol=0)  # other samples than the scaling set
+    assert res.record["output_scale"] is not None and len(res.record["output_scale"]) == 2
+
+
+def test_degenerate_model_is_reported_not_perfect(tmp_path):
+    """A network whose N vanishes scores 'cosine 0' under the loss's epsilon; the evaluation must
+    call it degenerate and count its angles 90° off, not 0° off."""
+    from osmc_trainer.evaluate import evaluate
+    from osmc_trainer.export import load_model, update_training_metadata
+
+    train(tiny(epochs=1), tmp_path, progress=False)
+    path = tmp_path / "model.safetensors"
+    model, _ = load_model(path)
+    with torch.no_grad():
+        model.layers[-1].weight.zero_()
+    update_training_metadata(path, model, {}, "float32")
+    ev = evaluate(path, figures=False, update_model=False)
+    assert ev["degenerate"] is True
+    t = ev["sets"]["training"]
+    assert t["degenerate"] and t["vanishing_row_fraction"] == 1.0
+    assert t["task_vs_self_motion"]["median_abs_dev_deg"] == 90.0
+    assert t["task_vs_self_motion_thesis"]["median_abs_dev_deg"] == 90.0
+
+
+def test_training_into_a_vanishing_n_fails_clearly():
+    from osmc_trainer.train import DegenerateModelError
+
+    # A step size this large drives the tanh units into saturation: N ≡ 0 within a few steps.
+    with pytest.raises(DegenerateModelError, match="vanish"):
+        train(tiny(lr=1e10, epochs=3, hidden=[16]), progress=False)

@@ -71,9 +71,16 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _print_eval(ev: dict) -> None:
+    if ev.get("degenerate"):
+        print("  DEGENERATE: a row of N vanishes in the model's domain (a constant coordinate); its angles count as 90 deg off")
     for key, s in ev["sets"].items():
-        t = s["task_vs_self_motion"]
-        print(f"  {key:9s}: |angle-90| median {t['median_abs_dev_deg']:.3f} deg, 5% {t['p5_abs_dev_deg']:.3f}, 95% {t['p95_abs_dev_deg']:.3f}, loss {s['loss']:.3e}")
+        t, th = s["task_vs_self_motion"], s["task_vs_self_motion_thesis"]
+        line = (f"  {key:9s}: |angle-90| in the metric: median {t['median_abs_dev_deg']:.3f} deg, 5% {t['p5_abs_dev_deg']:.3f}, "
+                f"95% {t['p95_abs_dev_deg']:.3f}; thesis normalisation: median {th['median_abs_dev_deg']:.3f}, 95% {th['p95_abs_dev_deg']:.3f}")
+        if "self_motion_vs_self_motion" in s:
+            sm = s["self_motion_vs_self_motion"]
+            line += f"; xi-vs-xi median {sm['median_abs_dev_deg']:.3f}, 95% {sm['p95_abs_dev_deg']:.3f}"
+        print(line + f"; eq. 5.10 loss {s['loss']:.3e}")
     print(json.dumps({"n_source": ev["n_source"]}))
 
 
@@ -82,8 +89,9 @@ def summary_table(dirs: list[Path]) -> str:
     from .export import read_metadata
 
     head = (
-        "| model | final train loss | final val loss | median / 5% / 95% abs(angle-90) training set [deg] "
-        "| same, all samples (threshold 0) [deg] | training time [s] | steps/s |\n|---|---|---|---|---|---|---|"
+        "| model | final train loss | final val loss | median / 5% / 95% abs(angle-90) in the metric, domain [deg] "
+        "| same, thesis normalisation [deg] | same, all samples (threshold 0) [deg] | xi-vs-xi, domain [deg] "
+        "| training time [s] | steps/s |\n|---|---|---|---|---|---|---|---|---|"
     )
     rows = [head]
     for d in dirs:
@@ -91,12 +99,15 @@ def summary_table(dirs: list[Path]) -> str:
         t = read_metadata(f)["training"]
         ev = json.loads((f.parent / "evaluation.json").read_text())["sets"]
 
-        def fmt(s: dict) -> str:
-            a = s["task_vs_self_motion"]
+        def fmt(s: dict, key: str = "task_vs_self_motion") -> str:
+            a = s.get(key)
+            if a is None:
+                return "—"
             return f"{a['median_abs_dev_deg']:.2f} / {a['p5_abs_dev_deg']:.2f} / {a['p95_abs_dev_deg']:.1f}"
 
         rows.append(
             f"| {f.parent.name} | {t['final_train_loss']:.2e} | {t['final_val_loss']:.2e} | {fmt(ev['training'])} "
-            f"| {fmt(ev['all'])} | {t['wall_time_s']:.0f} | {t['steps_per_s']:.1f} |"
+            f"| {fmt(ev['training'], 'task_vs_self_motion_thesis')} | {fmt(ev['all'])} "
+            f"| {fmt(ev['training'], 'self_motion_vs_self_motion')} | {t['wall_time_s']:.0f} | {t['steps_per_s']:.1f} |"
         )
     return "\n".join(rows)

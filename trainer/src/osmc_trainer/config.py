@@ -83,6 +83,10 @@ class TrainConfig:
     #: Arithmetic of the training steps: "float32", or "bf16" (autocast of the network's matrix
     #: products to bfloat16; validation, evaluation and export stay float32).
     precision: str = "float32"
+    #: Rescale each output ξ_j after training so that its gradient n_j has median Euclidean norm 1
+    #: over the domain: a unit of ξ is then about a radian of joint motion, and gains and jumps in
+    #: ξ compare with joint-space ones. Orthogonality is invariant to it (rows scale, angles do not).
+    unit_scale: bool = True
     #: Samples for the evaluation (thesis Fig. 6.3 uses 10⁴).
     eval_samples: int = 10000
     #: Weight dtype in the exported file: "float32" or "float64".

@@ -135,6 +135,7 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
         if log is not None:
             log.write(rows[-1])
     wall = time.perf_counter() - start
+    scale = unit_output_scale(model, sampler, cfg) if cfg.unit_scale else None
     result = TrainResult(model, rows, wall, total / wall, out)
     result.record = {
         "config": cfg.to_dict(),
@@ -143,6 +144,7 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
         "total_steps": total,
         "wall_time_s": wall,
         "steps_per_s": result.steps_per_s,
+        "output_scale": None if scale is None else [float(s) for s in scale],
         "machine": f"{platform.machine()} {platform.python_implementation()} {platform.python_version()}, torch {torch.__version__}, {cfg.threads} threads",
     }
     if out is not None:
@@ -168,6 +170,19 @@ def vanishing_rows(n_jac: torch.Tensor) -> list[int]:
     """Rows j of N (K, r, n) whose median norm over the batch is below DEGENERATE_ROW_NORM."""
     med = torch.linalg.vector_norm(n_jac, dim=-1).median(dim=0).values
     return [int(i) for i in torch.nonzero(~(med >= DEGENERATE_ROW_NORM)).flatten()]
+
+
+def unit_output_scale(model: CoordinateMLP, sampler: Sampler, cfg: TrainConfig) -> torch.Tensor:
+    """Scale the last layer so that each row of N has median norm 1 on fresh domain samples;
+    returns the factors applied (ξ_j ← s_j ξ_j)."""
+    with torch.no_grad():
+        batch = sampler.batch(max(cfg.val_samples, 1000), STREAM_VAL, cfg.epochs + 1)
+        med = torch.linalg.vector_norm(model.jacobian(batch.q), dim=-1).median(dim=0).values
+        scale = 1.0 / med
+        last = model.layers[-1]
+        last.weight.mul_(scale.unsqueeze(1))
+        last.bias.mul_(scale)
+    return scale
 
 
 def lr_factor(cfg: TrainConfig, total: int):

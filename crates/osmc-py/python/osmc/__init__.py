@@ -68,7 +68,9 @@ def simulate(scenario, model=None, out=None, duration=None):
         stopped — the arrays then hold what was simulated) and ``arrays``: one NumPy array
         (samples × width) per logged field: ``t``, ``q``, ``qd``, ``tau``, ``tau_ext``, ``x``,
         ``x_d``, ``x_set``, ``xi``, ``xi_d``, ``xi_set``, ``xdd_err``, ``xdd_curv``,
-        ``xdd_cc``, ``energy`` (kinetic, potential, total), ``sigma_min``.
+        ``xdd_cc``, ``energy`` (kinetic, potential, total), ``sigma_min``, ``in_domain``
+        (1 while q lies inside the coordinate model's domain, 0 outside; ``metrics["domain"]``
+        says when and why it left).
 
     Raises:
         OsmcValueError: the scenario is malformed (the message names the file and field).

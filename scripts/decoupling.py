@@ -1,0 +1,183 @@
+#!/usr/bin/env python3
+"""OSMC against the null-space projector across a model's domain: random starts and schedules.
+
+For each trial a start configuration q₀ is drawn from the model's domain (its joint box, σ_min
+threshold and task region, stored in the model file), and an interleaved schedule like
+`b_interleaved_3dof_zeta07` is built: hold, a task jump Δx, a jump of the self-motion coordinates
+Δξ, the task back, ξ back. It is run twice with the same gains and ζ:
+
+* **OSMC**: the augmented impedance controller on (x, ξ) with the learned coordinates, no projector;
+* **null-space projector** (thesis eq. 3.33): task impedance plus a joint impedance on (q₂, …)
+  projected with the dynamically consistent P = I − Jᵀ J^{M#ᵀ}, commanded to the *same joint
+  configurations* the OSMC run reached at the end of each ξ phase — both controllers make the same
+  reconfiguration.
+
+The measure is the peak task deviation per radian of joint reconfiguration in the ξ-only phases
+(max over phases of peak ‖x − x_set‖ / ‖q(end) − q(start)‖), and the ratio OSMC / projector.
+
+    python scripts/decoupling.py models/m5_3dof_x_inverse_mass/model.safetensors --trials 20 --seed 1
+
+Prints one line per trial and the median and worst ratio; `--json FILE` writes them. Exit 0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+import osmc
+
+ROOT = Path(__file__).resolve().parent.parent
+#: The gains and timing of `b_interleaved_3dof_zeta07` / `e_nullspace_interleaved_3dof`.
+STIFFNESS_X, STIFFNESS_XI, ZETA = 50.0, 5.0, 0.7
+PHASE_S = 3.0
+#: Joint motion (rad) below which a phase is not a reconfiguration (the ratio is undefined).
+MIN_MOTION_RAD = 0.05
+
+
+@dataclass
+class Trial:
+    q0: list[float]
+    dx: float
+    dxi: list[float]
+    osmc_per_rad: float
+    nullspace_per_rad: float
+    left_domain: bool
+
+    @property
+    def ratio(self) -> float:
+        return self.osmc_per_rad / self.nullspace_per_rad
+
+
+def scenario_text(name: str, urdf: Path, task: str, coordinates: str, controller: str, q0, schedule: list[str]) -> str:
+    return "\n".join([
+        f'name = "{name}"', 'description = "decoupling check"', f"duration = {5 * PHASE_S + 1.0}", "step = 0.001",
+        "[robot]", f'urdf = "{urdf}"', f'task = "{task}"',
+        "[coordinates]", coordinates,
+        "[controller]", f'kind = "{controller}"', f"stiffness_x = {STIFFNESS_X}", f"stiffness_xi = {STIFFNESS_XI}",
+        f"damping_ratio = {ZETA}",
+        "[initial]", f"q0 = {list(map(float, q0))}",
+        *schedule,
+    ]) + "\n"
+
+
+def per_rad(run: dict) -> float | None:
+    """max over ξ-only phases of peak task deviation / joint distance travelled in the phase."""
+    t, q = run["arrays"]["t"][:, 0], run["arrays"]["q"]
+    best = None
+    for p in run["metrics"]["phases"]:
+        if p["kind"] != "self_only":
+            continue
+        i0, i1 = int(np.searchsorted(t, p["start"])), min(int(np.searchsorted(t, p["end"])) - 1, len(t) - 1)
+        d = float(np.linalg.norm(q[i1] - q[i0]))
+        if d > MIN_MOTION_RAD:
+            v = p["peak_task_deviation"] / d
+            best = v if best is None else max(best, v)
+    return best
+
+
+def q_at(run: dict, time: float) -> np.ndarray:
+    t = run["arrays"]["t"][:, 0]
+    return run["arrays"]["q"][min(int(np.searchsorted(t, time)), len(t) - 1)]
+
+
+def trial(model: Path, coords: osmc.Coordinates, chain: osmc.PlanarChain, q0: np.ndarray, dx: float, dxi: np.ndarray, work: Path, k: int) -> Trial | None:
+    meta = coords.metadata
+    urdf_path = ROOT / meta["training"]["config"]["urdf"]
+    task = coords.task
+    n, r = coords.dof, coords.dim
+    t1, t2, t3, t4 = 1.0, 1.0 + PHASE_S, 1.0 + 2 * PHASE_S, 1.0 + 3 * PHASE_S
+    sched = [
+        f"[[schedule]]\nt = {t1}\ndx = [{dx}]",
+        f"[[schedule]]\nt = {t2}\ndxi = {list(map(float, dxi))}",
+        f"[[schedule]]\nt = {t3}\ndx = [0.0]",
+        f"[[schedule]]\nt = {t4}\ndxi = {[0.0] * r}",
+    ]
+    p = work / f"osmc_{k}.toml"
+    p.write_text(scenario_text(f"osmc_{k}", urdf_path, task, f'model = "{model}"', "augmented_impedance", q0, sched))
+    a = osmc.simulate(str(p))
+    if a["failure"] is not None:
+        return None
+    # The projector run is commanded to the configurations the OSMC run reached (joints 2..n).
+    qa, qb = q_at(a, t3 - 0.01), q_at(a, t4 + PHASE_S - 0.01)
+    joints = list(range(n - r + 1, n + 1))
+    sched_ns = [
+        f"[[schedule]]\nt = {t1}\ndx = [{dx}]",
+        f"[[schedule]]\nt = {t2}\nxi_d = {[float(qa[j - 1]) for j in joints]}",
+        f"[[schedule]]\nt = {t3}\ndx = [0.0]",
+        f"[[schedule]]\nt = {t4}\nxi_d = {[float(qb[j - 1]) for j in joints]}",
+    ]
+    p = work / f"nullspace_{k}.toml"
+    p.write_text(scenario_text(f"nullspace_{k}", urdf_path, task, f'analytic = "joint_subset"\njoints = {joints}', "nullspace", q0, sched_ns))
+    b = osmc.simulate(str(p))
+    if b["failure"] is not None:
+        return None
+    pa, pb = per_rad(a), per_rad(b)
+    if pa is None or pb is None:
+        return None
+    dom = a["metrics"].get("domain") or {}
+    return Trial([float(v) for v in q0], dx, [float(v) for v in dxi], pa, pb, not dom.get("stayed_inside", True))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("model", type=Path)
+    ap.add_argument("--trials", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--dx", type=float, default=0.1, help="task jump size (m); the sign is drawn")
+    ap.add_argument("--dxi", type=float, default=0.4, help="norm of the ξ jump (ξ units ≈ rad for unit-scaled models)")
+    ap.add_argument("--json", type=Path, default=None)
+    args = ap.parse_args(argv)
+    model = args.model.resolve()
+    coords = osmc.Coordinates.load(str(model))
+    chain = coords.chain()
+    dom = coords.metadata.get("domain")
+    if dom is None:
+        print(f"error: {model} records no domain", file=sys.stderr)
+        return 2
+    region = None if dom.get("task_min") is None else list(zip(dom["task_min"], dom["task_max"]))
+    rng = np.random.default_rng(args.seed)
+    # Starts well inside the domain: the middle of the joint box and of the task band, so the
+    # jumps do not leave it.
+    lo, hi = np.array(dom["q_min"]), np.array(dom["q_max"])
+    inner = list(zip(lo + 0.25 * (hi - lo), hi - 0.25 * (hi - lo)))
+    inner_region = None if region is None else [(a + 0.3 * (b - a), b - 0.3 * (b - a)) for a, b in region]
+    starts = np.asarray(chain.sample_configurations(4 * args.trials, coords.task, threshold=max(dom["min_sigma"], 0.2), bounds=inner, region=inner_region, seed=args.seed))
+    trials: list[Trial] = []
+    with tempfile.TemporaryDirectory(prefix="osmc-decoupling-") as tmp:
+        for k, q0 in enumerate(starts):
+            if len(trials) >= args.trials:
+                break
+            x0 = float(chain.fk(q0)[0])
+            dx = float(args.dx * rng.choice([-1.0, 1.0]))
+            if region is not None and not (region[0][0] < x0 + dx < region[0][1]):
+                dx = -dx
+            d = rng.normal(size=coords.dim)
+            dxi = args.dxi * d / np.linalg.norm(d)
+            tr = trial(model, coords, chain, q0, dx, dxi, Path(tmp), k)
+            if tr is None:
+                continue
+            trials.append(tr)
+            print(f"trial {len(trials):3d}: q0 = {np.round(q0, 2).tolist()}, dx = {dx:+.2f}, dxi = {np.round(dxi, 2).tolist()}: "
+                  f"OSMC {tr.osmc_per_rad:.2e} m/rad, projector {tr.nullspace_per_rad:.2e} m/rad, ratio {tr.ratio:.2f}"
+                  + ("  (left the domain)" if tr.left_domain else ""), flush=True)
+    if not trials:
+        print("error: no trial completed", file=sys.stderr)
+        return 1
+    ratios = np.array([t.ratio for t in trials])
+    print(f"{len(trials)} trials: ratio OSMC/projector median {np.median(ratios):.2f}, worst {ratios.max():.2f}, "
+          f"{int((ratios <= 2.0).sum())}/{len(trials)} within 2x")
+    if args.json:
+        args.json.write_text(json.dumps({"model": str(args.model), "trials": [t.__dict__ | {"ratio": t.ratio} for t in trials],
+                                         "median_ratio": float(np.median(ratios)), "worst_ratio": float(ratios.max())}, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
