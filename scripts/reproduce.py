@@ -26,6 +26,7 @@ import shutil
 import struct
 import subprocess
 import sys
+import tempfile
 import time
 import tomllib
 import traceback
@@ -319,8 +320,10 @@ def section_training(rep: Report, models_dir: Path) -> float | None:
         "Training: the five models of thesis Table 6.1 (sec. 6.1, Fig. 6.3–6.6)",
         "Read from the shipped models (`models/<name>/`: `config.toml`, `log.csv`, `evaluation.json` and the "
         "trainer's figures, copied here). Final loss = training loss (eq. 5.10) at the last logged step; "
-        "angles = |angle(v_i, n_j) − 90°| under the model's metric on 10⁴ fresh samples of the training "
-        "distribution (`evaluation.json`, set `training`).",
+        "angles = |angle(v_i, n_j) − 90°| *in the model's metric A* (cos = vᵀAn / √(vᵀAv · nᵀAn), the angle that "
+        "sets the dynamic coupling J M⁻¹ Nᵀ), beside it the thesis's normalisation vᵀAn / (|Av|·|n|) (equal for A = I), "
+        "on 10⁴ fresh samples of the model's domain (its joint box, σ_min threshold and task region; `evaluation.json`, "
+        "set `training`). A model whose N has a vanishing row in its domain is reported as degenerate.",
     ))
     total_wall = 0.0
     have_wall = False
@@ -340,10 +343,16 @@ def section_training(rep: Report, models_dir: Path) -> float | None:
                 have_wall = True
             loss_txt = f"{fmt(tl)} train / {fmt(vl)} validation after {steps} steps ({int(last.get('epoch', 0))} epochs)"
             if num == "1":
-                ok = tl is not None and tl <= THESIS_M1_LOSS
-                holds = "yes" if ok else f"no: {tl / THESIS_M1_LOSS:.1f}× the thesis's loss"
+                fresh = None
+                if (d / "evaluation.json").is_file():
+                    fresh = json.loads((d / "evaluation.json").read_text()).get("sets", {}).get("training", {}).get("loss")
+                if fresh is not None:
+                    loss_txt += f"; eq. 5.10 on 10⁴ fresh samples: {fmt(fresh)}"
+                judged = fresh if fresh is not None else tl
+                ok = judged is not None and judged <= THESIS_M1_LOSS
+                holds = "yes" if ok else f"no: {judged / THESIS_M1_LOSS:.1f}× the thesis's loss on fresh samples"
                 if not ok:
-                    holds += " — our fit of the thesis's setting (whole joint square) stalls near 10⁻², dominated by samples near the singular configurations; see the comments in the model's config.toml"
+                    holds += " — on the whole joint square no coordinate exists (closed level sets around q = 0); the least-squares loss is bounded by the cuts the network must make (trainer/README.md)"
                 s.row(f"model {num} final loss ({desc})", "5.4·10⁻³ after 5000 steps / 100 epochs", loss_txt, holds)
             else:
                 s.row(f"model {num} final loss ({desc})", "trained, loss not given", loss_txt, "n/a (no thesis value)")
@@ -355,14 +364,19 @@ def section_training(rep: Report, models_dir: Path) -> float | None:
             st = ev.get("sets", {}).get("training", {})
             tv = st.get("task_vs_self_motion", {})
             med, p95 = tv.get("median_abs_dev_deg"), tv.get("p95_abs_dev_deg")
-            ours = f"median {fmt(med)}°, 95th percentile {fmt(p95)}°, within 1°: {fmt(100 * tv.get('fraction_within_1deg', float('nan')))} %"
+            ours = f"in the metric: median {fmt(med)}°, 95th percentile {fmt(p95)}°, within 1°: {fmt(100 * tv.get('fraction_within_1deg', float('nan')))} %"
+            th = st.get("task_vs_self_motion_thesis")
+            if th:
+                ours += f"; thesis normalisation: median {fmt(th.get('median_abs_dev_deg'))}°, 95th {fmt(th.get('p95_abs_dev_deg'))}°"
             ss = st.get("self_motion_vs_self_motion")
             if ss:
-                ours += f"; ξ_i vs ξ_j: median {fmt(ss.get('median_abs_dev_deg'))}°"
+                ours += f"; ξ_i vs ξ_j (metric): median {fmt(ss.get('median_abs_dev_deg'))}°"
+            if ev.get("degenerate"):
+                ours += "; DEGENERATE (a row of N vanishes in the domain)"
             allset = ev.get("sets", {}).get("all", {}).get("task_vs_self_motion", {})
             if allset:
                 ours += f"; all samples incl. near-singular: median {fmt(allset.get('median_abs_dev_deg'))}°"
-            ok = med is not None and med <= ANGLE_GOAL_DEG
+            ok = med is not None and med <= ANGLE_GOAL_DEG and not ev.get("degenerate")
             s.row(f"model {num} angle J vs N", "histogram peaked at 90° (Fig. 6.3); goal median ≤ 1°", ours,
                   "yes" if ok else f"no: median {fmt(med)}° > 1° — the network does not fit orthogonality to within 1° (loss {fmt(st.get('loss'))})")
         else:
@@ -638,6 +652,42 @@ def section_baselines(rep: Report, runs: dict[str, Run]) -> None:
         s.row("task coupling of ξ jumps, OSMC vs null-space projection (per rad)", "both decouple the task (statically); OSMC without a projector",
               f"OSMC/null-space = {r:.2f}", "yes (comparable)" if r <= 2 else f"partly: OSMC couples {r:.1f}× more (model error + J̇q̇ without feed-forward)")
     guarded("baseline figure", s, lambda: fig_baselines(rep, s, runs, names))
+
+
+def section_domain_decoupling(rep: Report, models_dir: Path, fast: bool) -> None:
+    """OSMC against the projector on random starts and schedules across model 5's domain
+    (scripts/decoupling.py: both controllers make the same reconfigurations)."""
+    s = rep.add(Section(
+        "OSMC against the null-space projector across model 5's domain",
+        "`scripts/decoupling.py`: random start configurations drawn from model 5's domain (the middle half of its joint "
+        "box and of its task band), each with an interleaved schedule like (b) — Δx = ±0.1, a random ξ jump of norm 0.4, "
+        "x back, ξ back — run under OSMC (augmented impedance, no projector) and under the dynamically consistent "
+        "null-space projector (eq. 3.33) commanded to the *same joint configurations* the OSMC run reached, same gains "
+        "(K_x = 50, K = 5), ζ = 0.7. Measure: peak task deviation per radian of joint reconfiguration in the ξ-only phases.",
+    ))
+    model = models_dir / "m5_3dof_x_inverse_mass" / "model.safetensors"
+    if not model.is_file():
+        s.missing("OSMC vs projector across the domain", "comparable", f"{model} missing")
+        return
+    trials = 2 if fast else 12
+    with tempfile.TemporaryDirectory() as tmp:
+        js = Path(tmp) / "decoupling.json"
+        cmd = [sys.executable, str(ROOT / "scripts" / "decoupling.py"), str(model), "--trials", str(trials), "--seed", "7", "--json", str(js)]
+        p = subprocess.run(cmd, capture_output=True, text=True)
+        if p.returncode != 0 or not js.is_file():
+            s.missing("OSMC vs projector across the domain", "comparable", f"scripts/decoupling.py failed: {p.stderr.strip()[-300:]}")
+            return
+        res = json.loads(js.read_text())
+    ratios = [t["ratio"] for t in res["trials"]]
+    tab = ["| trial | q₀ | Δx | Δξ | OSMC (m/rad) | projector (m/rad) | ratio |", "|---|---|---|---|---|---|---|"]
+    for i, t in enumerate(res["trials"], 1):
+        tab.append(f"| {i} | {[round(v, 2) for v in t['q0']]} | {t['dx']:+.2f} | {[round(v, 2) for v in t['dxi']]} | {fmt(t['osmc_per_rad'])} | {fmt(t['nullspace_per_rad'])} | {t['ratio']:.2f} |")
+    s.tables.append("\n".join(tab))
+    worst = max(ratios)
+    s.row("task coupling of ξ jumps per rad, OSMC / null-space projector, across the domain",
+          "the two \"work equally well\" (ch. 7); goal: OSMC at most 2× the projector",
+          f"{len(ratios)} trials: median {float(np.median(ratios)):.2f}, worst {worst:.2f}",
+          "yes" if worst <= 2.0 else f"no: worst trial {worst:.2f}×")
 
 
 def fig_baselines(rep: Report, s: Section, runs: dict[str, Run], names: list[tuple[str, str]]) -> None:
@@ -1076,6 +1126,8 @@ def main(argv: list[str] | None = None) -> int:
             sec = rep.sections[-1] if len(rep.sections) > sec_before else rep.add(Section(fn.__name__))
             sec.missing(fn.__name__, "—", f"{type(e).__name__}: {e}")
             say(f"{fn.__name__} failed: {e}")
+    say("decoupling across model 5's domain")
+    tr_safe(rep, lambda: section_domain_decoupling(rep, models_dir, args.fast))
     sim = section_runs_table(rep, runs)
     say("performance section")
     section_performance(rep, models_dir, args.fast, sim, runs, args.speed_steps if args.speed_steps is not None else (20 if args.fast else 250))

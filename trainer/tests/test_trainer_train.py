@@ -105,15 +105,17 @@ def test_domain_stored_and_read_back_by_the_runtime(tmp_path):
     assert dom == {"q_min": [0.0, -1.5, -1.5], "q_max": [2.5, 2.0, 2.0], "min_sigma": 0.1, "task_min": [-0.3], "task_max": [0.3]}
 
 
-def test_unit_scale_gives_unit_median_rows():
+def test_unit_scale_gives_a_radian_per_unit():
     from osmc_trainer.data import STREAM_EVAL, Sampler, load_chain
 
     cfg = tiny(epochs=2)
     res = train(cfg, progress=False)
-    s = Sampler(cfg, load_chain(cfg))
+    s = Sampler(cfg, load_chain(cfg), dtype=torch.float64)
+    b = s.batch(2000, STREAM_EVAL, 7)  # other samples than the scaling set
     with torch.no_grad():
-        med = torch.linalg.vector_norm(res.model.jacobian(s.batch(2000, STREAM_EVAL, 7).q), dim=-1).median(dim=0).values
-    torch.testing.assert_close(med, torch.ones(2), rtol=0.1, atol=0)  # other samples than the scaling set
+        ja = torch.cat([b.j, res.model.double().jacobian(b.q)], dim=1)
+    motion = torch.linalg.vector_norm(torch.linalg.inv(ja)[:, :, 1:], dim=1).median(dim=0).values
+    torch.testing.assert_close(motion, torch.ones(2, dtype=torch.float64), rtol=0.15, atol=0)
     assert res.record["output_scale"] is not None and len(res.record["output_scale"]) == 2
 
 

@@ -83,9 +83,9 @@ class TrainConfig:
     #: Arithmetic of the training steps: "float32", or "bf16" (autocast of the network's matrix
     #: products to bfloat16; validation, evaluation and export stay float32).
     precision: str = "float32"
-    #: Rescale each output ξ_j after training so that its gradient n_j has median Euclidean norm 1
-    #: over the domain: a unit of ξ is then about a radian of joint motion, and gains and jumps in
-    #: ξ compare with joint-space ones. Orthogonality is invariant to it (rows scale, angles do not).
+    #: Rescale each output ξ_j after training so that a unit step of ξ_j (x and the other ξ held)
+    #: moves the joints by a median of one radian over the domain: gains and jumps in ξ then compare
+    #: with joint-space ones. Orthogonality is invariant to it (rows scale, angles do not).
     unit_scale: bool = True
     #: Samples for the evaluation (thesis Fig. 6.3 uses 10⁴).
     eval_samples: int = 10000

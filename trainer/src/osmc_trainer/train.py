@@ -173,12 +173,20 @@ def vanishing_rows(n_jac: torch.Tensor) -> list[int]:
 
 
 def unit_output_scale(model: CoordinateMLP, sampler: Sampler, cfg: TrainConfig) -> torch.Tensor:
-    """Scale the last layer so that each row of N has median norm 1 on fresh domain samples;
-    returns the factors applied (ξ_j ← s_j ξ_j)."""
+    """Scale the last layer so that a unit step of each ξ_j moves the joints by a median of one
+    radian over fresh domain samples; returns the factors applied (ξ_j ← s_j ξ_j).
+
+    The joint motion per unit ξ_j (x and the other ξ held) is the column c_j = J_a⁻¹ e_{m+j} of the
+    inverse augmented Jacobian J_a = [J; N] (eq. 6.8); scaling ξ_j by s divides it by s, so
+    s_j = median |c_j|. With it, gains and jumps in ξ compare with joint-space ones."""
     with torch.no_grad():
         batch = sampler.batch(max(cfg.val_samples, 1000), STREAM_VAL, cfg.epochs + 1)
-        med = torch.linalg.vector_norm(model.jacobian(batch.q), dim=-1).median(dim=0).values
-        scale = 1.0 / med
+        n_jac = model.jacobian(batch.q).double()
+        m = batch.j.shape[1]
+        ja = torch.cat([batch.j.double(), n_jac], dim=1)  # (K, n, n)
+        keep = torch.linalg.matrix_rank(ja) == ja.shape[-1]  # singular J_a has no finite motion
+        cols = torch.linalg.inv(ja[keep])[:, :, m:]  # (K', n, r): dq/dξ_j
+        scale = torch.linalg.vector_norm(cols, dim=1).median(dim=0).values.float()
         last = model.layers[-1]
         last.weight.mul_(scale.unsqueeze(1))
         last.bias.mul_(scale)
