@@ -15,6 +15,13 @@ threshold and task region, stored in the model file), and an interleaved schedul
 The measure is the peak task deviation per radian of joint reconfiguration in the ξ-only phases
 (max over phases of peak ‖x − x_set‖ / ‖q(end) − q(start)‖), and the ratio OSMC / projector.
 
+Per radian the coupling still grows with the joint speed (J̇q̇ and C q̇ are quadratic in q̇), and at
+equal nominal stiffness (K = 5 on ξ and on the joints) the OSMC run moves several times faster: the
+projector removes most of the joint spring's torque and the joint damping 2ζ√(K M_ii) is designed on
+the diagonal of M only. So each trial is reported twice: at equal gains, and *speed-matched* — the
+OSMC run repeated with K_ξ scaled by (v_projector / v_OSMC)², which gives both the same peak joint
+speed in the ξ phases (the headline: the same reconfiguration at the same speed).
+
     python scripts/decoupling.py models/m5_3dof_x_inverse_mass/model.safetensors --trials 20 --seed 1
 
 Prints one line per trial and the median and worst ratio; `--json FILE` writes them. Exit 0.
@@ -46,21 +53,27 @@ class Trial:
     q0: list[float]
     dx: float
     dxi: list[float]
-    osmc_per_rad: float
+    osmc_per_rad: float  # speed-matched OSMC run
     nullspace_per_rad: float
     left_domain: bool
+    equal_gain_per_rad: float  # OSMC at the projector's nominal stiffness K = 5
+    stiffness_xi: float  # K_ξ of the speed-matched OSMC run
 
     @property
     def ratio(self) -> float:
         return self.osmc_per_rad / self.nullspace_per_rad
 
+    @property
+    def equal_gain_ratio(self) -> float:
+        return self.equal_gain_per_rad / self.nullspace_per_rad
 
-def scenario_text(name: str, urdf: Path, task: str, coordinates: str, controller: str, q0, schedule: list[str]) -> str:
+
+def scenario_text(name: str, urdf: Path, task: str, coordinates: str, controller: str, q0, schedule: list[str], stiffness_xi: float = STIFFNESS_XI) -> str:
     return "\n".join([
         f'name = "{name}"', 'description = "decoupling check"', f"duration = {5 * PHASE_S + 1.0}", "step = 0.001",
         "[robot]", f'urdf = "{urdf}"', f'task = "{task}"',
         "[coordinates]", coordinates,
-        "[controller]", f'kind = "{controller}"', f"stiffness_x = {STIFFNESS_X}", f"stiffness_xi = {STIFFNESS_XI}",
+        "[controller]", f'kind = "{controller}"', f"stiffness_x = {STIFFNESS_X}", f"stiffness_xi = {stiffness_xi}",
         f"damping_ratio = {ZETA}",
         "[initial]", f"q0 = {list(map(float, q0))}",
         *schedule,
@@ -80,6 +93,17 @@ def per_rad(run: dict) -> float | None:
             v = p["peak_task_deviation"] / d
             best = v if best is None else max(best, v)
     return best
+
+
+def peak_speed(run: dict) -> float:
+    """max |q̇_i| over the ξ-only phases."""
+    t, qd = run["arrays"]["t"][:, 0], run["arrays"]["qd"]
+    v = 0.0
+    for p in run["metrics"]["phases"]:
+        if p["kind"] == "self_only":
+            k = (t >= p["start"]) & (t < p["end"])
+            v = max(v, float(np.abs(qd[k]).max()))
+    return v
 
 
 def q_at(run: dict, time: float) -> np.ndarray:
@@ -118,11 +142,18 @@ def trial(model: Path, coords: osmc.Coordinates, chain: osmc.PlanarChain, q0: np
     b = osmc.simulate(str(p))
     if b["failure"] is not None:
         return None
-    pa, pb = per_rad(a), per_rad(b)
-    if pa is None or pb is None:
+    # Speed-matched OSMC: same schedule, K_ξ scaled so its peak joint speed is the projector's.
+    k_match = STIFFNESS_XI * (peak_speed(b) / max(peak_speed(a), 1e-9)) ** 2
+    p = work / f"osmc_matched_{k}.toml"
+    p.write_text(scenario_text(f"osmc_matched_{k}", urdf_path, task, f'model = "{model}"', "augmented_impedance", q0, sched, k_match))
+    c = osmc.simulate(str(p))
+    if c["failure"] is not None:
         return None
-    dom = a["metrics"].get("domain") or {}
-    return Trial([float(v) for v in q0], dx, [float(v) for v in dxi], pa, pb, not dom.get("stayed_inside", True))
+    pa, pb, pc = per_rad(a), per_rad(b), per_rad(c)
+    if pa is None or pb is None or pc is None:
+        return None
+    left = any(not (r["metrics"].get("domain") or {}).get("stayed_inside", True) for r in (a, c))
+    return Trial([float(v) for v in q0], dx, [float(v) for v in dxi], pc, pb, left, pa, k_match)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -165,17 +196,20 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             trials.append(tr)
             print(f"trial {len(trials):3d}: q0 = {np.round(q0, 2).tolist()}, dx = {dx:+.2f}, dxi = {np.round(dxi, 2).tolist()}: "
-                  f"OSMC {tr.osmc_per_rad:.2e} m/rad, projector {tr.nullspace_per_rad:.2e} m/rad, ratio {tr.ratio:.2f}"
+                  f"projector {tr.nullspace_per_rad:.2e} m/rad; OSMC speed-matched (K_xi = {tr.stiffness_xi:.2f}) {tr.osmc_per_rad:.2e} m/rad, "
+                  f"ratio {tr.ratio:.2f}; at K_xi = {STIFFNESS_XI:g} {tr.equal_gain_per_rad:.2e}, ratio {tr.equal_gain_ratio:.2f}"
                   + ("  (left the domain)" if tr.left_domain else ""), flush=True)
     if not trials:
         print("error: no trial completed", file=sys.stderr)
         return 1
     ratios = np.array([t.ratio for t in trials])
-    print(f"{len(trials)} trials: ratio OSMC/projector median {np.median(ratios):.2f}, worst {ratios.max():.2f}, "
-          f"{int((ratios <= 2.0).sum())}/{len(trials)} within 2x")
+    equal = np.array([t.equal_gain_ratio for t in trials])
+    print(f"{len(trials)} trials: ratio OSMC/projector speed-matched median {np.median(ratios):.2f}, worst {ratios.max():.2f}, "
+          f"{int((ratios <= 2.0).sum())}/{len(trials)} within 2x; at equal gains median {np.median(equal):.2f}, worst {equal.max():.2f}")
     if args.json:
-        args.json.write_text(json.dumps({"model": str(args.model), "trials": [t.__dict__ | {"ratio": t.ratio} for t in trials],
-                                         "median_ratio": float(np.median(ratios)), "worst_ratio": float(ratios.max())}, indent=2) + "\n")
+        args.json.write_text(json.dumps({"model": str(args.model), "trials": [t.__dict__ | {"ratio": t.ratio, "equal_gain_ratio": t.equal_gain_ratio} for t in trials],
+                                         "median_ratio": float(np.median(ratios)), "worst_ratio": float(ratios.max()),
+                                         "equal_gain_median_ratio": float(np.median(equal)), "equal_gain_worst_ratio": float(equal.max())}, indent=2) + "\n")
     return 0
 
 
