@@ -22,7 +22,7 @@ pub enum OsmcError {
         got: String,
     },
     /// A number that must be finite is NaN or infinite.
-    #[error("{what}[{index}] is not finite ({value})")]
+    #[error("{what}[{index}] is not finite ({})", fmt_num(*.value))]
     NonFinite {
         /// The argument, e.g. `"q"` or `"lengths"`.
         what: String,
@@ -32,7 +32,7 @@ pub enum OsmcError {
         value: f64,
     },
     /// A parameter is outside its allowed range (a length ≤ 0, a mass ≤ 0, ...).
-    #[error("{what}[{index}] = {value} is invalid: {reason}")]
+    #[error("{what}[{index}] = {} is invalid: {reason}", fmt_num(*.value))]
     InvalidParameter {
         /// The parameter, e.g. `"lengths"` or `"masses"`.
         what: String,
@@ -66,7 +66,10 @@ pub enum OsmcError {
         what: String,
     },
     /// A matrix that must be inverted is (nearly) singular: the edge of a coordinate chart.
-    #[error("{what} is singular: smallest singular value {sigma_min:.3e} below {threshold:.3e}")]
+    #[error(
+        "{what} is singular: smallest singular value {:.3e} below {threshold:.3e}",
+        .sigma_min.max(0.0)
+    )]
     Singular {
         /// Which matrix, e.g. `"J_a"`.
         what: String,
@@ -126,6 +129,30 @@ pub enum OsmcError {
         /// Draws made before giving up.
         draws: usize,
     },
+    /// The caller asked a long computation to stop (Python: a pending KeyboardInterrupt).
+    #[error("{what}: interrupted")]
+    Interrupted {
+        /// The computation.
+        what: String,
+    },
+    /// A result does not fit in the memory the process may use.
+    #[error("{what}: cannot allocate {bytes} bytes")]
+    OutOfMemory {
+        /// What was being allocated, e.g. `"sample_configurations output (count × n)"`.
+        what: String,
+        /// The size asked for.
+        bytes: usize,
+    },
+}
+
+/// A number for a message: the shortest decimal that round-trips, in exponent notation
+/// outside [1e-4, 1e15) so that 1e300 prints as `1e300`, not as 301 digits.
+pub fn fmt_num(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
 }
 
 /// Result alias used throughout osmc.
@@ -158,5 +185,31 @@ pub(crate) fn check_finite(what: &str, v: &[f64]) -> Result<()> {
             value: v[index],
         }),
         None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn huge_and_tiny_numbers_print_with_an_exponent() {
+        assert_eq!(fmt_num(1e300), "1e300");
+        assert_eq!(fmt_num(-2.5e-300), "-2.5e-300");
+        assert_eq!(fmt_num(0.25), "0.25");
+        assert_eq!(fmt_num(f64::NAN), "NaN");
+        let e = OsmcError::InvalidParameter {
+            what: "masses".into(),
+            index: 0,
+            value: 1e300,
+            reason: "too heavy".into(),
+        };
+        assert_eq!(e.to_string(), "masses[0] = 1e300 is invalid: too heavy");
+        let s = OsmcError::Singular {
+            what: "J_a".into(),
+            sigma_min: -1.25e-15,
+            threshold: 1e-6,
+        };
+        assert!(s.to_string().contains("value 0.000e0 below"), "{s}");
     }
 }

@@ -39,5 +39,5 @@ pub mod urdf;
 pub struct ReadmeDoctests;
 
 pub use chain::{Link, MAX_DOF, Placement, PlanarChain, STANDARD_GRAVITY, Workspace};
-pub use error::{OsmcError, Result};
+pub use error::{OsmcError, Result, fmt_num};
 pub use task::{Task, TaskAxis};

@@ -33,11 +33,8 @@ use std::f64::consts::PI;
 /// Draws per chunk (and per random stream).
 pub const SAMPLING_CHUNK: usize = 1024;
 
-/// Most numbers reserved before any sample is accepted.
-const PREALLOCATE_MAX: usize = 1 << 22;
-
 /// Most chunks evaluated in one parallel wave.
-const MAX_WAVE: usize = 256;
+const MAX_WAVE: usize = 64;
 
 /// The default draw budget for `count` samples: 1000·count + 10⁶.
 pub fn default_max_draws(count: usize) -> usize {
@@ -122,6 +119,18 @@ pub fn sample_configurations(
     task: &Task,
     opts: &SamplingOptions,
 ) -> Result<Vec<f64>> {
+    sample_configurations_until(chain, task, opts, &|| false)
+}
+
+/// [`sample_configurations`] that asks `stop` between two waves of draws (a fraction of a
+/// second apart) and returns [`OsmcError::Interrupted`] once it answers true — the Python
+/// binding passes a check for a pending KeyboardInterrupt.
+pub fn sample_configurations_until(
+    chain: &PlanarChain,
+    task: &Task,
+    opts: &SamplingOptions,
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Result<Vec<f64>> {
     let n = chain.dof();
     let m = task.dim();
     if !(opts.threshold.is_finite()) {
@@ -169,12 +178,26 @@ pub fn sample_configurations(
             value: opts.count as f64,
             reason: format!("count × {n} joints does not fit in memory"),
         })?;
-    // Grow with the accepted samples instead of reserving `count` up front: an absurd count
-    // must end in SamplingExhausted or a normal allocation, never in an allocation abort.
-    let mut out = Vec::with_capacity(total.min(PREALLOCATE_MAX));
+    // The whole result is reserved up front (address space only: pages are touched as
+    // samples arrive), so a count that cannot fit under the process's memory limit is
+    // refused at once with OutOfMemory (Python: MemoryError) instead of aborting later.
+    let mut out: Vec<f64> = Vec::new();
+    out.try_reserve_exact(total)
+        .map_err(|_| OsmcError::OutOfMemory {
+            what: format!(
+                "sample_configurations: {} configurations × {n} joints",
+                opts.count
+            ),
+            bytes: total * size_of::<f64>(),
+        })?;
     let mut chunks_done = 0usize;
     let mut accepted_total = 0usize;
     while out.len() < total {
+        if stop() {
+            return Err(OsmcError::Interrupted {
+                what: "sample_configurations".into(),
+            });
+        }
         if chunks_done >= max_chunks {
             return Err(OsmcError::SamplingExhausted {
                 wanted: opts.count,

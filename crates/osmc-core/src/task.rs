@@ -52,7 +52,12 @@ impl Task {
         };
         let mut axes = [TaskAxis::X; 3];
         let mut len = 0;
-        let mut rest = s.trim();
+        if s.chars().any(char::is_whitespace) {
+            return Err(err(
+                "contains white space; write the axes together, e.g. \"xy\" or \"xyphi\"",
+            ));
+        }
+        let mut rest = s;
         if rest.is_empty() {
             return Err(err(
                 "empty; use an ordered subset of x, y, phi such as \"xy\"",

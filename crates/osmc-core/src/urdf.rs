@@ -26,13 +26,103 @@ use std::path::Path;
 /// Axes and angles closer to zero than this count as zero (URDF files carry rounded decimals).
 pub const PLANARITY_TOLERANCE: f64 = 1e-9;
 
+/// Largest URDF accepted (bytes). A planar chain of 16 joints with meshes referenced by file
+/// name is a few tens of kB.
+pub const MAX_URDF_BYTES: usize = 16 << 20;
+
+/// Deepest element nesting accepted. A URDF nests `robot > link > visual > geometry > mesh`
+/// (5 levels) plus a few for extensions (gazebo, transmission); the XML and URDF parsers
+/// recurse per level, so a file nested thousands deep would overflow the stack.
+pub const MAX_URDF_DEPTH: usize = 64;
+
+/// Refuses a URDF that is too large or nested too deep, before any recursive parser sees
+/// it. The scan skips comments, CDATA, processing instructions and the DOCTYPE, and counts
+/// open minus closed tags; it does not validate (the parsers do), it only bounds.
+fn check_size_and_depth(xml: &str) -> Result<()> {
+    if xml.len() > MAX_URDF_BYTES {
+        return Err(urdf_err(
+            "file",
+            format!(
+                "{} bytes, more than the limit of {MAX_URDF_BYTES} (osmc_core::urdf::MAX_URDF_BYTES)",
+                xml.len()
+            ),
+        ));
+    }
+    let b = xml.as_bytes();
+    let (mut i, mut depth, mut max_depth) = (0usize, 0usize, 0usize);
+    let skip_to = |from: usize, end: &str| -> usize {
+        xml[from..]
+            .find(end)
+            .map(|p| from + p + end.len())
+            .unwrap_or(b.len())
+    };
+    while i < b.len() {
+        if b[i] != b'<' {
+            i += 1;
+            continue;
+        }
+        let rest = &xml[i..];
+        if rest.starts_with("<!--") {
+            i = skip_to(i + 4, "-->");
+        } else if rest.starts_with("<![CDATA[") {
+            i = skip_to(i + 9, "]]>");
+        } else if rest.starts_with("<?") {
+            i = skip_to(i + 2, "?>");
+        } else if rest.starts_with("<!") {
+            i = skip_to(i + 2, ">");
+        } else if rest.starts_with("</") {
+            depth = depth.saturating_sub(1);
+            i = skip_to(i + 2, ">");
+        } else {
+            // An element start: find its end, honouring quoted attribute values.
+            let mut j = i + 1;
+            let mut quote: Option<u8> = None;
+            while j < b.len() {
+                match (quote, b[j]) {
+                    (Some(q), c) if c == q => quote = None,
+                    (None, b'"') | (None, b'\'') => quote = Some(b[j]),
+                    (None, b'>') => break,
+                    _ => {}
+                }
+                j += 1;
+            }
+            let self_closing = j > i + 1 && j <= b.len() && b.get(j - 1) == Some(&b'/');
+            if !self_closing {
+                depth += 1;
+                max_depth = max_depth.max(depth);
+                if max_depth > MAX_URDF_DEPTH {
+                    return Err(urdf_err(
+                        "file",
+                        format!(
+                            "elements nested more than {MAX_URDF_DEPTH} deep (osmc_core::urdf::MAX_URDF_DEPTH); a URDF needs about 5"
+                        ),
+                    ));
+                }
+            }
+            i = j + 1;
+        }
+    }
+    Ok(())
+}
+
 /// Reads a URDF file; see the module documentation for what is accepted.
 /// Gravity is [`STANDARD_GRAVITY`] (a URDF carries none; see [`PlanarChain::with_gravity`]).
 pub fn load_urdf(path: &Path, tip: Option<&str>) -> Result<PlanarChain> {
-    let xml = std::fs::read_to_string(path).map_err(|e| OsmcError::Io {
+    let io = |e: std::io::Error| OsmcError::Io {
         path: path.display().to_string(),
         reason: e.to_string(),
-    })?;
+    };
+    // Read at most one byte past the limit, so that /dev/zero or a huge file is refused
+    // by check_size_and_depth instead of filling the memory.
+    let mut xml = String::new();
+    std::io::Read::read_to_string(
+        &mut std::io::Read::take(
+            std::fs::File::open(path).map_err(io)?,
+            MAX_URDF_BYTES as u64 + 1,
+        ),
+        &mut xml,
+    )
+    .map_err(io)?;
     parse_urdf(&xml, tip).map_err(|e| match e {
         OsmcError::Urdf { element, reason } => OsmcError::Urdf {
             element: format!("{} {element}", path.display()),
@@ -124,6 +214,7 @@ struct Revolute<'a> {
 
 /// Parses URDF text; see the module documentation.
 pub fn parse_urdf(xml: &str, tip: Option<&str>) -> Result<PlanarChain> {
+    check_size_and_depth(xml)?;
     // roxmltree only answers what urdf-rs cannot: whether a link has an <inertial> at all
     // (urdf-rs fills a missing one with zeros), and where XML breaks.
     let doc = roxmltree::Document::parse(xml)
@@ -137,8 +228,24 @@ pub fn parse_urdf(xml: &str, tip: Option<&str>) -> Result<PlanarChain> {
     let robot = urdf_rs::read_from_string(xml)
         .map_err(|e| urdf_err("file", format!("not a valid URDF: {e}")))?;
 
-    let links: HashMap<&str, &urdf_rs::Link> =
-        robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
+    let mut links: HashMap<&str, &urdf_rs::Link> = HashMap::new();
+    for l in &robot.links {
+        if links.insert(l.name.as_str(), l).is_some() {
+            return Err(urdf_err(
+                link_el(&l.name),
+                "defined twice; link names must be unique",
+            ));
+        }
+    }
+    let mut joint_names = HashSet::new();
+    for j in &robot.joints {
+        if !joint_names.insert(j.name.as_str()) {
+            return Err(urdf_err(
+                joint_el(&j.name),
+                "defined twice; joint names must be unique",
+            ));
+        }
+    }
     let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
     let mut child_links = HashSet::new();
     for j in &robot.joints {

@@ -163,10 +163,31 @@ impl PrefilterState {
         &self.filter
     }
 
-    /// One classical RK4 step of length `dt` with the input held constant.
+    /// One classical RK4 step of length `dt` with the input held constant. A `dt` for which
+    /// RK4 amplifies one of the filter's modes (|R(dt·λ)| > 1, see [`rk4_growth`]) is refused:
+    /// the state would diverge instead of settling.
     pub fn step_rk4(&mut self, input: &[f64], dt: f64) -> Result<()> {
         let n = self.state.len();
         let f = self.filter;
+        let growth = rk4_growth(&f, dt);
+        if !(dt.is_finite() && dt > 0.0) || growth > 1.0 {
+            return Err(OsmcError::InvalidParameter {
+                what: "prefilter dt".into(),
+                index: 0,
+                value: dt,
+                reason: if dt.is_finite() && dt > 0.0 {
+                    format!(
+                        "RK4 amplifies the filter's fastest mode by {growth:.3} per step \
+                         (omega0 = {}, zeta = {}): the state would diverge; use dt <= {:.4e} s",
+                        f.omega0,
+                        f.zeta,
+                        rk4_max_stable_dt(&f)
+                    )
+                } else {
+                    "must be a finite time > 0".into()
+                },
+            });
+        }
         f.derivative(&self.state, input, &mut self.k[0])?;
         for (stage, h) in [(1, 0.5 * dt), (2, 0.5 * dt), (3, dt)] {
             for i in 0..n {
@@ -179,5 +200,68 @@ impl PrefilterState {
                 dt / 6.0 * (self.k[0][i] + 2.0 * self.k[1][i] + 2.0 * self.k[2][i] + self.k[3][i]);
         }
         Ok(())
+    }
+}
+
+/// The largest |R(dt·λ)| over the filter's two poles λ = ω₀(−ζ ± √(ζ² − 1)), where
+/// R(z) = 1 + z + z²/2 + z³/6 + z⁴/24 is RK4's amplification of the linear mode. Above 1 the
+/// integrated filter grows without bound.
+pub fn rk4_growth(f: &Prefilter, dt: f64) -> f64 {
+    let (w, z) = (f.omega0, f.zeta);
+    let disc = z * z - 1.0;
+    let poles: [(f64, f64); 2] = if disc >= 0.0 {
+        let r = disc.sqrt();
+        [(w * (-z + r), 0.0), (w * (-z - r), 0.0)]
+    } else {
+        let r = (-disc).sqrt();
+        [(-w * z, w * r), (-w * z, -w * r)]
+    };
+    poles
+        .iter()
+        .map(|&(re, im)| {
+            let (a, b) = (dt * re, dt * im);
+            // Horner in complex arithmetic: R = 1 + z(1 + z/2(1 + z/3(1 + z/4))).
+            let (mut pr, mut pi) = (1.0, 0.0);
+            for k in [4.0, 3.0, 2.0, 1.0] {
+                let (nr, ni) = ((a * pr - b * pi) / k, (a * pi + b * pr) / k);
+                pr = 1.0 + nr;
+                pi = ni;
+            }
+            (pr * pr + pi * pi).sqrt()
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The largest step for which [`rk4_growth`] stays ≤ 1 (bisection; ≈ 2.6/ω₀ for ζ = 0.7).
+pub fn rk4_max_stable_dt(f: &Prefilter) -> f64 {
+    let (mut lo, mut hi) = (0.0, 4.0 / f.omega0.max(f64::MIN_POSITIVE));
+    while rk4_growth(f, hi) <= 1.0 && hi < 1e12 {
+        hi *= 2.0;
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if rk4_growth(f, mid) <= 1.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+#[cfg(test)]
+mod stability_tests {
+    use super::*;
+
+    #[test]
+    fn a_step_that_diverges_is_refused_with_the_stable_bound() {
+        let f = Prefilter::thesis(1).expect("filter");
+        let mut s = PrefilterState::new(f, &[0.0]).expect("state");
+        let e = s.step_rk4(&[1.0], 0.5).expect_err("dt = 0.5 diverges");
+        assert!(e.to_string().contains("use dt <="), "{e}");
+        let max = rk4_max_stable_dt(&f);
+        assert!(max > 0.1 && max < 0.5, "{max}");
+        s.step_rk4(&[1.0], 0.9 * max).expect("stable step");
+        assert!(rk4_growth(&f, 1e-3) < 1.0);
     }
 }

@@ -39,5 +39,14 @@ pub fn forward_dynamics<'w>(
         });
     }
     cholesky_solve_in_place(&ws.chol, ws.qdd.as_mut_slice());
+    // Finite inputs can still overflow (tau = 1e308): an error naming the result, never
+    // inf/NaN output.
+    if let Some(index) = ws.qdd.iter().position(|v| !v.is_finite()) {
+        return Err(OsmcError::NonFinite {
+            what: "forward dynamics qdd (the inputs overflow f64)".into(),
+            index,
+            value: ws.qdd[index],
+        });
+    }
     Ok(&ws.qdd)
 }
