@@ -3,9 +3,9 @@
 use crate::convert::{
     any_vector, boxes, finite, non_negative, out_matrix, out_nd, out1, rows, vector,
 };
-use crate::errors::{IntoPyResult, value_error};
+use crate::errors::{IntoPyResult, SignalCheck, value_error, zeros};
 use numpy::{PyArray1, PyArrayDyn};
-use osmc_core::sampling::{SamplingOptions, sample_configurations};
+use osmc_core::sampling::{SamplingOptions, sample_configurations_until};
 use osmc_core::{Link, PlanarChain, Task, Workspace, batch, dynamics, kinematics};
 use pyo3::prelude::*;
 use std::sync::{Mutex, MutexGuard};
@@ -52,6 +52,38 @@ impl PyPlanarChain {
     fn task(task: &str) -> PyResult<Task> {
         Task::parse(task).py_err()
     }
+}
+
+/// Rows per block of the batched calls: between two blocks the GIL is taken to check for
+/// signals, so Ctrl-C lands within a fraction of a second however large the batch.
+const SIGNAL_BLOCK: usize = 8192;
+
+/// Runs `f` on blocks of [`SIGNAL_BLOCK`] rows of `qs` (K × n) and `out` (K × per) with the
+/// GIL released, checking for signals between blocks. `qs` was checked as a whole first,
+/// so errors name the row of the whole batch.
+fn blocked<F>(
+    py: Python<'_>,
+    n: usize,
+    per: usize,
+    qs: &[f64],
+    out: &mut [f64],
+    f: F,
+) -> PyResult<()>
+where
+    F: Fn(&[f64], &mut [f64]) -> osmc_core::Result<()> + Sync,
+{
+    osmc_core::batch::check_rows(n, "Q", qs).py_err()?;
+    if per == 0 {
+        return Ok(());
+    }
+    for (qb, ob) in qs
+        .chunks(SIGNAL_BLOCK * n)
+        .zip(out.chunks_mut(SIGNAL_BLOCK * per))
+    {
+        py.detach(|| f(qb, ob)).py_err()?;
+        py.check_signals()?;
+    }
+    Ok(())
 }
 
 fn named_link(v: &[f64], n: usize, what: &str) -> PyResult<()> {
@@ -386,9 +418,10 @@ impl PyPlanarChain {
         let t = Self::task(task)?;
         let n = self.chain.dof();
         let (k, qs) = rows(Q, "Q", n)?;
-        let mut out = vec![0.0; k * t.dim() * n];
-        py.detach(|| batch::jacobians(&self.chain, &t, &qs, &mut out))
-            .py_err()?;
+        let mut out = zeros(k.saturating_mul(t.dim() * n), "jacobians")?;
+        blocked(py, n, t.dim() * n, &qs, &mut out, |q, o| {
+            batch::jacobians(&self.chain, &t, q, o)
+        })?;
         out_nd(py, out, &[k, t.dim(), n])
     }
 
@@ -401,9 +434,10 @@ impl PyPlanarChain {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.chain.dof();
         let (k, qs) = rows(Q, "Q", n)?;
-        let mut out = vec![0.0; k * n * n];
-        py.detach(|| batch::mass_matrices(&self.chain, &qs, &mut out))
-            .py_err()?;
+        let mut out = zeros(k.saturating_mul(n * n), "mass_matrices")?;
+        blocked(py, n, n * n, &qs, &mut out, |q, o| {
+            batch::mass_matrices(&self.chain, q, o)
+        })?;
         out_nd(py, out, &[k, n, n])
     }
 
@@ -417,9 +451,10 @@ impl PyPlanarChain {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.chain.dof();
         let (k, qs) = rows(Q, "Q", n)?;
-        let mut out = vec![0.0; k * n * n];
-        py.detach(|| batch::inverse_mass_matrices(&self.chain, &qs, &mut out))
-            .py_err()?;
+        let mut out = zeros(k.saturating_mul(n * n), "inverse_mass_matrices")?;
+        blocked(py, n, n * n, &qs, &mut out, |q, o| {
+            batch::inverse_mass_matrices(&self.chain, q, o)
+        })?;
         out_nd(py, out, &[k, n, n])
     }
 
@@ -434,10 +469,12 @@ impl PyPlanarChain {
         task: &str,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let t = Self::task(task)?;
-        let (k, qs) = rows(Q, "Q", self.chain.dof())?;
-        let mut out = vec![0.0; k];
-        py.detach(|| batch::min_singular_values(&self.chain, &t, &qs, &mut out))
-            .py_err()?;
+        let n = self.chain.dof();
+        let (k, qs) = rows(Q, "Q", n)?;
+        let mut out = zeros(k, "min_singular_values")?;
+        blocked(py, n, 1, &qs, &mut out, |q, o| {
+            batch::min_singular_values(&self.chain, &t, q, o)
+        })?;
         out_nd(py, out, &[k])
     }
 
@@ -486,9 +523,13 @@ impl PyPlanarChain {
                 .map(|d| non_negative(d, "max_draws"))
                 .transpose()?,
         };
-        let out = py
-            .detach(|| sample_configurations(&self.chain, &t, &opts))
-            .py_err()?;
+        let check = SignalCheck::default();
+        let stop = || check.stop();
+        let out = match py.detach(|| sample_configurations_until(&self.chain, &t, &opts, &stop)) {
+            Ok(out) => out,
+            Err(osmc_core::OsmcError::Interrupted { .. }) => return Err(check.error()),
+            Err(e) => return Err(crate::errors::to_py(e)),
+        };
         out_nd(py, out, &[opts.count, n])
     }
 }

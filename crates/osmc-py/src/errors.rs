@@ -8,6 +8,9 @@
 //! └── OsmcNumericalError(OsmcError, ArithmeticError)  singular / not positive definite
 //! ```
 //!
+//! An allocation that does not fit raises the built-in `MemoryError`; Ctrl-C during a
+//! long call raises `KeyboardInterrupt` (the calls poll for signals at least every 0.1 s).
+//!
 //! The classes need multiple inheritance, which `create_exception!` cannot express, so they
 //! are created once by a few lines of Python at import time and kept in a [`PyOnceLock`].
 
@@ -110,6 +113,8 @@ pub fn to_py(err: OsmcError) -> PyErr {
             raise(|e| &e.file, msg)
         }
         OsmcError::SamplingExhausted { .. } => raise(|e| &e.sampling, msg),
+        OsmcError::OutOfMemory { .. } => pyo3::exceptions::PyMemoryError::new_err(msg),
+        OsmcError::Interrupted { .. } => pyo3::exceptions::PyKeyboardInterrupt::new_err(msg),
         OsmcError::NotPositiveDefinite { .. } | OsmcError::Singular { .. } => {
             raise(|e| &e.numerical, msg)
         }
@@ -133,4 +138,55 @@ impl<T> IntoPyResult<T> for osmc_core::Result<T> {
     fn py_err(self) -> PyResult<T> {
         self.map_err(to_py)
     }
+}
+
+/// A stop check for long calls running with the GIL released: takes the GIL, runs the
+/// interpreter's signal handlers (`PyErr_CheckSignals`) and keeps the exception they raise
+/// (KeyboardInterrupt) so that the call can return it.
+#[derive(Debug, Default)]
+pub struct SignalCheck {
+    pending: std::sync::Mutex<Option<PyErr>>,
+}
+
+impl SignalCheck {
+    /// True once a signal handler raised; the exception is kept for [`SignalCheck::error`].
+    pub fn stop(&self) -> bool {
+        if let Ok(p) = self.pending.lock()
+            && p.is_some()
+        {
+            return true;
+        }
+        match Python::attach(|py| py.check_signals()) {
+            Ok(()) => false,
+            Err(e) => {
+                if let Ok(mut p) = self.pending.lock() {
+                    *p = Some(e);
+                }
+                true
+            }
+        }
+    }
+
+    /// The exception a signal handler raised, or KeyboardInterrupt.
+    pub fn error(&self) -> PyErr {
+        self.pending
+            .lock()
+            .ok()
+            .and_then(|mut p| p.take())
+            .unwrap_or_else(|| pyo3::exceptions::PyKeyboardInterrupt::new_err("interrupted"))
+    }
+}
+
+/// A zeroed buffer of `len` numbers, or `MemoryError` naming `what` when it cannot be had
+/// (instead of aborting the interpreter).
+pub fn zeros(len: usize, what: &str) -> PyResult<Vec<f64>> {
+    let mut v: Vec<f64> = Vec::new();
+    v.try_reserve_exact(len).map_err(|_| {
+        pyo3::exceptions::PyMemoryError::new_err(format!(
+            "{what}: cannot allocate {len} numbers ({} bytes)",
+            len.saturating_mul(8)
+        ))
+    })?;
+    v.resize(len, 0.0);
+    Ok(v)
 }

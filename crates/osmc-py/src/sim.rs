@@ -2,11 +2,13 @@
 //! arrays and the metrics. Conversion only; the simulation is osmc-sim's.
 
 use crate::convert::out_nd;
-use crate::errors::{file_error, value_error};
+use crate::errors::{SignalCheck, file_error, value_error};
+use osmc_sim::interrupt::Interrupt;
 use osmc_sim::{RunOptions, RunResult, SimError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 /// Runs the scenario file `scenario` (TOML, see docs/logs.md) and returns a dict with
 /// `name`, `dims` (n, m, r), `log` (path or None), `metrics_json` (str), `failure`
@@ -15,7 +17,8 @@ use std::path::PathBuf;
 /// `x`, `x_d`, `xi`, `xi_d`, `xdd_err`, `xdd_curv`, `xdd_cc`, `energy`, `sigma_min`, ...).
 ///
 /// Bad scenarios raise `OsmcValueError` (a missing file `OsmcFileError`) naming the file
-/// and the field. The GIL is released while the simulation runs.
+/// and the field. The GIL is released while the simulation runs; Ctrl-C stops it within
+/// 0.1 s, finishes the log (status "interrupted") and raises KeyboardInterrupt.
 #[pyfunction]
 #[pyo3(signature = (scenario, model=None, out=None, duration=None))]
 pub fn simulate<'py>(
@@ -38,19 +41,30 @@ pub fn simulate<'py>(
             scenario.display()
         )));
     }
+    let check = Arc::new(SignalCheck::default());
+    let poll = Arc::clone(&check);
     let opts = RunOptions {
         model,
         out,
         duration,
         progress: false,
+        interrupt: Some(Interrupt::new(move || {
+            poll.stop().then(|| "KeyboardInterrupt".to_string())
+        })),
+        discard_samples: false,
     };
     let result: Result<RunResult, SimError> =
         py.detach(|| osmc_sim::run_scenario_file(&scenario, &opts));
+    // A signal that arrived while the run finished is raised now, before NumPy is touched.
+    py.check_signals()?;
     let run = result.map_err(|e| match e {
         SimError::BadInput { .. } => value_error(e.to_string()),
         SimError::Output { .. } => file_error(e.to_string()),
         other => value_error(other.to_string()),
     })?;
+    if run.interrupted.is_some() {
+        return Err(check.error());
+    }
     let d = PyDict::new(py);
     d.set_item("name", &run.name)?;
     d.set_item("dims", run.dims)?;

@@ -16,11 +16,14 @@
 pub mod closed_loop;
 pub mod coordinates;
 pub mod error;
+pub mod interrupt;
 pub mod kin;
 pub mod law;
+pub mod limits;
 pub mod log;
 pub mod metrics;
 pub mod model_support;
+pub mod output_file;
 pub mod rk4;
 pub mod run;
 pub mod scenario;

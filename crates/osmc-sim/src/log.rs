@@ -1,11 +1,14 @@
 //! MCAP logs: JSON messages with jsonschema schemas, so Foxglove plots every field and the
 //! 3-D panel animates the arm. Topics and fields are documented in docs/logs.md.
 //!
-//! The file is written under `<out>.partial` and renamed to `<out>` when it is finished —
-//! also after a failed run (the log keeps what was simulated). An interrupted process
-//! leaves the `.partial` file, whose completed chunks the MCAP recovery tools can read.
+//! The file is written to an exclusive temporary beside `<out>` ([`crate::output_file`]) and
+//! renamed to `<out>` when it is finished — also after a failed or interrupted run (the log
+//! keeps what was simulated, `/status` says how it ended). Only a process that is killed
+//! outright (SIGKILL, a crash, power loss) leaves the temporary `.<out>.<random>.partial`,
+//! whose completed chunks `mcap recover` can read; `<out>` itself is then untouched.
 
 use crate::error::{SimError, SimResult};
+use crate::output_file::{OutputFile, error_chain};
 use mcap::records::{MessageHeader, Metadata};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -107,7 +110,8 @@ pub struct StatusMsg {
     pub timestamp: Stamp,
     /// Simulated time reached (s).
     pub t: f64,
-    /// "ok" or "failed".
+    /// "ok", "failed" (diverged / singular; `reason` says why) or "interrupted" (a signal
+    /// stopped the run; `reason` names it).
     pub status: String,
     /// Failure reason ("" when ok).
     pub reason: String,
@@ -147,7 +151,7 @@ const STATUS_SCHEMA: &str = r#"{
   "properties": {
     "timestamp": {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}},
     "t": {"type": "number"},
-    "status": {"type": "string", "enum": ["ok", "failed"]},
+    "status": {"type": "string", "enum": ["ok", "failed", "interrupted"]},
     "reason": {"type": "string"},
     "metrics_json": {"type": "string"}
   },
@@ -203,7 +207,7 @@ const TF_SCHEMA: &str = r##"{
 /// The MCAP writer of one run.
 pub struct RunLog {
     writer: Option<mcap::Writer<BufWriter<File>>>,
-    tmp: PathBuf,
+    file: Option<OutputFile>,
     out: PathBuf,
     state: u16,
     scene: Option<u16>,
@@ -219,33 +223,29 @@ impl std::fmt::Debug for RunLog {
     }
 }
 
-fn mcap_err(path: &Path, e: impl std::fmt::Display) -> SimError {
-    SimError::output(path, format!("MCAP: {e}"))
+fn mcap_err(path: &Path, e: mcap::McapError) -> SimError {
+    SimError::output(path, format!("writing the MCAP log: {}", error_chain(&e)))
 }
 
 impl RunLog {
-    /// Creates `<out>.partial` and registers the channels; `meta` goes into a metadata record.
+    /// Creates the exclusive temporary for `out` and registers the channels; `meta` goes
+    /// into a metadata record.
     pub fn create(out: &Path, scene: bool, meta: &BTreeMap<String, String>) -> SimResult<Self> {
-        let mut tmp = out.as_os_str().to_owned();
-        tmp.push(".partial");
-        let tmp = PathBuf::from(tmp);
-        if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|e| SimError::output(dir, e))?;
-        }
-        let file = File::create(&tmp).map_err(|e| SimError::output(&tmp, e))?;
+        let output = OutputFile::create(out)?;
+        let file = output.writer()?;
         let mut w = mcap::WriteOptions::new()
             .compression(None)
             .profile("")
             .library(format!("osmc {}", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
-            .map_err(|e| mcap_err(&tmp, e))?;
+            .map_err(|e| mcap_err(out, e))?;
         let none = BTreeMap::new();
         let channel = |w: &mut mcap::Writer<_>, name: &str, schema: &str, topic: &str| {
             let sid = w
                 .add_schema(name, "jsonschema", schema.as_bytes())
-                .map_err(|e| mcap_err(&tmp, e))?;
+                .map_err(|e| mcap_err(out, e))?;
             w.add_channel(sid, topic, "json", &none)
-                .map_err(|e| mcap_err(&tmp, e))
+                .map_err(|e| mcap_err(out, e))
         };
         let state = channel(&mut w, "osmc.State", STATE_SCHEMA, STATE_TOPIC)?;
         let scene_id = if scene {
@@ -264,10 +264,10 @@ impl RunLog {
             name: "scenario".into(),
             metadata: meta.clone(),
         })
-        .map_err(|e| mcap_err(&tmp, e))?;
+        .map_err(|e| mcap_err(out, e))?;
         let mut log = RunLog {
             writer: Some(w),
-            tmp,
+            file: Some(output),
             out: out.to_path_buf(),
             state,
             scene: scene_id,
@@ -284,7 +284,7 @@ impl RunLog {
         let w = self
             .writer
             .as_mut()
-            .ok_or_else(|| SimError::output(&self.tmp, "log already finished"))?;
+            .ok_or_else(|| SimError::output(&self.out, "log already finished"))?;
         let ns = nanos(t);
         w.write_to_known_channel(
             &MessageHeader {
@@ -295,7 +295,7 @@ impl RunLog {
             },
             &self.buf,
         )
-        .map_err(|e| mcap_err(&self.tmp, e))?;
+        .map_err(|e| mcap_err(&self.out, e))?;
         self.seq = self.seq.wrapping_add(1);
         Ok(())
     }
@@ -311,14 +311,14 @@ impl RunLog {
             }]
         });
         self.buf.clear();
-        serde_json::to_writer(&mut self.buf, &msg).map_err(|e| SimError::output(&self.tmp, e))?;
+        serde_json::to_writer(&mut self.buf, &msg).map_err(|e| SimError::output(&self.out, e))?;
         self.put(self.tf, 0.0)
     }
 
     /// Writes one `/state` sample.
     pub fn write_state(&mut self, msg: &StateMsg) -> SimResult<()> {
         self.buf.clear();
-        serde_json::to_writer(&mut self.buf, msg).map_err(|e| SimError::output(&self.tmp, e))?;
+        serde_json::to_writer(&mut self.buf, msg).map_err(|e| SimError::output(&self.out, e))?;
         self.put(self.state, msg.t)
     }
 
@@ -384,19 +384,19 @@ impl RunLog {
             }]
         });
         self.buf.clear();
-        serde_json::to_writer(&mut self.buf, &msg).map_err(|e| SimError::output(&self.tmp, e))?;
+        serde_json::to_writer(&mut self.buf, &msg).map_err(|e| SimError::output(&self.out, e))?;
         self.put(ch, t)
     }
 
     /// Writes `/status` and a `metrics` metadata record, finishes the file and renames it.
     pub fn finish(mut self, status: &StatusMsg) -> SimResult<PathBuf> {
         self.buf.clear();
-        serde_json::to_writer(&mut self.buf, status).map_err(|e| SimError::output(&self.tmp, e))?;
+        serde_json::to_writer(&mut self.buf, status).map_err(|e| SimError::output(&self.out, e))?;
         self.put(self.status, status.t)?;
         let mut w = self
             .writer
             .take()
-            .ok_or_else(|| SimError::output(&self.tmp, "log already finished"))?;
+            .ok_or_else(|| SimError::output(&self.out, "log already finished"))?;
         let mut md = BTreeMap::new();
         md.insert("status".to_string(), status.status.clone());
         md.insert("reason".to_string(), status.reason.clone());
@@ -405,12 +405,45 @@ impl RunLog {
             name: "metrics".into(),
             metadata: md,
         })
-        .map_err(|e| mcap_err(&self.tmp, e))?;
-        w.finish().map_err(|e| mcap_err(&self.tmp, e))?;
+        .map_err(|e| mcap_err(&self.out, e))?;
+        w.finish().map_err(|e| mcap_err(&self.out, e))?;
         let mut inner = w.into_inner();
-        std::io::Write::flush(&mut inner).map_err(|e| SimError::output(&self.tmp, e))?;
+        std::io::Write::flush(&mut inner).map_err(|e| SimError::output(&self.out, e))?;
         drop(inner);
-        std::fs::rename(&self.tmp, &self.out).map_err(|e| SimError::output(&self.out, e))?;
-        Ok(self.out.clone())
+        let file = self
+            .file
+            .take()
+            .ok_or_else(|| SimError::output(&self.out, "log already finished"))?;
+        file.commit()
     }
+}
+
+/// The first entry of `msg` that JSON cannot carry (NaN, ±inf): field name, index, value.
+pub fn first_non_finite(msg: &StateMsg) -> Option<(&'static str, usize, f64)> {
+    let fields: [(&'static str, &[f64]); 16] = [
+        ("t", std::slice::from_ref(&msg.t)),
+        ("q", &msg.q),
+        ("qd", &msg.qd),
+        ("tau", &msg.tau),
+        ("tau_ext", &msg.tau_ext),
+        ("x", &msg.x),
+        ("x_d", &msg.x_d),
+        ("x_set", &msg.x_set),
+        ("xi", &msg.xi),
+        ("xi_d", &msg.xi_d),
+        ("xi_set", &msg.xi_set),
+        ("xdd_err", &msg.xdd_err),
+        ("xdd_curv", &msg.xdd_curv),
+        ("xdd_cc", &msg.xdd_cc),
+        ("sigma_min", std::slice::from_ref(&msg.sigma_min)),
+        (
+            "energy",
+            &[msg.energy.kinetic, msg.energy.potential, msg.energy.total],
+        ),
+    ];
+    fields.iter().find_map(|(name, v)| {
+        v.iter()
+            .position(|x| !x.is_finite())
+            .map(|i| (*name, i, v[i]))
+    })
 }

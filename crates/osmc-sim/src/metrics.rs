@@ -331,8 +331,10 @@ impl Metrics {
         if let Some(e) = &self.energy_drift {
             let _ = writeln!(
                 s,
-                "energy: E(0) = {:.6} J, max |E - E(0)| = {:.3e} J, final drift {:.3e} J",
-                e.initial, e.max_abs, e.final_drift
+                "energy: E(0) = {} J, max |E - E(0)| = {} J, final drift {} J",
+                or_na(e.initial, |v| format!("{v:.6}")),
+                or_na(e.max_abs, |v| format!("{v:.3e}")),
+                or_na(e.final_drift, |v| format!("{v:.3e}"))
             );
         }
         if let Some(c) = &self.cycles {
@@ -366,5 +368,15 @@ impl Metrics {
             }
         );
         s
+    }
+}
+
+/// `fmt(v)`, or "n/a (not finite)" for NaN and ±inf (a run that failed before the quantity
+/// could be computed).
+fn or_na(v: f64, fmt: impl Fn(f64) -> String) -> String {
+    if v.is_finite() {
+        fmt(v)
+    } else {
+        "n/a (not finite)".to_string()
     }
 }

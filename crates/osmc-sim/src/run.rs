@@ -8,6 +8,7 @@
 use crate::closed_loop::{ClosedLoop, TaskPath};
 use crate::coordinates::DynCoords;
 use crate::error::{SimError, SimResult};
+use crate::interrupt::{Interrupt, Poller};
 use crate::law::{Law, LawGains};
 use crate::log::{Energy, RunLog, Stamp, StateMsg, StatusMsg};
 use crate::metrics::{Metrics, MetricsAcc};
@@ -39,6 +40,13 @@ pub struct RunOptions {
     pub duration: Option<f64>,
     /// Show a progress bar on stderr for runs longer than a second.
     pub progress: bool,
+    /// Stops the run between two steps when it fires (signals, KeyboardInterrupt); the
+    /// log is finished with status "interrupted".
+    pub interrupt: Option<Interrupt>,
+    /// Keep no samples in [`RunResult::samples`] (the CLI: memory stays bounded however
+    /// long the run; the log has them all). Otherwise at most
+    /// [`crate::limits::MAX_KEPT_SAMPLES`] are kept, and longer runs are refused.
+    pub discard_samples: bool,
 }
 
 /// The outcome of a run.
@@ -54,6 +62,8 @@ pub struct RunResult {
     pub metrics: Metrics,
     /// Set when the run diverged or hit a singularity.
     pub failure: Option<SimError>,
+    /// Set when the run was interrupted (the signal's name, "SIGINT", or "KeyboardInterrupt").
+    pub interrupted: Option<String>,
     /// Every logged sample (same content as `/state` in the log).
     pub samples: Vec<StateMsg>,
 }
@@ -181,8 +191,26 @@ pub fn build_chain(sc: &Scenario) -> SimResult<PlanarChain> {
         Some(m) => m.clone(),
         None => return Err(sc.bad("robot.masses", "required with robot.lengths")),
     };
-    PlanarChain::from_lengths_masses(&lengths, &masses, gravity)
-        .map_err(|e| sc.bad("robot.lengths", e))
+    PlanarChain::from_lengths_masses(&lengths, &masses, gravity).map_err(|e| {
+        // Name the field the culprit came from (a zero mass is not a length problem).
+        let field = match &e {
+            osmc_core::OsmcError::InvalidParameter { what, .. }
+            | osmc_core::OsmcError::NonFinite { what, .. }
+            | osmc_core::OsmcError::DimensionMismatch { what, .. }
+                if what.contains("mass") =>
+            {
+                "robot.masses"
+            }
+            osmc_core::OsmcError::InvalidParameter { what, .. }
+            | osmc_core::OsmcError::NonFinite { what, .. }
+                if what.contains("gravity") =>
+            {
+                "robot.gravity"
+            }
+            _ => "robot.lengths",
+        };
+        sc.bad(field, e)
+    })
 }
 
 /// Loads the coordinates of a scenario (or the `model` override) and checks them against
@@ -222,6 +250,16 @@ pub fn load_coordinates(
                         &format!("coordinates.joints[{i}]"),
                         format!("{} is not a joint number in 1..={n}", joints[i]),
                     ));
+                }
+                // Duplicates are named here, 1-based as the field is (the core would
+                // report its 0-based indices).
+                for (i, j) in joints.iter().enumerate() {
+                    if let Some(p) = joints[..i].iter().position(|k| k == j) {
+                        return Err(sc.bad(
+                            &format!("coordinates.joints[{i}]"),
+                            format!("joint {j} is listed twice (also at coordinates.joints[{p}])"),
+                        ));
+                    }
                 }
                 let idx: Vec<usize> = joints.iter().map(|j| j - 1).collect();
                 let js = JointSubset::new(n, &idx).map_err(|e| sc.bad("coordinates.joints", e))?;
@@ -373,7 +411,7 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
     if spec.square.is_some() && task.to_string() != "xy" {
         return Err(sc.bad(
             "square",
-            format!("square tracing needs task \"xy\", not {task:?}"),
+            format!("square tracing needs task \"xy\", not \"{task}\""),
         ));
     }
     if kind.is_kinematic() && spec.controller.rate == ControlRate::Zoh {
@@ -598,11 +636,31 @@ fn simulate(
     let r = n - m;
     let h = spec.step;
     let duration = opts.duration.unwrap_or(spec.duration);
+    let dfield = if opts.duration.is_some() {
+        "--duration"
+    } else {
+        "duration"
+    };
     if !(duration.is_finite() && duration > 0.0) {
-        return Err(sc.bad("duration", format!("{duration} must be > 0")));
+        return Err(sc.bad(
+            dfield,
+            format!("{} must be > 0", osmc_core::fmt_num(duration)),
+        ));
     }
-    let steps = (duration / h).round() as usize;
+    let steps = crate::limits::step_count(duration, h).map_err(|e| sc.bad(dfield, e))?;
     let log_every = ((spec.log.every / h).round() as usize).max(1);
+    if !opts.discard_samples {
+        let kept = (steps / log_every) as u64 + 2;
+        if kept > crate::limits::MAX_KEPT_SAMPLES {
+            return Err(sc.bad(
+                dfield,
+                format!(
+                    "{kept} logged samples would be kept in memory, more than the limit of {} (osmc_sim::limits::MAX_KEPT_SAMPLES); write a log and read it, or raise log.every",
+                    crate::limits::MAX_KEPT_SAMPLES
+                ),
+            ));
+        }
+    }
     let kinematic = lp.kinematic;
 
     let mut y = vec![0.0; lp.state_dim()];
@@ -655,6 +713,9 @@ fn simulate(
     };
 
     let started = Instant::now();
+    let mut poller = Poller::new(opts.interrupt.as_ref());
+    let mut interrupted: Option<String> = None;
+    let mut last_sigma = f64::NAN;
     let mut bar: Option<indicatif::ProgressBar> = None;
     let mut samples = Vec::new();
     let mut next_change = 0usize;
@@ -724,17 +785,33 @@ fn simulate(
                 },
                 sigma_min: d.sigma_min,
             };
+            // A sample with an infinite or NaN entry ends the run here: JSON has no such
+            // numbers (the log would hold nulls).
+            if let Some((field, i, v)) = crate::log::first_non_finite(&msg) {
+                failure = Some(SimError::failed(
+                    t,
+                    format!(
+                        "{field}[{i}] = {} is not finite (the state diverged)",
+                        osmc_core::fmt_num(v)
+                    ),
+                ));
+                break;
+            }
             if let Some(l) = log.as_mut() {
                 l.write_state(&msg)?;
                 l.write_scene(t, &d.points)?;
             }
             let sig = msg.sigma_min;
-            samples.push(msg);
+            last_sigma = sig;
+            if !opts.discard_samples {
+                samples.push(msg);
+            }
             if lp.has_coordinates() && sig < min_sigma {
                 failure = Some(SimError::failed(
                     t,
                     format!(
-                        "J_a is singular: smallest singular value {sig:.3e} below {min_sigma:.3e}"
+                        "J_a is singular: smallest singular value {:.3e} below {min_sigma:.3e}",
+                        sig.max(0.0)
                     ),
                 ));
                 break;
@@ -759,7 +836,15 @@ fn simulate(
             0.0
         };
         if let Err(e) = rk.step(&mut lp, t, h, &mut y) {
-            failure = Some(SimError::failed(t, e));
+            // The error comes from an intermediate RK4 stage, whose state may already have
+            // left the grid state far behind: say so, with the last logged σ_min.
+            failure = Some(SimError::failed(
+                t,
+                format!(
+                    "the RK4 step from t = {t:.4} s diverged (an intermediate stage failed: {e}); the last logged sigma_min was {:.3e}; a smaller step may help",
+                    last_sigma.max(0.0)
+                ),
+            ));
             break;
         }
         // The first RK4 stage evaluated f_a at (t, y_k): lp.snapshot is the exact grid state.
@@ -775,14 +860,26 @@ fn simulate(
             ));
             break;
         }
-        if !kinematic && let Some(i) = y[n..2 * n].iter().position(|v| v.abs() > qd_bound) {
+        let qd_now: &[f64] = if kinematic {
+            // The kinematic loop's velocity is the commanded q̇ = u of the last stage.
+            &lp.out.u
+        } else {
+            &y[n..2 * n]
+        };
+        if let Some(i) = qd_now.iter().position(|v| v.is_nan() || v.abs() > qd_bound) {
             failure = Some(SimError::failed(
                 tn,
                 format!(
-                    "|qd[{i}]| = {:.3e} rad/s exceeds the bound {qd_bound}",
-                    y[n + i].abs()
+                    "|qd[{i}]| = {:.3e} rad/s exceeds the bound limits.max_joint_velocity = {}",
+                    qd_now[i].abs(),
+                    osmc_core::fmt_num(qd_bound)
                 ),
             ));
+            break;
+        }
+        if let Some(reason) = poller.poll() {
+            t = tn;
+            interrupted = Some(reason);
             break;
         }
         if opts.progress {
@@ -811,7 +908,11 @@ fn simulate(
         b.finish_and_clear();
     }
     let metrics = acc.finish(h, started.elapsed().as_secs_f64());
-    let t_reached = if failure.is_some() { t } else { duration };
+    let t_reached = if failure.is_some() || interrupted.is_some() {
+        t
+    } else {
+        duration
+    };
     let log_path = match log {
         Some(l) => {
             let metrics_json = serde_json::to_string(&metrics).unwrap_or_default();
@@ -820,10 +921,16 @@ fn simulate(
                 t: t_reached,
                 status: if failure.is_some() {
                     "failed".into()
+                } else if interrupted.is_some() {
+                    "interrupted".into()
                 } else {
                     "ok".into()
                 },
-                reason: failure.as_ref().map(|f| f.to_string()).unwrap_or_default(),
+                reason: match (&failure, &interrupted) {
+                    (Some(f), _) => f.to_string(),
+                    (None, Some(sig)) => format!("interrupted by {sig} at t = {t_reached:.4} s"),
+                    _ => String::new(),
+                },
                 metrics_json,
             };
             Some(l.finish(&status)?)
@@ -836,6 +943,7 @@ fn simulate(
         log_path,
         metrics,
         failure,
+        interrupted,
         samples,
     })
 }

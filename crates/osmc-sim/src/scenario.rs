@@ -6,6 +6,7 @@
 //! scenario file, so the shipped scenarios in `scenarios/` refer to `../models/...`.
 
 use crate::error::{SimError, SimResult};
+use osmc_core::fmt_num;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -23,8 +24,7 @@ pub const DEFAULT_SETTLE_FRACTION: f64 = 0.02;
 pub const DEFAULT_SETTLE_ABS: f64 = 1e-3;
 
 /// A scalar or a list: `damping_ratio = 0.7` or `damping_ratio = [0.7, 1.0]`.
-#[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(untagged)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum OneOrMany {
     /// One value for every coordinate.
     One(f64),
@@ -38,9 +38,73 @@ impl OneOrMany {
         match self {
             OneOrMany::One(v) => Ok(vec![*v; len]),
             OneOrMany::Many(v) if v.len() == len => Ok(v.clone()),
-            OneOrMany::Many(v) => Err(format!("expected 1 or {len} values, got {}", v.len())),
+            OneOrMany::Many(v) if len == 1 => Err(format!(
+                "expected one value (a number or a list of 1), got a list of {}",
+                v.len()
+            )),
+            OneOrMany::Many(v) => Err(format!(
+                "expected a number or a list of {len} values, got a list of {}",
+                v.len()
+            )),
         }
     }
+}
+
+impl<'de> Deserialize<'de> for OneOrMany {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = OneOrMany;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a number or a list of numbers")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<OneOrMany, E> {
+                Ok(OneOrMany::One(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<OneOrMany, E> {
+                Ok(OneOrMany::One(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<OneOrMany, E> {
+                Ok(OneOrMany::One(v as f64))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut a: A,
+            ) -> Result<OneOrMany, A::Error> {
+                let mut v = Vec::new();
+                while let Some(x) = a.next_element::<f64>()? {
+                    v.push(x);
+                }
+                Ok(OneOrMany::Many(v))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// Characters a scenario name may hold: it names the default log `<name>.mcap` in the
+/// working directory, so no path separators, no control characters, and no leading dot.
+fn check_name(name: &str) -> Result<(), String> {
+    if name.is_empty() {
+        return Err("must not be empty (it names the default log <name>.mcap)".into());
+    }
+    if name.len() > 200 {
+        return Err(format!("{} bytes long; at most 200", name.len()));
+    }
+    if name.starts_with('.') {
+        return Err(format!(
+            "{name:?} starts with '.': the default log would be hidden or outside the directory"
+        ));
+    }
+    if let Some(c) = name
+        .chars()
+        .find(|c| !(c.is_alphanumeric() || matches!(c, '_' | '-' | '.' | '+' | ' ')))
+    {
+        return Err(format!(
+            "{name:?} holds {c:?}; use letters, digits, '_', '-', '.', '+' and spaces (it names the default log <name>.mcap)"
+        ));
+    }
+    Ok(())
 }
 
 /// The whole scenario file.
@@ -424,13 +488,33 @@ impl Scenario {
     /// period, one robot source, one coordinate source, sorted schedule.
     fn check_basic(&self) -> SimResult<()> {
         let s = &self.spec;
+        check_name(&s.name).map_err(|e| self.bad("name", e))?;
         positive(self, "duration", s.duration)?;
         positive(self, "step", s.step)?;
+        crate::limits::step_count(s.duration, s.step).map_err(|e| self.bad("step", e))?;
         positive(self, "log.every", s.log.every)?;
         if s.log.every < s.step * (1.0 - 1e-9) {
             return Err(self.bad(
                 "log.every",
-                format!("{} is shorter than the step {}", s.log.every, s.step),
+                format!(
+                    "{} is shorter than the step {}",
+                    fmt_num(s.log.every),
+                    fmt_num(s.step)
+                ),
+            ));
+        }
+        let ratio = s.log.every / s.step;
+        if (ratio - ratio.round()).abs() > 1e-6 * ratio {
+            return Err(self.bad(
+                "log.every",
+                format!(
+                    "{} is not a multiple of the step {} ({} steps); the nearest are {} and {}",
+                    fmt_num(s.log.every),
+                    fmt_num(s.step),
+                    fmt_num(ratio),
+                    fmt_num(ratio.floor().max(1.0) * s.step),
+                    fmt_num(ratio.ceil() * s.step)
+                ),
             ));
         }
         let sources = [
@@ -473,6 +557,16 @@ impl Scenario {
             if sp.t < last {
                 return Err(self.bad(&f, format!("{} is before the previous entry {last}", sp.t)));
             }
+            if sp.t > s.duration {
+                return Err(self.bad(
+                    &f,
+                    format!(
+                        "{} is after the end of the run (duration = {}): the change would never happen",
+                        fmt_num(sp.t),
+                        fmt_num(s.duration)
+                    ),
+                ));
+            }
             if sp.x_d.is_some() && sp.dx.is_some() {
                 return Err(self.bad(&format!("schedule[{i}]"), "give x_d or dx, not both"));
             }
@@ -497,20 +591,36 @@ impl Scenario {
             "limits.max_joint_velocity",
             s.limits.max_joint_velocity,
         )?;
+        non_negative(self, "limits.min_sigma", s.limits.min_sigma)?;
+        non_negative(self, "metrics.settle_fraction", s.metrics.settle_fraction)?;
+        non_negative(self, "metrics.settle_abs", s.metrics.settle_abs)?;
         Ok(())
     }
 }
 
 fn positive(sc: &Scenario, field: &str, v: f64) -> SimResult<()> {
     if !(v.is_finite() && v > 0.0) {
-        return Err(sc.bad(field, format!("{v} must be a finite number > 0")));
+        return Err(sc.bad(field, format!("{} must be a finite number > 0", fmt_num(v))));
+    }
+    Ok(())
+}
+
+fn non_negative(sc: &Scenario, field: &str, v: f64) -> SimResult<()> {
+    if !(v.is_finite() && v >= 0.0) {
+        return Err(sc.bad(
+            field,
+            format!("{} must be a finite number >= 0", fmt_num(v)),
+        ));
     }
     Ok(())
 }
 
 pub(crate) fn finite_list(sc: &Scenario, field: &str, v: &[f64]) -> SimResult<()> {
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-        return Err(sc.bad(&format!("{field}[{i}]"), format!("{} is not finite", v[i])));
+        return Err(sc.bad(
+            &format!("{field}[{i}]"),
+            format!("{} is not finite", fmt_num(v[i])),
+        ));
     }
     Ok(())
 }
@@ -615,7 +725,7 @@ q0 = [0.1, 0.2, 0.3]
     #[test]
     fn unsorted_schedule_is_refused() {
         let text = format!(
-            "{MINIMAL}\n[[schedule]]\nt = 2.0\ndx = [0.1]\n[[schedule]]\nt = 1.0\ndx = [0.0]\n"
+            "{MINIMAL}\n[[schedule]]\nt = 0.8\ndx = [0.1]\n[[schedule]]\nt = 0.5\ndx = [0.0]\n"
         );
         let e = parse(&text).expect_err("unsorted");
         assert!(

@@ -1,9 +1,12 @@
 //! `osmc`: simulate the thesis's experiments and inspect coordinate models.
 //!
 //! Exit codes: 0 ok, 2 bad input (one line naming the file, the field and the problem),
-//! 1 the run failed (the time and the reason; the log keeps what was simulated).
+//! 1 the run failed (the time and the reason; the log keeps what was simulated),
+//! 128 + signal (130 for SIGINT, 143 for SIGTERM) when a signal interrupted the run (the log
+//! is finished with what was simulated and status "interrupted").
 
 use clap::{Parser, Subcommand};
+use osmc_sim::interrupt::Signals;
 use osmc_sim::{RunOptions, RunResult, SimError, run_scenario_file, scenario::Scenario};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -83,11 +86,18 @@ fn scenarios_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
 }
 
-fn report(res: &RunResult, json: bool) -> ExitCode {
+fn report(res: &RunResult, json: bool, signals: Option<&Signals>) -> ExitCode {
+    let status = if res.failure.is_some() {
+        "failed"
+    } else if res.interrupted.is_some() {
+        "interrupted"
+    } else {
+        "ok"
+    };
     if json {
         let v = serde_json::json!({
             "name": res.name,
-            "status": if res.failure.is_some() { "failed" } else { "ok" },
+            "status": status,
             "reason": res.failure.as_ref().map(|f| f.to_string()),
             "log": res.log_path.as_ref().map(|p| p.display().to_string()),
             "metrics": res.metrics,
@@ -100,12 +110,19 @@ fn report(res: &RunResult, json: bool) -> ExitCode {
             println!("log: {}", p.display());
         }
     }
-    match &res.failure {
-        Some(f) => {
+    match (&res.failure, &res.interrupted) {
+        (Some(f), _) => {
             eprintln!("error: {f}");
             ExitCode::from(1)
         }
-        None => ExitCode::SUCCESS,
+        (None, Some(why)) => {
+            eprintln!(
+                "interrupted by {why}; the log holds what was simulated (status \"interrupted\")"
+            );
+            let sig = signals.and_then(Signals::received).unwrap_or(2);
+            ExitCode::from((128 + sig).clamp(1, 255) as u8)
+        }
+        (None, None) => ExitCode::SUCCESS,
     }
 }
 
@@ -121,14 +138,27 @@ fn run(
     duration: Option<f64>,
     json: bool,
 ) -> ExitCode {
+    // Without the handlers a Ctrl-C would kill the process mid-file; if they cannot be
+    // installed the run still goes ahead, uninterruptible as before.
+    let signals = match Signals::install() {
+        Ok(s) => Some(s),
+        Err(e) => {
+            eprintln!(
+                "warning: cannot install signal handlers ({e}); Ctrl-C will not finish the log"
+            );
+            None
+        }
+    };
     let opts = RunOptions {
         model,
         out,
         duration,
         progress: true,
+        interrupt: signals.as_ref().map(Signals::interrupt),
+        discard_samples: true,
     };
     match run_scenario_file(path, &opts) {
-        Ok(res) => report(&res, json),
+        Ok(res) => report(&res, json, signals.as_ref()),
         Err(e) => fail(&e),
     }
 }

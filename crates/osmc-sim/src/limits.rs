@@ -1,0 +1,47 @@
+//! Limits on the size of a run, so that an absurd step or duration is refused up front
+//! (naming the limit) instead of running for ever or filling the memory.
+
+/// Most integration steps of one run (duration / step): 10⁸, about a day of wall time for
+/// the cheapest loop. `step = 1e-300` or `--duration 1e15` exceed it.
+pub const MAX_STEPS: u64 = 100_000_000;
+
+/// Most logged samples a run keeps in memory for its caller (Python's `osmc.simulate`
+/// returns them as arrays; the CLI keeps none and streams them to the log): 2·10⁶, a few
+/// hundred MB. Longer runs write a log (`out=`) and read it back.
+pub const MAX_KEPT_SAMPLES: u64 = 2_000_000;
+
+/// The number of steps of `duration` at `step`, or why it is refused.
+pub fn step_count(duration: f64, step: f64) -> Result<usize, String> {
+    let steps = (duration / step).round();
+    if duration < step * (1.0 - 1e-9) {
+        return Err(format!(
+            "{} s is shorter than one step ({} s): nothing would be simulated",
+            osmc_core::fmt_num(duration),
+            osmc_core::fmt_num(step)
+        ));
+    }
+    if steps.is_nan() || steps > MAX_STEPS as f64 {
+        return Err(format!(
+            "duration {} s / step {} s = {} steps exceeds the limit of {} steps (osmc_sim::limits::MAX_STEPS)",
+            osmc_core::fmt_num(duration),
+            osmc_core::fmt_num(step),
+            osmc_core::fmt_num(steps),
+            osmc_core::fmt_num(MAX_STEPS as f64)
+        ));
+    }
+    Ok(steps as usize)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn absurd_step_counts_are_refused_with_the_limit() {
+        let e = step_count(1.0, 1e-300).expect_err("1e300 steps");
+        assert!(e.contains("MAX_STEPS") && e.contains("e299 steps"), "{e}");
+        assert!(step_count(1e15, 1e-3).is_err());
+        assert!(step_count(0.0004, 1e-3).is_err());
+        assert_eq!(step_count(1.0, 1e-3), Ok(1000));
+    }
+}

@@ -1,0 +1,528 @@
+//! Regression tests of issue 11 (faults and bad input that crashed, hung, corrupted or
+//! overwrote), end to end through the `osmc` binary: output targets, exclusive temporaries,
+//! concurrent runs, signals, size limits, full disks, and the messages of bad input.
+
+mod common;
+
+use common::{scenario_text, temp_dir};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn osmc(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_osmc"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("run osmc")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+const CONTROLLER: &str = r#"kind = "augmented_impedance"
+stiffness_x = 50.0
+stiffness_xi = 5.0
+damping_ratio = 0.7"#;
+
+fn write_scenario(dir: &Path, text: &str) -> PathBuf {
+    let f = dir.join("scenario.toml");
+    std::fs::write(&f, text).expect("write scenario");
+    f
+}
+
+/// Opens a log the way the standard readers do: the summary and footer must be there
+/// (a `.partial` of a killed process has neither), and every message must decode.
+/// Returns the `/status` message.
+fn status_of(path: &Path) -> serde_json::Value {
+    let bytes = std::fs::read(path).expect("read log");
+    let summary = mcap::Summary::read(&bytes)
+        .expect("the log has a valid footer")
+        .expect("the log has a summary");
+    assert!(!summary.channels.is_empty());
+    let mut status = None;
+    for m in mcap::MessageStream::new(&bytes).expect("valid mcap") {
+        let m = m.expect("valid message");
+        if m.channel.topic == "/status" {
+            status = Some(serde_json::from_slice(&m.data).expect("JSON status"));
+        }
+    }
+    status.expect("a /status message")
+}
+
+/// Names of the files in `dir` (to find left-over temporaries).
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .expect("read dir")
+        .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().to_string()))
+        .collect();
+    v.sort();
+    v
+}
+
+fn is_root() -> bool {
+    Command::new("id")
+        .arg("-u")
+        .output()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
+        .unwrap_or(false)
+}
+
+// ---------------------------------------------------------------- 1. non-regular targets
+
+#[test]
+fn a_fifo_a_device_or_a_directory_as_out_is_refused_and_left_alone() {
+    let dir = temp_dir("rel-fifo");
+    let sc = write_scenario(&dir, &scenario_text(CONTROLLER, ""));
+    let sc_s = sc.display().to_string();
+    let fifo = dir.join("pipe");
+    let made = Command::new("mkfifo").arg(&fifo).status().expect("mkfifo");
+    assert!(made.success(), "mkfifo failed");
+    let mut targets = vec![(fifo.clone(), "FIFO"), (dir.join("sub"), "directory")];
+    std::fs::create_dir(dir.join("sub")).expect("mkdir");
+    // A device node (a copy of /dev/null, char 1:3) can only be made as root.
+    let null = dir.join("null");
+    if is_root() {
+        let ok = Command::new("mknod")
+            .arg(&null)
+            .args(["c", "1", "3"])
+            .status()
+            .is_ok_and(|s| s.success());
+        if ok {
+            targets.push((null.clone(), "character device"));
+        } else {
+            eprintln!(
+                "SKIPPED the device-node case: mknod failed although running as root (no CAP_MKNOD in this container)"
+            );
+        }
+    } else {
+        eprintln!(
+            "SKIPPED the device-node case: not running as root, cannot mknod; the FIFO case covers non-regular files"
+        );
+    }
+    for (target, kind) in targets {
+        let t = target.display().to_string();
+        let o = osmc(
+            &["simulate", &sc_s, "--duration", "0.05", "--out", &t],
+            &dir,
+        );
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{kind}: {err}");
+        assert!(err.contains(kind) && err.contains("--out"), "{kind}: {err}");
+        let md = std::fs::metadata(&target).expect("still there");
+        assert!(!md.is_file(), "{kind} was replaced by a regular file");
+    }
+    assert!(
+        !files_in(&dir).iter().any(|f| f.ends_with(".partial")),
+        "{:?}",
+        files_in(&dir)
+    );
+}
+
+#[test]
+fn a_regular_out_file_is_replaced_by_a_whole_log() {
+    let dir = temp_dir("rel-replace");
+    let sc = write_scenario(&dir, &scenario_text(CONTROLLER, ""));
+    let out = dir.join("x.mcap");
+    std::fs::write(&out, b"old content").expect("write");
+    let o = osmc(
+        &[
+            "simulate",
+            &sc.display().to_string(),
+            "--duration",
+            "0.05",
+            "--out",
+            &out.display().to_string(),
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(status_of(&out)["status"], "ok");
+}
+
+#[test]
+fn a_file_as_the_out_directory_is_named() {
+    let dir = temp_dir("rel-afile");
+    let sc = write_scenario(&dir, &scenario_text(CONTROLLER, ""));
+    std::fs::write(dir.join("afile"), b"x").expect("write");
+    let o = osmc(
+        &[
+            "simulate",
+            &sc.display().to_string(),
+            "--out",
+            "afile/x.mcap",
+        ],
+        &dir,
+    );
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("afile exists and is not a directory"), "{err}");
+    assert!(!err.contains("File exists"), "{err}");
+}
+
+// ---------------------------------------------------------------- 2. planted symlinks
+
+#[cfg(unix)]
+#[test]
+fn a_planted_partial_symlink_is_not_followed() {
+    let dir = temp_dir("rel-symlink");
+    let sc = write_scenario(&dir, &scenario_text(CONTROLLER, ""));
+    let victim = dir.join("victim");
+    std::fs::write(&victim, b"precious").expect("write");
+    // The old fixed temporary name, and a guess at the new naming scheme.
+    std::os::unix::fs::symlink(&victim, dir.join("x.mcap.partial")).expect("symlink");
+    std::os::unix::fs::symlink(&victim, dir.join(".x.mcap.partial")).expect("symlink");
+    let o = osmc(
+        &[
+            "simulate",
+            &sc.display().to_string(),
+            "--duration",
+            "0.05",
+            "--out",
+            "x.mcap",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&victim).expect("victim"), b"precious");
+    assert_eq!(status_of(&dir.join("x.mcap"))["status"], "ok");
+}
+
+// ---------------------------------------------------------------- 3. scenario names
+
+#[test]
+fn scenario_names_that_are_not_plain_file_names_are_refused() {
+    for (tag, name) in [
+        ("dotdot", "../x"),
+        ("abs", "/tmp/x"),
+        ("empty", ""),
+        ("hidden", ".x"),
+        ("nul", "a\\u0000b"),
+        ("newline", "a\\nb"),
+    ] {
+        let dir = temp_dir(&format!("rel-name-{tag}"));
+        let text =
+            scenario_text(CONTROLLER, "").replace("name = \"test\"", &format!("name = \"{name}\""));
+        let sc = write_scenario(&dir, &text);
+        let o = osmc(
+            &["simulate", &sc.display().to_string(), "--duration", "0.05"],
+            &dir,
+        );
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{tag}: {err}");
+        assert!(err.contains(": name:"), "{tag}: {err}");
+        assert_eq!(files_in(&dir), vec!["scenario.toml".to_string()], "{tag}");
+        assert!(!Path::new("/tmp/x.mcap").exists() || tag != "abs");
+    }
+}
+
+// ---------------------------------------------------------------- 4. concurrent runs
+
+#[test]
+fn two_runs_to_the_same_log_each_write_a_whole_file() {
+    let dir = temp_dir("rel-concurrent");
+    let sc = write_scenario(&dir, &scenario_text(CONTROLLER, ""));
+    let sc_s = sc.display().to_string();
+    // Same scenario twice in one directory, default output name (<name>.mcap).
+    let spawn = || {
+        Command::new(env!("CARGO_BIN_EXE_osmc"))
+            .args(["simulate", &sc_s, "--duration", "0.4"])
+            .current_dir(&dir)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spawn")
+    };
+    let (a, b) = (spawn(), spawn());
+    for c in [a, b] {
+        let o = c.wait_with_output().expect("wait");
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(String::from_utf8_lossy(&o.stdout).contains("log: test.mcap"));
+    }
+    let st = status_of(&dir.join("test.mcap"));
+    assert_eq!(st["status"], "ok");
+    assert_eq!(
+        files_in(&dir),
+        vec!["scenario.toml".to_string(), "test.mcap".to_string()]
+    );
+}
+
+// ---------------------------------------------------------------- 5. signals
+
+/// Starts a long run, waits until it is simulating, sends `signal`, and returns the exit
+/// code and the log.
+#[cfg(unix)]
+fn interrupt_run(tag: &str, signal: &str) -> (Option<i32>, String, PathBuf) {
+    let dir = temp_dir(tag);
+    let text = scenario_text(CONTROLLER, "").replace("duration = 0.5", "duration = 5000.0");
+    let sc = write_scenario(&dir, &text);
+    let out = dir.join("long.mcap");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_osmc"))
+        .args([
+            "simulate",
+            &sc.display().to_string(),
+            "--out",
+            &out.display().to_string(),
+        ])
+        .current_dir(&dir)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    // Wait until the temporary has grown past its header: the loop is running.
+    let start = Instant::now();
+    loop {
+        let grown = files_in(&dir).iter().any(|f| {
+            f.ends_with(".partial")
+                && std::fs::metadata(dir.join(f)).is_ok_and(|m| m.len() > 200_000)
+        });
+        if grown || start.elapsed() > Duration::from_secs(60) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let killed = Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(killed.success());
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("wait") {
+            break s;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "{tag}: the run did not stop after {signal}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut err = String::new();
+    if let Some(mut e) = child.stderr.take() {
+        let _ = std::io::Read::read_to_string(&mut e, &mut err);
+    }
+    (status.code(), err, out)
+}
+
+#[cfg(unix)]
+#[test]
+fn sigint_and_sigterm_finish_the_log_as_interrupted() {
+    for (signal, code, name) in [("-INT", 130, "SIGINT"), ("-TERM", 143, "SIGTERM")] {
+        let (got, err, out) = interrupt_run(&format!("rel-sig{}", &signal[1..]), signal);
+        assert_eq!(got, Some(code), "{signal}: {err}");
+        assert!(err.contains("interrupted"), "{err}");
+        let st = status_of(&out);
+        assert_eq!(st["status"], "interrupted", "{st}");
+        assert!(
+            st["reason"].as_str().is_some_and(|r| r.contains(name)),
+            "{st}"
+        );
+        let t = st["t"].as_f64().expect("t");
+        assert!(t > 0.0 && t < 5000.0, "{t}");
+        let dir = out.parent().expect("dir");
+        assert!(
+            !files_in(dir).iter().any(|f| f.ends_with(".partial")),
+            "{:?}",
+            files_in(dir)
+        );
+    }
+}
+
+// ---------------------------------------------------------------- 10. size limits
+
+#[test]
+fn absurd_step_counts_are_refused_naming_the_limit() {
+    let dir = temp_dir("rel-steps");
+    let tiny =
+        scenario_text(CONTROLLER, "").replace("duration = 0.5", "duration = 0.5\nstep = 1e-300");
+    let sc = write_scenario(&dir, &tiny);
+    let o = osmc(&["simulate", &sc.display().to_string(), "--no-log"], &dir);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("MAX_STEPS") && err.contains("step"), "{err}");
+
+    let sc = write_scenario(&dir, &scenario_text(CONTROLLER, ""));
+    let sc_s = sc.display().to_string();
+    let start = Instant::now();
+    let o = osmc(&["simulate", &sc_s, "--duration", "1e15", "--no-log"], &dir);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--duration") && err.contains("MAX_STEPS"),
+        "{err}"
+    );
+    assert!(start.elapsed() < Duration::from_secs(20));
+
+    let o = osmc(
+        &["simulate", &sc_s, "--duration", "0.0004", "--no-log"],
+        &dir,
+    );
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("shorter than one step"), "{err}");
+}
+
+// ---------------------------------------------------------------- 11. kinematic bound
+
+#[test]
+fn the_kinematic_loop_enforces_the_joint_velocity_bound() {
+    let dir = temp_dir("rel-kinematic");
+    let text = r#"
+name = "kin"
+duration = 2.0
+step = 0.01
+[robot]
+links = 4
+task = "xy"
+[coordinates]
+analytic = "joint_subset"
+joints = [3, 4]
+[controller]
+kind = "kinematic"
+stiffness_x = 1e4
+stiffness_xi = 1.0
+[initial]
+q0 = [0.3, 0.4, 0.5, 0.6]
+[[schedule]]
+t = 0.1
+dx = [0.2, 0.1]
+"#;
+    let sc = write_scenario(&dir, text);
+    let o = osmc(
+        &["simulate", &sc.display().to_string(), "--out", "k.mcap"],
+        &dir,
+    );
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("max_joint_velocity"), "{err}");
+    let st = status_of(&dir.join("k.mcap"));
+    assert_eq!(st["status"], "failed");
+}
+
+// ---------------------------------------------------------------- full disk
+
+/// A write error (here: the file-size limit, EFBIG, with SIGXFSZ ignored — the same path as
+/// ENOSPC) ends with exit 1, the OS cause in the message, no target and no temporary.
+#[cfg(unix)]
+#[test]
+fn a_write_error_names_the_os_cause_and_leaves_nothing_behind() {
+    let dir = temp_dir("rel-full");
+    let text = scenario_text(CONTROLLER, "").replace("duration = 0.5", "duration = 20.0");
+    let sc = write_scenario(&dir, &text);
+    let cmd = format!(
+        "trap '' XFSZ; ulimit -f 64; exec '{}' simulate '{}' --out full.mcap",
+        env!("CARGO_BIN_EXE_osmc"),
+        sc.display()
+    );
+    let o = Command::new("sh")
+        .args(["-c", &cmd])
+        .current_dir(&dir)
+        .output()
+        .expect("sh");
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("os error"), "the OS cause is named: {err}");
+    assert!(err.contains("full.mcap"), "{err}");
+    assert_eq!(files_in(&dir), vec!["scenario.toml".to_string()]);
+}
+
+// ---------------------------------------------------------------- 13/14. bad input
+
+#[test]
+fn values_that_were_accepted_although_wrong_are_refused() {
+    let base = scenario_text(CONTROLLER, "");
+    let cases: Vec<(&str, String, &str, &str)> = vec![
+        (
+            "min-sigma",
+            format!("{base}\n[limits]\nmin_sigma = -1\n"),
+            "limits.min_sigma",
+            ">= 0",
+        ),
+        (
+            "settle",
+            format!("{base}\n[metrics]\nsettle_fraction = -1\nsettle_abs = nan\n"),
+            "metrics.settle_fraction",
+            ">= 0",
+        ),
+        (
+            "settle-abs",
+            format!("{base}\n[metrics]\nsettle_abs = nan\n"),
+            "metrics.settle_abs",
+            "NaN",
+        ),
+        (
+            "log-every",
+            format!("{base}\n[log]\nevery = 0.0015\n"),
+            "log.every",
+            "not a multiple",
+        ),
+        (
+            "late-schedule",
+            format!("{base}\n[[schedule]]\nt = 3.0\ndx = [0.1]\n"),
+            "schedule[0].t",
+            "after the end",
+        ),
+        (
+            "task-space",
+            base.replace("task = \"x\"", "task = \" x\""),
+            "robot.task",
+            "white space",
+        ),
+        (
+            "duplicate-joints",
+            base.replace("joints = [2, 3]", "joints = [2, 2]"),
+            "coordinates.joints[1]",
+            "joint 2 is listed twice",
+        ),
+        (
+            "huge-number",
+            base.replace("duration = 0.5", "duration = -1e300"),
+            "duration",
+            "-1e300",
+        ),
+        (
+            "zero-mass",
+            base.replace(
+                "links = 3",
+                "lengths = [0.4, 0.3, 0.3]\nmasses = [1.0, 0.0, 1.0]",
+            ),
+            "robot.masses",
+            "masses",
+        ),
+        (
+            "one-or-many-type",
+            base.replace("stiffness_x = 50.0", "stiffness_x = \"a\""),
+            "controller.stiffness_x",
+            "a number or a list of numbers",
+        ),
+        (
+            "one-or-many-len",
+            base.replace("stiffness_x = 50.0", "stiffness_x = [1.0, 2.0]"),
+            "controller.stiffness_x",
+            "expected one value",
+        ),
+        (
+            "square-task",
+            format!("{base}\n[square]\nside = 0.1\nperiod = 1.0\ncycles = 1\n"),
+            "square",
+            "not \"x\"",
+        ),
+    ];
+    for (tag, text, field, words) in cases {
+        let dir = temp_dir(&format!("rel-bad-{tag}"));
+        let sc = write_scenario(&dir, &text);
+        let o = osmc(
+            &["simulate", &sc.display().to_string(), "--out", "o.mcap"],
+            &dir,
+        );
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{tag}: {err}");
+        assert!(err.contains(field), "{tag}: {err} should name {field}");
+        assert!(err.contains(words), "{tag}: {err} should say {words}");
+        for internal in ["untagged", "OneOrMany", "Task {", "1 or 1", "000000000000"] {
+            assert!(!err.contains(internal), "{tag}: Rust internals in {err}");
+        }
+        assert!(!dir.join("o.mcap").exists(), "{tag}");
+    }
+}
