@@ -2,7 +2,7 @@
 
 use crate::chain::PyPlanarChain;
 use crate::convert::{out_matrix, out_nd, out1, rows, vector};
-use crate::errors::{IntoPyResult, to_py};
+use crate::errors::{IntoPyResult, to_py, zeros};
 use numpy::{PyArray1, PyArrayDyn};
 use osmc_core::OsmcError;
 use osmc_core::batch;
@@ -10,6 +10,9 @@ use osmc_core::coords::{Mlp, MlpWorkspace, ModelMetadata, SelfMotionCoordinates,
 use pyo3::prelude::*;
 use std::path::PathBuf;
 use std::sync::{Mutex, MutexGuard};
+
+/// Rows per signal-checked block of the batched network calls (a network row costs ~10 µs).
+const MLP_BLOCK: usize = 2048;
 
 /// Learned orthogonal self-motion coordinates ξ = φ(q) ∈ ℝʳ of a chain (thesis eq. 5.5), a
 /// tanh MLP read from a safetensors weight file (format in docs/weights.md).
@@ -169,9 +172,10 @@ impl PyCoordinates {
         Q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (k, qs) = rows(Q, "Q", self.n())?;
-        let mut out = vec![0.0; k * self.r()];
-        py.detach(|| batch::coordinate_values(&self.mlp, &qs, &mut out))
-            .py_err()?;
+        let mut out = zeros(k.saturating_mul(self.r()), "phis")?;
+        crate::chain::blocked_by(py, MLP_BLOCK, self.n(), self.r(), &qs, &mut out, |q, o| {
+            batch::coordinate_values(&self.mlp, q, o)
+        })?;
         out_nd(py, out, &[k, self.r()])
     }
 
@@ -183,9 +187,11 @@ impl PyCoordinates {
         Q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (k, qs) = rows(Q, "Q", self.n())?;
-        let mut out = vec![0.0; k * self.r() * self.n()];
-        py.detach(|| batch::coordinate_jacobians(&self.mlp, &qs, &mut out))
-            .py_err()?;
+        let mut out = zeros(k.saturating_mul(self.r() * self.n()), "jacobians")?;
+        let per = self.r() * self.n();
+        crate::chain::blocked_by(py, MLP_BLOCK, self.n(), per, &qs, &mut out, |q, o| {
+            batch::coordinate_jacobians(&self.mlp, q, o)
+        })?;
         out_nd(py, out, &[k, self.r(), self.n()])
     }
 }
