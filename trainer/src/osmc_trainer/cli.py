@@ -1,5 +1,10 @@
 """Command line: ``python -m osmc_trainer train CONFIG [--set key=value ...] [--out DIR]`` and
-``python -m osmc_trainer evaluate MODEL_DIR_OR_FILE``. Exit 0 ok, 2 bad input, 1 run failed."""
+``python -m osmc_trainer evaluate MODEL_DIR_OR_FILE``. Exit 0 ok, 2 bad input, 1 run failed,
+130 interrupted (Ctrl-C).
+
+``train`` writes into a staging folder and replaces ``--out`` only once training and evaluation
+are complete (see :mod:`osmc_trainer.outdir`); an interrupted or failed run leaves ``--out`` as
+it was and its partial outputs in ``<out>.incomplete/``."""
 
 from __future__ import annotations
 
@@ -38,32 +43,66 @@ def _model_file(arg: str) -> Path:
     return p
 
 
+def _check_model(path: Path) -> None:
+    """Refuse (exit 2) a model file that cannot be read or holds NaN/inf, naming the tensor."""
+    import numpy as np
+    from safetensors import safe_open
+
+    try:
+        with safe_open(str(path), framework="numpy") as f:
+            for key in sorted(f.keys()):
+                t = f.get_tensor(key)
+                bad = ~np.isfinite(t)
+                if bad.any():
+                    idx = tuple(int(i) for i in np.argwhere(bad)[0])
+                    raise ConfigError(f"model '{path}': tensor '{key}' holds {t[idx]} at index {list(idx)} "
+                                      f"({int(bad.sum())} of {t.size} entries not finite); it cannot be evaluated")
+    except ConfigError:
+        raise
+    except Exception as e:  # noqa: BLE001 - any parse failure of the file is bad input
+        raise ConfigError(f"model '{path}' is not a readable safetensors file: {e}") from e
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         if args.command == "train":
             cfg = TrainConfig.load(args.config, args.overrides)  # refuse bad configs before importing osmc/torch
             from .data import repo_root
-            from .train import train
+            from .outdir import Staging, check_target
 
             out = Path(args.out) if args.out else repo_root() / "out" / cfg.name
-            res = train(cfg, out, progress=not args.quiet)
+            check_target(out)  # also before importing torch
+            from .train import train
+
+            with Staging(out) as tmp:
+                res = train(cfg, tmp, progress=not args.quiet)
+                ev = None
+                if not args.no_eval:
+                    from .evaluate import evaluate
+
+                    ev = evaluate(tmp / "model.safetensors")
             print(f"trained {cfg.name}: final train loss {res.final_train_loss:.4e}, val loss {res.final_val_loss:.4e}, "
                   f"{res.wall_time_s:.1f} s, {res.steps_per_s:.1f} steps/s -> {out}")
-            if not args.no_eval:
-                from .evaluate import evaluate
-
-                ev = evaluate(out / "model.safetensors")
+            if ev is not None:
                 _print_eval(ev)
         elif args.command == "summary":
             print(summary_table([Path(d) for d in args.dirs]))
         else:
             from .evaluate import evaluate
 
-            _print_eval(evaluate(_model_file(args.model), samples=args.samples, figures=not args.no_figures))
+            model = _model_file(args.model)
+            _check_model(model)
+            _print_eval(evaluate(model, samples=args.samples, figures=not args.no_figures))
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        if args.command == "train":
+            print("interrupted: --out was left as it was; partial outputs are in <out>.incomplete/", file=sys.stderr)
+        else:
+            print("interrupted", file=sys.stderr)
+        return 130
     except Exception as e:  # noqa: BLE001 - report, exit 1
         print(f"error: {type(e).__name__}: {e}", file=sys.stderr)
         return 1

@@ -97,9 +97,15 @@ class TrainConfig:
         """Read a TOML file and apply ``key=value`` overrides (values parsed as TOML)."""
         path = Path(path)
         try:
-            data = tomllib.loads(path.read_text())
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
         except FileNotFoundError as e:
             raise ConfigError(f"config file '{path}' does not exist") from e
+        except IsADirectoryError as e:
+            raise ConfigError(f"config file '{path}' is a directory") from e
+        except UnicodeDecodeError as e:
+            raise ConfigError(f"config file '{path}' is not UTF-8 text (byte {e.start}: {e.object[e.start:e.start + 1]!r}); TOML must be UTF-8") from e
+        except OSError as e:
+            raise ConfigError(f"config file '{path}' cannot be read: {e}") from e
         except tomllib.TOMLDecodeError as e:
             raise ConfigError(f"config file '{path}' is not valid TOML: {e}") from e
         for item in overrides or []:
@@ -138,6 +144,8 @@ class TrainConfig:
             raise bad("lr", "must be > 0")
         if self.lr_final is not None and not (math.isfinite(self.lr_final) and self.lr_final > 0):
             raise bad("lr_final", "must be finite and > 0")
+        if self.lr_final is not None and self.lr_final > self.lr:
+            raise bad("lr_final", f"{self.lr_final} is above lr = {self.lr}: the schedule decays from lr to lr_final")
         if self.threshold < 0:
             raise bad("threshold", "must be >= 0")
         for key in ("q_min", "q_max"):
