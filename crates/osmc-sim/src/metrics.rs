@@ -380,3 +380,14 @@ fn or_na(v: f64, fmt: impl Fn(f64) -> String) -> String {
         "n/a (not finite)".to_string()
     }
 }
+
+#[cfg(test)]
+mod na_tests {
+    use super::or_na;
+
+    #[test]
+    fn non_finite_energies_print_as_not_available() {
+        assert_eq!(or_na(f64::NAN, |v| format!("{v:.6}")), "n/a (not finite)");
+        assert_eq!(or_na(0.5, |v| format!("{v:.1}")), "0.5");
+    }
+}

@@ -526,3 +526,44 @@ fn values_that_were_accepted_although_wrong_are_refused() {
         assert!(!dir.join("o.mcap").exists(), "{tag}");
     }
 }
+
+// ---------------------------------------------------------------- 13/14. divergence
+
+/// With the limits disabled (a huge velocity bound, min_sigma = 0) a divergence used to
+/// log `null`s in /state and to blame "J_a singular" for a failed RK4 stage.
+#[test]
+fn a_divergence_with_limits_disabled_logs_no_nulls_and_names_the_rk4_stage() {
+    let dir = temp_dir("rel-nulls");
+    let ctrl = r#"kind = "augmented_impedance"
+stiffness_x = 1.0e8
+stiffness_xi = 1.0e8
+damping_ratio = 0.0"#;
+    let text = scenario_text(
+        ctrl,
+        "[[schedule]]\nt = 0.01\ndx = [0.05]\n[limits]\nmax_joint_velocity = 1e308\nmin_sigma = 0.0\n",
+    );
+    let sc = write_scenario(&dir, &text);
+    let o = osmc(
+        &["simulate", &sc.display().to_string(), "--out", "n.mcap"],
+        &dir,
+    );
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("RK4 step") || err.contains("is not finite"),
+        "{err}"
+    );
+    let path = dir.join("n.mcap");
+    assert_eq!(status_of(&path)["status"], "failed");
+    let bytes = std::fs::read(&path).expect("read");
+    let mut states = 0;
+    for m in mcap::MessageStream::new(&bytes).expect("mcap") {
+        let m = m.expect("message");
+        if m.channel.topic == "/state" {
+            states += 1;
+            let text = String::from_utf8_lossy(&m.data).to_string();
+            assert!(!text.contains("null"), "a /state sample holds null: {text}");
+        }
+    }
+    assert!(states > 0);
+}

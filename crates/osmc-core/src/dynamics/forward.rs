@@ -43,7 +43,7 @@ pub fn forward_dynamics<'w>(
     // inf/NaN output.
     if let Some(index) = ws.qdd.iter().position(|v| !v.is_finite()) {
         return Err(OsmcError::NonFinite {
-            what: "forward dynamics qdd (the inputs overflow f64)".into(),
+            what: "forward dynamics qdd".into(),
             index,
             value: ws.qdd[index],
         });
