@@ -71,8 +71,12 @@ def simulate(scenario, model=None, out=None, duration=None):
         ``xdd_cc``, ``energy`` (kinetic, potential, total), ``sigma_min``.
 
     Raises:
-        OsmcValueError: the scenario is malformed (the message names the file and field).
+        OsmcValueError: the scenario is malformed (the message names the file and field),
+            ``out`` is not a regular file (a directory, FIFO, device), or the run would keep
+            more than ``MAX_KEPT_SAMPLES`` (2·10⁶) samples in memory.
         OsmcFileError: a file is missing or cannot be written.
+        KeyboardInterrupt: Ctrl-C during the run (checked every 50 ms); the log at ``out`` is
+            then finished with what was simulated and ``/status`` = "interrupted".
 
     Example:
         >>> import osmc
