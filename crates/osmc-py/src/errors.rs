@@ -179,14 +179,18 @@ impl SignalCheck {
 
 /// A zeroed buffer of `len` numbers, or `MemoryError` naming `what` when it cannot be had
 /// (instead of aborting the interpreter).
+///
+/// The size is first reserved fallibly; the buffer itself then comes from `vec![0.0; len]`,
+/// i.e. `calloc`, whose zero pages are mapped lazily — filling 800 MB with zeros while
+/// holding the GIL would stall every other Python thread for a second.
 pub fn zeros(len: usize, what: &str) -> PyResult<Vec<f64>> {
-    let mut v: Vec<f64> = Vec::new();
-    v.try_reserve_exact(len).map_err(|_| {
+    let mut probe: Vec<f64> = Vec::new();
+    probe.try_reserve_exact(len).map_err(|_| {
         pyo3::exceptions::PyMemoryError::new_err(format!(
             "{what}: cannot allocate {len} numbers ({} bytes)",
             len.saturating_mul(8)
         ))
     })?;
-    v.resize(len, 0.0);
-    Ok(v)
+    drop(probe);
+    Ok(vec![0.0; len])
 }
