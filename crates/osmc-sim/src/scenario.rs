@@ -10,6 +10,9 @@ use osmc_core::fmt_num;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
+/// Largest scenario file read (bytes).
+pub const MAX_SCENARIO_BYTES: usize = 1 << 20;
+
 /// Default integration step (s): 1 ms.
 pub const DEFAULT_STEP: f64 = 1e-3;
 /// Default logging period (s): one sample every 10 ms.
@@ -443,8 +446,23 @@ impl Scenario {
     /// Reads and parses a scenario file.
     pub fn from_file(path: &Path) -> SimResult<Self> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path)
+        // At most one byte past the limit: /dev/zero or a huge file is refused, not read for ever.
+        let mut text = String::new();
+        std::fs::File::open(path)
+            .and_then(|f| {
+                std::io::Read::read_to_string(
+                    &mut std::io::Read::take(f, MAX_SCENARIO_BYTES as u64 + 1),
+                    &mut text,
+                )
+            })
             .map_err(|e| SimError::bad(&file, "file", format!("cannot read: {e}")))?;
+        if text.len() > MAX_SCENARIO_BYTES {
+            return Err(SimError::bad(
+                &file,
+                "file",
+                format!("larger than the limit of {MAX_SCENARIO_BYTES} bytes for a scenario"),
+            ));
+        }
         let base = path
             .parent()
             .map(Path::to_path_buf)

@@ -567,3 +567,28 @@ damping_ratio = 0.0"#;
     }
     assert!(states > 0);
 }
+
+/// /dev/zero as a scenario or as a model is refused (it used to be read for ever).
+#[cfg(unix)]
+#[test]
+fn endless_input_files_are_refused_not_read_for_ever() {
+    let dir = temp_dir("rel-zero");
+    let o = osmc(&["simulate", "/dev/zero", "--no-log"], &dir);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("limit"), "{err}");
+    let sc = write_scenario(&dir, &scenario_text(CONTROLLER, ""));
+    let o = osmc(
+        &[
+            "simulate",
+            &sc.display().to_string(),
+            "--model",
+            "/dev/zero",
+            "--no-log",
+        ],
+        &dir,
+    );
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("limit"), "{err}");
+}

@@ -9,8 +9,8 @@ pub mod weights;
 
 pub use mlp::{Accumulation, Mlp, MlpWorkspace, Normalisation};
 pub use weights::{
-    Metric, ModelMetadata, RobotParams, load_weights, load_weights_from_bytes, save_weights,
-    weights_to_bytes,
+    MAX_WEIGHTS_BYTES, Metric, ModelMetadata, RobotParams, load_weights, load_weights_from_bytes,
+    save_weights, weights_to_bytes,
 };
 
 use crate::error::Result;

@@ -276,12 +276,31 @@ fn shape_str(shape: &[usize]) -> String {
 /// [`OsmcError::Io`].
 pub fn load_weights(path: impl AsRef<Path>) -> Result<(Mlp, ModelMetadata)> {
     let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|e| OsmcError::Io {
+    let io = |reason: String| OsmcError::Io {
         path: path.display().to_string(),
-        reason: e.to_string(),
-    })?;
+        reason,
+    };
+    // Read at most one byte past the limit: /dev/zero or a huge file is refused, not read
+    // for ever into memory.
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(
+        &mut std::io::Read::take(
+            std::fs::File::open(path).map_err(|e| io(e.to_string()))?,
+            MAX_WEIGHTS_BYTES as u64 + 1,
+        ),
+        &mut bytes,
+    )
+    .map_err(|e| io(e.to_string()))?;
+    if bytes.len() > MAX_WEIGHTS_BYTES {
+        return Err(io(format!(
+            "larger than the limit of {MAX_WEIGHTS_BYTES} bytes (osmc_core::coords::MAX_WEIGHTS_BYTES); a coordinate network is a few MB"
+        )));
+    }
     load_weights_from_bytes(&bytes)
 }
+
+/// Largest weight file read (bytes): 1 GiB, far above any coordinate network.
+pub const MAX_WEIGHTS_BYTES: usize = 1 << 30;
 
 /// Parses a weight file held in memory and validates it against its own metadata: the
 /// layers chain, in₀ = n (the robot's joints), out_{L−1} = r = n − m, every number is
