@@ -127,3 +127,14 @@ def test_an_interrupted_run_leaves_out_as_it_was_and_marks_the_rest_incomplete(t
     assert (inc / "log.csv").exists()
     assert not [d for d in tmp_path.iterdir() if d.name.endswith(".partial")]
     shutil.rmtree(inc)
+
+
+def test_a_urdf_nested_20000_deep_exits_2_not_a_segfault(tmp_path):
+    deep = tmp_path / "deep.urdf"
+    deep.write_text('<robot name="r">' + "<a>" * 20000 + "</a>" * 20000 + "</robot>")
+    p = tmp_path / "c.toml"
+    p.write_text(CONFIG.format(epochs=1).replace("models/urdf/planar3.urdf", str(deep)))
+    res = _cli("train", str(p), "--out", str(tmp_path / "o"), "--quiet")
+    assert res.returncode == 2, res.stderr
+    assert "nested more than" in res.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.toml", "deep.urdf"]  # nothing half-written

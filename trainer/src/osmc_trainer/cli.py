@@ -97,6 +97,12 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except OSError as e:
+        if type(e).__name__ == "OsmcFileError":  # a malformed URDF or model file: bad input
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        print(f"error: {type(e).__name__}: {e}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         if args.command == "train":
             print("interrupted: --out was left as it was; partial outputs are in <out>.incomplete/", file=sys.stderr)

@@ -65,6 +65,9 @@ class Staging:
     def _abandon(self, exc_type, exc) -> None:
         why = "interrupted (KeyboardInterrupt / SIGINT)" if issubclass(exc_type, KeyboardInterrupt) else f"failed: {exc_type.__name__}: {exc}"
         try:
+            if {p.name for p in self.tmp.iterdir()} <= {MARKER}:  # nothing written yet: nothing to keep
+                shutil.rmtree(self.tmp, ignore_errors=True)
+                return
             (self.tmp / MARKER).write_text(f"this folder is INCOMPLETE: the run {why}.\n'{self.out}' was left as it was.\n")
             shutil.rmtree(self.incomplete, ignore_errors=True)
             self.tmp.rename(self.incomplete)
