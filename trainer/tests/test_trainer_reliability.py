@@ -96,6 +96,9 @@ def test_a_completed_run_replaces_the_old_folder_whole(tmp_path):
     assert not (out / "stale.txt").exists()
     assert {"config.toml", "log.csv", "model.safetensors"} <= {p.name for p in out.iterdir()}
     assert not (out / "INCOMPLETE.txt").exists()
+    mask = os.umask(0)
+    os.umask(mask)
+    assert out.stat().st_mode & 0o777 == 0o777 & ~mask  # not mkdtemp's private 0700
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.toml", "o"]
 
 

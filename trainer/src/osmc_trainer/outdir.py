@@ -8,6 +8,7 @@ and moves what it wrote to ``<name>.incomplete/``, with ``INCOMPLETE.txt`` sayin
 
 from __future__ import annotations
 
+import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -37,6 +38,10 @@ class Staging:
         self.out = out
         out.parent.mkdir(parents=True, exist_ok=True)
         self.tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".partial", dir=out.parent))
+        # mkdtemp makes the folder private (0700); the result should look like any mkdir.
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(self.tmp, 0o777 & ~mask)
         self.incomplete = out.with_name(out.name + INCOMPLETE_SUFFIX)
 
     def __enter__(self) -> Path:
@@ -59,7 +64,10 @@ class Staging:
             self.out.rename(old)
         self.tmp.rename(self.out)
         if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
+            if old.is_symlink():  # --out was a link to a folder: drop the link, not its target
+                old.unlink()
+            else:
+                shutil.rmtree(old, ignore_errors=True)
         shutil.rmtree(self.incomplete, ignore_errors=True)
 
     def _abandon(self, exc_type, exc) -> None:
