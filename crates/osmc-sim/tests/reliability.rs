@@ -566,6 +566,48 @@ damping_ratio = 0.0"#;
         }
     }
     assert!(states > 0);
+
+    // The reproducer that logged nulls: a passive arm with a huge (but within the disabled
+    // bound) initial velocity, whose kinetic energy overflows at t = 0.
+    let text = r#"
+name = "pas"
+duration = 0.1
+[robot]
+links = 3
+task = "x"
+[coordinates]
+[controller]
+kind = "passive"
+[initial]
+q0 = [1.2, 0.6, 0.4]
+qd0 = [1e160, 0.0, 0.0]
+[limits]
+max_joint_velocity = 1e308
+min_sigma = 0.0
+"#;
+    let sc = write_scenario(&dir, text);
+    let o = osmc(
+        &["simulate", &sc.display().to_string(), "--out", "p.mcap"],
+        &dir,
+    );
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("not finite"), "{err}");
+    let path = dir.join("p.mcap");
+    assert_eq!(status_of(&path)["status"], "failed");
+    let bytes = std::fs::read(&path).expect("read");
+    for m in mcap::MessageStream::new(&bytes).expect("mcap") {
+        let m = m.expect("message");
+        if m.channel.topic != "/state" && m.channel.topic != "/arm" {
+            continue; // the metrics may say null for "not available" (E(0) of this run)
+        }
+        let text = String::from_utf8_lossy(&m.data).to_string();
+        assert!(
+            !text.contains("null"),
+            "{} holds null: {text}",
+            m.channel.topic
+        );
+    }
 }
 
 /// /dev/zero as a scenario or as a model is refused (it used to be read for ever).
