@@ -16,7 +16,11 @@ const CASES: u32 = 300;
 
 fn config() -> Config {
     Config {
-        cases: CASES,
+        // OSMC_FUZZ_CASES=100000 fuzzes longer locally; CI runs the bounded default.
+        cases: std::env::var("OSMC_FUZZ_CASES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(CASES),
         max_shrink_iters: 200,
         // A clean clone must not grow proptest-regressions files.
         failure_persistence: None,
