@@ -39,7 +39,7 @@ impl DomainWatch {
             domain,
             ws: Workspace::new(chain),
             chain: chain.clone(),
-            task: task.clone(),
+            task: *task,
             report: DomainReport {
                 stayed_inside: true,
                 first_exit: None,

@@ -69,13 +69,15 @@ class TrainConfig:
     #: "exponential" (geometric from lr to lr_final) or "cosine" (half a cosine from lr to lr_final).
     lr: float = 1e-3
     lr_final: float | None = None
-    lr_schedule: str = "exponential"
+    lr_schedule: str = "cosine"
     #: The loss (loss.py): cosine normalisation "metric" (vᵀAn/√(vᵀAv·nᵀAn), the angle that sets the
     #: dynamic coupling) or "thesis" (eq. 5.10: vᵀAn/(|Av||n|)); residual "l2" (eq. 5.10), "l1",
     #: "huber" or "logcosh" of the residual angle (sec. 8.2); weight of the ξ-vs-ξ term (1 = eq. 5.10).
-    normalisation: str = "thesis"
-    residual: str = "l2"
-    self_weight: float = 1.0
+    #: The defaults are what measured best (trainer/README.md); eq. 5.10 exactly is
+    #: normalisation = "thesis", residual = "l2", self_weight = 1.
+    normalisation: str = "metric"
+    residual: str = "logcosh"
+    self_weight: float = 0.1
     #: Seed for the weights (torch) and, derived per epoch, for the osmc sampler.
     seed: int = 0
     #: torch intra-op threads (the machine has 2 shared cores).

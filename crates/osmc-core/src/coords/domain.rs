@@ -148,7 +148,7 @@ impl Domain {
         }
         for (joint, ((&value, &lo), &hi)) in q.iter().zip(&self.q_min).zip(&self.q_max).enumerate()
         {
-            if !(value >= lo && value <= hi) {
+            if value.is_nan() || value < lo || value > hi {
                 return Ok(Some(DomainViolation::Joint {
                     joint,
                     value,
@@ -159,7 +159,7 @@ impl Domain {
         }
         let pose = forward_kinematics(chain, ws, q)?;
         let sigma = task_min_singular_value(jacobian(chain, ws, q)?, task);
-        if !(sigma >= self.min_sigma) {
+        if sigma.is_nan() || sigma < self.min_sigma {
             return Ok(Some(DomainViolation::Singular {
                 sigma,
                 min_sigma: self.min_sigma,
@@ -168,7 +168,7 @@ impl Domain {
         if let (Some(lo), Some(hi)) = (&self.task_min, &self.task_max) {
             for ((axis, &lo), &hi) in task.axes().iter().zip(lo).zip(hi) {
                 let value = pose[axis.row()];
-                if !(value >= lo && value <= hi) {
+                if value.is_nan() || value < lo || value > hi {
                     return Ok(Some(DomainViolation::Task {
                         axis: axis.name(),
                         value,
@@ -198,23 +198,30 @@ mod tests {
 
     #[test]
     fn inside_and_each_kind_of_violation() {
-        let chain = PlanarChain::thesis(3).unwrap();
+        let chain = PlanarChain::thesis(3).expect("thesis robot");
         let mut ws = Workspace::new(&chain);
-        let task = Task::parse("x").unwrap();
+        let task = Task::parse("x").expect("task");
         let d = domain3();
         // q = (1.2, 0.6, 0.4): x = −0.15, σ_min = |J| ≈ 1.6, inside.
         assert_eq!(
-            d.check(&chain, &mut ws, &task, &[1.2, 0.6, 0.4]).unwrap(),
+            d.check(&chain, &mut ws, &task, &[1.2, 0.6, 0.4])
+                .expect("check"),
             None
         );
-        match d.check(&chain, &mut ws, &task, &[1.2, 2.6, 0.4]).unwrap() {
+        match d
+            .check(&chain, &mut ws, &task, &[1.2, 2.6, 0.4])
+            .expect("check")
+        {
             Some(DomainViolation::Joint {
                 joint: 1, value, ..
             }) => assert_eq!(value, 2.6),
             other => panic!("expected joint 2 out of its box, got {other:?}"),
         }
         // Nearly stretched along +x: x ≈ 0.93 lies beyond the task region (σ_min ≈ 0.3 is fine).
-        match d.check(&chain, &mut ws, &task, &[-0.6, 0.3, 0.3]).unwrap() {
+        match d
+            .check(&chain, &mut ws, &task, &[-0.6, 0.3, 0.3])
+            .expect("check")
+        {
             Some(DomainViolation::Task {
                 axis: "x", value, ..
             }) => assert!(value > 0.75),
@@ -227,7 +234,7 @@ mod tests {
         };
         match strict
             .check(&chain, &mut ws, &task, &[0.0, 0.11, 0.11])
-            .unwrap()
+            .expect("check")
         {
             Some(DomainViolation::Singular { sigma, min_sigma }) => {
                 assert!(sigma < min_sigma && min_sigma == 0.5)
@@ -237,7 +244,7 @@ mod tests {
         // NaN never counts as inside.
         assert!(matches!(
             d.check(&chain, &mut ws, &task, &[f64::NAN, 0.6, 0.4])
-                .unwrap(),
+                .expect("check"),
             Some(DomainViolation::Joint { joint: 0, .. })
         ));
     }
@@ -248,18 +255,18 @@ mod tests {
         assert!(d.validate(3, 1).is_ok());
         assert!(
             d.validate(2, 1)
-                .unwrap_err()
+                .expect_err("invalid")
                 .to_string()
                 .contains("metadata.domain.q_min")
         );
         d.q_max[2] = 0.0;
-        let e = d.validate(3, 1).unwrap_err().to_string();
+        let e = d.validate(3, 1).expect_err("invalid").to_string();
         assert!(e.contains("entry 3") && e.contains("q_min"), "{e}");
         let mut d = domain3();
         d.task_max = None;
         assert!(
             d.validate(3, 1)
-                .unwrap_err()
+                .expect_err("invalid")
                 .to_string()
                 .contains("together")
         );
@@ -267,7 +274,7 @@ mod tests {
         d.min_sigma = f64::NAN;
         assert!(
             d.validate(3, 1)
-                .unwrap_err()
+                .expect_err("invalid")
                 .to_string()
                 .contains("min_sigma")
         );
