@@ -39,14 +39,25 @@ static GLOBAL: Counting = Counting;
 
 const STEPS: usize = 100;
 
-/// Runs `f` STEPS times and returns the number of allocations it made.
+/// Attempts per count: the counter is process-wide, so an allocation of another thread (the test
+/// harness, a thread pool starting up) can land inside one window; a step that allocates does so
+/// in every attempt, so the minimum over a few attempts is the step's own count.
+const ATTEMPTS: usize = 3;
+
+/// Runs `f` STEPS times and returns the number of allocations it made (the fewest over
+/// ATTEMPTS windows).
 fn count(mut f: impl FnMut(usize)) -> usize {
     f(0); // warm-up outside the count (lazy statics, if any)
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
-    for i in 0..STEPS {
-        f(i);
-    }
-    ALLOCATIONS.load(Ordering::SeqCst) - before
+    (0..ATTEMPTS)
+        .map(|_| {
+            let before = ALLOCATIONS.load(Ordering::SeqCst);
+            for i in 0..STEPS {
+                f(i);
+            }
+            ALLOCATIONS.load(Ordering::SeqCst) - before
+        })
+        .min()
+        .unwrap_or(usize::MAX)
 }
 
 fn wiggle(i: usize, base: &[f64]) -> [f64; 16] {
