@@ -2,26 +2,8 @@
 
 mod common;
 
-use common::{read_mcap, scenario_text, scenarios, temp_dir};
-use std::path::Path;
-use std::process::{Command, Output};
-
-fn osmc(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_osmc"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("run osmc")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
-
-const GOOD_CONTROLLER: &str = r#"kind = "augmented_impedance"
-stiffness_x = 50.0
-stiffness_xi = 5.0
-damping_ratio = 0.7"#;
+use common::{GOOD_CONTROLLER, osmc, read_mcap, scenario_text, scenarios, stderr, temp_dir};
+use std::process::Output;
 
 /// Writes `text` as a scenario and runs `osmc simulate` on it.
 fn simulate_text(tag: &str, text: &str, extra_args: &[&str]) -> (Output, std::path::PathBuf) {

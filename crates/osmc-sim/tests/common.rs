@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
 /// The repository root.
 pub fn repo() -> PathBuf {
@@ -12,6 +13,26 @@ pub fn repo() -> PathBuf {
 pub fn scenarios() -> PathBuf {
     repo().join("scenarios")
 }
+
+/// Runs the `osmc` binary with `args` in `cwd`.
+pub fn osmc(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_osmc"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("run osmc")
+}
+
+/// The standard error of a finished process as text.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+/// A valid controller table for [`scenario_text`].
+pub const GOOD_CONTROLLER: &str = r#"kind = "augmented_impedance"
+stiffness_x = 50.0
+stiffness_xi = 5.0
+damping_ratio = 0.7"#;
 
 /// A fresh temporary directory for one test.
 pub fn temp_dir(tag: &str) -> PathBuf {

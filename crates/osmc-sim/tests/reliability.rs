@@ -4,27 +4,10 @@
 
 mod common;
 
-use common::{scenario_text, temp_dir};
+use common::{GOOD_CONTROLLER as CONTROLLER, osmc, scenario_text, stderr, temp_dir};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn osmc(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_osmc"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("run osmc")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
-
-const CONTROLLER: &str = r#"kind = "augmented_impedance"
-stiffness_x = 50.0
-stiffness_xi = 5.0
-damping_ratio = 0.7"#;
 
 fn write_scenario(dir: &Path, text: &str) -> PathBuf {
     let f = dir.join("scenario.toml");
@@ -195,13 +178,16 @@ fn a_planted_partial_symlink_is_not_followed() {
 fn scenario_names_that_are_not_plain_file_names_are_refused() {
     for (tag, name) in [
         ("dotdot", "../x"),
-        ("abs", "/tmp/x"),
+        ("abs", "<outside>/x"),
         ("empty", ""),
         ("hidden", ".x"),
         ("nul", "a\\u0000b"),
         ("newline", "a\\nb"),
     ] {
         let dir = temp_dir(&format!("rel-name-{tag}"));
+        // An absolute name points into a fresh folder of its own, which must stay empty.
+        let outside = temp_dir(&format!("rel-name-{tag}-outside"));
+        let name = name.replace("<outside>", &outside.display().to_string());
         let text =
             scenario_text(CONTROLLER, "").replace("name = \"test\"", &format!("name = \"{name}\""));
         let sc = write_scenario(&dir, &text);
@@ -213,7 +199,10 @@ fn scenario_names_that_are_not_plain_file_names_are_refused() {
         assert_eq!(o.status.code(), Some(2), "{tag}: {err}");
         assert!(err.contains(": name:"), "{tag}: {err}");
         assert_eq!(files_in(&dir), vec!["scenario.toml".to_string()], "{tag}");
-        assert!(!Path::new("/tmp/x.mcap").exists() || tag != "abs");
+        assert!(
+            files_in(&outside).is_empty(),
+            "{tag}: wrote outside the working directory"
+        );
     }
 }
 
