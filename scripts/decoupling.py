@@ -22,6 +22,16 @@ the diagonal of M only. So each trial is reported twice: at equal gains, and *sp
 OSMC run repeated with K_ξ scaled by (v_projector / v_OSMC)², which gives both the same peak joint
 speed in the ξ phases (the headline: the same reconfiguration at the same speed).
 
+A third, control run separates the two sources of the OSMC coupling: the fit error (J M⁻¹ Nᵀη ≠ 0
+because the learned N is not exactly orthogonal) and the path (J̇q̇ − J M⁻¹ C q̇ along the joint
+motion the ξ controller makes, which no controller of the form Jᵀf + τ_self + g removes). It
+repeats the speed-matched OSMC run with **exact orthogonality**: the same controller's torque with
+the part of Nᵀη that reaches the task removed, τ − Jᵀ Λ J M⁻¹ Nᵀη (Λ = (J M⁻¹ Jᵀ)⁻¹), so that
+J M⁻¹ τ_self = 0 exactly while the self-motion command is otherwise the learned one. It is
+integrated here (RK4 at the scenario's step, the controller evaluated at every stage, as the
+simulator does) because that torque is a diagnostic, not a controller the simulator offers. If
+its ratio is close to the OSMC one, the coupling left is the path's, not the coordinates'.
+
     python scripts/decoupling.py models/m5_3dof_x_inverse_mass/model.safetensors --trials 20 --seed 1
 
 Prints one line per trial and the median and worst ratio; `--json FILE` writes them. Exit 0.
@@ -58,6 +68,7 @@ class Trial:
     left_domain: bool
     equal_gain_per_rad: float  # OSMC at the projector's nominal stiffness K = 5
     stiffness_xi: float  # K_ξ of the speed-matched OSMC run
+    exact_per_rad: float | None = None  # speed-matched OSMC with the fit error removed (control run)
 
     @property
     def ratio(self) -> float:
@@ -66,6 +77,10 @@ class Trial:
     @property
     def equal_gain_ratio(self) -> float:
         return self.equal_gain_per_rad / self.nullspace_per_rad
+
+    @property
+    def exact_ratio(self) -> float | None:
+        return None if self.exact_per_rad is None else self.exact_per_rad / self.nullspace_per_rad
 
 
 def scenario_text(name: str, urdf: Path, task: str, coordinates: str, controller: str, q0, schedule: list[str], stiffness_xi: float = STIFFNESS_XI) -> str:
@@ -111,7 +126,71 @@ def q_at(run: dict, time: float) -> np.ndarray:
     return run["arrays"]["q"][min(int(np.searchsorted(t, time)), len(t) - 1)]
 
 
-def trial(model: Path, coords: osmc.Coordinates, chain: osmc.PlanarChain, q0: np.ndarray, dx: float, dxi: np.ndarray, work: Path, k: int) -> Trial | None:
+def task_axes(task: str) -> list[int]:
+    """Indices into fk's (x, y, φ) of a task string such as "x", "yx" or "xyphi"."""
+    out, rest = [], task
+    while rest:
+        for name, i in (("phi", 2), ("x", 0), ("y", 1)):
+            if rest.startswith(name):
+                out.append(i)
+                rest = rest[len(name):]
+                break
+        else:
+            raise ValueError(f"task {task!r}: expected an ordered subset of x, y, phi")
+    return out
+
+
+def exact_orthogonality_per_rad(coords: osmc.Coordinates, chain: osmc.PlanarChain, q0: np.ndarray, dx: float, dxi: np.ndarray, stiffness_xi: float, step: float = 0.001) -> float | None:
+    """Peak task deviation per rad of the OSMC schedule with the fit error projected out of Nᵀη.
+
+    τ = τ_OSMC − Jᵀ Λ J M⁻¹ Nᵀη with η the ξ part of the controller's F_a: J M⁻¹ (τ − g − Jᵀf) = 0.
+    Classic RK4 at `step`, the controller evaluated at every stage (the simulator's continuous mode)."""
+    n, r, task = coords.dof, coords.dim, coords.task
+    ctl = osmc.AugmentedImpedance(chain, coords, [STIFFNESS_X] * (n - r) + [stiffness_xi] * r, ZETA, task=task)
+    axes = task_axes(task)
+    x0, xi0 = np.asarray(chain.fk(q0))[axes], coords.phi(q0)
+    t1, t2, t3, t4 = 1.0, 1.0 + PHASE_S, 1.0 + 2 * PHASE_S, 1.0 + 3 * PHASE_S
+    end = t4 + PHASE_S
+
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        q, qd = y[:n], y[n:]
+        x_set = x0 + (dx if t1 <= t < t3 else 0.0)
+        xi_set = xi0 + (dxi if t2 <= t < t4 else 0.0)
+        tau, log = ctl.torque(q, qd, x_set, xi_set)
+        jac, minv = chain.jacobian(q, task), np.linalg.inv(chain.mass_matrix(q))
+        tau_self = coords.jacobian(q).T @ log["f_a"][n - r:]
+        a = jac @ minv
+        tau = tau - jac.T @ np.linalg.solve(a @ jac.T, a @ tau_self)
+        return np.concatenate([qd, chain.forward_dynamics(q, qd, tau)])
+
+    y = np.concatenate([np.asarray(q0, float), np.zeros(n)])
+    steps = int(round(end / step))
+    phases = {(t2, t3, dx): [], (t4, end, 0.0): []}
+    for k in range(steps + 1):
+        t = k * step
+        for (a, b, off), rows in phases.items():
+            if a <= t < b:
+                rows.append((float(np.linalg.norm(np.asarray(chain.fk(y[:n]))[axes] - x0 - off)), y[:n].copy()))
+        if k == steps:
+            break
+        tt = t + 0.5 * step * 1e-6  # the set point of the step that starts at t
+        k1 = rhs(tt, y)
+        k2 = rhs(tt, y + 0.5 * step * k1)
+        k3 = rhs(tt, y + 0.5 * step * k2)
+        k4 = rhs(tt, y + step * k3)
+        y = y + step / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        if not np.all(np.isfinite(y)):
+            return None
+    best = None
+    for rows in phases.values():
+        d = float(np.linalg.norm(rows[-1][1] - rows[0][1]))
+        if d > MIN_MOTION_RAD:
+            v = max(e for e, _ in rows) / d
+            best = v if best is None else max(best, v)
+    return best
+
+
+def trial(model: Path, coords: osmc.Coordinates, chain: osmc.PlanarChain, q0: np.ndarray, dx: float, dxi: np.ndarray, work: Path, k: int, exact: bool = True) -> Trial | None:
     meta = coords.metadata
     urdf_path = ROOT / meta["training"]["config"]["urdf"]
     task = coords.task
@@ -153,7 +232,8 @@ def trial(model: Path, coords: osmc.Coordinates, chain: osmc.PlanarChain, q0: np
     if pa is None or pb is None or pc is None:
         return None
     left = any(not (r["metrics"].get("domain") or {}).get("stayed_inside", True) for r in (a, c))
-    return Trial([float(v) for v in q0], dx, [float(v) for v in dxi], pc, pb, left, pa, k_match)
+    exact = exact_orthogonality_per_rad(coords, chain, q0, dx, dxi, k_match) if exact else None
+    return Trial([float(v) for v in q0], dx, [float(v) for v in dxi], pc, pb, left, pa, k_match, exact)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -164,6 +244,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--dx", type=float, default=0.1, help="task jump size (m); the sign is drawn")
     ap.add_argument("--dxi", type=float, default=0.4, help="norm of the ξ jump (ξ units ≈ rad for unit-scaled models)")
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--no-exact", action="store_true", help="skip the exact-orthogonality control run (≈ 3 s per trial)")
     args = ap.parse_args(argv)
     model = args.model.resolve()
     coords = osmc.Coordinates.load(str(model))
@@ -191,25 +272,31 @@ def main(argv: list[str] | None = None) -> int:
                 dx = -dx
             d = rng.normal(size=coords.dim)
             dxi = args.dxi * d / np.linalg.norm(d)
-            tr = trial(model, coords, chain, q0, dx, dxi, Path(tmp), k)
+            tr = trial(model, coords, chain, q0, dx, dxi, Path(tmp), k, exact=not args.no_exact)
             if tr is None:
                 continue
             trials.append(tr)
             print(f"trial {len(trials):3d}: q0 = {np.round(q0, 2).tolist()}, dx = {dx:+.2f}, dxi = {np.round(dxi, 2).tolist()}: "
                   f"projector {tr.nullspace_per_rad:.2e} m/rad; OSMC speed-matched (K_xi = {tr.stiffness_xi:.2f}) {tr.osmc_per_rad:.2e} m/rad, "
                   f"ratio {tr.ratio:.2f}; at K_xi = {STIFFNESS_XI:g} {tr.equal_gain_per_rad:.2e}, ratio {tr.equal_gain_ratio:.2f}"
+                  + ("" if tr.exact_ratio is None else f"; exact orthogonality {tr.exact_per_rad:.2e}, ratio {tr.exact_ratio:.2f}")
                   + ("  (left the domain)" if tr.left_domain else ""), flush=True)
     if not trials:
         print("error: no trial completed", file=sys.stderr)
         return 1
     ratios = np.array([t.ratio for t in trials])
     equal = np.array([t.equal_gain_ratio for t in trials])
+    exact = np.array([t.exact_ratio for t in trials if t.exact_ratio is not None])
     print(f"{len(trials)} trials: ratio OSMC/projector speed-matched median {np.median(ratios):.2f}, worst {ratios.max():.2f}, "
-          f"{int((ratios <= 2.0).sum())}/{len(trials)} within 2x; at equal gains median {np.median(equal):.2f}, worst {equal.max():.2f}")
+          f"{int((ratios <= 2.0).sum())}/{len(trials)} within 2x; at equal gains median {np.median(equal):.2f}, worst {equal.max():.2f}"
+          + ("" if not len(exact) else f"; with exact orthogonality median {np.median(exact):.2f}, worst {exact.max():.2f}"))
     if args.json:
-        args.json.write_text(json.dumps({"model": str(args.model), "trials": [t.__dict__ | {"ratio": t.ratio, "equal_gain_ratio": t.equal_gain_ratio} for t in trials],
-                                         "median_ratio": float(np.median(ratios)), "worst_ratio": float(ratios.max()),
-                                         "equal_gain_median_ratio": float(np.median(equal)), "equal_gain_worst_ratio": float(equal.max())}, indent=2) + "\n")
+        summary = {"median_ratio": float(np.median(ratios)), "worst_ratio": float(ratios.max()),
+                   "equal_gain_median_ratio": float(np.median(equal)), "equal_gain_worst_ratio": float(equal.max())}
+        if len(exact):
+            summary |= {"exact_median_ratio": float(np.median(exact)), "exact_worst_ratio": float(exact.max())}
+        rows = [t.__dict__ | {"ratio": t.ratio, "equal_gain_ratio": t.equal_gain_ratio, "exact_ratio": t.exact_ratio} for t in trials]
+        args.json.write_text(json.dumps({"model": str(args.model), "trials": rows} | summary, indent=2) + "\n")
     return 0
 
 

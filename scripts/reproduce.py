@@ -663,7 +663,9 @@ def section_domain_decoupling(rep: Report, models_dir: Path, fast: bool) -> None
         "box and of its task band), each with an interleaved schedule like (b) — Δx = ±0.1, a random ξ jump of norm 0.4, "
         "x back, ξ back — run under OSMC (augmented impedance, no projector) and under the dynamically consistent "
         "null-space projector (eq. 3.33) commanded to the *same joint configurations* the OSMC run reached, same gains "
-        "(K_x = 50, K = 5), ζ = 0.7. Measure: peak task deviation per radian of joint reconfiguration in the ξ-only phases.",
+        "(K_x = 50, K = 5), ζ = 0.7. Measure: peak task deviation per radian of joint reconfiguration in the ξ-only phases. "
+        "The headline is speed-matched (K_ξ of the OSMC run scaled so that both reach the same peak joint speed); a control run "
+        "repeats it with the fit error removed from the torque (τ − Jᵀ Λ J M⁻¹ Nᵀη), i.e. with exactly orthogonal coordinates.",
     ))
     model = models_dir / "m5_3dof_x_inverse_mass" / "model.safetensors"
     if not model.is_file():
@@ -679,15 +681,34 @@ def section_domain_decoupling(rep: Report, models_dir: Path, fast: bool) -> None
             return
         res = json.loads(js.read_text())
     ratios = [t["ratio"] for t in res["trials"]]
-    tab = ["| trial | q₀ | Δx | Δξ | OSMC (m/rad) | projector (m/rad) | ratio |", "|---|---|---|---|---|---|---|"]
+    exact = [t["exact_ratio"] for t in res["trials"] if t.get("exact_ratio") is not None]
+    tab = ["| trial | q₀ | Δx | Δξ | OSMC (m/rad) | projector (m/rad) | ratio | ratio, exact orthogonality | ratio at equal K_ξ |",
+           "|---|---|---|---|---|---|---|---|---|"]
     for i, t in enumerate(res["trials"], 1):
-        tab.append(f"| {i} | {[round(v, 2) for v in t['q0']]} | {t['dx']:+.2f} | {[round(v, 2) for v in t['dxi']]} | {fmt(t['osmc_per_rad'])} | {fmt(t['nullspace_per_rad'])} | {t['ratio']:.2f} |")
+        ex = "—" if t.get("exact_ratio") is None else f"{t['exact_ratio']:.2f}"
+        tab.append(f"| {i} | {[round(v, 2) for v in t['q0']]} | {t['dx']:+.2f} | {[round(v, 2) for v in t['dxi']]} | {fmt(t['osmc_per_rad'])} | "
+                   f"{fmt(t['nullspace_per_rad'])} | {t['ratio']:.2f} | {ex} | {t['equal_gain_ratio']:.2f} |")
     s.tables.append("\n".join(tab))
     worst = max(ratios)
-    s.row("task coupling of ξ jumps per rad, OSMC / null-space projector, across the domain",
+    within = sum(r <= 2.0 for r in ratios)
+    s.row("task coupling of ξ jumps per rad, OSMC / null-space projector, across the domain (speed-matched)",
           "the two \"work equally well\" (ch. 7); goal: OSMC at most 2× the projector",
-          f"{len(ratios)} trials: median {float(np.median(ratios)):.2f}, worst {worst:.2f}",
+          f"{len(ratios)} trials: median {float(np.median(ratios)):.2f}, worst {worst:.2f}, {within}/{len(ratios)} within 2×",
           "yes" if worst <= 2.0 else f"no: worst trial {worst:.2f}×")
+    eq = [t["equal_gain_ratio"] for t in res["trials"]]
+    s.row("the same at equal nominal stiffness (K_ξ = K₀ = 5)", "(same gains)",
+          f"median {float(np.median(eq)):.2f}, worst {max(eq):.2f}: the OSMC run moves faster (its damping is designed on Λ_a, the "
+          "projector's on diag M), and the coupling per rad grows with the speed", "—")
+    if exact:
+        ex_within = sum(r <= 2.0 for r in exact)
+        s.row("control run: the speed-matched OSMC schedule with exact orthogonality (the fit error J M⁻¹ Nᵀη projected out)",
+              "what is left when the coordinates are perfect",
+              f"median {float(np.median(exact)):.2f}, worst {max(exact):.2f}, {ex_within}/{len(exact)} within 2×",
+              (f"learned/exact {float(np.median(ratios)) / float(np.median(exact)):.2f} in median: the learned coordinates couple "
+               "about as much as exact ones; the rest is the path (J̇q̇ − J M⁻¹ C q̇ along the joint motion the ξ controller makes, "
+               "quadratic in q̇ and direction-dependent), which neither controller compensates")
+              if float(np.median(ratios)) <= 1.25 * float(np.median(exact)) else
+              f"learned/exact {float(np.median(ratios)) / float(np.median(exact)):.2f} in median: the fit error still adds to the coupling")
 
 
 def fig_baselines(rep: Report, s: Section, runs: dict[str, Run], names: list[tuple[str, str]]) -> None:
