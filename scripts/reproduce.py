@@ -1149,6 +1149,7 @@ def main(argv: list[str] | None = None) -> int:
             say(f"{fn.__name__} failed: {e}")
     say("decoupling across model 5's domain")
     tr_safe(rep, lambda: section_domain_decoupling(rep, models_dir, args.fast))
+    tr_safe(rep, lambda: __import__("report_figures").section_thesis_figures(rep, models_dir, args.fast))  # scripts/report_figures.py (issue 15)
     sim = section_runs_table(rep, runs)
     say("performance section")
     section_performance(rep, models_dir, args.fast, sim, runs, args.speed_steps if args.speed_steps is not None else (20 if args.fast else 250))
