@@ -219,7 +219,10 @@ def sheet_quads(sh: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     c = [P[:-1, :-1], P[1:, :-1], P[1:, 1:], P[:-1, 1:]]
     quads = np.stack(c, 2).reshape(-1, 4, 3)
     z = quads[:, :, 2]
-    keep = np.all(np.isfinite(z), 1) & (np.nanmax(z, 1) - np.nanmin(z, 1) < 0.5)
+    fin = np.all(np.isfinite(z), 1)
+    spread = np.full(len(z), np.inf)
+    spread[fin] = z[fin].max(1) - z[fin].min(1)
+    keep = fin & (spread < 0.5)
     quads = quads[keep]
     return quads, quads.mean(1)
 
@@ -307,7 +310,16 @@ def fig_5_4(R: Any, rep: Any, s: Any) -> None:
                       "Fig. 5.4: training and validation loss for 50 (a), 100 (b), 250 (c) and 500 (d) steps per epoch, 5000 steps each; "
                       "panel titles give the wall time. The thesis names only (a) = 50; (b)–(d) are our choice."))
     order = sorted(walls)
-    w_txt = ", ".join(f"{spe}: {walls[spe]:.0f} s" for spe in order)
+    w_txt = ", ".join(f"{spe}: {walls[spe]:.0f} s ({5000 / walls[spe]:.0f} steps/s)" for spe in order)
+    # Setting (a) is the configuration of trainer/results/speed_4dof_xy_hyper (seed 0): the same losses, another day's load.
+    old = RESULTS / "speed_4dof_xy_hyper" / "log.csv"
+    a_rows = next((rows for spe, _, rows, _ in runs if spe == 50), None)
+    if old.is_file() and a_rows is not None:
+        o = _read_log(old)
+        same = len(o) == len(a_rows) and all(abs(x["train_loss"] - y["train_loss"]) <= 1e-12 + 1e-6 * abs(y["train_loss"]) and
+                                             abs(x["val_loss"] - y["val_loss"]) <= 1e-12 + 1e-6 * abs(y["val_loss"]) for x, y in zip(o, a_rows))
+        if same:
+            w_txt += f"; (a) repeats speed_4dof_xy_hyper's run loss for loss, which took {o[-1].get('elapsed_s', float('nan')):.0f} s under a heavier load"
     slowest, fastest = max(walls, key=walls.get), min(walls, key=walls.get)
     holds = ("yes: (a) slowest, (d) fastest" if (slowest == 50 and fastest == 500) else
              f"no: slowest {slowest}, fastest {fastest} steps/epoch — on the CPU there is no transfer to a GPU and sampling 100 configurations "
