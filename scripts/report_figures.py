@@ -418,6 +418,17 @@ def _segments(q: np.ndarray, mask: np.ndarray) -> list[np.ndarray]:
     return out
 
 
+def _eval_median(model_dir: Path) -> str:
+    """Median abs(angle − 90°) over the model's domain from its evaluation.json, as text."""
+    import json
+
+    try:
+        ev = json.loads((model_dir / "evaluation.json").read_text())
+        return f"{ev['sets']['training']['task_vs_self_motion']['median_abs_dev_deg']:.2f}"
+    except (OSError, KeyError, ValueError):
+        return "—"
+
+
 def fig_6_5(R: Any, rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
     label = "Fig. 6.5: angle between the self-motion curves' tangents and the ξ₁ iso-surface normals (N), model 2"
     thesis = "the iso-surfaces of ξ₁ are normal to the self-motion curves"
@@ -446,6 +457,8 @@ def fig_6_5(R: Any, rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
     t = np.cross(J[:, 0], J[:, 1])
     n = np.asarray(coords.jacobians(pts))[:, 0]
     ang = np.degrees(np.arccos(np.clip(np.abs((t * n).sum(1)) / (np.linalg.norm(t, axis=1) * np.linalg.norm(n, axis=1)), 0, 1)))
+    sizes = np.cumsum([0] + [len(c) for c in tangents_ok])
+    per_curve = [float(np.median(ang[a:b])) for a, b in zip(sizes[:-1], sizes[1:])]
     # ξ₁ on a grid over the joint box; iso-surfaces at three quantiles of ξ₁ over the domain.
     g = 12 if fast else 30
     axes = tuple(np.linspace(lo, hi, g) for lo, hi in box)
@@ -494,9 +507,12 @@ def fig_6_5(R: Any, rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
                       "(marching tetrahedra on a grid, orange; strong within 0.5 rad of a drawn curve, light elsewhere), at three values of ξ₁ "
                       "that every curve crosses, drawn only inside the model's domain; two views"))
     _row(s, label, thesis,
-          f"{len(pts)} points on {len(curves)} curves: median {R.fmt(float(np.median(ang)))}°, 95th percentile {R.fmt(float(np.percentile(ang, 95)))}°, "
+          f"{len(pts)} points on {len(tangents_ok)} curves: median {R.fmt(float(np.median(ang)))}°, 95th percentile {R.fmt(float(np.percentile(ang, 95)))}°, "
           f"max {R.fmt(float(ang.max()))}° ({ntri} iso-surface triangles drawn)",
-          "yes (median ≤ 1°)" if np.median(ang) <= 1.0 else f"no: median {R.fmt(float(np.median(ang)))}° > 1°")
+          "yes (median ≤ 1°)" if np.median(ang) <= 1.0 else
+          f"partly: normal to within {R.fmt(float(np.median(ang)))}° in median, above the 1° goal, with a tail to {R.fmt(float(np.percentile(ang, 95)))}° "
+          f"(model 2's evaluation: median {_eval_median(models_dir / 'm2_3dof_xy_identity')}° over its domain, but per row of J — the angle to the null line of both rows is the larger one); the error depends on the leaf: "
+          f"median per curve {', '.join(f'{v:.2f}°' for v in per_curve)}")
 
 
 # ----------------------------------------------------------------------------------------------
@@ -592,7 +608,7 @@ def fig_6_6(R: Any, rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
                       f"The thesis draws a closed 2-sphere leaf at x > 1/3; model 3's domain (task band [−0.3, 0.3], joint box) holds only a patch "
                       "of a leaf, so the extrema of ξ that the hairy-ball theorem forces on a sphere are not in the picture"))
     _row(s, label, thesis,
-          f"{len(Q)} grid points of the leaf in the domain ({100 * frac:.0f} % of the leaf inside the joint box): median {R.fmt(float(np.median(dev)))}°, "
+          f"{len(Q)} grid points of the leaf in the domain ({100 * frac:.0f} % of its part inside the joint box): median {R.fmt(float(np.median(dev)))}°, "
           f"95th percentile {R.fmt(float(np.percentile(dev, 95)))}° (isoline directions Jᵀ × n₁ and Jᵀ × n₂)",
           "yes (median ≤ 1°)" if np.median(dev) <= 1.0 else f"no: median {R.fmt(float(np.median(dev)))}° > 1°")
 
@@ -668,7 +684,7 @@ def fig_6_7(R: Any, rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
     s.figures.append(("figA_4_eigenvalues.png", "Fig. A.4: histograms of the real parts of the eigenvalues of −Ã(q), sorted by magnitude"))
     _row(s, label, thesis,
           f"{count} configurations: median {R.fmt(float(np.median(ratio)))}, 95th percentile {R.fmt(float(np.percentile(ratio, 95)))}, max {R.fmt(float(ratio.max()))} "
-          f"(|Ã + runtime linearisation| ≤ {R.fmt(err)})",
+          f"(Ã matches the runtime's KinematicController.linearisation to {R.fmt(err)})",
           "yes: non-stiff (ratio < 10³)" if np.percentile(ratio, 95) < 1e3 else "no: stiff (95th percentile ≥ 10³)")
     worst = h * float(np.abs(lam[:, 0]).max())
     _row(s, "Fig. A.4: RK4 stability at the scenario's step — h·max|λ| against the RK4 limit 2.785 on the negative real axis",
@@ -837,7 +853,7 @@ def fig_6_12(R: Any, rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
         _row(s, label, thesis,
               f"max |x| = {R.fmt(float(np.abs(x).max()))} m over {dur_c:g} s while the joints travel {path_len:.2f} rad; "
               f"{100 * float(a['in_domain'][:, 0].mean()):.0f} % of the samples inside model 5's domain",
-              "yes: the trajectory stays on the leaf (within the drawn distance)" if np.abs(x).max() < 0.05 else f"partly: it leaves the leaf by {R.fmt(float(np.abs(x).max()))} m")
+              f"yes: within {R.fmt(1000 * float(np.abs(x).max()))} mm of the leaf" if np.abs(x).max() < 0.01 else f"partly: it leaves the leaf by up to {R.fmt(float(np.abs(x).max()))} m")
     # Fig. A.7: the feed-forward long run on the three leaves it visits.
     label = "Fig. A.7: the feed-forward long run (d) on the three leaves it visits"
     thesis = "joint trajectory on three leaves of the task foliation"
