@@ -60,6 +60,10 @@ def _row(s: Any, quantity: str, thesis: str, ours: str, holds: str) -> None:
     s.row(*(c.replace("|", "∣") for c in (quantity, thesis, ours, holds)))
 
 
+def _missing(s: Any, quantity: str, thesis: str, why: str) -> None:
+    s.missing(quantity.replace("|", "∣"), thesis.replace("|", "∣"), why)
+
+
 def _rel(p: Path) -> str:
     try:
         return str(p.relative_to(ROOT))
@@ -101,12 +105,12 @@ def _model(s: Any, models_dir: Path, name: str, label: str, thesis: str):
     """osmc.Coordinates of models/<name>, or None after a "not available" row."""
     path = models_dir / name / "model.safetensors"
     if not path.is_file():
-        s.missing(label, thesis, f"{_rel(path)} is missing (not trained yet?)")
+        _missing(s, label, thesis, f"{_rel(path)} is missing (not trained yet?)")
         return None
     try:
         import osmc
     except ImportError as e:
-        s.missing(label, thesis, f"the osmc Python package is not importable ({e}): run scripts/setup.sh")
+        _missing(s, label, thesis, f"the osmc Python package is not importable ({e}): run scripts/setup.sh")
         return None
     return osmc.Coordinates.load(str(path))
 
@@ -270,7 +274,7 @@ def fig_5_4(R: Any, rep: Any, s: Any) -> None:
     for spe, letter in SPE_SETTINGS:
         d = RESULTS / SPE_RUN.format(spe)
         if not (d / "log.csv").is_file():
-            s.missing(f"Fig. 5.4 ({letter}) {spe} steps/epoch", thesis, f"{_rel(d)}/log.csv missing (train it: python -m osmc_trainer train trainer/configs/speed_4dof_xy_hyper.toml --set steps_per_epoch={spe} --set epochs={5000 // spe} --out {_rel(d)})")
+            _missing(s, f"Fig. 5.4 ({letter}) {spe} steps/epoch", thesis, f"{_rel(d)}/log.csv missing (train it: python -m osmc_trainer train trainer/configs/speed_4dof_xy_hyper.toml --set steps_per_epoch={spe} --set epochs={5000 // spe} --out {_rel(d)})")
             continue
         rows = _read_log(d / "log.csv")
         runs.append((spe, letter, rows, _load_note(d / "README.md")))
@@ -320,7 +324,7 @@ def fig_5_4(R: Any, rep: Any, s: Any) -> None:
                                              abs(x["val_loss"] - y["val_loss"]) <= 1e-12 + 1e-6 * abs(y["val_loss"]) for x, y in zip(o, a_rows))
         if same:
             w_txt += f"; (a) repeats speed_4dof_xy_hyper's run loss for loss, which took {o[-1].get('elapsed_s', float('nan')):.0f} s under a heavier load"
-    slowest, fastest = max(walls, key=walls.get), min(walls, key=walls.get)
+    slowest, fastest = max(walls, key=lambda k: walls[k]), min(walls, key=lambda k: walls[k])
     holds = ("yes: (a) slowest, (d) fastest" if (slowest == 50 and fastest == 500) else
              f"no: slowest {slowest}, fastest {fastest} steps/epoch — on the CPU there is no transfer to a GPU and sampling 100 configurations "
              "per epoch is cheap, so a step costs about the same in every setting; the differences follow the shared machine's load")
@@ -347,12 +351,12 @@ def fig_6_3b(R: Any, rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
     label, thesis = "Fig. 6.3(b): |angle − 90°| over joint space, model 1", "worse in regions singular or close to singular"
     path = models_dir / "m1_2dof_x_identity" / "model.safetensors"
     if not path.is_file():
-        s.missing(label, thesis, f"{_rel(path)} is missing")
+        _missing(s, label, thesis, f"{_rel(path)} is missing")
         return
     try:
         from osmc_trainer.evaluate import Evaluator
     except ImportError as e:
-        s.missing(label, thesis, f"the trainer (osmc_trainer) is not importable ({e}): pip install -e trainer")
+        _missing(s, label, thesis, f"the trainer (osmc_trainer) is not importable ({e}): pip install -e trainer")
         return
     ev = Evaluator(path)
     count = 600 if fast else 10000
@@ -451,7 +455,7 @@ def fig_6_5(R: Any, rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
             tangents_ok.append(q[mask])
     pts = np.concatenate(tangents_ok) if tangents_ok else np.zeros((0, 3))
     if len(pts) == 0:
-        s.missing(label, thesis, "no self-motion curve point inside model 2's domain")
+        _missing(s, label, thesis, "no self-motion curve point inside model 2's domain")
         return
     J = np.asarray(chain.jacobians(pts, coords.task))  # (K, 2, 3)
     t = np.cross(J[:, 0], J[:, 1])
@@ -574,7 +578,7 @@ def fig_6_6(R: Any, rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
         on.append(Q[dom])
     Q = np.concatenate(on) if on else np.zeros((0, 3))
     if len(Q) == 0:
-        s.missing(label, thesis, f"the leaf x = {x} has no point inside model 3's domain")
+        _missing(s, label, thesis, f"the leaf x = {x} has no point inside model 3's domain")
         return
     Jx = np.asarray(chain.jacobians(Q, coords.task))[:, 0]
     N = np.asarray(coords.jacobians(Q))
@@ -635,7 +639,7 @@ def fig_6_7(R: Any, rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
     thesis = "histogram over random configurations; \"sufficiently non-stiff\" for explicit RK4"
     sc = _scenario("a_kinematic_4dof")
     if sc is None:
-        s.missing(label, thesis, "scenarios/a_kinematic_4dof.toml missing")
+        _missing(s, label, thesis, "scenarios/a_kinematic_4dof.toml missing")
         return
     coords = _model(s, models_dir, "m4_4dof_xy_identity", label, thesis)
     if coords is None:
@@ -726,7 +730,7 @@ def table_6_2(R: Any, rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
     thesis = "same tip position, visibly different configurations"
     sc = _scenario("a_kinematic_4dof")
     if sc is None:
-        s.missing(label, thesis, "scenarios/a_kinematic_4dof.toml missing")
+        _missing(s, label, thesis, "scenarios/a_kinematic_4dof.toml missing")
         return
     coords = _model(s, models_dir, "m4_4dof_xy_identity", label, thesis)
     if coords is None:
@@ -805,13 +809,13 @@ def fig_6_12(R: Any, rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
         return
     import osmc
 
-    chain, d = coords.chain(), _domain(coords)
+    chain = coords.chain()
     lengths = np.asarray(chain.lengths)
     model = str(models_dir / "m5_3dof_x_inverse_mass" / "model.safetensors")
     dur_c = 2.0 if fast else 14.0
     sc_path = SCENARIOS / "c_long_3dof.toml"
     if not sc_path.is_file():
-        s.missing(label, thesis, f"{_rel(sc_path)} missing")
+        _missing(s, label, thesis, f"{_rel(sc_path)} missing")
     else:
         run = osmc.simulate(str(sc_path), model=model, duration=dur_c)
         a = run["arrays"]
@@ -824,7 +828,7 @@ def fig_6_12(R: Any, rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
         centres = _draw_sheets(ax, sheets, "tab:cyan", 0.3)
         ax.plot(q[:, 0], q[:, 1], q[:, 2], color="k", lw=2, label=f"q(t), 0–{dur_c:g} s")
         # Label the configuration at each commanded jump (merging labels of configurations that coincide).
-        sched = [e for e in _scenario("c_long_3dof").get("schedule", []) if e["t"] <= dur_c]
+        sched = [e for e in (_scenario("c_long_3dof") or {}).get("schedule", []) if e["t"] <= dur_c]
         marks: list[tuple[np.ndarray, list[str]]] = [(q[0], ["start"])]
         for k, e in enumerate(sched):
             qi = q[min(int(np.searchsorted(t, e["t"])), len(t) - 1)]
@@ -859,7 +863,7 @@ def fig_6_12(R: Any, rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
     thesis = "joint trajectory on three leaves of the task foliation"
     sc_path = SCENARIOS / "d_feedforward_long_3dof.toml"
     if not sc_path.is_file():
-        s.missing(label, thesis, f"{_rel(sc_path)} missing")
+        _missing(s, label, thesis, f"{_rel(sc_path)} missing")
         return
     dur_d = 2.0 if fast else None
     run = osmc.simulate(str(sc_path), model=model, duration=dur_d)
