@@ -443,7 +443,7 @@ def section_kinematic(rep: Report, runs: dict[str, Run]) -> None:
 
 def fig_kinematic(rep: Report, s: Section, runs: dict[str, Run], a: str, b: str) -> None:
     p = plt()
-    fig, ax = p.subplots(3, 1, figsize=(10, 9), sharex=True)
+    fig, ax = p.subplots(4, 1, figsize=(10, 11.5), sharex=True)
     la = runs[a].log
     ax[0].plot(la.t, la["x"][:, 0], label="x (OSMC)")
     ax[0].plot(la.t, la["x"][:, 1], label="y (OSMC)")
@@ -454,13 +454,16 @@ def fig_kinematic(rep: Report, s: Section, runs: dict[str, Run], a: str, b: str)
         ax[1].plot(la.t, la["xi"][:, k], label=f"ξ{k + 1}")
         ax[1].plot(la.t, la["xi_set"][:, k], "k--", lw=0.8)
     ax[1].set_ylabel("ξ (model 4, 1)")
+    for k in range(la["q"].shape[1]):
+        ax[2].plot(la.t, la["q"][:, k], label=f"q{k + 1}")
+    ax[2].set_ylabel("joint angles (rad)")
     dev = np.linalg.norm(la["x"] - la["x_set"], axis=1)
-    ax[2].semilogy(la.t, np.maximum(dev, 1e-9), label="OSMC (model 4)")
+    ax[3].semilogy(la.t, np.maximum(dev, 1e-9), label="OSMC (model 4)")
     if b in runs and runs[b].ok and runs[b].log is not None:
         lb = runs[b].log
-        ax[2].semilogy(lb.t, np.maximum(np.linalg.norm(lb["x"] - lb["x_set"], axis=1), 1e-9), label="naive ξ = (q₃, q₄)", alpha=0.8)
-    ax[2].set_ylabel("‖x − x_set‖ (m)")
-    ax[2].set_xlabel("time (s)")
+        ax[3].semilogy(lb.t, np.maximum(np.linalg.norm(lb["x"] - lb["x_set"], axis=1), 1e-9), label="naive ξ = (q₃, q₄)", alpha=0.8)
+    ax[3].set_ylabel("‖x − x_set‖ (m)")
+    ax[3].set_xlabel("time (s)")
     for x in ax:
         shade_phases(x, runs[a])
         x.legend(loc="upper right", fontsize=8)
@@ -468,7 +471,7 @@ def fig_kinematic(rep: Report, s: Section, runs: dict[str, Run], a: str, b: str)
     fig.tight_layout()
     fig.savefig(rep.fig_dir / "kinematic_4dof.png")
     p.close(fig)
-    s.figures.append(("kinematic_4dof.png", "Kinematic decoupling (Fig. 6.8): task coordinates, ξ, and the task deviation of OSMC vs the naive augmentation on the same schedule"))
+    s.figures.append(("kinematic_4dof.png", "Fig. 6.8: kinematic decoupling — task coordinates, ξ, joint angles (the ξ jumps reconfigure the arm by 0.5–0.9 rad), and the task deviation of OSMC vs the naive augmentation on the same schedule"))
 
 
 ZETAS = [("b_interleaved_3dof_zeta03", 0.3), ("b_interleaved_3dof_zeta07", 0.7), ("b_interleaved_3dof_zeta10", 1.0)]
@@ -516,12 +519,13 @@ def section_dynamic(rep: Report, runs: dict[str, Run]) -> None:
         tab.append(f"| ζ = {z} | {fmt(rms(c))} | {fmt(pk(c))} | {fmt(rms(cc))} | {fmt(pk(cc))} | {fmt(rms(e))} | {fmt(pk(e))} |")
         verdicts.append((z, rms(c), rms(cc), rms(e)))
     s.tables.append("Disturbing task accelerations (eq. 6.5), m/s², over the whole run:\n\n" + "\n".join(tab))
+    rc = __import__("report_control")
     for z, c, cc, e in verdicts:
         if z == 0.7:
-            dom = c >= max(cc, e)
-            s.row("ẍ_curv vs ẍ_CC vs ẍ_err (ζ = 0.7, RMS)", "J̇q̇ dominates; the training error ẍ_err is small (Fig. 6.13 c)",
-                  f"curv {fmt(c)}, CC {fmt(cc)}, err {fmt(e)} m/s²",
-                  ("yes" if dom and e < c else "partly") + f": curv/err = {c / e:.1f}×" if e > 0 else "yes (err = 0)")
+            per_phase = rc.dominance_summary(rc.phase_terms(runs["b_interleaved_3dof_zeta07"]))
+            s.row("ẍ_curv vs ẍ_CC vs ẍ_err (ζ = 0.7): RMS over the run, and per phase", "J̇q̇ dominates; the training error ẍ_err is small (Fig. 6.10)",
+                  f"RMS: curv {fmt(c)}, CC {fmt(cc)}, err {fmt(e)} m/s²; peaks per phase: {per_phase}",
+                  "per phase, see \"Coupling terms per phase\" below: ẍ_err peaks at each ξ jump (η largest, q̇ = 0), the velocity terms later")
     guarded("Fig. 6.11 figure", s, lambda: fig_dynamic(rep, s, runs, ok))
 
 
@@ -569,8 +573,12 @@ def section_long(rep: Report, runs: dict[str, Run]) -> None:
     lg = runs[n].log
     if lg is not None:
         c, cc, e = rms(lg["xdd_curv"]), rms(lg["xdd_cc"]), rms(lg["xdd_err"])
-        s.row("RMS ‖ẍ_curv‖ / ‖ẍ_CC‖ / ‖ẍ_err‖ (m/s²)", "curvature term J̇q̇ is the major contribution", f"{fmt(c)} / {fmt(cc)} / {fmt(e)}",
-              "yes" if c >= max(cc, e) else ("no: " + ("ẍ_CC" if cc > e else "ẍ_err") + " is larger"))
+        rc = __import__("report_control")
+        per_phase = rc.dominance_summary(rc.phase_terms(runs[n]))
+        s.row("RMS ‖ẍ_curv‖ / ‖ẍ_CC‖ / ‖ẍ_err‖ (m/s²), and the largest peak per phase", "curvature term J̇q̇ is the major contribution",
+              f"{fmt(c)} / {fmt(cc)} / {fmt(e)}; {per_phase}",
+              ("yes over the run" if c >= max(cc, e) else ("no over the run: " + ("ẍ_CC" if cc > e else "ẍ_err") + " is larger"))
+              + "; per phase see \"Coupling terms per phase\" below")
     for kind, key, what in [("self_only", "peak_task_deviation", "peak ‖x − x_set‖ in ξ jumps (m)"), ("task_only", "peak_self_deviation", "peak ‖ξ − ξ_set‖ in x jumps")]:
         v = peak(runs[n], kind, key)
         s.row(what, "small, delayed disturbance after jumps through high curvature (t_AB)", fmt(v), "n/a (qualitative)")
@@ -1116,7 +1124,7 @@ def main(argv: list[str] | None = None) -> int:
     started = time.time()
     out = Path(args.out).resolve()
     rep = Report(out)
-    for old in rep.fig_dir.glob("*.png"):
+    for old in [*rep.fig_dir.glob("*.png"), *rep.fig_dir.glob("*.gif")]:
         old.unlink()
     work = Path(args.work) if args.work else ROOT / "target" / ("reproduce-fast" if args.fast else "reproduce")
     work.mkdir(parents=True, exist_ok=True)
@@ -1149,7 +1157,9 @@ def main(argv: list[str] | None = None) -> int:
             say(f"{fn.__name__} failed: {e}")
     say("decoupling across model 5's domain")
     tr_safe(rep, lambda: section_domain_decoupling(rep, models_dir, args.fast))
-    tr_safe(rep, lambda: __import__("report_figures").section_thesis_figures(rep, models_dir, args.fast))  # scripts/report_figures.py (issue 15)
+    tr_safe(rep, lambda: __import__("report_figures").section_thesis_figures(rep, models_dir, args.fast))
+    say("control experiments, the loop, springs, animations")
+    tr_safe(rep, lambda: __import__("report_control").section_control(rep, runs, args.fast))
     sim = section_runs_table(rep, runs)
     say("performance section")
     section_performance(rep, models_dir, args.fast, sim, runs, args.speed_steps if args.speed_steps is not None else (20 if args.fast else 250))
