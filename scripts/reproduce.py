@@ -383,7 +383,7 @@ def section_training(rep: Report, models_dir: Path) -> float | None:
             s.missing(f"model {num} angles", "peak at 90° (Fig. 6.3)", "evaluation.json missing")
         for png, cap in [("loss.png", "loss curves"), ("angles.png", "angle histogram (cf. Fig. 6.3)"),
                          ("isolines.png", "isolines of f and φ over the joint square, angle as background (cf. Fig. 6.4)"),
-                         ("selfmotion.png", "self-motion manifolds / iso-surfaces (cf. Fig. 6.5, 6.6)")]:
+                         ("selfmotion.png", "points on a few self-motion manifolds coloured by ξ₁ (the trainer's evaluation figure; the thesis's Fig. 6.5 and Fig. 6.6 are drawn in \"Thesis figures of chapters 5 and 6\" below)")]:
             if (d / png).is_file():
                 dst = f"{name}_{png}"
                 shutil.copyfile(d / png, rep.fig_dir / dst)
@@ -657,8 +657,10 @@ def section_baselines(rep: Report, runs: dict[str, Run]) -> None:
               f"OSMC/naive = {r:.2f}", "yes" if r <= DECOUPLING_RATIO else f"no: OSMC couples {r:.2f}× as much as naive")
     if "OSMC" in vals and "null-space projection" in vals and vals["OSMC"][1] and vals["null-space projection"][1]:
         r = vals["OSMC"][1] / vals["null-space projection"][1]
-        s.row("task coupling of ξ jumps, OSMC vs null-space projection (per rad)", "both decouple the task (statically); OSMC without a projector",
-              f"OSMC/null-space = {r:.2f}", "yes (comparable)" if r <= 2 else f"partly: OSMC couples {r:.1f}× more (model error + J̇q̇ without feed-forward)")
+        s.row("task coupling of ξ jumps, OSMC vs null-space projection (per rad), schedule of (b)", "the two \"work equally well\" (ch. 7); goal: OSMC at most 2× the projector",
+              f"OSMC/null-space = {r:.2f} (the projector commanded to the configuration OSMC reaches)",
+              ("yes: within 2×" if r <= 2 else f"no: OSMC couples {r:.1f}× more")
+              + "; across model 5's domain see \"OSMC against the null-space projector across model 5's domain\"")
     guarded("baseline figure", s, lambda: fig_baselines(rep, s, runs, names))
 
 
