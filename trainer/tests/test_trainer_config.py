@@ -70,6 +70,7 @@ def test_unknown_key_refused(tmp_path, text, key):
         ("region_min=[0.1]", "region_max"),
         ("epochs=0", "epochs"),
         ("lr=-1", "lr"),
+        ("device='gpu'", "device"),
     ],
 )
 def test_wrong_type_or_value_refused_naming_key(tmp_path, override, key):

@@ -145,3 +145,13 @@ def test_training_into_a_vanishing_n_fails_clearly():
     # A step size this large drives the tanh units into saturation: N ≡ 0 within a few steps.
     with pytest.raises(DegenerateModelError, match="vanish"):
         train(tiny(lr=1e10, epochs=3, hidden=[16]), progress=False)
+
+
+def test_device_auto_trains_on_what_torch_has_and_cuda_without_gpu_is_refused():
+    res = train(tiny(epochs=2, device="auto"), progress=False)
+    expect = "cuda" if torch.cuda.is_available() else "cpu"
+    assert res.record["device"] == expect
+    assert all(p.device.type == "cpu" for p in res.model.parameters())  # handed back on the CPU for export
+    if not torch.cuda.is_available():
+        with pytest.raises(ConfigError, match="'device'.*no CUDA device"):
+            train(tiny(epochs=1, device="cuda"), progress=False)

@@ -21,6 +21,9 @@ LR_SCHEDULES = ("exponential", "cosine")
 # The loss's choices (loss.py); here so that a config is checked without importing torch.
 NORMALISATIONS = ("metric", "thesis")
 RESIDUALS = ("l2", "l1", "huber", "logcosh")
+#: Where the training steps run: "cpu", "cuda" (an NVIDIA GPU through torch), or "auto" (cuda when
+#: torch sees one, else cpu). Sampling (osmc), evaluation and export stay on the CPU.
+DEVICES = ("cpu", "cuda", "auto")
 TASK_LETTERS = ("x", "y", "phi")
 
 
@@ -85,6 +88,8 @@ class TrainConfig:
     #: Arithmetic of the training steps: "float32", or "bf16" (autocast of the network's matrix
     #: products to bfloat16; validation, evaluation and export stay float32).
     precision: str = "float32"
+    #: Device of the training steps (DEVICES); "auto" uses a GPU where torch finds one.
+    device: str = "auto"
     #: Rescale each output ξ_j after training so that a unit step of ξ_j (x and the other ξ held)
     #: moves the joints by a median of one radian over the domain: gains and jumps in ξ then compare
     #: with joint-space ones. Orthogonality is invariant to it (rows scale, angles do not).
@@ -187,6 +192,8 @@ class TrainConfig:
             raise bad("self_weight", "must be finite and >= 0")
         if self.precision not in ("float32", "bf16"):
             raise bad("precision", "must be 'float32' or 'bf16'")
+        if self.device not in DEVICES:
+            raise bad("device", f"must be one of {DEVICES}")
         if self.export_dtype not in ("float32", "float64"):
             raise bad("export_dtype", "must be 'float32' or 'float64'")
 

@@ -59,10 +59,11 @@ class Batch:
 class Sampler:
     """Draws batches for one config from one chain."""
 
-    def __init__(self, cfg: TrainConfig, chain: osmc.PlanarChain, dtype: torch.dtype = torch.float32) -> None:
+    def __init__(self, cfg: TrainConfig, chain: osmc.PlanarChain, dtype: torch.dtype = torch.float32, device: torch.device | None = None) -> None:
         self.cfg = cfg
         self.chain = chain
         self.dtype = dtype
+        self.device = torch.device("cpu") if device is None else device
         self.n = chain.dof
         self.bounds = cfg.bounds(self.n)
         self.region = cfg.region()
@@ -78,7 +79,7 @@ class Sampler:
     def batch_at(self, q: np.ndarray) -> Batch:
         j = np.asarray(self.chain.jacobians(q, self.cfg.task))
         a = np.asarray(self.chain.inverse_mass_matrices(q)) if self.cfg.metric == "inverse_mass" else None
-        t = lambda x: torch.from_numpy(np.ascontiguousarray(x)).to(self.dtype)  # noqa: E731
+        t = lambda x: torch.from_numpy(np.ascontiguousarray(x)).to(device=self.device, dtype=self.dtype)  # noqa: E731
         return Batch(t(q), t(j), None if a is None else t(a))
 
     def batch(self, count: int, stream: int, epoch: int, threshold: float | None = None, use_region: bool = True) -> Batch:

@@ -41,6 +41,15 @@ class TrainResult:
         return float(self.rows[-1]["val_loss"])
 
 
+def training_device(cfg: TrainConfig) -> torch.device:
+    """The device of the training steps: cfg.device, with "auto" → cuda if torch has one, else cpu."""
+    if cfg.device == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if cfg.device == "cuda" and not torch.cuda.is_available():
+        raise ConfigError("key 'device': 'cuda' requested, but torch finds no CUDA device (torch.cuda.is_available() is False); use 'cpu' or 'auto'")
+    return torch.device(cfg.device)
+
+
 def setup_torch(cfg: TrainConfig) -> None:
     torch.set_num_threads(cfg.threads)
     # Adam's second-moment estimates underflow into denormals, which are ~100x slower on x86.
@@ -65,8 +74,9 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
     r = n - m
     if r < 1:
         raise ConfigError(f"key 'task': '{cfg.task}' has m = {m} coordinates, the robot has n = {n} joints; need m < n")
-    sampler = Sampler(cfg, chain)
-    model = build_model(cfg, n, r, sampler.bounds)
+    device = training_device(cfg)
+    sampler = Sampler(cfg, chain, device=device)
+    model = build_model(cfg, n, r, sampler.bounds).to(device)
     optimiser = torch.optim.Adam(model.parameters(), lr=cfg.lr, fused=True)
     total = cfg.epochs * cfg.steps_per_epoch
     schedule = torch.optim.lr_scheduler.LambdaLR(optimiser, lr_factor(cfg, total))
@@ -96,10 +106,10 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
     bar = tqdm(range(cfg.epochs), desc=cfg.name, disable=not progress, dynamic_ncols=True)
     for epoch in bar:
         batch = first if epoch == 0 else sampler.batch(cfg.samples_per_epoch, STREAM_TRAIN, epoch)
-        running = torch.zeros(())
+        running = torch.zeros((), device=device)
         for _ in range(cfg.steps_per_epoch):
             optimiser.zero_grad(set_to_none=True)
-            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=mixed):
+            with torch.autocast(device.type, dtype=torch.bfloat16, enabled=mixed):
                 n_jac = model.jacobian(batch.q)
             loss = loss_of(batch, n_jac.float())
             loss.backward()
@@ -135,6 +145,8 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
         if log is not None:
             log.write(rows[-1])
     wall = time.perf_counter() - start
+    model = model.cpu()  # export and evaluation run on the CPU
+    sampler.device = torch.device("cpu")
     scale = unit_output_scale(model, sampler, cfg) if cfg.unit_scale else None
     result = TrainResult(model, rows, wall, total / wall, out)
     result.record = {
@@ -145,7 +157,9 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
         "wall_time_s": wall,
         "steps_per_s": result.steps_per_s,
         "output_scale": None if scale is None else [float(s) for s in scale],
-        "machine": f"{platform.machine()} {platform.python_implementation()} {platform.python_version()}, torch {torch.__version__}, {cfg.threads} threads",
+        "machine": f"{platform.machine()} {platform.python_implementation()} {platform.python_version()}, torch {torch.__version__}, "
+                   + (f"{cfg.threads} threads" if device.type == "cpu" else torch.cuda.get_device_name(device)),
+        "device": device.type,
     }
     if out is not None:
         assert log is not None
