@@ -135,6 +135,24 @@ pub enum OsmcError {
         /// The computation.
         what: String,
     },
+    /// A name (controller, coordinate kind) is not one of the known ones.
+    #[error("unknown {what} {got:?}; known: {known}")]
+    UnknownName {
+        /// What was named, e.g. `"controller"`.
+        what: String,
+        /// The name given.
+        got: String,
+        /// The accepted names, comma-separated.
+        known: String,
+    },
+    /// A required input was not given (coordinates for a controller that needs them, …).
+    #[error("{what}: {reason}")]
+    Missing {
+        /// The input, e.g. `"augmented_impedance coordinates"`.
+        what: String,
+        /// Why it is needed.
+        reason: String,
+    },
     /// A result does not fit in the memory the process may use.
     #[error("{what}: cannot allocate {bytes} bytes")]
     OutOfMemory {

@@ -9,14 +9,37 @@
 //! re-evaluated at every stage (continuous) or once per step (zero-order hold), as the
 //! scenario says.
 
-use crate::coordinates::DynCoords;
 use crate::kin::Kin;
-use crate::law::{Desired, Law, LawOutput};
 use crate::rk4::OdeSystem;
 use nalgebra::{DMatrix, DVector};
-use osmc_core::control::Prefilter;
-use osmc_core::coords::SelfMotionCoordinates;
+use osmc_core::control::{
+    AccelerationDecomposition, Command, Controller, Prefilter, Setpoint, State, StepView,
+    augmented_sigma_min,
+};
+use osmc_core::coords::{Coordinates, CoordinatesWorkspace, SelfMotionCoordinates};
 use osmc_core::{OsmcError, PlanarChain, Task, Workspace, dynamics, kinematics};
+
+/// Desired trajectory in augmented coordinates: position, velocity, acceleration (n each).
+#[derive(Debug, Clone)]
+pub struct Desired {
+    /// [x_d; ξ_d].
+    pub pos: Vec<f64>,
+    /// [ẋ_d; ξ̇_d].
+    pub vel: Vec<f64>,
+    /// [ẍ_d; ξ̈_d].
+    pub acc: Vec<f64>,
+}
+
+impl Desired {
+    /// Zeros for n coordinates.
+    pub fn zeros(n: usize) -> Self {
+        Desired {
+            pos: vec![0.0; n],
+            vel: vec![0.0; n],
+            acc: vec![0.0; n],
+        }
+    }
+}
 
 /// Why a derivative evaluation failed.
 #[derive(Debug, Clone, PartialEq)]
@@ -48,38 +71,27 @@ pub trait TaskPath: Send {
 
 /// The closed loop ẏ = F(t, y).
 pub struct ClosedLoop {
-    /// The robot.
-    pub chain: PlanarChain,
-    /// The task space.
-    pub task: Task,
+    chain: PlanarChain,
+    task: Task,
     ws: Workspace,
-    coords: Option<DynCoords>,
-    cws: Option<Box<dyn std::any::Any + Send>>,
-    /// The control law (an osmc-core controller).
-    pub law: Law,
-    /// The prefilter (eq. 6.13, osmc-core), if any, over the n augmented coordinates.
-    pub prefilter: Option<Prefilter>,
-    /// True for the first-order loop q̇ = u.
-    pub kinematic: bool,
-    /// Zero-order hold of the control output over a step.
-    pub zoh: bool,
+    coords: Option<Coordinates>,
+    cws: Option<CoordinatesWorkspace>,
+    ctl: Box<dyn Controller>,
+    prefilter: Option<Prefilter>,
+    kinematic: bool,
+    zoh: bool,
     /// Raw set point [x̂_d; ξ̂_d] (n), held over a step.
     pub setpoint: DVector<f64>,
     /// External joint torque (n), held over a step.
     pub tau_ext: DVector<f64>,
     /// Optional time-varying task reference (replaces the task part of the set point).
     pub path: Option<Box<dyn TaskPath>>,
-    /// Quantities of the last evaluation.
-    pub kin: Kin,
-    /// Desired trajectory of the last evaluation.
-    pub desired: Desired,
-    /// Law output of the last evaluation.
-    pub out: LawOutput,
-    /// q̈ (dynamic) of the last evaluation.
-    pub qdd: DVector<f64>,
+    kin: Kin,
+    desired: Desired,
+    decomposition: AccelerationDecomposition,
+    no_self_motion: Vec<f64>,
     held: bool,
-    /// f_a(q) at the start of the last step (the exact state on the step grid).
-    pub snapshot: DVector<f64>,
+    snapshot: DVector<f64>,
     xi: Vec<f64>,
     nbuf: DMatrix<f64>,
     tau_total: Vec<f64>,
@@ -92,33 +104,35 @@ impl std::fmt::Debug for ClosedLoop {
         f.debug_struct("ClosedLoop")
             .field("n", &self.chain.dof())
             .field("task", &self.task.to_string())
-            .field("law", &self.law)
+            .field("controller", &self.ctl.name())
             .field("kinematic", &self.kinematic)
             .finish()
     }
 }
 
 impl ClosedLoop {
-    /// Assembles a loop. `coords` may be `None` only for a passive run.
+    /// Assembles a loop around a controller (its [`Command`] decides the plant: torque →
+    /// M q̈ + C q̇ + g = τ, velocity → q̇ = u). `coords` are logged as ξ when present.
     pub fn new(
         chain: PlanarChain,
         task: Task,
-        coords: Option<DynCoords>,
-        law: Law,
-        kinematic: bool,
+        coords: Option<Coordinates>,
+        ctl: Box<dyn Controller>,
         prefilter: Option<Prefilter>,
         zoh: bool,
     ) -> Self {
         let n = chain.dof();
         let m = task.dim();
         let r = n - m;
+        let kinematic = ctl.command() == Command::Velocity;
         ClosedLoop {
             ws: Workspace::new(&chain),
+            decomposition: AccelerationDecomposition::new(&chain, task),
             chain,
             task,
             cws: coords.as_ref().map(|c| c.workspace()),
             coords,
-            law,
+            ctl,
             prefilter,
             kinematic,
             zoh: zoh && !kinematic,
@@ -127,8 +141,7 @@ impl ClosedLoop {
             path: None,
             kin: Kin::new(n, m),
             desired: Desired::zeros(n),
-            out: LawOutput::new(n, m),
-            qdd: DVector::zeros(n),
+            no_self_motion: vec![0.0; n],
             held: false,
             snapshot: DVector::zeros(n),
             xi: vec![0.0; r],
@@ -137,6 +150,46 @@ impl ClosedLoop {
             path_pos: vec![0.0; m],
             path_vel: vec![0.0; m],
         }
+    }
+
+    /// The task space.
+    pub fn task(&self) -> &Task {
+        &self.task
+    }
+
+    /// True for the first-order loop q̇ = u.
+    pub fn is_kinematic(&self) -> bool {
+        self.kinematic
+    }
+
+    /// Whether a prefilter shapes the set points.
+    pub fn has_prefilter(&self) -> bool {
+        self.prefilter.is_some()
+    }
+
+    /// The controller's output of the last evaluation.
+    pub fn output(&self) -> StepView<'_> {
+        self.ctl.output()
+    }
+
+    /// The command (τ or q̇) of the last evaluation.
+    pub fn command(&self) -> &[f64] {
+        self.ctl.output().command
+    }
+
+    /// f_a(q) = [x; ξ] of the last [`Self::fill_kin`].
+    pub fn xa(&self) -> &DVector<f64> {
+        &self.kin.xa
+    }
+
+    /// The desired trajectory of the last evaluation.
+    pub fn desired(&self) -> &Desired {
+        &self.desired
+    }
+
+    /// f_a(q) at the start of the last step (the exact state on the step grid).
+    pub fn snapshot(&self) -> &DVector<f64> {
+        &self.snapshot
     }
 
     /// n.
@@ -189,8 +242,8 @@ impl ClosedLoop {
         Ok(())
     }
 
-    /// Fills [`Kin`] at (q, q̇): f_a, J_a, and for the dynamic loop M, C, g, J̇_a q̇.
-    pub fn fill_kin(&mut self, q: &[f64], qd: &[f64]) -> Result<(), LoopFailure> {
+    /// Fills f_a(q) and J_a(q) (the log's x, ξ and the σ_min(J_a) fallback).
+    pub fn fill_kin(&mut self, q: &[f64]) -> Result<(), LoopFailure> {
         let n = self.dof();
         let m = self.task.dim();
         let r = n - m;
@@ -210,26 +263,6 @@ impl ClosedLoop {
                     self.kin.ja[(m + i, j)] = self.nbuf[(i, j)];
                 }
             }
-        }
-        self.kin.qd.copy_from_slice(qd);
-        if !self.kinematic {
-            self.kin
-                .mass
-                .copy_from(dynamics::crba(&self.chain, &mut self.ws, q)?);
-            self.kin.coriolis.copy_from(dynamics::coriolis_matrix(
-                &self.chain,
-                &mut self.ws,
-                q,
-                qd,
-            )?);
-            self.kin
-                .gravity
-                .copy_from(dynamics::gravity_torques(&self.chain, &mut self.ws, q)?);
-            let jdq = kinematics::jacobian_dot_times_qdot(&self.chain, &mut self.ws, q, qd)?;
-            for (i, row) in self.task.rows().enumerate() {
-                self.kin.jad_qd[i] = jdq[row];
-            }
-            // Ṅq̇ is not needed by the log (ẍ_curv is the task term J̇q̇), so it is not evaluated.
         }
         Ok(())
     }
@@ -271,76 +304,35 @@ impl ClosedLoop {
     }
 
     /// Diagnostics of the state (q, q̇) after [`Self::evaluate`] there: the disturbing task
-    /// accelerations of eq. 6.5 (from the controller when it reports them, else
-    /// ẍ_err = J M⁻¹ τ_self, ẍ_curv = J̇ q̇, ẍ_CC = J M⁻¹ C q̇ from the chain quantities),
-    /// σ_min(J_a), energies and joint positions. Allocates (logging rate only).
+    /// accelerations of eq. 6.5 (from the controller when it reports them, else from the
+    /// chain quantities by osmc-core's [`AccelerationDecomposition`]), σ_min(J_a), energies
+    /// and joint positions. Allocates the returned vectors (logging rate only).
     pub fn diagnostics(&mut self, q: &[f64], qd: &[f64]) -> Result<Diagnostics, LoopFailure> {
-        let n = self.dof();
-        let m = self.task.dim();
-        let kinematic = self.kinematic;
-        let saved = self.kinematic;
-        // Full chain quantities (M, C, J̇q̇) also for the kinematic loop's log.
-        self.kinematic = false;
-        let filled = self.fill_kin(q, qd);
-        self.kinematic = saved;
-        filled?;
-        let j = self.kin.j();
-        // The self-motion part of the command.
-        let u_self: DVector<f64> = if self.out.has_u_self {
-            DVector::from_column_slice(&self.out.u_self)
-        } else if let Some(kxi) = self.law.kinematic_xi_stiffness(m) {
-            let nj = self.kin.n_jac();
-            let e = DVector::from_iterator(
-                n - m,
-                (0..n - m).map(|i| kxi[i] * (self.desired.pos[m + i] - self.kin.xa[m + i])),
-            );
-            nj.transpose() * e
-        } else {
-            DVector::zeros(n)
+        self.fill_kin(q)?;
+        let out = self.ctl.output();
+        let u_self = out.self_motion_command.unwrap_or(&self.no_self_motion);
+        let acc = match (self.kinematic, out.accelerations) {
+            (true, _) => self.decomposition.kinematic(&self.chain, q, u_self)?,
+            (false, Some(a)) => a,
+            (false, None) => self.decomposition.dynamic(&self.chain, q, qd, u_self)?,
         };
-        let (err, curv, cc) = if kinematic {
-            (
-                (&j * &u_self).as_slice().to_vec(),
-                vec![0.0; m],
-                vec![0.0; m],
-            )
-        } else if let Some([a, b, c]) = &self.out.accelerations {
-            (a.clone(), b.clone(), c.clone())
-        } else {
-            let chol = self.kin.mass.clone().cholesky().ok_or_else(|| {
-                LoopFailure::Core(OsmcError::NotPositiveDefinite {
-                    what: "mass matrix".into(),
-                })
-            })?;
-            let minv_uself = chol.solve(&u_self);
-            let cq = &self.kin.coriolis * &self.kin.qd;
-            let minv_cq = chol.solve(&cq);
-            (
-                (&j * minv_uself).as_slice().to_vec(),
-                self.kin.jad_qd.rows(0, m).iter().copied().collect(),
-                (&j * minv_cq).as_slice().to_vec(),
-            )
-        };
-        let sigma_min = match (self.out.sigma_min, self.coords.is_some()) {
+        let (xdd_err, xdd_curv, xdd_cc) = (
+            acc.xdd_err.to_vec(),
+            acc.xdd_curv.to_vec(),
+            acc.xdd_cc.to_vec(),
+        );
+        let sigma_min = match (out.sigma_min_ja, self.coords.is_some()) {
             (Some(s), true) => s,
-            (_, true) => self
-                .kin
-                .ja
-                .clone()
-                .svd(false, false)
-                .singular_values
-                .iter()
-                .copied()
-                .fold(f64::INFINITY, f64::min),
+            (None, true) => augmented_sigma_min(&self.kin.ja)?,
             _ => 0.0,
         };
         let kinetic = dynamics::kinetic_energy(&self.chain, &mut self.ws, q, qd)?;
         let potential = dynamics::potential_energy(&self.chain, &mut self.ws, q)?;
         let points = kinematics::joint_positions(&self.chain, &mut self.ws, q)?.to_vec();
         Ok(Diagnostics {
-            xdd_err: err,
-            xdd_curv: curv,
-            xdd_cc: cc,
+            xdd_err,
+            xdd_curv,
+            xdd_cc,
             sigma_min,
             kinetic,
             potential,
@@ -385,6 +377,7 @@ impl OdeSystem for ClosedLoop {
         let n = self.dof();
         let m = self.task.dim();
         let off = self.prefilter_offset();
+        debug_assert!(m <= n);
         let (q, rest) = y.split_at(n);
         let zeros = [0.0; osmc_core::MAX_DOF];
         let qd: &[f64] = if self.kinematic {
@@ -395,28 +388,40 @@ impl OdeSystem for ClosedLoop {
         self.fill_desired(t, &y[off..])?;
         let first = !self.held;
         if !(self.zoh && self.held) {
-            self.law.evaluate(m, q, qd, &self.desired, &mut self.out)?;
+            let k = self.ctl.setpoint_dim();
+            let d = &self.desired;
+            self.ctl.step(
+                State { q, qd },
+                Setpoint {
+                    pos: &d.pos[..k],
+                    vel: &d.vel[..k],
+                    acc: &d.acc[..k],
+                },
+            )?;
             self.held = true;
         }
         if first {
             // First stage of a step: the exact state on the step grid, kept for metrics.
-            if self.out.has_xa {
-                self.snapshot.copy_from_slice(&self.out.xa);
-            } else {
-                self.fill_xa(q)?;
+            let out = self.ctl.output();
+            match (out.x, out.xi) {
+                (Some(x), Some(xi)) if x.len() == m && xi.len() == n - m => {
+                    self.snapshot.rows_mut(0, m).copy_from_slice(x);
+                    self.snapshot.rows_mut(m, n - m).copy_from_slice(xi);
+                }
+                _ => self.fill_xa(q)?,
             }
         }
+        let u = self.ctl.output().command;
         if self.kinematic {
-            dy[..n].copy_from_slice(&self.out.u);
+            dy[..n].copy_from_slice(u);
         } else {
             for i in 0..n {
-                self.tau_total[i] = self.out.u[i] + self.tau_ext[i];
+                self.tau_total[i] = u[i] + self.tau_ext[i];
             }
             let qdd =
                 dynamics::forward_dynamics(&self.chain, &mut self.ws, q, qd, &self.tau_total)?;
-            self.qdd.copy_from(qdd);
             dy[..n].copy_from_slice(qd);
-            dy[n..2 * n].copy_from_slice(self.qdd.as_slice());
+            dy[n..2 * n].copy_from_slice(qdd.as_slice());
         }
         if let Some(p) = &self.prefilter {
             p.derivative(&y[off..], self.setpoint.as_slice(), &mut dy[off..])?;

@@ -23,6 +23,7 @@ pub struct DomainReport {
 }
 
 /// Checks states against a [`Domain`] and accumulates a [`DomainReport`].
+#[derive(Debug)]
 pub(crate) struct DomainWatch {
     domain: Domain,
     chain: PlanarChain,

@@ -13,13 +13,13 @@
 //! diverged (the arrays and the log then hold what was simulated). Bad input is an
 //! `Err(SimError::BadInput)`; [`SimError::exit_code`] maps errors to the CLI's codes.
 
+pub mod build;
 pub mod closed_loop;
-pub mod coordinates;
 pub mod domain_watch;
 pub mod error;
+pub mod fields;
 pub mod interrupt;
-pub mod kin;
-pub mod law;
+mod kin;
 pub mod limits;
 pub mod log;
 pub mod metrics;
@@ -28,6 +28,7 @@ pub mod output_file;
 pub mod rk4;
 pub mod run;
 pub mod scenario;
+mod square;
 pub mod urdf_support;
 
 pub use error::{SimError, SimResult};

@@ -1,9 +1,8 @@
 //! Trained coordinate models (.safetensors, docs/weights.md) for scenarios, loaded with the
 //! core's `load_weights` and checked against the scenario's robot and task.
 
-use crate::coordinates::DynCoords;
 use crate::error::{SimError, SimResult};
-use osmc_core::coords::{Domain, load_weights};
+use osmc_core::coords::{Coordinates, Domain, load_weights};
 use osmc_core::{PlanarChain, Task};
 use std::path::Path;
 
@@ -20,7 +19,7 @@ pub fn load(
     path: &Path,
     chain: &PlanarChain,
     task: &Task,
-) -> SimResult<(DynCoords, Option<Domain>)> {
+) -> SimResult<(Coordinates, Option<Domain>)> {
     let file = path.display().to_string();
     if !path.exists() {
         return Err(SimError::bad(&file, "coordinates.model", "file not found"));
@@ -87,13 +86,7 @@ pub fn load(
             ),
         ));
     }
-    let label = format!(
-        "model {} ({}, metric {})",
-        file,
-        meta.task,
-        meta.metric.name()
-    );
-    Ok((DynCoords::new(mlp, label), meta.domain))
+    Ok((Coordinates::from(mlp), meta.domain))
 }
 
 /// A human-readable description of a model file: its metadata.

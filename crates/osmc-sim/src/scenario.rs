@@ -6,6 +6,7 @@
 //! scenario file, so the shipped scenarios in `scenarios/` refer to `../models/...`.
 
 use crate::error::{SimError, SimResult};
+use osmc_core::control::registry::{NeedsCoordinates, Registration, lookup};
 use osmc_core::fmt_num;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -193,34 +194,6 @@ pub struct CoordSpec {
     pub joints: Option<Vec<usize>>,
 }
 
-/// Which controller closes the loop.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum ControllerKind {
-    /// No control torque (energy drift checks): τ = 0 (+ pulses).
-    Passive,
-    /// First-order kinematic loop q̇ = Jᵀ K_x (x_d − x) + Nᵀ K_ξ (ξ_d − ξ) (eq. 6.2).
-    Kinematic,
-    /// Augmented impedance τ = J_aᵀ [K_a (x_d − f_a) + D_a (ẋ_d − J_a q̇)] + g (eq. 6.4, 6.7).
-    AugmentedImpedance,
-    /// Augmented impedance plus feed-forward (eq. 6.12), fed by the prefilter.
-    AugmentedFeedforward,
-    /// Null-space projection baseline τ = Jᵀ f + (I − Jᵀ J^{#ᵀ}) Nᵀ η + g (eq. 7.1).
-    Nullspace,
-    /// Resolved-rate kinematic loop for path following with a resolver (eq. 7.3, 7.4).
-    ResolvedRate,
-}
-
-impl ControllerKind {
-    /// True for the first-order loops q̇ = u.
-    pub fn is_kinematic(self) -> bool {
-        matches!(
-            self,
-            ControllerKind::Kinematic | ControllerKind::ResolvedRate
-        )
-    }
-}
-
 /// The resolver of the resolved-rate loop.
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
@@ -248,8 +221,10 @@ pub enum ControlRate {
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSpec {
-    /// The controller.
-    pub kind: ControllerKind,
+    /// The controller: a name of osmc-core's registry (`osmc scenarios --controllers`
+    /// lists them), e.g. "passive", "kinematic", "augmented_impedance",
+    /// "augmented_feedforward", "nullspace", or "resolved_rate" with `resolver`.
+    pub kind: String,
     /// Task stiffness K_x, one value or one per task coordinate (N/m, or 1/s in the
     /// kinematic loop).
     pub stiffness_x: Option<OneOrMany>,
@@ -357,6 +332,38 @@ pub struct LogSpec {
     /// Also write the arm drawing (foxglove.SceneUpdate), default true.
     #[serde(default = "default_true")]
     pub scene: bool,
+}
+
+impl ControllerSpec {
+    /// The registry row this spec selects: `kind`, where "resolved_rate" with `resolver`
+    /// stands for "resolved_rate_pseudoinverse" / "resolved_rate_augmented_inverse".
+    pub fn registration(&self) -> Result<&'static Registration, String> {
+        let name = match (self.kind.as_str(), self.resolver) {
+            ("resolved_rate", Some(Resolver::Pseudoinverse)) => "resolved_rate_pseudoinverse",
+            ("resolved_rate", Some(Resolver::AugmentedInverse)) => {
+                "resolved_rate_augmented_inverse"
+            }
+            ("resolved_rate", None) => {
+                return Err(
+                    "resolved_rate needs resolver = \"pseudoinverse\" or \"augmented_inverse\""
+                        .into(),
+                );
+            }
+            (k, _) => k,
+        };
+        lookup(name).ok_or_else(|| {
+            format!(
+                "unknown controller {:?}; known: {}, resolved_rate",
+                self.kind,
+                osmc_core::control::registry::names().join(", ")
+            )
+        })
+    }
+
+    /// True for the passive chain (no controller, coordinates optional).
+    pub fn is_passive(&self) -> bool {
+        self.kind == "passive"
+    }
 }
 
 impl Default for LogSpec {
@@ -561,7 +568,12 @@ impl Scenario {
         .iter()
         .filter(|&&b| b)
         .count();
-        if csources != 1 && s.controller.kind != ControllerKind::Passive {
+        let reg = s
+            .controller
+            .registration()
+            .map_err(|e| self.bad("controller.kind", e))?;
+        let optional = reg.coordinates == NeedsCoordinates::No;
+        if csources > 1 || (csources == 0 && !optional) {
             return Err(self.bad(
                 "coordinates",
                 format!("give exactly one of model, analytic (got {csources})"),

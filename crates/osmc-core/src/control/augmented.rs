@@ -16,9 +16,15 @@ use crate::chain::PlanarChain;
 use crate::control::augmented_state::{
     AugmentedState, DEFAULT_SINGULAR_THRESHOLD, check_coords, check_threshold,
 };
+use crate::control::controller::{
+    Command, Controller, Diagnostic, Setpoint, State, StepView, TaskAccelerations, check_step,
+    visit_all,
+};
 use crate::control::damping::DampingDesign;
 use crate::control::dense::{mat_vec, tr_mat_vec};
 use crate::control::gains::{Gains, check_gain_dim};
+use crate::control::registry::{ControllerSpec, NeedsCoordinates, Registration, Uses, required};
+use crate::coords::Coordinates;
 use crate::coords::SelfMotionCoordinates;
 use crate::dynamics::gravity::fill_gravity;
 use crate::error::{Result, check_vec};
@@ -245,3 +251,110 @@ impl<C: SelfMotionCoordinates> AugmentedImpedance<C> {
         Ok(&ws.out)
     }
 }
+
+/// [`AugmentedImpedance`] with its workspace as a [`Controller`].
+#[derive(Debug)]
+pub struct AugmentedImpedanceStepper<C: SelfMotionCoordinates> {
+    ctl: AugmentedImpedance<C>,
+    ws: AugmentedImpedanceWorkspace<C::Workspace>,
+}
+
+impl<C: SelfMotionCoordinates> AugmentedImpedanceStepper<C> {
+    /// Pairs the controller with a fresh workspace.
+    pub fn new(ctl: AugmentedImpedance<C>) -> Self {
+        let ws = ctl.workspace();
+        AugmentedImpedanceStepper { ctl, ws }
+    }
+}
+
+impl<C> Controller for AugmentedImpedanceStepper<C>
+where
+    C: SelfMotionCoordinates + Send + std::fmt::Debug,
+    C::Workspace: Send + std::fmt::Debug,
+{
+    fn name(&self) -> &'static str {
+        REGISTRATION.name
+    }
+    fn command(&self) -> Command {
+        Command::Torque
+    }
+    fn dof(&self) -> usize {
+        self.ctl.chain.dof()
+    }
+    fn task(&self) -> &Task {
+        &self.ctl.config.task
+    }
+    fn setpoint_dim(&self) -> usize {
+        self.dof()
+    }
+    fn step(&mut self, state: State<'_>, sp: Setpoint<'_>) -> Result<()> {
+        check_step(self.dof(), self.dof(), &state, &sp, true)?;
+        let m = self.ctl.config.task.dim();
+        self.ctl
+            .torque(&mut self.ws, state.q, state.qd, &sp.pos[..m], &sp.pos[m..])?;
+        Ok(())
+    }
+    fn output(&self) -> StepView<'_> {
+        let o = &self.ws.out;
+        StepView {
+            command: &o.tau,
+            x: Some(&o.x),
+            xi: Some(&o.xi),
+            sigma_min_ja: Some(o.sigma_min_ja),
+            accelerations: Some(TaskAccelerations {
+                xdd_err: &o.xdd_err,
+                xdd_curv: &o.xdd_curv,
+                xdd_cc: &o.xdd_cc,
+            }),
+            self_motion_command: None,
+        }
+    }
+    fn diagnostics(&self, visit: &mut dyn FnMut(&'static str, Diagnostic<'_>)) {
+        let o = &self.ws.out;
+        visit_all(
+            visit,
+            &[
+                ("x", &o.x),
+                ("xi", &o.xi),
+                ("x_error", &o.x_error),
+                ("xi_error", &o.xi_error),
+                ("xa_dot", &o.xa_dot),
+                ("f_a", &o.f_a),
+                ("xdd_err", &o.xdd_err),
+                ("xdd_curv", &o.xdd_curv),
+                ("xdd_cc", &o.xdd_cc),
+            ],
+            &[("sigma_min_ja", o.sigma_min_ja)],
+        );
+    }
+}
+
+fn build(
+    chain: &PlanarChain,
+    coords: Option<&Coordinates>,
+    spec: &ControllerSpec,
+) -> Result<Box<dyn Controller>> {
+    let coords = required(coords, REGISTRATION.name)?.clone();
+    let mut config =
+        AugmentedImpedanceConfig::new(spec.task, Gains::new(&spec.stiffness, &spec.damping_ratio)?);
+    config.singular_threshold = spec.singular_threshold;
+    Ok(Box::new(AugmentedImpedanceStepper::new(
+        AugmentedImpedance::new(chain, coords, config)?,
+    )))
+}
+
+/// The registry row of the augmented impedance (eq. 4.27–4.29, 6.4).
+pub(crate) const REGISTRATION: Registration = Registration {
+    name: "augmented_impedance",
+    aliases: &[],
+    summary: "augmented impedance on J_a = [J; N] (eq. 4.27-4.29, 6.4)",
+    command: Command::Torque,
+    coordinates: NeedsCoordinates::Required,
+    trajectory: false,
+    uses: Uses {
+        stiffness: true,
+        damping_ratio: true,
+        correction_gain: false,
+    },
+    build,
+};

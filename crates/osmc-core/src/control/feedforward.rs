@@ -19,9 +19,15 @@ use crate::chain::PlanarChain;
 use crate::control::augmented_state::{
     AugmentedState, DEFAULT_SINGULAR_THRESHOLD, check_coords, check_threshold,
 };
+use crate::control::controller::{
+    Command, Controller, Diagnostic, Setpoint, State, StepView, TaskAccelerations, check_step,
+    visit_all,
+};
 use crate::control::damping::DampingDesign;
 use crate::control::dense::{Lu, mat_vec, tr_mat_vec};
 use crate::control::gains::{Gains, check_gain_dim};
+use crate::control::registry::{ControllerSpec, NeedsCoordinates, Registration, Uses, required};
+use crate::coords::Coordinates;
 use crate::coords::SelfMotionCoordinates;
 use crate::dynamics::gravity::fill_gravity;
 use crate::error::{OsmcError, Result, check_vec};
@@ -306,3 +312,112 @@ impl<C: SelfMotionCoordinates> FeedforwardController<C> {
         Ok(&ws.out)
     }
 }
+
+/// [`FeedforwardController`] with its workspace as a [`Controller`].
+#[derive(Debug)]
+pub struct FeedforwardStepper<C: SelfMotionCoordinates> {
+    ctl: FeedforwardController<C>,
+    ws: FeedforwardWorkspace<C::Workspace>,
+}
+
+impl<C: SelfMotionCoordinates> FeedforwardStepper<C> {
+    /// Pairs the controller with a fresh workspace.
+    pub fn new(ctl: FeedforwardController<C>) -> Self {
+        let ws = ctl.workspace();
+        FeedforwardStepper { ctl, ws }
+    }
+}
+
+impl<C> Controller for FeedforwardStepper<C>
+where
+    C: SelfMotionCoordinates + Send + std::fmt::Debug,
+    C::Workspace: Send + std::fmt::Debug,
+{
+    fn name(&self) -> &'static str {
+        REGISTRATION.name
+    }
+    fn command(&self) -> Command {
+        Command::Torque
+    }
+    fn dof(&self) -> usize {
+        self.ctl.chain.dof()
+    }
+    fn task(&self) -> &Task {
+        &self.ctl.config.task
+    }
+    fn setpoint_dim(&self) -> usize {
+        self.dof()
+    }
+    fn step(&mut self, state: State<'_>, sp: Setpoint<'_>) -> Result<()> {
+        check_step(self.dof(), self.dof(), &state, &sp, true)?;
+        self.ctl
+            .torque(&mut self.ws, state.q, state.qd, sp.pos, sp.vel, sp.acc)?;
+        Ok(())
+    }
+    fn output(&self) -> StepView<'_> {
+        let o = &self.ws.out;
+        StepView {
+            command: &o.tau,
+            x: Some(&o.x),
+            xi: Some(&o.xi),
+            sigma_min_ja: Some(o.sigma_min_ja),
+            accelerations: Some(TaskAccelerations {
+                xdd_err: &o.xdd_err,
+                xdd_curv: &o.xdd_curv,
+                xdd_cc: &o.xdd_cc,
+            }),
+            self_motion_command: None,
+        }
+    }
+    fn diagnostics(&self, visit: &mut dyn FnMut(&'static str, Diagnostic<'_>)) {
+        let o = &self.ws.out;
+        visit_all(
+            visit,
+            &[
+                ("x", &o.x),
+                ("xi", &o.xi),
+                ("xa_error", &o.xa_error),
+                ("xa_dot_error", &o.xa_dot_error),
+                ("f_ff", &o.f_ff),
+                ("f_fb", &o.f_fb),
+                ("qd_d", &o.qd_d),
+                ("ja_dot_qd_d", &o.ja_dot_qd_d),
+                ("xdd_err", &o.xdd_err),
+                ("xdd_curv", &o.xdd_curv),
+                ("xdd_cc", &o.xdd_cc),
+            ],
+            &[("sigma_min_ja", o.sigma_min_ja)],
+        );
+    }
+}
+
+fn build(
+    chain: &PlanarChain,
+    coords: Option<&Coordinates>,
+    spec: &ControllerSpec,
+) -> Result<Box<dyn Controller>> {
+    let coords = required(coords, REGISTRATION.name)?.clone();
+    let mut config =
+        FeedforwardConfig::new(spec.task, Gains::new(&spec.stiffness, &spec.damping_ratio)?);
+    config.singular_threshold = spec.singular_threshold;
+    config.velocity = spec.feedforward_velocity;
+    Ok(Box::new(FeedforwardStepper::new(
+        FeedforwardController::new(chain, coords, config)?,
+    )))
+}
+
+/// The registry row of the feed-forward + feedback controller (eq. 6.12).
+pub(crate) const REGISTRATION: Registration = Registration {
+    name: "augmented_feedforward",
+    aliases: &["feedforward"],
+    summary: "feed-forward + feedback on the augmented coordinates (eq. 6.12), fed by a trajectory",
+    command: Command::Torque,
+    coordinates: NeedsCoordinates::Required,
+    trajectory: true,
+    uses: Uses {
+        stiffness: true,
+        damping_ratio: true,
+        correction_gain: false,
+    },
+    build,
+};

@@ -8,10 +8,15 @@
 
 use crate::chain::{PlanarChain, Workspace};
 use crate::control::augmented_state::{DEFAULT_SINGULAR_THRESHOLD, check_threshold};
+use crate::control::controller::{
+    Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
+};
 use crate::control::damping::DampingDesign;
 use crate::control::dense::{mat_vec, mul, symmetrize, tr_mat_vec};
 use crate::control::gains::{Gains, check_gain_dim};
+use crate::control::registry::{ControllerSpec, NeedsCoordinates, Registration, Uses};
 use crate::control::symmetric_eigen::{SymmetricEigen, sigma_min};
+use crate::coords::Coordinates;
 use crate::dynamics::crba::fill_mass;
 use crate::dynamics::gravity::fill_gravity;
 use crate::error::{OsmcError, Result, check_vec};
@@ -273,3 +278,101 @@ pub(crate) fn task_impedance_step(
     out.sigma_min_j = smin;
     Ok(())
 }
+
+/// [`TaskImpedance`] with its workspace as a [`Controller`]; the set points are x_d, ẋ_d (m).
+#[derive(Debug)]
+pub struct TaskImpedanceStepper {
+    ctl: TaskImpedance,
+    ws: TaskImpedanceWorkspace,
+}
+
+impl TaskImpedanceStepper {
+    /// Pairs the controller with a fresh workspace.
+    pub fn new(ctl: TaskImpedance) -> Self {
+        let ws = ctl.workspace();
+        TaskImpedanceStepper { ctl, ws }
+    }
+}
+
+impl Controller for TaskImpedanceStepper {
+    fn name(&self) -> &'static str {
+        REGISTRATION.name
+    }
+    fn command(&self) -> Command {
+        Command::Torque
+    }
+    fn dof(&self) -> usize {
+        self.ctl.chain.dof()
+    }
+    fn task(&self) -> &Task {
+        &self.ctl.config.task
+    }
+    fn setpoint_dim(&self) -> usize {
+        self.ctl.config.task.dim()
+    }
+    fn step(&mut self, state: State<'_>, sp: Setpoint<'_>) -> Result<()> {
+        check_step(self.dof(), self.setpoint_dim(), &state, &sp, true)?;
+        task_impedance_step(
+            &self.ctl.chain,
+            &self.ctl.config,
+            &mut self.ws,
+            state.q,
+            state.qd,
+            sp.pos,
+            sp.vel,
+        )
+    }
+    fn output(&self) -> StepView<'_> {
+        let o = &self.ws.out;
+        StepView {
+            command: &o.tau,
+            x: Some(&o.x),
+            xi: None,
+            sigma_min_ja: None,
+            accelerations: None,
+            self_motion_command: None,
+        }
+    }
+    fn diagnostics(&self, visit: &mut dyn FnMut(&'static str, Diagnostic<'_>)) {
+        let o = &self.ws.out;
+        visit_all(
+            visit,
+            &[
+                ("x", &o.x),
+                ("x_error", &o.x_error),
+                ("x_dot", &o.x_dot),
+                ("f", &o.f),
+            ],
+            &[("sigma_min_j", o.sigma_min_j)],
+        );
+    }
+}
+
+fn build(
+    chain: &PlanarChain,
+    _coords: Option<&Coordinates>,
+    spec: &ControllerSpec,
+) -> Result<Box<dyn Controller>> {
+    let mut config =
+        TaskImpedanceConfig::new(spec.task, Gains::new(&spec.stiffness, &spec.damping_ratio)?);
+    config.singular_threshold = spec.singular_threshold;
+    Ok(Box::new(TaskImpedanceStepper::new(TaskImpedance::new(
+        chain, config,
+    )?)))
+}
+
+/// The registry row of the task impedance (eq. 3.31).
+pub(crate) const REGISTRATION: Registration = Registration {
+    name: "task_impedance",
+    aliases: &[],
+    summary: "task impedance with the damping design of eq. 3.29 (eq. 3.31)",
+    command: Command::Torque,
+    coordinates: NeedsCoordinates::No,
+    trajectory: false,
+    uses: Uses {
+        stiffness: true,
+        damping_ratio: true,
+        correction_gain: false,
+    },
+    build,
+};

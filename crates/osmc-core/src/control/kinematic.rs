@@ -10,8 +10,13 @@
 
 use crate::chain::PlanarChain;
 use crate::control::augmented_state::{AugmentedState, check_coords};
+use crate::control::controller::{
+    Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
+};
 use crate::control::dense::tr_mat_vec;
 use crate::control::gains::{Stiffness, check_gain_dim};
+use crate::control::registry::{ControllerSpec, NeedsCoordinates, Registration, Uses, required};
+use crate::coords::Coordinates;
 use crate::coords::SelfMotionCoordinates;
 use crate::error::{Result, check_vec};
 use crate::task::Task;
@@ -163,3 +168,124 @@ impl<C: SelfMotionCoordinates> KinematicController<C> {
         Ok(&ws.linear)
     }
 }
+
+/// [`KinematicController`] with its workspace as a [`Controller`]. Besides q̇ it reports
+/// the self-motion part of the command, Nᵀ K_ξ (ξ_d − ξ).
+#[derive(Debug)]
+pub struct KinematicStepper<C: SelfMotionCoordinates> {
+    ctl: KinematicController<C>,
+    ws: KinematicWorkspace<C::Workspace>,
+    qd_self: Vec<f64>,
+}
+
+impl<C: SelfMotionCoordinates> KinematicStepper<C> {
+    /// Pairs the controller with a fresh workspace.
+    pub fn new(ctl: KinematicController<C>) -> Self {
+        let ws = ctl.workspace();
+        let qd_self = vec![0.0; ctl.chain.dof()];
+        KinematicStepper { ctl, ws, qd_self }
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &KinematicController<C> {
+        &self.ctl
+    }
+
+    /// Ã(q) of eq. 6.3 (see [`KinematicController::linearisation`]).
+    pub fn linearisation(&mut self, q: &[f64]) -> Result<&DMatrix<f64>> {
+        self.ctl.linearisation(&mut self.ws, q)
+    }
+}
+
+impl<C> Controller for KinematicStepper<C>
+where
+    C: SelfMotionCoordinates + Send + std::fmt::Debug,
+    C::Workspace: Send + std::fmt::Debug,
+{
+    fn name(&self) -> &'static str {
+        REGISTRATION.name
+    }
+    fn command(&self) -> Command {
+        Command::Velocity
+    }
+    fn dof(&self) -> usize {
+        self.ctl.chain.dof()
+    }
+    fn task(&self) -> &Task {
+        &self.ctl.config.task
+    }
+    fn setpoint_dim(&self) -> usize {
+        self.dof()
+    }
+    fn step(&mut self, state: State<'_>, sp: Setpoint<'_>) -> Result<()> {
+        check_step(self.dof(), self.dof(), &state, &sp, false)?;
+        let m = self.ctl.config.task.dim();
+        self.ctl
+            .velocity(&mut self.ws, state.q, &sp.pos[..m], &sp.pos[m..])?;
+        // Nᵀ K_ξ (ξ_d − ξ): the rows of J_a after the task ones times the ξ part of K e.
+        let ja = &self.ws.state.ja;
+        for (j, v) in self.qd_self.iter_mut().enumerate() {
+            let mut s = 0.0;
+            for i in m..ja.nrows() {
+                s += ja[(i, j)] * self.ws.ke[i];
+            }
+            *v = s;
+        }
+        Ok(())
+    }
+    fn output(&self) -> StepView<'_> {
+        let o = &self.ws.out;
+        StepView {
+            command: &o.qd,
+            x: Some(&o.x),
+            xi: Some(&o.xi),
+            sigma_min_ja: Some(o.sigma_min_ja),
+            accelerations: None,
+            self_motion_command: Some(&self.qd_self),
+        }
+    }
+    fn diagnostics(&self, visit: &mut dyn FnMut(&'static str, Diagnostic<'_>)) {
+        let o = &self.ws.out;
+        visit_all(
+            visit,
+            &[
+                ("x", &o.x),
+                ("xi", &o.xi),
+                ("x_error", &o.x_error),
+                ("xi_error", &o.xi_error),
+            ],
+            &[("sigma_min_ja", o.sigma_min_ja)],
+        );
+    }
+}
+
+fn build(
+    chain: &PlanarChain,
+    coords: Option<&Coordinates>,
+    spec: &ControllerSpec,
+) -> Result<Box<dyn Controller>> {
+    let coords = required(coords, REGISTRATION.name)?.clone();
+    let config = KinematicConfig {
+        task: spec.task,
+        stiffness: Stiffness::new(&spec.stiffness)?,
+    };
+    Ok(Box::new(KinematicStepper::new(KinematicController::new(
+        chain, coords, config,
+    )?)))
+}
+
+/// The registry row of the first-order kinematic controller (eq. 6.2).
+pub(crate) const REGISTRATION: Registration = Registration {
+    name: "kinematic",
+    aliases: &[],
+    summary: "first-order kinematic loop q̇ = J_aᵀ K_a (x_a,d − f_a(q)) (eq. 6.2)",
+    command: Command::Velocity,
+    coordinates: NeedsCoordinates::Required,
+    trajectory: false,
+    uses: Uses {
+        stiffness: true,
+        damping_ratio: false,
+        correction_gain: false,
+    },
+    build,
+};

@@ -40,35 +40,53 @@
 
 pub mod augmented;
 pub(crate) mod augmented_state;
+pub mod controller;
 pub mod damping;
 pub(crate) mod dense;
+pub mod diagnostics;
 pub mod feedforward;
 pub mod gains;
 pub mod impedance;
 pub mod kinematic;
 pub mod nullspace;
+pub mod passive;
 pub mod prefilter;
+pub mod registry;
 pub mod resolve;
+pub mod resolved_rate;
 pub mod symmetric_eigen;
+
+pub use controller::{
+    Command, Controller, Diagnostic, Setpoint, State, StepView, TaskAccelerations,
+};
+pub use diagnostics::{AccelerationDecomposition, augmented_sigma_min};
+pub use registry::{
+    ControllerSpec, DEFAULT_CORRECTION_GAIN, DEFAULT_DAMPING_RATIO, JointGains, NeedsCoordinates,
+    REGISTRY, Registration, Uses, build,
+};
+pub use resolved_rate::ResolvedRate;
 
 pub use augmented::{
     AugmentedImpedance, AugmentedImpedanceConfig, AugmentedImpedanceOutput,
-    AugmentedImpedanceWorkspace,
+    AugmentedImpedanceStepper, AugmentedImpedanceWorkspace,
 };
 pub use augmented_state::DEFAULT_SINGULAR_THRESHOLD;
 pub use damping::{DampingDesign, INVERSE_MASS_RELATIVE_FLOOR};
 pub use feedforward::{
-    FeedforwardConfig, FeedforwardController, FeedforwardOutput, FeedforwardVelocity,
-    FeedforwardWorkspace,
+    FeedforwardConfig, FeedforwardController, FeedforwardOutput, FeedforwardStepper,
+    FeedforwardVelocity, FeedforwardWorkspace,
 };
 pub use gains::{Gains, JointImpedance, Stiffness};
 pub use impedance::{
-    TaskImpedance, TaskImpedanceConfig, TaskImpedanceOutput, TaskImpedanceWorkspace,
+    TaskImpedance, TaskImpedanceConfig, TaskImpedanceOutput, TaskImpedanceStepper,
+    TaskImpedanceWorkspace,
 };
-pub use kinematic::{KinematicConfig, KinematicController, KinematicOutput, KinematicWorkspace};
+pub use kinematic::{
+    KinematicConfig, KinematicController, KinematicOutput, KinematicStepper, KinematicWorkspace,
+};
 pub use nullspace::{
     NullspaceImpedance, NullspaceImpedanceConfig, NullspaceImpedanceOutput,
-    NullspaceImpedanceWorkspace,
+    NullspaceImpedanceWorkspace, NullspaceStepper, joint_impedance_from_ratios,
 };
 pub use prefilter::{Prefilter, PrefilterState, THESIS_OMEGA0, THESIS_ZETA};
 pub use resolve::{

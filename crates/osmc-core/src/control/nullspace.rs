@@ -8,11 +8,17 @@
 //! J M⁻¹ P = 0 (3.22): the projected torque produces no task acceleration.
 
 use crate::chain::PlanarChain;
-use crate::control::gains::{JointImpedance, check_gain_dim};
+use crate::control::controller::{
+    Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
+};
+use crate::control::gains::{Gains, JointImpedance, check_gain_dim};
 use crate::control::impedance::{
     TaskImpedanceConfig, TaskImpedanceOutput, TaskImpedanceWorkspace, task_impedance_step,
 };
+use crate::control::registry::{ControllerSpec, JointGains, NeedsCoordinates, Registration, Uses};
+use crate::coords::Coordinates;
 use crate::error::{Result, check_vec};
+use crate::task::Task;
 use nalgebra::DMatrix;
 
 /// Immutable configuration of [`NullspaceImpedance`].
@@ -173,3 +179,215 @@ impl NullspaceImpedance {
         Ok(&ws.out)
     }
 }
+
+/// The joint impedance that realises ξ-gains on joint-subset coordinates ξ = q_k (k in
+/// `joints`, 0-based): K₀ₖ = K_ξ, D₀ₖ = 2 ζ √(K₀ₖ Mₖₖ(q₀)) (damping-ratio scaling at the
+/// initial configuration). The other joints get the smallest K_ξ and its damping; the
+/// [`NullspaceStepper`] holds their set point at the current angle, so they feel
+/// damping only (the joint impedance needs K > 0 on every joint).
+pub fn joint_impedance_from_ratios(
+    chain: &PlanarChain,
+    q0: &[f64],
+    joints: &[usize],
+    k_xi: &[f64],
+    zeta_xi: &[f64],
+) -> Result<JointImpedance> {
+    let n = chain.dof();
+    check_vec("q0", q0, n)?;
+    if k_xi.len() != joints.len() || zeta_xi.len() != joints.len() {
+        return Err(crate::error::OsmcError::dim(
+            "self-motion gains (one per joint of the subset)",
+            joints.len(),
+            format!("{} stiffnesses, {} ratios", k_xi.len(), zeta_xi.len()),
+        ));
+    }
+    check_joints(joints, n)?;
+    let mut ws = crate::chain::Workspace::new(chain);
+    let mass = crate::dynamics::crba(chain, &mut ws, q0)?;
+    let k_min = k_xi.iter().copied().fold(f64::INFINITY, f64::min);
+    let z_min = zeta_xi.iter().copied().fold(f64::INFINITY, f64::min);
+    let mut k0 = vec![k_min; n];
+    let mut d0: Vec<f64> = (0..n)
+        .map(|j| 2.0 * z_min * (k_min * mass[(j, j)]).sqrt())
+        .collect();
+    for (i, &j) in joints.iter().enumerate() {
+        k0[j] = k_xi[i];
+        d0[j] = 2.0 * zeta_xi[i] * (k0[j] * mass[(j, j)]).sqrt();
+    }
+    JointImpedance::new(&k0, &d0)
+}
+
+fn check_joints(joints: &[usize], n: usize) -> Result<()> {
+    for (i, &j) in joints.iter().enumerate() {
+        if j >= n || joints[..i].contains(&j) {
+            return Err(crate::error::OsmcError::InvalidParameter {
+                what: "null-space joints".into(),
+                index: i,
+                value: j as f64,
+                reason: format!("must be distinct joint indices < n = {n}"),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// [`NullspaceImpedance`] as a [`Controller`]: the set points are [x_d; q_d,k] (m + k) for
+/// the k joints it drives (`joints`); the joints not listed follow q (damping only).
+#[derive(Debug)]
+pub struct NullspaceStepper {
+    ctl: NullspaceImpedance,
+    ws: NullspaceImpedanceWorkspace,
+    joints: Vec<usize>,
+    q_d: Vec<f64>,
+    xi: Vec<f64>,
+}
+
+impl NullspaceStepper {
+    /// Pairs the controller with a fresh workspace; `joints` (0-based, distinct) are the
+    /// joints whose set points follow the task part of the set point.
+    pub fn new(ctl: NullspaceImpedance, joints: Vec<usize>) -> Result<Self> {
+        let n = ctl.chain.dof();
+        check_joints(&joints, n)?;
+        let ws = ctl.workspace();
+        let xi = vec![0.0; joints.len()];
+        Ok(NullspaceStepper {
+            ctl,
+            ws,
+            joints,
+            q_d: vec![0.0; n],
+            xi,
+        })
+    }
+}
+
+impl Controller for NullspaceStepper {
+    fn name(&self) -> &'static str {
+        REGISTRATION.name
+    }
+    fn command(&self) -> Command {
+        Command::Torque
+    }
+    fn dof(&self) -> usize {
+        self.ctl.chain.dof()
+    }
+    fn task(&self) -> &Task {
+        &self.ctl.config.task.task
+    }
+    fn setpoint_dim(&self) -> usize {
+        self.ctl.config.task.task.dim() + self.joints.len()
+    }
+    fn step(&mut self, state: State<'_>, sp: Setpoint<'_>) -> Result<()> {
+        check_step(self.dof(), self.setpoint_dim(), &state, &sp, true)?;
+        let m = self.ctl.config.task.task.dim();
+        // Joints outside the list: set point = current angle (no spring force).
+        self.q_d.copy_from_slice(state.q);
+        for (i, &j) in self.joints.iter().enumerate() {
+            self.q_d[j] = sp.pos[m + i];
+            self.xi[i] = state.q[j];
+        }
+        self.ctl.torque(
+            &mut self.ws,
+            state.q,
+            state.qd,
+            &sp.pos[..m],
+            &sp.vel[..m],
+            &self.q_d,
+        )?;
+        Ok(())
+    }
+    fn output(&self) -> StepView<'_> {
+        let o = &self.ws.out;
+        StepView {
+            command: &o.tau,
+            x: Some(&o.task.x),
+            xi: Some(&self.xi),
+            sigma_min_ja: None,
+            accelerations: None,
+            self_motion_command: Some(&o.tau_null),
+        }
+    }
+    fn diagnostics(&self, visit: &mut dyn FnMut(&'static str, Diagnostic<'_>)) {
+        let o = &self.ws.out;
+        let t = &o.task;
+        visit_all(
+            visit,
+            &[
+                ("x", &t.x),
+                ("x_error", &t.x_error),
+                ("x_dot", &t.x_dot),
+                ("f", &t.f),
+                ("tau_task", &t.tau),
+                ("tau0", &o.tau0),
+                ("tau_null", &o.tau_null),
+            ],
+            &[("sigma_min_j", t.sigma_min_j)],
+        );
+    }
+}
+
+fn build(
+    chain: &PlanarChain,
+    coords: Option<&Coordinates>,
+    spec: &ControllerSpec,
+) -> Result<Box<dyn Controller>> {
+    let n = chain.dof();
+    let m = spec.task.dim();
+    let joints: Vec<usize> = match (&spec.joints, coords.and_then(Coordinates::joint_subset)) {
+        (Some(j), _) => j.clone(),
+        (None, Some(j)) => j.to_vec(),
+        (None, None) => (0..n).collect(),
+    };
+    let (ks, zs) = (&spec.stiffness, &spec.damping_ratio);
+    let split = |v: &[f64], what: &str| -> Result<()> {
+        if v.len() < m {
+            return Err(crate::error::OsmcError::dim(
+                what,
+                format!(">= m = {m}"),
+                v.len(),
+            ));
+        }
+        Ok(())
+    };
+    split(ks, "null-space stiffness")?;
+    split(zs, "null-space damping ratios")?;
+    let joint = match &spec.joint_gains {
+        Some(JointGains::Impedance(j)) => j.clone(),
+        Some(JointGains::RatiosAt { q0 }) => {
+            joint_impedance_from_ratios(chain, q0, &joints, &ks[m..], &zs[m..])?
+        }
+        None => {
+            return Err(crate::error::OsmcError::Missing {
+                what: "null-space joint impedance".into(),
+                reason: "give the joint stiffness and damping".into(),
+            });
+        }
+    };
+    let config = NullspaceImpedanceConfig {
+        task: TaskImpedanceConfig {
+            task: spec.task,
+            gains: Gains::new(&ks[..m], &zs[..m])?,
+            singular_threshold: spec.singular_threshold,
+        },
+        joint,
+    };
+    Ok(Box::new(NullspaceStepper::new(
+        NullspaceImpedance::new(chain, config)?,
+        joints,
+    )?))
+}
+
+/// The registry row of the null-space projection baseline (eq. 3.33, 7.1).
+pub(crate) const REGISTRATION: Registration = Registration {
+    name: "nullspace",
+    aliases: &["nullspace_impedance"],
+    summary: "task impedance + joint impedance projected with the dynamically consistent projector (eq. 3.33)",
+    command: Command::Torque,
+    coordinates: NeedsCoordinates::No,
+    trajectory: false,
+    uses: Uses {
+        stiffness: true,
+        damping_ratio: true,
+        correction_gain: false,
+    },
+    build,
+};

@@ -53,6 +53,13 @@ pub struct PseudoInverseWorkspace {
     out: ResolverOutput,
 }
 
+impl PseudoInverseWorkspace {
+    /// The output of the last step.
+    pub fn output(&self) -> &ResolverOutput {
+        &self.out
+    }
+}
+
 /// Δq = J⁺ Δx (eq. 7.3).
 #[derive(Debug, Clone)]
 pub struct PseudoInverseResolver {
@@ -200,6 +207,13 @@ pub struct AugmentedResolverWorkspace<W> {
     lu: Lu,
     rhs: Vec<f64>,
     out: ResolverOutput,
+}
+
+impl<W> AugmentedResolverWorkspace<W> {
+    /// The output of the last step.
+    pub fn output(&self) -> &ResolverOutput {
+        &self.out
+    }
 }
 
 /// Δq = J_a⁻¹ [Δx; Δξ] (eq. 7.4).

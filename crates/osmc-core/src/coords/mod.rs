@@ -4,11 +4,13 @@
 
 pub mod activation;
 pub mod domain;
+pub mod dynamic;
 pub mod mlp;
 pub mod tanh;
 pub mod weights;
 
 pub use domain::{Domain, DomainViolation};
+pub use dynamic::{ANALYTIC_NAMES, Coordinates, CoordinatesWorkspace};
 pub use mlp::{Accumulation, Mlp, MlpWorkspace, Normalisation};
 pub use weights::{
     MAX_WEIGHTS_BYTES, Metric, ModelMetadata, RobotParams, load_weights, load_weights_from_bytes,

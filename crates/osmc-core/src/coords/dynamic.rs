@@ -1,0 +1,231 @@
+//! [`Coordinates`]: the one run-time coordinate type — a trained [`Mlp`] or one of the
+//! analytic coordinates — used wherever the choice is made at run time (scenario files,
+//! the Python classes). Dispatch is a `match` on a closed enum, so the workspace needs no
+//! downcast and a call costs one branch.
+
+use crate::chain::PlanarChain;
+use crate::coords::SelfMotionCoordinates;
+use crate::coords::analytic::{JointDifferences, JointSubset, TwoLinkInverseMassPhi};
+use crate::coords::mlp::{Mlp, MlpWorkspace};
+use crate::error::{OsmcError, Result};
+use nalgebra::DMatrix;
+use std::sync::Arc;
+
+/// Names of the analytic coordinates, as scenario files and Python spell them.
+pub const ANALYTIC_NAMES: [&str; 3] = [
+    "joint_subset",
+    "joint_differences",
+    "two_link_inverse_mass_phi",
+];
+
+/// Self-motion coordinates chosen at run time. Cheap to clone (a network is shared).
+#[derive(Debug, Clone)]
+pub enum Coordinates {
+    /// A trained network (eq. 5.5).
+    Mlp(Arc<Mlp>),
+    /// ξ = (q_k)_k, the naive augmentation of §7.4.
+    JointSubset(JointSubset),
+    /// ξ_k = q_k − q_{k+1}: exactly orthogonal to the task "phi" under the identity metric.
+    JointDifferences(JointDifferences),
+    /// The closed-form coordinate orthogonal to "phi" under M⁻¹ on a 2-link chain.
+    TwoLinkInverseMassPhi(TwoLinkInverseMassPhi),
+}
+
+/// The workspace of [`Coordinates`].
+#[derive(Debug)]
+pub enum CoordinatesWorkspace {
+    /// The network's scratch.
+    Mlp(MlpWorkspace),
+    /// Analytic coordinates need none.
+    None,
+}
+
+impl From<Mlp> for Coordinates {
+    fn from(m: Mlp) -> Self {
+        Coordinates::Mlp(Arc::new(m))
+    }
+}
+
+impl From<JointSubset> for Coordinates {
+    fn from(c: JointSubset) -> Self {
+        Coordinates::JointSubset(c)
+    }
+}
+
+impl From<JointDifferences> for Coordinates {
+    fn from(c: JointDifferences) -> Self {
+        Coordinates::JointDifferences(c)
+    }
+}
+
+impl From<TwoLinkInverseMassPhi> for Coordinates {
+    fn from(c: TwoLinkInverseMassPhi) -> Self {
+        Coordinates::TwoLinkInverseMassPhi(c)
+    }
+}
+
+impl Coordinates {
+    /// An analytic coordinate by name ([`ANALYTIC_NAMES`]) for `chain`; `joints` (0-based)
+    /// is required by `"joint_subset"` and refused by the others.
+    pub fn analytic(name: &str, chain: &PlanarChain, joints: Option<&[usize]>) -> Result<Self> {
+        let refuse_joints = || -> Result<()> {
+            match joints {
+                Some(_) => Err(OsmcError::Missing {
+                    what: format!("joints of the {name} coordinates"),
+                    reason: "only joint_subset takes joints".into(),
+                }),
+                None => Ok(()),
+            }
+        };
+        match name {
+            "joint_subset" => {
+                let j = joints.ok_or_else(|| {
+                    OsmcError::dim("joint_subset joints", "a list of joints", "none")
+                })?;
+                Ok(JointSubset::new(chain.dof(), j)?.into())
+            }
+            "joint_differences" => {
+                refuse_joints()?;
+                Ok(JointDifferences::new(chain.dof())?.into())
+            }
+            "two_link_inverse_mass_phi" => {
+                refuse_joints()?;
+                Ok(TwoLinkInverseMassPhi::new(chain)?.into())
+            }
+            other => Err(OsmcError::UnknownName {
+                what: "analytic coordinate".into(),
+                got: other.to_string(),
+                known: ANALYTIC_NAMES.join(", "),
+            }),
+        }
+    }
+
+    /// The kind, as scenario files spell it (`"mlp"` for a network).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Coordinates::Mlp(_) => "mlp",
+            Coordinates::JointSubset(_) => ANALYTIC_NAMES[0],
+            Coordinates::JointDifferences(_) => ANALYTIC_NAMES[1],
+            Coordinates::TwoLinkInverseMassPhi(_) => ANALYTIC_NAMES[2],
+        }
+    }
+
+    /// The selected joints (0-based) when these are joint-subset coordinates.
+    pub fn joint_subset(&self) -> Option<&[usize]> {
+        match self {
+            Coordinates::JointSubset(j) => Some(j.indices()),
+            _ => None,
+        }
+    }
+
+    /// The network, when these are learned coordinates.
+    pub fn mlp(&self) -> Option<&Mlp> {
+        match self {
+            Coordinates::Mlp(m) => Some(m),
+            _ => None,
+        }
+    }
+}
+
+macro_rules! dispatch {
+    ($self:ident, $ws:ident, $c:ident, $w:ident => $body:expr) => {
+        match ($self, $ws) {
+            (Coordinates::Mlp($c), CoordinatesWorkspace::Mlp($w)) => $body,
+            (Coordinates::JointSubset($c), CoordinatesWorkspace::None) => {
+                let $w = &mut ();
+                $body
+            }
+            (Coordinates::JointDifferences($c), CoordinatesWorkspace::None) => {
+                let $w = &mut ();
+                $body
+            }
+            (Coordinates::TwoLinkInverseMassPhi($c), CoordinatesWorkspace::None) => {
+                let $w = &mut ();
+                $body
+            }
+            _ => Err(OsmcError::dim(
+                "coordinate workspace",
+                "the workspace made by these coordinates",
+                "another kind",
+            )),
+        }
+    };
+}
+
+impl SelfMotionCoordinates for Coordinates {
+    type Workspace = CoordinatesWorkspace;
+
+    fn input_dim(&self) -> usize {
+        match self {
+            Coordinates::Mlp(c) => c.input_dim(),
+            Coordinates::JointSubset(c) => c.input_dim(),
+            Coordinates::JointDifferences(c) => c.input_dim(),
+            Coordinates::TwoLinkInverseMassPhi(c) => c.input_dim(),
+        }
+    }
+
+    fn output_dim(&self) -> usize {
+        match self {
+            Coordinates::Mlp(c) => c.output_dim(),
+            Coordinates::JointSubset(c) => c.output_dim(),
+            Coordinates::JointDifferences(c) => c.output_dim(),
+            Coordinates::TwoLinkInverseMassPhi(c) => c.output_dim(),
+        }
+    }
+
+    fn workspace(&self) -> CoordinatesWorkspace {
+        match self {
+            Coordinates::Mlp(c) => CoordinatesWorkspace::Mlp(c.workspace()),
+            _ => CoordinatesWorkspace::None,
+        }
+    }
+
+    fn value(&self, ws: &mut CoordinatesWorkspace, q: &[f64], phi: &mut [f64]) -> Result<()> {
+        dispatch!(self, ws, c, w => c.value(w, q, phi))
+    }
+
+    fn value_and_jacobian(
+        &self,
+        ws: &mut CoordinatesWorkspace,
+        q: &[f64],
+        phi: &mut [f64],
+        jac: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        dispatch!(self, ws, c, w => c.value_and_jacobian(w, q, phi, jac))
+    }
+
+    fn jacobian_dot_times(
+        &self,
+        ws: &mut CoordinatesWorkspace,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
+        dispatch!(self, ws, c, w => c.jacobian_dot_times(w, q, qd, out))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dispatch_matches_the_concrete_coordinates() {
+        let chain = PlanarChain::thesis(3).expect("chain");
+        let c = Coordinates::analytic("joint_subset", &chain, Some(&[2])).expect("subset");
+        let mut ws = c.workspace();
+        let mut phi = [0.0];
+        c.value(&mut ws, &[0.1, 0.2, 0.3], &mut phi).expect("value");
+        assert_eq!(phi, [0.3]);
+        assert_eq!(c.kind(), "joint_subset");
+        assert_eq!(c.joint_subset(), Some(&[2usize][..]));
+        let d = Coordinates::analytic("joint_differences", &chain, None).expect("diffs");
+        assert!(matches!(
+            d.value(&mut ws, &[0.1, 0.2, 0.3], &mut [0.0, 0.0]),
+            Ok(())
+        ));
+        assert!(Coordinates::analytic("joint_differences", &chain, Some(&[1])).is_err());
+        assert!(Coordinates::analytic("nope", &chain, None).is_err());
+        assert!(Coordinates::analytic("two_link_inverse_mass_phi", &chain, None).is_err());
+    }
+}

@@ -1,0 +1,418 @@
+//! The build step of a run: everything a scenario file describes — robot, coordinates,
+//! controller (through osmc-core's registry), initial state, set-point schedule and path —
+//! built, validated in one place, and handed to the loop as a [`Prepared`] run.
+
+use crate::closed_loop::ClosedLoop;
+use crate::domain_watch::DomainWatch;
+use crate::error::{SimError, SimResult};
+use crate::run::RunOptions;
+use crate::scenario::{ControlRate, Scenario, finite_list};
+use crate::square::SquarePath;
+use osmc_core::control::{
+    self, Command, ControllerSpec, DEFAULT_CORRECTION_GAIN, IkConfig, JointGains, NeedsCoordinates,
+    Prefilter, solve_augmented_ik, solve_task_ik,
+};
+use osmc_core::coords::{Coordinates, Domain, SelfMotionCoordinates};
+use osmc_core::{PlanarChain, STANDARD_GRAVITY, Task};
+use std::path::Path;
+
+/// The largest IK residual accepted for the initial state.
+pub const IK_ACCEPT: f64 = 1e-8;
+
+/// A validated run, ready for the loop.
+#[derive(Debug)]
+pub struct Prepared {
+    pub(crate) lp: ClosedLoop,
+    pub(crate) watch: Option<DomainWatch>,
+    pub(crate) q0: Vec<f64>,
+    pub(crate) qd0: Vec<f64>,
+    pub(crate) xa0: Vec<f64>,
+    /// Set-point changes (time, absolute [x_d; ξ_d]).
+    pub(crate) changes: Vec<(f64, Vec<f64>)>,
+    pub(crate) passive: bool,
+}
+
+/// Builds the robot of a scenario.
+pub fn build_chain(sc: &Scenario) -> SimResult<PlanarChain> {
+    let r = &sc.spec.robot;
+    let gravity = r.gravity.unwrap_or(STANDARD_GRAVITY);
+    if let Some(u) = &r.urdf {
+        let path = sc.resolve(u);
+        if !path.exists() {
+            return Err(sc.bad("robot.urdf", format!("file {} not found", path.display())));
+        }
+        let chain = crate::urdf_support::load(&path, r.tip.as_deref())
+            .map_err(|e| SimError::bad(&path.display().to_string(), "robot.urdf", e))?;
+        return chain
+            .with_gravity(gravity)
+            .map_err(|e| sc.bad("robot.gravity", e));
+    }
+    if let Some(n) = r.links {
+        return PlanarChain::thesis(n)
+            .and_then(|c| c.with_gravity(gravity))
+            .map_err(|e| sc.bad("robot.links", e));
+    }
+    let lengths = r.lengths.clone().unwrap_or_default();
+    let masses = match &r.masses {
+        Some(m) => m.clone(),
+        None => return Err(sc.bad("robot.masses", "required with robot.lengths")),
+    };
+    PlanarChain::from_lengths_masses(&lengths, &masses, gravity).map_err(|e| {
+        // Name the field the culprit came from (a zero mass is not a length problem).
+        let field = match &e {
+            osmc_core::OsmcError::InvalidParameter { what, .. }
+            | osmc_core::OsmcError::NonFinite { what, .. }
+            | osmc_core::OsmcError::DimensionMismatch { what, .. }
+                if what.contains("mass") =>
+            {
+                "robot.masses"
+            }
+            osmc_core::OsmcError::InvalidParameter { what, .. }
+            | osmc_core::OsmcError::NonFinite { what, .. }
+                if what.contains("gravity") =>
+            {
+                "robot.gravity"
+            }
+            _ => "robot.lengths",
+        };
+        sc.bad(field, e)
+    })
+}
+
+/// Loads the coordinates of a scenario (or the `model` override) and checks them against
+/// the robot (n inputs, r = n − m outputs, the model's robot and task). A trained model comes
+/// with the domain it was fitted on (if its file records one); analytic coordinates have none.
+pub fn load_coordinates(
+    sc: &Scenario,
+    chain: &PlanarChain,
+    task: &Task,
+    model: Option<&Path>,
+) -> SimResult<Option<(Coordinates, Option<Domain>)>> {
+    let n = chain.dof();
+    let r = n - task.dim();
+    let c = &sc.spec.coordinates;
+    let coords: Coordinates = if let Some(p) = model
+        .map(Path::to_path_buf)
+        .or_else(|| c.model.as_deref().map(|m| sc.resolve(m)))
+    {
+        let (coords, domain) = crate::model_support::load(&p, chain, task)?;
+        check_dims(sc, &coords, n, r)?;
+        return Ok(Some((coords, domain)));
+    } else if let Some(kind) = &c.analytic {
+        match kind.as_str() {
+            "joint_subset" => {
+                let joints = c
+                    .joints
+                    .clone()
+                    .ok_or_else(|| sc.bad("coordinates.joints", "required for joint_subset"))?;
+                if joints.len() != r {
+                    return Err(sc.bad(
+                        "coordinates.joints",
+                        format!(
+                            "{} joints given, but the robot has r = n - m = {r} redundant DoF",
+                            joints.len()
+                        ),
+                    ));
+                }
+                if let Some(i) = joints.iter().position(|&j| j == 0 || j > n) {
+                    return Err(sc.bad(
+                        &format!("coordinates.joints[{i}]"),
+                        format!("{} is not a joint number in 1..={n}", joints[i]),
+                    ));
+                }
+                // Duplicates are named here, 1-based as the field is (the core would
+                // report its 0-based indices).
+                for (i, j) in joints.iter().enumerate() {
+                    if let Some(p) = joints[..i].iter().position(|k| k == j) {
+                        return Err(sc.bad(
+                            &format!("coordinates.joints[{i}]"),
+                            format!("joint {j} is listed twice (also at coordinates.joints[{p}])"),
+                        ));
+                    }
+                }
+                let idx: Vec<usize> = joints.iter().map(|j| j - 1).collect();
+                Coordinates::analytic("joint_subset", chain, Some(&idx))
+                    .map_err(|e| sc.bad("coordinates.joints", e))?
+            }
+            "joint_differences" => {
+                no_joints(sc)?;
+                Coordinates::analytic("joint_differences", chain, None)
+                    .map_err(|e| sc.bad("coordinates.analytic", e))?
+            }
+            "two_link_inverse_mass_phi" => {
+                no_joints(sc)?;
+                Coordinates::analytic("two_link_inverse_mass_phi", chain, None)
+                    .map_err(|e| sc.bad("coordinates.analytic", e))?
+            }
+            other => {
+                return Err(sc.bad(
+                    "coordinates.analytic",
+                    format!("unknown analytic coordinate {other:?}; known: \"joint_subset\", \"joint_differences\", \"two_link_inverse_mass_phi\""),
+                ));
+            }
+        }
+    } else {
+        return Ok(None);
+    };
+    check_dims(sc, &coords, n, r)?;
+    Ok(Some((coords, None)))
+}
+
+fn check_dims(sc: &Scenario, coords: &Coordinates, n: usize, r: usize) -> SimResult<()> {
+    if coords.input_dim() != n || coords.output_dim() != r {
+        return Err(sc.bad(
+            "coordinates",
+            format!(
+                "coordinates map {} joints to {} values, the robot needs {n} -> r = {r}",
+                coords.input_dim(),
+                coords.output_dim()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn no_joints(sc: &Scenario) -> SimResult<()> {
+    if sc.spec.coordinates.joints.is_some() {
+        return Err(sc.bad("coordinates.joints", "only joint_subset takes joints"));
+    }
+    Ok(())
+}
+
+fn expand(
+    sc: &Scenario,
+    field: &str,
+    v: &Option<crate::scenario::OneOrMany>,
+    len: usize,
+    default: Option<f64>,
+) -> SimResult<Vec<f64>> {
+    let v = match (v, default) {
+        (Some(v), _) => v.expand(len).map_err(|e| sc.bad(field, e))?,
+        (None, Some(d)) => vec![d; len],
+        (None, None) => return Err(sc.bad(field, "required by this controller")),
+    };
+    finite_list(sc, field, &v)?;
+    if let Some(i) = v.iter().position(|&x| x < 0.0) {
+        return Err(sc.bad(&format!("{field}[{i}]"), format!("{} must be >= 0", v[i])));
+    }
+    Ok(v)
+}
+
+fn check_len(sc: &Scenario, field: &str, v: &[f64], len: usize) -> SimResult<()> {
+    if v.len() != len {
+        return Err(sc.bad(field, format!("expected {len} values, got {}", v.len())));
+    }
+    finite_list(sc, field, v)
+}
+
+/// Builds everything a run needs from a parsed scenario, validating it on the way (every
+/// refusal names the scenario field).
+pub fn prepare(sc: &Scenario, opts: &RunOptions) -> SimResult<Prepared> {
+    let spec = &sc.spec;
+    let chain = build_chain(sc)?;
+    let n = chain.dof();
+    let task = Task::parse(&spec.robot.task).map_err(|e| sc.bad("robot.task", e))?;
+    let m = task.dim();
+    let reg = spec
+        .controller
+        .registration()
+        .map_err(|e| sc.bad("controller.kind", e))?;
+    let passive = spec.controller.is_passive();
+    let kinematic = reg.command == Command::Velocity;
+    if m >= n && !passive {
+        return Err(sc.bad(
+            "robot.task",
+            format!("task {task} has {m} coordinates but the robot only {n} joints: not redundant"),
+        ));
+    }
+    let r = n - m;
+    let (coords, domain) = match load_coordinates(sc, &chain, &task, opts.model.as_deref())? {
+        Some((c, d)) => (Some(c), d),
+        None => (None, None),
+    };
+    let watch = domain.map(|d| DomainWatch::new(d, &chain, &task));
+    if coords.is_none() && reg.coordinates == NeedsCoordinates::Required {
+        return Err(sc.bad(
+            "coordinates",
+            format!("{} needs coordinates (model or analytic)", reg.name),
+        ));
+    }
+    if reg.trajectory && spec.prefilter.is_none() {
+        return Err(sc.bad(
+            "prefilter",
+            format!("{} needs a [prefilter] section", reg.name),
+        ));
+    }
+    if spec.square.is_some() && task.to_string() != "xy" {
+        return Err(sc.bad(
+            "square",
+            format!("square tracing needs task \"xy\", not \"{task}\""),
+        ));
+    }
+    if kinematic && spec.controller.rate == ControlRate::Zoh {
+        return Err(sc.bad("controller.rate", "zoh applies to the dynamic loop only"));
+    }
+    if kinematic && !spec.torque_pulse.is_empty() {
+        return Err(sc.bad("torque_pulse", "torque pulses need the dynamic loop"));
+    }
+
+    // Gains: what the controller's law reads is required, the rest defaults to 0.
+    let c = &spec.controller;
+    let kx = expand(
+        sc,
+        "controller.stiffness_x",
+        &c.stiffness_x,
+        m,
+        (!reg.uses.stiffness).then_some(0.0),
+    )?;
+    let kxi = expand(
+        sc,
+        "controller.stiffness_xi",
+        &c.stiffness_xi,
+        r,
+        (!reg.uses.stiffness).then_some(0.0),
+    )?;
+    let zeta = expand(
+        sc,
+        "controller.damping_ratio",
+        &c.damping_ratio,
+        n,
+        (!reg.uses.damping_ratio).then_some(0.0),
+    )?;
+    let mut cspec = ControllerSpec::new(task);
+    cspec.stiffness = kx;
+    cspec.stiffness.extend_from_slice(&kxi);
+    cspec.damping_ratio = zeta;
+    cspec.correction_gain = c.correction_gain.unwrap_or(DEFAULT_CORRECTION_GAIN);
+    if !(cspec.correction_gain.is_finite() && cspec.correction_gain > 0.0) {
+        return Err(sc.bad(
+            "controller.correction_gain",
+            format!("{} must be > 0", cspec.correction_gain),
+        ));
+    }
+
+    // Initial state.
+    let init = &spec.initial;
+    let q0 = match (&init.q0, &init.x0) {
+        (Some(q0), None) => {
+            check_len(sc, "initial.q0", q0, n)?;
+            q0.clone()
+        }
+        (None, Some(x0)) => {
+            check_len(sc, "initial.x0", x0, m)?;
+            let guess = init.q_guess.clone().unwrap_or_else(|| vec![0.3; n]);
+            check_len(sc, "initial.q_guess", &guess, n)?;
+            if let Some(xi0) = &init.xi0 {
+                check_len(sc, "initial.xi0", xi0, r)?;
+            }
+            let cfg = IkConfig::default();
+            let solved = match (&init.xi0, coords.as_ref()) {
+                (Some(xi0), Some(c)) => solve_augmented_ik(&chain, &task, c, &guess, x0, xi0, &cfg),
+                (Some(_), None) => return Err(sc.bad("initial.xi0", "needs coordinates")),
+                (None, _) => solve_task_ik(&chain, &task, &guess, x0, &cfg),
+            };
+
+            solved.map_err(|e| {
+                sc.bad(
+                    "initial.x0",
+                    format!("inverse kinematics from q_guess failed: {e}"),
+                )
+            })?
+        }
+        _ => return Err(sc.bad("initial", "give exactly one of q0, x0")),
+    };
+    let qd0 = init.qd0.clone().unwrap_or_else(|| vec![0.0; n]);
+    check_len(sc, "initial.qd0", &qd0, n)?;
+    if kinematic && qd0.iter().any(|&v| v != 0.0) {
+        return Err(sc.bad("initial.qd0", "the kinematic loop has no velocity state"));
+    }
+
+    let prefilter = match &spec.prefilter {
+        Some(p) => Some(Prefilter::new(n, p.omega, p.zeta).map_err(|e| sc.bad("prefilter", e))?),
+        None => None,
+    };
+    cspec.joint_gains = Some(JointGains::RatiosAt { q0: q0.clone() });
+    let ctl = control::build(reg.name, &chain, coords.as_ref(), &cspec)
+        .map_err(|e| sc.bad("controller", e))?;
+    let k = ctl.setpoint_dim();
+    if k != n && k != m {
+        return Err(sc.bad(
+            "coordinates",
+            format!(
+                "{} takes {k} set points, but the task and coordinates give m + r = {n}{}",
+                reg.name,
+                if reg.name == "nullspace" {
+                    " (the null-space baseline acts on analytic = \"joint_subset\" coordinates)"
+                } else {
+                    ""
+                }
+            ),
+        ));
+    }
+    let mut lp = ClosedLoop::new(
+        chain,
+        task,
+        coords,
+        ctl,
+        prefilter,
+        spec.controller.rate == ControlRate::Zoh,
+    );
+    lp.fill_kin(&q0).map_err(|e| sc.bad("initial", e))?;
+    let xa0: Vec<f64> = lp.xa().iter().copied().collect();
+
+    // Schedule → absolute set points.
+    let mut changes: Vec<(f64, Vec<f64>)> = Vec::new();
+    let mut sp = xa0.clone();
+    for (i, e) in spec.schedule.iter().enumerate() {
+        let f = |k: &str| format!("schedule[{i}].{k}");
+        if let Some(v) = &e.x_d {
+            check_len(sc, &f("x_d"), v, m)?;
+            sp[..m].copy_from_slice(v);
+        }
+        if let Some(v) = &e.dx {
+            check_len(sc, &f("dx"), v, m)?;
+            for k in 0..m {
+                sp[k] = xa0[k] + v[k];
+            }
+        }
+        if let Some(v) = &e.xi_d {
+            check_len(sc, &f("xi_d"), v, r)?;
+            sp[m..].copy_from_slice(v);
+        }
+        if let Some(v) = &e.dxi {
+            check_len(sc, &f("dxi"), v, r)?;
+            for k in 0..r {
+                sp[m + k] = xa0[m + k] + v[k];
+            }
+        }
+        changes.push((e.t, sp.clone()));
+    }
+    for (i, p) in spec.torque_pulse.iter().enumerate() {
+        check_len(sc, &format!("torque_pulse[{i}].tau"), &p.tau, n)?;
+    }
+    if let Some(sq) = &spec.square {
+        let corner = match &sq.corner {
+            Some(c) => {
+                check_len(sc, "square.corner", c, 2)?;
+                [c[0], c[1]]
+            }
+            None => [xa0[0], xa0[1]],
+        };
+        lp.path = Some(Box::new(SquarePath {
+            corner,
+            side: sq.side,
+            period: sq.period,
+            cycles: sq.cycles,
+        }));
+    }
+
+    Ok(Prepared {
+        lp,
+        watch,
+        q0,
+        qd0,
+        xa0,
+        changes,
+        passive,
+    })
+}
