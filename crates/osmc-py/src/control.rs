@@ -1,11 +1,8 @@
-//! The controllers of osmc-core as Python classes. Each holds the immutable controller and
-//! its preallocated workspace; a call converts the arguments, runs one allocation-free step
-//! and returns the command together with a dict of the quantities a log needs, so a user
-//! can drive it from a Python loop or from a simulator of their own (MuJoCo, PyBullet).
-
-// The Prefilter signature needs ω₀ = 2π as a literal (pyo3 shows constants as `...`);
-// the const check below ties it to THESIS_OMEGA0, so clippy's "use TAU" does not apply.
-#![allow(clippy::approx_constant)]
+//! The controllers of osmc-core as Python classes, all built through the core's registry
+//! (`osmc_core::control::build`) and stepped through its one `Controller::step`. A class
+//! only converts: its constructor turns keyword arguments into a `ControllerSpec`, its
+//! methods turn arrays into a `State` and a `Setpoint` and the diagnostics into a dict.
+//! [`PyController`] (`osmc.Controller`) reaches every registered controller by name.
 
 use crate::chain::PyPlanarChain;
 use crate::convert::{finite, out_matrix, out1, vector};
@@ -14,15 +11,11 @@ use crate::errors::{IntoPyResult, value_error};
 use numpy::{PyArray1, PyArrayDyn};
 use osmc_core::Task;
 use osmc_core::control::{
-    AugmentedImpedance, AugmentedImpedanceConfig, AugmentedImpedanceWorkspace, AugmentedResolver,
-    AugmentedResolverConfig, AugmentedResolverWorkspace, DEFAULT_SINGULAR_THRESHOLD,
-    FeedforwardConfig, FeedforwardController, FeedforwardWorkspace, Gains, JointImpedance,
-    KinematicConfig, KinematicController, KinematicWorkspace, NullspaceImpedance,
-    NullspaceImpedanceConfig, NullspaceImpedanceWorkspace, Prefilter, PrefilterState,
-    PseudoInverseResolver, PseudoInverseWorkspace, ResolverOutput, Stiffness, THESIS_OMEGA0,
-    THESIS_ZETA, TaskImpedance, TaskImpedanceConfig, TaskImpedanceWorkspace,
+    self, Controller, ControllerSpec, DEFAULT_DAMPING_RATIO, DEFAULT_SINGULAR_THRESHOLD,
+    Diagnostic, JointGains, JointImpedance, KinematicConfig, KinematicController, KinematicStepper,
+    NeedsCoordinates, ResolvedRate, ResolverOutput, Setpoint, State, Stiffness,
 };
-use osmc_core::coords::{Mlp, MlpWorkspace};
+use osmc_core::coords::Coordinates;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::{Mutex, MutexGuard};
@@ -30,11 +23,8 @@ use std::sync::{Mutex, MutexGuard};
 // Python signatures need literal defaults (a constant would show as `...` in the
 // signature and the stubs); these checks keep the literals equal to the core's constants.
 const _: () = assert!(DEFAULT_SINGULAR_THRESHOLD == 1e-6);
-const _: () = assert!(THESIS_OMEGA0 == 6.283185307179586);
-const _: () = assert!(THESIS_ZETA == 0.7);
-
-/// ζ when none is given: the thesis's choice for its impedance experiments.
-const DEFAULT_DAMPING_RATIO: f64 = 0.7;
+const _: () = assert!(DEFAULT_DAMPING_RATIO == 0.7);
+const _: () = assert!(control::DEFAULT_CORRECTION_GAIN == 10.0);
 
 type Log<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyDict>);
 
@@ -58,62 +48,252 @@ fn damping(obj: Option<&Bound<'_, PyAny>>, dim: usize) -> PyResult<Vec<f64>> {
     }
 }
 
-fn task_of(task: Option<&str>, coords: &PyCoordinates) -> PyResult<Task> {
-    let t = Task::parse(task.unwrap_or(&coords.meta.task)).py_err()?;
-    if t.to_string() != coords.meta.task {
-        return Err(value_error(format!(
-            "task: the coordinates complete task {:?}, got {:?}",
-            coords.meta.task,
-            t.to_string()
-        )));
+/// The task: `task` if given (it must agree with the one the coordinates record), else the
+/// coordinates' task.
+fn task_of(task: Option<&str>, coords: Option<&PyCoordinates>) -> PyResult<Task> {
+    let known = coords.and_then(PyCoordinates::task_space);
+    match (task, known) {
+        (Some(t), Some(k)) => {
+            let t = Task::parse(t).py_err()?;
+            if t != k {
+                return Err(value_error(format!(
+                    "task: the coordinates complete task {:?}, got {:?}",
+                    k.to_string(),
+                    t.to_string()
+                )));
+            }
+            Ok(t)
+        }
+        (Some(t), None) => Task::parse(t).py_err(),
+        (None, Some(k)) => Ok(k),
+        (None, None) => Err(value_error(
+            "task: give task= (these coordinates record no task)",
+        )),
     }
-    Ok(t)
-}
-
-/// Task and per-coordinate gains (n entries: task first, then ξ) of the augmented
-/// controllers, after checking that the coordinates belong to the chain.
-fn augmented_gains(
-    chain: &PyPlanarChain,
-    coords: &PyCoordinates,
-    stiffness: &Bound<'_, PyAny>,
-    damping_ratio: Option<&Bound<'_, PyAny>>,
-    task: Option<&str>,
-) -> PyResult<(Task, Gains)> {
-    check_dof(chain, coords)?;
-    let n = chain.chain.dof();
-    let task = task_of(task, coords)?;
-    let gains = Gains::new(
-        &per_coordinate(stiffness, "stiffness", n)?,
-        &damping(damping_ratio, n)?,
-    )
-    .py_err()?;
-    Ok((task, gains))
 }
 
 fn check_dof(chain: &PyPlanarChain, coords: &PyCoordinates) -> PyResult<()> {
-    if chain.chain.dof() != coords.mlp_dof() {
+    if chain.chain.dof() != coords.input_dim() {
         return Err(value_error(format!(
             "coords: expected coordinates for {} joints (the chain's), got {}",
             chain.chain.dof(),
-            coords.mlp_dof()
+            coords.input_dim()
         )));
     }
     Ok(())
 }
 
-fn dict<'py>(
-    py: Python<'py>,
-    vectors: &[(&str, &[f64])],
-    scalars: &[(&str, f64)],
-) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    for (k, v) in vectors {
-        d.set_item(*k, out1(py, v))?;
+/// A registry-built controller behind a lock: converts, steps, converts back.
+#[derive(Debug)]
+struct Stepper {
+    ctl: Mutex<Box<dyn Controller>>,
+    n: usize,
+    m: usize,
+    dim: usize,
+}
+
+impl Stepper {
+    fn build(
+        name: &str,
+        chain: &PyPlanarChain,
+        coords: Option<&PyCoordinates>,
+        spec: &ControllerSpec,
+    ) -> PyResult<Self> {
+        if let Some(c) = coords {
+            check_dof(chain, c)?;
+        }
+        let c: Option<&Coordinates> = coords.map(|c| &c.coords);
+        let ctl = control::build(name, &chain.chain, c, spec).py_err()?;
+        Ok(Stepper {
+            n: ctl.dof(),
+            m: ctl.task().dim(),
+            dim: ctl.setpoint_dim(),
+            ctl: Mutex::new(ctl),
+        })
     }
-    for (k, v) in scalars {
-        d.set_item(*k, *v)?;
+
+    /// One step; `qd`, `vel`, `acc` default to zeros.
+    fn run<'py>(
+        &self,
+        py: Python<'py>,
+        q: &[f64],
+        qd: Option<&[f64]>,
+        pos: &[f64],
+        vel: Option<&[f64]>,
+        acc: Option<&[f64]>,
+    ) -> PyResult<Log<'py>> {
+        let zeros_n = vec![0.0; self.n];
+        let zeros_d = vec![0.0; self.dim];
+        let mut ctl = lock(&self.ctl);
+        ctl.step(
+            State {
+                q,
+                qd: qd.unwrap_or(&zeros_n),
+            },
+            Setpoint {
+                pos,
+                vel: vel.unwrap_or(&zeros_d),
+                acc: acc.unwrap_or(&zeros_d),
+            },
+        )
+        .py_err()?;
+        let log = PyDict::new(py);
+        let mut failed = None;
+        ctl.diagnostics(&mut |k, v| {
+            let r = match v {
+                Diagnostic::Vector(v) => log.set_item(k, out1(py, v)),
+                Diagnostic::Scalar(s) => log.set_item(k, s),
+            };
+            if let Err(e) = r {
+                failed.get_or_insert(e);
+            }
+        });
+        if let Some(e) = failed {
+            return Err(e);
+        }
+        Ok((out1(py, ctl.output().command), log))
     }
-    Ok(d)
+}
+
+fn concat(a: Vec<f64>, b: Vec<f64>) -> Vec<f64> {
+    let mut v = a;
+    v.extend(b);
+    v
+}
+
+/// A spec for the augmented controllers: n gains (task first, then ξ).
+fn augmented_spec(
+    chain: &PyPlanarChain,
+    coords: &PyCoordinates,
+    stiffness: &Bound<'_, PyAny>,
+    damping_ratio: Option<&Bound<'_, PyAny>>,
+    task: Option<&str>,
+    singular_threshold: f64,
+) -> PyResult<ControllerSpec> {
+    check_dof(chain, coords)?;
+    let n = chain.chain.dof();
+    let mut spec = ControllerSpec::new(task_of(task, Some(coords))?);
+    spec.stiffness = per_coordinate(stiffness, "stiffness", n)?;
+    spec.damping_ratio = damping(damping_ratio, n)?;
+    spec.singular_threshold = finite(singular_threshold, "singular_threshold")?;
+    Ok(spec)
+}
+
+/// Any registered controller by name (``osmc.controllers()`` lists them), on learned or
+/// analytic coordinates. ``step(q, qd, pos, vel=None, acc=None)`` returns
+/// ``(command, log)``: torques or joint velocities (``command_kind``) and the
+/// controller's named diagnostics. The set points have ``setpoint_dim`` entries, task
+/// first. Gains are scalars or vectors (n entries with coordinates, else m).
+#[derive(Debug)]
+#[pyclass(name = "Controller", module = "osmc", frozen)]
+pub struct PyController {
+    inner: Stepper,
+    name: &'static str,
+    command: &'static str,
+}
+
+#[pymethods]
+impl PyController {
+    #[new]
+    #[pyo3(signature = (name, chain, coords=None, stiffness=None, damping_ratio=None, task=None, singular_threshold=1e-6, correction_gain=10.0, xi_gain=0.0, joint_stiffness=None, joint_damping=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        name: &str,
+        chain: PyRef<'_, PyPlanarChain>,
+        coords: Option<PyRef<'_, PyCoordinates>>,
+        stiffness: Option<&Bound<'_, PyAny>>,
+        damping_ratio: Option<&Bound<'_, PyAny>>,
+        task: Option<&str>,
+        singular_threshold: f64,
+        correction_gain: f64,
+        xi_gain: f64,
+        joint_stiffness: Option<&Bound<'_, PyAny>>,
+        joint_damping: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let reg = control::registry::lookup(name).ok_or_else(|| {
+            value_error(format!(
+                "name: unknown controller {name:?}; known: {}",
+                control::registry::names().join(", ")
+            ))
+        })?;
+        let coords = coords.as_deref();
+        let task = task_of(task, coords)?;
+        let n = chain.chain.dof();
+        let dim = if reg.coordinates == NeedsCoordinates::Required {
+            n
+        } else {
+            task.dim()
+        };
+        let mut spec = ControllerSpec::new(task);
+        if let Some(k) = stiffness {
+            spec.stiffness = per_coordinate(k, "stiffness", dim)?;
+        } else if reg.uses.stiffness {
+            return Err(value_error(format!("stiffness: {} needs it", reg.name)));
+        }
+        spec.damping_ratio = damping(damping_ratio, dim)?;
+        spec.singular_threshold = finite(singular_threshold, "singular_threshold")?;
+        spec.correction_gain = finite(correction_gain, "correction_gain")?;
+        spec.xi_gain = finite(xi_gain, "xi_gain")?;
+        if let (Some(k), Some(d)) = (joint_stiffness, joint_damping) {
+            spec.joint_gains = Some(JointGains::Impedance(
+                JointImpedance::new(
+                    &per_coordinate(k, "joint_stiffness", n)?,
+                    &per_coordinate(d, "joint_damping", n)?,
+                )
+                .py_err()?,
+            ));
+        }
+        let inner = Stepper::build(reg.name, &chain, coords, &spec)?;
+        Ok(PyController {
+            inner,
+            name: reg.name,
+            command: reg.command.name(),
+        })
+    }
+
+    /// The registry name.
+    #[getter]
+    fn name(&self) -> &'static str {
+        self.name
+    }
+
+    /// ``"torque"`` or ``"velocity"``.
+    #[getter]
+    fn command_kind(&self) -> &'static str {
+        self.command
+    }
+
+    /// The length of each set-point vector.
+    #[getter]
+    fn setpoint_dim(&self) -> usize {
+        self.inner.dim
+    }
+
+    /// One step: ``(command, log)``.
+    #[pyo3(signature = (q, qd, pos, vel=None, acc=None))]
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        pos: &Bound<'py, PyAny>,
+        vel: Option<&Bound<'py, PyAny>>,
+        acc: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Log<'py>> {
+        let (n, d) = (self.inner.n, self.inner.dim);
+        let (q, qd) = (vector(q, "q", n)?, vector(qd, "qd", n)?);
+        let pos = vector(pos, "pos", d)?;
+        let vel = vel.map(|v| vector(v, "vel", d)).transpose()?;
+        let acc = acc.map(|v| vector(v, "acc", d)).transpose()?;
+        self.inner
+            .run(py, &q, Some(&qd), &pos, vel.as_deref(), acc.as_deref())
+    }
+}
+
+/// The names of the registered controllers (for :class:`Controller`).
+#[pyfunction]
+pub fn controllers() -> Vec<&'static str> {
+    control::registry::names()
 }
 
 /// Augmented impedance on J_a = [J; N] (thesis eq. 4.27–4.29): τ = J_aᵀ(−K_a e − D_a ẋ_a) + g
@@ -128,8 +308,7 @@ fn dict<'py>(
 #[derive(Debug)]
 #[pyclass(name = "AugmentedImpedance", module = "osmc", frozen)]
 pub struct PyAugmentedImpedance {
-    ctrl: AugmentedImpedance<Mlp>,
-    ws: Mutex<AugmentedImpedanceWorkspace<MlpWorkspace>>,
+    inner: Stepper,
 }
 
 #[pymethods]
@@ -144,12 +323,16 @@ impl PyAugmentedImpedance {
         task: Option<&str>,
         singular_threshold: f64,
     ) -> PyResult<Self> {
-        let (task, gains) = augmented_gains(&chain, &coords, stiffness, damping_ratio, task)?;
-        let mut config = AugmentedImpedanceConfig::new(task, gains);
-        config.singular_threshold = finite(singular_threshold, "singular_threshold")?;
-        let ctrl = AugmentedImpedance::new(&chain.chain, coords.mlp.clone(), config).py_err()?;
-        let ws = Mutex::new(ctrl.workspace());
-        Ok(PyAugmentedImpedance { ctrl, ws })
+        let spec = augmented_spec(
+            &chain,
+            &coords,
+            stiffness,
+            damping_ratio,
+            task,
+            singular_threshold,
+        )?;
+        let inner = Stepper::build("augmented_impedance", &chain, Some(&coords), &spec)?;
+        Ok(PyAugmentedImpedance { inner })
     }
 
     /// One step: ``(tau, log)`` for the state (q, qd) and the set points x_d (m), xi_d (r).
@@ -162,28 +345,10 @@ impl PyAugmentedImpedance {
         x_d: &Bound<'py, PyAny>,
         xi_d: &Bound<'py, PyAny>,
     ) -> PyResult<Log<'py>> {
-        let n = self.ctrl.chain().dof();
-        let m = self.ctrl.config().task.dim();
+        let (n, m) = (self.inner.n, self.inner.m);
         let (q, qd) = (vector(q, "q", n)?, vector(qd, "qd", n)?);
-        let (x_d, xi_d) = (vector(x_d, "x_d", m)?, vector(xi_d, "xi_d", n - m)?);
-        let mut ws = lock(&self.ws);
-        let o = self.ctrl.torque(&mut ws, &q, &qd, &x_d, &xi_d).py_err()?;
-        let log = dict(
-            py,
-            &[
-                ("x", &o.x),
-                ("xi", &o.xi),
-                ("x_error", &o.x_error),
-                ("xi_error", &o.xi_error),
-                ("xa_dot", &o.xa_dot),
-                ("f_a", &o.f_a),
-                ("xdd_err", &o.xdd_err),
-                ("xdd_curv", &o.xdd_curv),
-                ("xdd_cc", &o.xdd_cc),
-            ],
-            &[("sigma_min_ja", o.sigma_min_ja)],
-        )?;
-        Ok((out1(py, &o.tau), log))
+        let pos = concat(vector(x_d, "x_d", m)?, vector(xi_d, "xi_d", n - m)?);
+        self.inner.run(py, &q, Some(&qd), &pos, None, None)
     }
 
     /// Alias of :meth:`torque`.
@@ -206,9 +371,7 @@ impl PyAugmentedImpedance {
 #[derive(Debug)]
 #[pyclass(name = "FeedforwardController", module = "osmc", frozen)]
 pub struct PyFeedforward {
-    ctrl: FeedforwardController<Mlp>,
-    ws: Mutex<FeedforwardWorkspace<MlpWorkspace>>,
-    n: usize,
+    inner: Stepper,
 }
 
 #[pymethods]
@@ -223,13 +386,16 @@ impl PyFeedforward {
         task: Option<&str>,
         singular_threshold: f64,
     ) -> PyResult<Self> {
-        let n = chain.chain.dof();
-        let (task, gains) = augmented_gains(&chain, &coords, stiffness, damping_ratio, task)?;
-        let mut config = FeedforwardConfig::new(task, gains);
-        config.singular_threshold = finite(singular_threshold, "singular_threshold")?;
-        let ctrl = FeedforwardController::new(&chain.chain, coords.mlp.clone(), config).py_err()?;
-        let ws = Mutex::new(ctrl.workspace());
-        Ok(PyFeedforward { ctrl, ws, n })
+        let spec = augmented_spec(
+            &chain,
+            &coords,
+            stiffness,
+            damping_ratio,
+            task,
+            singular_threshold,
+        )?;
+        let inner = Stepper::build("augmented_feedforward", &chain, Some(&coords), &spec)?;
+        Ok(PyFeedforward { inner })
     }
 
     /// One step: ``(tau, log)``; log: x, xi, xa_error, xa_dot_error, f_ff, f_fb, qd_d,
@@ -243,112 +409,13 @@ impl PyFeedforward {
         xa_d_dot: &Bound<'py, PyAny>,
         xa_d_ddot: &Bound<'py, PyAny>,
     ) -> PyResult<Log<'py>> {
-        let n = self.n;
+        let n = self.inner.n;
         let (q, qd) = (vector(q, "q", n)?, vector(qd, "qd", n)?);
         let xa_d = vector(xa_d, "xa_d", n)?;
         let xa_d_dot = vector(xa_d_dot, "xa_d_dot", n)?;
         let xa_d_ddot = vector(xa_d_ddot, "xa_d_ddot", n)?;
-        let mut ws = lock(&self.ws);
-        let o = self
-            .ctrl
-            .torque(&mut ws, &q, &qd, &xa_d, &xa_d_dot, &xa_d_ddot)
-            .py_err()?;
-        let log = dict(
-            py,
-            &[
-                ("x", &o.x),
-                ("xi", &o.xi),
-                ("xa_error", &o.xa_error),
-                ("xa_dot_error", &o.xa_dot_error),
-                ("f_ff", &o.f_ff),
-                ("f_fb", &o.f_fb),
-                ("qd_d", &o.qd_d),
-                ("ja_dot_qd_d", &o.ja_dot_qd_d),
-                ("xdd_err", &o.xdd_err),
-                ("xdd_curv", &o.xdd_curv),
-                ("xdd_cc", &o.xdd_cc),
-            ],
-            &[("sigma_min_ja", o.sigma_min_ja)],
-        )?;
-        Ok((out1(py, &o.tau), log))
-    }
-}
-
-/// The second-order set-point prefilter of thesis eq. 6.13,
-/// ẍ_d = ω₀²(x̂_d − x_d) − 2ζω₀ẋ_d, with its own RK4 step (defaults: the thesis's
-/// ω₀ = 2π, ζ = 0.7). Start it at ``x0``; ``step(target, dt)`` advances the state and
-/// returns ``(x_d, xd_d, xdd_d)`` after the step.
-#[derive(Debug)]
-#[pyclass(name = "Prefilter", module = "osmc")]
-pub struct PyPrefilter {
-    state: PrefilterState,
-}
-
-#[pymethods]
-impl PyPrefilter {
-    #[new]
-    #[pyo3(signature = (x0, omega0=6.283185307179586, zeta=0.7))]
-    fn new(x0: &Bound<'_, PyAny>, omega0: f64, zeta: f64) -> PyResult<Self> {
-        let x0 = crate::convert::any_vector(x0, "x0")?;
-        let filter = Prefilter::new(x0.len(), omega0, zeta).py_err()?;
-        Ok(PyPrefilter {
-            state: PrefilterState::new(filter, &x0).py_err()?,
-        })
-    }
-
-    /// x_d, the filtered position.
-    #[getter]
-    fn position<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        out1(py, self.state.position())
-    }
-
-    /// ẋ_d, the filtered velocity.
-    #[getter]
-    fn velocity<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        out1(py, self.state.velocity())
-    }
-
-    /// (x_d, ẋ_d, ẍ_d) of the current state for the input ``target`` (no step).
-    #[allow(clippy::type_complexity)]
-    fn desired<'py>(
-        &self,
-        py: Python<'py>,
-        target: &Bound<'py, PyAny>,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-    )> {
-        let d = self.state.filter().dim();
-        let target = vector(target, "target", d)?;
-        let (mut x, mut v, mut a) = (vec![0.0; d], vec![0.0; d], vec![0.0; d]);
-        self.state
-            .filter()
-            .desired(self.state.state(), &target, &mut x, &mut v, &mut a)
-            .py_err()?;
-        Ok((out1(py, &x), out1(py, &v), out1(py, &a)))
-    }
-
-    /// Advances by ``dt`` (RK4) toward ``target``; returns (x_d, ẋ_d, ẍ_d) after the step.
-    #[allow(clippy::type_complexity)]
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        target: &Bound<'py, PyAny>,
-        dt: f64,
-    ) -> PyResult<(
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<f64>>,
-    )> {
-        let d = self.state.filter().dim();
-        let t = vector(target, "target", d)?;
-        let dt = finite(dt, "dt")?;
-        if dt <= 0.0 {
-            return Err(value_error(format!("dt must be > 0, got {dt}")));
-        }
-        self.state.step_rk4(&t, dt).py_err()?;
-        self.desired(py, target)
+        self.inner
+            .run(py, &q, Some(&qd), &xa_d, Some(&xa_d_dot), Some(&xa_d_ddot))
     }
 }
 
@@ -357,10 +424,8 @@ impl PyPrefilter {
 #[derive(Debug)]
 #[pyclass(name = "KinematicController", module = "osmc", frozen)]
 pub struct PyKinematic {
-    ctrl: KinematicController<Mlp>,
-    ws: Mutex<KinematicWorkspace<MlpWorkspace>>,
-    n: usize,
-    m: usize,
+    inner: Stepper,
+    linear: Mutex<KinematicStepper<Coordinates>>,
 }
 
 #[pymethods]
@@ -375,13 +440,19 @@ impl PyKinematic {
     ) -> PyResult<Self> {
         check_dof(&chain, &coords)?;
         let n = chain.chain.dof();
-        let task = task_of(task, &coords)?;
-        let m = task.dim();
-        let stiffness = Stiffness::new(&per_coordinate(stiffness, "stiffness", n)?).py_err()?;
-        let config = KinematicConfig { task, stiffness };
-        let ctrl = KinematicController::new(&chain.chain, coords.mlp.clone(), config).py_err()?;
-        let ws = Mutex::new(ctrl.workspace());
-        Ok(PyKinematic { ctrl, ws, n, m })
+        let mut spec = ControllerSpec::new(task_of(task, Some(&coords))?);
+        spec.stiffness = per_coordinate(stiffness, "stiffness", n)?;
+        let inner = Stepper::build("kinematic", &chain, Some(&coords), &spec)?;
+        // The linearisation (eq. 6.3) is not a control step: the concrete controller.
+        let config = KinematicConfig {
+            task: spec.task,
+            stiffness: Stiffness::new(&spec.stiffness).py_err()?,
+        };
+        let ctl = KinematicController::new(&chain.chain, coords.coords.clone(), config).py_err()?;
+        Ok(PyKinematic {
+            inner,
+            linear: Mutex::new(KinematicStepper::new(ctl)),
+        })
     }
 
     /// One step: ``(qd, log)``; log: x, xi, x_error, xi_error, sigma_min_ja.
@@ -392,24 +463,10 @@ impl PyKinematic {
         x_d: &Bound<'py, PyAny>,
         xi_d: &Bound<'py, PyAny>,
     ) -> PyResult<Log<'py>> {
-        let q = vector(q, "q", self.n)?;
-        let (x_d, xi_d) = (
-            vector(x_d, "x_d", self.m)?,
-            vector(xi_d, "xi_d", self.n - self.m)?,
-        );
-        let mut ws = lock(&self.ws);
-        let o = self.ctrl.velocity(&mut ws, &q, &x_d, &xi_d).py_err()?;
-        let log = dict(
-            py,
-            &[
-                ("x", &o.x),
-                ("xi", &o.xi),
-                ("x_error", &o.x_error),
-                ("xi_error", &o.xi_error),
-            ],
-            &[("sigma_min_ja", o.sigma_min_ja)],
-        )?;
-        Ok((out1(py, &o.qd), log))
+        let (n, m) = (self.inner.n, self.inner.m);
+        let q = vector(q, "q", n)?;
+        let pos = concat(vector(x_d, "x_d", m)?, vector(xi_d, "xi_d", n - m)?);
+        self.inner.run(py, &q, None, &pos, None, None)
     }
 
     /// Alias of :meth:`velocity`.
@@ -429,30 +486,10 @@ impl PyKinematic {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let q = vector(q, "q", self.n)?;
-        let mut ws = lock(&self.ws);
-        out_matrix(py, self.ctrl.linearisation(&mut ws, &q).py_err()?)
+        let q = vector(q, "q", self.inner.n)?;
+        let mut lin = lock(&self.linear);
+        out_matrix(py, lin.linearisation(&q).py_err()?)
     }
-}
-
-fn task_gains(
-    chain: &PyPlanarChain,
-    task: &str,
-    stiffness: &Bound<'_, PyAny>,
-    damping_ratio: Option<&Bound<'_, PyAny>>,
-    singular_threshold: f64,
-) -> PyResult<TaskImpedanceConfig> {
-    let _ = chain;
-    let task = Task::parse(task).py_err()?;
-    let m = task.dim();
-    let gains = Gains::new(
-        &per_coordinate(stiffness, "stiffness", m)?,
-        &damping(damping_ratio, m)?,
-    )
-    .py_err()?;
-    let mut config = TaskImpedanceConfig::new(task, gains);
-    config.singular_threshold = finite(singular_threshold, "singular_threshold")?;
-    Ok(config)
 }
 
 /// Task impedance (thesis eq. 3.31): τ = Jᵀ(−K e − D ẋ_e) + g with the damping design of
@@ -461,10 +498,21 @@ fn task_gains(
 #[derive(Debug)]
 #[pyclass(name = "TaskImpedance", module = "osmc", frozen)]
 pub struct PyTaskImpedance {
-    ctrl: TaskImpedance,
-    ws: Mutex<TaskImpedanceWorkspace>,
-    n: usize,
-    m: usize,
+    inner: Stepper,
+}
+
+fn task_spec(
+    task: &str,
+    stiffness: &Bound<'_, PyAny>,
+    damping_ratio: Option<&Bound<'_, PyAny>>,
+    singular_threshold: f64,
+) -> PyResult<ControllerSpec> {
+    let mut spec = ControllerSpec::new(Task::parse(task).py_err()?);
+    let m = spec.task.dim();
+    spec.stiffness = per_coordinate(stiffness, "stiffness", m)?;
+    spec.damping_ratio = damping(damping_ratio, m)?;
+    spec.singular_threshold = finite(singular_threshold, "singular_threshold")?;
+    Ok(spec)
 }
 
 #[pymethods]
@@ -478,16 +526,9 @@ impl PyTaskImpedance {
         damping_ratio: Option<&Bound<'_, PyAny>>,
         singular_threshold: f64,
     ) -> PyResult<Self> {
-        let config = task_gains(&chain, task, stiffness, damping_ratio, singular_threshold)?;
-        let m = config.task.dim();
-        let ctrl = TaskImpedance::new(&chain.chain, config).py_err()?;
-        let ws = Mutex::new(ctrl.workspace());
-        Ok(PyTaskImpedance {
-            ctrl,
-            ws,
-            n: chain.chain.dof(),
-            m,
-        })
+        let spec = task_spec(task, stiffness, damping_ratio, singular_threshold)?;
+        let inner = Stepper::build("task_impedance", &chain, None, &spec)?;
+        Ok(PyTaskImpedance { inner })
     }
 
     /// One step: ``(tau, log)``; log: x, x_error, x_dot, f, sigma_min_j.
@@ -499,21 +540,10 @@ impl PyTaskImpedance {
         x_d: &Bound<'py, PyAny>,
         xd_d: &Bound<'py, PyAny>,
     ) -> PyResult<Log<'py>> {
-        let (q, qd) = (vector(q, "q", self.n)?, vector(qd, "qd", self.n)?);
-        let (x_d, xd_d) = (vector(x_d, "x_d", self.m)?, vector(xd_d, "xd_d", self.m)?);
-        let mut ws = lock(&self.ws);
-        let o = self.ctrl.torque(&mut ws, &q, &qd, &x_d, &xd_d).py_err()?;
-        let log = dict(
-            py,
-            &[
-                ("x", &o.x),
-                ("x_error", &o.x_error),
-                ("x_dot", &o.x_dot),
-                ("f", &o.f),
-            ],
-            &[("sigma_min_j", o.sigma_min_j)],
-        )?;
-        Ok((out1(py, &o.tau), log))
+        let (n, m) = (self.inner.n, self.inner.m);
+        let (q, qd) = (vector(q, "q", n)?, vector(qd, "qd", n)?);
+        let (x_d, xd_d) = (vector(x_d, "x_d", m)?, vector(xd_d, "xd_d", m)?);
+        self.inner.run(py, &q, Some(&qd), &x_d, Some(&xd_d), None)
     }
 }
 
@@ -523,10 +553,7 @@ impl PyTaskImpedance {
 #[derive(Debug)]
 #[pyclass(name = "NullspaceImpedance", module = "osmc", frozen)]
 pub struct PyNullspaceImpedance {
-    ctrl: NullspaceImpedance,
-    ws: Mutex<NullspaceImpedanceWorkspace>,
-    n: usize,
-    m: usize,
+    inner: Stepper,
 }
 
 #[pymethods]
@@ -544,20 +571,17 @@ impl PyNullspaceImpedance {
         singular_threshold: f64,
     ) -> PyResult<Self> {
         let n = chain.chain.dof();
-        let task_cfg = task_gains(&chain, task, stiffness, damping_ratio, singular_threshold)?;
-        let m = task_cfg.task.dim();
-        let joint = JointImpedance::new(
-            &per_coordinate(joint_stiffness, "joint_stiffness", n)?,
-            &per_coordinate(joint_damping, "joint_damping", n)?,
-        )
-        .py_err()?;
-        let config = NullspaceImpedanceConfig {
-            task: task_cfg,
-            joint,
-        };
-        let ctrl = NullspaceImpedance::new(&chain.chain, config).py_err()?;
-        let ws = Mutex::new(ctrl.workspace());
-        Ok(PyNullspaceImpedance { ctrl, ws, n, m })
+        let mut spec = task_spec(task, stiffness, damping_ratio, singular_threshold)?;
+        spec.joint_gains = Some(JointGains::Impedance(
+            JointImpedance::new(
+                &per_coordinate(joint_stiffness, "joint_stiffness", n)?,
+                &per_coordinate(joint_damping, "joint_damping", n)?,
+            )
+            .py_err()?,
+        ));
+        spec.joints = Some((0..n).collect());
+        let inner = Stepper::build("nullspace", &chain, None, &spec)?;
+        Ok(PyNullspaceImpedance { inner })
     }
 
     /// One step: ``(tau, log)``; log: x, x_error, x_dot, f, sigma_min_j (task part), tau_task,
@@ -571,39 +595,55 @@ impl PyNullspaceImpedance {
         xd_d: &Bound<'py, PyAny>,
         q_d: &Bound<'py, PyAny>,
     ) -> PyResult<Log<'py>> {
-        let (q, qd) = (vector(q, "q", self.n)?, vector(qd, "qd", self.n)?);
-        let (x_d, xd_d) = (vector(x_d, "x_d", self.m)?, vector(xd_d, "xd_d", self.m)?);
-        let q_d = vector(q_d, "q_d", self.n)?;
-        let mut ws = lock(&self.ws);
-        let o = self
-            .ctrl
-            .torque(&mut ws, &q, &qd, &x_d, &xd_d, &q_d)
-            .py_err()?;
-        let t = &o.task;
-        let log = dict(
-            py,
-            &[
-                ("x", &t.x),
-                ("x_error", &t.x_error),
-                ("x_dot", &t.x_dot),
-                ("f", &t.f),
-                ("tau_task", &t.tau),
-                ("tau0", &o.tau0),
-                ("tau_null", &o.tau_null),
-            ],
-            &[("sigma_min_j", t.sigma_min_j)],
-        )?;
-        Ok((out1(py, &o.tau), log))
+        let (n, m) = (self.inner.n, self.inner.m);
+        let (q, qd) = (vector(q, "q", n)?, vector(qd, "qd", n)?);
+        let (x_d, xd_d) = (vector(x_d, "x_d", m)?, vector(xd_d, "xd_d", m)?);
+        let pos = concat(x_d, vector(q_d, "q_d", n)?);
+        let vel = concat(xd_d, vec![0.0; n]);
+        self.inner.run(py, &q, Some(&qd), &pos, Some(&vel), None)
     }
 }
 
 fn resolver_log<'py>(py: Python<'py>, o: &ResolverOutput) -> PyResult<Log<'py>> {
-    let log = dict(
-        py,
-        &[("x", &o.x), ("xi", &o.xi)],
-        &[("sigma_min", o.sigma_min)],
-    )?;
+    let log = PyDict::new(py);
+    log.set_item("x", out1(py, &o.x))?;
+    log.set_item("xi", out1(py, &o.xi))?;
+    log.set_item("sigma_min", o.sigma_min)?;
     Ok((out1(py, &o.dq), log))
+}
+
+/// The position-level side of a resolved-rate controller (core `ResolvedRate`).
+#[derive(Debug)]
+struct Resolver {
+    res: Mutex<ResolvedRate>,
+    n: usize,
+    m: usize,
+    r: usize,
+}
+
+impl Resolver {
+    fn delta<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        dx: &Bound<'py, PyAny>,
+        xi_ref: Option<&Bound<'py, PyAny>>,
+        target: bool,
+    ) -> PyResult<Log<'py>> {
+        let q = vector(q, "q", self.n)?;
+        let v = vector(dx, if target { "x_target" } else { "dx" }, self.m)?;
+        let xi_ref = match xi_ref {
+            Some(x) => vector(x, "xi_ref", self.r)?,
+            None => Vec::new(),
+        };
+        let mut res = lock(&self.res);
+        let o = if target {
+            res.toward(&q, &v, &xi_ref)
+        } else {
+            res.delta(&q, &v, &xi_ref)
+        };
+        resolver_log(py, o.py_err()?)
+    }
 }
 
 /// Position-level resolver with the pseudo-inverse, Δq = J⁺(q) Δx (thesis eq. 7.3).
@@ -611,10 +651,7 @@ fn resolver_log<'py>(py: Python<'py>, o: &ResolverOutput) -> PyResult<Log<'py>> 
 #[derive(Debug)]
 #[pyclass(name = "PseudoInverseResolver", module = "osmc", frozen)]
 pub struct PyPseudoInverseResolver {
-    res: PseudoInverseResolver,
-    ws: Mutex<PseudoInverseWorkspace>,
-    n: usize,
-    m: usize,
+    inner: Resolver,
 }
 
 #[pymethods]
@@ -622,20 +659,16 @@ impl PyPseudoInverseResolver {
     #[new]
     #[pyo3(signature = (chain, task="xy", singular_threshold=1e-6))]
     fn new(chain: PyRef<'_, PyPlanarChain>, task: &str, singular_threshold: f64) -> PyResult<Self> {
-        let task = Task::parse(task).py_err()?;
-        let m = task.dim();
-        let res = PseudoInverseResolver::new(
-            &chain.chain,
-            task,
-            finite(singular_threshold, "singular_threshold")?,
-        )
-        .py_err()?;
-        let ws = Mutex::new(res.workspace());
+        let mut spec = ControllerSpec::new(Task::parse(task).py_err()?);
+        spec.singular_threshold = finite(singular_threshold, "singular_threshold")?;
+        let res = ResolvedRate::pseudoinverse(&chain.chain, &spec).py_err()?;
         Ok(PyPseudoInverseResolver {
-            res,
-            ws,
-            n: chain.chain.dof(),
-            m,
+            inner: Resolver {
+                res: Mutex::new(res),
+                n: chain.chain.dof(),
+                m: spec.task.dim(),
+                r: 0,
+            },
         })
     }
 
@@ -646,9 +679,7 @@ impl PyPseudoInverseResolver {
         q: &Bound<'py, PyAny>,
         dx: &Bound<'py, PyAny>,
     ) -> PyResult<Log<'py>> {
-        let (q, dx) = (vector(q, "q", self.n)?, vector(dx, "dx", self.m)?);
-        let mut ws = lock(&self.ws);
-        resolver_log(py, self.res.delta(&mut ws, &q, &dx).py_err()?)
+        self.inner.delta(py, q, dx, None, false)
     }
 
     /// Δq = J⁺(q)(x_target − f(q)): ``(dq, log)``.
@@ -658,12 +689,7 @@ impl PyPseudoInverseResolver {
         q: &Bound<'py, PyAny>,
         x_target: &Bound<'py, PyAny>,
     ) -> PyResult<Log<'py>> {
-        let (q, x) = (
-            vector(q, "q", self.n)?,
-            vector(x_target, "x_target", self.m)?,
-        );
-        let mut ws = lock(&self.ws);
-        resolver_log(py, self.res.toward(&mut ws, &q, &x).py_err()?)
+        self.inner.delta(py, q, x_target, None, true)
     }
 }
 
@@ -673,10 +699,7 @@ impl PyPseudoInverseResolver {
 #[derive(Debug)]
 #[pyclass(name = "AugmentedResolver", module = "osmc", frozen)]
 pub struct PyAugmentedResolver {
-    res: AugmentedResolver<Mlp>,
-    ws: Mutex<AugmentedResolverWorkspace<MlpWorkspace>>,
-    n: usize,
-    m: usize,
+    inner: Resolver,
 }
 
 #[pymethods]
@@ -691,20 +714,19 @@ impl PyAugmentedResolver {
         singular_threshold: f64,
     ) -> PyResult<Self> {
         check_dof(&chain, &coords)?;
-        let task = task_of(task, &coords)?;
-        let m = task.dim();
-        let config = AugmentedResolverConfig {
-            task,
-            xi_gain: finite(xi_gain, "xi_gain")?,
-            singular_threshold: finite(singular_threshold, "singular_threshold")?,
-        };
-        let res = AugmentedResolver::new(&chain.chain, coords.mlp.clone(), config).py_err()?;
-        let ws = Mutex::new(res.workspace());
+        let mut spec = ControllerSpec::new(task_of(task, Some(&coords))?);
+        spec.xi_gain = finite(xi_gain, "xi_gain")?;
+        spec.singular_threshold = finite(singular_threshold, "singular_threshold")?;
+        let res =
+            ResolvedRate::augmented_inverse(&chain.chain, coords.coords.clone(), &spec).py_err()?;
+        let (n, m) = (chain.chain.dof(), spec.task.dim());
         Ok(PyAugmentedResolver {
-            res,
-            ws,
-            n: chain.chain.dof(),
-            m,
+            inner: Resolver {
+                res: Mutex::new(res),
+                n,
+                m,
+                r: n - m,
+            },
         })
     }
 
@@ -716,10 +738,7 @@ impl PyAugmentedResolver {
         dx: &Bound<'py, PyAny>,
         xi_ref: &Bound<'py, PyAny>,
     ) -> PyResult<Log<'py>> {
-        let (q, dx) = (vector(q, "q", self.n)?, vector(dx, "dx", self.m)?);
-        let xi_ref = vector(xi_ref, "xi_ref", self.n - self.m)?;
-        let mut ws = lock(&self.ws);
-        resolver_log(py, self.res.delta(&mut ws, &q, &dx, &xi_ref).py_err()?)
+        self.inner.delta(py, q, dx, Some(xi_ref), false)
     }
 
     /// Δq = J_a⁻¹[x_target − f(q); k(ξ_ref − φ(q))]: ``(dq, log)``.
@@ -730,12 +749,6 @@ impl PyAugmentedResolver {
         x_target: &Bound<'py, PyAny>,
         xi_ref: &Bound<'py, PyAny>,
     ) -> PyResult<Log<'py>> {
-        let (q, x) = (
-            vector(q, "q", self.n)?,
-            vector(x_target, "x_target", self.m)?,
-        );
-        let xi_ref = vector(xi_ref, "xi_ref", self.n - self.m)?;
-        let mut ws = lock(&self.ws);
-        resolver_log(py, self.res.toward(&mut ws, &q, &x, &xi_ref).py_err()?)
+        self.inner.delta(py, q, x_target, Some(xi_ref), true)
     }
 }

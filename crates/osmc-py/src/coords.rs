@@ -1,12 +1,16 @@
-//! `osmc.Coordinates`: learned self-motion coordinates ξ = φ(q) read from a weight file.
+//! `osmc.Coordinates`: self-motion coordinates ξ = φ(q) — learned ones read from a weight
+//! file, or analytic ones — as osmc-core's run-time [`Coordinates`].
 
 use crate::chain::PyPlanarChain;
 use crate::convert::{out_matrix, out_nd, out1, rows, vector};
-use crate::errors::{IntoPyResult, to_py, zeros};
+use crate::errors::{IntoPyResult, to_py, value_error, zeros};
 use numpy::{PyArray1, PyArrayDyn};
 use osmc_core::OsmcError;
+use osmc_core::Task;
 use osmc_core::batch;
-use osmc_core::coords::{Mlp, MlpWorkspace, ModelMetadata, SelfMotionCoordinates, load_weights};
+use osmc_core::coords::{
+    Coordinates, CoordinatesWorkspace, ModelMetadata, SelfMotionCoordinates, load_weights,
+};
 use pyo3::prelude::*;
 use std::path::PathBuf;
 use std::sync::{Mutex, MutexGuard};
@@ -14,38 +18,47 @@ use std::sync::{Mutex, MutexGuard};
 /// Rows per signal-checked block of the batched network calls (a network row costs ~10 µs).
 const MLP_BLOCK: usize = 2048;
 
-/// Learned orthogonal self-motion coordinates ξ = φ(q) ∈ ℝʳ of a chain (thesis eq. 5.5), a
-/// tanh MLP read from a safetensors weight file (format in docs/weights.md).
+/// Self-motion coordinates ξ = φ(q) ∈ ℝʳ of a chain: learned orthogonal coordinates (thesis
+/// eq. 5.5, a tanh MLP read from a safetensors weight file, format in docs/weights.md) or
+/// analytic ones (:meth:`analytic`). Every controller accepts either.
 ///
 /// Example:
-///     >>> xi = osmc.Coordinates.load("models/thesis3_x.safetensors")  # doctest: +SKIP
+///     >>> xi = osmc.Coordinates.load("models/m5_3dof_x_inverse_mass/model.safetensors")  # doctest: +SKIP
 ///     >>> xi.phi([0.1, 0.2, 0.3]).shape, xi.jacobian([0.1, 0.2, 0.3]).shape  # doctest: +SKIP
 ///     ((2,), (2, 3))
+///     >>> osmc.Coordinates.analytic("joint_differences", osmc.PlanarChain([0.5, 0.5]), task="phi").dim  # doctest: +SKIP
+///     1
 #[derive(Debug)]
 #[pyclass(name = "Coordinates", module = "osmc", frozen)]
 pub struct PyCoordinates {
-    pub(crate) mlp: Mlp,
-    pub(crate) meta: ModelMetadata,
-    path: PathBuf,
-    ws: Mutex<MlpWorkspace>,
+    pub(crate) coords: Coordinates,
+    meta: Option<ModelMetadata>,
+    task: Option<Task>,
+    source: String,
+    ws: Mutex<CoordinatesWorkspace>,
 }
 
 impl PyCoordinates {
-    fn ws(&self) -> MutexGuard<'_, MlpWorkspace> {
+    fn ws(&self) -> MutexGuard<'_, CoordinatesWorkspace> {
         self.ws.lock().unwrap_or_else(|p| p.into_inner())
     }
 
     fn n(&self) -> usize {
-        self.mlp.input_dim()
+        self.coords.input_dim()
     }
 
-    /// n of the network (for the controllers' dof check).
-    pub(crate) fn mlp_dof(&self) -> usize {
-        self.mlp.input_dim()
+    /// n (for the controllers' dof check).
+    pub(crate) fn input_dim(&self) -> usize {
+        self.coords.input_dim()
+    }
+
+    /// The task the coordinates complete, when known (a model's, or given to `analytic`).
+    pub(crate) fn task_space(&self) -> Option<Task> {
+        self.task
     }
 
     fn r(&self) -> usize {
-        self.mlp.output_dim()
+        self.coords.output_dim()
     }
 }
 
@@ -63,13 +76,66 @@ impl PyCoordinates {
             }),
             e => to_py(e),
         })?;
-        let ws = Mutex::new(mlp.workspace());
+        let task = Some(meta.task_space().py_err()?);
+        let coords = Coordinates::from(mlp);
+        let ws = Mutex::new(coords.workspace());
         Ok(PyCoordinates {
-            mlp,
-            meta,
-            path,
+            coords,
+            meta: Some(meta),
+            task,
+            source: format!("path={:?}", path.display().to_string()),
             ws,
         })
+    }
+
+    /// Analytic coordinates by name for ``chain``: ``"joint_subset"`` (ξ = q_k for the
+    /// 0-based ``joints``, the naive augmentation of thesis §7.4), ``"joint_differences"``
+    /// (ξ_k = q_k − q_{k+1}, exactly orthogonal to the task "phi" under the identity metric)
+    /// or ``"two_link_inverse_mass_phi"`` (2 links, task "phi", orthogonal under M⁻¹).
+    /// ``task`` (the task they complete, m = n − r) lets controllers default to it.
+    #[staticmethod]
+    #[pyo3(signature = (name, chain, joints=None, task=None))]
+    fn analytic(
+        name: &str,
+        chain: PyRef<'_, PyPlanarChain>,
+        joints: Option<Vec<usize>>,
+        task: Option<&str>,
+    ) -> PyResult<Self> {
+        let coords = Coordinates::analytic(name, &chain.chain, joints.as_deref()).py_err()?;
+        let task = match task {
+            Some(t) => {
+                let t = Task::parse(t).py_err()?;
+                if t.dim() + coords.output_dim() != coords.input_dim() {
+                    return Err(value_error(format!(
+                        "task: {name} has r = {} coordinates on {} joints, so it completes a task of {} coordinates, not {:?}",
+                        coords.output_dim(),
+                        coords.input_dim(),
+                        coords.input_dim() - coords.output_dim(),
+                        t.to_string()
+                    )));
+                }
+                Some(t)
+            }
+            None => None,
+        };
+        let ws = Mutex::new(coords.workspace());
+        let source = match joints {
+            Some(j) => format!("analytic={name:?}, joints={j:?}"),
+            None => format!("analytic={name:?}"),
+        };
+        Ok(PyCoordinates {
+            coords,
+            meta: None,
+            task,
+            source,
+            ws,
+        })
+    }
+
+    /// ``"mlp"`` for a trained network, else the analytic name.
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.coords.kind()
     }
 
     /// n, the number of joints (input size).
@@ -84,40 +150,57 @@ impl PyCoordinates {
         self.r()
     }
 
-    /// The task string the coordinates complete (``"x"``, ``"xy"``, …).
+    /// The task string the coordinates complete (``"x"``, ``"xy"``, …); ``None`` for
+    /// analytic coordinates made without ``task``.
     #[getter]
-    fn task(&self) -> String {
-        self.meta.task.clone()
+    fn task(&self) -> Option<String> {
+        self.task.map(|t| t.to_string())
     }
 
-    /// The orthogonality metric, ``"identity"`` or ``"inverse_mass"``.
+    /// The orthogonality metric of a trained model, ``"identity"`` or ``"inverse_mass"``;
+    /// ``None`` for analytic coordinates.
     #[getter]
-    fn metric(&self) -> &'static str {
-        self.meta.metric.name()
+    fn metric(&self) -> Option<&'static str> {
+        self.meta.as_ref().map(|m| m.metric.name())
     }
 
     /// The file's metadata document (format version, robot, task, metric, normalisation,
-    /// training record) as a dict.
+    /// training record) as a dict; ``None`` for analytic coordinates.
     #[getter]
-    fn metadata<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let json = self.meta.to_json().py_err()?;
-        py.import("json")?.call_method1("loads", (json,))
+    fn metadata<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
+        match &self.meta {
+            Some(m) => {
+                let json = m.to_json().py_err()?;
+                Ok(Some(py.import("json")?.call_method1("loads", (json,))?))
+            }
+            None => Ok(None),
+        }
     }
 
-    /// The robot the coordinates were trained for, as a :class:`PlanarChain`.
+    /// The robot the coordinates were trained for, as a :class:`PlanarChain` (trained
+    /// models only; analytic coordinates raise :class:`OsmcValueError`).
     fn chain(&self) -> PyResult<PyPlanarChain> {
-        Ok(PyPlanarChain::wrap(self.meta.chain().py_err()?))
+        match &self.meta {
+            Some(m) => Ok(PyPlanarChain::wrap(m.chain().py_err()?)),
+            None => Err(value_error(format!(
+                "chain: {} coordinates record no robot",
+                self.coords.kind()
+            ))),
+        }
     }
 
     fn __repr__(&self) -> String {
+        let layers = match self.coords.mlp() {
+            Some(m) => format!(", layers={:?}", m.sizes()),
+            None => String::new(),
+        };
         format!(
-            "Coordinates(path={:?}, dof={}, dim={}, task={:?}, metric={:?}, layers={:?})",
-            self.path.display().to_string(),
+            "Coordinates({}, dof={}, dim={}, task={:?}, metric={:?}{layers})",
+            self.source,
             self.n(),
             self.r(),
-            self.meta.task,
-            self.meta.metric.name(),
-            self.mlp.sizes()
+            self.task.map(|t| t.to_string()),
+            self.meta.as_ref().map(|m| m.metric.name()),
         )
     }
 
@@ -129,7 +212,7 @@ impl PyCoordinates {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let q = vector(q, "q", self.n())?;
         let mut phi = vec![0.0; self.r()];
-        self.mlp.value(&mut self.ws(), &q, &mut phi).py_err()?;
+        self.coords.value(&mut self.ws(), &q, &mut phi).py_err()?;
         Ok(out1(py, &phi))
     }
 
@@ -142,7 +225,7 @@ impl PyCoordinates {
         let q = vector(q, "q", self.n())?;
         let mut phi = vec![0.0; self.r()];
         let mut jac = nalgebra::DMatrix::zeros(self.r(), self.n());
-        self.mlp
+        self.coords
             .value_and_jacobian(&mut self.ws(), &q, &mut phi, &mut jac)
             .py_err()?;
         out_matrix(py, &jac)
@@ -158,7 +241,7 @@ impl PyCoordinates {
         let q = vector(q, "q", self.n())?;
         let qd = vector(qd, "qd", self.n())?;
         let mut out = vec![0.0; self.r()];
-        self.mlp
+        self.coords
             .jacobian_dot_times(&mut self.ws(), &q, &qd, &mut out)
             .py_err()?;
         Ok(out1(py, &out))
@@ -174,7 +257,7 @@ impl PyCoordinates {
         let (k, qs) = rows(Q, "Q", self.n())?;
         let mut out = zeros(k.saturating_mul(self.r()), "phis")?;
         crate::chain::blocked_by(py, MLP_BLOCK, self.n(), self.r(), &qs, &mut out, |q, o| {
-            batch::coordinate_values(&self.mlp, q, o)
+            batch::coordinate_values(&self.coords, q, o)
         })?;
         out_nd(py, out, &[k, self.r()])
     }
@@ -190,7 +273,7 @@ impl PyCoordinates {
         let mut out = zeros(k.saturating_mul(self.r() * self.n()), "jacobians")?;
         let per = self.r() * self.n();
         crate::chain::blocked_by(py, MLP_BLOCK, self.n(), per, &qs, &mut out, |q, o| {
-            batch::coordinate_jacobians(&self.mlp, q, o)
+            batch::coordinate_jacobians(&self.coords, q, o)
         })?;
         out_nd(py, out, &[k, self.r(), self.n()])
     }

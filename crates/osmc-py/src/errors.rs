@@ -122,7 +122,9 @@ pub fn to_py(err: OsmcError) -> PyErr {
         | OsmcError::NonFinite { .. }
         | OsmcError::InvalidParameter { .. }
         | OsmcError::DofOutOfRange { .. }
-        | OsmcError::InvalidTask { .. } => raise(|e| &e.value, msg),
+        | OsmcError::InvalidTask { .. }
+        | OsmcError::UnknownName { .. }
+        | OsmcError::Missing { .. } => raise(|e| &e.value, msg),
         // `OsmcError` is non-exhaustive: a future variant lands on the base class.
         _ => raise(|e| &e.base, msg),
     }

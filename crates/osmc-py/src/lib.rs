@@ -7,7 +7,9 @@ mod chain;
 mod control;
 mod convert;
 mod coords;
+mod diagnostics;
 mod errors;
+mod prefilter;
 mod sim;
 
 use pyo3::prelude::*;
@@ -19,7 +21,12 @@ fn _osmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<coords::PyCoordinates>()?;
     m.add_class::<control::PyAugmentedImpedance>()?;
     m.add_class::<control::PyFeedforward>()?;
-    m.add_class::<control::PyPrefilter>()?;
+    m.add_class::<prefilter::PyPrefilter>()?;
+    m.add_class::<control::PyController>()?;
+    m.add_function(wrap_pyfunction!(control::controllers, m)?)?;
+    m.add_function(wrap_pyfunction!(diagnostics::task_accelerations, m)?)?;
+    m.add_function(wrap_pyfunction!(diagnostics::sigma_min, m)?)?;
+    m.add_function(wrap_pyfunction!(diagnostics::nullspace_joint_impedance, m)?)?;
     m.add_class::<control::PyKinematic>()?;
     m.add_class::<control::PyTaskImpedance>()?;
     m.add_class::<control::PyNullspaceImpedance>()?;

@@ -17,13 +17,18 @@ SAMPLES = 6
 SIGMA_FLOOR = 0.05
 
 
-@pytest.fixture(scope="module")
-def setup(tmp_path_factory):
+@pytest.fixture(scope="module", params=["mlp", "joint_subset"])
+def setup(request, tmp_path_factory):
+    """Every controller test runs on learned coordinates (a model file) and on analytic ones
+    (ξ = q₃, the naive augmentation), which the classes accept alike."""
     rng = np.random.default_rng(42)
     ch = ref.random_chain(rng, 3)
-    path = tmp_path_factory.mktemp("coords") / "xi.safetensors"
-    ref.write_weights(path, ref.random_mlp(rng, [3, 16, 16, 1]), ch, "xy")
-    return osmc.PlanarChain(ch.lengths, ch.masses, ch.com, ch.inertia, gravity=ch.gravity), osmc.Coordinates.load(path), rng
+    arm = osmc.PlanarChain(ch.lengths, ch.masses, ch.com, ch.inertia, gravity=ch.gravity)
+    if request.param == "mlp":
+        path = tmp_path_factory.mktemp("coords") / "xi.safetensors"
+        ref.write_weights(path, ref.random_mlp(rng, [3, 16, 16, 1]), ch, "xy")
+        return arm, osmc.Coordinates.load(path), rng
+    return arm, osmc.Coordinates.analytic("joint_subset", arm, joints=[2], task="xy"), rng
 
 
 def sqrtm_spd(A):
@@ -216,3 +221,79 @@ def test_controller_errors(setup, tmp_path):
     # Stretched straight arm: J loses rank, the controller refuses instead of exploding.
     with pytest.raises(osmc.OsmcNumericalError, match="singular"):
         osmc.TaskImpedance(arm, "xy", 10.0, singular_threshold=1e-3).torque([0, 0, 0], [0, 0, 0], [0, 0], [0, 0])
+
+
+def test_analytic_coordinates_are_exact_where_the_thesis_says():
+    """J M⁻¹ Nᵀ = 0 for the closed-form two-link coordinate (eq. 4.14): the augmented
+    impedance's disturbing task acceleration vanishes; J Nᵀ = 0 for joint differences and
+    the task "phi" (eq. 4.8)."""
+    arm = osmc.PlanarChain([0.6, 0.4], masses=[1.0, 0.5])
+    xi = osmc.Coordinates.analytic("two_link_inverse_mass_phi", arm, task="phi")
+    assert (xi.kind, xi.task, xi.metric, xi.metadata) == ("two_link_inverse_mass_phi", "phi", None, None)
+    ctrl = osmc.AugmentedImpedance(arm, xi, stiffness=[50.0, 20.0])
+    tau, log = ctrl.torque([0.3, 0.8], [0.1, -0.2], [1.1], [0.2])
+    assert tau.shape == (2,) and abs(log["xdd_err"][0]) < 1e-12
+    arm3 = osmc.PlanarChain([1 / 3] * 3)
+    jd = osmc.Coordinates.analytic("joint_differences", arm3, task="phi")
+    q = np.array([0.2, -0.4, 0.9])
+    np.testing.assert_allclose(arm3.jacobian(q, "phi") @ jd.jacobian(q).T, 0.0, atol=1e-15)
+    qd, log = osmc.KinematicController(arm3, jd, stiffness=[1.0, 2.0, 3.0]).velocity(q, [1.0], [0.0, 0.0])
+    assert qd.shape == (3,)
+    with pytest.raises(osmc.OsmcValueError, match="unknown analytic coordinate"):
+        osmc.Coordinates.analytic("nope", arm3)
+    with pytest.raises(osmc.OsmcValueError, match="completes a task of 1"):
+        osmc.Coordinates.analytic("joint_differences", arm3, task="xy")
+    with pytest.raises(osmc.OsmcValueError, match="give task="):
+        osmc.AugmentedImpedance(arm3, osmc.Coordinates.analytic("joint_differences", arm3), 1.0)
+    with pytest.raises(osmc.OsmcValueError, match="record no robot"):
+        jd.chain()
+
+
+def test_generic_controller_reaches_the_registry(setup):
+    """osmc.Controller builds any registered controller by name and steps it like the
+    dedicated classes."""
+    arm, xi, rng = setup
+    names = osmc.controllers()
+    assert {"passive", "kinematic", "augmented_impedance", "augmented_feedforward", "nullspace"} <= set(names)
+    for q, qd in states(arm, xi, rng):
+        x_d, xi_d = arm.fk(q)[:2] + 0.01, xi.phi(q) - 0.02
+        ctrl = osmc.Controller("augmented_impedance", arm, xi, stiffness=[80.0, 60.0, 20.0])
+        assert (ctrl.name, ctrl.command_kind, ctrl.setpoint_dim) == ("augmented_impedance", "torque", 3)
+        tau, log = ctrl.step(q, qd, np.concatenate([x_d, xi_d]))
+        want, _ = osmc.AugmentedImpedance(arm, xi, [80.0, 60.0, 20.0]).torque(q, qd, x_d, xi_d)
+        np.testing.assert_array_equal(tau, want)
+        kin = osmc.Controller("kinematic", arm, xi, stiffness=2.0)
+        assert kin.command_kind == "velocity"
+        qd_cmd, _ = kin.step(q, np.zeros(3), np.concatenate([x_d, xi_d]))
+        np.testing.assert_array_equal(qd_cmd, osmc.KinematicController(arm, xi, 2.0).velocity(q, x_d, xi_d)[0])
+        rr = osmc.Controller("resolved_rate_augmented_inverse", arm, xi, correction_gain=1.0)
+        np.testing.assert_allclose(
+            rr.step(q, qd, np.concatenate([x_d, xi_d]))[0], osmc.AugmentedResolver(arm, xi).toward(q, x_d, xi_d)[0], atol=1e-14
+        )
+        tau0, _ = osmc.Controller("passive", arm, task="xy").step(q, qd, np.zeros(2))
+        np.testing.assert_array_equal(tau0, 0.0)
+        break
+    with pytest.raises(osmc.OsmcValueError, match="unknown controller"):
+        osmc.Controller("nope", arm, xi)
+    with pytest.raises(osmc.OsmcValueError, match="needs self-motion coordinates"):
+        osmc.Controller("augmented_impedance", arm, task="xy", stiffness=1.0)
+
+
+def test_diagnostics_are_reachable(setup):
+    """The eq. 6.5 decomposition, σ_min and the null-space joint-impedance design of the
+    simulator's log, from Python, against NumPy."""
+    arm, xi, rng = setup
+    q, qd, tau = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3)
+    J, M = arm.jacobian(q, "xy"), arm.mass_matrix(q)
+    err, curv, cc = osmc.task_accelerations(arm, q, qd, tau, "xy")
+    np.testing.assert_allclose(err, J @ np.linalg.solve(M, tau), atol=1e-12)
+    np.testing.assert_allclose(curv, arm.jacobian_dot(q, qd, "xy") @ qd, atol=1e-12)
+    np.testing.assert_allclose(cc, J @ np.linalg.solve(M, arm.coriolis_matrix(q, qd) @ qd), atol=1e-12)
+    err_k, curv_k, _ = osmc.task_accelerations(arm, q, qd, tau, "xy", kinematic=True)
+    np.testing.assert_allclose(err_k, J @ tau, atol=1e-12)
+    np.testing.assert_array_equal(curv_k, 0.0)
+    Ja = augmented(arm, xi, q)
+    assert osmc.sigma_min(Ja) == pytest.approx(np.linalg.svd(Ja, compute_uv=False)[-1], abs=1e-9)
+    k0, d0 = osmc.nullspace_joint_impedance(arm, q, [2], [4.0], [0.5])
+    assert k0[2] == 4.0 and d0[2] == pytest.approx(2 * 0.5 * np.sqrt(4.0 * M[2, 2]))
+    np.testing.assert_allclose(k0[:2], 4.0)

@@ -64,7 +64,7 @@ fn build(
     _coords: Option<&Coordinates>,
     spec: &ControllerSpec,
 ) -> Result<Box<dyn Controller>> {
-    Ok(Box::new(Passive::new(chain, spec.task, chain.dof())))
+    Ok(Box::new(Passive::new(chain, spec.task, spec.task.dim())))
 }
 
 /// The registry row of the passive chain.

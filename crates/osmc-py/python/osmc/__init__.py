@@ -15,6 +15,7 @@ Example:
 from osmc._osmc import (
     AugmentedImpedance,
     AugmentedResolver,
+    Controller,
     Coordinates,
     FeedforwardController,
     KinematicController,
@@ -29,12 +30,17 @@ from osmc._osmc import (
     PseudoInverseResolver,
     TaskImpedance,
     __version__,
+    controllers,
+    nullspace_joint_impedance,
+    sigma_min,
+    task_accelerations,
 )
 from osmc._osmc import simulate as _simulate
 
 __all__ = [
     "AugmentedImpedance",
     "AugmentedResolver",
+    "Controller",
     "Coordinates",
     "FeedforwardController",
     "KinematicController",
@@ -49,7 +55,11 @@ __all__ = [
     "PseudoInverseResolver",
     "TaskImpedance",
     "__version__",
+    "controllers",
+    "nullspace_joint_impedance",
+    "sigma_min",
     "simulate",
+    "task_accelerations",
 ]
 
 

@@ -12,6 +12,7 @@ _Gain: TypeAlias = float | ArrayLike
 __all__ = [
     "AugmentedImpedance",
     "AugmentedResolver",
+    "Controller",
     "FeedforwardController",
     "KinematicController",
     "NullspaceImpedance",
@@ -26,7 +27,11 @@ __all__ = [
     "OsmcValueError",
     "PlanarChain",
     "__version__",
+    "controllers",
+    "nullspace_joint_impedance",
+    "sigma_min",
     "simulate",
+    "task_accelerations",
 ]
 
 __version__: str
@@ -103,22 +108,63 @@ class PlanarChain:
 class Coordinates:
     @staticmethod
     def load(path: str | PathLike[str]) -> Coordinates: ...
+    @staticmethod
+    def analytic(
+        name: str, chain: PlanarChain, joints: list[int] | None = None, task: str | None = None
+    ) -> Coordinates: ...
+    @property
+    def kind(self) -> str: ...
     @property
     def dof(self) -> int: ...
     @property
     def dim(self) -> int: ...
     @property
-    def task(self) -> str: ...
+    def task(self) -> str | None: ...
     @property
-    def metric(self) -> str: ...
+    def metric(self) -> str | None: ...
     @property
-    def metadata(self) -> dict[str, Any]: ...
+    def metadata(self) -> dict[str, Any] | None: ...
     def chain(self) -> PlanarChain: ...
     def phi(self, q: ArrayLike) -> NDArray[np.float64]: ...
     def jacobian(self, q: ArrayLike) -> NDArray[np.float64]: ...
     def jacobian_dot_times(self, q: ArrayLike, qd: ArrayLike) -> NDArray[np.float64]: ...
     def phis(self, Q: ArrayLike) -> NDArray[np.float64]: ...
     def jacobians(self, Q: ArrayLike) -> NDArray[np.float64]: ...
+
+@final
+class Controller:
+    def __new__(
+        cls,
+        name: str,
+        chain: PlanarChain,
+        coords: Coordinates | None = None,
+        stiffness: _Gain | None = None,
+        damping_ratio: _Gain | None = None,
+        task: str | None = None,
+        singular_threshold: float = 1e-06,
+        correction_gain: float = 10.0,
+        xi_gain: float = 0.0,
+        joint_stiffness: _Gain | None = None,
+        joint_damping: _Gain | None = None,
+    ) -> Controller: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def command_kind(self) -> str: ...
+    @property
+    def setpoint_dim(self) -> int: ...
+    def step(
+        self, q: ArrayLike, qd: ArrayLike, pos: ArrayLike, vel: ArrayLike | None = None, acc: ArrayLike | None = None
+    ) -> _Log: ...
+
+def controllers() -> list[str]: ...
+def task_accelerations(
+    chain: PlanarChain, q: ArrayLike, qd: ArrayLike, u_self: ArrayLike, task: str = "xy", kinematic: bool = False
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]: ...
+def sigma_min(a: ArrayLike) -> float: ...
+def nullspace_joint_impedance(
+    chain: PlanarChain, q0: ArrayLike, joints: list[int], stiffness: ArrayLike, damping_ratio: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
 
 @final
 class AugmentedImpedance:
