@@ -353,8 +353,12 @@ fn build(
     _coords: Option<&Coordinates>,
     spec: &ControllerSpec,
 ) -> Result<Box<dyn Controller>> {
-    let mut config =
-        TaskImpedanceConfig::new(spec.task, Gains::new(&spec.stiffness, &spec.damping_ratio)?);
+    // The task gains: the first m entries (a spec laid out for m + r coordinates carries
+    // the self-motion gains after them, which a task-only law does not use).
+    let m = spec.task.dim();
+    let (k, z) = (&spec.stiffness, &spec.damping_ratio);
+    let gains = Gains::new(&k[..m.min(k.len())], &z[..m.min(z.len())])?;
+    let mut config = TaskImpedanceConfig::new(spec.task, gains);
     config.singular_threshold = spec.singular_threshold;
     Ok(Box::new(TaskImpedanceStepper::new(TaskImpedance::new(
         chain, config,

@@ -1,0 +1,155 @@
+//! Every registered controller, built from a spec through the registry on the run-time
+//! `Coordinates` (a network and analytic ones): the uniform step agrees with the
+//! controller's own API, and it does not allocate (counting global allocator).
+#![allow(unsafe_code)] // a GlobalAlloc impl is unsafe by definition; it only forwards.
+
+use osmc_core::control::{
+    self, AugmentedImpedance, AugmentedImpedanceConfig, Controller, ControllerSpec, Gains,
+    JointGains, REGISTRY, Setpoint, State,
+};
+use osmc_core::coords::{Coordinates, Mlp};
+use osmc_core::{PlanarChain, Task};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        // SAFETY: forwards the caller's contract to the system allocator.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: as above.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        // SAFETY: as above.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+const STEPS: usize = 50;
+/// The counter is process-wide: the fewest allocations over a few windows is the step's own.
+const ATTEMPTS: usize = 3;
+
+fn spec(task: Task, n: usize, q0: &[f64]) -> ControllerSpec {
+    let mut s = ControllerSpec::new(task);
+    s.stiffness = vec![40.0; n];
+    s.damping_ratio = vec![0.7; n];
+    s.joint_gains = Some(JointGains::RatiosAt { q0: q0.to_vec() });
+    s.joints = Some(vec![2]); // the null-space baseline drives joint 3
+    s
+}
+
+fn step(ctl: &mut dyn Controller, i: usize) {
+    let n = ctl.dof();
+    let d = ctl.setpoint_dim();
+    let mut q = [0.0; 16];
+    let base = [0.3, 0.8, -0.5, 0.4];
+    for k in 0..n {
+        q[k] = base[k] + 0.01 * ((i + k) as f64).sin();
+    }
+    let pos = [0.1, 0.2, 0.3, 0.1];
+    ctl.step(
+        State {
+            q: &q[..n],
+            qd: &[0.1, -0.2, 0.3, 0.0][..n],
+        },
+        Setpoint {
+            pos: &pos[..d],
+            vel: &[0.0; 4][..d],
+            acc: &[0.0; 4][..d],
+        },
+    )
+    .expect("regular state");
+}
+
+// One test function: the counter is global, and tests in one binary run in parallel.
+#[test]
+fn every_registered_controller_steps_without_allocating() {
+    let chain = PlanarChain::thesis(3).expect("chain");
+    let task = Task::parse("xy").expect("task");
+    let q0 = [0.3, 0.8, -0.5];
+    let mlp = Coordinates::from(Mlp::random(&[3, 32, 32, 1], 3).expect("mlp"));
+    let subset = Coordinates::analytic("joint_subset", &chain, Some(&[2])).expect("subset");
+    for coords in [&mlp, &subset] {
+        for reg in REGISTRY {
+            let mut ctl = control::build(reg.name, &chain, Some(coords), &spec(task, 3, &q0))
+                .unwrap_or_else(|e| panic!("{}: {e}", reg.name));
+            assert_eq!(ctl.name(), reg.name);
+            assert_eq!(ctl.command(), reg.command);
+            step(ctl.as_mut(), 0); // warm-up outside the count
+            let n = (0..ATTEMPTS)
+                .map(|_| {
+                    let before = ALLOCATIONS.load(Ordering::SeqCst);
+                    for i in 0..STEPS {
+                        step(ctl.as_mut(), i);
+                    }
+                    ALLOCATIONS.load(Ordering::SeqCst) - before
+                })
+                .min()
+                .unwrap_or(usize::MAX);
+            assert_eq!(
+                n,
+                0,
+                "{} on {} allocated {n} times",
+                reg.name,
+                coords.kind()
+            );
+            assert_eq!(ctl.output().command.len(), 3);
+        }
+    }
+
+    // The uniform step is the controller's own step.
+    let mut ctl = control::build(
+        "augmented_impedance",
+        &chain,
+        Some(&mlp),
+        &spec(task, 3, &q0),
+    )
+    .expect("ok");
+    step(ctl.as_mut(), 7);
+    let direct = AugmentedImpedance::new(
+        &chain,
+        mlp.clone(),
+        AugmentedImpedanceConfig::new(task, Gains::uniform(40.0, 0.7, 3).expect("gains")),
+    )
+    .expect("ok");
+    let mut ws = direct.workspace();
+    let mut q = [0.0; 3];
+    for (k, b) in [0.3, 0.8, -0.5].iter().enumerate() {
+        q[k] = b + 0.01 * ((7 + k) as f64).sin();
+    }
+    let o = direct
+        .torque(&mut ws, &q, &[0.1, -0.2, 0.3], &[0.1, 0.2], &[0.3])
+        .expect("ok");
+    assert_eq!(ctl.output().command, &o.tau[..]);
+    assert_eq!(ctl.output().xi, Some(&o.xi[..]));
+    let mut names = Vec::new();
+    ctl.diagnostics(&mut |k, _| names.push(k));
+    assert!(names.contains(&"xdd_err") && names.contains(&"sigma_min_ja"));
+
+    // Wrong set-point sizes are errors, not panics.
+    let e = ctl
+        .step(
+            State {
+                q: &q,
+                qd: &[0.0; 3],
+            },
+            Setpoint {
+                pos: &[0.0; 2],
+                vel: &[0.0; 3],
+                acc: &[0.0; 3],
+            },
+        )
+        .expect_err("short set point");
+    assert!(e.to_string().contains("set-point position"), "{e}");
+}
