@@ -82,3 +82,47 @@ pub fn read_mcap(path: &Path) -> Vec<(String, String, serde_json::Value)> {
     }
     out
 }
+
+/// Writes `text` as `scenario.toml` in `dir`.
+pub fn write_scenario(dir: &Path, text: &str) -> PathBuf {
+    let f = dir.join("scenario.toml");
+    std::fs::write(&f, text).expect("write scenario");
+    f
+}
+
+/// Opens a log the way the standard readers do: the summary and footer must be there
+/// (a `.partial` of a killed process has neither), and every message must decode.
+/// Returns the `/status` message.
+pub fn status_of(path: &Path) -> serde_json::Value {
+    let bytes = std::fs::read(path).expect("read log");
+    let summary = mcap::Summary::read(&bytes)
+        .expect("the log has a valid footer")
+        .expect("the log has a summary");
+    assert!(!summary.channels.is_empty());
+    let mut status = None;
+    for m in mcap::MessageStream::new(&bytes).expect("valid mcap") {
+        let m = m.expect("valid message");
+        if m.channel.topic == "/status" {
+            status = Some(serde_json::from_slice(&m.data).expect("JSON status"));
+        }
+    }
+    status.expect("a /status message")
+}
+
+/// Names of the files in `dir` (to find left-over temporaries).
+pub fn files_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .expect("read dir")
+        .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().to_string()))
+        .collect();
+    v.sort();
+    v
+}
+
+pub fn is_root() -> bool {
+    Command::new("id")
+        .arg("-u")
+        .output()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim() == "0")
+        .unwrap_or(false)
+}

@@ -26,13 +26,14 @@
 //!
 //! Layer products use faer (single-threaded, `Par::Seq`), elementwise work (tanh, the
 //! derivative factors) runs vectorised under `pulp`'s runtime dispatch. Evaluation is f64;
-//! all scratch lives in an [`MlpWorkspace`], so no call allocates once it exists.
+//! all scratch lives in an [`MlpWorkspace`], so no call allocates once it exists. The
+//! network and its value pass are here; the derivatives in `derivatives.rs`.
+
+mod derivatives;
 
 use super::SelfMotionCoordinates;
-use super::activation::{
-    scale_by_tanh_derivative, tanh_layer, tanh_layer_second_order, tanh_layer_with_directions,
-};
-use crate::error::{OsmcError, Result, check_vec};
+use super::activation::tanh_layer;
+use crate::error::{OsmcError, Result};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 use nalgebra::DMatrix;
@@ -449,112 +450,6 @@ impl Mlp {
         }
     }
 
-    /// φ(q) and N(q) with a chosen accumulation order (the trait method uses
-    /// [`Accumulation::Auto`]). Both orders give the same N to rounding.
-    pub fn value_and_jacobian_with(
-        &self,
-        ws: &mut MlpWorkspace,
-        q: &[f64],
-        phi: &mut [f64],
-        jac: &mut DMatrix<f64>,
-        mode: Accumulation,
-    ) -> Result<()> {
-        let (n, r) = (self.n(), self.r());
-        check_vec("q", q, n)?;
-        self.check_phi(phi)?;
-        self.check_jac(jac)?;
-        self.check_workspace(ws)?;
-        if mode.is_forward(n, r) {
-            self.jacobian_forward(ws, q, phi, jac);
-        } else {
-            self.jacobian_reverse(ws, q, phi, jac);
-        }
-        Ok(())
-    }
-
-    /// Forward accumulation: blocks [a | A] with A = ∂a/∂q, k = 1 + n columns.
-    fn jacobian_forward(
-        &self,
-        ws: &mut MlpWorkspace,
-        q: &[f64],
-        phi: &mut [f64],
-        jac: &mut DMatrix<f64>,
-    ) {
-        let n = self.n();
-        let k = n + 1;
-        self.load_input(ws, q);
-        // ∂q̃/∂q = diag(s).
-        for j in 0..n {
-            let col = &mut ws.input[(j + 1) * n..(j + 2) * n];
-            col.fill(0.0);
-            col[j] = self.scale[j];
-        }
-        self.sweep(ws, k, |arch, block, out| {
-            let (a, dirs) = block.split_at_mut(out);
-            tanh_layer_with_directions(arch, a, dirs);
-        });
-        let outb = &ws.layer[self.weights.len() - 1];
-        let r = self.r();
-        phi.copy_from_slice(&outb[..r]);
-        for j in 0..n {
-            for i in 0..r {
-                jac[(i, j)] = outb[(j + 1) * r + i];
-            }
-        }
-    }
-
-    /// Reverse accumulation: value pass, then Gᵀ ← W_lᵀ D_l Gᵀ from the output backwards.
-    fn jacobian_reverse(
-        &self,
-        ws: &mut MlpWorkspace,
-        q: &[f64],
-        phi: &mut [f64],
-        jac: &mut DMatrix<f64>,
-    ) {
-        let (n, r) = (self.n(), self.r());
-        self.forward_value(ws, q);
-        let last = self.weights.len() - 1;
-        phi.copy_from_slice(&ws.layer[last][..r]);
-        // Gᵀ starts as W_Lᵀ (in_L × r); the hidden layers then scale and multiply it.
-        let w_out = &self.weights[last];
-        let mut width = w_out.ncols();
-        {
-            let g = &mut ws.back[0][..width * r];
-            for c in 0..r {
-                for j in 0..width {
-                    g[c * width + j] = w_out[(c, j)];
-                }
-            }
-        }
-        let mut cur = 0;
-        for l in (0..last).rev() {
-            let w = &self.weights[l];
-            let h = &ws.layer[l][..width];
-            let [b0, b1] = &mut ws.back;
-            let (src, dst) = if cur == 0 { (b0, b1) } else { (b1, b0) };
-            let src = &mut src[..width * r];
-            scale_by_tanh_derivative(self.arch, src, h);
-            let inw = w.ncols();
-            let dst = &mut dst[..inw * r];
-            matmul(
-                MatMut::from_column_major_slice_mut(dst, inw, r),
-                Accum::Replace,
-                self.op(l, true, r),
-                MatRef::from_column_major_slice(src, width, r),
-                1.0,
-                Par::Seq,
-            );
-            width = inw;
-            cur = 1 - cur;
-        }
-        let g = &ws.back[cur][..n * r];
-        for j in 0..n {
-            for i in 0..r {
-                jac[(i, j)] = g[i * n + j] * self.scale[j];
-            }
-        }
-    }
-
     /// Value pass only (one column): afterwards ws.layer[l][..out_l] = a_l, and the output
     /// block holds φ.
     fn forward_value(&self, ws: &mut MlpWorkspace, q: &[f64]) {
@@ -572,71 +467,5 @@ fn check_finite_tensor(name: &str, v: &[f64]) -> Result<()> {
             format!("element {i} is not finite ({})", v[i]),
         )),
         None => Ok(()),
-    }
-}
-
-impl SelfMotionCoordinates for Mlp {
-    type Workspace = MlpWorkspace;
-
-    fn input_dim(&self) -> usize {
-        self.n()
-    }
-
-    fn output_dim(&self) -> usize {
-        self.r()
-    }
-
-    fn workspace(&self) -> MlpWorkspace {
-        Mlp::workspace(self)
-    }
-
-    fn value(&self, ws: &mut MlpWorkspace, q: &[f64], phi: &mut [f64]) -> Result<()> {
-        check_vec("q", q, self.n())?;
-        self.check_phi(phi)?;
-        self.check_workspace(ws)?;
-        self.forward_value(ws, q);
-        phi.copy_from_slice(&ws.layer[self.weights.len() - 1][..self.r()]);
-        Ok(())
-    }
-
-    fn value_and_jacobian(
-        &self,
-        ws: &mut MlpWorkspace,
-        q: &[f64],
-        phi: &mut [f64],
-        jac: &mut DMatrix<f64>,
-    ) -> Result<()> {
-        self.value_and_jacobian_with(ws, q, phi, jac, Accumulation::Auto)
-    }
-
-    fn jacobian_dot_times(
-        &self,
-        ws: &mut MlpWorkspace,
-        q: &[f64],
-        qd: &[f64],
-        out: &mut [f64],
-    ) -> Result<()> {
-        let (n, r) = (self.n(), self.r());
-        check_vec("q", q, n)?;
-        check_vec("qd", qd, n)?;
-        if out.len() != r {
-            return Err(OsmcError::dim("jacobian_dot_times out", r, out.len()));
-        }
-        self.check_workspace(ws)?;
-        // Input block [q̃ | s ⊙ q̇ | 0].
-        self.load_input(ws, q);
-        for j in 0..n {
-            ws.input[n + j] = self.scale[j] * qd[j];
-            ws.input[2 * n + j] = 0.0;
-        }
-        self.sweep(ws, 3, |arch, block, out| {
-            let (a, rest) = block.split_at_mut(out);
-            let (ad, add) = rest.split_at_mut(out);
-            tanh_layer_second_order(arch, a, ad, &mut add[..out]);
-        });
-        // The output layer is linear: z̈_L = W_L ä_{L−1} (the bias only entered column 0).
-        let outb = &ws.layer[self.weights.len() - 1];
-        out.copy_from_slice(&outb[2 * r..3 * r]);
-        Ok(())
     }
 }

@@ -1,0 +1,327 @@
+//! The dedicated controller classes: each turns its keyword arguments into a
+//! `ControllerSpec` and its arrays into one registry-built [`Stepper`] step.
+
+use super::{
+    Log, Stepper, augmented_spec, check_dof, concat, damping, lock, per_coordinate, task_of,
+};
+use crate::chain::PyPlanarChain;
+use crate::convert::{finite, out_matrix, vector};
+use crate::coords::PyCoordinates;
+use crate::errors::IntoPyResult;
+use numpy::PyArrayDyn;
+use osmc_core::Task;
+use osmc_core::control::{
+    ControllerSpec, JointGains, JointImpedance, KinematicConfig, KinematicController,
+    KinematicStepper, Stiffness,
+};
+use osmc_core::coords::Coordinates;
+use pyo3::prelude::*;
+use std::sync::Mutex;
+
+/// Augmented impedance on J_a = [J; N] (thesis eq. 4.27–4.29): τ = J_aᵀ(−K_a e − D_a ẋ_a) + g
+/// with the damping design of eq. 3.29, plus the acceleration decomposition of eq. 6.5.
+///
+/// ``stiffness`` and ``damping_ratio`` (default 0.7) are scalars or n-vectors (task
+/// coordinates first, then ξ). ``torque(q, qd, x_d, xi_d)`` returns ``(tau, log)``.
+///
+/// Example:
+///     >>> ctrl = osmc.AugmentedImpedance(arm, xi, stiffness=100.0, damping_ratio=None)  # doctest: +SKIP
+///     >>> tau, log = ctrl.torque(q, qd, x_d, xi_d)  # doctest: +SKIP
+#[derive(Debug)]
+#[pyclass(name = "AugmentedImpedance", module = "osmc", frozen)]
+pub struct PyAugmentedImpedance {
+    inner: Stepper,
+}
+
+#[pymethods]
+impl PyAugmentedImpedance {
+    #[new]
+    #[pyo3(signature = (chain, coords, stiffness, damping_ratio=None, task=None, singular_threshold=1e-6))]
+    fn new(
+        chain: PyRef<'_, PyPlanarChain>,
+        coords: PyRef<'_, PyCoordinates>,
+        stiffness: &Bound<'_, PyAny>,
+        damping_ratio: Option<&Bound<'_, PyAny>>,
+        task: Option<&str>,
+        singular_threshold: f64,
+    ) -> PyResult<Self> {
+        let spec = augmented_spec(
+            &chain,
+            &coords,
+            stiffness,
+            damping_ratio,
+            task,
+            singular_threshold,
+        )?;
+        let inner = Stepper::build("augmented_impedance", &chain, Some(&coords), &spec)?;
+        Ok(PyAugmentedImpedance { inner })
+    }
+
+    /// One step: ``(tau, log)`` for the state (q, qd) and the set points x_d (m), xi_d (r).
+    /// log: x, xi, x_error, xi_error, xa_dot, f_a, sigma_min_ja, xdd_err, xdd_curv, xdd_cc.
+    fn torque<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        x_d: &Bound<'py, PyAny>,
+        xi_d: &Bound<'py, PyAny>,
+    ) -> PyResult<Log<'py>> {
+        let (n, m) = (self.inner.n, self.inner.m);
+        let (q, qd) = (vector(q, "q", n)?, vector(qd, "qd", n)?);
+        let pos = concat(vector(x_d, "x_d", m)?, vector(xi_d, "xi_d", n - m)?);
+        self.inner.run(py, &q, Some(&qd), &pos, None, None)
+    }
+
+    /// Alias of :meth:`torque`.
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        x_d: &Bound<'py, PyAny>,
+        xi_d: &Bound<'py, PyAny>,
+    ) -> PyResult<Log<'py>> {
+        self.torque(py, q, qd, x_d, xi_d)
+    }
+}
+
+/// Feed-forward + feedback on the augmented coordinates (thesis eq. 6.12 and the overall
+/// controller of ch. 6): tracks a desired augmented trajectory xa_d, ẋa_d, ẍa_d (n each,
+/// [task; ξ]), e.g. from :class:`Prefilter`. ``torque(q, qd, xa_d, xa_d_dot, xa_d_ddot)``
+/// returns ``(tau, log)``.
+#[derive(Debug)]
+#[pyclass(name = "FeedforwardController", module = "osmc", frozen)]
+pub struct PyFeedforward {
+    inner: Stepper,
+}
+
+#[pymethods]
+impl PyFeedforward {
+    #[new]
+    #[pyo3(signature = (chain, coords, stiffness, damping_ratio=None, task=None, singular_threshold=1e-6))]
+    fn new(
+        chain: PyRef<'_, PyPlanarChain>,
+        coords: PyRef<'_, PyCoordinates>,
+        stiffness: &Bound<'_, PyAny>,
+        damping_ratio: Option<&Bound<'_, PyAny>>,
+        task: Option<&str>,
+        singular_threshold: f64,
+    ) -> PyResult<Self> {
+        let spec = augmented_spec(
+            &chain,
+            &coords,
+            stiffness,
+            damping_ratio,
+            task,
+            singular_threshold,
+        )?;
+        let inner = Stepper::build("augmented_feedforward", &chain, Some(&coords), &spec)?;
+        Ok(PyFeedforward { inner })
+    }
+
+    /// One step: ``(tau, log)``; log: x, xi, xa_error, xa_dot_error, f_ff, f_fb, qd_d,
+    /// ja_dot_qd_d, sigma_min_ja, xdd_err, xdd_curv, xdd_cc.
+    fn torque<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        xa_d: &Bound<'py, PyAny>,
+        xa_d_dot: &Bound<'py, PyAny>,
+        xa_d_ddot: &Bound<'py, PyAny>,
+    ) -> PyResult<Log<'py>> {
+        let n = self.inner.n;
+        let (q, qd) = (vector(q, "q", n)?, vector(qd, "qd", n)?);
+        let xa_d = vector(xa_d, "xa_d", n)?;
+        let xa_d_dot = vector(xa_d_dot, "xa_d_dot", n)?;
+        let xa_d_ddot = vector(xa_d_ddot, "xa_d_ddot", n)?;
+        self.inner
+            .run(py, &q, Some(&qd), &xa_d, Some(&xa_d_dot), Some(&xa_d_ddot))
+    }
+}
+
+/// The first-order kinematic controller of thesis eq. 6.2, q̇ = J_aᵀ K_a (x_a,d − x_a),
+/// and its linearisation (eq. 6.3). ``velocity(q, x_d, xi_d)`` returns ``(qd, log)``.
+#[derive(Debug)]
+#[pyclass(name = "KinematicController", module = "osmc", frozen)]
+pub struct PyKinematic {
+    inner: Stepper,
+    linear: Mutex<KinematicStepper<Coordinates>>,
+}
+
+#[pymethods]
+impl PyKinematic {
+    #[new]
+    #[pyo3(signature = (chain, coords, stiffness, task=None))]
+    fn new(
+        chain: PyRef<'_, PyPlanarChain>,
+        coords: PyRef<'_, PyCoordinates>,
+        stiffness: &Bound<'_, PyAny>,
+        task: Option<&str>,
+    ) -> PyResult<Self> {
+        check_dof(&chain, &coords)?;
+        let n = chain.chain.dof();
+        let mut spec = ControllerSpec::new(task_of(task, Some(&coords))?);
+        spec.stiffness = per_coordinate(stiffness, "stiffness", n)?;
+        let inner = Stepper::build("kinematic", &chain, Some(&coords), &spec)?;
+        // The linearisation (eq. 6.3) is not a control step: the concrete controller.
+        let config = KinematicConfig {
+            task: spec.task,
+            stiffness: Stiffness::new(&spec.stiffness).py_err()?,
+        };
+        let ctl = KinematicController::new(&chain.chain, coords.coords.clone(), config).py_err()?;
+        Ok(PyKinematic {
+            inner,
+            linear: Mutex::new(KinematicStepper::new(ctl)),
+        })
+    }
+
+    /// One step: ``(qd, log)``; log: x, xi, x_error, xi_error, sigma_min_ja.
+    fn velocity<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        x_d: &Bound<'py, PyAny>,
+        xi_d: &Bound<'py, PyAny>,
+    ) -> PyResult<Log<'py>> {
+        let (n, m) = (self.inner.n, self.inner.m);
+        let q = vector(q, "q", n)?;
+        let pos = concat(vector(x_d, "x_d", m)?, vector(xi_d, "xi_d", n - m)?);
+        self.inner.run(py, &q, None, &pos, None, None)
+    }
+
+    /// Alias of :meth:`velocity`.
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        x_d: &Bound<'py, PyAny>,
+        xi_d: &Bound<'py, PyAny>,
+    ) -> PyResult<Log<'py>> {
+        self.velocity(py, q, x_d, xi_d)
+    }
+
+    /// The linearisation −J_aᵀ K_a J_a at q (eq. 6.3), shape (n, n).
+    fn linearisation<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let q = vector(q, "q", self.inner.n)?;
+        let mut lin = lock(&self.linear);
+        out_matrix(py, lin.linearisation(&q).py_err()?)
+    }
+}
+
+/// Task impedance (thesis eq. 3.31): τ = Jᵀ(−K e − D ẋ_e) + g with the damping design of
+/// eq. 3.29 on the task mass Λ = (J M⁻¹ Jᵀ)⁻¹. Gains are scalars or m-vectors.
+/// ``torque(q, qd, x_d, xd_d)`` returns ``(tau, log)``.
+#[derive(Debug)]
+#[pyclass(name = "TaskImpedance", module = "osmc", frozen)]
+pub struct PyTaskImpedance {
+    inner: Stepper,
+}
+
+fn task_spec(
+    task: &str,
+    stiffness: &Bound<'_, PyAny>,
+    damping_ratio: Option<&Bound<'_, PyAny>>,
+    singular_threshold: f64,
+) -> PyResult<ControllerSpec> {
+    let mut spec = ControllerSpec::new(Task::parse(task).py_err()?);
+    let m = spec.task.dim();
+    spec.stiffness = per_coordinate(stiffness, "stiffness", m)?;
+    spec.damping_ratio = damping(damping_ratio, m)?;
+    spec.singular_threshold = finite(singular_threshold, "singular_threshold")?;
+    Ok(spec)
+}
+
+#[pymethods]
+impl PyTaskImpedance {
+    #[new]
+    #[pyo3(signature = (chain, task, stiffness, damping_ratio=None, singular_threshold=1e-6))]
+    fn new(
+        chain: PyRef<'_, PyPlanarChain>,
+        task: &str,
+        stiffness: &Bound<'_, PyAny>,
+        damping_ratio: Option<&Bound<'_, PyAny>>,
+        singular_threshold: f64,
+    ) -> PyResult<Self> {
+        let spec = task_spec(task, stiffness, damping_ratio, singular_threshold)?;
+        let inner = Stepper::build("task_impedance", &chain, None, &spec)?;
+        Ok(PyTaskImpedance { inner })
+    }
+
+    /// One step: ``(tau, log)``; log: x, x_error, x_dot, f, sigma_min_j.
+    fn torque<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        x_d: &Bound<'py, PyAny>,
+        xd_d: &Bound<'py, PyAny>,
+    ) -> PyResult<Log<'py>> {
+        let (n, m) = (self.inner.n, self.inner.m);
+        let (q, qd) = (vector(q, "q", n)?, vector(qd, "qd", n)?);
+        let (x_d, xd_d) = (vector(x_d, "x_d", m)?, vector(xd_d, "xd_d", m)?);
+        self.inner.run(py, &q, Some(&qd), &x_d, Some(&xd_d), None)
+    }
+}
+
+/// The state-of-the-art baseline (thesis eq. 3.33): task impedance plus a joint impedance
+/// τ₀ = −K_q (q − q_d) − D_q q̇ projected into the null space with the dynamically consistent
+/// projector. ``torque(q, qd, x_d, xd_d, q_d)`` returns ``(tau, log)``.
+#[derive(Debug)]
+#[pyclass(name = "NullspaceImpedance", module = "osmc", frozen)]
+pub struct PyNullspaceImpedance {
+    inner: Stepper,
+}
+
+#[pymethods]
+impl PyNullspaceImpedance {
+    #[new]
+    #[pyo3(signature = (chain, task, stiffness, joint_stiffness, joint_damping, damping_ratio=None, singular_threshold=1e-6))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        chain: PyRef<'_, PyPlanarChain>,
+        task: &str,
+        stiffness: &Bound<'_, PyAny>,
+        joint_stiffness: &Bound<'_, PyAny>,
+        joint_damping: &Bound<'_, PyAny>,
+        damping_ratio: Option<&Bound<'_, PyAny>>,
+        singular_threshold: f64,
+    ) -> PyResult<Self> {
+        let n = chain.chain.dof();
+        let mut spec = task_spec(task, stiffness, damping_ratio, singular_threshold)?;
+        spec.joint_gains = Some(JointGains::Impedance(
+            JointImpedance::new(
+                &per_coordinate(joint_stiffness, "joint_stiffness", n)?,
+                &per_coordinate(joint_damping, "joint_damping", n)?,
+            )
+            .py_err()?,
+        ));
+        spec.joints = Some((0..n).collect());
+        let inner = Stepper::build("nullspace", &chain, None, &spec)?;
+        Ok(PyNullspaceImpedance { inner })
+    }
+
+    /// One step: ``(tau, log)``; log: x, x_error, x_dot, f, sigma_min_j (task part), tau_task,
+    /// tau0, tau_null.
+    fn torque<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        x_d: &Bound<'py, PyAny>,
+        xd_d: &Bound<'py, PyAny>,
+        q_d: &Bound<'py, PyAny>,
+    ) -> PyResult<Log<'py>> {
+        let (n, m) = (self.inner.n, self.inner.m);
+        let (q, qd) = (vector(q, "q", n)?, vector(qd, "qd", n)?);
+        let (x_d, xd_d) = (vector(x_d, "x_d", m)?, vector(xd_d, "xd_d", m)?);
+        let pos = concat(x_d, vector(q_d, "q_d", n)?);
+        let vel = concat(xd_d, vec![0.0; n]);
+        self.inner.run(py, &q, Some(&qd), &pos, Some(&vel), None)
+    }
+}

@@ -1,0 +1,304 @@
+//! The controllers of osmc-core as Python classes, all built through the core's registry
+//! (`osmc_core::control::build`) and stepped through its one `Controller::step`. A class
+//! only converts: its constructor turns keyword arguments into a `ControllerSpec`, its
+//! methods turn arrays into a `State` and a `Setpoint` and the diagnostics into a dict.
+//! [`PyController`] (`osmc.Controller`) reaches every registered controller by name.
+
+use crate::chain::PyPlanarChain;
+use crate::convert::{finite, out1, vector};
+use crate::coords::PyCoordinates;
+use crate::errors::{IntoPyResult, value_error};
+use numpy::PyArray1;
+use osmc_core::Task;
+use osmc_core::control::{
+    self, Controller, ControllerSpec, DEFAULT_DAMPING_RATIO, DEFAULT_SINGULAR_THRESHOLD,
+    Diagnostic, JointGains, JointImpedance, NeedsCoordinates, Setpoint, State,
+};
+use osmc_core::coords::Coordinates;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::sync::{Mutex, MutexGuard};
+
+mod classes;
+mod resolvers;
+
+pub use classes::{
+    PyAugmentedImpedance, PyFeedforward, PyKinematic, PyNullspaceImpedance, PyTaskImpedance,
+};
+pub use resolvers::{PyAugmentedResolver, PyPseudoInverseResolver};
+
+// Python signatures need literal defaults (a constant would show as `...` in the
+// signature and the stubs); these checks keep the literals equal to the core's constants.
+const _: () = assert!(DEFAULT_SINGULAR_THRESHOLD == 1e-6);
+const _: () = assert!(DEFAULT_DAMPING_RATIO == 0.7);
+const _: () = assert!(control::DEFAULT_CORRECTION_GAIN == 10.0);
+
+pub(super) type Log<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyDict>);
+
+pub(super) fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// A scalar (the same for every coordinate) or a vector of `dim` entries.
+pub(super) fn per_coordinate(obj: &Bound<'_, PyAny>, what: &str, dim: usize) -> PyResult<Vec<f64>> {
+    if let Ok(v) = obj.extract::<f64>() {
+        return Ok(vec![finite(v, what)?; dim]);
+    }
+    vector(obj, what, dim)
+}
+
+/// Damping ratios ζ: `None` = [`DEFAULT_DAMPING_RATIO`] for every coordinate.
+pub(super) fn damping(obj: Option<&Bound<'_, PyAny>>, dim: usize) -> PyResult<Vec<f64>> {
+    match obj {
+        Some(o) => per_coordinate(o, "damping_ratio", dim),
+        None => Ok(vec![DEFAULT_DAMPING_RATIO; dim]),
+    }
+}
+
+/// The task: `task` if given (it must agree with the one the coordinates record), else the
+/// coordinates' task.
+pub(super) fn task_of(task: Option<&str>, coords: Option<&PyCoordinates>) -> PyResult<Task> {
+    let known = coords.and_then(PyCoordinates::task_space);
+    match (task, known) {
+        (Some(t), Some(k)) => {
+            let t = Task::parse(t).py_err()?;
+            if t != k {
+                return Err(value_error(format!(
+                    "task: the coordinates complete task {:?}, got {:?}",
+                    k.to_string(),
+                    t.to_string()
+                )));
+            }
+            Ok(t)
+        }
+        (Some(t), None) => Task::parse(t).py_err(),
+        (None, Some(k)) => Ok(k),
+        (None, None) => Err(value_error(
+            "task: give task= (these coordinates record no task)",
+        )),
+    }
+}
+
+pub(super) fn check_dof(chain: &PyPlanarChain, coords: &PyCoordinates) -> PyResult<()> {
+    if chain.chain.dof() != coords.input_dim() {
+        return Err(value_error(format!(
+            "coords: expected coordinates for {} joints (the chain's), got {}",
+            chain.chain.dof(),
+            coords.input_dim()
+        )));
+    }
+    Ok(())
+}
+
+/// A registry-built controller behind a lock: converts, steps, converts back.
+#[derive(Debug)]
+pub(super) struct Stepper {
+    ctl: Mutex<Box<dyn Controller>>,
+    pub(super) n: usize,
+    pub(super) m: usize,
+    pub(super) dim: usize,
+}
+
+impl Stepper {
+    pub(super) fn build(
+        name: &str,
+        chain: &PyPlanarChain,
+        coords: Option<&PyCoordinates>,
+        spec: &ControllerSpec,
+    ) -> PyResult<Self> {
+        if let Some(c) = coords {
+            check_dof(chain, c)?;
+        }
+        let c: Option<&Coordinates> = coords.map(|c| &c.coords);
+        let ctl = control::build(name, &chain.chain, c, spec).py_err()?;
+        Ok(Stepper {
+            n: ctl.dof(),
+            m: ctl.task().dim(),
+            dim: ctl.setpoint_dim(),
+            ctl: Mutex::new(ctl),
+        })
+    }
+
+    /// One step; `qd`, `vel`, `acc` default to zeros.
+    pub(super) fn run<'py>(
+        &self,
+        py: Python<'py>,
+        q: &[f64],
+        qd: Option<&[f64]>,
+        pos: &[f64],
+        vel: Option<&[f64]>,
+        acc: Option<&[f64]>,
+    ) -> PyResult<Log<'py>> {
+        let zeros_n = vec![0.0; self.n];
+        let zeros_d = vec![0.0; self.dim];
+        let mut ctl = lock(&self.ctl);
+        ctl.step(
+            State {
+                q,
+                qd: qd.unwrap_or(&zeros_n),
+            },
+            Setpoint {
+                pos,
+                vel: vel.unwrap_or(&zeros_d),
+                acc: acc.unwrap_or(&zeros_d),
+            },
+        )
+        .py_err()?;
+        let log = PyDict::new(py);
+        let mut failed = None;
+        ctl.diagnostics(&mut |k, v| {
+            let r = match v {
+                Diagnostic::Vector(v) => log.set_item(k, out1(py, v)),
+                Diagnostic::Scalar(s) => log.set_item(k, s),
+            };
+            if let Err(e) = r {
+                failed.get_or_insert(e);
+            }
+        });
+        if let Some(e) = failed {
+            return Err(e);
+        }
+        Ok((out1(py, ctl.output().command), log))
+    }
+}
+
+pub(super) fn concat(a: Vec<f64>, b: Vec<f64>) -> Vec<f64> {
+    let mut v = a;
+    v.extend(b);
+    v
+}
+
+/// A spec for the augmented controllers: n gains (task first, then ξ).
+pub(super) fn augmented_spec(
+    chain: &PyPlanarChain,
+    coords: &PyCoordinates,
+    stiffness: &Bound<'_, PyAny>,
+    damping_ratio: Option<&Bound<'_, PyAny>>,
+    task: Option<&str>,
+    singular_threshold: f64,
+) -> PyResult<ControllerSpec> {
+    check_dof(chain, coords)?;
+    let n = chain.chain.dof();
+    let mut spec = ControllerSpec::new(task_of(task, Some(coords))?);
+    spec.stiffness = per_coordinate(stiffness, "stiffness", n)?;
+    spec.damping_ratio = damping(damping_ratio, n)?;
+    spec.singular_threshold = finite(singular_threshold, "singular_threshold")?;
+    Ok(spec)
+}
+
+/// Any registered controller by name (``osmc.controllers()`` lists them), on learned or
+/// analytic coordinates. ``step(q, qd, pos, vel=None, acc=None)`` returns
+/// ``(command, log)``: torques or joint velocities (``command_kind``) and the
+/// controller's named diagnostics. The set points have ``setpoint_dim`` entries, task
+/// first. Gains are scalars or vectors (n entries with coordinates, else m).
+#[derive(Debug)]
+#[pyclass(name = "Controller", module = "osmc", frozen)]
+pub struct PyController {
+    inner: Stepper,
+    name: &'static str,
+    command: &'static str,
+}
+
+#[pymethods]
+impl PyController {
+    #[new]
+    #[pyo3(signature = (name, chain, coords=None, stiffness=None, damping_ratio=None, task=None, singular_threshold=1e-6, correction_gain=10.0, xi_gain=0.0, joint_stiffness=None, joint_damping=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        name: &str,
+        chain: PyRef<'_, PyPlanarChain>,
+        coords: Option<PyRef<'_, PyCoordinates>>,
+        stiffness: Option<&Bound<'_, PyAny>>,
+        damping_ratio: Option<&Bound<'_, PyAny>>,
+        task: Option<&str>,
+        singular_threshold: f64,
+        correction_gain: f64,
+        xi_gain: f64,
+        joint_stiffness: Option<&Bound<'_, PyAny>>,
+        joint_damping: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let reg = control::registry::lookup(name).ok_or_else(|| {
+            value_error(format!(
+                "name: unknown controller {name:?}; known: {}",
+                control::registry::names().join(", ")
+            ))
+        })?;
+        let coords = coords.as_deref();
+        let task = task_of(task, coords)?;
+        let n = chain.chain.dof();
+        let dim = if reg.coordinates == NeedsCoordinates::Required {
+            n
+        } else {
+            task.dim()
+        };
+        let mut spec = ControllerSpec::new(task);
+        if let Some(k) = stiffness {
+            spec.stiffness = per_coordinate(k, "stiffness", dim)?;
+        } else if reg.uses.stiffness {
+            return Err(value_error(format!("stiffness: {} needs it", reg.name)));
+        }
+        spec.damping_ratio = damping(damping_ratio, dim)?;
+        spec.singular_threshold = finite(singular_threshold, "singular_threshold")?;
+        spec.correction_gain = finite(correction_gain, "correction_gain")?;
+        spec.xi_gain = finite(xi_gain, "xi_gain")?;
+        if let (Some(k), Some(d)) = (joint_stiffness, joint_damping) {
+            spec.joint_gains = Some(JointGains::Impedance(
+                JointImpedance::new(
+                    &per_coordinate(k, "joint_stiffness", n)?,
+                    &per_coordinate(d, "joint_damping", n)?,
+                )
+                .py_err()?,
+            ));
+        }
+        let inner = Stepper::build(reg.name, &chain, coords, &spec)?;
+        Ok(PyController {
+            inner,
+            name: reg.name,
+            command: reg.command.name(),
+        })
+    }
+
+    /// The registry name.
+    #[getter]
+    fn name(&self) -> &'static str {
+        self.name
+    }
+
+    /// ``"torque"`` or ``"velocity"``.
+    #[getter]
+    fn command_kind(&self) -> &'static str {
+        self.command
+    }
+
+    /// The length of each set-point vector.
+    #[getter]
+    fn setpoint_dim(&self) -> usize {
+        self.inner.dim
+    }
+
+    /// One step: ``(command, log)``.
+    #[pyo3(signature = (q, qd, pos, vel=None, acc=None))]
+    fn step<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        pos: &Bound<'py, PyAny>,
+        vel: Option<&Bound<'py, PyAny>>,
+        acc: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Log<'py>> {
+        let (n, d) = (self.inner.n, self.inner.dim);
+        let (q, qd) = (vector(q, "q", n)?, vector(qd, "qd", n)?);
+        let pos = vector(pos, "pos", d)?;
+        let vel = vel.map(|v| vector(v, "vel", d)).transpose()?;
+        let acc = acc.map(|v| vector(v, "acc", d)).transpose()?;
+        self.inner
+            .run(py, &q, Some(&qd), &pos, vel.as_deref(), acc.as_deref())
+    }
+}
+
+/// The names of the registered controllers (for :class:`Controller`).
+#[pyfunction]
+pub fn controllers() -> Vec<&'static str> {
+    control::registry::names()
+}

@@ -1,0 +1,383 @@
+//! Scenario files (TOML): what to simulate. The schema is documented field by field on the
+//! structs below and in docs/logs.md; unknown keys and wrong types are refused with the
+//! file, the field and the reason ([`SimError::BadInput`]).
+//!
+//! Paths inside a scenario (URDF, coordinate model) are relative to the directory of the
+//! scenario file, so the shipped scenarios in `scenarios/` refer to `../models/...`.
+
+mod spec;
+
+pub use spec::*;
+
+use crate::error::{SimError, SimResult};
+use osmc_core::control::registry::NeedsCoordinates;
+use osmc_core::fmt_num;
+use std::path::{Path, PathBuf};
+
+/// Largest scenario file read (bytes).
+pub const MAX_SCENARIO_BYTES: usize = 1 << 20;
+
+/// Default integration step (s): 1 ms.
+pub const DEFAULT_STEP: f64 = 1e-3;
+/// Default logging period (s): one sample every 10 ms.
+pub const DEFAULT_LOG_PERIOD: f64 = 1e-2;
+/// Default bound on |q̇ᵢ| (rad/s) beyond which a run counts as diverged.
+pub const DEFAULT_MAX_JOINT_VELOCITY: f64 = 100.0;
+/// Default threshold on the smallest singular value of J_a below which a run fails.
+pub const DEFAULT_MIN_SIGMA: f64 = 1e-6;
+/// Default settling band: a fraction of the jump size …
+pub const DEFAULT_SETTLE_FRACTION: f64 = 0.02;
+/// … but at least this absolute band (units of the coordinate).
+pub const DEFAULT_SETTLE_ABS: f64 = 1e-3;
+
+/// A parsed scenario with the directory its relative paths refer to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// The file it came from (or `"<string>"`).
+    pub file: String,
+    /// Directory for relative paths.
+    pub base_dir: PathBuf,
+    /// The content.
+    pub spec: ScenarioFile,
+}
+
+impl Scenario {
+    /// Reads and parses a scenario file.
+    pub fn from_file(path: &Path) -> SimResult<Self> {
+        let file = path.display().to_string();
+        // At most one byte past the limit: /dev/zero or a huge file is refused, not read for ever.
+        let mut text = String::new();
+        std::fs::File::open(path)
+            .and_then(|f| {
+                std::io::Read::read_to_string(
+                    &mut std::io::Read::take(f, MAX_SCENARIO_BYTES as u64 + 1),
+                    &mut text,
+                )
+            })
+            .map_err(|e| SimError::bad(&file, "file", format!("cannot read: {e}")))?;
+        if text.len() > MAX_SCENARIO_BYTES {
+            return Err(SimError::bad(
+                &file,
+                "file",
+                format!("larger than the limit of {MAX_SCENARIO_BYTES} bytes for a scenario"),
+            ));
+        }
+        let base = path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("."));
+        Self::from_str_in(&text, &file, &base)
+    }
+
+    /// Parses scenario text; `file` names it in errors, `base_dir` anchors relative paths.
+    pub fn from_str_in(text: &str, file: &str, base_dir: &Path) -> SimResult<Self> {
+        let spec: ScenarioFile = toml::from_str(text).map_err(|e| {
+            let field = e
+                .span()
+                .map(|s| field_at(text, s.start))
+                .unwrap_or_else(|| "(document)".to_string());
+            SimError::bad(file, &field, e.message().trim())
+        })?;
+        let sc = Scenario {
+            file: file.to_string(),
+            base_dir: base_dir.to_path_buf(),
+            spec,
+        };
+        sc.check_basic()?;
+        Ok(sc)
+    }
+
+    /// A path of the scenario, resolved against its directory.
+    pub fn resolve(&self, p: &str) -> PathBuf {
+        let p = Path::new(p);
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.base_dir.join(p)
+        }
+    }
+
+    pub(crate) fn bad(&self, field: &str, reason: impl ToString) -> SimError {
+        SimError::bad(&self.file, field, reason)
+    }
+
+    /// Checks that need no robot or model: positive times, a step that divides the log
+    /// period, one robot source, one coordinate source, sorted schedule.
+    fn check_basic(&self) -> SimResult<()> {
+        let s = &self.spec;
+        check_name(&s.name).map_err(|e| self.bad("name", e))?;
+        positive(self, "duration", s.duration)?;
+        positive(self, "step", s.step)?;
+        crate::limits::step_count(s.duration, s.step).map_err(|e| self.bad("step", e))?;
+        positive(self, "log.every", s.log.every)?;
+        if s.log.every < s.step * (1.0 - 1e-9) {
+            return Err(self.bad(
+                "log.every",
+                format!(
+                    "{} is shorter than the step {}",
+                    fmt_num(s.log.every),
+                    fmt_num(s.step)
+                ),
+            ));
+        }
+        let ratio = s.log.every / s.step;
+        if (ratio - ratio.round()).abs() > 1e-6 * ratio {
+            return Err(self.bad(
+                "log.every",
+                format!(
+                    "{} is not a multiple of the step {} ({} steps); the nearest are {} and {}",
+                    fmt_num(s.log.every),
+                    fmt_num(s.step),
+                    fmt_num(ratio),
+                    fmt_num(ratio.floor().max(1.0) * s.step),
+                    fmt_num(ratio.ceil() * s.step)
+                ),
+            ));
+        }
+        let sources = [
+            s.robot.urdf.is_some(),
+            s.robot.links.is_some(),
+            s.robot.lengths.is_some(),
+        ]
+        .iter()
+        .filter(|&&b| b)
+        .count();
+        if sources != 1 {
+            return Err(self.bad(
+                "robot",
+                format!("give exactly one of urdf, links, lengths (got {sources})"),
+            ));
+        }
+        let csources = [
+            s.coordinates.model.is_some(),
+            s.coordinates.analytic.is_some(),
+        ]
+        .iter()
+        .filter(|&&b| b)
+        .count();
+        let reg = s
+            .controller
+            .registration()
+            .map_err(|e| self.bad("controller.kind", e))?;
+        let optional = reg.coordinates == NeedsCoordinates::No;
+        if csources > 1 || (csources == 0 && !optional) {
+            return Err(self.bad(
+                "coordinates",
+                format!("give exactly one of model, analytic (got {csources})"),
+            ));
+        }
+        if let Some(p) = &s.prefilter {
+            positive(self, "prefilter.omega", p.omega)?;
+            positive(self, "prefilter.zeta", p.zeta)?;
+        }
+        let mut last = f64::NEG_INFINITY;
+        for (i, sp) in s.schedule.iter().enumerate() {
+            let f = format!("schedule[{i}].t");
+            if !sp.t.is_finite() || sp.t < 0.0 {
+                return Err(self.bad(&f, format!("{} must be a time >= 0", sp.t)));
+            }
+            if sp.t < last {
+                return Err(self.bad(&f, format!("{} is before the previous entry {last}", sp.t)));
+            }
+            if sp.t > s.duration {
+                return Err(self.bad(
+                    &f,
+                    format!(
+                        "{} is after the end of the run (duration = {}): the change would never happen",
+                        fmt_num(sp.t),
+                        fmt_num(s.duration)
+                    ),
+                ));
+            }
+            if sp.x_d.is_some() && sp.dx.is_some() {
+                return Err(self.bad(&format!("schedule[{i}]"), "give x_d or dx, not both"));
+            }
+            if sp.xi_d.is_some() && sp.dxi.is_some() {
+                return Err(self.bad(&format!("schedule[{i}]"), "give xi_d or dxi, not both"));
+            }
+            last = sp.t;
+        }
+        for (i, p) in s.torque_pulse.iter().enumerate() {
+            positive(self, &format!("torque_pulse[{i}].duration"), p.duration)?;
+            finite_list(self, &format!("torque_pulse[{i}].tau"), &p.tau)?;
+        }
+        if let Some(sq) = &s.square {
+            positive(self, "square.side", sq.side)?;
+            positive(self, "square.period", sq.period)?;
+            if sq.cycles == 0 {
+                return Err(self.bad("square.cycles", "must be >= 1"));
+            }
+        }
+        positive(
+            self,
+            "limits.max_joint_velocity",
+            s.limits.max_joint_velocity,
+        )?;
+        non_negative(self, "limits.min_sigma", s.limits.min_sigma)?;
+        non_negative(self, "metrics.settle_fraction", s.metrics.settle_fraction)?;
+        non_negative(self, "metrics.settle_abs", s.metrics.settle_abs)?;
+        Ok(())
+    }
+}
+
+fn positive(sc: &Scenario, field: &str, v: f64) -> SimResult<()> {
+    if !(v.is_finite() && v > 0.0) {
+        return Err(sc.bad(field, format!("{} must be a finite number > 0", fmt_num(v))));
+    }
+    Ok(())
+}
+
+fn non_negative(sc: &Scenario, field: &str, v: f64) -> SimResult<()> {
+    if !(v.is_finite() && v >= 0.0) {
+        return Err(sc.bad(
+            field,
+            format!("{} must be a finite number >= 0", fmt_num(v)),
+        ));
+    }
+    Ok(())
+}
+
+pub(crate) fn finite_list(sc: &Scenario, field: &str, v: &[f64]) -> SimResult<()> {
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(sc.bad(
+            &format!("{field}[{i}]"),
+            format!("{} is not finite", fmt_num(v[i])),
+        ));
+    }
+    Ok(())
+}
+
+/// The dotted key path of the TOML entry at byte `pos`: the last table header before it
+/// plus the key on its line (`controller.stiffness_x`, `schedule.t`).
+fn field_at(text: &str, pos: usize) -> String {
+    let pos = pos.min(text.len());
+    let before = &text[..pos];
+    let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
+    let line_end = text[pos..]
+        .find('\n')
+        .map(|i| pos + i)
+        .unwrap_or(text.len());
+    let line = text[line_start..line_end].trim();
+    let key = if line.starts_with('[') {
+        None
+    } else {
+        line.split('=')
+            .next()
+            .map(|k| k.trim().trim_matches('"').to_string())
+    };
+    let table = before[..line_start]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    let header_here = line.starts_with('[').then(|| {
+        line.trim_matches(|c| c == '[' || c == ']')
+            .trim()
+            .to_string()
+    });
+    match (header_here.or(table), key) {
+        (Some(t), Some(k)) if !k.is_empty() => format!("{t}.{k}"),
+        (Some(t), _) => t,
+        (None, Some(k)) if !k.is_empty() => k,
+        _ => "(document)".to_string(),
+    }
+}
+
+/// Characters a scenario name may hold: it names the default log `<name>.mcap` in the
+/// working directory, so no path separators, no control characters, and no leading dot.
+fn check_name(name: &str) -> Result<(), String> {
+    if name.is_empty() {
+        return Err("must not be empty (it names the default log <name>.mcap)".into());
+    }
+    if name.len() > 200 {
+        return Err(format!("{} bytes long; at most 200", name.len()));
+    }
+    if name.starts_with('.') {
+        return Err(format!(
+            "{name:?} starts with '.': the default log would be hidden or outside the directory"
+        ));
+    }
+    if let Some(c) = name
+        .chars()
+        .find(|c| !(c.is_alphanumeric() || matches!(c, '_' | '-' | '.' | '+' | ' ')))
+    {
+        return Err(format!(
+            "{name:?} holds {c:?}; use letters, digits, '_', '-', '.', '+' and spaces (it names the default log <name>.mcap)"
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = r#"
+name = "t"
+duration = 1.0
+[robot]
+links = 3
+task = "x"
+[coordinates]
+analytic = "joint_subset"
+joints = [1, 2]
+[controller]
+kind = "augmented_impedance"
+stiffness_x = 100.0
+stiffness_xi = 10.0
+damping_ratio = 0.7
+[initial]
+q0 = [0.1, 0.2, 0.3]
+"#;
+
+    fn parse(text: &str) -> SimResult<Scenario> {
+        Scenario::from_str_in(text, "test.toml", Path::new("."))
+    }
+
+    #[test]
+    fn minimal_parses_with_defaults() {
+        let sc = parse(MINIMAL).expect("parses");
+        assert_eq!(sc.spec.step, DEFAULT_STEP);
+        assert_eq!(sc.spec.log.every, DEFAULT_LOG_PERIOD);
+        assert_eq!(sc.spec.controller.rate, ControlRate::Continuous);
+    }
+
+    #[test]
+    fn unknown_key_names_table_and_key() {
+        let text = MINIMAL.replace("damping_ratio = 0.7", "damping_ratio = 0.7\nzeta = 1");
+        let e = parse(&text).expect_err("unknown key");
+        match e {
+            SimError::BadInput { field, reason, .. } => {
+                assert_eq!(field, "controller.zeta");
+                assert!(reason.contains("unknown field"), "{reason}");
+            }
+            e => panic!("wrong error {e}"),
+        }
+    }
+
+    #[test]
+    fn wrong_type_names_the_field() {
+        let text = MINIMAL.replace("duration = 1.0", "duration = \"long\"");
+        let e = parse(&text).expect_err("wrong type");
+        match e {
+            SimError::BadInput { field, reason, .. } => {
+                assert_eq!(field, "duration");
+                assert!(reason.contains("invalid type"), "{reason}");
+            }
+            e => panic!("wrong error {e}"),
+        }
+    }
+
+    #[test]
+    fn unsorted_schedule_is_refused() {
+        let text = format!(
+            "{MINIMAL}\n[[schedule]]\nt = 0.8\ndx = [0.1]\n[[schedule]]\nt = 0.5\ndx = [0.0]\n"
+        );
+        let e = parse(&text).expect_err("unsorted");
+        assert!(
+            matches!(e, SimError::BadInput { ref field, .. } if field == "schedule[1].t"),
+            "{e}"
+        );
+    }
+}
