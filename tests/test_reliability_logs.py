@@ -1,4 +1,4 @@
-"""Issue 11, end to end: after a divergence, an interrupt, a crash and a full disk, the MCAP
+"""Reliability, end to end: after a divergence, an interrupt, a crash and a full disk, the MCAP
 file that ``--out`` names opens in the standard reader (``mcap.reader.make_reader``) — the
 run's own finished log, or the previous one left untouched (docs/logs.md, "What you find
 after")."""

@@ -1,4 +1,4 @@
-"""The report generator (scripts/reproduce.py, issue 7) in its fast mode on a tiny scenario set.
+"""The report generator (scripts/reproduce.py) in its fast mode on a tiny scenario set.
 
 Runs the generator end to end — the shipped models' evaluations, a dynamic scenario, the passive
 pendulum, and a scenario whose model file does not exist — and checks that it writes REPORT.md with every

@@ -1,4 +1,4 @@
-//! Kinematics and dynamics of the planar chain for n = 2, 3, 4, 7 (issue: CRBA n = 3 under
+//! Kinematics and dynamics of the planar chain for n = 2, 3, 4, 7 (goals: CRBA n = 3 under
 //! 100 ns, n = 7 under 400 ns). Beside them, in the same run, the textbook baseline
 //! M = Σ_k m_k J_kᵀ J_k + I_k 𝟙ᵀ𝟙 from per-body Jacobians with nalgebra, so the ratio
 //! CRBA / baseline is measured on the same machine state.

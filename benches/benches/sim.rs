@@ -1,4 +1,4 @@
-//! Simulation throughput (issue 6): 10 s of the 3-DoF arm under the augmented impedance
+//! Simulation throughput: 10 s of the 3-DoF arm under the augmented impedance
 //! controller at 1 ms RK4 with a 3→512→256→2 MLP (random weights), logging on (MCAP to a
 //! temporary file, every 10 ms). Goal ≥ 20× real time on one core. Variants: controller
 //! re-evaluated at every RK4 stage (continuous, the default) and once per step (ZOH), and a

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Python-side throughput of osmc's batched calls (issue 4), printed as one table.
+"""Python-side throughput of osmc's batched calls, printed as one table.
 
 1. Per-sample time of ``PlanarChain.mass_matrices`` over 10⁴ samples against Pinocchio's
    ``crba`` called once per sample from Python (the way a Python user would loop); the

@@ -1,6 +1,6 @@
 //! The planar chain model (immutable) and its preallocated workspace.
 //!
-//! Conventions (thesis appendix B, DESIGN.md): n revolute joints with relative angles qᵢ;
+//! Conventions (thesis appendix B, docs/ARCHITECTURE.md): n revolute joints with relative angles qᵢ;
 //! link i has length lᵢ along its own x axis, its frame rotated by θᵢ = q₁ + … + qᵢ
 //! against the base. Joint i sits at p_{i−1}, p₀ = 0, pᵢ = p_{i−1} + lᵢ (cos θᵢ, sin θᵢ).
 //! Link i has mass mᵢ, centre of mass cᵢ = p_{i−1} + R(θᵢ)(c_x, c_y) (link frame, default

@@ -20,6 +20,8 @@
 //! # Ok::<(), osmc_core::OsmcError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod batch;
 pub mod chain;
 pub mod control;

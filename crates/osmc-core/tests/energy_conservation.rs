@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use osmc_core::{PlanarChain, Workspace, dynamics as dyn_};
 
-/// Largest relative drift of T + V over the run (the bound).
+/// Largest relative drift of T + V over the run (the bound the tests were specified with).
 const DRIFT_TOL: f64 = 1e-8;
 const STEP: f64 = 1e-3;
 const DURATION: f64 = 10.0;

@@ -205,7 +205,7 @@ fn a_duplicate_joint_name_is_refused() {
 }
 
 #[test]
-fn the_issue_reproducer_20000_deep_is_refused() {
+fn a_20000_deep_document_is_refused() {
     let xml = format!(
         "<robot name=\"r\">{}{}</robot>",
         "<a>".repeat(20_000),

@@ -13,6 +13,8 @@ use osmc_core::control::{
 };
 use pyo3::prelude::*;
 
+type Two<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
 type Three<'py> = (
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<f64>>,
@@ -77,7 +79,7 @@ pub fn nullspace_joint_impedance<'py>(
     joints: Vec<usize>,
     stiffness: &Bound<'py, PyAny>,
     damping_ratio: &Bound<'py, PyAny>,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<Two<'py>> {
     let n = chain.chain.dof();
     let q0 = vector(q0, "q0", n)?;
     let k = vector(stiffness, "stiffness", joints.len())?;

@@ -3,6 +3,8 @@
 //! This crate only converts: NumPy arrays in, osmc-core calls, NumPy arrays out. All math
 //! lives in osmc-core. Batched calls release the GIL and run on rayon's pool.
 
+#![warn(missing_docs)]
+
 mod chain;
 mod control;
 mod convert;

@@ -238,7 +238,7 @@ def mlp_jacobian_dot_times(layers, q, qd, offset=None, scale=None, h=1e-5):
 
 def write_weights(path, layers, chain: Chain, task: str, metric: str = "inverse_mass",
                   normalisation=None, dtype: str = "F64", training=None) -> None:
-    """A safetensors file in the agreed format (WEIGHTS_FORMAT.md), written by hand."""
+    """A safetensors file in the agreed format (docs/weights.md), written by hand."""
     import json
     import struct
 

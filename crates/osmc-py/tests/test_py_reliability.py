@@ -1,4 +1,4 @@
-"""Issue 11 in the Python API: Ctrl-C reaches long calls, allocation failure is MemoryError,
+"""Reliability in the Python API: Ctrl-C reaches long calls, allocation failure is MemoryError,
 a deep URDF is an error (not a segfault), overflowing or unstable inputs are refused, and
 ``osmc.simulate`` refuses non-regular ``out`` targets. The signal and memory cases run in a
 subprocess (a crash there must not take pytest with it)."""
@@ -77,7 +77,7 @@ def test_ctrl_c_interrupts_an_endless_sampler():
 
 def test_ctrl_c_interrupts_large_batched_calls():
     model = ROOT / "models" / "m2_3dof_xy_identity" / "model.safetensors"
-    # The issue's reproducer ran 27 s before the interrupt landed.
+    # The original reproducer ran 27 s before the interrupt landed.
     call = f"osmc.Coordinates.load({str(model)!r}).jacobians(np.zeros((2_000_000, 3)))"
     assert interrupted_after(call, delay=0.3) < 1.0
 

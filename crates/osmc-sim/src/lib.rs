@@ -13,6 +13,8 @@
 //! diverged (the arrays and the log then hold what was simulated). Bad input is an
 //! `Err(SimError::BadInput)`; [`SimError::exit_code`] maps errors to the CLI's codes.
 
+#![warn(missing_docs)]
+
 pub mod build;
 pub mod closed_loop;
 pub mod domain_watch;

@@ -1,4 +1,4 @@
-//! End-of-run metrics (issue 6): per schedule phase the coupling peaks (max ‖x − x_d‖ while
+//! End-of-run metrics: per schedule phase the coupling peaks (max ‖x − x_d‖ while
 //! only ξ_d changed, max ‖ξ − ξ_d‖ while only x_d changed) and settling times; for square
 //! tracing the joint-space distance between the configurations at consecutive cycle starts;
 //! for passive runs the energy drift. Recorded at every integration step (exact states at

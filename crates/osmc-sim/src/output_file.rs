@@ -37,7 +37,7 @@ pub fn error_chain(e: &dyn std::error::Error) -> String {
     s
 }
 
-fn refuse(out: &Path, reason: impl ToString) -> SimError {
+fn refuse(out: &Path, reason: impl crate::error::Reason) -> SimError {
     SimError::bad(&out.display().to_string(), "--out", reason)
 }
 

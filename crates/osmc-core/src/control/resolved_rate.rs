@@ -20,6 +20,8 @@ use crate::coords::{Coordinates, CoordinatesWorkspace};
 use crate::error::{OsmcError, Result};
 use crate::task::Task;
 
+// One per controller, built once; the size difference is irrelevant.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
 enum Resolver {
     Pseudo(PseudoInverseResolver, PseudoInverseWorkspace),

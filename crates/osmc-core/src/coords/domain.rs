@@ -43,18 +43,31 @@ pub struct Domain {
 pub enum DomainViolation {
     /// Joint `joint` (0-based) at `value` outside [lo, hi].
     Joint {
+        /// The joint (0-based).
         joint: usize,
+        /// Its angle (rad).
         value: f64,
+        /// The domain's lower bound.
         lo: f64,
+        /// The domain's upper bound.
         hi: f64,
     },
     /// σ_min(J) = `sigma` below the model's `min_sigma`.
-    Singular { sigma: f64, min_sigma: f64 },
+    Singular {
+        /// σ_min(J) at the configuration.
+        sigma: f64,
+        /// The domain's threshold.
+        min_sigma: f64,
+    },
     /// Task coordinate `axis` (its name) at `value` outside [lo, hi].
     Task {
+        /// The task coordinate's name ("x", "y", "phi").
         axis: &'static str,
+        /// Its value.
         value: f64,
+        /// The region's lower bound.
         lo: f64,
+        /// The region's upper bound.
         hi: f64,
     },
 }

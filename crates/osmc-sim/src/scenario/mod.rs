@@ -97,7 +97,7 @@ impl Scenario {
         }
     }
 
-    pub(crate) fn bad(&self, field: &str, reason: impl ToString) -> SimError {
+    pub(crate) fn bad(&self, field: &str, reason: impl crate::error::Reason) -> SimError {
         SimError::bad(&self.file, field, reason)
     }
 
