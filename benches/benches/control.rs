@@ -8,15 +8,19 @@
 //! * `feedforward_step_desired_velocity` — the same with J̇_a, C at q̇_d (one Ṅ q̇);
 //! * `kinematic_step` — the first-order controller (6.2);
 //! * `augmented_step_joint_subset` — the augmented step with ξ = (q₂, q₃): the controller
-//!   cost without the network.
+//!   cost without the network;
+//! * `registry_augmented_step`, `registry_augmented_step_joint_subset` — the same two steps
+//!   through the uniform path every front end uses: `control::build` from a spec on the
+//!   run-time `Coordinates`, `Controller::step` behind a `Box<dyn Controller>`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::DMatrix;
 use osmc_core::control::{
-    AugmentedImpedance, AugmentedImpedanceConfig, FeedforwardConfig, FeedforwardController,
-    FeedforwardVelocity, Gains, KinematicConfig, KinematicController, Stiffness,
+    self, AugmentedImpedance, AugmentedImpedanceConfig, ControllerSpec, FeedforwardConfig,
+    FeedforwardController, FeedforwardVelocity, Gains, KinematicConfig, KinematicController,
+    Setpoint, State, Stiffness,
 };
-use osmc_core::coords::{JointSubset, Mlp, SelfMotionCoordinates};
+use osmc_core::coords::{Coordinates, JointSubset, Mlp, SelfMotionCoordinates};
 use osmc_core::{PlanarChain, Task};
 use std::hint::black_box;
 
@@ -104,7 +108,7 @@ fn controllers(c: &mut Criterion) {
 
     let kin = KinematicController::new(
         &chain,
-        mlp,
+        mlp.clone(),
         KinematicConfig {
             task,
             stiffness: Stiffness::uniform(2.0, 3).expect("valid"),
@@ -136,6 +140,39 @@ fn controllers(c: &mut Criterion) {
             );
         })
     });
+    let mut spec = ControllerSpec::new(task);
+    spec.stiffness = vec![50.0; 3];
+    spec.damping_ratio = vec![0.7; 3];
+    let pos = [x_d[0], xi_d[0], xi_d[1]];
+    let zeros = [0.0; 3];
+    let setpoint = Setpoint {
+        pos: &pos,
+        vel: &zeros,
+        acc: &zeros,
+    };
+    for (name, coords) in [
+        ("registry_augmented_step", Coordinates::from(mlp)),
+        (
+            "registry_augmented_step_joint_subset",
+            Coordinates::analytic("joint_subset", &chain, Some(&[1, 2])).expect("valid"),
+        ),
+    ] {
+        let mut ctl =
+            control::build("augmented_impedance", &chain, Some(&coords), &spec).expect("valid");
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                ctl.step(
+                    State {
+                        q: black_box(&q),
+                        qd: black_box(&qd),
+                    },
+                    setpoint,
+                )
+                .expect("regular");
+                black_box(ctl.output().command);
+            })
+        });
+    }
     g.finish();
 }
 

@@ -30,6 +30,7 @@ pub mod dynamics;
 pub mod error;
 pub mod kinematics;
 pub mod linalg;
+pub mod robot;
 pub mod sampling;
 pub mod singular;
 pub mod task;
@@ -42,4 +43,5 @@ pub struct ReadmeDoctests;
 
 pub use chain::{Link, MAX_DOF, Placement, PlanarChain, STANDARD_GRAVITY, Workspace};
 pub use error::{OsmcError, Result, fmt_num};
+pub use robot::{RobotModel, TaskSpace};
 pub use task::{Task, TaskAxis};

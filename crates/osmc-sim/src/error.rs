@@ -56,7 +56,9 @@ impl SimError {
     /// The core's error behind this one, if osmc-core refused.
     pub fn core_error(&self) -> Option<&OsmcError> {
         match self {
-            SimError::BadInput { cause, .. } | SimError::RunFailed { cause, .. } => cause.as_deref(),
+            SimError::BadInput { cause, .. } | SimError::RunFailed { cause, .. } => {
+                cause.as_deref()
+            }
             SimError::Output { .. } => None,
         }
     }

@@ -10,7 +10,7 @@
 //!   in closed form (derivation on the type).
 
 use crate::chain::PlanarChain;
-use crate::coords::SelfMotionCoordinates;
+use crate::coords::{Real, SelfMotionCoordinates};
 use crate::error::{OsmcError, Result, check_vec};
 use nalgebra::DMatrix;
 use std::f64::consts::PI;
@@ -86,9 +86,39 @@ impl JointSubset {
     pub fn indices(&self) -> &[usize] {
         &self.indices
     }
+
+    /// n (the same in every scalar).
+    pub fn input_dim(&self) -> usize {
+        self.n
+    }
+
+    /// r (the same in every scalar).
+    pub fn output_dim(&self) -> usize {
+        self.indices.len()
+    }
+
+    /// The (empty) workspace, in every scalar.
+    pub fn workspace(&self) {}
 }
 
-impl SelfMotionCoordinates for JointSubset {
+/// Lengths and finiteness of an input in any scalar (the f64 route has `check_vec`).
+fn check_input<T: Real>(what: &str, v: &[T], n: usize) -> Result<()> {
+    if v.len() != n {
+        return Err(OsmcError::dim(what, n, v.len()));
+    }
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(OsmcError::NonFinite {
+            what: what.to_string(),
+            index,
+            value: f64::NAN,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// In any scalar: ξ = q_k is exact in f32 as in f64 (an f32 network and these coordinates
+/// plug into the same f32 pipeline).
+impl<T: Real> SelfMotionCoordinates<T> for JointSubset {
     type Workspace = ();
 
     fn input_dim(&self) -> usize {
@@ -101,9 +131,11 @@ impl SelfMotionCoordinates for JointSubset {
 
     fn workspace(&self) -> Self::Workspace {}
 
-    fn value(&self, _ws: &mut (), q: &[f64], phi: &mut [f64]) -> Result<()> {
-        check_vec("q", q, self.n)?;
-        check_out("phi", phi, self.indices.len())?;
+    fn value(&self, _ws: &mut (), q: &[T], phi: &mut [T]) -> Result<()> {
+        check_input("q", q, self.n)?;
+        if phi.len() != self.indices.len() {
+            return Err(OsmcError::dim("phi", self.indices.len(), phi.len()));
+        }
         for (p, &k) in phi.iter_mut().zip(&self.indices) {
             *p = q[k];
         }
@@ -113,30 +145,33 @@ impl SelfMotionCoordinates for JointSubset {
     fn value_and_jacobian(
         &self,
         ws: &mut (),
-        q: &[f64],
-        phi: &mut [f64],
-        jac: &mut DMatrix<f64>,
+        q: &[T],
+        phi: &mut [T],
+        jac: &mut DMatrix<T>,
     ) -> Result<()> {
-        check_jac(jac, self.indices.len(), self.n)?;
+        let (r, n) = (self.indices.len(), self.n);
+        if jac.shape() != (r, n) {
+            return Err(OsmcError::dim(
+                "N",
+                format!("({r}, {n})"),
+                format!("{:?}", jac.shape()),
+            ));
+        }
         self.value(ws, q, phi)?;
-        jac.fill(0.0);
+        jac.fill(T::zero());
         for (i, &k) in self.indices.iter().enumerate() {
-            jac[(i, k)] = 1.0;
+            jac[(i, k)] = T::one();
         }
         Ok(())
     }
 
-    fn jacobian_dot_times(
-        &self,
-        _ws: &mut (),
-        q: &[f64],
-        qd: &[f64],
-        out: &mut [f64],
-    ) -> Result<()> {
-        check_vec("q", q, self.n)?;
-        check_vec("qd", qd, self.n)?;
-        check_out("Ndot qd", out, self.indices.len())?;
-        out.fill(0.0);
+    fn jacobian_dot_times(&self, _ws: &mut (), q: &[T], qd: &[T], out: &mut [T]) -> Result<()> {
+        check_input("q", q, self.n)?;
+        check_input("qd", qd, self.n)?;
+        if out.len() != self.indices.len() {
+            return Err(OsmcError::dim("Ndot qd", self.indices.len(), out.len()));
+        }
+        out.fill(T::zero());
         Ok(())
     }
 }

@@ -228,4 +228,24 @@ mod tests {
         assert!(Coordinates::analytic("nope", &chain, None).is_err());
         assert!(Coordinates::analytic("two_link_inverse_mass_phi", &chain, None).is_err());
     }
+
+    #[test]
+    fn coordinates_can_evaluate_in_f32() {
+        use crate::coords::JointSubset;
+        let js = JointSubset::new(3, &[1]).expect("subset");
+        let mut phi = [0.0f32];
+        let mut jac = DMatrix::<f32>::zeros(1, 3);
+        SelfMotionCoordinates::<f32>::value_and_jacobian(
+            &js,
+            &mut (),
+            &[0.1f32, 0.2, 0.3],
+            &mut phi,
+            &mut jac,
+        )
+        .expect("f32 evaluation");
+        assert_eq!(phi, [0.2f32]);
+        assert_eq!(jac[(0, 1)], 1.0f32);
+        let e = SelfMotionCoordinates::<f32>::value(&js, &mut (), &[f32::NAN, 0.0, 0.0], &mut phi);
+        assert!(e.is_err());
+    }
 }

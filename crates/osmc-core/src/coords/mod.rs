@@ -20,12 +20,20 @@ pub use weights::{
 use crate::error::Result;
 use nalgebra::DMatrix;
 
-/// A coordinate function ξ = φ(q) on the joint space of an n-joint chain.
+/// The scalar a coordinate function evaluates in: f64 (the robot's math) or f32 (a network
+/// trained in f32 run at its native precision).
+pub trait Real: nalgebra::RealField + Copy {}
+
+impl Real for f64 {}
+impl Real for f32 {}
+
+/// A coordinate function ξ = φ(q) on the joint space of an n-joint chain, evaluated in the
+/// scalar `T` (f64 unless said otherwise; an implementation may offer several).
 ///
 /// Like the chain algorithms, implementations are immutable and evaluate into a
 /// preallocated workspace (`Self::Workspace`, made once by [`Self::workspace`]); no call
 /// allocates after that.
-pub trait SelfMotionCoordinates {
+pub trait SelfMotionCoordinates<T: Real = f64> {
     /// Scratch space for one evaluation.
     type Workspace;
 
@@ -39,24 +47,24 @@ pub trait SelfMotionCoordinates {
     fn workspace(&self) -> Self::Workspace;
 
     /// ξ = φ(q) into `phi` (length r).
-    fn value(&self, ws: &mut Self::Workspace, q: &[f64], phi: &mut [f64]) -> Result<()>;
+    fn value(&self, ws: &mut Self::Workspace, q: &[T], phi: &mut [T]) -> Result<()>;
 
     /// ξ = φ(q) into `phi` (length r) and N(q) = ∂φ/∂q into `jac` (r × n).
     fn value_and_jacobian(
         &self,
         ws: &mut Self::Workspace,
-        q: &[f64],
-        phi: &mut [f64],
-        jac: &mut DMatrix<f64>,
+        q: &[T],
+        phi: &mut [T],
+        jac: &mut DMatrix<T>,
     ) -> Result<()>;
 
     /// Ṅ(q, q̇) q̇ = Σ_{k,l} ∂²φ/∂q_k∂q_l q̇_k q̇_l into `out` (length r).
     fn jacobian_dot_times(
         &self,
         ws: &mut Self::Workspace,
-        q: &[f64],
-        qd: &[f64],
-        out: &mut [f64],
+        q: &[T],
+        qd: &[T],
+        out: &mut [T],
     ) -> Result<()>;
 }
 

@@ -1,0 +1,218 @@
+//! The robot-model seam: what the algorithms need from a robot, as a trait that
+//! [`PlanarChain`] implements and a spatial chain can implement (Pinocchio's
+//! `ModelTpl`/`DataTpl` split, Featherstone's algorithms per file). A model has a pose of
+//! `pose_dim` coordinates (planar: x, y, φ; spatial: position and orientation), and a
+//! [`TaskSpace`] selects the rows of that pose that a task controls, so task spaces are
+//! not tied to (x, y, φ).
+//!
+//! Everything is Model/Data: the model is immutable, results land in its workspace and no
+//! call allocates once the workspace exists.
+
+use crate::chain::{PlanarChain, Workspace};
+use crate::error::{OsmcError, Result};
+use crate::task::Task;
+use crate::{dynamics, kinematics};
+use nalgebra::{DMatrix, DVector};
+
+/// A task space: an ordered selection of the rows of a robot's pose.
+pub trait TaskSpace {
+    /// m, the number of task coordinates.
+    fn dim(&self) -> usize;
+    /// The pose row of task coordinate i (0-based), for i < m.
+    fn pose_row(&self, i: usize) -> usize;
+}
+
+impl TaskSpace for Task {
+    fn dim(&self) -> usize {
+        Task::dim(self)
+    }
+    fn pose_row(&self, i: usize) -> usize {
+        self.axes()[i].row()
+    }
+}
+
+/// A serial robot as the algorithms see it.
+pub trait RobotModel: Clone + Send + Sync + std::fmt::Debug {
+    /// The preallocated data of one evaluation.
+    type Workspace: Send + std::fmt::Debug;
+
+    /// n, the number of joints.
+    fn dof(&self) -> usize;
+    /// The size of the tip pose (planar 3, spatial 6).
+    fn pose_dim(&self) -> usize;
+    /// Allocates a workspace.
+    fn workspace(&self) -> Self::Workspace;
+
+    /// The tip pose f(q) into `pose` (`pose_dim` entries).
+    fn tip_pose(&self, ws: &mut Self::Workspace, q: &[f64], pose: &mut [f64]) -> Result<()>;
+    /// The pose Jacobian (`pose_dim` × n) at q.
+    fn pose_jacobian<'w>(&self, ws: &'w mut Self::Workspace, q: &[f64])
+    -> Result<&'w DMatrix<f64>>;
+    /// J̇(q, q̇) q̇ of the pose into `out` (`pose_dim` entries).
+    fn pose_jacobian_dot_times(
+        &self,
+        ws: &mut Self::Workspace,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> Result<()>;
+    /// The joint-space mass matrix M(q) (n × n).
+    fn mass_matrix<'w>(&self, ws: &'w mut Self::Workspace, q: &[f64]) -> Result<&'w DMatrix<f64>>;
+    /// C(q, q̇) with Ṁ = C + Cᵀ (n × n).
+    fn coriolis_matrix<'w>(
+        &self,
+        ws: &'w mut Self::Workspace,
+        q: &[f64],
+        qd: &[f64],
+    ) -> Result<&'w DMatrix<f64>>;
+    /// g(q) (n).
+    fn gravity_torques<'w>(
+        &self,
+        ws: &'w mut Self::Workspace,
+        q: &[f64],
+    ) -> Result<&'w DVector<f64>>;
+    /// τ = M q̈ + C q̇ + g (RNEA).
+    fn inverse_dynamics<'w>(
+        &self,
+        ws: &'w mut Self::Workspace,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+    ) -> Result<&'w DVector<f64>>;
+
+    /// The task rows of the pose Jacobian into `out` (m × n).
+    fn task_jacobian(
+        &self,
+        ws: &mut Self::Workspace,
+        q: &[f64],
+        task: &impl TaskSpace,
+        out: &mut DMatrix<f64>,
+    ) -> Result<()> {
+        let n = self.dof();
+        if out.shape() != (task.dim(), n) {
+            return Err(OsmcError::dim(
+                "task Jacobian",
+                format!("({}, {n})", task.dim()),
+                format!("{:?}", out.shape()),
+            ));
+        }
+        let full = self.pose_jacobian(ws, q)?;
+        for i in 0..task.dim() {
+            let r = task.pose_row(i);
+            for j in 0..n {
+                out[(i, j)] = full[(r, j)];
+            }
+        }
+        Ok(())
+    }
+}
+
+impl RobotModel for PlanarChain {
+    type Workspace = Workspace;
+
+    fn dof(&self) -> usize {
+        PlanarChain::dof(self)
+    }
+    fn pose_dim(&self) -> usize {
+        3
+    }
+    fn workspace(&self) -> Workspace {
+        Workspace::new(self)
+    }
+    fn tip_pose(&self, ws: &mut Workspace, q: &[f64], pose: &mut [f64]) -> Result<()> {
+        if pose.len() != 3 {
+            return Err(OsmcError::dim("pose", 3, pose.len()));
+        }
+        pose.copy_from_slice(&kinematics::forward_kinematics(self, ws, q)?);
+        Ok(())
+    }
+    fn pose_jacobian<'w>(&self, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DMatrix<f64>> {
+        kinematics::jacobian(self, ws, q)
+    }
+    fn pose_jacobian_dot_times(
+        &self,
+        ws: &mut Workspace,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
+        if out.len() != 3 {
+            return Err(OsmcError::dim("J̇q̇ output", 3, out.len()));
+        }
+        out.copy_from_slice(&kinematics::jacobian_dot_times_qdot(self, ws, q, qd)?);
+        Ok(())
+    }
+    fn mass_matrix<'w>(&self, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DMatrix<f64>> {
+        dynamics::crba(self, ws, q)
+    }
+    fn coriolis_matrix<'w>(
+        &self,
+        ws: &'w mut Workspace,
+        q: &[f64],
+        qd: &[f64],
+    ) -> Result<&'w DMatrix<f64>> {
+        dynamics::coriolis_matrix(self, ws, q, qd)
+    }
+    fn gravity_torques<'w>(&self, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DVector<f64>> {
+        dynamics::gravity_torques(self, ws, q)
+    }
+    fn inverse_dynamics<'w>(
+        &self,
+        ws: &'w mut Workspace,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+    ) -> Result<&'w DVector<f64>> {
+        dynamics::rnea(self, ws, q, qd, qdd)
+    }
+}
+
+/// σ_min of the task Jacobian of any robot model at q (allocates its buffers: a set-up or
+/// logging-rate call), by the route the controllers use.
+pub fn task_sigma_min<R: RobotModel>(
+    robot: &R,
+    ws: &mut R::Workspace,
+    q: &[f64],
+    task: &impl TaskSpace,
+) -> Result<f64> {
+    let mut j = DMatrix::zeros(task.dim(), robot.dof());
+    robot.task_jacobian(ws, q, task, &mut j)?;
+    crate::control::augmented_sigma_min(&j)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The trait routes are the planar algorithms themselves.
+    #[test]
+    fn planar_chain_implements_the_model_trait() {
+        let chain = PlanarChain::thesis(3).expect("chain");
+        let mut ws = RobotModel::workspace(&chain);
+        let q = [0.3, -0.2, 0.5];
+        let mut pose = [0.0; 3];
+        chain.tip_pose(&mut ws, &q, &mut pose).expect("pose");
+        assert!((pose[2] - 0.6).abs() < 1e-12);
+        let task = Task::parse("xy").expect("task");
+        let mut j = DMatrix::zeros(2, 3);
+        chain.task_jacobian(&mut ws, &q, &task, &mut j).expect("J");
+        let mut ws2 = Workspace::new(&chain);
+        let full = kinematics::jacobian(&chain, &mut ws2, &q)
+            .expect("J")
+            .clone();
+        assert_eq!(j.row(1), full.row(1));
+        let s = task_sigma_min(&chain, &mut ws, &q, &task).expect("sigma");
+        let want = crate::singular::min_singular_value(&j).expect("sigma");
+        assert!((s - want).abs() < 1e-12);
+        let m = chain.mass_matrix(&mut ws, &q).expect("M").clone();
+        let tau = chain
+            .inverse_dynamics(&mut ws, &q, &[0.0; 3], &[1.0, 0.0, 0.0])
+            .expect("rnea")
+            .clone();
+        let g = chain.gravity_torques(&mut ws, &q).expect("g").clone();
+        for i in 0..3 {
+            assert!((tau[i] - g[i] - m[(i, 0)]).abs() < 1e-12);
+        }
+        assert!(chain.tip_pose(&mut ws, &q, &mut [0.0; 2]).is_err());
+    }
+}
