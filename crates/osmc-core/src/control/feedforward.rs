@@ -26,7 +26,9 @@ use crate::control::controller::{
 use crate::control::damping::DampingDesign;
 use crate::control::dense::{Lu, mat_vec, tr_mat_vec};
 use crate::control::gains::{Gains, check_gain_dim};
-use crate::control::registry::{ControllerSpec, NeedsCoordinates, Registration, Uses, required};
+use crate::control::registry::{
+    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, required,
+};
 use crate::coords::Coordinates;
 use crate::coords::SelfMotionCoordinates;
 use crate::dynamics::gravity::fill_gravity;
@@ -419,5 +421,6 @@ pub(crate) const REGISTRATION: Registration = Registration {
         damping_ratio: true,
         correction_gain: false,
     },
+    gains: GainLayout::Joints,
     build,
 };

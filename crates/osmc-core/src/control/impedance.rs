@@ -14,7 +14,7 @@ use crate::control::controller::{
 use crate::control::damping::DampingDesign;
 use crate::control::dense::{mat_vec, mul, symmetrize, tr_mat_vec};
 use crate::control::gains::{Gains, check_gain_dim};
-use crate::control::registry::{ControllerSpec, NeedsCoordinates, Registration, Uses};
+use crate::control::registry::{ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses};
 use crate::control::symmetric_eigen::{SymmetricEigen, sigma_min};
 use crate::coords::Coordinates;
 use crate::dynamics::crba::fill_mass;
@@ -378,5 +378,6 @@ pub(crate) const REGISTRATION: Registration = Registration {
         damping_ratio: true,
         correction_gain: false,
     },
+    gains: GainLayout::Task,
     build,
 };

@@ -15,7 +15,9 @@ use crate::control::controller::{
 };
 use crate::control::dense::tr_mat_vec;
 use crate::control::gains::{Stiffness, check_gain_dim};
-use crate::control::registry::{ControllerSpec, NeedsCoordinates, Registration, Uses, required};
+use crate::control::registry::{
+    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, required,
+};
 use crate::coords::Coordinates;
 use crate::coords::SelfMotionCoordinates;
 use crate::error::{Result, check_vec};
@@ -287,5 +289,6 @@ pub(crate) const REGISTRATION: Registration = Registration {
         damping_ratio: false,
         correction_gain: false,
     },
+    gains: GainLayout::Joints,
     build,
 };

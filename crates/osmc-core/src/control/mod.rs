@@ -61,8 +61,8 @@ pub use controller::{
 };
 pub use diagnostics::{AccelerationDecomposition, augmented_sigma_min};
 pub use registry::{
-    ControllerSpec, DEFAULT_CORRECTION_GAIN, DEFAULT_DAMPING_RATIO, JointGains, NeedsCoordinates,
-    REGISTRY, Registration, Uses, build,
+    ControllerSpec, DEFAULT_CORRECTION_GAIN, DEFAULT_DAMPING_RATIO, GainLayout, JointGains,
+    NeedsCoordinates, REGISTRY, Registration, Uses, build,
 };
 pub use resolved_rate::ResolvedRate;
 

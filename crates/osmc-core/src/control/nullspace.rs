@@ -15,7 +15,9 @@ use crate::control::gains::{Gains, JointImpedance, check_gain_dim};
 use crate::control::impedance::{
     TaskImpedanceConfig, TaskImpedanceOutput, TaskImpedanceWorkspace, task_impedance_step,
 };
-use crate::control::registry::{ControllerSpec, JointGains, NeedsCoordinates, Registration, Uses};
+use crate::control::registry::{
+    ControllerSpec, GainLayout, JointGains, NeedsCoordinates, Registration, Uses,
+};
 use crate::coords::Coordinates;
 use crate::error::{Result, check_vec};
 use crate::task::Task;
@@ -389,5 +391,6 @@ pub(crate) const REGISTRATION: Registration = Registration {
         damping_ratio: true,
         correction_gain: false,
     },
+    gains: GainLayout::Task,
     build,
 };

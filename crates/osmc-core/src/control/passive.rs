@@ -3,7 +3,7 @@
 
 use crate::chain::PlanarChain;
 use crate::control::controller::{Command, Controller, Diagnostic, Setpoint, State, StepView};
-use crate::control::registry::{ControllerSpec, NeedsCoordinates, Registration, Uses};
+use crate::control::registry::{ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses};
 use crate::coords::Coordinates;
 use crate::error::{Result, check_vec};
 use crate::task::Task;
@@ -80,5 +80,6 @@ pub(crate) const REGISTRATION: Registration = Registration {
         damping_ratio: false,
         correction_gain: false,
     },
+    gains: GainLayout::Task,
     build,
 };

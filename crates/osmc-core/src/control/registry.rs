@@ -86,6 +86,15 @@ pub struct Uses {
     pub correction_gain: bool,
 }
 
+/// How many gains a controller takes, for a front end that broadcasts a scalar.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GainLayout {
+    /// One per task coordinate (m).
+    Task,
+    /// One per joint or augmented coordinate (n = m + r).
+    Joints,
+}
+
 /// Whether a controller needs self-motion coordinates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NeedsCoordinates {
@@ -116,6 +125,8 @@ pub struct Registration {
     pub trajectory: bool,
     /// Spec fields it reads.
     pub uses: Uses,
+    /// How many stiffness / damping-ratio entries it takes.
+    pub gains: GainLayout,
     /// The constructor.
     pub build: BuildFn,
 }

@@ -11,7 +11,9 @@ use crate::chain::PlanarChain;
 use crate::control::controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
 };
-use crate::control::registry::{ControllerSpec, NeedsCoordinates, Registration, Uses, required};
+use crate::control::registry::{
+    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, required,
+};
 use crate::control::resolve::{
     AugmentedResolver, AugmentedResolverConfig, AugmentedResolverWorkspace, PseudoInverseResolver,
     PseudoInverseWorkspace, ResolverOutput,
@@ -228,6 +230,7 @@ pub(crate) const PSEUDOINVERSE_REGISTRATION: Registration = Registration {
     coordinates: NeedsCoordinates::No,
     trajectory: false,
     uses: RESOLVER_USES,
+    gains: GainLayout::Task,
     build: build_pseudoinverse,
 };
 
@@ -240,5 +243,6 @@ pub(crate) const AUGMENTED_INVERSE_REGISTRATION: Registration = Registration {
     coordinates: NeedsCoordinates::Required,
     trajectory: false,
     uses: RESOLVER_USES,
+    gains: GainLayout::Task,
     build: build_augmented_inverse,
 };

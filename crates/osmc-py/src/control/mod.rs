@@ -12,7 +12,7 @@ use numpy::PyArray1;
 use osmc_core::Task;
 use osmc_core::control::{
     self, Controller, ControllerSpec, DEFAULT_DAMPING_RATIO, DEFAULT_SINGULAR_THRESHOLD,
-    Diagnostic, JointGains, JointImpedance, NeedsCoordinates, Setpoint, State,
+    Diagnostic, GainLayout, JointGains, JointImpedance, Setpoint, State,
 };
 use osmc_core::coords::Coordinates;
 use pyo3::prelude::*;
@@ -226,10 +226,9 @@ impl PyController {
         let coords = coords.as_deref();
         let task = task_of(task, coords)?;
         let n = chain.chain.dof();
-        let dim = if reg.coordinates == NeedsCoordinates::Required {
-            n
-        } else {
-            task.dim()
+        let dim = match reg.gains {
+            GainLayout::Joints => n,
+            GainLayout::Task => task.dim(),
         };
         let mut spec = ControllerSpec::new(task);
         if let Some(k) = stiffness {
