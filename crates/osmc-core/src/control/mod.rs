@@ -47,6 +47,7 @@ pub mod diagnostics;
 pub mod feedforward;
 pub mod gains;
 pub mod impedance;
+pub mod jacobian_transpose;
 pub mod kinematic;
 pub mod nullspace;
 pub mod passive;

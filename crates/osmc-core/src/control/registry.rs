@@ -141,6 +141,7 @@ pub const REGISTRY: &[Registration] = &[
     crate::control::nullspace::REGISTRATION,
     crate::control::resolved_rate::PSEUDOINVERSE_REGISTRATION,
     crate::control::resolved_rate::AUGMENTED_INVERSE_REGISTRATION,
+    crate::control::jacobian_transpose::REGISTRATION,
 ];
 
 /// The registration named `name` (or aliased so).

@@ -1,0 +1,123 @@
+//! Jacobian-transpose PD with gravity compensation (Craig, *Introduction to Robotics*,
+//! §10.7): τ = Jᵀ (−K (f(q) − x_d) − D (J q̇ − ẋ_d)) + g(q) with Dᵢ = 2 ζᵢ √kᵢ (unit-mass
+//! scaling). No inversion, no null-space control: the simplest task controller, and the
+//! worked example of docs/ARCHITECTURE.md ("adding a controller": this file plus one line
+//! in the registry).
+
+use crate::chain::{PlanarChain, Workspace};
+use crate::control::controller::{
+    Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
+};
+use crate::control::gains::Gains;
+use crate::control::registry::{ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses};
+use crate::coords::Coordinates;
+use crate::error::Result;
+use crate::task::Task;
+use crate::{dynamics, kinematics};
+
+/// The controller; the set points are x_d, ẋ_d (m each).
+#[derive(Debug)]
+pub struct JacobianTransposePd {
+    chain: PlanarChain,
+    ws: Workspace,
+    task: Task,
+    gains: Gains,
+    x: Vec<f64>,
+    f: Vec<f64>,
+    tau: Vec<f64>,
+}
+
+impl Controller for JacobianTransposePd {
+    fn name(&self) -> &'static str {
+        REGISTRATION.name
+    }
+    fn command(&self) -> Command {
+        Command::Torque
+    }
+    fn dof(&self) -> usize {
+        self.chain.dof()
+    }
+    fn task(&self) -> &Task {
+        &self.task
+    }
+    fn setpoint_dim(&self) -> usize {
+        self.task.dim()
+    }
+    fn step(&mut self, s: State<'_>, sp: Setpoint<'_>) -> Result<()> {
+        let (n, m) = (self.dof(), self.task.dim());
+        check_step(n, m, &s, &sp, true)?;
+        crate::error::check_finite("x_d", sp.pos)?;
+        crate::error::check_finite("xd_d", sp.vel)?;
+        let pose = kinematics::forward_kinematics(&self.chain, &mut self.ws, s.q)?;
+        let j = kinematics::jacobian(&self.chain, &mut self.ws, s.q)?;
+        let (k, z) = (self.gains.stiffness(), self.gains.damping_ratios());
+        for (i, r) in self.task.rows().enumerate() {
+            let xd: f64 = (0..n).map(|c| j[(r, c)] * s.qd[c]).sum();
+            self.x[i] = pose[r];
+            self.f[i] = -k[i] * (pose[r] - sp.pos[i]) - 2.0 * z[i] * k[i].sqrt() * (xd - sp.vel[i]);
+        }
+        for c in 0..n {
+            self.tau[c] = self
+                .task
+                .rows()
+                .enumerate()
+                .map(|(i, r)| j[(r, c)] * self.f[i])
+                .sum();
+        }
+        let g = dynamics::gravity_torques(&self.chain, &mut self.ws, s.q)?;
+        for c in 0..n {
+            self.tau[c] += g[c];
+        }
+        Ok(())
+    }
+    fn output(&self) -> StepView<'_> {
+        StepView {
+            command: &self.tau,
+            x: Some(&self.x),
+            xi: None,
+            sigma_min_ja: None,
+            accelerations: None,
+            self_motion_command: None,
+        }
+    }
+    fn diagnostics(&self, visit: &mut dyn FnMut(&'static str, Diagnostic<'_>)) {
+        visit_all(visit, &[("x", &self.x), ("f", &self.f)], &[]);
+    }
+}
+
+fn build(
+    chain: &PlanarChain,
+    _coords: Option<&Coordinates>,
+    spec: &ControllerSpec,
+) -> Result<Box<dyn Controller>> {
+    let m = spec.task.dim();
+    let (k, z) = (&spec.stiffness, &spec.damping_ratio);
+    let gains = Gains::new(&k[..m.min(k.len())], &z[..m.min(z.len())])?;
+    crate::control::gains::check_gain_dim("Jacobian-transpose gains", gains.dim(), m)?;
+    Ok(Box::new(JacobianTransposePd {
+        chain: chain.clone(),
+        ws: Workspace::new(chain),
+        task: spec.task,
+        gains,
+        x: vec![0.0; m],
+        f: vec![0.0; m],
+        tau: vec![0.0; chain.dof()],
+    }))
+}
+
+/// The registry row of the Jacobian-transpose PD controller.
+pub(crate) const REGISTRATION: Registration = Registration {
+    name: "jacobian_transpose",
+    aliases: &[],
+    summary: "Jacobian-transpose PD + gravity compensation, D = 2 ζ √k (no null-space control)",
+    command: Command::Torque,
+    coordinates: NeedsCoordinates::No,
+    trajectory: false,
+    uses: Uses {
+        stiffness: true,
+        damping_ratio: true,
+        correction_gain: false,
+    },
+    gains: GainLayout::Task,
+    build,
+};
