@@ -29,7 +29,7 @@ pub mod coords;
 pub mod dynamics;
 pub mod error;
 pub mod kinematics;
-pub mod linalg;
+pub(crate) mod linalg;
 pub mod robot;
 pub mod sampling;
 pub mod singular;

@@ -273,6 +273,15 @@ def test_generic_controller_reaches_the_registry(setup):
         tau0, _ = osmc.Controller("passive", arm, task="xy").step(q, qd, np.zeros(2))
         np.testing.assert_array_equal(tau0, 0.0)
         break
+    # A controller added to the core registry only (no Python code of its own).
+    jt = osmc.Controller("jacobian_transpose", arm, task="xy", stiffness=100.0, damping_ratio=1.0)
+    q, qd = np.array([0.3, 0.8, -0.5]), np.array([0.1, -0.2, 0.3])
+    x_d, xd_d = arm.fk(q)[:2] + 0.05, np.zeros(2)
+    tau, log = jt.step(q, qd, x_d, xd_d)
+    J = arm.jacobian(q, "xy")
+    f = -100.0 * (arm.fk(q)[:2] - x_d) - 2 * 1.0 * 10.0 * (J @ qd)
+    np.testing.assert_allclose(tau, J.T @ f + arm.gravity_torques(q), atol=1e-12)
+    np.testing.assert_allclose(log["f"], f, atol=1e-12)
     with pytest.raises(osmc.OsmcValueError, match="unknown controller"):
         osmc.Controller("nope", arm, xi)
     with pytest.raises(osmc.OsmcValueError, match="needs self-motion coordinates"):

@@ -9,8 +9,8 @@ use crate::run::RunOptions;
 use crate::scenario::{ControlRate, Scenario, finite_list};
 use crate::square::SquarePath;
 use osmc_core::control::{
-    self, Command, ControllerSpec, DEFAULT_CORRECTION_GAIN, IkConfig, JointGains, NeedsCoordinates,
-    Prefilter, solve_augmented_ik, solve_task_ik,
+    self, Command, ControllerSpec, DEFAULT_CORRECTION_GAIN, GainLayout, IkConfig, JointGains,
+    NeedsCoordinates, Prefilter, solve_augmented_ik, solve_task_ik,
 };
 use osmc_core::coords::{Coordinates, Domain, SelfMotionCoordinates};
 use osmc_core::{PlanarChain, STANDARD_GRAVITY, Task};
@@ -265,12 +265,14 @@ pub fn prepare(sc: &Scenario, opts: &RunOptions) -> SimResult<Prepared> {
         m,
         (!reg.uses.stiffness).then_some(0.0),
     )?;
+    // Task-sized gains (the registration's layout) leave K_ξ unused.
+    let xi_unused = !reg.uses.stiffness || reg.gains == GainLayout::Task;
     let kxi = expand(
         sc,
         "controller.stiffness_xi",
         &c.stiffness_xi,
         r,
-        (!reg.uses.stiffness).then_some(0.0),
+        xi_unused.then_some(0.0),
     )?;
     let zeta = expand(
         sc,
@@ -328,7 +330,7 @@ pub fn prepare(sc: &Scenario, opts: &RunOptions) -> SimResult<Prepared> {
     }
 
     let prefilter = match &spec.prefilter {
-        Some(p) => Some(Prefilter::new(n, p.omega, p.zeta).map_err(|e| sc.bad("prefilter", e))?),
+        Some(p) => Some(Prefilter::new(n, p.omega0, p.zeta).map_err(|e| sc.bad("prefilter", e))?),
         None => None,
     };
     cspec.joint_gains = Some(JointGains::RatiosAt { q0: q0.clone() });

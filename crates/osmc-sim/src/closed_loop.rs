@@ -13,7 +13,7 @@ use crate::kin::Kin;
 use crate::rk4::OdeSystem;
 use nalgebra::{DMatrix, DVector};
 use osmc_core::control::{
-    AccelerationDecomposition, Command, Controller, Prefilter, Setpoint, State, StepView,
+    AccelerationDecomposition, Command, Controller, Prefilter, Setpoint, State,
     augmented_sigma_min,
 };
 use osmc_core::coords::{Coordinates, CoordinatesWorkspace, SelfMotionCoordinates};
@@ -165,11 +165,6 @@ impl ClosedLoop {
     /// Whether a prefilter shapes the set points.
     pub fn has_prefilter(&self) -> bool {
         self.prefilter.is_some()
-    }
-
-    /// The controller's output of the last evaluation.
-    pub fn output(&self) -> StepView<'_> {
-        self.ctl.output()
     }
 
     /// The command (τ or q̇) of the last evaluation.
@@ -369,9 +364,6 @@ pub struct Diagnostics {
 impl OdeSystem for ClosedLoop {
     type Error = LoopFailure;
 
-    fn dim(&self) -> usize {
-        self.state_dim()
-    }
 
     fn derivative(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), LoopFailure> {
         let n = self.dof();

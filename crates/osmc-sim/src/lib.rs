@@ -5,6 +5,10 @@
 //! by a TOML scenario, MCAP logs that Foxglove opens, and end-of-run metrics. The `osmc`
 //! binary (src/bin/osmc.rs) is the command-line front end.
 //!
+//! A run is two steps: [`build::prepare`] turns a [`Scenario`] into a validated, typed run
+//! (robot, coordinates, a controller from osmc-core's registry, initial state, schedule) and
+//! the loop in [`run`] integrates, logs ([`fields::FIELDS`] names what) and measures it.
+//!
 //! Entry points (also for the Python binding `osmc.simulate(scenario, model=None, out=None)`):
 //! [`run_scenario_file`] / [`run_scenario`] with [`RunOptions`] (model override, log path,
 //! duration override, progress bar), returning a [`RunResult`]: the logged arrays via
@@ -16,8 +20,8 @@
 #![warn(missing_docs)]
 
 pub mod build;
-pub mod closed_loop;
-pub mod domain_watch;
+mod closed_loop;
+mod domain_watch;
 pub mod error;
 pub mod fields;
 pub mod interrupt;
@@ -26,12 +30,12 @@ pub mod limits;
 pub mod log;
 pub mod metrics;
 pub mod model_support;
-pub mod output_file;
-pub mod rk4;
+mod output_file;
+mod rk4;
 pub mod run;
 pub mod scenario;
 mod square;
-pub mod urdf_support;
+mod urdf_support;
 
 pub use error::{SimError, SimResult};
 pub use metrics::Metrics;

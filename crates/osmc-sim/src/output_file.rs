@@ -155,14 +155,11 @@ impl OutputFile {
     }
 
     /// The temporary's path (for messages).
+    #[cfg(test)]
     pub fn temp_path(&self) -> &Path {
         self.tmp.path()
     }
 
-    /// The target.
-    pub fn target(&self) -> &Path {
-        &self.out
-    }
 
     /// A second handle on the temporary (a duplicated descriptor, not a reopen by path), to
     /// write through.

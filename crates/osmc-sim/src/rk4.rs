@@ -9,8 +9,6 @@
 pub trait OdeSystem {
     /// The error a derivative evaluation may return.
     type Error;
-    /// Length of the state y.
-    fn dim(&self) -> usize;
     /// Writes F(t, y) into `dy` (same length as `y`).
     fn derivative(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), Self::Error>;
 }
@@ -35,11 +33,6 @@ impl Rk4 {
             k4: vec![0.0; dim],
             stage: vec![0.0; dim],
         }
-    }
-
-    /// The derivative at the start of the last step, F(t, y) (k₁): the logged q̈ and q̇.
-    pub fn first_stage(&self) -> &[f64] {
-        &self.k1
     }
 
     /// Advances `y` from `t` to `t + h` in place. On error `y` is left unchanged.
@@ -84,9 +77,6 @@ mod tests {
 
     impl OdeSystem for Oscillator {
         type Error = ();
-        fn dim(&self) -> usize {
-            2
-        }
         fn derivative(&mut self, _t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), ()> {
             dy[0] = y[1];
             dy[1] = -self.omega * self.omega * y[0] - 2.0 * self.zeta * self.omega * y[1];
@@ -109,7 +99,7 @@ mod tests {
         let t_end = 2.0;
         let steps = (t_end / h).round() as usize;
         let mut y = [1.0, 0.0];
-        let mut rk = Rk4::new(o.dim());
+        let mut rk = Rk4::new(2);
         for k in 0..steps {
             rk.step(&mut o, k as f64 * h, h, &mut y).expect("no error");
         }

@@ -168,6 +168,8 @@ fn simulate(sc: &Scenario, prepared: Prepared, opts: &RunOptions) -> SimResult<R
             meta.insert("description".to_string(), spec.description.clone());
             meta.insert("file".to_string(), sc.file.clone());
             meta.insert("controller".to_string(), spec.controller.kind.clone());
+            let command = if kinematic { "velocity" } else { "torque" };
+            meta.insert("command".to_string(), command.to_string());
             meta.insert("task".to_string(), lp.task().to_string());
             meta.insert("dof".to_string(), n.to_string());
             meta.insert("step".to_string(), h.to_string());

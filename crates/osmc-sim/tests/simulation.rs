@@ -290,3 +290,18 @@ dxi = [0.4]
         "feedback only should show velocity coupling: {fb:e} vs {ff:e}"
     );
 }
+
+/// A controller registered in osmc-core runs from a scenario with no osmc-sim code of its
+/// own: the Jacobian-transpose PD (task gains only) brings x to a set-point step.
+#[test]
+fn a_registered_controller_runs_from_a_scenario() {
+    let ctrl = "kind = \"jacobian_transpose\"\nstiffness_x = 200.0\ndamping_ratio = 1.0";
+    let text = scenario_text(ctrl, "[[schedule]]\nt = 0.1\ndx = [0.05]")
+        .replace("duration = 0.5", "duration = 3.0");
+    let res = run_scenario(&parse(&text), &RunOptions::default()).expect("runs");
+    assert!(res.failure.is_none(), "{:?}", res.failure);
+    let last = res.samples.last().expect("samples");
+    let err = (last.x[0] - last.x_set[0]).abs();
+    assert!(err < 0.01, "x = {:?}, set point {:?}", last.x, last.x_set);
+    assert_eq!(last.tau.len(), 3);
+}

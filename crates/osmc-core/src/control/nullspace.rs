@@ -391,6 +391,6 @@ pub(crate) const REGISTRATION: Registration = Registration {
         damping_ratio: true,
         correction_gain: false,
     },
-    gains: GainLayout::Task,
+    gains: GainLayout::Joints,
     build,
 };

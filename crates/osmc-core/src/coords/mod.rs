@@ -2,11 +2,11 @@
 //! (thesis chapters 4–5). The learned MLP (eq. 5.5) and analytic coordinates for tests
 //! and baselines implement [`SelfMotionCoordinates`].
 
-pub mod activation;
+pub(crate) mod activation;
 pub mod domain;
 pub mod dynamic;
 pub mod mlp;
-pub mod tanh;
+pub(crate) mod tanh;
 pub mod weights;
 
 pub use domain::{Domain, DomainViolation};

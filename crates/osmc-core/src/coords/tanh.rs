@@ -3,7 +3,7 @@
 //! `f64::tanh` calls libm once per element; at the thesis's widths (512–1024 units) that
 //! costs as much as the layer's matrix–vector product. [`tanh`] is branch-free straight-line
 //! code (compare-and-select instead of branches, the exponential by bit manipulation), so a
-//! loop over a slice auto-vectorises; [`tanh_in_place`] runs such a loop under runtime SIMD
+//! loop over a slice auto-vectorises; `tanh_in_place` runs such a loop under runtime SIMD
 //! dispatch (AVX2/FMA where available) through `pulp`, without `unsafe`.
 //!
 //! Method (Cephes `tanh`, S. L. Moshier):
@@ -102,7 +102,9 @@ pub fn tanh(x: f64) -> f64 {
     y.copysign(x)
 }
 
-/// Replaces every element of `xs` by its tanh, vectorised under runtime SIMD dispatch.
+/// Replaces every element of `xs` by its tanh, vectorised under runtime SIMD dispatch (the
+/// tests' entry point; the network calls `activation::tanh_layer` directly).
+#[cfg(test)]
 pub fn tanh_in_place(arch: pulp::Arch, xs: &mut [f64]) {
     super::activation::tanh_layer(arch, xs);
 }

@@ -29,6 +29,7 @@ from osmc._osmc import (
     Prefilter,
     PseudoInverseResolver,
     TaskImpedance,
+    LOG_FIELDS,
     __version__,
     controllers,
     nullspace_joint_impedance,
@@ -54,6 +55,7 @@ __all__ = [
     "Prefilter",
     "PseudoInverseResolver",
     "TaskImpedance",
+    "LOG_FIELDS",
     "__version__",
     "controllers",
     "nullspace_joint_impedance",
@@ -76,7 +78,7 @@ def simulate(scenario, model=None, out=None, duration=None):
         dict with ``name``, ``dims`` (n, m, r), ``log`` (path or None), ``metrics`` (dict:
         per-phase peak deviations, settling times, ...), ``failure`` (None, or why the run
         stopped — the arrays then hold what was simulated) and ``arrays``: one NumPy array
-        (samples × width) per logged field: ``t``, ``q``, ``qd``, ``tau``, ``tau_ext``, ``x``,
+        (samples × width) per logged field (``osmc.LOG_FIELDS``): ``t``, ``q``, ``qd``, ``tau``, ``tau_ext``, ``x``,
         ``x_d``, ``x_set``, ``xi``, ``xi_d``, ``xi_set``, ``xdd_err``, ``xdd_curv``,
         ``xdd_cc``, ``energy`` (kinetic, potential, total), ``sigma_min``, ``in_domain``
         (1 while q lies inside the coordinate model's domain, 0 outside; ``metrics["domain"]``

@@ -26,6 +26,7 @@ __all__ = [
     "OsmcSamplingError",
     "OsmcValueError",
     "PlanarChain",
+    "LOG_FIELDS",
     "__version__",
     "controllers",
     "nullspace_joint_impedance",
@@ -35,6 +36,7 @@ __all__ = [
 ]
 
 __version__: str
+LOG_FIELDS: list[str]
 
 class OsmcError(Exception):
     """Base class of every error raised by osmc."""

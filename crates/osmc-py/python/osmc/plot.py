@@ -19,15 +19,15 @@ from typing import Any
 
 import numpy as np
 
+from osmc._osmc import LOG_FIELDS
+
 STATE_TOPIC = "/state"
 SCENE_TOPIC = "/arm"
 STATUS_TOPIC = "/status"
 
-#: Fields of ``osmc.State`` that are arrays (docs/logs.md).
-ARRAY_FIELDS = (
-    "q", "qd", "tau", "tau_ext", "x", "x_d", "x_set", "xi", "xi_d", "xi_set",
-    "xdd_err", "xdd_curv", "xdd_cc",
-)
+#: Fields of ``osmc.State`` that are arrays (docs/logs.md): the simulator's one list
+#: (``osmc.LOG_FIELDS``) without the scalars and the energy record.
+ARRAY_FIELDS = tuple(f for f in LOG_FIELDS if f not in ("t", "energy", "sigma_min", "in_domain"))
 
 
 @dataclass
@@ -48,7 +48,10 @@ class Log:
 
     @property
     def kinematic(self) -> bool:
-        """True for logs of the first-order kinematic loop (eq. 6.2)."""
+        """True for logs of the first-order kinematic loop (eq. 6.2): the controller commands
+        joint velocities (metadata ``command``; older logs name the controller instead)."""
+        if "command" in self.scenario:
+            return self.scenario["command"] == "velocity"
         return self.scenario.get("controller", "") in ("Kinematic", "ResolvedRate")
 
     @property

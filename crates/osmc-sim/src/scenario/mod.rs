@@ -167,7 +167,7 @@ impl Scenario {
             ));
         }
         if let Some(p) = &s.prefilter {
-            positive(self, "prefilter.omega", p.omega)?;
+            positive(self, "prefilter.omega0", p.omega0)?;
             positive(self, "prefilter.zeta", p.zeta)?;
         }
         let mut last = f64::NEG_INFINITY;
@@ -333,6 +333,14 @@ q0 = [0.1, 0.2, 0.3]
 
     fn parse(text: &str) -> SimResult<Scenario> {
         Scenario::from_str_in(text, "test.toml", Path::new("."))
+    }
+
+    #[test]
+    fn prefilter_omega0_has_its_old_name_as_an_alias() {
+        for key in ["omega0", "omega"] {
+            let sc = parse(&format!("{MINIMAL}[prefilter]\n{key} = 3.0\n")).expect("parses");
+            assert_eq!(sc.spec.prefilter.map(|p| p.omega0), Some(3.0), "{key}");
+        }
     }
 
     #[test]

@@ -201,9 +201,14 @@ pub struct ControllerSpec {
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PrefilterSpec {
-    /// ω₀ (rad/s), default 2π as in the thesis.
-    #[serde(default = "default_prefilter_omega")]
-    pub omega: f64,
+    /// ω₀ (rad/s), default 2π as in the thesis (`osmc.Prefilter`'s `omega0`,
+    /// `THESIS_OMEGA0`); the key is `omega0`, its old name `omega` is accepted.
+    #[serde(
+        default = "default_prefilter_omega",
+        rename = "omega0",
+        alias = "omega"
+    )]
+    pub omega0: f64,
     /// ζ_p, default 0.7 as in the thesis.
     #[serde(default = "default_prefilter_zeta")]
     pub zeta: f64,
