@@ -80,6 +80,18 @@ pub trait RobotModel: Clone + Send + Sync + std::fmt::Debug {
         qdd: &[f64],
     ) -> Result<&'w DVector<f64>>;
 
+    /// The tip pose into `pose` and the pose Jacobian, in one pass where the model can
+    /// (the sampler's inner loop).
+    fn pose_and_jacobian<'w>(
+        &self,
+        ws: &'w mut Self::Workspace,
+        q: &[f64],
+        pose: &mut [f64],
+    ) -> Result<&'w DMatrix<f64>> {
+        self.tip_pose(ws, q, pose)?;
+        self.pose_jacobian(ws, q)
+    }
+
     /// The task rows of the pose Jacobian into `out` (m × n).
     fn task_jacobian(
         &self,
@@ -128,6 +140,22 @@ impl RobotModel for PlanarChain {
     }
     fn pose_jacobian<'w>(&self, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DMatrix<f64>> {
         kinematics::jacobian(self, ws, q)
+    }
+    fn pose_and_jacobian<'w>(
+        &self,
+        ws: &'w mut Workspace,
+        q: &[f64],
+        pose: &mut [f64],
+    ) -> Result<&'w DMatrix<f64>> {
+        ws.check(self)?;
+        crate::error::check_vec("q", q, self.dof())?;
+        if pose.len() != 3 {
+            return Err(OsmcError::dim("pose", 3, pose.len()));
+        }
+        kinematics::update_positions(self, ws, q);
+        kinematics::fill_jacobian(self, ws);
+        pose.copy_from_slice(&kinematics::tip_pose(self, ws));
+        Ok(&ws.jacobian)
     }
     fn pose_jacobian_dot_times(
         &self,

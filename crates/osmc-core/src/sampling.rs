@@ -20,11 +20,9 @@
 //! if fewer than `count` samples were accepted by then, the result is
 //! [`OsmcError::SamplingExhausted`], never an endless loop.
 
-use crate::chain::{PlanarChain, Workspace};
 use crate::error::{OsmcError, Result};
-use crate::kinematics::{fill_jacobian, tip_pose, update_positions};
-use crate::singular::task_min_singular_value;
-use crate::task::Task;
+use crate::robot::{RobotModel, TaskSpace};
+use crate::singular::pose_rows_min_singular_value;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -114,9 +112,9 @@ fn check_boxes(what: &str, b: &[[f64; 2]], len: usize, allow_infinite: bool) -> 
 /// assert_eq!(q.len(), 100 * 3);
 /// # Ok::<(), osmc_core::OsmcError>(())
 /// ```
-pub fn sample_configurations(
-    chain: &PlanarChain,
-    task: &Task,
+pub fn sample_configurations<R: RobotModel, T: TaskSpace + Sync>(
+    chain: &R,
+    task: &T,
     opts: &SamplingOptions,
 ) -> Result<Vec<f64>> {
     sample_configurations_until(chain, task, opts, &|| false)
@@ -125,9 +123,9 @@ pub fn sample_configurations(
 /// [`sample_configurations`] that asks `stop` between two waves of draws (a fraction of a
 /// second apart) and returns [`OsmcError::Interrupted`] once it answers true — the Python
 /// binding passes a check for a pending KeyboardInterrupt.
-pub fn sample_configurations_until(
-    chain: &PlanarChain,
-    task: &Task,
+pub fn sample_configurations_until<R: RobotModel, T: TaskSpace + Sync>(
+    chain: &R,
+    task: &T,
     opts: &SamplingOptions,
     stop: &(dyn Fn() -> bool + Sync),
 ) -> Result<Vec<f64>> {
@@ -221,7 +219,7 @@ pub fn sample_configurations_until(
         let results: Vec<Vec<f64>> = (chunks_done..chunks_done + wave)
             .into_par_iter()
             .map(|c| sample_chunk(chain, task, opts, &bounds, c as u64))
-            .collect();
+            .collect::<Result<_>>()?;
         chunks_done += wave;
         for r in results {
             accepted_total += r.len() / n;
@@ -233,41 +231,40 @@ pub fn sample_configurations_until(
 }
 
 /// One chunk of draws from stream `chunk`; returns the accepted configurations.
-fn sample_chunk(
-    chain: &PlanarChain,
-    task: &Task,
+fn sample_chunk<R: RobotModel, T: TaskSpace>(
+    robot: &R,
+    task: &T,
     opts: &SamplingOptions,
     bounds: &[[f64; 2]],
     chunk: u64,
-) -> Vec<f64> {
-    let n = chain.dof();
+) -> Result<Vec<f64>> {
+    let n = robot.dof();
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
     rng.set_stream(chunk);
-    let mut ws = Workspace::new(chain);
+    let mut ws = robot.workspace();
     let mut q = vec![0.0; n];
+    let mut pose = vec![0.0; robot.pose_dim()];
     let mut accepted = Vec::new();
     for _ in 0..SAMPLING_CHUNK {
         for (qi, &[lo, hi]) in q.iter_mut().zip(bounds) {
             *qi = lo + (hi - lo) * unit_interval(&mut rng);
         }
-        update_positions(chain, &mut ws, &q);
-        fill_jacobian(chain, &mut ws);
-        if task_min_singular_value(&ws.jacobian, task) < opts.threshold {
+        let jac = robot.pose_and_jacobian(&mut ws, &q, &mut pose)?;
+        if pose_rows_min_singular_value(jac, task)? < opts.threshold {
             continue;
         }
         if let Some(region) = &opts.region {
-            let pose = tip_pose(chain, &ws);
-            let inside = task
-                .rows()
-                .zip(region)
-                .all(|(r, &[lo, hi])| pose[r] >= lo && pose[r] <= hi);
+            let inside = region.iter().enumerate().all(|(i, &[lo, hi])| {
+                let v = pose[task.pose_row(i)];
+                v >= lo && v <= hi
+            });
             if !inside {
                 continue;
             }
         }
         accepted.extend_from_slice(&q);
     }
-    accepted
+    Ok(accepted)
 }
 
 /// A uniform number in [0, 1) from the top 53 bits (independent of `rand`'s distributions,
@@ -279,6 +276,8 @@ fn unit_interval(rng: &mut ChaCha8Rng) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::chain::{PlanarChain, Workspace};
+    use crate::task::Task;
     use crate::kinematics::{forward_kinematics, task_jacobian};
     use crate::singular::min_singular_value;
     use nalgebra::DMatrix;

@@ -47,7 +47,39 @@ pub fn task_min_singular_value(full: &DMatrix<f64>, task: &Task) -> f64 {
     for (i, r) in task.rows().enumerate() {
         rows[i] = r;
     }
+    gram_rows_min_singular_value(full, &rows[..task.dim()])
+}
+
+/// σ_min of the rows `task` selects from any robot's pose Jacobian (`pose_dim` × n): the
+/// closed forms above for m ≤ 3 without allocating, the Jacobi route of the controllers
+/// (allocating, [`crate::control::augmented_sigma_min`]) beyond.
+pub fn pose_rows_min_singular_value(
+    full: &DMatrix<f64>,
+    task: &impl crate::robot::TaskSpace,
+) -> Result<f64> {
     let m = task.dim();
+    for i in 0..m {
+        if task.pose_row(i) >= full.nrows() {
+            return Err(OsmcError::dim(
+                "task row of the pose Jacobian",
+                format!("< {}", full.nrows()),
+                task.pose_row(i),
+            ));
+        }
+    }
+    if m <= 3 {
+        let mut rows = [0usize; 3];
+        for (i, r) in rows.iter_mut().enumerate().take(m) {
+            *r = task.pose_row(i);
+        }
+        return Ok(gram_rows_min_singular_value(full, &rows[..m]));
+    }
+    let j = DMatrix::from_fn(m, full.ncols(), |i, c| full[(task.pose_row(i), c)]);
+    crate::control::augmented_sigma_min(&j)
+}
+
+fn gram_rows_min_singular_value(full: &DMatrix<f64>, rows: &[usize]) -> f64 {
+    let m = rows.len();
     let mut g = [[0.0; 3]; 3];
     for a in 0..m {
         for b in a..m {

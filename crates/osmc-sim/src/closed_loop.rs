@@ -13,8 +13,7 @@ use crate::kin::Kin;
 use crate::rk4::OdeSystem;
 use nalgebra::{DMatrix, DVector};
 use osmc_core::control::{
-    AccelerationDecomposition, Command, Controller, Prefilter, Setpoint, State,
-    augmented_sigma_min,
+    AccelerationDecomposition, Command, Controller, Prefilter, Setpoint, State, augmented_sigma_min,
 };
 use osmc_core::coords::{Coordinates, CoordinatesWorkspace, SelfMotionCoordinates};
 use osmc_core::{OsmcError, PlanarChain, Task, Workspace, dynamics, kinematics};
@@ -363,7 +362,6 @@ pub struct Diagnostics {
 
 impl OdeSystem for ClosedLoop {
     type Error = LoopFailure;
-
 
     fn derivative(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), LoopFailure> {
         let n = self.dof();

@@ -160,7 +160,6 @@ impl OutputFile {
         self.tmp.path()
     }
 
-
     /// A second handle on the temporary (a duplicated descriptor, not a reopen by path), to
     /// write through.
     pub fn writer(&self) -> SimResult<File> {
