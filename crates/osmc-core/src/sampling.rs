@@ -277,9 +277,9 @@ fn unit_interval(rng: &mut ChaCha8Rng) -> f64 {
 mod tests {
     use super::*;
     use crate::chain::{PlanarChain, Workspace};
-    use crate::task::Task;
     use crate::kinematics::{forward_kinematics, task_jacobian};
     use crate::singular::min_singular_value;
+    use crate::task::Task;
     use nalgebra::DMatrix;
 
     fn thesis3() -> (PlanarChain, Task) {

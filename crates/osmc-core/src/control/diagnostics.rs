@@ -8,52 +8,51 @@
 //! * first-order loop (u = q̇): ẍ_err = J q̇_self (the task velocity the self-motion
 //!   command causes), ẍ_curv = ẍ_CC = 0.
 
-use crate::chain::{PlanarChain, Workspace};
+use crate::chain::PlanarChain;
 use crate::control::controller::TaskAccelerations;
 use crate::control::dense::mat_vec;
 use crate::control::symmetric_eigen::{SymmetricEigen, sigma_min as gram_sigma_min};
-use crate::dynamics::coriolis::fill_coriolis;
-use crate::dynamics::crba::fill_mass;
 use crate::error::{OsmcError, Result, check_vec};
-use crate::kinematics::{
-    fill_jacobian, fill_jacobian_dot, select_task_rows, update_positions, update_velocities,
-};
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::robot::{RobotModel, TaskSpace};
 use crate::task::Task;
 use nalgebra::DMatrix;
 
-/// Preallocated evaluation of the eq. 6.5 decomposition for one chain and task.
-#[derive(Debug, Clone)]
-pub struct AccelerationDecomposition {
-    chain: Workspace,
-    task: Task,
+/// Preallocated evaluation of the eq. 6.5 decomposition for one robot and task; written
+/// against [`RobotModel`], so any robot model gets it.
+#[derive(Debug)]
+pub struct AccelerationDecomposition<R: RobotModel = PlanarChain, T: TaskSpace = Task> {
+    ws: R::Workspace,
+    task: T,
     j: DMatrix<f64>,
     chol: DMatrix<f64>,
     col: Vec<f64>,
+    pose: Vec<f64>,
     xdd_err: Vec<f64>,
     xdd_curv: Vec<f64>,
     xdd_cc: Vec<f64>,
 }
 
-impl AccelerationDecomposition {
+impl<R: RobotModel, T: TaskSpace> AccelerationDecomposition<R, T> {
     /// Allocates the buffers.
-    pub fn new(chain: &PlanarChain, task: Task) -> Self {
-        let (n, m) = (chain.dof(), task.dim());
+    pub fn new(robot: &R, task: T) -> Self {
+        let (n, m) = (robot.dof(), task.dim());
         AccelerationDecomposition {
-            chain: Workspace::new(chain),
+            ws: robot.workspace(),
             task,
             j: DMatrix::zeros(m, n),
             chol: DMatrix::zeros(n, n),
             col: vec![0.0; n],
+            pose: vec![0.0; robot.pose_dim()],
             xdd_err: vec![0.0; m],
             xdd_curv: vec![0.0; m],
             xdd_cc: vec![0.0; m],
         }
     }
 
-    fn check(&self, chain: &PlanarChain, q: &[f64], qd: &[f64], u_self: &[f64]) -> Result<()> {
-        let n = chain.dof();
-        if self.col.len() != n {
+    fn check(&self, robot: &R, q: &[f64], qd: &[f64], u_self: &[f64]) -> Result<()> {
+        let n = robot.dof();
+        if self.col.len() != n || self.pose.len() != robot.pose_dim() {
             return Err(OsmcError::dim("decomposition workspace", n, self.col.len()));
         }
         check_vec("q", q, n)?;
@@ -65,41 +64,31 @@ impl AccelerationDecomposition {
     /// Allocation-free.
     pub fn dynamic(
         &mut self,
-        chain: &PlanarChain,
+        robot: &R,
         q: &[f64],
         qd: &[f64],
         tau_self: &[f64],
     ) -> Result<TaskAccelerations<'_>> {
-        self.check(chain, q, qd, tau_self)?;
-        let n = chain.dof();
-        let ws = &mut self.chain;
-        update_positions(chain, ws, q);
-        fill_jacobian(chain, ws);
-        select_task_rows(&self.task, &ws.jacobian, &mut self.j)?;
-        fill_mass(chain, ws);
-        self.chol.copy_from(&ws.mass);
+        self.check(robot, q, qd, tau_self)?;
+        robot.task_jacobian(&mut self.ws, q, &self.task, &mut self.j)?;
+        self.chol.copy_from(robot.mass_matrix(&mut self.ws, q)?);
         if !cholesky_in_place(&mut self.chol) {
             return Err(OsmcError::NotPositiveDefinite {
                 what: "mass matrix".into(),
             });
         }
-        update_velocities(chain, ws, qd);
-        fill_jacobian_dot(chain, ws);
-        fill_coriolis(chain, ws);
         // ẍ_err = J M⁻¹ τ_self
         self.col.copy_from_slice(tau_self);
         cholesky_solve_in_place(&self.chol, &mut self.col);
         mat_vec(&self.j, &self.col, &mut self.xdd_err);
         // ẍ_curv = J̇ q̇ (task rows)
-        for (o, r) in self.xdd_curv.iter_mut().zip(self.task.rows()) {
-            let mut s = 0.0;
-            for k in 0..n {
-                s += ws.jacobian_dot[(r, k)] * qd[k];
-            }
-            *o = s;
+        robot.pose_jacobian_dot_times(&mut self.ws, q, qd, &mut self.pose)?;
+        for (i, o) in self.xdd_curv.iter_mut().enumerate() {
+            *o = self.pose[self.task.pose_row(i)];
         }
         // ẍ_CC = J M⁻¹ C q̇
-        mat_vec(&ws.coriolis, qd, &mut self.col);
+        let c = robot.coriolis_matrix(&mut self.ws, q, qd)?;
+        mat_vec(c, qd, &mut self.col);
         cholesky_solve_in_place(&self.chol, &mut self.col);
         mat_vec(&self.j, &self.col, &mut self.xdd_cc);
         Ok(self.view())
@@ -109,15 +98,12 @@ impl AccelerationDecomposition {
     /// Allocation-free.
     pub fn kinematic(
         &mut self,
-        chain: &PlanarChain,
+        robot: &R,
         q: &[f64],
         qd_self: &[f64],
     ) -> Result<TaskAccelerations<'_>> {
-        self.check(chain, q, qd_self, qd_self)?;
-        let ws = &mut self.chain;
-        update_positions(chain, ws, q);
-        fill_jacobian(chain, ws);
-        select_task_rows(&self.task, &ws.jacobian, &mut self.j)?;
+        self.check(robot, q, qd_self, qd_self)?;
+        robot.task_jacobian(&mut self.ws, q, &self.task, &mut self.j)?;
         mat_vec(&self.j, qd_self, &mut self.xdd_err);
         self.xdd_curv.fill(0.0);
         self.xdd_cc.fill(0.0);
@@ -152,6 +138,7 @@ pub fn augmented_sigma_min(a: &DMatrix<f64>) -> Result<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::chain::Workspace;
     use crate::dynamics;
 
     /// Agreement with the dense route through the public algorithms.
