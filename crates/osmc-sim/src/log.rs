@@ -1,7 +1,7 @@
 //! MCAP logs: JSON messages with jsonschema schemas, so Foxglove plots every field and the
 //! 3-D panel animates the arm. Topics and fields are documented in docs/logs.md.
 //!
-//! The file is written to an exclusive temporary beside `<out>` ([`crate::output_file`]) and
+//! The file is written to an exclusive temporary beside `<out>` (`output_file.rs`) and
 //! renamed to `<out>` when it is finished — also after a failed or interrupted run (the log
 //! keeps what was simulated, `/status` says how it ended). Only a process that is killed
 //! outright (SIGKILL, a crash, power loss) leaves the temporary `.<out>.<random>.partial`,

@@ -1,4 +1,4 @@
-//! Damping design by factorisation (thesis eq. 3.29, after Albu-Schäffer et al. [1]):
+//! Damping design by factorisation (thesis eq. 3.29, after Albu-Schäffer et al. \[1\]):
 //!
 //! D = M^½ D_ζ K^½ + K^½ D_ζ M^½,
 //!
