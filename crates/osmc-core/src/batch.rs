@@ -12,8 +12,8 @@ use crate::coords::SelfMotionCoordinates;
 use crate::dynamics::crba::fill_mass;
 use crate::error::{OsmcError, Result};
 use crate::kinematics::{fill_jacobian, update_positions};
+use crate::linalg::singular::task_min_singular_value;
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
-use crate::singular::task_min_singular_value;
 use crate::task::Task;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
@@ -218,7 +218,7 @@ mod tests {
     use crate::chain::Link;
     use crate::dynamics::crba;
     use crate::kinematics::task_jacobian;
-    use crate::singular::min_singular_value;
+    use crate::linalg::singular::min_singular_value;
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 

@@ -32,7 +32,6 @@ pub mod kinematics;
 pub(crate) mod linalg;
 pub mod robot;
 pub mod sampling;
-pub mod singular;
 pub mod task;
 pub mod urdf;
 
@@ -43,5 +42,6 @@ pub struct ReadmeDoctests;
 
 pub use chain::{Link, MAX_DOF, Placement, PlanarChain, STANDARD_GRAVITY, Workspace};
 pub use error::{OsmcError, Result, fmt_num};
+pub use linalg::singular;
 pub use robot::{RobotModel, TaskSpace};
 pub use task::{Task, TaskAxis};

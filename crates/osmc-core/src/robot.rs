@@ -230,7 +230,7 @@ mod tests {
             .clone();
         assert_eq!(j.row(1), full.row(1));
         let s = task_sigma_min(&chain, &mut ws, &q, &task).expect("sigma");
-        let want = crate::singular::min_singular_value(&j).expect("sigma");
+        let want = crate::linalg::singular::min_singular_value(&j).expect("sigma");
         assert!((s - want).abs() < 1e-12);
         let m = chain.mass_matrix(&mut ws, &q).expect("M").clone();
         let tau = chain

@@ -21,8 +21,8 @@
 //! [`OsmcError::SamplingExhausted`], never an endless loop.
 
 use crate::error::{OsmcError, Result};
+use crate::linalg::singular::pose_rows_min_singular_value;
 use crate::robot::{RobotModel, TaskSpace};
-use crate::singular::pose_rows_min_singular_value;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -278,7 +278,7 @@ mod tests {
     use super::*;
     use crate::chain::{PlanarChain, Workspace};
     use crate::kinematics::{forward_kinematics, task_jacobian};
-    use crate::singular::min_singular_value;
+    use crate::linalg::singular::min_singular_value;
     use crate::task::Task;
     use nalgebra::DMatrix;
 

@@ -21,7 +21,6 @@ use crate::control::controller::{
     visit_all,
 };
 use crate::control::damping::DampingDesign;
-use crate::control::dense::{mat_vec, tr_mat_vec};
 use crate::control::gains::{Gains, check_gain_dim};
 use crate::control::registry::{
     ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, required,
@@ -30,6 +29,7 @@ use crate::coords::Coordinates;
 use crate::coords::SelfMotionCoordinates;
 use crate::dynamics::gravity::fill_gravity;
 use crate::error::{Result, check_vec};
+use crate::linalg::dense::{mat_vec, tr_mat_vec};
 use crate::task::Task;
 
 /// Immutable configuration of [`AugmentedImpedance`].

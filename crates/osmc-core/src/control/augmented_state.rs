@@ -4,8 +4,6 @@
 //! kinematic controllers and the resolvers. Everything lives in preallocated buffers.
 
 use crate::chain::{PlanarChain, Workspace};
-use crate::control::dense::{mul, symmetrize};
-use crate::control::symmetric_eigen::{SymmetricEigen, sigma_min};
 use crate::coords::SelfMotionCoordinates;
 use crate::dynamics::coriolis::fill_coriolis;
 use crate::dynamics::crba::fill_mass;
@@ -14,6 +12,8 @@ use crate::kinematics::{
     fill_jacobian, fill_jacobian_dot, select_task, select_task_rows, tip_pose, update_positions,
     update_velocities,
 };
+use crate::linalg::dense::{mul, symmetrize};
+use crate::linalg::symmetric_eigen::{SymmetricEigen, sigma_min};
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
 use crate::task::Task;
 use nalgebra::DMatrix;
@@ -253,8 +253,8 @@ impl<W> AugmentedState<W> {
             }
             *o = s;
         }
-        crate::control::dense::mat_vec(&self.chain.coriolis, qd, &mut self.col);
+        crate::linalg::dense::mat_vec(&self.chain.coriolis, qd, &mut self.col);
         cholesky_solve_in_place(&self.chol, &mut self.col);
-        crate::control::dense::mat_vec(&self.j, &self.col, xdd_cc);
+        crate::linalg::dense::mat_vec(&self.j, &self.col, xdd_cc);
     }
 }

@@ -10,8 +10,8 @@
 //! M^½ = V diag(λ^−½) Vᵀ and M = V diag(1/λ) Vᵀ from it, instead of inverting first.
 
 use crate::control::gains::Gains;
-use crate::control::symmetric_eigen::SymmetricEigen;
 use crate::error::{OsmcError, Result};
+use crate::linalg::symmetric_eigen::SymmetricEigen;
 use nalgebra::DMatrix;
 
 /// Relative eigenvalue floor for the inverse mass Λ: λ_min(Λ) ≤ this × λ_max(Λ) means Λ

@@ -10,9 +10,9 @@
 
 use crate::chain::PlanarChain;
 use crate::control::controller::TaskAccelerations;
-use crate::control::dense::mat_vec;
-use crate::control::symmetric_eigen::{SymmetricEigen, sigma_min as gram_sigma_min};
 use crate::error::{OsmcError, Result, check_vec};
+use crate::linalg::dense::mat_vec;
+use crate::linalg::symmetric_eigen::{SymmetricEigen, sigma_min as gram_sigma_min};
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
 use crate::robot::{RobotModel, TaskSpace};
 use crate::task::Task;

@@ -24,7 +24,6 @@ use crate::control::controller::{
     visit_all,
 };
 use crate::control::damping::DampingDesign;
-use crate::control::dense::{Lu, mat_vec, tr_mat_vec};
 use crate::control::gains::{Gains, check_gain_dim};
 use crate::control::registry::{
     ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, required,
@@ -34,6 +33,7 @@ use crate::coords::SelfMotionCoordinates;
 use crate::dynamics::gravity::fill_gravity;
 use crate::error::{OsmcError, Result, check_vec};
 use crate::linalg::cholesky_solve_in_place;
+use crate::linalg::dense::{Lu, mat_vec, tr_mat_vec};
 use crate::task::Task;
 
 /// At which joint velocity the velocity-dependent feed-forward terms of 6.12 are taken.

@@ -12,15 +12,15 @@ use crate::control::controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
 };
 use crate::control::damping::DampingDesign;
-use crate::control::dense::{mat_vec, mul, symmetrize, tr_mat_vec};
 use crate::control::gains::{Gains, check_gain_dim};
 use crate::control::registry::{ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses};
-use crate::control::symmetric_eigen::{SymmetricEigen, sigma_min};
 use crate::coords::Coordinates;
 use crate::dynamics::crba::fill_mass;
 use crate::dynamics::gravity::fill_gravity;
 use crate::error::{OsmcError, Result, check_vec};
 use crate::kinematics::{fill_jacobian, select_task, select_task_rows, tip_pose, update_positions};
+use crate::linalg::dense::{mat_vec, mul, symmetrize, tr_mat_vec};
+use crate::linalg::symmetric_eigen::{SymmetricEigen, sigma_min};
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
 use crate::task::Task;
 use nalgebra::DMatrix;

@@ -13,7 +13,6 @@ use crate::control::augmented_state::{AugmentedState, check_coords};
 use crate::control::controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
 };
-use crate::control::dense::tr_mat_vec;
 use crate::control::gains::{Stiffness, check_gain_dim};
 use crate::control::registry::{
     ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, required,
@@ -21,6 +20,7 @@ use crate::control::registry::{
 use crate::coords::Coordinates;
 use crate::coords::SelfMotionCoordinates;
 use crate::error::{Result, check_vec};
+use crate::linalg::dense::tr_mat_vec;
 use crate::task::Task;
 use nalgebra::DMatrix;
 

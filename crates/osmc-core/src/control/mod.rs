@@ -2,8 +2,8 @@
 //! immutable configuration, a preallocated workspace and an allocation-free step that
 //! returns the command together with the quantities a log needs.
 //!
-//! * [`damping`] — damping design (3.29) with an in-place Jacobi eigensolver
-//!   ([`symmetric_eigen`]).
+//! * [`damping`] — damping design (3.29) with the in-place Jacobi eigensolver of
+//!   [`crate::linalg::symmetric_eigen`].
 //! * [`impedance`] — task impedance (3.31).
 //! * [`augmented`] — augmented impedance on J_a = [J; N] (4.27–4.29) with the
 //!   acceleration decomposition of eq. 6.5.
@@ -42,7 +42,6 @@ pub mod augmented;
 pub(crate) mod augmented_state;
 pub mod controller;
 pub mod damping;
-pub(crate) mod dense;
 pub mod diagnostics;
 pub mod feedforward;
 pub mod gains;
@@ -55,7 +54,6 @@ pub mod prefilter;
 pub mod registry;
 pub mod resolve;
 pub mod resolved_rate;
-pub mod symmetric_eigen;
 
 pub use controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, TaskAccelerations,
@@ -67,6 +65,7 @@ pub use registry::{
 };
 pub use resolved_rate::ResolvedRate;
 
+pub use crate::linalg::symmetric_eigen::{self, JACOBI_MAX_SWEEPS, SymmetricEigen};
 pub use augmented::{
     AugmentedImpedance, AugmentedImpedanceConfig, AugmentedImpedanceOutput,
     AugmentedImpedanceStepper, AugmentedImpedanceWorkspace,
@@ -95,4 +94,3 @@ pub use resolve::{
     PseudoInverseResolver, PseudoInverseWorkspace, ResolverOutput, solve_augmented_ik,
     solve_task_ik,
 };
-pub use symmetric_eigen::{JACOBI_MAX_SWEEPS, SymmetricEigen};

@@ -173,7 +173,7 @@ impl NullspaceImpedance {
         for i in 0..n {
             out.tau0[i] = -k0[i] * (q[i] - q_d[i]) - d0[i] * qd[i];
         }
-        crate::control::dense::mat_vec(&ws.projector, &out.tau0, &mut out.tau_null);
+        crate::linalg::dense::mat_vec(&ws.projector, &out.tau0, &mut out.tau_null);
         out.task.copy_from(&t.out);
         for i in 0..n {
             out.tau[i] = t.out.tau[i] + out.tau_null[i];

@@ -19,11 +19,11 @@ use crate::chain::{PlanarChain, Workspace};
 use crate::control::augmented_state::{
     AugmentedState, DEFAULT_SINGULAR_THRESHOLD, check_coords, check_threshold,
 };
-use crate::control::dense::{Lu, tr_mat_vec};
-use crate::control::symmetric_eigen::{SymmetricEigen, sigma_min};
 use crate::coords::SelfMotionCoordinates;
 use crate::error::{OsmcError, Result, check_vec};
 use crate::kinematics::{fill_jacobian, select_task, select_task_rows, tip_pose, update_positions};
+use crate::linalg::dense::{Lu, tr_mat_vec};
+use crate::linalg::symmetric_eigen::{SymmetricEigen, sigma_min};
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
 use crate::task::Task;
 use nalgebra::{DMatrix, DVector};

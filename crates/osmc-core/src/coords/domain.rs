@@ -16,7 +16,7 @@
 use crate::chain::{PlanarChain, Workspace};
 use crate::error::{OsmcError, Result};
 use crate::kinematics::{forward_kinematics, jacobian};
-use crate::singular::task_min_singular_value;
+use crate::linalg::singular::task_min_singular_value;
 use crate::task::Task;
 use serde::{Deserialize, Serialize};
 use std::fmt;

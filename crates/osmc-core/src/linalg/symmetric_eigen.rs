@@ -167,7 +167,7 @@ pub(crate) fn sigma_min(
     gram: &mut DMatrix<f64>,
     eig: &mut SymmetricEigen,
 ) -> Result<f64> {
-    crate::control::dense::mul_tr(a, a, gram);
+    crate::linalg::dense::mul_tr(a, a, gram);
     eig.compute(gram)?;
     Ok(eig.min_value().max(0.0).sqrt())
 }
