@@ -20,6 +20,8 @@
 //! # Ok::<(), osmc_core::OsmcError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 pub mod batch;
 pub mod chain;
 pub mod control;
@@ -27,9 +29,9 @@ pub mod coords;
 pub mod dynamics;
 pub mod error;
 pub mod kinematics;
-pub mod linalg;
+pub(crate) mod linalg;
+pub mod robot;
 pub mod sampling;
-pub mod singular;
 pub mod task;
 pub mod urdf;
 
@@ -40,4 +42,6 @@ pub struct ReadmeDoctests;
 
 pub use chain::{Link, MAX_DOF, Placement, PlanarChain, STANDARD_GRAVITY, Workspace};
 pub use error::{OsmcError, Result, fmt_num};
+pub use linalg::singular;
+pub use robot::{RobotModel, TaskSpace};
 pub use task::{Task, TaskAxis};

@@ -3,11 +3,15 @@
 //! This crate only converts: NumPy arrays in, osmc-core calls, NumPy arrays out. All math
 //! lives in osmc-core. Batched calls release the GIL and run on rayon's pool.
 
+#![warn(missing_docs)]
+
 mod chain;
 mod control;
 mod convert;
 mod coords;
+mod diagnostics;
 mod errors;
+mod prefilter;
 mod sim;
 
 use pyo3::prelude::*;
@@ -19,7 +23,12 @@ fn _osmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<coords::PyCoordinates>()?;
     m.add_class::<control::PyAugmentedImpedance>()?;
     m.add_class::<control::PyFeedforward>()?;
-    m.add_class::<control::PyPrefilter>()?;
+    m.add_class::<prefilter::PyPrefilter>()?;
+    m.add_class::<control::PyController>()?;
+    m.add_function(wrap_pyfunction!(control::controllers, m)?)?;
+    m.add_function(wrap_pyfunction!(diagnostics::task_accelerations, m)?)?;
+    m.add_function(wrap_pyfunction!(diagnostics::sigma_min, m)?)?;
+    m.add_function(wrap_pyfunction!(diagnostics::nullspace_joint_impedance, m)?)?;
     m.add_class::<control::PyKinematic>()?;
     m.add_class::<control::PyTaskImpedance>()?;
     m.add_class::<control::PyNullspaceImpedance>()?;
@@ -27,5 +36,6 @@ fn _osmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::PyAugmentedResolver>()?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("LOG_FIELDS", osmc_sim::fields::FIELDS.to_vec())?;
     Ok(())
 }

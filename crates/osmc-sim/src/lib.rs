@@ -5,6 +5,10 @@
 //! by a TOML scenario, MCAP logs that Foxglove opens, and end-of-run metrics. The `osmc`
 //! binary (src/bin/osmc.rs) is the command-line front end.
 //!
+//! A run is two steps: [`build::prepare`] turns a [`Scenario`] into a validated, typed run
+//! (robot, coordinates, a controller from osmc-core's registry, initial state, schedule) and
+//! the loop in [`run`] integrates, logs ([`fields::FIELDS`] names what) and measures it.
+//!
 //! Entry points (also for the Python binding `osmc.simulate(scenario, model=None, out=None)`):
 //! [`run_scenario_file`] / [`run_scenario`] with [`RunOptions`] (model override, log path,
 //! duration override, progress bar), returning a [`RunResult`]: the logged arrays via
@@ -13,22 +17,25 @@
 //! diverged (the arrays and the log then hold what was simulated). Bad input is an
 //! `Err(SimError::BadInput)`; [`SimError::exit_code`] maps errors to the CLI's codes.
 
-pub mod closed_loop;
-pub mod coordinates;
-pub mod domain_watch;
+#![warn(missing_docs)]
+
+pub mod build;
+mod closed_loop;
+mod domain_watch;
 pub mod error;
+pub mod fields;
 pub mod interrupt;
-pub mod kin;
-pub mod law;
+mod kin;
 pub mod limits;
 pub mod log;
 pub mod metrics;
 pub mod model_support;
-pub mod output_file;
-pub mod rk4;
+mod output_file;
+mod rk4;
 pub mod run;
 pub mod scenario;
-pub mod urdf_support;
+mod square;
+mod urdf_support;
 
 pub use error::{SimError, SimResult};
 pub use metrics::Metrics;

@@ -37,7 +37,7 @@ pub fn error_chain(e: &dyn std::error::Error) -> String {
     s
 }
 
-fn refuse(out: &Path, reason: impl ToString) -> SimError {
+fn refuse(out: &Path, reason: impl crate::error::Reason) -> SimError {
     SimError::bad(&out.display().to_string(), "--out", reason)
 }
 
@@ -155,13 +155,9 @@ impl OutputFile {
     }
 
     /// The temporary's path (for messages).
+    #[cfg(test)]
     pub fn temp_path(&self) -> &Path {
         self.tmp.path()
-    }
-
-    /// The target.
-    pub fn target(&self) -> &Path {
-        &self.out
     }
 
     /// A second handle on the temporary (a duplicated descriptor, not a reopen by path), to

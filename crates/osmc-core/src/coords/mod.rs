@@ -2,13 +2,15 @@
 //! (thesis chapters 4–5). The learned MLP (eq. 5.5) and analytic coordinates for tests
 //! and baselines implement [`SelfMotionCoordinates`].
 
-pub mod activation;
+pub(crate) mod activation;
 pub mod domain;
+pub mod dynamic;
 pub mod mlp;
-pub mod tanh;
+pub(crate) mod tanh;
 pub mod weights;
 
 pub use domain::{Domain, DomainViolation};
+pub use dynamic::{ANALYTIC_NAMES, Coordinates, CoordinatesWorkspace};
 pub use mlp::{Accumulation, Mlp, MlpWorkspace, Normalisation};
 pub use weights::{
     MAX_WEIGHTS_BYTES, Metric, ModelMetadata, RobotParams, load_weights, load_weights_from_bytes,
@@ -18,12 +20,20 @@ pub use weights::{
 use crate::error::Result;
 use nalgebra::DMatrix;
 
-/// A coordinate function ξ = φ(q) on the joint space of an n-joint chain.
+/// The scalar a coordinate function evaluates in: f64 (the robot's math) or f32 (a network
+/// trained in f32 run at its native precision).
+pub trait Real: nalgebra::RealField + Copy {}
+
+impl Real for f64 {}
+impl Real for f32 {}
+
+/// A coordinate function ξ = φ(q) on the joint space of an n-joint chain, evaluated in the
+/// scalar `T` (f64 unless said otherwise; an implementation may offer several).
 ///
 /// Like the chain algorithms, implementations are immutable and evaluate into a
 /// preallocated workspace (`Self::Workspace`, made once by [`Self::workspace`]); no call
 /// allocates after that.
-pub trait SelfMotionCoordinates {
+pub trait SelfMotionCoordinates<T: Real = f64> {
     /// Scratch space for one evaluation.
     type Workspace;
 
@@ -37,24 +47,24 @@ pub trait SelfMotionCoordinates {
     fn workspace(&self) -> Self::Workspace;
 
     /// ξ = φ(q) into `phi` (length r).
-    fn value(&self, ws: &mut Self::Workspace, q: &[f64], phi: &mut [f64]) -> Result<()>;
+    fn value(&self, ws: &mut Self::Workspace, q: &[T], phi: &mut [T]) -> Result<()>;
 
     /// ξ = φ(q) into `phi` (length r) and N(q) = ∂φ/∂q into `jac` (r × n).
     fn value_and_jacobian(
         &self,
         ws: &mut Self::Workspace,
-        q: &[f64],
-        phi: &mut [f64],
-        jac: &mut DMatrix<f64>,
+        q: &[T],
+        phi: &mut [T],
+        jac: &mut DMatrix<T>,
     ) -> Result<()>;
 
     /// Ṅ(q, q̇) q̇ = Σ_{k,l} ∂²φ/∂q_k∂q_l q̇_k q̇_l into `out` (length r).
     fn jacobian_dot_times(
         &self,
         ws: &mut Self::Workspace,
-        q: &[f64],
-        qd: &[f64],
-        out: &mut [f64],
+        q: &[T],
+        qd: &[T],
+        out: &mut [T],
     ) -> Result<()>;
 }
 
