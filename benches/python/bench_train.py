@@ -14,7 +14,7 @@ Each figure is the best of ``--repeats`` timed blocks of ``--steps`` steps after
 median: on a shared machine the slow blocks are other jobs). Ratios are against the autograd-rows
 transcription run in the same process. Measure on an idle machine (load average < 1).
 
-Usage: python benches/python/bench_train.py [--threads 2] [--steps 50] [--repeats 5]
+Usage: python benches/python/bench_train.py [--threads 2] [--steps 50] [--repeats 5] [--omp-wait-policy=default|active|passive]
 """
 
 from __future__ import annotations
@@ -25,9 +25,11 @@ import sys
 import time
 from pathlib import Path
 
-# As the trainer's entry point: OpenMP threads that spin-wait steal the cores they wait for on a
-# shared machine; yield instead. Must be set before torch is imported.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+#: OpenMP wait policy, set before torch is imported: "default" (the runtime's own: spin a while,
+#: then sleep), "active" (spin) or "passive" (sleep at once). `--omp-wait-policy=X` on the command line.
+WAIT_POLICY = next((a.split("=", 1)[1] for a in sys.argv[1:] if a.startswith("--omp-wait-policy=")), "default")
+if WAIT_POLICY != "default":
+    os.environ["OMP_WAIT_POLICY"] = WAIT_POLICY.upper()
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
@@ -125,11 +127,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--steps", type=int, default=50)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--omp-wait-policy", choices=("default", "active", "passive"), default="default",
+                    help="OMP_WAIT_POLICY for this process (write it as --omp-wait-policy=X; read before torch loads)")
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
     torch.set_flush_denormal(True)
     q, j = data()
-    print(f"load average {os.getloadavg()[0]:.2f}; torch {torch.__version__}, {args.threads} threads; "
+    print(f"load average {os.getloadavg()[0]:.2f}; torch {torch.__version__}, {args.threads} threads, OMP wait policy {WAIT_POLICY}; "
           f"step: {N}-DoF xy, {HIDDEN}, {SAMPLES} samples")
     base = best_rate(plain_rows_step(q, j), args.steps, args.repeats)
     rows = [("plain, autograd rows (baseline)", base),

@@ -1,10 +1,9 @@
-import os
 import sys
 
-# On a shared machine OpenMP threads that spin-wait steal the cores they wait for; yield instead.
-# Must be set before torch (and its OpenMP runtime) is imported.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
-
-from .cli import main  # noqa: E402
+# The OpenMP wait policy is left to the runtime (spin briefly, then sleep). Forcing PASSIVE, as this
+# entry point once did against spin-waiting threads on a loaded shared machine, made every training
+# step about 3x slower on an idle one (benches/python/bench_train.py, benches/BASELINES.md). On a
+# machine crowded with other jobs, `OMP_WAIT_POLICY=PASSIVE python -m osmc_trainer ...` still helps.
+from .cli import main
 
 sys.exit(main())
