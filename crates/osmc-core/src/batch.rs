@@ -2,19 +2,16 @@
 //! Q (K × n, row-major) in, K stacked results out, in parallel with rayon.
 //!
 //! The batch is cut into fixed chunks of [`BATCH_CHUNK`] rows; each chunk gets its own
-//! [`Workspace`] (one allocation per chunk, none per row). Results are written in place,
+//! robot workspace (one allocation per chunk, none per row). Results are written in place,
 //! row-major: for K matrices of shape (a, b), entry (k, i, j) is at `k·a·b + i·b + j` —
 //! exactly the layout of a C-contiguous NumPy array of shape (K, a, b).
 //! Every entry of Q is checked first, so an error names the row (`Q[k]`) and column.
 
-use crate::chain::{PlanarChain, Workspace};
 use crate::coords::SelfMotionCoordinates;
-use crate::dynamics::crba::fill_mass;
 use crate::error::{OsmcError, Result};
-use crate::kinematics::{fill_jacobian, update_positions};
-use crate::linalg::singular::task_min_singular_value;
+use crate::linalg::singular::pose_rows_min_singular_value;
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
-use crate::task::Task;
+use crate::robot::{RobotData, RobotModel, TaskSpace};
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
@@ -22,7 +19,7 @@ use rayon::prelude::*;
 pub const BATCH_CHUNK: usize = 256;
 
 /// Checks that `qs` is K × n for the chain's n and finite; returns K.
-pub fn check_configurations(chain: &PlanarChain, what: &str, qs: &[f64]) -> Result<usize> {
+pub fn check_configurations(chain: &impl RobotModel, what: &str, qs: &[f64]) -> Result<usize> {
     check_rows(chain.dof(), what, qs)
 }
 
@@ -53,9 +50,10 @@ fn check_out(what: &str, out: &[f64], k: usize, per: usize) -> Result<()> {
 }
 
 /// Runs `f(ws, q, out_row)` for every row of `qs`, in parallel chunks with one workspace each.
-fn for_each_row<F>(chain: &PlanarChain, qs: &[f64], out: &mut [f64], per: usize, f: F) -> Result<()>
+fn for_each_row<R, F>(chain: &R, qs: &[f64], out: &mut [f64], per: usize, f: F) -> Result<()>
 where
-    F: Fn(&mut Workspace, &mut DMatrix<f64>, &[f64], &mut [f64]) -> Result<()> + Sync,
+    R: RobotModel,
+    F: Fn(&mut R::Workspace, &mut DMatrix<f64>, &[f64], &mut [f64]) -> Result<()> + Sync,
 {
     let n = chain.dof();
     if qs.is_empty() {
@@ -64,7 +62,7 @@ where
     qs.par_chunks(BATCH_CHUNK * n)
         .zip(out.par_chunks_mut(BATCH_CHUNK * per))
         .try_for_each(|(qc, oc)| {
-            let mut ws = Workspace::new(chain);
+            let mut ws = chain.workspace();
             let mut scratch = DMatrix::zeros(n, n);
             for (q, o) in qc.chunks_exact(n).zip(oc.chunks_exact_mut(per)) {
                 f(&mut ws, &mut scratch, q, o)?;
@@ -74,16 +72,21 @@ where
 }
 
 /// Task Jacobians J(q_k) (m × n each) of all rows of `qs` into `out` (K·m·n).
-pub fn jacobians(chain: &PlanarChain, task: &Task, qs: &[f64], out: &mut [f64]) -> Result<()> {
+pub fn jacobians<R: RobotModel>(
+    chain: &R,
+    task: &impl TaskSpace,
+    qs: &[f64],
+    out: &mut [f64],
+) -> Result<()> {
     let (n, m) = (chain.dof(), task.dim());
     let k = check_configurations(chain, "Q", qs)?;
     check_out("jacobians output", out, k, m * n)?;
     for_each_row(chain, qs, out, m * n, |ws, _, q, o| {
-        update_positions(chain, ws, q);
-        fill_jacobian(chain, ws);
-        for (r, row) in task.rows().enumerate() {
+        chain.stage_positions(ws, q);
+        for r in 0..m {
+            let row = task.pose_row(r);
             for j in 0..n {
-                o[r * n + j] = ws.jacobian[(row, j)];
+                o[r * n + j] = ws.jacobian()[(row, j)];
             }
         }
         Ok(())
@@ -91,16 +94,16 @@ pub fn jacobians(chain: &PlanarChain, task: &Task, qs: &[f64], out: &mut [f64]) 
 }
 
 /// Mass matrices M(q_k) (n × n each, CRBA) of all rows of `qs` into `out` (K·n·n).
-pub fn mass_matrices(chain: &PlanarChain, qs: &[f64], out: &mut [f64]) -> Result<()> {
+pub fn mass_matrices<R: RobotModel>(chain: &R, qs: &[f64], out: &mut [f64]) -> Result<()> {
     let n = chain.dof();
     let k = check_configurations(chain, "Q", qs)?;
     check_out("mass matrices output", out, k, n * n)?;
     for_each_row(chain, qs, out, n * n, |ws, _, q, o| {
-        update_positions(chain, ws, q);
-        fill_mass(chain, ws);
+        chain.stage_positions(ws, q);
+        chain.stage_mass(ws);
         for i in 0..n {
             for j in 0..n {
-                o[i * n + j] = ws.mass[(i, j)];
+                o[i * n + j] = ws.mass()[(i, j)];
             }
         }
         Ok(())
@@ -110,27 +113,27 @@ pub fn mass_matrices(chain: &PlanarChain, qs: &[f64], out: &mut [f64]) -> Result
 /// Inverse mass matrices M⁻¹(q_k) of all rows of `qs` into `out` (K·n·n), by a Cholesky
 /// factorisation M = L Lᵀ and n triangular solves against the unit vectors. The result is
 /// symmetrised ((A + Aᵀ)/2) so that it is exactly symmetric, as M⁻¹ is.
-pub fn inverse_mass_matrices(chain: &PlanarChain, qs: &[f64], out: &mut [f64]) -> Result<()> {
+pub fn inverse_mass_matrices<R: RobotModel>(chain: &R, qs: &[f64], out: &mut [f64]) -> Result<()> {
     let n = chain.dof();
     let k = check_configurations(chain, "Q", qs)?;
     check_out("inverse mass matrices output", out, k, n * n)?;
     for_each_row(chain, qs, out, n * n, |ws, chol, q, o| {
-        update_positions(chain, ws, q);
-        fill_mass(chain, ws);
-        chol.copy_from(&ws.mass);
+        chain.stage_positions(ws, q);
+        chain.stage_mass(ws);
+        chol.copy_from(ws.mass());
         if !cholesky_in_place(chol) {
             return Err(OsmcError::NotPositiveDefinite {
                 what: "mass matrix".into(),
             });
         }
-        let col = ws.tmp.as_mut_slice();
+        // Column j of M⁻¹ = L⁻ᵀ L⁻¹ e_j, solved in the output row itself (the M⁻¹ of one
+        // row is symmetric, so its row-major and column-major layouts agree after the
+        // symmetrisation below).
         for j in 0..n {
+            let col = &mut o[j * n..(j + 1) * n];
             col.fill(0.0);
             col[j] = 1.0;
             cholesky_solve_in_place(chol, col);
-            for i in 0..n {
-                o[i * n + j] = col[i];
-            }
         }
         for i in 0..n {
             for j in (i + 1)..n {
@@ -143,19 +146,18 @@ pub fn inverse_mass_matrices(chain: &PlanarChain, qs: &[f64], out: &mut [f64]) -
     })
 }
 
-/// σ_min of the task Jacobian ([`task_min_singular_value`]) for all rows into `out` (K).
-pub fn min_singular_values(
-    chain: &PlanarChain,
-    task: &Task,
+/// σ_min of the task Jacobian (the closed forms of [`pose_rows_min_singular_value`]) for all rows into `out` (K).
+pub fn min_singular_values<R: RobotModel>(
+    chain: &R,
+    task: &impl TaskSpace,
     qs: &[f64],
     out: &mut [f64],
 ) -> Result<()> {
     let k = check_configurations(chain, "Q", qs)?;
     check_out("min singular values output", out, k, 1)?;
     for_each_row(chain, qs, out, 1, |ws, _, q, o| {
-        update_positions(chain, ws, q);
-        fill_jacobian(chain, ws);
-        o[0] = task_min_singular_value(&ws.jacobian, task);
+        chain.stage_positions(ws, q);
+        o[0] = pose_rows_min_singular_value(ws.jacobian(), task)?;
         Ok(())
     })
 }
@@ -215,10 +217,11 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::chain::Link;
+    use crate::chain::{Link, PlanarChain, Workspace};
     use crate::dynamics::crba;
     use crate::kinematics::task_jacobian;
     use crate::linalg::singular::min_singular_value;
+    use crate::task::Task;
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 

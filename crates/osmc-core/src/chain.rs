@@ -344,8 +344,6 @@ pub struct Workspace {
     pub tau: DVector<f64>,
     /// Joint accelerations of the last forward-dynamics call.
     pub qdd: DVector<f64>,
-    /// Scratch vector of length n.
-    pub(crate) tmp: DVector<f64>,
 }
 
 impl Workspace {
@@ -376,7 +374,6 @@ impl Workspace {
             gravity: DVector::zeros(n),
             tau: DVector::zeros(n),
             qdd: DVector::zeros(n),
-            tmp: DVector::zeros(n),
         }
     }
 

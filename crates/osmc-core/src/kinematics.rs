@@ -12,6 +12,7 @@
 
 use crate::chain::{PlanarChain, Workspace};
 use crate::error::{OsmcError, Result, check_vec};
+use crate::robot::TaskSpace;
 use crate::task::Task;
 use nalgebra::DMatrix;
 
@@ -153,14 +154,22 @@ pub(crate) fn jdot_qd_unchecked(chain: &PlanarChain, ws: &mut Workspace, qd: &[f
     [a[0], a[1], 0.0]
 }
 
-/// Copies the rows of `task` out of a full 3 × n pose matrix into `out` (m × n).
-pub fn select_task_rows(task: &Task, full: &DMatrix<f64>, out: &mut DMatrix<f64>) -> Result<()> {
+/// Copies the rows of `task` out of a full pose matrix (`pose_dim` × n: 3 × n for a
+/// planar chain) into `out` (m × n).
+pub fn select_task_rows(
+    task: &impl TaskSpace,
+    full: &DMatrix<f64>,
+    out: &mut DMatrix<f64>,
+) -> Result<()> {
     let (m, n) = (task.dim(), full.ncols());
-    if full.nrows() != 3 {
+    if let Some(bad) = (0..m)
+        .map(|i| task.pose_row(i))
+        .find(|&r| r >= full.nrows())
+    {
         return Err(OsmcError::dim(
-            "full Jacobian",
-            format!("(3, {n})"),
-            format!("{:?}", full.shape()),
+            "full Jacobian rows (the task selects a row beyond them)",
+            format!("> {bad}"),
+            full.nrows(),
         ));
     }
     if out.shape() != (m, n) {
@@ -170,7 +179,8 @@ pub fn select_task_rows(task: &Task, full: &DMatrix<f64>, out: &mut DMatrix<f64>
             format!("{:?}", out.shape()),
         ));
     }
-    for (r, row) in task.rows().enumerate() {
+    for r in 0..m {
+        let row = task.pose_row(r);
         for j in 0..n {
             out[(r, j)] = full[(row, j)];
         }

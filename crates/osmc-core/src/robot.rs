@@ -15,7 +15,7 @@ use crate::{dynamics, kinematics};
 use nalgebra::{DMatrix, DVector};
 
 /// A task space: an ordered selection of the rows of a robot's pose.
-pub trait TaskSpace {
+pub trait TaskSpace: Send + Sync {
     /// m, the number of task coordinates.
     fn dim(&self) -> usize;
     /// The pose row of task coordinate i (0-based), for i < m.
@@ -31,10 +31,32 @@ impl TaskSpace for Task {
     }
 }
 
+/// What a robot model's staged evaluation leaves in its workspace (Pinocchio's `Data`
+/// fields), each valid after the [`RobotModel`] stage that fills it.
+pub trait RobotData {
+    /// The pose Jacobian (`pose_dim` × n), after [`RobotModel::stage_positions`].
+    fn jacobian(&self) -> &DMatrix<f64>;
+    /// J̇(q, q̇) of the pose (`pose_dim` × n), after [`RobotModel::stage_velocities`].
+    fn jacobian_dot(&self) -> &DMatrix<f64>;
+    /// M(q) (n × n), after [`RobotModel::stage_mass`].
+    fn mass(&self) -> &DMatrix<f64>;
+    /// C(q, q̇) with Ṁ = C + Cᵀ (n × n), after [`RobotModel::stage_coriolis`].
+    fn coriolis(&self) -> &DMatrix<f64>;
+    /// g(q) (n), after [`RobotModel::stage_gravity`].
+    fn gravity(&self) -> &DVector<f64>;
+}
+
 /// A serial robot as the algorithms see it.
-pub trait RobotModel: Clone + Send + Sync + std::fmt::Debug {
+///
+/// Two levels, as in Pinocchio: checked calls (`tip_pose`, `mass_matrix`, …) that
+/// validate their inputs, and the unchecked *stages* the controllers chain inside one
+/// step (`stage_positions`, then `stage_velocities`, `stage_mass`, `stage_coriolis`,
+/// `stage_gravity`), whose results are read through [`RobotData`]. A caller of the stages
+/// has validated q and q̇ (length n, finite) and the workspace
+/// ([`RobotModel::check_workspace`]); the stages never fail and never allocate.
+pub trait RobotModel: Clone + Send + Sync + std::fmt::Debug + 'static {
     /// The preallocated data of one evaluation.
-    type Workspace: Send + std::fmt::Debug;
+    type Workspace: RobotData + Clone + Send + std::fmt::Debug;
 
     /// n, the number of joints.
     fn dof(&self) -> usize;
@@ -42,6 +64,22 @@ pub trait RobotModel: Clone + Send + Sync + std::fmt::Debug {
     fn pose_dim(&self) -> usize;
     /// Allocates a workspace.
     fn workspace(&self) -> Self::Workspace;
+
+    /// Refuses a workspace made for another model (a different number of joints).
+    fn check_workspace(&self, ws: &Self::Workspace) -> Result<()>;
+
+    /// Stage 1: the frames and the pose Jacobian at q.
+    fn stage_positions(&self, ws: &mut Self::Workspace, q: &[f64]);
+    /// The task rows of the tip pose after stage 1, into `out` (m entries).
+    fn staged_task_pose(&self, ws: &Self::Workspace, task: &impl TaskSpace, out: &mut [f64]);
+    /// Stage 2: the frame velocities and J̇ at q̇, after stage 1.
+    fn stage_velocities(&self, ws: &mut Self::Workspace, qd: &[f64]);
+    /// M(q), after stage 1.
+    fn stage_mass(&self, ws: &mut Self::Workspace);
+    /// C(q, q̇), after stage 2.
+    fn stage_coriolis(&self, ws: &mut Self::Workspace);
+    /// g(q), after stage 1.
+    fn stage_gravity(&self, ws: &mut Self::Workspace);
 
     /// The tip pose f(q) into `pose` (`pose_dim` entries).
     fn tip_pose(&self, ws: &mut Self::Workspace, q: &[f64], pose: &mut [f64]) -> Result<()>;
@@ -119,8 +157,59 @@ pub trait RobotModel: Clone + Send + Sync + std::fmt::Debug {
     }
 }
 
+impl RobotData for Workspace {
+    fn jacobian(&self) -> &DMatrix<f64> {
+        &self.jacobian
+    }
+    fn jacobian_dot(&self) -> &DMatrix<f64> {
+        &self.jacobian_dot
+    }
+    fn mass(&self) -> &DMatrix<f64> {
+        &self.mass
+    }
+    fn coriolis(&self) -> &DMatrix<f64> {
+        &self.coriolis
+    }
+    fn gravity(&self) -> &DVector<f64> {
+        &self.gravity
+    }
+}
+
 impl RobotModel for PlanarChain {
     type Workspace = Workspace;
+
+    fn check_workspace(&self, ws: &Workspace) -> Result<()> {
+        ws.check(self)
+    }
+    #[inline]
+    fn stage_positions(&self, ws: &mut Workspace, q: &[f64]) {
+        kinematics::update_positions(self, ws, q);
+        kinematics::fill_jacobian(self, ws);
+    }
+    #[inline]
+    fn staged_task_pose(&self, ws: &Workspace, task: &impl TaskSpace, out: &mut [f64]) {
+        let pose = kinematics::tip_pose(self, ws);
+        for (i, o) in out.iter_mut().enumerate().take(task.dim()) {
+            *o = pose[task.pose_row(i)];
+        }
+    }
+    #[inline]
+    fn stage_velocities(&self, ws: &mut Workspace, qd: &[f64]) {
+        kinematics::update_velocities(self, ws, qd);
+        kinematics::fill_jacobian_dot(self, ws);
+    }
+    #[inline]
+    fn stage_mass(&self, ws: &mut Workspace) {
+        dynamics::crba::fill_mass(self, ws);
+    }
+    #[inline]
+    fn stage_coriolis(&self, ws: &mut Workspace) {
+        dynamics::coriolis::fill_coriolis(self, ws);
+    }
+    #[inline]
+    fn stage_gravity(&self, ws: &mut Workspace) {
+        dynamics::gravity::fill_gravity(self, ws);
+    }
 
     fn dof(&self) -> usize {
         PlanarChain::dof(self)

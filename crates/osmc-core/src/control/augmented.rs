@@ -23,13 +23,13 @@ use crate::control::controller::{
 use crate::control::damping::DampingDesign;
 use crate::control::gains::{Gains, check_gain_dim};
 use crate::control::registry::{
-    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, required,
+    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, build_fns, required,
 };
 use crate::coords::Coordinates;
 use crate::coords::SelfMotionCoordinates;
-use crate::dynamics::gravity::fill_gravity;
 use crate::error::{Result, check_vec};
 use crate::linalg::dense::{mat_vec, tr_mat_vec};
+use crate::robot::{RobotData, RobotModel};
 use crate::task::Task;
 
 /// Immutable configuration of [`AugmentedImpedance`].
@@ -102,15 +102,15 @@ impl AugmentedImpedanceOutput {
 
 /// Preallocated workspace of [`AugmentedImpedance`]; `W` is the coordinates' workspace.
 #[derive(Debug, Clone)]
-pub struct AugmentedImpedanceWorkspace<W> {
-    pub(crate) state: AugmentedState<W>,
+pub struct AugmentedImpedanceWorkspace<W, R: RobotModel = PlanarChain> {
+    pub(crate) state: AugmentedState<W, R>,
     pub(crate) damping: DampingDesign,
     pub(crate) e: Vec<f64>,
     pub(crate) v: Vec<f64>,
     pub(crate) out: AugmentedImpedanceOutput,
 }
 
-impl<W> AugmentedImpedanceWorkspace<W> {
+impl<W, R: RobotModel> AugmentedImpedanceWorkspace<W, R> {
     /// The output of the last step.
     pub fn output(&self) -> &AugmentedImpedanceOutput {
         &self.out
@@ -139,16 +139,16 @@ impl<W> AugmentedImpedanceWorkspace<W> {
 
 /// The augmented impedance controller (4.27–4.29) for coordinates `C`.
 #[derive(Debug, Clone)]
-pub struct AugmentedImpedance<C> {
-    chain: PlanarChain,
+pub struct AugmentedImpedance<C, R: RobotModel = PlanarChain> {
+    chain: R,
     coords: C,
     config: AugmentedImpedanceConfig,
 }
 
-impl<C: SelfMotionCoordinates> AugmentedImpedance<C> {
+impl<C: SelfMotionCoordinates, R: RobotModel> AugmentedImpedance<C, R> {
     /// Checks that the coordinates map n joints to r = n − m values and that the gains
     /// have n entries. The controller keeps its own copy of the chain model.
-    pub fn new(chain: &PlanarChain, coords: C, config: AugmentedImpedanceConfig) -> Result<Self> {
+    pub fn new(chain: &R, coords: C, config: AugmentedImpedanceConfig) -> Result<Self> {
         check_coords(chain, &config.task, &coords)?;
         check_gain_dim("augmented gains", config.gains.dim(), chain.dof())?;
         check_threshold(config.singular_threshold)?;
@@ -170,12 +170,12 @@ impl<C: SelfMotionCoordinates> AugmentedImpedance<C> {
     }
 
     /// The chain model the controller uses.
-    pub fn chain(&self) -> &PlanarChain {
+    pub fn chain(&self) -> &R {
         &self.chain
     }
 
     /// Allocates the workspace.
-    pub fn workspace(&self) -> AugmentedImpedanceWorkspace<C::Workspace> {
+    pub fn workspace(&self) -> AugmentedImpedanceWorkspace<C::Workspace, R> {
         let (n, m) = (self.chain.dof(), self.config.task.dim());
         AugmentedImpedanceWorkspace {
             state: AugmentedState::new(&self.chain, &self.config.task, &self.coords),
@@ -191,7 +191,7 @@ impl<C: SelfMotionCoordinates> AugmentedImpedance<C> {
     /// σ_min(J_a) < threshold or Λ_a is numerically singular.
     pub fn torque<'w>(
         &self,
-        ws: &'w mut AugmentedImpedanceWorkspace<C::Workspace>,
+        ws: &'w mut AugmentedImpedanceWorkspace<C::Workspace, R>,
         q: &[f64],
         qd: &[f64],
         x_d: &[f64],
@@ -235,10 +235,10 @@ impl<C: SelfMotionCoordinates> AugmentedImpedance<C> {
             out.f_a[i] = -k[i] * ws.e[i] - ws.v[i];
         }
         // τ = J_aᵀ f_a + g  (4.29)
-        fill_gravity(chain, &mut st.chain);
+        chain.stage_gravity(&mut st.chain);
         tr_mat_vec(&st.ja, &out.f_a, &mut out.tau);
         for i in 0..n {
-            out.tau[i] += st.chain.gravity[i];
+            out.tau[i] += st.chain.gravity()[i];
         }
         out.sigma_min_ja = st.sigma_min;
         st.decomposition(
@@ -256,20 +256,20 @@ impl<C: SelfMotionCoordinates> AugmentedImpedance<C> {
 
 /// [`AugmentedImpedance`] with its workspace as a [`Controller`].
 #[derive(Debug)]
-pub struct AugmentedImpedanceStepper<C: SelfMotionCoordinates> {
-    ctl: AugmentedImpedance<C>,
-    ws: AugmentedImpedanceWorkspace<C::Workspace>,
+pub struct AugmentedImpedanceStepper<C: SelfMotionCoordinates, R: RobotModel = PlanarChain> {
+    ctl: AugmentedImpedance<C, R>,
+    ws: AugmentedImpedanceWorkspace<C::Workspace, R>,
 }
 
-impl<C: SelfMotionCoordinates> AugmentedImpedanceStepper<C> {
+impl<C: SelfMotionCoordinates, R: RobotModel> AugmentedImpedanceStepper<C, R> {
     /// Pairs the controller with a fresh workspace.
-    pub fn new(ctl: AugmentedImpedance<C>) -> Self {
+    pub fn new(ctl: AugmentedImpedance<C, R>) -> Self {
         let ws = ctl.workspace();
         AugmentedImpedanceStepper { ctl, ws }
     }
 }
 
-impl<C> Controller for AugmentedImpedanceStepper<C>
+impl<C, R: RobotModel> Controller for AugmentedImpedanceStepper<C, R>
 where
     C: SelfMotionCoordinates + Send + std::fmt::Debug,
     C::Workspace: Send + std::fmt::Debug,
@@ -331,8 +331,8 @@ where
     }
 }
 
-fn build(
-    chain: &PlanarChain,
+fn build<R: RobotModel>(
+    chain: &R,
     coords: Option<&Coordinates>,
     spec: &ControllerSpec,
 ) -> Result<Box<dyn Controller>> {
@@ -359,5 +359,5 @@ pub(crate) const REGISTRATION: Registration = Registration {
         correction_gain: false,
     },
     gains: GainLayout::Joints,
-    build,
+    build: build_fns!(build),
 };

@@ -3,18 +3,13 @@
 //! mass Λ_a = M_a⁻¹ = J_a M⁻¹ J_aᵀ (4.28), shared by the augmented, feed-forward,
 //! kinematic controllers and the resolvers. Everything lives in preallocated buffers.
 
-use crate::chain::{PlanarChain, Workspace};
 use crate::coords::SelfMotionCoordinates;
-use crate::dynamics::coriolis::fill_coriolis;
-use crate::dynamics::crba::fill_mass;
 use crate::error::{OsmcError, Result};
-use crate::kinematics::{
-    fill_jacobian, fill_jacobian_dot, select_task, select_task_rows, tip_pose, update_positions,
-    update_velocities,
-};
+use crate::kinematics::select_task_rows;
 use crate::linalg::dense::{mul, symmetrize};
 use crate::linalg::symmetric_eigen::{SymmetricEigen, sigma_min};
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::robot::{RobotData, RobotModel};
 use crate::task::Task;
 use nalgebra::DMatrix;
 
@@ -44,8 +39,8 @@ pub(crate) fn check_threshold(t: f64) -> Result<()> {
 }
 
 /// Checks that `coords` maps the chain's n joints to r = n − m coordinates.
-pub(crate) fn check_coords<C: SelfMotionCoordinates>(
-    chain: &PlanarChain,
+pub(crate) fn check_coords<C: SelfMotionCoordinates, R: RobotModel>(
+    chain: &R,
     task: &Task,
     coords: &C,
 ) -> Result<()> {
@@ -77,8 +72,8 @@ pub(crate) fn check_coords<C: SelfMotionCoordinates>(
 
 /// Buffers and results for x_a, J_a and Λ_a at one configuration.
 #[derive(Debug, Clone)]
-pub(crate) struct AugmentedState<W> {
-    pub chain: Workspace,
+pub(crate) struct AugmentedState<W, R: RobotModel> {
+    pub chain: R::Workspace,
     pub coords: W,
     pub m: usize,
     pub x: Vec<f64>,
@@ -97,9 +92,9 @@ pub(crate) struct AugmentedState<W> {
     pub col: Vec<f64>,
 }
 
-impl<W> AugmentedState<W> {
+impl<W, R: RobotModel> AugmentedState<W, R> {
     pub fn new<C: SelfMotionCoordinates<Workspace = W>>(
-        chain: &PlanarChain,
+        chain: &R,
         task: &Task,
         coords: &C,
     ) -> Self {
@@ -107,7 +102,7 @@ impl<W> AugmentedState<W> {
         let m = task.dim();
         let r = n.saturating_sub(m);
         AugmentedState {
-            chain: Workspace::new(chain),
+            chain: chain.workspace(),
             coords: coords.workspace(),
             m,
             x: vec![0.0; m],
@@ -143,17 +138,15 @@ impl<W> AugmentedState<W> {
     /// `q` must already be validated.
     pub fn kinematics<C: SelfMotionCoordinates<Workspace = W>>(
         &mut self,
-        chain: &PlanarChain,
+        chain: &R,
         task: &Task,
         coords: &C,
         q: &[f64],
         threshold: Option<f64>,
     ) -> Result<()> {
-        update_positions(chain, &mut self.chain, q);
-        fill_jacobian(chain, &mut self.chain);
-        let pose = tip_pose(chain, &self.chain);
-        select_task(task, &pose, &mut self.x)?;
-        select_task_rows(task, &self.chain.jacobian, &mut self.j)?;
+        chain.stage_positions(&mut self.chain, q);
+        chain.staged_task_pose(&self.chain, task, &mut self.x);
+        select_task_rows(task, self.chain.jacobian(), &mut self.j)?;
         coords.value_and_jacobian(&mut self.coords, q, &mut self.xi, &mut self.n_mat)?;
         let (m, n) = (self.m, self.ja.ncols());
         for c in 0..n {
@@ -180,9 +173,9 @@ impl<W> AugmentedState<W> {
 
     /// M (in the chain workspace), its Cholesky factor, M⁻¹J_aᵀ and Λ_a, after
     /// [`Self::kinematics`].
-    pub fn inverse_mass(&mut self, chain: &PlanarChain) -> Result<()> {
-        fill_mass(chain, &mut self.chain);
-        self.chol.copy_from(&self.chain.mass);
+    pub fn inverse_mass(&mut self, chain: &R) -> Result<()> {
+        chain.stage_mass(&mut self.chain);
+        self.chol.copy_from(self.chain.mass());
         if !cholesky_in_place(&mut self.chol) {
             return Err(OsmcError::NotPositiveDefinite {
                 what: "mass matrix".into(),
@@ -205,10 +198,9 @@ impl<W> AugmentedState<W> {
 
     /// J̇(q, q̇) (full) and C(q, q̇) into the chain workspace, after
     /// [`Self::kinematics`]. `qd` validated.
-    pub fn velocity_terms(&mut self, chain: &PlanarChain, qd: &[f64]) {
-        update_velocities(chain, &mut self.chain, qd);
-        fill_jacobian_dot(chain, &mut self.chain);
-        fill_coriolis(chain, &mut self.chain);
+    pub fn velocity_terms(&mut self, chain: &R, qd: &[f64]) {
+        chain.stage_velocities(&mut self.chain, qd);
+        chain.stage_coriolis(&mut self.chain);
     }
 
     /// The task-acceleration decomposition of eq. 6.5 for f_a = [f; η], after
@@ -216,7 +208,7 @@ impl<W> AugmentedState<W> {
     /// Computes [`Self::velocity_terms`] first. `qd` validated.
     pub fn decomposition(
         &mut self,
-        chain: &PlanarChain,
+        chain: &R,
         task: &Task,
         qd: &[f64],
         f_a: &[f64],
@@ -249,11 +241,11 @@ impl<W> AugmentedState<W> {
         for (o, r) in xdd_curv.iter_mut().zip(task.rows()) {
             let mut s = 0.0;
             for k in 0..n {
-                s += self.chain.jacobian_dot[(r, k)] * qd[k];
+                s += self.chain.jacobian_dot()[(r, k)] * qd[k];
             }
             *o = s;
         }
-        crate::linalg::dense::mat_vec(&self.chain.coriolis, qd, &mut self.col);
+        crate::linalg::dense::mat_vec(self.chain.coriolis(), qd, &mut self.col);
         cholesky_solve_in_place(&self.chol, &mut self.col);
         crate::linalg::dense::mat_vec(&self.j, &self.col, xdd_cc);
     }

@@ -26,14 +26,14 @@ use crate::control::controller::{
 use crate::control::damping::DampingDesign;
 use crate::control::gains::{Gains, check_gain_dim};
 use crate::control::registry::{
-    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, required,
+    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, build_fns, required,
 };
 use crate::coords::Coordinates;
 use crate::coords::SelfMotionCoordinates;
-use crate::dynamics::gravity::fill_gravity;
 use crate::error::{OsmcError, Result, check_vec};
 use crate::linalg::cholesky_solve_in_place;
 use crate::linalg::dense::{Lu, mat_vec, tr_mat_vec};
+use crate::robot::{RobotData, RobotModel};
 use crate::task::Task;
 
 /// At which joint velocity the velocity-dependent feed-forward terms of 6.12 are taken.
@@ -109,8 +109,8 @@ pub struct FeedforwardOutput {
 
 /// Preallocated workspace of [`FeedforwardController`].
 #[derive(Debug, Clone)]
-pub struct FeedforwardWorkspace<W> {
-    state: AugmentedState<W>,
+pub struct FeedforwardWorkspace<W, R: RobotModel = PlanarChain> {
+    state: AugmentedState<W, R>,
     damping: DampingDesign,
     lu: Lu,
     f_a: Vec<f64>,
@@ -122,7 +122,7 @@ pub struct FeedforwardWorkspace<W> {
     out: FeedforwardOutput,
 }
 
-impl<W> FeedforwardWorkspace<W> {
+impl<W, R: RobotModel> FeedforwardWorkspace<W, R> {
     /// The output of the last step.
     pub fn output(&self) -> &FeedforwardOutput {
         &self.out
@@ -141,15 +141,15 @@ impl<W> FeedforwardWorkspace<W> {
 
 /// The feed-forward + feedback controller of §6.3.1 for coordinates `C`.
 #[derive(Debug, Clone)]
-pub struct FeedforwardController<C> {
-    chain: PlanarChain,
+pub struct FeedforwardController<C, R: RobotModel = PlanarChain> {
+    chain: R,
     coords: C,
     config: FeedforwardConfig,
 }
 
-impl<C: SelfMotionCoordinates> FeedforwardController<C> {
+impl<C: SelfMotionCoordinates, R: RobotModel> FeedforwardController<C, R> {
     /// Checks the coordinate sizes and that the gains have n entries.
-    pub fn new(chain: &PlanarChain, coords: C, config: FeedforwardConfig) -> Result<Self> {
+    pub fn new(chain: &R, coords: C, config: FeedforwardConfig) -> Result<Self> {
         check_coords(chain, &config.task, &coords)?;
         check_gain_dim("feed-forward gains", config.gains.dim(), chain.dof())?;
         check_threshold(config.singular_threshold)?;
@@ -171,7 +171,7 @@ impl<C: SelfMotionCoordinates> FeedforwardController<C> {
     }
 
     /// Allocates the workspace.
-    pub fn workspace(&self) -> FeedforwardWorkspace<C::Workspace> {
+    pub fn workspace(&self) -> FeedforwardWorkspace<C::Workspace, R> {
         let (n, m) = (self.chain.dof(), self.config.task.dim());
         let r = n - m;
         FeedforwardWorkspace {
@@ -206,7 +206,7 @@ impl<C: SelfMotionCoordinates> FeedforwardController<C> {
     /// [task; ξ]). Allocation-free.
     pub fn torque<'w>(
         &self,
-        ws: &'w mut FeedforwardWorkspace<C::Workspace>,
+        ws: &'w mut FeedforwardWorkspace<C::Workspace, R>,
         q: &[f64],
         qd: &[f64],
         xa_d: &[f64],
@@ -247,7 +247,7 @@ impl<C: SelfMotionCoordinates> FeedforwardController<C> {
         for (i, r) in self.config.task.rows().enumerate() {
             let mut s = 0.0;
             for k in 0..n {
-                s += st.chain.jacobian_dot[(r, k)] * out.qd_d[k];
+                s += st.chain.jacobian_dot()[(r, k)] * out.qd_d[k];
             }
             out.ja_dot_qd_d[i] = s;
         }
@@ -270,7 +270,7 @@ impl<C: SelfMotionCoordinates> FeedforwardController<C> {
             }
         }
         // J_a M⁻¹ C(q, v) q̇_d
-        mat_vec(&st.chain.coriolis, &out.qd_d, &mut st.col);
+        mat_vec(st.chain.coriolis(), &out.qd_d, &mut st.col);
         cholesky_solve_in_place(&st.chol, &mut st.col);
         mat_vec(&st.ja, &st.col, &mut ws.vp);
         for i in 0..n {
@@ -294,10 +294,10 @@ impl<C: SelfMotionCoordinates> FeedforwardController<C> {
             out.f_fb[i] = -k[i] * out.xa_error[i] - ws.vp[i];
             ws.f_a[i] = out.f_ff[i] + out.f_fb[i];
         }
-        fill_gravity(chain, &mut st.chain);
+        chain.stage_gravity(&mut st.chain);
         tr_mat_vec(&st.ja, &ws.f_a, &mut out.tau);
         for i in 0..n {
-            out.tau[i] += st.chain.gravity[i];
+            out.tau[i] += st.chain.gravity()[i];
         }
         if desired {
             // The eq. 6.5 log terms are at the measured velocity.
@@ -317,20 +317,20 @@ impl<C: SelfMotionCoordinates> FeedforwardController<C> {
 
 /// [`FeedforwardController`] with its workspace as a [`Controller`].
 #[derive(Debug)]
-pub struct FeedforwardStepper<C: SelfMotionCoordinates> {
-    ctl: FeedforwardController<C>,
-    ws: FeedforwardWorkspace<C::Workspace>,
+pub struct FeedforwardStepper<C: SelfMotionCoordinates, R: RobotModel = PlanarChain> {
+    ctl: FeedforwardController<C, R>,
+    ws: FeedforwardWorkspace<C::Workspace, R>,
 }
 
-impl<C: SelfMotionCoordinates> FeedforwardStepper<C> {
+impl<C: SelfMotionCoordinates, R: RobotModel> FeedforwardStepper<C, R> {
     /// Pairs the controller with a fresh workspace.
-    pub fn new(ctl: FeedforwardController<C>) -> Self {
+    pub fn new(ctl: FeedforwardController<C, R>) -> Self {
         let ws = ctl.workspace();
         FeedforwardStepper { ctl, ws }
     }
 }
 
-impl<C> Controller for FeedforwardStepper<C>
+impl<C, R: RobotModel> Controller for FeedforwardStepper<C, R>
 where
     C: SelfMotionCoordinates + Send + std::fmt::Debug,
     C::Workspace: Send + std::fmt::Debug,
@@ -393,8 +393,8 @@ where
     }
 }
 
-fn build(
-    chain: &PlanarChain,
+fn build<R: RobotModel>(
+    chain: &R,
     coords: Option<&Coordinates>,
     spec: &ControllerSpec,
 ) -> Result<Box<dyn Controller>> {
@@ -422,5 +422,5 @@ pub(crate) const REGISTRATION: Registration = Registration {
         correction_gain: false,
     },
     gains: GainLayout::Joints,
-    build,
+    build: build_fns!(build),
 };

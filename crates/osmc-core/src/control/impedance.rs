@@ -6,22 +6,23 @@
 //! The self-motion is left uncontrolled (§3.4.3); [`crate::control::nullspace`] adds
 //! the projected joint impedance of the state-of-the-art baseline.
 
-use crate::chain::{PlanarChain, Workspace};
+use crate::chain::PlanarChain;
 use crate::control::augmented_state::{DEFAULT_SINGULAR_THRESHOLD, check_threshold};
 use crate::control::controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
 };
 use crate::control::damping::DampingDesign;
 use crate::control::gains::{Gains, check_gain_dim};
-use crate::control::registry::{ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses};
+use crate::control::registry::{
+    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, build_fns,
+};
 use crate::coords::Coordinates;
-use crate::dynamics::crba::fill_mass;
-use crate::dynamics::gravity::fill_gravity;
 use crate::error::{OsmcError, Result, check_vec};
-use crate::kinematics::{fill_jacobian, select_task, select_task_rows, tip_pose, update_positions};
+use crate::kinematics::select_task_rows;
 use crate::linalg::dense::{mat_vec, mul, symmetrize, tr_mat_vec};
 use crate::linalg::symmetric_eigen::{SymmetricEigen, sigma_min};
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::robot::{RobotData, RobotModel};
 use crate::task::Task;
 use nalgebra::DMatrix;
 
@@ -78,8 +79,8 @@ impl TaskImpedanceOutput {
 
 /// Preallocated workspace of [`TaskImpedance`].
 #[derive(Debug, Clone)]
-pub struct TaskImpedanceWorkspace {
-    pub(crate) chain: Workspace,
+pub struct TaskImpedanceWorkspace<R: RobotModel = PlanarChain> {
+    pub(crate) chain: R::Workspace,
     pub(crate) j: DMatrix<f64>,
     pub(crate) x: Vec<f64>,
     pub(crate) gram: DMatrix<f64>,
@@ -95,11 +96,11 @@ pub struct TaskImpedanceWorkspace {
     pub(crate) out: TaskImpedanceOutput,
 }
 
-impl TaskImpedanceWorkspace {
-    pub(crate) fn new(chain: &PlanarChain, m: usize) -> Self {
+impl<R: RobotModel> TaskImpedanceWorkspace<R> {
+    pub(crate) fn new(chain: &R, m: usize) -> Self {
         let n = chain.dof();
         TaskImpedanceWorkspace {
-            chain: Workspace::new(chain),
+            chain: chain.workspace(),
             j: DMatrix::zeros(m, n),
             x: vec![0.0; m],
             gram: DMatrix::zeros(m, m),
@@ -149,14 +150,14 @@ impl TaskImpedanceWorkspace {
 
 /// The task impedance controller (3.31).
 #[derive(Debug, Clone)]
-pub struct TaskImpedance {
-    chain: PlanarChain,
+pub struct TaskImpedance<R: RobotModel = PlanarChain> {
+    chain: R,
     config: TaskImpedanceConfig,
 }
 
-impl TaskImpedance {
+impl<R: RobotModel> TaskImpedance<R> {
     /// Checks that the gains have m entries and m ≤ n.
-    pub fn new(chain: &PlanarChain, config: TaskImpedanceConfig) -> Result<Self> {
+    pub fn new(chain: &R, config: TaskImpedanceConfig) -> Result<Self> {
         let (n, m) = (chain.dof(), config.task.dim());
         if m > n {
             return Err(OsmcError::dim("task dimension m", format!("<= {n}"), m));
@@ -175,19 +176,19 @@ impl TaskImpedance {
     }
 
     /// The chain model the controller uses.
-    pub fn chain(&self) -> &PlanarChain {
+    pub fn chain(&self) -> &R {
         &self.chain
     }
 
     /// Allocates the workspace.
-    pub fn workspace(&self) -> TaskImpedanceWorkspace {
+    pub fn workspace(&self) -> TaskImpedanceWorkspace<R> {
         TaskImpedanceWorkspace::new(&self.chain, self.config.task.dim())
     }
 
     /// One step: τ of eq. 3.31 for (q, q̇), x_d (m) and ẋ_d (m). Allocation-free.
     pub fn torque<'w>(
         &self,
-        ws: &'w mut TaskImpedanceWorkspace,
+        ws: &'w mut TaskImpedanceWorkspace<R>,
         q: &[f64],
         qd: &[f64],
         x_d: &[f64],
@@ -200,10 +201,10 @@ impl TaskImpedance {
 
 /// The body of [`TaskImpedance::torque`], shared with the null-space baseline. Leaves
 /// J, M (chain workspace), its Cholesky factor, M⁻¹Jᵀ, Λ_x and M_x in `ws`.
-pub(crate) fn task_impedance_step(
-    chain: &PlanarChain,
+pub(crate) fn task_impedance_step<R: RobotModel>(
+    chain: &R,
     config: &TaskImpedanceConfig,
-    ws: &mut TaskImpedanceWorkspace,
+    ws: &mut TaskImpedanceWorkspace<R>,
     q: &[f64],
     qd: &[f64],
     x_d: &[f64],
@@ -221,11 +222,9 @@ pub(crate) fn task_impedance_step(
             format!("{:?}", ws.j.shape()),
         ));
     }
-    update_positions(chain, &mut ws.chain, q);
-    fill_jacobian(chain, &mut ws.chain);
-    let pose = tip_pose(chain, &ws.chain);
-    select_task(&config.task, &pose, &mut ws.x)?;
-    select_task_rows(&config.task, &ws.chain.jacobian, &mut ws.j)?;
+    chain.stage_positions(&mut ws.chain, q);
+    chain.staged_task_pose(&ws.chain, &config.task, &mut ws.x);
+    select_task_rows(&config.task, ws.chain.jacobian(), &mut ws.j)?;
     let smin = sigma_min(&ws.j, &mut ws.gram, &mut ws.eig)?;
     if smin.is_nan() || smin < config.singular_threshold {
         return Err(OsmcError::Singular {
@@ -234,8 +233,8 @@ pub(crate) fn task_impedance_step(
             threshold: config.singular_threshold,
         });
     }
-    fill_mass(chain, &mut ws.chain);
-    ws.chol.copy_from(&ws.chain.mass);
+    chain.stage_mass(&mut ws.chain);
+    ws.chol.copy_from(ws.chain.mass());
     if !cholesky_in_place(&mut ws.chol) {
         return Err(OsmcError::NotPositiveDefinite {
             what: "mass matrix".into(),
@@ -270,10 +269,10 @@ pub(crate) fn task_impedance_step(
         }
         out.f[i] = -k[i] * out.x_error[i] - s;
     }
-    fill_gravity(chain, &mut ws.chain);
+    chain.stage_gravity(&mut ws.chain);
     tr_mat_vec(&ws.j, &out.f, &mut out.tau);
     for i in 0..n {
-        out.tau[i] += ws.chain.gravity[i];
+        out.tau[i] += ws.chain.gravity()[i];
     }
     out.sigma_min_j = smin;
     Ok(())
@@ -281,20 +280,20 @@ pub(crate) fn task_impedance_step(
 
 /// [`TaskImpedance`] with its workspace as a [`Controller`]; the set points are x_d, ẋ_d (m).
 #[derive(Debug)]
-pub struct TaskImpedanceStepper {
-    ctl: TaskImpedance,
-    ws: TaskImpedanceWorkspace,
+pub struct TaskImpedanceStepper<R: RobotModel = PlanarChain> {
+    ctl: TaskImpedance<R>,
+    ws: TaskImpedanceWorkspace<R>,
 }
 
-impl TaskImpedanceStepper {
+impl<R: RobotModel> TaskImpedanceStepper<R> {
     /// Pairs the controller with a fresh workspace.
-    pub fn new(ctl: TaskImpedance) -> Self {
+    pub fn new(ctl: TaskImpedance<R>) -> Self {
         let ws = ctl.workspace();
         TaskImpedanceStepper { ctl, ws }
     }
 }
 
-impl Controller for TaskImpedanceStepper {
+impl<R: RobotModel> Controller for TaskImpedanceStepper<R> {
     fn name(&self) -> &'static str {
         REGISTRATION.name
     }
@@ -348,8 +347,8 @@ impl Controller for TaskImpedanceStepper {
     }
 }
 
-fn build(
-    chain: &PlanarChain,
+fn build<R: RobotModel>(
+    chain: &R,
     _coords: Option<&Coordinates>,
     spec: &ControllerSpec,
 ) -> Result<Box<dyn Controller>> {
@@ -379,5 +378,5 @@ pub(crate) const REGISTRATION: Registration = Registration {
         correction_gain: false,
     },
     gains: GainLayout::Task,
-    build,
+    build: build_fns!(build),
 };

@@ -4,22 +4,24 @@
 //! worked example of docs/ARCHITECTURE.md ("adding a controller": this file plus one line
 //! in the registry).
 
-use crate::chain::{PlanarChain, Workspace};
+use crate::chain::PlanarChain;
 use crate::control::controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
 };
 use crate::control::gains::Gains;
-use crate::control::registry::{ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses};
+use crate::control::registry::{
+    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, build_fns,
+};
 use crate::coords::Coordinates;
 use crate::error::Result;
+use crate::robot::{RobotData, RobotModel};
 use crate::task::Task;
-use crate::{dynamics, kinematics};
 
 /// The controller; the set points are x_d, ẋ_d (m each).
 #[derive(Debug)]
-pub struct JacobianTransposePd {
-    chain: PlanarChain,
-    ws: Workspace,
+pub struct JacobianTransposePd<R: RobotModel = PlanarChain> {
+    chain: R,
+    ws: R::Workspace,
     task: Task,
     gains: Gains,
     x: Vec<f64>,
@@ -27,7 +29,7 @@ pub struct JacobianTransposePd {
     tau: Vec<f64>,
 }
 
-impl Controller for JacobianTransposePd {
+impl<R: RobotModel> Controller for JacobianTransposePd<R> {
     fn name(&self) -> &'static str {
         REGISTRATION.name
     }
@@ -48,13 +50,18 @@ impl Controller for JacobianTransposePd {
         check_step(n, m, &s, &sp, true)?;
         crate::error::check_finite("x_d", sp.pos)?;
         crate::error::check_finite("xd_d", sp.vel)?;
-        let pose = kinematics::forward_kinematics(&self.chain, &mut self.ws, s.q)?;
-        let j = kinematics::jacobian(&self.chain, &mut self.ws, s.q)?;
+        // q, q̇ and the workspace are checked: the unchecked stages are safe.
+        self.chain.check_workspace(&self.ws)?;
+        self.chain.stage_positions(&mut self.ws, s.q);
+        self.chain
+            .staged_task_pose(&self.ws, &self.task, &mut self.x);
+        self.chain.stage_gravity(&mut self.ws);
+        let j = self.ws.jacobian();
         let (k, z) = (self.gains.stiffness(), self.gains.damping_ratios());
         for (i, r) in self.task.rows().enumerate() {
             let xd: f64 = (0..n).map(|c| j[(r, c)] * s.qd[c]).sum();
-            self.x[i] = pose[r];
-            self.f[i] = -k[i] * (pose[r] - sp.pos[i]) - 2.0 * z[i] * k[i].sqrt() * (xd - sp.vel[i]);
+            self.f[i] =
+                -k[i] * (self.x[i] - sp.pos[i]) - 2.0 * z[i] * k[i].sqrt() * (xd - sp.vel[i]);
         }
         for c in 0..n {
             self.tau[c] = self
@@ -64,7 +71,7 @@ impl Controller for JacobianTransposePd {
                 .map(|(i, r)| j[(r, c)] * self.f[i])
                 .sum();
         }
-        let g = dynamics::gravity_torques(&self.chain, &mut self.ws, s.q)?;
+        let g = self.ws.gravity();
         for c in 0..n {
             self.tau[c] += g[c];
         }
@@ -85,8 +92,8 @@ impl Controller for JacobianTransposePd {
     }
 }
 
-fn build(
-    chain: &PlanarChain,
+fn build<R: RobotModel>(
+    chain: &R,
     _coords: Option<&Coordinates>,
     spec: &ControllerSpec,
 ) -> Result<Box<dyn Controller>> {
@@ -96,7 +103,7 @@ fn build(
     crate::control::gains::check_gain_dim("Jacobian-transpose gains", gains.dim(), m)?;
     Ok(Box::new(JacobianTransposePd {
         chain: chain.clone(),
-        ws: Workspace::new(chain),
+        ws: chain.workspace(),
         task: spec.task,
         gains,
         x: vec![0.0; m],
@@ -119,5 +126,5 @@ pub(crate) const REGISTRATION: Registration = Registration {
         correction_gain: false,
     },
     gains: GainLayout::Task,
-    build,
+    build: build_fns!(build),
 };

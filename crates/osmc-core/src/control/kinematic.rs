@@ -15,12 +15,13 @@ use crate::control::controller::{
 };
 use crate::control::gains::{Stiffness, check_gain_dim};
 use crate::control::registry::{
-    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, required,
+    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, build_fns, required,
 };
 use crate::coords::Coordinates;
 use crate::coords::SelfMotionCoordinates;
 use crate::error::{Result, check_vec};
 use crate::linalg::dense::tr_mat_vec;
+use crate::robot::RobotModel;
 use crate::task::Task;
 use nalgebra::DMatrix;
 
@@ -52,14 +53,14 @@ pub struct KinematicOutput {
 
 /// Preallocated workspace of [`KinematicController`].
 #[derive(Debug, Clone)]
-pub struct KinematicWorkspace<W> {
-    pub(crate) state: AugmentedState<W>,
+pub struct KinematicWorkspace<W, R: RobotModel = PlanarChain> {
+    pub(crate) state: AugmentedState<W, R>,
     ke: Vec<f64>,
     linear: DMatrix<f64>,
     out: KinematicOutput,
 }
 
-impl<W> KinematicWorkspace<W> {
+impl<W, R: RobotModel> KinematicWorkspace<W, R> {
     /// The output of the last step.
     pub fn output(&self) -> &KinematicOutput {
         &self.out
@@ -68,15 +69,15 @@ impl<W> KinematicWorkspace<W> {
 
 /// The first-order controller (6.2) for coordinates `C`.
 #[derive(Debug, Clone)]
-pub struct KinematicController<C> {
-    chain: PlanarChain,
+pub struct KinematicController<C, R: RobotModel = PlanarChain> {
+    chain: R,
     coords: C,
     config: KinematicConfig,
 }
 
-impl<C: SelfMotionCoordinates> KinematicController<C> {
+impl<C: SelfMotionCoordinates, R: RobotModel> KinematicController<C, R> {
     /// Checks the coordinate sizes and that K has n entries.
-    pub fn new(chain: &PlanarChain, coords: C, config: KinematicConfig) -> Result<Self> {
+    pub fn new(chain: &R, coords: C, config: KinematicConfig) -> Result<Self> {
         check_coords(chain, &config.task, &coords)?;
         check_gain_dim("kinematic stiffness", config.stiffness.dim(), chain.dof())?;
         Ok(KinematicController {
@@ -97,7 +98,7 @@ impl<C: SelfMotionCoordinates> KinematicController<C> {
     }
 
     /// Allocates the workspace.
-    pub fn workspace(&self) -> KinematicWorkspace<C::Workspace> {
+    pub fn workspace(&self) -> KinematicWorkspace<C::Workspace, R> {
         let (n, m) = (self.chain.dof(), self.config.task.dim());
         KinematicWorkspace {
             state: AugmentedState::new(&self.chain, &self.config.task, &self.coords),
@@ -117,7 +118,7 @@ impl<C: SelfMotionCoordinates> KinematicController<C> {
     /// q̇ of eq. 6.2 at q for the set points x_d (m), ξ_d (r). Allocation-free.
     pub fn velocity<'w>(
         &self,
-        ws: &'w mut KinematicWorkspace<C::Workspace>,
+        ws: &'w mut KinematicWorkspace<C::Workspace, R>,
         q: &[f64],
         x_d: &[f64],
         xi_d: &[f64],
@@ -149,7 +150,7 @@ impl<C: SelfMotionCoordinates> KinematicController<C> {
     /// Ã(q) = −J_aᵀ diag(K_a) J_a of eq. 6.3 (n × n, symmetric).
     pub fn linearisation<'w>(
         &self,
-        ws: &'w mut KinematicWorkspace<C::Workspace>,
+        ws: &'w mut KinematicWorkspace<C::Workspace, R>,
         q: &[f64],
     ) -> Result<&'w DMatrix<f64>> {
         let (n, m) = (self.chain.dof(), self.config.task.dim());
@@ -174,22 +175,22 @@ impl<C: SelfMotionCoordinates> KinematicController<C> {
 /// [`KinematicController`] with its workspace as a [`Controller`]. Besides q̇ it reports
 /// the self-motion part of the command, Nᵀ K_ξ (ξ_d − ξ).
 #[derive(Debug)]
-pub struct KinematicStepper<C: SelfMotionCoordinates> {
-    ctl: KinematicController<C>,
-    ws: KinematicWorkspace<C::Workspace>,
+pub struct KinematicStepper<C: SelfMotionCoordinates, R: RobotModel = PlanarChain> {
+    ctl: KinematicController<C, R>,
+    ws: KinematicWorkspace<C::Workspace, R>,
     qd_self: Vec<f64>,
 }
 
-impl<C: SelfMotionCoordinates> KinematicStepper<C> {
+impl<C: SelfMotionCoordinates, R: RobotModel> KinematicStepper<C, R> {
     /// Pairs the controller with a fresh workspace.
-    pub fn new(ctl: KinematicController<C>) -> Self {
+    pub fn new(ctl: KinematicController<C, R>) -> Self {
         let ws = ctl.workspace();
         let qd_self = vec![0.0; ctl.chain.dof()];
         KinematicStepper { ctl, ws, qd_self }
     }
 
     /// The controller.
-    pub fn controller(&self) -> &KinematicController<C> {
+    pub fn controller(&self) -> &KinematicController<C, R> {
         &self.ctl
     }
 
@@ -199,7 +200,7 @@ impl<C: SelfMotionCoordinates> KinematicStepper<C> {
     }
 }
 
-impl<C> Controller for KinematicStepper<C>
+impl<C, R: RobotModel> Controller for KinematicStepper<C, R>
 where
     C: SelfMotionCoordinates + Send + std::fmt::Debug,
     C::Workspace: Send + std::fmt::Debug,
@@ -261,8 +262,8 @@ where
     }
 }
 
-fn build(
-    chain: &PlanarChain,
+fn build<R: RobotModel>(
+    chain: &R,
     coords: Option<&Coordinates>,
     spec: &ControllerSpec,
 ) -> Result<Box<dyn Controller>> {
@@ -290,5 +291,5 @@ pub(crate) const REGISTRATION: Registration = Registration {
         correction_gain: false,
     },
     gains: GainLayout::Joints,
-    build,
+    build: build_fns!(build),
 };

@@ -16,10 +16,11 @@ use crate::control::impedance::{
     TaskImpedanceConfig, TaskImpedanceOutput, TaskImpedanceWorkspace, task_impedance_step,
 };
 use crate::control::registry::{
-    ControllerSpec, GainLayout, JointGains, NeedsCoordinates, Registration, Uses,
+    ControllerSpec, GainLayout, JointGains, NeedsCoordinates, Registration, Uses, build_fns,
 };
 use crate::coords::Coordinates;
 use crate::error::{Result, check_vec};
+use crate::robot::RobotModel;
 use crate::task::Task;
 use nalgebra::DMatrix;
 
@@ -47,14 +48,14 @@ pub struct NullspaceImpedanceOutput {
 
 /// Preallocated workspace of [`NullspaceImpedance`].
 #[derive(Debug, Clone)]
-pub struct NullspaceImpedanceWorkspace {
-    task: TaskImpedanceWorkspace,
+pub struct NullspaceImpedanceWorkspace<R: RobotModel = PlanarChain> {
+    task: TaskImpedanceWorkspace<R>,
     jsharp_t: DMatrix<f64>,
     projector: DMatrix<f64>,
     out: NullspaceImpedanceOutput,
 }
 
-impl NullspaceImpedanceWorkspace {
+impl<R: RobotModel> NullspaceImpedanceWorkspace<R> {
     /// The output of the last step.
     pub fn output(&self) -> &NullspaceImpedanceOutput {
         &self.out
@@ -71,21 +72,21 @@ impl NullspaceImpedanceWorkspace {
     }
 
     /// The task-impedance workspace (J, M_x, M⁻¹Jᵀ of the last step).
-    pub fn task_workspace(&self) -> &TaskImpedanceWorkspace {
+    pub fn task_workspace(&self) -> &TaskImpedanceWorkspace<R> {
         &self.task
     }
 }
 
 /// The null-space projection baseline (3.33).
 #[derive(Debug, Clone)]
-pub struct NullspaceImpedance {
-    chain: PlanarChain,
+pub struct NullspaceImpedance<R: RobotModel = PlanarChain> {
+    chain: R,
     config: NullspaceImpedanceConfig,
 }
 
-impl NullspaceImpedance {
+impl<R: RobotModel> NullspaceImpedance<R> {
     /// Checks gain sizes (task: m, joint: n).
-    pub fn new(chain: &PlanarChain, config: NullspaceImpedanceConfig) -> Result<Self> {
+    pub fn new(chain: &R, config: NullspaceImpedanceConfig) -> Result<Self> {
         crate::control::impedance::TaskImpedance::new(chain, config.task.clone())?;
         check_gain_dim("joint impedance", config.joint.dim(), chain.dof())?;
         Ok(NullspaceImpedance {
@@ -100,7 +101,7 @@ impl NullspaceImpedance {
     }
 
     /// Allocates the workspace.
-    pub fn workspace(&self) -> NullspaceImpedanceWorkspace {
+    pub fn workspace(&self) -> NullspaceImpedanceWorkspace<R> {
         let (n, m) = (self.chain.dof(), self.config.task.task.dim());
         let task = TaskImpedanceWorkspace::new(&self.chain, m);
         NullspaceImpedanceWorkspace {
@@ -120,7 +121,7 @@ impl NullspaceImpedance {
     /// q_d (n). Allocation-free.
     pub fn torque<'w>(
         &self,
-        ws: &'w mut NullspaceImpedanceWorkspace,
+        ws: &'w mut NullspaceImpedanceWorkspace<R>,
         q: &[f64],
         qd: &[f64],
         x_d: &[f64],
@@ -187,8 +188,8 @@ impl NullspaceImpedance {
 /// initial configuration). The other joints get the smallest K_ξ and its damping; the
 /// [`NullspaceStepper`] holds their set point at the current angle, so they feel
 /// damping only (the joint impedance needs K > 0 on every joint).
-pub fn joint_impedance_from_ratios(
-    chain: &PlanarChain,
+pub fn joint_impedance_from_ratios<R: RobotModel>(
+    chain: &R,
     q0: &[f64],
     joints: &[usize],
     k_xi: &[f64],
@@ -204,8 +205,8 @@ pub fn joint_impedance_from_ratios(
         ));
     }
     check_joints(joints, n)?;
-    let mut ws = crate::chain::Workspace::new(chain);
-    let mass = crate::dynamics::crba(chain, &mut ws, q0)?;
+    let mut ws = chain.workspace();
+    let mass = chain.mass_matrix(&mut ws, q0)?;
     let k_min = k_xi.iter().copied().fold(f64::INFINITY, f64::min);
     let z_min = zeta_xi.iter().copied().fold(f64::INFINITY, f64::min);
     let mut k0 = vec![k_min; n];
@@ -236,18 +237,18 @@ fn check_joints(joints: &[usize], n: usize) -> Result<()> {
 /// [`NullspaceImpedance`] as a [`Controller`]: the set points are [x_d; q_d,k] (m + k) for
 /// the k joints it drives (`joints`); the joints not listed follow q (damping only).
 #[derive(Debug)]
-pub struct NullspaceStepper {
-    ctl: NullspaceImpedance,
-    ws: NullspaceImpedanceWorkspace,
+pub struct NullspaceStepper<R: RobotModel = PlanarChain> {
+    ctl: NullspaceImpedance<R>,
+    ws: NullspaceImpedanceWorkspace<R>,
     joints: Vec<usize>,
     q_d: Vec<f64>,
     xi: Vec<f64>,
 }
 
-impl NullspaceStepper {
+impl<R: RobotModel> NullspaceStepper<R> {
     /// Pairs the controller with a fresh workspace; `joints` (0-based, distinct) are the
     /// joints whose set points follow the task part of the set point.
-    pub fn new(ctl: NullspaceImpedance, joints: Vec<usize>) -> Result<Self> {
+    pub fn new(ctl: NullspaceImpedance<R>, joints: Vec<usize>) -> Result<Self> {
         let n = ctl.chain.dof();
         check_joints(&joints, n)?;
         let ws = ctl.workspace();
@@ -262,7 +263,7 @@ impl NullspaceStepper {
     }
 }
 
-impl Controller for NullspaceStepper {
+impl<R: RobotModel> Controller for NullspaceStepper<R> {
     fn name(&self) -> &'static str {
         REGISTRATION.name
     }
@@ -327,8 +328,8 @@ impl Controller for NullspaceStepper {
     }
 }
 
-fn build(
-    chain: &PlanarChain,
+fn build<R: RobotModel>(
+    chain: &R,
     coords: Option<&Coordinates>,
     spec: &ControllerSpec,
 ) -> Result<Box<dyn Controller>> {
@@ -392,5 +393,5 @@ pub(crate) const REGISTRATION: Registration = Registration {
         correction_gain: false,
     },
     gains: GainLayout::Joints,
-    build,
+    build: build_fns!(build),
 };

@@ -1,11 +1,13 @@
 //! The passive "controller" τ = 0: the free chain, for energy-drift checks of the
 //! integrator (the log's energy is conserved up to the integration error).
 
-use crate::chain::PlanarChain;
 use crate::control::controller::{Command, Controller, Diagnostic, Setpoint, State, StepView};
-use crate::control::registry::{ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses};
+use crate::control::registry::{
+    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, build_fns,
+};
 use crate::coords::Coordinates;
 use crate::error::{Result, check_vec};
+use crate::robot::RobotModel;
 use crate::task::Task;
 
 /// τ = 0.
@@ -18,7 +20,7 @@ pub struct Passive {
 
 impl Passive {
     /// Zero torque for `chain`; `setpoint_dim` is what the caller will pass (ignored).
-    pub fn new(chain: &PlanarChain, task: Task, setpoint_dim: usize) -> Self {
+    pub fn new(chain: &impl RobotModel, task: Task, setpoint_dim: usize) -> Self {
         Passive {
             task,
             tau: vec![0.0; chain.dof()],
@@ -59,8 +61,8 @@ impl Controller for Passive {
     fn diagnostics(&self, _visit: &mut dyn FnMut(&'static str, Diagnostic<'_>)) {}
 }
 
-fn build(
-    chain: &PlanarChain,
+fn build<R: RobotModel>(
+    chain: &R,
     _coords: Option<&Coordinates>,
     spec: &ControllerSpec,
 ) -> Result<Box<dyn Controller>> {
@@ -81,5 +83,5 @@ pub(crate) const REGISTRATION: Registration = Registration {
         correction_gain: false,
     },
     gains: GainLayout::Task,
-    build,
+    build: build_fns!(build),
 };

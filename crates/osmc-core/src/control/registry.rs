@@ -10,6 +10,7 @@ use crate::control::feedforward::FeedforwardVelocity;
 use crate::control::gains::JointImpedance;
 use crate::coords::Coordinates;
 use crate::error::{OsmcError, Result};
+use crate::robot::RobotModel;
 use crate::task::Task;
 
 /// Default gain of the resolved-rate correction q̇ = J⁺(ẋ_d + k (x_d − f)) (1/s).
@@ -104,9 +105,40 @@ pub enum NeedsCoordinates {
     No,
 }
 
-/// Builds a controller for a chain, coordinates and spec.
-pub type BuildFn =
-    fn(&PlanarChain, Option<&Coordinates>, &ControllerSpec) -> Result<Box<dyn Controller>>;
+/// Builds a controller for a robot model of type `R`, coordinates and spec.
+pub type BuildFn<R> = fn(&R, Option<&Coordinates>, &ControllerSpec) -> Result<Box<dyn Controller>>;
+
+/// A controller's constructor for every robot-model type the registry serves: one field
+/// per [`RegistryRobot`] implementation, all filled from the controller's one generic
+/// `build::<R>` by [`build_fns!`]. Adding a robot model adds a field here, a line in the
+/// macro and its `RegistryRobot` implementation; no controller file changes.
+#[derive(Debug, Clone, Copy)]
+pub struct BuildFns {
+    /// For [`PlanarChain`].
+    pub planar: BuildFn<PlanarChain>,
+}
+
+/// A robot model the registry can build every controller for.
+pub trait RegistryRobot: RobotModel {
+    /// This model's constructor out of a registration's [`BuildFns`].
+    fn constructor(fns: &BuildFns) -> BuildFn<Self>;
+}
+
+impl RegistryRobot for PlanarChain {
+    fn constructor(fns: &BuildFns) -> BuildFn<Self> {
+        fns.planar
+    }
+}
+
+/// [`BuildFns`] from a controller's generic `fn build<R: RobotModel>(…)`.
+macro_rules! build_fns {
+    ($build:ident) => {
+        $crate::control::registry::BuildFns {
+            planar: $build::<$crate::chain::PlanarChain>,
+        }
+    };
+}
+pub(crate) use build_fns;
 
 /// One row of [`REGISTRY`].
 #[derive(Debug, Clone, Copy)]
@@ -127,8 +159,8 @@ pub struct Registration {
     pub uses: Uses,
     /// How many stiffness / damping-ratio entries it takes.
     pub gains: GainLayout,
-    /// The constructor.
-    pub build: BuildFn,
+    /// The constructors, one per robot-model type.
+    pub build: BuildFns,
 }
 
 /// Every controller, in the order listings show them.
@@ -156,10 +188,10 @@ pub fn names() -> Vec<&'static str> {
     REGISTRY.iter().map(|r| r.name).collect()
 }
 
-/// Builds the controller `name`; `UnknownController` lists the known names.
-pub fn build(
+/// Builds the controller `name` for a robot model; `UnknownName` lists the known names.
+pub fn build<R: RegistryRobot>(
     name: &str,
-    chain: &PlanarChain,
+    chain: &R,
     coords: Option<&Coordinates>,
     spec: &ControllerSpec,
 ) -> Result<Box<dyn Controller>> {
@@ -175,7 +207,7 @@ pub fn build(
                 .into(),
         });
     }
-    (reg.build)(chain, coords, spec)
+    (R::constructor(&reg.build))(chain, coords, spec)
 }
 
 /// The coordinates of a controller that requires them (checked by [`build`]).

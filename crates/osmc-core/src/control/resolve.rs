@@ -15,16 +15,17 @@
 //!   Δq = Eᵀ (E Eᵀ + λ² I)⁻¹ e with a step limit and an iteration cap; these allocate
 //!   (set-up, not a control step).
 
-use crate::chain::{PlanarChain, Workspace};
+use crate::chain::PlanarChain;
 use crate::control::augmented_state::{
     AugmentedState, DEFAULT_SINGULAR_THRESHOLD, check_coords, check_threshold,
 };
 use crate::coords::SelfMotionCoordinates;
 use crate::error::{OsmcError, Result, check_vec};
-use crate::kinematics::{fill_jacobian, select_task, select_task_rows, tip_pose, update_positions};
+use crate::kinematics::select_task_rows;
 use crate::linalg::dense::{Lu, tr_mat_vec};
 use crate::linalg::symmetric_eigen::{SymmetricEigen, sigma_min};
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::robot::{RobotData, RobotModel};
 use crate::task::Task;
 use nalgebra::{DMatrix, DVector};
 
@@ -43,8 +44,8 @@ pub struct ResolverOutput {
 
 /// Workspace of [`PseudoInverseResolver`].
 #[derive(Debug, Clone)]
-pub struct PseudoInverseWorkspace {
-    chain: Workspace,
+pub struct PseudoInverseWorkspace<R: RobotModel = PlanarChain> {
+    chain: R::Workspace,
     j: DMatrix<f64>,
     gram: DMatrix<f64>,
     eig: SymmetricEigen,
@@ -53,7 +54,7 @@ pub struct PseudoInverseWorkspace {
     out: ResolverOutput,
 }
 
-impl PseudoInverseWorkspace {
+impl<R: RobotModel> PseudoInverseWorkspace<R> {
     /// The output of the last step.
     pub fn output(&self) -> &ResolverOutput {
         &self.out
@@ -62,15 +63,15 @@ impl PseudoInverseWorkspace {
 
 /// Δq = J⁺ Δx (eq. 7.3).
 #[derive(Debug, Clone)]
-pub struct PseudoInverseResolver {
-    chain: PlanarChain,
+pub struct PseudoInverseResolver<R: RobotModel = PlanarChain> {
+    chain: R,
     task: Task,
     singular_threshold: f64,
 }
 
-impl PseudoInverseResolver {
+impl<R: RobotModel> PseudoInverseResolver<R> {
     /// A resolver for `task` (m ≤ n) refusing σ_min(J) < `singular_threshold`.
-    pub fn new(chain: &PlanarChain, task: Task, singular_threshold: f64) -> Result<Self> {
+    pub fn new(chain: &R, task: Task, singular_threshold: f64) -> Result<Self> {
         if task.dim() > chain.dof() {
             return Err(OsmcError::dim(
                 "task dimension m",
@@ -87,15 +88,15 @@ impl PseudoInverseResolver {
     }
 
     /// With [`DEFAULT_SINGULAR_THRESHOLD`].
-    pub fn with_default_threshold(chain: &PlanarChain, task: Task) -> Result<Self> {
+    pub fn with_default_threshold(chain: &R, task: Task) -> Result<Self> {
         Self::new(chain, task, DEFAULT_SINGULAR_THRESHOLD)
     }
 
     /// Allocates the workspace.
-    pub fn workspace(&self) -> PseudoInverseWorkspace {
+    pub fn workspace(&self) -> PseudoInverseWorkspace<R> {
         let (n, m) = (self.chain.dof(), self.task.dim());
         PseudoInverseWorkspace {
-            chain: Workspace::new(&self.chain),
+            chain: self.chain.workspace(),
             j: DMatrix::zeros(m, n),
             gram: DMatrix::zeros(m, m),
             eig: SymmetricEigen::new(m),
@@ -113,7 +114,7 @@ impl PseudoInverseResolver {
     /// Δq = J⁺(q) Δx. Allocation-free.
     pub fn delta<'w>(
         &self,
-        ws: &'w mut PseudoInverseWorkspace,
+        ws: &'w mut PseudoInverseWorkspace<R>,
         q: &[f64],
         dx: &[f64],
     ) -> Result<&'w ResolverOutput> {
@@ -123,7 +124,7 @@ impl PseudoInverseResolver {
     /// Δq = J⁺(q) (x_target − f(q)). Allocation-free.
     pub fn toward<'w>(
         &self,
-        ws: &'w mut PseudoInverseWorkspace,
+        ws: &'w mut PseudoInverseWorkspace<R>,
         q: &[f64],
         x_target: &[f64],
     ) -> Result<&'w ResolverOutput> {
@@ -132,7 +133,7 @@ impl PseudoInverseResolver {
 
     fn step<'w>(
         &self,
-        ws: &'w mut PseudoInverseWorkspace,
+        ws: &'w mut PseudoInverseWorkspace<R>,
         q: &[f64],
         v: &[f64],
         target: bool,
@@ -147,11 +148,10 @@ impl PseudoInverseResolver {
                 format!("{:?}", ws.j.shape()),
             ));
         }
-        update_positions(&self.chain, &mut ws.chain, q);
-        fill_jacobian(&self.chain, &mut ws.chain);
-        let pose = tip_pose(&self.chain, &ws.chain);
-        select_task(&self.task, &pose, &mut ws.out.x)?;
-        select_task_rows(&self.task, &ws.chain.jacobian, &mut ws.j)?;
+        self.chain.stage_positions(&mut ws.chain, q);
+        self.chain
+            .staged_task_pose(&ws.chain, &self.task, &mut ws.out.x);
+        select_task_rows(&self.task, ws.chain.jacobian(), &mut ws.j)?;
         let s = sigma_min(&ws.j, &mut ws.gram, &mut ws.eig)?;
         ws.out.sigma_min = s;
         if s.is_nan() || s < self.singular_threshold {
@@ -202,14 +202,14 @@ impl AugmentedResolverConfig {
 
 /// Workspace of [`AugmentedResolver`].
 #[derive(Debug, Clone)]
-pub struct AugmentedResolverWorkspace<W> {
-    state: AugmentedState<W>,
+pub struct AugmentedResolverWorkspace<W, R: RobotModel = PlanarChain> {
+    state: AugmentedState<W, R>,
     lu: Lu,
     rhs: Vec<f64>,
     out: ResolverOutput,
 }
 
-impl<W> AugmentedResolverWorkspace<W> {
+impl<W, R: RobotModel> AugmentedResolverWorkspace<W, R> {
     /// The output of the last step.
     pub fn output(&self) -> &ResolverOutput {
         &self.out
@@ -218,15 +218,15 @@ impl<W> AugmentedResolverWorkspace<W> {
 
 /// Δq = J_a⁻¹ [Δx; Δξ] (eq. 7.4).
 #[derive(Debug, Clone)]
-pub struct AugmentedResolver<C> {
-    chain: PlanarChain,
+pub struct AugmentedResolver<C, R: RobotModel = PlanarChain> {
+    chain: R,
     coords: C,
     config: AugmentedResolverConfig,
 }
 
-impl<C: SelfMotionCoordinates> AugmentedResolver<C> {
+impl<C: SelfMotionCoordinates, R: RobotModel> AugmentedResolver<C, R> {
     /// Checks coordinate sizes, k ≥ 0 and the threshold.
-    pub fn new(chain: &PlanarChain, coords: C, config: AugmentedResolverConfig) -> Result<Self> {
+    pub fn new(chain: &R, coords: C, config: AugmentedResolverConfig) -> Result<Self> {
         check_coords(chain, &config.task, &coords)?;
         check_threshold(config.singular_threshold)?;
         if !config.xi_gain.is_finite() || config.xi_gain < 0.0 {
@@ -250,7 +250,7 @@ impl<C: SelfMotionCoordinates> AugmentedResolver<C> {
     }
 
     /// Allocates the workspace.
-    pub fn workspace(&self) -> AugmentedResolverWorkspace<C::Workspace> {
+    pub fn workspace(&self) -> AugmentedResolverWorkspace<C::Workspace, R> {
         let (n, m) = (self.chain.dof(), self.config.task.dim());
         AugmentedResolverWorkspace {
             state: AugmentedState::new(&self.chain, &self.config.task, &self.coords),
@@ -268,7 +268,7 @@ impl<C: SelfMotionCoordinates> AugmentedResolver<C> {
     /// Δq = J_a⁻¹ [Δx; k (ξ_ref − φ(q))]. Allocation-free.
     pub fn delta<'w>(
         &self,
-        ws: &'w mut AugmentedResolverWorkspace<C::Workspace>,
+        ws: &'w mut AugmentedResolverWorkspace<C::Workspace, R>,
         q: &[f64],
         dx: &[f64],
         xi_ref: &[f64],
@@ -279,7 +279,7 @@ impl<C: SelfMotionCoordinates> AugmentedResolver<C> {
     /// Δq = J_a⁻¹ [x_target − f(q); k (ξ_ref − φ(q))]. Allocation-free.
     pub fn toward<'w>(
         &self,
-        ws: &'w mut AugmentedResolverWorkspace<C::Workspace>,
+        ws: &'w mut AugmentedResolverWorkspace<C::Workspace, R>,
         q: &[f64],
         x_target: &[f64],
         xi_ref: &[f64],
@@ -289,7 +289,7 @@ impl<C: SelfMotionCoordinates> AugmentedResolver<C> {
 
     fn step<'w>(
         &self,
-        ws: &'w mut AugmentedResolverWorkspace<C::Workspace>,
+        ws: &'w mut AugmentedResolverWorkspace<C::Workspace, R>,
         q: &[f64],
         v: &[f64],
         xi_ref: &[f64],
@@ -427,8 +427,8 @@ fn damped_newton(
 
 /// Solves f(q) = x₀ (m) from `q0` (n); returns q. Errors: `NotConverged` with the residual
 /// reached, wrong sizes, bad settings.
-pub fn solve_task_ik(
-    chain: &PlanarChain,
+pub fn solve_task_ik<R: RobotModel>(
+    chain: &R,
     task: &Task,
     q0: &[f64],
     x0: &[f64],
@@ -437,14 +437,13 @@ pub fn solve_task_ik(
     let (n, m) = (chain.dof(), task.dim());
     check_vec("q0", q0, n)?;
     check_vec("x0", x0, m)?;
-    let mut ws = Workspace::new(chain);
+    let mut ws = chain.workspace();
     let mut x = vec![0.0; m];
     damped_newton(q0, m, cfg, |q, e, jac| {
         check_vec("q (ik iterate)", q, n)?;
-        update_positions(chain, &mut ws, q);
-        fill_jacobian(chain, &mut ws);
-        select_task(task, &tip_pose(chain, &ws), &mut x)?;
-        select_task_rows(task, &ws.jacobian, jac)?;
+        chain.stage_positions(&mut ws, q);
+        chain.staged_task_pose(&ws, task, &mut x);
+        select_task_rows(task, ws.jacobian(), jac)?;
         for i in 0..m {
             e[i] = x0[i] - x[i];
         }
@@ -454,8 +453,8 @@ pub fn solve_task_ik(
 
 /// Solves f(q) = x₀ (m) and φ(q) = ξ₀ (r) from `q0` (n): the configuration "x₀ reached
 /// with a given ξ". Same errors as [`solve_task_ik`].
-pub fn solve_augmented_ik<C: SelfMotionCoordinates>(
-    chain: &PlanarChain,
+pub fn solve_augmented_ik<C: SelfMotionCoordinates, R: RobotModel>(
+    chain: &R,
     task: &Task,
     coords: &C,
     q0: &[f64],

@@ -12,7 +12,7 @@ use crate::control::controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
 };
 use crate::control::registry::{
-    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, required,
+    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, build_fns, required,
 };
 use crate::control::resolve::{
     AugmentedResolver, AugmentedResolverConfig, AugmentedResolverWorkspace, PseudoInverseResolver,
@@ -20,24 +20,25 @@ use crate::control::resolve::{
 };
 use crate::coords::{Coordinates, CoordinatesWorkspace};
 use crate::error::{OsmcError, Result};
+use crate::robot::RobotModel;
 use crate::task::Task;
 
 // One per controller, built once; the size difference is irrelevant.
 #[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
-enum Resolver {
-    Pseudo(PseudoInverseResolver, PseudoInverseWorkspace),
+enum Resolver<R: RobotModel> {
+    Pseudo(PseudoInverseResolver<R>, PseudoInverseWorkspace<R>),
     Augmented(
-        AugmentedResolver<Coordinates>,
-        AugmentedResolverWorkspace<CoordinatesWorkspace>,
+        AugmentedResolver<Coordinates, R>,
+        AugmentedResolverWorkspace<CoordinatesWorkspace, R>,
     ),
 }
 
 /// A resolver with the correction gain k as a velocity-commanding [`Controller`]; also
 /// offers the resolver's position-level `delta` and `toward`.
 #[derive(Debug)]
-pub struct ResolvedRate {
-    resolver: Resolver,
+pub struct ResolvedRate<R: RobotModel = PlanarChain> {
+    resolver: Resolver<R>,
     task: Task,
     n: usize,
     gain: f64,
@@ -58,9 +59,9 @@ fn check_gain(k: f64) -> Result<f64> {
     Ok(k)
 }
 
-impl ResolvedRate {
+impl<R: RobotModel> ResolvedRate<R> {
     /// q̇ = k J⁺ (x_d + ẋ_d / k − f) (eq. 7.3 with the correction).
-    pub fn pseudoinverse(chain: &PlanarChain, spec: &ControllerSpec) -> Result<Self> {
+    pub fn pseudoinverse(chain: &R, spec: &ControllerSpec) -> Result<Self> {
         let res = PseudoInverseResolver::new(chain, spec.task, spec.singular_threshold)?;
         let ws = res.workspace();
         Self::with(Resolver::Pseudo(res, ws), chain, spec)
@@ -69,7 +70,7 @@ impl ResolvedRate {
     /// q̇ = k J_a⁻¹ [x_d + ẋ_d / k − f; k_ξ (ξ_d − φ)] (eq. 7.4 with the correction;
     /// `spec.xi_gain` = 0 holds ξ open loop as in the thesis).
     pub fn augmented_inverse(
-        chain: &PlanarChain,
+        chain: &R,
         coords: Coordinates,
         spec: &ControllerSpec,
     ) -> Result<Self> {
@@ -83,7 +84,7 @@ impl ResolvedRate {
         Self::with(Resolver::Augmented(res, ws), chain, spec)
     }
 
-    fn with(resolver: Resolver, chain: &PlanarChain, spec: &ControllerSpec) -> Result<Self> {
+    fn with(resolver: Resolver<R>, chain: &R, spec: &ControllerSpec) -> Result<Self> {
         let n = chain.dof();
         Ok(ResolvedRate {
             resolver,
@@ -132,7 +133,7 @@ impl ResolvedRate {
     }
 }
 
-impl Controller for ResolvedRate {
+impl<R: RobotModel> Controller for ResolvedRate<R> {
     fn name(&self) -> &'static str {
         match self.resolver {
             Resolver::Pseudo(..) => PSEUDOINVERSE_REGISTRATION.name,
@@ -196,16 +197,16 @@ impl Controller for ResolvedRate {
     }
 }
 
-fn build_pseudoinverse(
-    chain: &PlanarChain,
+fn build_pseudoinverse<R: RobotModel>(
+    chain: &R,
     _coords: Option<&Coordinates>,
     spec: &ControllerSpec,
 ) -> Result<Box<dyn Controller>> {
     Ok(Box::new(ResolvedRate::pseudoinverse(chain, spec)?))
 }
 
-fn build_augmented_inverse(
-    chain: &PlanarChain,
+fn build_augmented_inverse<R: RobotModel>(
+    chain: &R,
     coords: Option<&Coordinates>,
     spec: &ControllerSpec,
 ) -> Result<Box<dyn Controller>> {
@@ -231,7 +232,7 @@ pub(crate) const PSEUDOINVERSE_REGISTRATION: Registration = Registration {
     trajectory: false,
     uses: RESOLVER_USES,
     gains: GainLayout::Task,
-    build: build_pseudoinverse,
+    build: build_fns!(build_pseudoinverse),
 };
 
 /// The registry row of the augmented-inverse resolved-rate loop (eq. 7.4).
@@ -244,5 +245,5 @@ pub(crate) const AUGMENTED_INVERSE_REGISTRATION: Registration = Registration {
     trajectory: false,
     uses: RESOLVER_USES,
     gains: GainLayout::Task,
-    build: build_augmented_inverse,
+    build: build_fns!(build_augmented_inverse),
 };
