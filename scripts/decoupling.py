@@ -127,7 +127,7 @@ def q_at(run: dict, time: float) -> np.ndarray:
 
 
 def task_axes(task: str) -> list[int]:
-    """Indices into fk's (x, y, φ) of a task string such as "x", "yx" or "xyphi"."""
+    """Indices into forward_kinematics's (x, y, φ) of a task string such as "x", "yx" or "xyphi"."""
     out, rest = [], task
     while rest:
         for name, i in (("phi", 2), ("x", 0), ("y", 1)):
@@ -148,7 +148,7 @@ def exact_orthogonality_per_rad(coords: osmc.Coordinates, chain: osmc.PlanarChai
     n, r, task = coords.dof, coords.dim, coords.task
     ctl = osmc.AugmentedImpedance(chain, coords, [STIFFNESS_X] * (n - r) + [stiffness_xi] * r, ZETA, task=task)
     axes = task_axes(task)
-    x0, xi0 = np.asarray(chain.fk(q0))[axes], coords.phi(q0)
+    x0, xi0 = np.asarray(chain.forward_kinematics(q0))[axes], coords.phi(q0)
     t1, t2, t3, t4 = 1.0, 1.0 + PHASE_S, 1.0 + 2 * PHASE_S, 1.0 + 3 * PHASE_S
     end = t4 + PHASE_S
 
@@ -170,7 +170,7 @@ def exact_orthogonality_per_rad(coords: osmc.Coordinates, chain: osmc.PlanarChai
         t = k * step
         for (a, b, off), rows in phases.items():
             if a <= t < b:
-                rows.append((float(np.linalg.norm(np.asarray(chain.fk(y[:n]))[axes] - x0 - off)), y[:n].copy()))
+                rows.append((float(np.linalg.norm(np.asarray(chain.forward_kinematics(y[:n]))[axes] - x0 - off)), y[:n].copy()))
         if k == steps:
             break
         tt = t + 0.5 * step * 1e-6  # the set point of the step that starts at t
@@ -266,7 +266,7 @@ def main(argv: list[str] | None = None) -> int:
         for k, q0 in enumerate(starts):
             if len(trials) >= args.trials:
                 break
-            x0 = float(chain.fk(q0)[0])
+            x0 = float(chain.forward_kinematics(q0)[0])
             dx = float(args.dx * rng.choice([-1.0, 1.0]))
             if region is not None and not (region[0][0] < x0 + dx < region[0][1]):
                 dx = -dx

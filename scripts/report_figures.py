@@ -127,7 +127,7 @@ def _domain(coords) -> dict[str, Any]:
 
 
 def fk_batch(lengths: np.ndarray, Q: np.ndarray) -> np.ndarray:
-    """Tip positions (K, 2) of a planar chain with joint angles Q (K, n) (the chain's fk, batched)."""
+    """Tip positions (K, 2) of a planar chain with joint angles Q (K, n) (the chain's forward_kinematics, batched)."""
     c = np.cumsum(Q, axis=1)
     return np.stack([(lengths * np.cos(c)).sum(1), (lengths * np.sin(c)).sum(1)], axis=1)
 
@@ -707,13 +707,13 @@ def fig_6_7(R: Any, rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
 def augmented_ik(chain, coords, q: np.ndarray, x: np.ndarray, xi: np.ndarray, iters: int = 60) -> tuple[np.ndarray, float]:
     """Newton on [f; φ](q) = [x; ξ] (J_a square), continued from q in 4 increments of the target; residual norm."""
     q = np.array(q, float)
-    x0 = np.asarray(chain.fk(q))[: len(x)]
+    x0 = np.asarray(chain.forward_kinematics(q))[: len(x)]
     xi0 = np.asarray(coords.phi(q))
     res = float("inf")
     for frac in (0.25, 0.5, 0.75, 1.0):
         tx, txi = x0 + frac * (x - x0), xi0 + frac * (xi - xi0)
         for _ in range(iters):
-            e = np.concatenate([tx - np.asarray(chain.fk(q))[: len(x)], txi - np.asarray(coords.phi(q))])
+            e = np.concatenate([tx - np.asarray(chain.forward_kinematics(q))[: len(x)], txi - np.asarray(coords.phi(q))])
             res = float(np.linalg.norm(e))
             if res < 1e-11:
                 break
@@ -721,7 +721,7 @@ def augmented_ik(chain, coords, q: np.ndarray, x: np.ndarray, xi: np.ndarray, it
             dq = np.linalg.lstsq(Ja, e, rcond=None)[0]
             nrm = np.linalg.norm(dq)
             q = q + (dq if nrm < 0.2 else dq * (0.2 / nrm))
-    e = np.concatenate([x - np.asarray(chain.fk(q))[: len(x)], xi - np.asarray(coords.phi(q))])
+    e = np.concatenate([x - np.asarray(chain.forward_kinematics(q))[: len(x)], xi - np.asarray(coords.phi(q))])
     return q, float(np.linalg.norm(e))
 
 
@@ -780,7 +780,7 @@ def table_6_2(R: Any, rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
         tab.append(f"| {'+Δ' if j > 0 else ('0' if j == 0 else '−Δ')} | " + " | ".join(cells) + " |")
     s.tables.append("\n".join(tab))
     res = max(v[1] for v in grid.values())
-    tips = np.array([np.asarray(chain.fk(q))[:2] for q in Q])
+    tips = np.array([np.asarray(chain.forward_kinematics(q))[:2] for q in Q])
     dist = [np.linalg.norm(q - q0) for (k, (q, _)) in grid.items() if k != (0, 0)]
     _row(s, label, thesis,
           f"max ‖[f; φ](q) − [x₀; ξ]‖ = {R.fmt(res)}, tip spread {R.fmt(float(np.abs(tips - x0).max()))} m; joint distance from q₀ "

@@ -83,13 +83,13 @@ fn check_exact_tracking_with<C: SelfMotionCoordinates + Clone>(
     for _ in 0..100 {
         let q = uniform(&mut r, n, -2.5, 2.5);
         let qd = uniform(&mut r, n, -2.0, 2.0);
-        let xdd_d = uniform(&mut r, n, -3.0, 3.0);
+        let x_d_ddot = uniform(&mut r, n, -3.0, 3.0);
         let (xa, ja, bias) = augmented_state(chain, &task, &coords, &q, &qd);
         let xad: Vec<f64> = (&ja * nalgebra::DVector::from_column_slice(&qd))
             .iter()
             .copied()
             .collect();
-        let out = match ctl.torque(&mut ws, &q, &qd, &xa, &xad, &xdd_d) {
+        let out = match ctl.torque(&mut ws, &q, &qd, &xa, &xad, &x_d_ddot) {
             Ok(o) => o.clone(),
             Err(OsmcError::Singular { .. }) => continue,
             Err(e) => panic!("{e}"),
@@ -112,11 +112,11 @@ fn check_exact_tracking_with<C: SelfMotionCoordinates + Clone>(
         for i in 0..n {
             let xdd = (0..n).map(|k| ja[(i, k)] * qdd[k]).sum::<f64>() + bias[i];
             assert!(
-                (xdd - xdd_d[i]).abs()
+                (xdd - x_d_ddot[i]).abs()
                     < TRACKING_IDENTITY_TOL
                         * (1.0 + out.f_ff.iter().fold(0.0, |a: f64, b| a.max(b.abs()))),
                 "coordinate {i}: ẍ = {xdd} vs ẍ_d = {}",
-                xdd_d[i]
+                x_d_ddot[i]
             );
         }
         // Polarised Ṅ(q, q̇) q̇_d equals Ṅ q̇ here because q̇_d = q̇.

@@ -22,7 +22,7 @@ use std::sync::{Mutex, MutexGuard};
 ///     >>> arm = osmc.PlanarChain([0.5, 0.3, 0.2])
 ///     >>> arm.dof
 ///     3
-///     >>> arm.fk([0.0, 0.0, 0.0]).tolist()
+///     >>> arm.forward_kinematics([0.0, 0.0, 0.0]).tolist()
 ///     [1.0, 0.0, 0.0]
 ///     >>> arm.jacobian([0.0, 0.0, 0.0], "xy").shape
 ///     (2, 3)
@@ -240,9 +240,9 @@ impl PyPlanarChain {
     /// Forward kinematics f(q) = [x, y, phi] of the tip, shape (3,) (thesis eq. B.3).
     ///
     /// Example:
-    ///     >>> osmc.PlanarChain([1.0, 1.0]).fk([0.0, 1.5707963267948966]).round(12).tolist()
+    ///     >>> osmc.PlanarChain([1.0, 1.0]).forward_kinematics([0.0, 1.5707963267948966]).round(12).tolist()
     ///     [1.0, 1.0, 1.570796326795]
-    fn fk<'py>(
+    fn forward_kinematics<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,

@@ -17,7 +17,7 @@ const _: () = assert!(THESIS_ZETA == 0.7);
 /// The second-order set-point prefilter of thesis eq. 6.13,
 /// ẍ_d = ω₀²(x̂_d − x_d) − 2ζω₀ẋ_d, with its own RK4 step (defaults: the thesis's
 /// ω₀ = 2π, ζ = 0.7). Start it at ``x0``; ``step(target, dt)`` advances the state and
-/// returns ``(x_d, xd_d, xdd_d)`` after the step.
+/// returns ``(x_d, x_d_dot, x_d_ddot)`` after the step.
 #[derive(Debug)]
 #[pyclass(name = "Prefilter", module = "osmc")]
 pub struct PyPrefilter {

@@ -60,7 +60,7 @@ def transform(ch: Chain, q: np.ndarray, upto: int, orders: dict[int, int] | None
     return T
 
 
-def fk(ch: Chain, q) -> np.ndarray:
+def forward_kinematics(ch: Chain, q) -> np.ndarray:
     T = transform(ch, np.asarray(q, float), ch.n)
     return np.array([T[0, 2], T[1, 2], np.arctan2(T[1, 0], T[0, 0])])
 

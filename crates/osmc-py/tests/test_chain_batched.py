@@ -58,7 +58,7 @@ def _check_samples(arm, Q, task, threshold, bounds, region):
     assert ((Q >= lo) & (Q <= hi)).all()
     if region is not None:
         rows = ref.task_rows(task)
-        X = np.array([arm.fk(q)[rows] for q in Q])
+        X = np.array([arm.forward_kinematics(q)[rows] for q in Q])
         rlo, rhi = np.asarray(region, float).T
         assert ((X >= rlo) & (X <= rhi)).all()
 

@@ -48,7 +48,7 @@ def test_against_pinocchio(chains, tmp_path):
         pin.forwardKinematics(model, data, q, v)
         pin.updateFramePlacements(model, data)
         oMf = data.oMf[tip]
-        f = arm.fk(q)
+        f = arm.forward_kinematics(q)
         np.testing.assert_allclose(f[:2], oMf.translation[:2], atol=PIN_TOL, rtol=0)
         rot = oMf.rotation
         assert abs(np.angle(np.exp(1j * (f[2] - np.arctan2(rot[1, 0], rot[0, 0]))))) < PIN_TOL

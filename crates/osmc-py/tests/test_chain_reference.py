@@ -46,8 +46,8 @@ def test_properties_and_defaults():
 def test_kinematics(chains):
     ch, arm, rng = chains
     for q, qd, _ in states(rng, ch.n):
-        f = arm.fk(q)
-        want = ref.fk(ch, q)
+        f = arm.forward_kinematics(q)
+        want = ref.forward_kinematics(ch, q)
         np.testing.assert_allclose(f[:2], want[:2], atol=EXACT, rtol=0)
         assert abs(wrap(f[2] - want[2])) < EXACT
         assert f[2] == pytest.approx(q.sum(), abs=EXACT)  # φ = Σ q, not wrapped

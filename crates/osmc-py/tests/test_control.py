@@ -62,11 +62,11 @@ def test_augmented_impedance(setup):
     k, zeta = np.array([80.0, 60.0, 20.0]), np.array([0.7, 0.5, 1.0])
     ctrl = osmc.AugmentedImpedance(arm, xi, stiffness=k, damping_ratio=zeta)
     for q, qd in states(arm, xi, rng):
-        x_d, xi_d = arm.fk(q)[:2] + rng.normal(0, 0.05, 2), xi.phi(q) + 0.1
+        x_d, xi_d = arm.forward_kinematics(q)[:2] + rng.normal(0, 0.05, 2), xi.phi(q) + 0.1
         tau, log = ctrl.torque(q, qd, x_d, xi_d)
         Ja = augmented(arm, xi, q)
         Minv = np.linalg.inv(arm.mass_matrix(q))
-        e = np.concatenate([arm.fk(q)[:2] - x_d, xi.phi(q) - xi_d])
+        e = np.concatenate([arm.forward_kinematics(q)[:2] - x_d, xi.phi(q) - xi_d])
         D = damping_design(Ja @ Minv @ Ja.T, k, zeta)
         f = -k * e - D @ (Ja @ qd)
         np.testing.assert_allclose(tau, Ja.T @ f + arm.gravity_torques(q), atol=LAW_TOL, rtol=0)
@@ -86,7 +86,7 @@ def test_feedforward_tracks_the_desired_acceleration(setup):
     ctrl = osmc.FeedforwardController(arm, xi, stiffness=[100.0, 100.0, 30.0], damping_ratio=0.7)
     for q, qd in states(arm, xi, rng):
         Ja = augmented(arm, xi, q)
-        xa = np.concatenate([arm.fk(q)[:2], xi.phi(q)])
+        xa = np.concatenate([arm.forward_kinematics(q)[:2], xi.phi(q)])
         a_d = rng.normal(0, 1, 3)
         tau, log = ctrl.torque(q, qd, xa, Ja @ qd, a_d)
         qdd = arm.forward_dynamics(q, qd, tau)
@@ -131,7 +131,7 @@ def test_kinematic_controller(setup):
         x_d, xi_d = np.array([0.3, 0.2]), np.array([0.1])
         qd, log = ctrl.velocity(q, x_d, xi_d)
         Ja = augmented(arm, xi, q)
-        e = np.concatenate([arm.fk(q)[:2] - x_d, xi.phi(q) - xi_d])
+        e = np.concatenate([arm.forward_kinematics(q)[:2] - x_d, xi.phi(q) - xi_d])
         np.testing.assert_allclose(qd, Ja.T @ (-k * e), atol=1e-12, rtol=0)
         np.testing.assert_allclose(ctrl.linearisation(q), -Ja.T @ np.diag(k) @ Ja, atol=1e-12, rtol=0)
 
@@ -147,13 +147,13 @@ def test_task_and_nullspace_impedance(setup):
         J = arm.jacobian(q, "xy")
         if np.linalg.svd(J, compute_uv=False)[-1] < SIGMA_FLOOR:
             continue
-        x_d, xd_d, q_d = arm.fk(q)[:2] + 0.05, np.array([0.1, -0.2]), q + 0.2
+        x_d, x_d_dot, q_d = arm.forward_kinematics(q)[:2] + 0.05, np.array([0.1, -0.2]), q + 0.2
         M = arm.mass_matrix(q)
         Minv = np.linalg.inv(M)
         D = damping_design(J @ Minv @ J.T, k, zeta)
-        f = -k * (arm.fk(q)[:2] - x_d) - D @ (J @ qd - xd_d)
+        f = -k * (arm.forward_kinematics(q)[:2] - x_d) - D @ (J @ qd - x_d_dot)
         g = arm.gravity_torques(q)
-        tau, log = task.torque(q, qd, x_d, xd_d)
+        tau, log = task.torque(q, qd, x_d, x_d_dot)
         np.testing.assert_allclose(tau, J.T @ f + g, atol=LAW_TOL, rtol=0)
         np.testing.assert_allclose(log["f"], f, atol=LAW_TOL, rtol=0)
         # Baseline (3.33): + P τ₀ with the dynamically consistent projector P = 1 − Jᵀ J̄ᵀ.
@@ -161,7 +161,7 @@ def test_task_and_nullspace_impedance(setup):
         Jbar = Minv @ J.T @ Lam
         P = np.eye(3) - J.T @ Jbar.T
         tau0 = -kq * (q - q_d) - dq * qd
-        tau_n, log_n = null.torque(q, qd, x_d, xd_d, q_d)
+        tau_n, log_n = null.torque(q, qd, x_d, x_d_dot, q_d)
         np.testing.assert_allclose(log_n["tau0"], tau0, atol=1e-12)
         np.testing.assert_allclose(tau_n, J.T @ f + P @ tau0 + g, atol=LAW_TOL, rtol=0)
         # The null-space torque does not accelerate the task: J M⁻¹ P τ₀ = 0.
@@ -177,10 +177,10 @@ def test_resolvers(setup):
         J, Ja = arm.jacobian(q, "xy"), augmented(arm, xi, q)
         dq, log = pinv.delta(q, dx)
         np.testing.assert_allclose(dq, np.linalg.pinv(J) @ dx, atol=1e-11)
-        np.testing.assert_allclose(pinv.toward(q, x_t)[0], np.linalg.pinv(J) @ (x_t - arm.fk(q)[:2]), atol=1e-11)
+        np.testing.assert_allclose(pinv.toward(q, x_t)[0], np.linalg.pinv(J) @ (x_t - arm.forward_kinematics(q)[:2]), atol=1e-11)
         rhs = np.concatenate([dx, 0.5 * (xi_ref - xi.phi(q))])
         np.testing.assert_allclose(aug.delta(q, dx, xi_ref)[0], np.linalg.solve(Ja, rhs), atol=1e-10)
-        rhs = np.concatenate([x_t - arm.fk(q)[:2], 0.5 * (xi_ref - xi.phi(q))])
+        rhs = np.concatenate([x_t - arm.forward_kinematics(q)[:2], 0.5 * (xi_ref - xi.phi(q))])
         dq, log = aug.toward(q, x_t, xi_ref)
         np.testing.assert_allclose(dq, np.linalg.solve(Ja, rhs), atol=1e-10)
         np.testing.assert_allclose(log["xi"], xi.phi(q), atol=1e-14)
@@ -192,7 +192,7 @@ def test_a_python_loop_drives_a_controller(setup):
     arm, xi, rng = setup
     for q_goal, _ in states(arm, xi, rng):
         break
-    x_d, xi_d = arm.fk(q_goal)[:2], xi.phi(q_goal)
+    x_d, xi_d = arm.forward_kinematics(q_goal)[:2], xi.phi(q_goal)
     ctrl = osmc.AugmentedImpedance(arm, xi, stiffness=[200.0, 200.0, 50.0], damping_ratio=1.0)
     q, qd, dt = q_goal + 0.05, np.zeros(3), 1e-3
     for _ in range(3000):
@@ -256,7 +256,7 @@ def test_generic_controller_reaches_the_registry(setup):
     names = osmc.controllers()
     assert {"passive", "kinematic", "augmented_impedance", "augmented_feedforward", "nullspace"} <= set(names)
     for q, qd in states(arm, xi, rng):
-        x_d, xi_d = arm.fk(q)[:2] + 0.01, xi.phi(q) - 0.02
+        x_d, xi_d = arm.forward_kinematics(q)[:2] + 0.01, xi.phi(q) - 0.02
         ctrl = osmc.Controller("augmented_impedance", arm, xi, stiffness=[80.0, 60.0, 20.0])
         assert (ctrl.name, ctrl.command_kind, ctrl.setpoint_dim) == ("augmented_impedance", "torque", 3)
         tau, log = ctrl.step(q, qd, np.concatenate([x_d, xi_d]))
@@ -276,10 +276,10 @@ def test_generic_controller_reaches_the_registry(setup):
     # A controller added to the core registry only (no Python code of its own).
     jt = osmc.Controller("jacobian_transpose", arm, task="xy", stiffness=100.0, damping_ratio=1.0)
     q, qd = np.array([0.3, 0.8, -0.5]), np.array([0.1, -0.2, 0.3])
-    x_d, xd_d = arm.fk(q)[:2] + 0.05, np.zeros(2)
-    tau, log = jt.step(q, qd, x_d, xd_d)
+    x_d, x_d_dot = arm.forward_kinematics(q)[:2] + 0.05, np.zeros(2)
+    tau, log = jt.step(q, qd, x_d, x_d_dot)
     J = arm.jacobian(q, "xy")
-    f = -100.0 * (arm.fk(q)[:2] - x_d) - 2 * 1.0 * 10.0 * (J @ qd)
+    f = -100.0 * (arm.forward_kinematics(q)[:2] - x_d) - 2 * 1.0 * 10.0 * (J @ qd)
     np.testing.assert_allclose(tau, J.T @ f + arm.gravity_torques(q), atol=1e-12)
     np.testing.assert_allclose(log["f"], f, atol=1e-12)
     with pytest.raises(osmc.OsmcValueError, match="unknown controller"):

@@ -21,19 +21,19 @@ def test_hierarchy():
 @pytest.mark.parametrize(
     "call, pattern",
     [
-        (lambda: ARM.fk([0.0, 0.0]), r"q: expected shape \(3,\), got \(2,\)"),
-        (lambda: ARM.fk(np.zeros((3, 1))), r"q: expected shape \(3,\), got \(3, 1\)"),
-        (lambda: ARM.fk(0.0), r"q: expected shape \(3,\), got \(\)"),
+        (lambda: ARM.forward_kinematics([0.0, 0.0]), r"q: expected shape \(3,\), got \(2,\)"),
+        (lambda: ARM.forward_kinematics(np.zeros((3, 1))), r"q: expected shape \(3,\), got \(3, 1\)"),
+        (lambda: ARM.forward_kinematics(0.0), r"q: expected shape \(3,\), got \(\)"),
         (lambda: ARM.jacobian_dot([0, 0, 0], [0, 0]), r"qd: expected shape \(3,\), got \(2,\)"),
         (lambda: ARM.inverse_dynamics([0, 0, 0], [0, 0, 0], [0]), r"qdd: expected shape"),
         (lambda: ARM.forward_dynamics([0, 0, 0], [0, 0, 0], [[0, 0, 0]]), r"tau: expected shape \(3,\), got \(1, 3\)"),
-        (lambda: ARM.fk([0.0, np.nan, 0.0]), r"q\[1\] is not finite \(NaN\)"),
-        (lambda: ARM.fk([0.0, 0.0, np.inf]), r"q\[2\] is not finite \(inf\)"),
-        (lambda: ARM.fk(np.array([1j, 0, 0])), r"q: expected real numbers, got a complex array"),
-        (lambda: ARM.fk(["a", "b", "c"]), r"q: expected real numbers"),
-        (lambda: ARM.fk([True, False, True]), r"q: expected real numbers .* got dtype bool"),
-        (lambda: ARM.fk([[0.0], [0.0, 1.0]]), r"q: cannot be read as an array of numbers"),
-        (lambda: ARM.fk(None), r"q: expected real numbers"),
+        (lambda: ARM.forward_kinematics([0.0, np.nan, 0.0]), r"q\[1\] is not finite \(NaN\)"),
+        (lambda: ARM.forward_kinematics([0.0, 0.0, np.inf]), r"q\[2\] is not finite \(inf\)"),
+        (lambda: ARM.forward_kinematics(np.array([1j, 0, 0])), r"q: expected real numbers, got a complex array"),
+        (lambda: ARM.forward_kinematics(["a", "b", "c"]), r"q: expected real numbers"),
+        (lambda: ARM.forward_kinematics([True, False, True]), r"q: expected real numbers .* got dtype bool"),
+        (lambda: ARM.forward_kinematics([[0.0], [0.0, 1.0]]), r"q: cannot be read as an array of numbers"),
+        (lambda: ARM.forward_kinematics(None), r"q: expected real numbers"),
         (lambda: ARM.jacobian([0, 0, 0], "xz"), r"invalid task \"xz\""),
         (lambda: ARM.jacobian([0, 0, 0], ""), r"invalid task"),
         (lambda: ARM.jacobians(np.zeros((4, 2))), r"Q: expected shape \(K, 3\), got \(4, 2\)"),
@@ -71,9 +71,9 @@ def test_value_errors_name_the_culprit(call, pattern):
 
 
 def test_integers_are_converted():
-    np.testing.assert_array_equal(ARM.fk(np.array([0, 1, 2])), ARM.fk([0.0, 1.0, 2.0]))
-    np.testing.assert_array_equal(ARM.fk(np.array([0, 1, 2], np.uint8)), ARM.fk([0.0, 1.0, 2.0]))
-    np.testing.assert_array_equal(ARM.fk(np.array([0, 1, 2], np.float32)), ARM.fk([0.0, 1.0, 2.0]))
+    np.testing.assert_array_equal(ARM.forward_kinematics(np.array([0, 1, 2])), ARM.forward_kinematics([0.0, 1.0, 2.0]))
+    np.testing.assert_array_equal(ARM.forward_kinematics(np.array([0, 1, 2], np.uint8)), ARM.forward_kinematics([0.0, 1.0, 2.0]))
+    np.testing.assert_array_equal(ARM.forward_kinematics(np.array([0, 1, 2], np.float32)), ARM.forward_kinematics([0.0, 1.0, 2.0]))
     assert osmc.PlanarChain([1, 2], [3, 4], gravity=0).gravity == 0.0
 
 

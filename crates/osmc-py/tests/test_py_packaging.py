@@ -29,7 +29,7 @@ def test_package_is_typed():
 
 
 def test_docstrings_have_examples():
-    for name in ["fk", "jacobian", "jacobians", "sample_configurations", "mass_matrix"]:
+    for name in ["forward_kinematics", "jacobian", "jacobians", "sample_configurations", "mass_matrix"]:
         assert ">>>" in getattr(osmc.PlanarChain, name).__doc__, name
     assert ">>>" in osmc.__doc__
 
@@ -57,7 +57,7 @@ def test_wheel_installs_into_fresh_venv(tmp_path):
     assert pip.returncode == 0, pip.stdout + pip.stderr
     code = (
         "import osmc, numpy as np; a = osmc.PlanarChain([0.5, 0.5]); "
-        "assert a.fk([0, 0]).tolist() == [1.0, 0.0, 0.0]; "
+        "assert a.forward_kinematics([0, 0]).tolist() == [1.0, 0.0, 0.0]; "
         "assert a.sample_configurations(10).shape == (10, 2); "
         "import pathlib; p = pathlib.Path(osmc.__file__).parent; "
         "assert (p / 'py.typed').exists() and (p / '_osmc.pyi').exists(); print(osmc.__version__)"

@@ -174,7 +174,7 @@ def isolines(ev: Evaluator, path: Path, title: str, points: int = 161) -> None:
     a, b = np.meshgrid(g0, g1)  # rows: q2, cols: q1
     q = np.stack([a.ravel(), b.ravel()], axis=1)
     task_index = 0
-    x = np.array([ev.chain.fk(qi)[task_index] for qi in q]).reshape(a.shape)
+    x = np.array([ev.chain.forward_kinematics(qi)[task_index] for qi in q]).reshape(a.shape)
     phi, _ = ev.phis_and_jacobians(q)
     ang = ev.angles(q)["task"][:, 0, 0]
     plots.isolines_2dof(g0, x, phi[:, 0].reshape(a.shape), np.abs(ang - 90.0).reshape(a.shape), path, title + "\nisolines of f and φ")

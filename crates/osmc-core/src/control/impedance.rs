@@ -192,9 +192,9 @@ impl<R: RobotModel> TaskImpedance<R> {
         q: &[f64],
         qd: &[f64],
         x_d: &[f64],
-        xd_d: &[f64],
+        x_d_dot: &[f64],
     ) -> Result<&'w TaskImpedanceOutput> {
-        task_impedance_step(&self.chain, &self.config, ws, q, qd, x_d, xd_d)?;
+        task_impedance_step(&self.chain, &self.config, ws, q, qd, x_d, x_d_dot)?;
         Ok(&ws.out)
     }
 }
@@ -208,13 +208,13 @@ pub(crate) fn task_impedance_step<R: RobotModel>(
     q: &[f64],
     qd: &[f64],
     x_d: &[f64],
-    xd_d: &[f64],
+    x_d_dot: &[f64],
 ) -> Result<()> {
     let (n, m) = (chain.dof(), config.task.dim());
     check_vec("q", q, n)?;
     check_vec("qd", qd, n)?;
     check_vec("x_d", x_d, m)?;
-    check_vec("xd_d", xd_d, m)?;
+    check_vec("x_d_dot", x_d_dot, m)?;
     if ws.j.shape() != (m, n) {
         return Err(OsmcError::dim(
             "controller workspace J",
@@ -259,7 +259,7 @@ pub(crate) fn task_impedance_step<R: RobotModel>(
     for i in 0..m {
         out.x[i] = ws.x[i];
         out.x_error[i] = ws.x[i] - x_d[i];
-        ws.v[i] = out.x_dot[i] - xd_d[i];
+        ws.v[i] = out.x_dot[i] - x_d_dot[i];
     }
     let k = config.gains.stiffness();
     for i in 0..m {

@@ -49,7 +49,7 @@ impl<R: RobotModel> Controller for JacobianTransposePd<R> {
         let (n, m) = (self.dof(), self.task.dim());
         check_step(n, m, &s, &sp, true)?;
         crate::error::check_finite("x_d", sp.pos)?;
-        crate::error::check_finite("xd_d", sp.vel)?;
+        crate::error::check_finite("x_d_dot", sp.vel)?;
         // q, q̇ and the workspace are checked: the unchecked stages are safe.
         self.chain.check_workspace(&self.ws)?;
         self.chain.stage_positions(&mut self.ws, s.q);

@@ -125,7 +125,7 @@ impl<R: RobotModel> NullspaceImpedance<R> {
         q: &[f64],
         qd: &[f64],
         x_d: &[f64],
-        xd_d: &[f64],
+        x_d_dot: &[f64],
         q_d: &[f64],
     ) -> Result<&'w NullspaceImpedanceOutput> {
         let n = self.chain.dof();
@@ -144,7 +144,7 @@ impl<R: RobotModel> NullspaceImpedance<R> {
             q,
             qd,
             x_d,
-            xd_d,
+            x_d_dot,
         )?;
         let t = &ws.task;
         let m = t.j.nrows();

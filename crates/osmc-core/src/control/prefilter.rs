@@ -97,13 +97,17 @@ impl Prefilter {
         state: &[f64],
         input: &[f64],
         x_d: &mut [f64],
-        xd_d: &mut [f64],
-        xdd_d: &mut [f64],
+        x_d_dot: &mut [f64],
+        x_d_ddot: &mut [f64],
     ) -> Result<()> {
         let d = self.dim;
         check_vec("prefilter state", state, 2 * d)?;
         check_vec("prefilter input", input, d)?;
-        for (what, o) in [("x_d", &*x_d), ("xd_d", &*xd_d), ("xdd_d", &*xdd_d)] {
+        for (what, o) in [
+            ("x_d", &*x_d),
+            ("x_d_dot", &*x_d_dot),
+            ("x_d_ddot", &*x_d_ddot),
+        ] {
             if o.len() != d {
                 return Err(OsmcError::dim(what, d, o.len()));
             }
@@ -112,8 +116,8 @@ impl Prefilter {
         for i in 0..d {
             let (x, v) = (state[i], state[d + i]);
             x_d[i] = x;
-            xd_d[i] = v;
-            xdd_d[i] = w * w * (input[i] - x) - 2.0 * z * w * v;
+            x_d_dot[i] = v;
+            x_d_ddot[i] = w * w * (input[i] - x) - 2.0 * z * w * v;
         }
         Ok(())
     }

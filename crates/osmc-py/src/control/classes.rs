@@ -216,7 +216,7 @@ impl PyKinematic {
 
 /// Task impedance (thesis eq. 3.31): τ = Jᵀ(−K e − D ẋ_e) + g with the damping design of
 /// eq. 3.29 on the task mass Λ = (J M⁻¹ Jᵀ)⁻¹. Gains are scalars or m-vectors.
-/// ``torque(q, qd, x_d, xd_d)`` returns ``(tau, log)``.
+/// ``torque(q, qd, x_d, x_d_dot)`` returns ``(tau, log)``.
 #[derive(Debug)]
 #[pyclass(name = "TaskImpedance", module = "osmc", frozen)]
 pub struct PyTaskImpedance {
@@ -260,18 +260,19 @@ impl PyTaskImpedance {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
         x_d: &Bound<'py, PyAny>,
-        xd_d: &Bound<'py, PyAny>,
+        x_d_dot: &Bound<'py, PyAny>,
     ) -> PyResult<Log<'py>> {
         let (n, m) = (self.inner.n, self.inner.m);
         let (q, qd) = (vector(q, "q", n)?, vector(qd, "qd", n)?);
-        let (x_d, xd_d) = (vector(x_d, "x_d", m)?, vector(xd_d, "xd_d", m)?);
-        self.inner.run(py, &q, Some(&qd), &x_d, Some(&xd_d), None)
+        let (x_d, x_d_dot) = (vector(x_d, "x_d", m)?, vector(x_d_dot, "x_d_dot", m)?);
+        self.inner
+            .run(py, &q, Some(&qd), &x_d, Some(&x_d_dot), None)
     }
 }
 
 /// The state-of-the-art baseline (thesis eq. 3.33): task impedance plus a joint impedance
 /// τ₀ = −K_q (q − q_d) − D_q q̇ projected into the null space with the dynamically consistent
-/// projector. ``torque(q, qd, x_d, xd_d, q_d)`` returns ``(tau, log)``.
+/// projector. ``torque(q, qd, x_d, x_d_dot, q_d)`` returns ``(tau, log)``.
 #[derive(Debug)]
 #[pyclass(name = "NullspaceImpedance", module = "osmc", frozen)]
 pub struct PyNullspaceImpedance {
@@ -314,14 +315,14 @@ impl PyNullspaceImpedance {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
         x_d: &Bound<'py, PyAny>,
-        xd_d: &Bound<'py, PyAny>,
+        x_d_dot: &Bound<'py, PyAny>,
         q_d: &Bound<'py, PyAny>,
     ) -> PyResult<Log<'py>> {
         let (n, m) = (self.inner.n, self.inner.m);
         let (q, qd) = (vector(q, "q", n)?, vector(qd, "qd", n)?);
-        let (x_d, xd_d) = (vector(x_d, "x_d", m)?, vector(xd_d, "xd_d", m)?);
+        let (x_d, x_d_dot) = (vector(x_d, "x_d", m)?, vector(x_d_dot, "x_d_dot", m)?);
         let pos = concat(x_d, vector(q_d, "q_d", n)?);
-        let vel = concat(xd_d, vec![0.0; n]);
+        let vel = concat(x_d_dot, vec![0.0; n]);
         self.inner.run(py, &q, Some(&qd), &pos, Some(&vel), None)
     }
 }
