@@ -6,10 +6,11 @@
 //!
 //! * `cholesky` — A = L Lᵀ and the two triangular solves (mass matrices);
 //! * `dense` — products and an LU with partial pivoting (J_a⁻¹);
-//! * [`symmetric_eigen`] — cyclic Jacobi for symmetric matrices (damping design, Λ, and
-//!   σ_min = √λ_min(A Aᵀ) of any m × n matrix with m ≤ n — the controllers' σ_min);
-//! * [`singular`] — σ_min of task Jacobians with ≤ 3 rows in closed form (the sampler's
-//!   and the Python batch calls' σ_min), falling back to the Jacobi route beyond.
+//! * [`symmetric_eigen`] — cyclic Jacobi for symmetric matrices (damping design, matrix
+//!   functions of Λ);
+//! * [`singular`] — the one σ_min = √λ_min(A Aᵀ) of any m × n matrix with m ≤ n: closed
+//!   forms for m ≤ 3, the Jacobi solver beyond. Controllers, sampler, domain checks, batch
+//!   and Python calls all use it.
 
 pub(crate) mod cholesky;
 pub(crate) mod dense;

@@ -1,24 +1,60 @@
-//! The smallest singular value σ_min of a task Jacobian J (m × n, m ≤ 3), the quantity that
-//! decides whether a configuration is (near) singular in thesis ch. 5.2 (eq. 5.12).
+//! osmc's one σ_min: the smallest singular value of an m × n matrix A with m ≤ n — a task
+//! Jacobian J (the quantity that decides whether a configuration is (near) singular, thesis
+//! ch. 5.2, eq. 5.12) or the augmented J_a = [J; N] of the controllers. Every caller (the
+//! controllers, the sampler, the domain check, the batch and Python calls) ends in
+//! [`gram_min_eigenvalue`].
 //!
-//! Only σ_min is needed, not U or V, and m ≤ 3, so instead of a full SVD we use the m × m
-//! Gram matrix G = J Jᵀ, whose eigenvalues are the squared singular values:
-//! σ_min = √λ_min(J Jᵀ). Note σ_min is the m-th singular value (row rank): for n < m it
-//! is 0, as it should be, since J cannot have full row rank.
+//! Only σ_min is needed, not U or V, so instead of a full SVD we use the m × m Gram matrix
+//! G = A Aᵀ, whose eigenvalues are the squared singular values: σ_min = √λ_min(A Aᵀ). Note
+//! σ_min is the m-th singular value (row rank): for n < m it is 0, as it should be.
 //!
 //! * m = 1: λ = G₁₁ = |J|².
 //! * m = 2: λ_max = tr/2 + √((G₁₁ − G₂₂)²/4 + G₁₂²) and λ_min = det G / λ_max, which avoids
 //!   the cancellation of tr/2 − √(…) when λ_min ≪ λ_max.
 //! * m = 3: cyclic Jacobi rotations on the symmetric 3 × 3 matrix (Golub & Van Loan,
-//!   *Matrix Computations*, §8.5), converged to round-off in a handful of sweeps.
+//!   *Matrix Computations*, §8.5), converged to round-off in a handful of sweeps, on the
+//!   stack;
+//! * m > 3: the same cyclic Jacobi method on the preallocated
+//!   [`crate::linalg::symmetric_eigen::SymmetricEigen`].
 //!
 //! Accuracy: forming G squares the condition number, so the absolute error of σ_min is
 //! about ε σ_max² / σ_min (ε ≈ 2.2e−16). For the thresholds used for sampling (σ_min ≳ 1e−3)
 //! that is ≲ 1e−12; values far below that are only reliable as "small".
 
 use crate::error::{OsmcError, Result};
+use crate::linalg::symmetric_eigen::SymmetricEigen;
 use crate::task::Task;
 use nalgebra::DMatrix;
+
+/// σ_min of `a` (m × n, m ≤ n) into the preallocated m × m `gram`, with `eig` (made for m)
+/// used only when m > 3. Allocation-free. A non-finite entry of A Aᵀ is refused
+/// (`OsmcError::NonFinite`).
+pub(crate) fn sigma_min(
+    a: &DMatrix<f64>,
+    gram: &mut DMatrix<f64>,
+    eig: &mut SymmetricEigen,
+) -> Result<f64> {
+    crate::linalg::dense::mul_tr(a, a, gram);
+    Ok(gram_min_eigenvalue(gram, eig)?.max(0.0).sqrt())
+}
+
+/// λ_min of a symmetric positive semi-definite m × m matrix: the closed forms for m ≤ 3
+/// (see the module docs), the Jacobi solver `eig` beyond.
+pub(crate) fn gram_min_eigenvalue(gram: &DMatrix<f64>, eig: &mut SymmetricEigen) -> Result<f64> {
+    let m = gram.nrows();
+    if m <= 3 {
+        crate::error::check_finite("matrix for sigma_min (A Aᵀ)", gram.as_slice())?;
+        let mut g = [[0.0; 3]; 3];
+        for (a, row) in g.iter_mut().enumerate().take(m) {
+            for (b, v) in row.iter_mut().enumerate().take(m) {
+                *v = gram[(a, b)];
+            }
+        }
+        return Ok(min_eigenvalue_gram(&g, m));
+    }
+    eig.compute(gram)?;
+    Ok(eig.min_value())
+}
 
 /// Maximal number of Jacobi sweeps for m = 3 (convergence is quadratic; 3–5 suffice).
 const MAX_JACOBI_SWEEPS: usize = 32;
@@ -50,9 +86,8 @@ pub fn task_min_singular_value(full: &DMatrix<f64>, task: &Task) -> f64 {
     gram_rows_min_singular_value(full, &rows[..task.dim()])
 }
 
-/// σ_min of the rows `task` selects from any robot's pose Jacobian (`pose_dim` × n): the
-/// closed forms above for m ≤ 3 without allocating, the Jacobi route of the controllers
-/// (allocating, [`crate::control::augmented_sigma_min`]) beyond.
+/// σ_min of the rows `task` selects from any robot's pose Jacobian (`pose_dim` × n),
+/// without allocating for m ≤ 3 ([`sigma_min`] on a selected copy beyond).
 pub fn pose_rows_min_singular_value(
     full: &DMatrix<f64>,
     task: &impl crate::robot::TaskSpace,

@@ -160,18 +160,6 @@ impl SymmetricEigen {
     }
 }
 
-/// The smallest singular value of an m × n matrix `a` with m ≤ n, as √λ_min(a aᵀ), using
-/// the preallocated m × m `gram` and an m-dimensional solver.
-pub(crate) fn sigma_min(
-    a: &DMatrix<f64>,
-    gram: &mut DMatrix<f64>,
-    eig: &mut SymmetricEigen,
-) -> Result<f64> {
-    crate::linalg::dense::mul_tr(a, a, gram);
-    eig.compute(gram)?;
-    Ok(eig.min_value().max(0.0).sqrt())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
