@@ -12,6 +12,7 @@ use crate::error::{OsmcError, Result};
 use crate::linalg::singular::pose_rows_min_singular_value;
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
 use crate::robot::{RobotData, RobotModel, TaskSpace};
+use crate::task::Task;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
@@ -72,13 +73,9 @@ where
 }
 
 /// Task Jacobians J(q_k) (m × n each) of all rows of `qs` into `out` (K·m·n).
-pub fn jacobians<R: RobotModel>(
-    chain: &R,
-    task: &impl TaskSpace,
-    qs: &[f64],
-    out: &mut [f64],
-) -> Result<()> {
+pub fn jacobians<R: RobotModel>(chain: &R, task: &Task, qs: &[f64], out: &mut [f64]) -> Result<()> {
     let (n, m) = (chain.dof(), task.dim());
+    let task = &chain.task_rows(task)?;
     let k = check_configurations(chain, "Q", qs)?;
     check_out("jacobians output", out, k, m * n)?;
     for_each_row(chain, qs, out, m * n, |ws, _, q, o| {
@@ -149,10 +146,11 @@ pub fn inverse_mass_matrices<R: RobotModel>(chain: &R, qs: &[f64], out: &mut [f6
 /// σ_min of the task Jacobian (the closed forms of [`pose_rows_min_singular_value`]) for all rows into `out` (K).
 pub fn min_singular_values<R: RobotModel>(
     chain: &R,
-    task: &impl TaskSpace,
+    task: &Task,
     qs: &[f64],
     out: &mut [f64],
 ) -> Result<()> {
+    let task = &chain.task_rows(task)?;
     let k = check_configurations(chain, "Q", qs)?;
     check_out("min singular values output", out, k, 1)?;
     for_each_row(chain, qs, out, 1, |ws, _, q, o| {

@@ -12,7 +12,7 @@
 
 use crate::chain::{PlanarChain, Workspace};
 use crate::error::{OsmcError, Result, check_vec};
-use crate::robot::TaskSpace;
+use crate::robot::{RobotModel, TaskSpace};
 use crate::task::Task;
 use nalgebra::DMatrix;
 
@@ -196,8 +196,9 @@ pub fn task_jacobian(
     task: &Task,
     out: &mut DMatrix<f64>,
 ) -> Result<()> {
+    let rows = chain.task_rows(task)?;
     jacobian(chain, ws, q)?;
-    select_task_rows(task, &ws.jacobian, out)
+    select_task_rows(&rows, &ws.jacobian, out)
 }
 
 /// The task Jacobian's derivative J̇(q, q̇) (m × n) of `task`, written into `out`.
@@ -209,17 +210,22 @@ pub fn task_jacobian_dot(
     task: &Task,
     out: &mut DMatrix<f64>,
 ) -> Result<()> {
+    let rows = chain.task_rows(task)?;
     jacobian_dot(chain, ws, q, qd)?;
-    select_task_rows(task, &ws.jacobian_dot, out)
+    select_task_rows(&rows, &ws.jacobian_dot, out)
 }
 
-/// Picks the entries of `task` out of a full pose (x, y, φ) into `out` (length m).
-pub fn select_task(task: &Task, pose: &[f64; 3], out: &mut [f64]) -> Result<()> {
+/// Picks the entries of `task` (rows resolved by [`RobotModel::task_rows`]) out of a full
+/// pose into `out` (length m).
+pub fn select_task(task: &impl TaskSpace, pose: &[f64], out: &mut [f64]) -> Result<()> {
     if out.len() != task.dim() {
         return Err(OsmcError::dim("task vector", task.dim(), out.len()));
     }
-    for (o, r) in out.iter_mut().zip(task.rows()) {
-        *o = pose[r];
+    for (i, o) in out.iter_mut().enumerate() {
+        let r = task.pose_row(i);
+        *o = *pose
+            .get(r)
+            .ok_or_else(|| OsmcError::dim("pose", format!("> {r}"), pose.len()))?;
     }
     Ok(())
 }

@@ -10,7 +10,7 @@
 
 use crate::chain::{PlanarChain, Workspace};
 use crate::error::{OsmcError, Result};
-use crate::task::Task;
+use crate::task::{MAX_TASK_DIM, Task, TaskAxis};
 use crate::{dynamics, kinematics};
 use nalgebra::{DMatrix, DVector};
 
@@ -22,12 +22,27 @@ pub trait TaskSpace: Send + Sync {
     fn pose_row(&self, i: usize) -> usize;
 }
 
-impl TaskSpace for Task {
+/// A [`Task`] resolved against one robot: the pose row of each task coordinate (what
+/// [`RobotModel::task_rows`] returns and the algorithms select with).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct TaskRows {
+    rows: [usize; MAX_TASK_DIM],
+    len: usize,
+}
+
+impl TaskRows {
+    /// The rows in task order.
+    pub fn rows(&self) -> &[usize] {
+        &self.rows[..self.len]
+    }
+}
+
+impl TaskSpace for TaskRows {
     fn dim(&self) -> usize {
-        Task::dim(self)
+        self.len
     }
     fn pose_row(&self, i: usize) -> usize {
-        self.axes()[i].row()
+        self.rows[i]
     }
 }
 
@@ -64,6 +79,49 @@ pub trait RobotModel: Clone + Send + Sync + std::fmt::Debug + 'static {
     fn pose_dim(&self) -> usize;
     /// Allocates a workspace.
     fn workspace(&self) -> Self::Workspace;
+
+    /// The row of `axis` in this model's pose, or `None` when the model has no such axis
+    /// (a planar chain has x, y, φ at rows 0, 1, 2).
+    fn pose_row(&self, axis: TaskAxis) -> Option<usize>;
+
+    /// Resolves `task` against this model's pose; `InvalidTask` names an axis it lacks.
+    fn task_rows(&self, task: &Task) -> Result<TaskRows> {
+        let mut rows = [0; MAX_TASK_DIM];
+        for (i, &axis) in task.axes().iter().enumerate() {
+            rows[i] = self.pose_row(axis).ok_or_else(|| OsmcError::InvalidTask {
+                task: task.to_string(),
+                reason: format!(
+                    "this robot model has no {:?} axis in its tip pose ({} coordinates: {})",
+                    axis.name(),
+                    self.pose_dim(),
+                    self.pose_axis_names()
+                ),
+            })?;
+        }
+        Ok(TaskRows {
+            rows,
+            len: task.dim(),
+        })
+    }
+
+    /// The names of the pose axes in row order, for messages ("x, y, phi").
+    fn pose_axis_names(&self) -> String {
+        let mut names = vec![""; self.pose_dim()];
+        for axis in [
+            TaskAxis::X,
+            TaskAxis::Y,
+            TaskAxis::Z,
+            TaskAxis::Phi,
+            TaskAxis::Rx,
+            TaskAxis::Ry,
+            TaskAxis::Rz,
+        ] {
+            if let Some(r) = self.pose_row(axis).filter(|&r| r < names.len()) {
+                names[r] = axis.name();
+            }
+        }
+        names.join(", ")
+    }
 
     /// Refuses a workspace made for another model (a different number of joints).
     fn check_workspace(&self, ws: &Self::Workspace) -> Result<()>;
@@ -175,6 +233,33 @@ impl RobotData for Workspace {
     }
 }
 
+/// A task resolved against the planar pose layout (x, y, φ), for the planar-only helpers.
+pub(crate) fn planar_task_rows(task: &Task) -> Result<TaskRows> {
+    let mut rows = [0; MAX_TASK_DIM];
+    for (i, &axis) in task.axes().iter().enumerate() {
+        rows[i] = planar_pose_row(axis).ok_or_else(|| OsmcError::InvalidTask {
+            task: task.to_string(),
+            reason: format!(
+                "a planar chain has no {:?} axis (its tip pose is x, y, phi)",
+                axis.name()
+            ),
+        })?;
+    }
+    Ok(TaskRows {
+        rows,
+        len: task.dim(),
+    })
+}
+
+fn planar_pose_row(axis: TaskAxis) -> Option<usize> {
+    match axis {
+        TaskAxis::X => Some(0),
+        TaskAxis::Y => Some(1),
+        TaskAxis::Phi => Some(2),
+        _ => None,
+    }
+}
+
 impl RobotModel for PlanarChain {
     type Workspace = Workspace;
 
@@ -216,6 +301,9 @@ impl RobotModel for PlanarChain {
     }
     fn pose_dim(&self) -> usize {
         3
+    }
+    fn pose_row(&self, axis: TaskAxis) -> Option<usize> {
+        planar_pose_row(axis)
     }
     fn workspace(&self) -> Workspace {
         Workspace::new(self)
@@ -290,10 +378,11 @@ pub fn task_sigma_min<R: RobotModel>(
     robot: &R,
     ws: &mut R::Workspace,
     q: &[f64],
-    task: &impl TaskSpace,
+    task: &Task,
 ) -> Result<f64> {
+    let rows = robot.task_rows(task)?;
     let mut j = DMatrix::zeros(task.dim(), robot.dof());
-    robot.task_jacobian(ws, q, task, &mut j)?;
+    robot.task_jacobian(ws, q, &rows, &mut j)?;
     crate::control::augmented_sigma_min(&j)
 }
 
@@ -312,7 +401,16 @@ mod tests {
         assert!((pose[2] - 0.6).abs() < 1e-12);
         let task = Task::parse("xy").expect("task");
         let mut j = DMatrix::zeros(2, 3);
-        chain.task_jacobian(&mut ws, &q, &task, &mut j).expect("J");
+        let rows = chain.task_rows(&task).expect("rows");
+        assert_eq!(rows.rows(), &[0, 1]);
+        chain.task_jacobian(&mut ws, &q, &rows, &mut j).expect("J");
+        let e = chain
+            .task_rows(&Task::parse("xyz").expect("task"))
+            .expect_err("no z");
+        assert!(
+            e.to_string().contains("\"z\"") && e.to_string().contains("x, y, phi"),
+            "{e}"
+        );
         let mut ws2 = Workspace::new(&chain);
         let full = kinematics::jacobian(&chain, &mut ws2, &q)
             .expect("J")

@@ -23,6 +23,7 @@
 use crate::error::{OsmcError, Result};
 use crate::linalg::singular::pose_rows_min_singular_value;
 use crate::robot::{RobotModel, TaskSpace};
+use crate::task::Task;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -112,9 +113,9 @@ fn check_boxes(what: &str, b: &[[f64; 2]], len: usize, allow_infinite: bool) -> 
 /// assert_eq!(q.len(), 100 * 3);
 /// # Ok::<(), osmc_core::OsmcError>(())
 /// ```
-pub fn sample_configurations<R: RobotModel, T: TaskSpace + Sync>(
+pub fn sample_configurations<R: RobotModel>(
     chain: &R,
-    task: &T,
+    task: &Task,
     opts: &SamplingOptions,
 ) -> Result<Vec<f64>> {
     sample_configurations_until(chain, task, opts, &|| false)
@@ -123,12 +124,13 @@ pub fn sample_configurations<R: RobotModel, T: TaskSpace + Sync>(
 /// [`sample_configurations`] that asks `stop` between two waves of draws (a fraction of a
 /// second apart) and returns [`OsmcError::Interrupted`] once it answers true — the Python
 /// binding passes a check for a pending KeyboardInterrupt.
-pub fn sample_configurations_until<R: RobotModel, T: TaskSpace + Sync>(
+pub fn sample_configurations_until<R: RobotModel>(
     chain: &R,
-    task: &T,
+    task: &Task,
     opts: &SamplingOptions,
     stop: &(dyn Fn() -> bool + Sync),
 ) -> Result<Vec<f64>> {
+    let task = &chain.task_rows(task)?;
     let n = chain.dof();
     let m = task.dim();
     if !(opts.threshold.is_finite()) {

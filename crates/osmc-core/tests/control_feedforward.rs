@@ -13,7 +13,7 @@ use osmc_core::control::{
     FeedforwardVelocity, Gains, Prefilter,
 };
 use osmc_core::coords::{JointSubset, Mlp, SelfMotionCoordinates, TwoLinkInverseMassPhi};
-use osmc_core::{OsmcError, PlanarChain, Task, Workspace, dynamics, kinematics};
+use osmc_core::{OsmcError, PlanarChain, RobotModel, Task, Workspace, dynamics, kinematics};
 
 /// ẍ_a = ẍ_d on the trajectory, to rounding.
 const TRACKING_IDENTITY_TOL: f64 = 1e-9;
@@ -31,7 +31,8 @@ fn augmented_state<C: SelfMotionCoordinates>(
     let (n, m) = (chain.dof(), task.dim());
     let mut kws = Workspace::new(chain);
     let pose = kinematics::forward_kinematics(chain, &mut kws, q).expect("valid");
-    let mut xa: Vec<f64> = task.rows().map(|r| pose[r]).collect();
+    let rows = chain.task_rows(task).expect("planar task");
+    let mut xa: Vec<f64> = rows.rows().iter().map(|&r| pose[r]).collect();
     let mut xi = vec![0.0; n - m];
     let mut nm = DMatrix::zeros(n - m, n);
     let mut cws = c.workspace();
@@ -44,7 +45,7 @@ fn augmented_state<C: SelfMotionCoordinates>(
     ja.view_mut((0, 0), (m, n)).copy_from(&j);
     ja.view_mut((m, 0), (n - m, n)).copy_from(&nm);
     let jdqd = kinematics::jacobian_dot_times_qdot(chain, &mut kws, q, qd).expect("valid");
-    let mut bias: Vec<f64> = task.rows().map(|r| jdqd[r]).collect();
+    let mut bias: Vec<f64> = rows.rows().iter().map(|&r| jdqd[r]).collect();
     let mut ndq = vec![0.0; n - m];
     c.jacobian_dot_times(&mut cws, q, qd, &mut ndq)
         .expect("valid");

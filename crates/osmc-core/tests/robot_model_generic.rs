@@ -13,7 +13,9 @@ use osmc_core::control::{
 };
 use osmc_core::coords::JointSubset;
 use osmc_core::robot::RobotData;
-use osmc_core::{PlanarChain, Result, RobotModel, Task, TaskSpace, Workspace, batch, dynamics};
+use osmc_core::{
+    PlanarChain, Result, RobotModel, Task, TaskAxis, TaskSpace, Workspace, batch, dynamics,
+};
 
 /// Two routes to M and g agree to rounding; the commands built on them too.
 const ROUTE_TOL: f64 = 1e-11;
@@ -65,6 +67,9 @@ impl RobotModel for RneaArm {
     }
     fn pose_dim(&self) -> usize {
         3
+    }
+    fn pose_row(&self, axis: TaskAxis) -> Option<usize> {
+        self.0.pose_row(axis)
     }
     fn workspace(&self) -> RneaData {
         let n = self.0.dof();

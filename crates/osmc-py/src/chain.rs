@@ -314,7 +314,7 @@ impl PyPlanarChain {
         let q = self.q(q, "q")?;
         let mut ws = self.ws();
         let j = kinematics::jacobian(&self.chain, &mut ws, &q).py_err()?;
-        Ok(osmc_core::singular::task_min_singular_value(j, &t))
+        osmc_core::singular::task_min_singular_value(j, &t).py_err()
     }
 
     /// Mass matrix M(q), shape (n, n), symmetric positive definite (CRBA).

@@ -7,6 +7,7 @@ use crate::chain::PyPlanarChain;
 use crate::convert::{array_any, out1, vector};
 use crate::errors::{IntoPyResult, value_error};
 use numpy::PyArray1;
+use osmc_core::RobotModel;
 use osmc_core::Task;
 use osmc_core::control::{
     AccelerationDecomposition, augmented_sigma_min, joint_impedance_from_ratios,
@@ -39,7 +40,11 @@ pub fn task_accelerations<'py>(
     let n = chain.chain.dof();
     let (q, qd) = (vector(q, "q", n)?, vector(qd, "qd", n)?);
     let u_self = vector(u_self, "u_self", n)?;
-    let mut d = AccelerationDecomposition::new(&chain.chain, Task::parse(task).py_err()?);
+    let rows = chain
+        .chain
+        .task_rows(&Task::parse(task).py_err()?)
+        .py_err()?;
+    let mut d = AccelerationDecomposition::new(&chain.chain, rows);
     let a = if kinematic {
         d.kinematic(&chain.chain, &q, &u_self)
     } else {

@@ -13,7 +13,7 @@ use osmc_core::control::{
     NeedsCoordinates, Prefilter, solve_augmented_ik, solve_task_ik,
 };
 use osmc_core::coords::{Coordinates, Domain, SelfMotionCoordinates};
-use osmc_core::{PlanarChain, STANDARD_GRAVITY, Task};
+use osmc_core::{PlanarChain, RobotModel, STANDARD_GRAVITY, Task};
 use std::path::Path;
 
 /// The largest IK residual accepted for the initial state.
@@ -212,6 +212,9 @@ pub fn prepare(sc: &Scenario, opts: &RunOptions) -> SimResult<Prepared> {
     let chain = build_chain(sc)?;
     let n = chain.dof();
     let task = Task::parse(&spec.robot.task).map_err(|e| sc.bad("robot.task", e))?;
+    chain
+        .task_rows(&task)
+        .map_err(|e| sc.bad("robot.task", e))?;
     let m = task.dim();
     let reg = spec
         .controller
@@ -358,7 +361,8 @@ pub fn prepare(sc: &Scenario, opts: &RunOptions) -> SimResult<Prepared> {
         ctl,
         prefilter,
         spec.controller.rate == ControlRate::Zoh,
-    );
+    )
+    .map_err(|e| sc.bad("task", e))?;
     lp.fill_kin(&q0).map_err(|e| sc.bad("initial", e))?;
     let xa0: Vec<f64> = lp.xa().iter().copied().collect();
 

@@ -16,6 +16,7 @@ use osmc_core::control::{
     AccelerationDecomposition, Command, Controller, Prefilter, Setpoint, State, augmented_sigma_min,
 };
 use osmc_core::coords::{Coordinates, CoordinatesWorkspace, SelfMotionCoordinates};
+use osmc_core::robot::{RobotModel, TaskRows};
 use osmc_core::{OsmcError, PlanarChain, Task, Workspace, dynamics, kinematics};
 
 /// Desired trajectory in augmented coordinates: position, velocity, acceleration (n each).
@@ -72,6 +73,8 @@ pub trait TaskPath: Send {
 pub struct ClosedLoop {
     chain: PlanarChain,
     task: Task,
+    /// The task's rows in the chain's pose.
+    rows: TaskRows,
     ws: Workspace,
     coords: Option<Coordinates>,
     cws: Option<CoordinatesWorkspace>,
@@ -119,16 +122,18 @@ impl ClosedLoop {
         ctl: Box<dyn Controller>,
         prefilter: Option<Prefilter>,
         zoh: bool,
-    ) -> Self {
+    ) -> Result<Self, OsmcError> {
+        let rows = chain.task_rows(&task)?;
         let n = chain.dof();
         let m = task.dim();
         let r = n - m;
         let kinematic = ctl.command() == Command::Velocity;
-        ClosedLoop {
+        Ok(ClosedLoop {
             ws: Workspace::new(&chain),
-            decomposition: AccelerationDecomposition::new(&chain, task),
+            decomposition: AccelerationDecomposition::new(&chain, rows),
             chain,
             task,
+            rows,
             cws: coords.as_ref().map(|c| c.workspace()),
             coords,
             ctl,
@@ -148,7 +153,7 @@ impl ClosedLoop {
             tau_total: vec![0.0; n],
             path_pos: vec![0.0; m],
             path_vel: vec![0.0; m],
-        }
+        })
     }
 
     /// The task space.
@@ -224,7 +229,7 @@ impl ClosedLoop {
     fn fill_xa(&mut self, q: &[f64]) -> Result<(), LoopFailure> {
         let m = self.task.dim();
         let pose = kinematics::forward_kinematics(&self.chain, &mut self.ws, q)?;
-        for (i, row) in self.task.rows().enumerate() {
+        for (i, &row) in self.rows.rows().iter().enumerate() {
             self.snapshot[i] = pose[row];
         }
         if let (Some(c), Some(cws)) = (self.coords.as_ref(), self.cws.as_mut()) {
@@ -243,7 +248,7 @@ impl ClosedLoop {
         let r = n - m;
         let pose = kinematics::forward_kinematics(&self.chain, &mut self.ws, q)?;
         let jfull = kinematics::jacobian(&self.chain, &mut self.ws, q)?;
-        for (i, row) in self.task.rows().enumerate() {
+        for (i, &row) in self.rows.rows().iter().enumerate() {
             self.kin.xa[i] = pose[row];
             for j in 0..n {
                 self.kin.ja[(i, j)] = jfull[(row, j)];

@@ -198,6 +198,7 @@ impl<C: SelfMotionCoordinates, R: RobotModel> AugmentedImpedance<C, R> {
         xi_d: &[f64],
     ) -> Result<&'w AugmentedImpedanceOutput> {
         let chain = &self.chain;
+        let rows = chain.task_rows(&self.config.task)?;
         let (n, m) = (chain.dof(), self.config.task.dim());
         check_vec("q", q, n)?;
         check_vec("qd", qd, n)?;
@@ -207,7 +208,7 @@ impl<C: SelfMotionCoordinates, R: RobotModel> AugmentedImpedance<C, R> {
         let st = &mut ws.state;
         st.kinematics(
             chain,
-            &self.config.task,
+            &rows,
             &self.coords,
             q,
             Some(self.config.singular_threshold),
@@ -243,7 +244,7 @@ impl<C: SelfMotionCoordinates, R: RobotModel> AugmentedImpedance<C, R> {
         out.sigma_min_ja = st.sigma_min;
         st.decomposition(
             chain,
-            &self.config.task,
+            &rows,
             qd,
             &out.f_a,
             &mut out.xdd_err,

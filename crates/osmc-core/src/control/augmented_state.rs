@@ -10,7 +10,7 @@ use crate::linalg::dense::{mul, symmetrize};
 use crate::linalg::singular::sigma_min;
 use crate::linalg::symmetric_eigen::SymmetricEigen;
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
-use crate::robot::{RobotData, RobotModel};
+use crate::robot::{RobotData, RobotModel, TaskRows, TaskSpace};
 use crate::task::Task;
 use nalgebra::DMatrix;
 
@@ -60,6 +60,7 @@ pub(crate) fn check_coords<C: SelfMotionCoordinates, R: RobotModel>(
             task.dim(),
         ));
     }
+    chain.task_rows(task)?;
     let r = n - task.dim();
     if coords.output_dim() != r {
         return Err(OsmcError::dim(
@@ -140,7 +141,7 @@ impl<W, R: RobotModel> AugmentedState<W, R> {
     pub fn kinematics<C: SelfMotionCoordinates<Workspace = W>>(
         &mut self,
         chain: &R,
-        task: &Task,
+        task: &TaskRows,
         coords: &C,
         q: &[f64],
         threshold: Option<f64>,
@@ -210,7 +211,7 @@ impl<W, R: RobotModel> AugmentedState<W, R> {
     pub fn decomposition(
         &mut self,
         chain: &R,
-        task: &Task,
+        task: &TaskRows,
         qd: &[f64],
         f_a: &[f64],
         xdd_err: &mut [f64],
@@ -224,7 +225,7 @@ impl<W, R: RobotModel> AugmentedState<W, R> {
     /// [`Self::decomposition`] with the velocity terms already computed.
     pub fn decomposition_terms(
         &mut self,
-        task: &Task,
+        task: &TaskRows,
         qd: &[f64],
         f_a: &[f64],
         xdd_err: &mut [f64],
@@ -239,7 +240,8 @@ impl<W, R: RobotModel> AugmentedState<W, R> {
             }
             xdd_err[i] = s;
         }
-        for (o, r) in xdd_curv.iter_mut().zip(task.rows()) {
+        for (i, o) in xdd_curv.iter_mut().enumerate() {
+            let r = task.pose_row(i);
             let mut s = 0.0;
             for k in 0..n {
                 s += self.chain.jacobian_dot()[(r, k)] * qd[k];

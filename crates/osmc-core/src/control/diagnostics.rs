@@ -15,14 +15,13 @@ use crate::linalg::dense::mat_vec;
 use crate::linalg::singular::sigma_min as gram_sigma_min;
 use crate::linalg::symmetric_eigen::SymmetricEigen;
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
-use crate::robot::{RobotModel, TaskSpace};
-use crate::task::Task;
+use crate::robot::{RobotModel, TaskRows, TaskSpace};
 use nalgebra::DMatrix;
 
 /// Preallocated evaluation of the eq. 6.5 decomposition for one robot and task; written
 /// against [`RobotModel`], so any robot model gets it.
 #[derive(Debug)]
-pub struct AccelerationDecomposition<R: RobotModel = PlanarChain, T: TaskSpace = Task> {
+pub struct AccelerationDecomposition<R: RobotModel = PlanarChain, T: TaskSpace = TaskRows> {
     ws: R::Workspace,
     task: T,
     j: DMatrix<f64>,
@@ -148,9 +147,9 @@ mod tests {
     #[test]
     fn dynamic_decomposition_matches_dense_formulas() {
         let chain = PlanarChain::thesis(3).expect("chain");
-        let task = Task::parse("xy").expect("task");
+        let task = crate::task::Task::parse("xy").expect("task");
         let (q, qd, tau) = ([0.3, -0.4, 0.9], [0.2, 0.5, -0.7], [0.1, -0.3, 0.2]);
-        let mut d = AccelerationDecomposition::new(&chain, task);
+        let mut d = AccelerationDecomposition::new(&chain, chain.task_rows(&task).expect("rows"));
         let got = d.dynamic(&chain, &q, &qd, &tau).expect("decomposition");
         let (err, curv, cc) = (
             got.xdd_err.to_vec(),

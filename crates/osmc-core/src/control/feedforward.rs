@@ -214,6 +214,7 @@ impl<C: SelfMotionCoordinates, R: RobotModel> FeedforwardController<C, R> {
         xa_d_ddot: &[f64],
     ) -> Result<&'w FeedforwardOutput> {
         let chain = &self.chain;
+        let rows = chain.task_rows(&self.config.task)?;
         let (n, m) = (chain.dof(), self.config.task.dim());
         check_vec("q", q, n)?;
         check_vec("qd", qd, n)?;
@@ -223,7 +224,7 @@ impl<C: SelfMotionCoordinates, R: RobotModel> FeedforwardController<C, R> {
         ws.state.check_dims(n, m)?;
         let st = &mut ws.state;
         let thr = self.config.singular_threshold;
-        st.kinematics(chain, &self.config.task, &self.coords, q, Some(thr))?;
+        st.kinematics(chain, &rows, &self.coords, q, Some(thr))?;
         st.inverse_mass(chain)?;
         ws.damping
             .from_inverse_mass(&st.lambda, &self.config.gains, "J_a M⁻¹ J_aᵀ")?;
@@ -244,7 +245,7 @@ impl<C: SelfMotionCoordinates, R: RobotModel> FeedforwardController<C, R> {
         // J̇ and C at q̇ (measured) or q̇_d (desired).
         st.velocity_terms(chain, if desired { &out.qd_d } else { qd });
         // J̇_a(q, v) q̇_d: task rows of J̇, then Ṅ(q, v) q̇_d.
-        for (i, r) in self.config.task.rows().enumerate() {
+        for (i, &r) in rows.rows().iter().enumerate() {
             let mut s = 0.0;
             for k in 0..n {
                 s += st.chain.jacobian_dot()[(r, k)] * out.qd_d[k];
@@ -304,7 +305,7 @@ impl<C: SelfMotionCoordinates, R: RobotModel> FeedforwardController<C, R> {
             st.velocity_terms(chain, qd);
         }
         st.decomposition_terms(
-            &self.config.task,
+            &rows,
             qd,
             &ws.f_a,
             &mut out.xdd_err,

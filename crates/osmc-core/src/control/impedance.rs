@@ -165,6 +165,7 @@ impl<R: RobotModel> TaskImpedance<R> {
         }
         check_gain_dim("task gains", config.gains.dim(), m)?;
         check_threshold(config.singular_threshold)?;
+        chain.task_rows(&config.task)?;
         Ok(TaskImpedance {
             chain: chain.clone(),
             config,
@@ -224,8 +225,9 @@ pub(crate) fn task_impedance_step<R: RobotModel>(
         ));
     }
     chain.stage_positions(&mut ws.chain, q);
-    chain.staged_task_pose(&ws.chain, &config.task, &mut ws.x);
-    select_task_rows(&config.task, ws.chain.jacobian(), &mut ws.j)?;
+    let rows = chain.task_rows(&config.task)?;
+    chain.staged_task_pose(&ws.chain, &rows, &mut ws.x);
+    select_task_rows(&rows, ws.chain.jacobian(), &mut ws.j)?;
     let smin = sigma_min(&ws.j, &mut ws.gram, &mut ws.eig)?;
     if smin.is_nan() || smin < config.singular_threshold {
         return Err(OsmcError::Singular {

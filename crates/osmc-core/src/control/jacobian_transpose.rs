@@ -14,7 +14,7 @@ use crate::control::registry::{
 };
 use crate::coords::Coordinates;
 use crate::error::Result;
-use crate::robot::{RobotData, RobotModel};
+use crate::robot::{RobotData, RobotModel, TaskRows};
 use crate::task::Task;
 
 /// The controller; the set points are x_d, ẋ_d (m each).
@@ -23,6 +23,8 @@ pub struct JacobianTransposePd<R: RobotModel = PlanarChain> {
     chain: R,
     ws: R::Workspace,
     task: Task,
+    /// The task's rows in this robot's pose.
+    rows: TaskRows,
     gains: Gains,
     x: Vec<f64>,
     f: Vec<f64>,
@@ -54,21 +56,21 @@ impl<R: RobotModel> Controller for JacobianTransposePd<R> {
         self.chain.check_workspace(&self.ws)?;
         self.chain.stage_positions(&mut self.ws, s.q);
         self.chain
-            .staged_task_pose(&self.ws, &self.task, &mut self.x);
+            .staged_task_pose(&self.ws, &self.rows, &mut self.x);
         self.chain.stage_gravity(&mut self.ws);
         let j = self.ws.jacobian();
         let (k, z) = (self.gains.stiffness(), self.gains.damping_ratios());
-        for (i, r) in self.task.rows().enumerate() {
+        for (i, &r) in self.rows.rows().iter().enumerate() {
             let xd: f64 = (0..n).map(|c| j[(r, c)] * s.qd[c]).sum();
             self.f[i] =
                 -k[i] * (self.x[i] - sp.pos[i]) - 2.0 * z[i] * k[i].sqrt() * (xd - sp.vel[i]);
         }
         for c in 0..n {
             self.tau[c] = self
-                .task
-                .rows()
-                .enumerate()
-                .map(|(i, r)| j[(r, c)] * self.f[i])
+                .f
+                .iter()
+                .zip(self.rows.rows())
+                .map(|(f, &r)| j[(r, c)] * f)
                 .sum();
         }
         let g = self.ws.gravity();
@@ -105,6 +107,7 @@ fn build<R: RobotModel>(
         chain: chain.clone(),
         ws: chain.workspace(),
         task: spec.task,
+        rows: chain.task_rows(&spec.task)?,
         gains,
         x: vec![0.0; m],
         f: vec![0.0; m],

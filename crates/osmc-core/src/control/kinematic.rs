@@ -129,7 +129,8 @@ impl<C: SelfMotionCoordinates, R: RobotModel> KinematicController<C, R> {
         check_vec("xi_d", xi_d, n - m)?;
         ws.state.check_dims(n, m)?;
         let st = &mut ws.state;
-        st.kinematics(&self.chain, &self.config.task, &self.coords, q, None)?;
+        let rows = self.chain.task_rows(&self.config.task)?;
+        st.kinematics(&self.chain, &rows, &self.coords, q, None)?;
         let k = self.config.stiffness.values();
         let out = &mut ws.out;
         for i in 0..m {
@@ -157,7 +158,8 @@ impl<C: SelfMotionCoordinates, R: RobotModel> KinematicController<C, R> {
         check_vec("q", q, n)?;
         ws.state.check_dims(n, m)?;
         let st = &mut ws.state;
-        st.kinematics(&self.chain, &self.config.task, &self.coords, q, None)?;
+        let rows = self.chain.task_rows(&self.config.task)?;
+        st.kinematics(&self.chain, &rows, &self.coords, q, None)?;
         let k = self.config.stiffness.values();
         for i in 0..n {
             for j in 0..n {

@@ -81,6 +81,7 @@ impl<R: RobotModel> PseudoInverseResolver<R> {
             ));
         }
         check_threshold(singular_threshold)?;
+        chain.task_rows(&task)?;
         Ok(PseudoInverseResolver {
             chain: chain.clone(),
             task,
@@ -150,9 +151,9 @@ impl<R: RobotModel> PseudoInverseResolver<R> {
             ));
         }
         self.chain.stage_positions(&mut ws.chain, q);
-        self.chain
-            .staged_task_pose(&ws.chain, &self.task, &mut ws.out.x);
-        select_task_rows(&self.task, ws.chain.jacobian(), &mut ws.j)?;
+        let rows = self.chain.task_rows(&self.task)?;
+        self.chain.staged_task_pose(&ws.chain, &rows, &mut ws.out.x);
+        select_task_rows(&rows, ws.chain.jacobian(), &mut ws.j)?;
         let s = sigma_min(&ws.j, &mut ws.gram, &mut ws.eig)?;
         ws.out.sigma_min = s;
         if s.is_nan() || s < self.singular_threshold {
@@ -303,7 +304,8 @@ impl<C: SelfMotionCoordinates, R: RobotModel> AugmentedResolver<C, R> {
         let thr = self.config.singular_threshold;
         ws.state.check_dims(n, m)?;
         let st = &mut ws.state;
-        st.kinematics(&self.chain, &self.config.task, &self.coords, q, Some(thr))?;
+        let rows = self.chain.task_rows(&self.config.task)?;
+        st.kinematics(&self.chain, &rows, &self.coords, q, Some(thr))?;
         ws.out.sigma_min = st.sigma_min;
         if !ws.lu.factor(&st.ja) {
             return Err(OsmcError::Singular {
@@ -438,13 +440,14 @@ pub fn solve_task_ik<R: RobotModel>(
     let (n, m) = (chain.dof(), task.dim());
     check_vec("q0", q0, n)?;
     check_vec("x0", x0, m)?;
+    let rows = chain.task_rows(task)?;
     let mut ws = chain.workspace();
     let mut x = vec![0.0; m];
     damped_newton(q0, m, cfg, |q, e, jac| {
         check_vec("q (ik iterate)", q, n)?;
         chain.stage_positions(&mut ws, q);
-        chain.staged_task_pose(&ws, task, &mut x);
-        select_task_rows(task, ws.jacobian(), jac)?;
+        chain.staged_task_pose(&ws, &rows, &mut x);
+        select_task_rows(&rows, ws.jacobian(), jac)?;
         for i in 0..m {
             e[i] = x0[i] - x[i];
         }
@@ -468,10 +471,11 @@ pub fn solve_augmented_ik<C: SelfMotionCoordinates, R: RobotModel>(
     check_vec("q0", q0, n)?;
     check_vec("x0", x0, m)?;
     check_vec("xi0", xi0, n - m)?;
+    let rows = chain.task_rows(task)?;
     let mut st = AugmentedState::new(chain, task, coords);
     damped_newton(q0, n, cfg, |q, e, jac| {
         check_vec("q (ik iterate)", q, n)?;
-        st.kinematics(chain, task, coords, q, None)?;
+        st.kinematics(chain, &rows, coords, q, None)?;
         for i in 0..m {
             e[i] = x0[i] - st.x[i];
         }

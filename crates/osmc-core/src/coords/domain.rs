@@ -17,6 +17,7 @@ use crate::chain::{PlanarChain, Workspace};
 use crate::error::{OsmcError, Result};
 use crate::kinematics::{forward_kinematics, jacobian};
 use crate::linalg::singular::task_min_singular_value;
+use crate::robot::RobotModel;
 use crate::task::Task;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -171,7 +172,8 @@ impl Domain {
             }
         }
         let pose = forward_kinematics(chain, ws, q)?;
-        let sigma = task_min_singular_value(jacobian(chain, ws, q)?, task);
+        let sigma = task_min_singular_value(jacobian(chain, ws, q)?, task)?;
+        let rows = chain.task_rows(task)?;
         if sigma.is_nan() || sigma < self.min_sigma {
             return Ok(Some(DomainViolation::Singular {
                 sigma,
@@ -179,8 +181,8 @@ impl Domain {
             }));
         }
         if let (Some(lo), Some(hi)) = (&self.task_min, &self.task_max) {
-            for ((axis, &lo), &hi) in task.axes().iter().zip(lo).zip(hi) {
-                let value = pose[axis.row()];
+            for (((axis, &row), &lo), &hi) in task.axes().iter().zip(rows.rows()).zip(lo).zip(hi) {
+                let value = pose[row];
                 if value.is_nan() || value < lo || value > hi {
                     return Ok(Some(DomainViolation::Task {
                         axis: axis.name(),
