@@ -32,6 +32,7 @@ pub mod kinematics;
 pub(crate) mod linalg;
 pub mod robot;
 pub mod sampling;
+pub mod spatial;
 pub mod task;
 pub mod urdf;
 

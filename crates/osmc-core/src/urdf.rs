@@ -38,7 +38,7 @@ pub const MAX_URDF_DEPTH: usize = 64;
 /// Refuses a URDF that is too large or nested too deep, before any recursive parser sees
 /// it. The scan skips comments, CDATA, processing instructions and the DOCTYPE, and counts
 /// open minus closed tags; it does not validate (the parsers do), it only bounds.
-fn check_size_and_depth(xml: &str) -> Result<()> {
+pub(crate) fn check_size_and_depth(xml: &str) -> Result<()> {
     if xml.len() > MAX_URDF_BYTES {
         return Err(urdf_err(
             "file",
@@ -157,22 +157,22 @@ impl Pose2 {
     }
 }
 
-fn urdf_err(element: impl Into<String>, reason: impl Into<String>) -> OsmcError {
+pub(crate) fn urdf_err(element: impl Into<String>, reason: impl Into<String>) -> OsmcError {
     OsmcError::Urdf {
         element: element.into(),
         reason: reason.into(),
     }
 }
 
-fn joint_el(name: &str) -> String {
+pub(crate) fn joint_el(name: &str) -> String {
     format!("joint '{name}'")
 }
 
-fn link_el(name: &str) -> String {
+pub(crate) fn link_el(name: &str) -> String {
     format!("link '{name}'")
 }
 
-fn finite(element: &str, what: &str, values: &[f64]) -> Result<()> {
+pub(crate) fn finite(element: &str, what: &str, values: &[f64]) -> Result<()> {
     if let Some(v) = values.iter().find(|v| !v.is_finite()) {
         return Err(urdf_err(
             element,

@@ -1,0 +1,189 @@
+//! Kinematics of a spatial serial chain, all in the world frame.
+//!
+//! Body frames: Tᵢ = Tᵢ₋₁ · originᵢ · motionᵢ(qᵢ), motion a rotation
+//! R = 1 + sin q [a]× + (1 − cos q) [a]×² (Rodrigues) or a translation q a. With zᵢ the
+//! world axis and oᵢ the frame origin, column j of the Jacobian of a point p carried by
+//! body i ≥ j is
+//!
+//! * revolute: linear zⱼ × (p − oⱼ), angular zⱼ;
+//! * prismatic: linear zⱼ, angular 0,
+//!
+//! (Siciliano et al., *Robotics*, eq. 3.30), and its time derivative follows from
+//! żⱼ = ωⱼ × zⱼ: revolute żⱼ × (p − oⱼ) + zⱼ × (ṗ − ȯⱼ) and żⱼ, prismatic żⱼ and 0. The
+//! tip Jacobian is Pinocchio's frame Jacobian in LOCAL_WORLD_ALIGNED: rows (v, ω) of the
+//! tip origin in world-aligned axes; J̇ q̇ is then the tip's classical acceleration at q̈ = 0.
+
+use crate::error::{Result, check_vec};
+use crate::spatial::model::{JointKind, SpatialChain};
+use crate::spatial::workspace::SpatialWorkspace;
+use nalgebra::{DMatrix, Matrix3, Matrix4, Vector3};
+
+/// Fills the body frames, axes, centres of mass, world inertias, the tip frame and the tip
+/// Jacobian for `q` (unchecked; callers validate).
+pub(crate) fn update_positions(chain: &SpatialChain, ws: &mut SpatialWorkspace, q: &[f64]) {
+    let mut r = Matrix3::identity();
+    let mut p = Vector3::zeros();
+    for (i, joint) in chain.joints.iter().enumerate() {
+        p += r * chain.origin_pos[i];
+        r *= chain.origin_rot[i];
+        let z = r * joint.axis;
+        match joint.kind {
+            JointKind::Revolute => {
+                let (s, c) = q[i].sin_cos();
+                r *= Matrix3::identity()
+                    + chain.axis_cross[i] * s
+                    + chain.axis_cross2[i] * (1.0 - c);
+            }
+            JointKind::Prismatic => p += z * q[i],
+        }
+        ws.rot[i] = r;
+        ws.origin[i] = p;
+        ws.axis[i] = z;
+        ws.com[i] = p + r * joint.body.com;
+        ws.inertia[i] = r * joint.body.inertia * r.transpose();
+    }
+    ws.tip_pos = p + r * chain.tip.translation.vector;
+    ws.tip_rot = r * chain.tip_rot;
+    for (j, joint) in chain.joints.iter().enumerate() {
+        let z = ws.axis[j];
+        let (lin, ang) = match joint.kind {
+            JointKind::Revolute => (z.cross(&(ws.tip_pos - ws.origin[j])), z),
+            JointKind::Prismatic => (z, Vector3::zeros()),
+        };
+        for k in 0..3 {
+            ws.jacobian[(k, j)] = lin[k];
+            ws.jacobian[(3 + k, j)] = ang[k];
+        }
+    }
+    ws.q.copy_from_slice(q);
+    ws.bodies_current = false;
+}
+
+/// The Jacobians of every body's centre of mass (after [`update_positions`]).
+pub(crate) fn fill_body_jacobians(chain: &SpatialChain, ws: &mut SpatialWorkspace) {
+    if ws.bodies_current {
+        return;
+    }
+    let n = ws.n;
+    for i in 0..n {
+        for (j, joint) in chain.joints.iter().enumerate().take(i + 1) {
+            let z = ws.axis[j];
+            let (lin, ang) = match joint.kind {
+                JointKind::Revolute => (z.cross(&(ws.com[i] - ws.origin[j])), z),
+                JointKind::Prismatic => (z, Vector3::zeros()),
+            };
+            ws.body_jv[i * n + j] = lin;
+            ws.body_jw[i * n + j] = ang;
+        }
+    }
+    ws.bodies_current = true;
+}
+
+/// Fills ωᵢ, ȯᵢ, żᵢ, ċᵢ, the tip velocity, J̇ of the tip and the body Jacobians' time
+/// derivatives for `qd` (after [`update_positions`]; unchecked).
+pub(crate) fn update_velocities(chain: &SpatialChain, ws: &mut SpatialWorkspace, qd: &[f64]) {
+    fill_body_jacobians(chain, ws);
+    let n = ws.n;
+    let (mut w, mut v, mut o) = (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+    for (i, joint) in chain.joints.iter().enumerate() {
+        // ȯᵢ = ȯᵢ₋₁ + ωᵢ₋₁ × (oᵢ − oᵢ₋₁) (+ zᵢ q̇ᵢ for a prismatic joint)
+        v += w.cross(&(ws.origin[i] - o));
+        o = ws.origin[i];
+        match joint.kind {
+            JointKind::Revolute => w += ws.axis[i] * qd[i],
+            JointKind::Prismatic => v += ws.axis[i] * qd[i],
+        }
+        ws.omega[i] = w;
+        ws.origin_dot[i] = v;
+        ws.axis_dot[i] = w.cross(&ws.axis[i]);
+        ws.com_dot[i] = v + w.cross(&(ws.com[i] - o));
+    }
+    ws.tip_dot = v + w.cross(&(ws.tip_pos - o));
+    for (j, joint) in chain.joints.iter().enumerate() {
+        let (z, zd) = (ws.axis[j], ws.axis_dot[j]);
+        let (lin, ang) = match joint.kind {
+            JointKind::Revolute => (
+                zd.cross(&(ws.tip_pos - ws.origin[j])) + z.cross(&(ws.tip_dot - ws.origin_dot[j])),
+                zd,
+            ),
+            JointKind::Prismatic => (zd, Vector3::zeros()),
+        };
+        for k in 0..3 {
+            ws.jacobian_dot[(k, j)] = lin[k];
+            ws.jacobian_dot[(3 + k, j)] = ang[k];
+        }
+        for i in j..n {
+            let (lin, ang) = match joint.kind {
+                JointKind::Revolute => (
+                    zd.cross(&(ws.com[i] - ws.origin[j]))
+                        + z.cross(&(ws.com_dot[i] - ws.origin_dot[j])),
+                    zd,
+                ),
+                JointKind::Prismatic => (zd, Vector3::zeros()),
+            };
+            ws.body_jv_dot[i * n + j] = lin;
+            ws.body_jw_dot[i * n + j] = ang;
+        }
+    }
+}
+
+/// The tip frame f(q) as a homogeneous 4 × 4 matrix; fills the positions in `ws`.
+pub fn frame_pose(
+    chain: &SpatialChain,
+    ws: &mut SpatialWorkspace,
+    q: &[f64],
+) -> Result<Matrix4<f64>> {
+    ws.check(chain)?;
+    check_vec("q", q, chain.dof())?;
+    update_positions(chain, ws, q);
+    Ok(ws.tip_frame())
+}
+
+/// The 6 × n tip frame Jacobian (LOCAL_WORLD_ALIGNED: rows v, ω), in `ws.jacobian`.
+pub fn jacobian<'w>(
+    chain: &SpatialChain,
+    ws: &'w mut SpatialWorkspace,
+    q: &[f64],
+) -> Result<&'w DMatrix<f64>> {
+    frame_pose(chain, ws, q)?;
+    Ok(&ws.jacobian)
+}
+
+/// J̇(q, q̇) of the tip frame Jacobian, 6 × n, in `ws.jacobian_dot`.
+pub fn jacobian_dot<'w>(
+    chain: &SpatialChain,
+    ws: &'w mut SpatialWorkspace,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<&'w DMatrix<f64>> {
+    frame_pose(chain, ws, q)?;
+    check_vec("qd", qd, chain.dof())?;
+    update_velocities(chain, ws, qd);
+    Ok(&ws.jacobian_dot)
+}
+
+/// J̇ q̇ of the tip (6: the classical linear acceleration of the tip origin and the angular
+/// acceleration at q̈ = 0).
+pub fn jacobian_dot_times_qdot(
+    chain: &SpatialChain,
+    ws: &mut SpatialWorkspace,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<[f64; 6]> {
+    let jd = jacobian_dot(chain, ws, q, qd)?;
+    let mut out = [0.0; 6];
+    for (r, o) in out.iter_mut().enumerate() {
+        *o = (0..qd.len()).map(|c| jd[(r, c)] * qd[c]).sum();
+    }
+    Ok(out)
+}
+
+/// The tip pose as 6 numbers: the position, then the rotation vector log(R) (axis × angle,
+/// |angle| ≤ π). Its first three rows have the tip Jacobian's first three rows as
+/// derivative; the rotation vector's derivative is *not* the angular velocity (orientation
+/// tasks need an error on SO(3)).
+pub(crate) fn pose_vector(ws: &SpatialWorkspace, pose: &mut [f64]) {
+    let rv = nalgebra::Rotation3::from_matrix_unchecked(ws.tip_rot).scaled_axis();
+    pose[..3].copy_from_slice(ws.tip_pos.as_slice());
+    pose[3..6].copy_from_slice(rv.as_slice());
+}

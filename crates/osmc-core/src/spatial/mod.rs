@@ -1,0 +1,163 @@
+//! Spatial serial chains: revolute and prismatic joints with arbitrary axes and origins
+//! (a 7-DoF Franka Panda, an xArm7), read from URDF ([`crate::spatial::urdf`]) with fixed
+//! joints merged into their parent body. The immutable [`SpatialChain`] and the
+//! preallocated [`SpatialWorkspace`] follow the planar chain's Model/Data split, and
+//! [`SpatialChain`] implements [`RobotModel`], so the sampler, the batch calls and the
+//! controllers run on it unchanged.
+//!
+//! The tip pose has six rows (x, y, z, rx, ry, rz): the tip position and the rotation
+//! vector; the pose Jacobian is Pinocchio's frame Jacobian in LOCAL_WORLD_ALIGNED (linear
+//! velocity of the tip origin, angular velocity, world axes). Its rotation rows are the
+//! angular velocity, not the rotation vector's derivative, so an orientation task needs
+//! an error on SO(3); position tasks (`"xyz"` and its subsets) are exact.
+//!
+//! ```
+//! use osmc_core::spatial::{SpatialChain, SpatialWorkspace, kinematics, dynamics};
+//! let arm = osmc_core::spatial::urdf::parse_spatial_urdf(
+//!     osmc_core::spatial::urdf::EXAMPLE_URDF, None)?;
+//! let mut ws = SpatialWorkspace::new(&arm);
+//! let q = vec![0.1; arm.dof()];
+//! let t = kinematics::frame_pose(&arm, &mut ws, &q)?;
+//! assert!((t[(3, 3)] - 1.0).abs() < 1e-15);
+//! let m = dynamics::mass_matrix(&arm, &mut ws, &q)?;
+//! assert_eq!(m.shape(), (arm.dof(), arm.dof()));
+//! # Ok::<(), osmc_core::OsmcError>(())
+//! ```
+
+pub mod dynamics;
+pub mod kinematics;
+pub mod model;
+pub mod urdf;
+pub mod workspace;
+
+pub use model::{BodyInertia, JointKind, MAX_SPATIAL_DOF, SpatialChain, SpatialJoint};
+pub use workspace::SpatialWorkspace;
+
+use crate::error::{OsmcError, Result, check_vec};
+use crate::robot::{RobotData, RobotModel, TaskSpace};
+use crate::task::TaskAxis;
+use nalgebra::{DMatrix, DVector};
+
+impl RobotData for SpatialWorkspace {
+    fn jacobian(&self) -> &DMatrix<f64> {
+        &self.jacobian
+    }
+    fn jacobian_dot(&self) -> &DMatrix<f64> {
+        &self.jacobian_dot
+    }
+    fn mass(&self) -> &DMatrix<f64> {
+        &self.mass
+    }
+    fn coriolis(&self) -> &DMatrix<f64> {
+        &self.coriolis
+    }
+    fn gravity(&self) -> &DVector<f64> {
+        &self.gravity
+    }
+}
+
+impl RobotModel for SpatialChain {
+    type Workspace = SpatialWorkspace;
+
+    fn dof(&self) -> usize {
+        SpatialChain::dof(self)
+    }
+    fn pose_dim(&self) -> usize {
+        6
+    }
+    fn pose_row(&self, axis: TaskAxis) -> Option<usize> {
+        match axis {
+            TaskAxis::X => Some(0),
+            TaskAxis::Y => Some(1),
+            TaskAxis::Z => Some(2),
+            TaskAxis::Rx => Some(3),
+            TaskAxis::Ry => Some(4),
+            TaskAxis::Rz => Some(5),
+            TaskAxis::Phi => None,
+        }
+    }
+    fn workspace(&self) -> SpatialWorkspace {
+        SpatialWorkspace::new(self)
+    }
+    fn check_workspace(&self, ws: &SpatialWorkspace) -> Result<()> {
+        ws.check(self)
+    }
+    fn stage_positions(&self, ws: &mut SpatialWorkspace, q: &[f64]) {
+        kinematics::update_positions(self, ws, q);
+    }
+    fn staged_task_pose(&self, ws: &SpatialWorkspace, task: &impl TaskSpace, out: &mut [f64]) {
+        let mut pose = [0.0; 6];
+        kinematics::pose_vector(ws, &mut pose);
+        for (i, o) in out.iter_mut().enumerate().take(task.dim()) {
+            *o = pose[task.pose_row(i)];
+        }
+    }
+    fn stage_velocities(&self, ws: &mut SpatialWorkspace, qd: &[f64]) {
+        kinematics::update_velocities(self, ws, qd);
+    }
+    fn stage_mass(&self, ws: &mut SpatialWorkspace) {
+        dynamics::fill_mass(self, ws);
+    }
+    fn stage_coriolis(&self, ws: &mut SpatialWorkspace) {
+        dynamics::fill_coriolis(self, ws);
+    }
+    fn stage_gravity(&self, ws: &mut SpatialWorkspace) {
+        dynamics::fill_gravity(self, ws);
+    }
+    fn tip_pose(&self, ws: &mut SpatialWorkspace, q: &[f64], pose: &mut [f64]) -> Result<()> {
+        if pose.len() != 6 {
+            return Err(OsmcError::dim("pose", 6, pose.len()));
+        }
+        kinematics::frame_pose(self, ws, q)?;
+        kinematics::pose_vector(ws, pose);
+        Ok(())
+    }
+    fn pose_jacobian<'w>(
+        &self,
+        ws: &'w mut SpatialWorkspace,
+        q: &[f64],
+    ) -> Result<&'w DMatrix<f64>> {
+        kinematics::jacobian(self, ws, q)
+    }
+    fn pose_jacobian_dot_times(
+        &self,
+        ws: &mut SpatialWorkspace,
+        q: &[f64],
+        qd: &[f64],
+        out: &mut [f64],
+    ) -> Result<()> {
+        if out.len() != 6 {
+            return Err(OsmcError::dim("J̇q̇ output", 6, out.len()));
+        }
+        out.copy_from_slice(&kinematics::jacobian_dot_times_qdot(self, ws, q, qd)?);
+        Ok(())
+    }
+    fn mass_matrix<'w>(&self, ws: &'w mut SpatialWorkspace, q: &[f64]) -> Result<&'w DMatrix<f64>> {
+        dynamics::mass_matrix(self, ws, q)
+    }
+    fn coriolis_matrix<'w>(
+        &self,
+        ws: &'w mut SpatialWorkspace,
+        q: &[f64],
+        qd: &[f64],
+    ) -> Result<&'w DMatrix<f64>> {
+        dynamics::coriolis_matrix(self, ws, q, qd)
+    }
+    fn gravity_torques<'w>(
+        &self,
+        ws: &'w mut SpatialWorkspace,
+        q: &[f64],
+    ) -> Result<&'w DVector<f64>> {
+        dynamics::gravity_torques(self, ws, q)
+    }
+    fn inverse_dynamics<'w>(
+        &self,
+        ws: &'w mut SpatialWorkspace,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+    ) -> Result<&'w DVector<f64>> {
+        check_vec("qd", qd, self.dof())?;
+        dynamics::rnea(self, ws, q, qd, qdd)
+    }
+}

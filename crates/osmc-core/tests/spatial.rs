@@ -1,0 +1,300 @@
+//! The spatial chain checked twice: every derivative against central finite differences,
+//! every dynamics quantity by a second route (RNEA = M q̈ + C q̇ + g, Ṁ = C + Cᵀ,
+//! g = ∂V/∂q, M from the kinetic energy, energy conservation of the passive chain), on
+//! seeded random chains with revolute and prismatic joints. Pinocchio's figures are the
+//! third route (crates/osmc-py/tests/test_spatial_pinocchio.py).
+
+mod common;
+
+use common::{FD_STEP, rng};
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Vector3};
+use osmc_core::spatial::{
+    BodyInertia, JointKind, SpatialChain, SpatialJoint, SpatialWorkspace, dynamics as sd,
+    kinematics as sk, urdf::EXAMPLE_URDF, urdf::parse_spatial_urdf,
+};
+use osmc_core::{RobotModel, Task, batch, sampling};
+use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
+
+/// Central differences with h = 1e-5 on O(1) quantities: truncation ~1e-10, rounding ~1e-11.
+const FD_TOL: f64 = 1e-7;
+/// Identities between two exact routes hold to rounding.
+const ROUTE_TOL: f64 = 1e-10;
+/// RK4 at 0.1 ms for 1 s: relative energy drift.
+const ENERGY_DRIFT_TOL: f64 = 1e-7;
+
+fn random_spatial_chain(r: &mut ChaCha8Rng, n: usize) -> SpatialChain {
+    let unit = |r: &mut ChaCha8Rng| {
+        Vector3::new(
+            r.random_range(-1.0..1.0),
+            r.random_range(-1.0..1.0),
+            r.random_range(-1.0..1.0),
+        )
+        .normalize()
+    };
+    let joints = (0..n)
+        .map(|i| {
+            let a = DMatrix::from_fn(3, 3, |_, _| r.random_range(-0.3..0.3));
+            let inertia = &a * a.transpose() + DMatrix::identity(3, 3) * 0.01;
+            SpatialJoint {
+                name: format!("j{i}"),
+                kind: if r.random_range(0.0..1.0) < 0.2 {
+                    JointKind::Prismatic
+                } else {
+                    JointKind::Revolute
+                },
+                origin: Isometry3::new(
+                    Vector3::new(
+                        r.random_range(-0.3..0.3),
+                        r.random_range(-0.3..0.3),
+                        r.random_range(-0.3..0.3),
+                    ),
+                    unit(r) * r.random_range(0.0..3.0),
+                ),
+                axis: unit(r),
+                body: BodyInertia {
+                    mass: r.random_range(0.2..3.0),
+                    com: Vector3::new(
+                        r.random_range(-0.2..0.2),
+                        r.random_range(-0.2..0.2),
+                        r.random_range(-0.2..0.2),
+                    ),
+                    inertia: Matrix3::from_iterator(inertia.iter().copied()),
+                },
+                limits: None,
+            }
+        })
+        .collect();
+    let tip = Isometry3::new(Vector3::new(0.1, -0.05, 0.2), Vector3::new(0.3, 0.1, -0.2));
+    SpatialChain::new(joints, tip, "tip", Vector3::new(0.0, 0.0, -9.81)).expect("valid")
+}
+
+fn chains() -> Vec<SpatialChain> {
+    let mut r = rng(11);
+    let mut out: Vec<SpatialChain> = (0..20)
+        .map(|k| random_spatial_chain(&mut r, 1 + k % 8))
+        .collect();
+    out.push(parse_spatial_urdf(EXAMPLE_URDF, None).expect("example"));
+    out
+}
+
+fn state(r: &mut ChaCha8Rng, n: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let v = |r: &mut ChaCha8Rng, s: f64| (0..n).map(|_| r.random_range(-s..s)).collect();
+    (v(r, 1.5), v(r, 1.0), v(r, 2.0))
+}
+
+fn plus(q: &[f64], d: &[f64], h: f64) -> Vec<f64> {
+    q.iter().zip(d).map(|(a, b)| a + h * b).collect()
+}
+
+fn assert_close(got: &DMatrix<f64>, want: &DMatrix<f64>, tol: f64, what: &str) {
+    let scale = want.amax().max(1.0);
+    let err = (got - want).amax();
+    assert!(
+        err <= tol * scale,
+        "{what}: error {err:.3e} (scale {scale:.3e})\n{got}\n{want}"
+    );
+}
+
+#[test]
+fn jacobian_and_its_derivative_match_finite_differences() {
+    let mut r = rng(3);
+    for chain in chains() {
+        let n = chain.dof();
+        let mut ws = SpatialWorkspace::new(&chain);
+        let (q, qd, _) = state(&mut r, n);
+        let j = sk::jacobian(&chain, &mut ws, &q).expect("J").clone();
+        let mut fd = DMatrix::zeros(6, n);
+        for c in 0..n {
+            let mut e = vec![0.0; n];
+            e[c] = 1.0;
+            let tp = sk::frame_pose(&chain, &mut ws, &plus(&q, &e, FD_STEP)).expect("pose");
+            let tm = sk::frame_pose(&chain, &mut ws, &plus(&q, &e, -FD_STEP)).expect("pose");
+            let dp = (tp.fixed_view::<3, 1>(0, 3) - tm.fixed_view::<3, 1>(0, 3)) / (2.0 * FD_STEP);
+            // Angular velocity: the skew part of R₊ R₋ᵀ = exp(2h [ω]×) + O(h³), divided by 2h
+            // (sin θ ≈ θ to 1e-10 here; an acos-based log loses 1e-6 at θ = 2e-5).
+            let d = tp.fixed_view::<3, 3>(0, 0) * tm.fixed_view::<3, 3>(0, 0).transpose();
+            let w = Vector3::new(
+                d[(2, 1)] - d[(1, 2)],
+                d[(0, 2)] - d[(2, 0)],
+                d[(1, 0)] - d[(0, 1)],
+            ) / (4.0 * FD_STEP);
+            for k in 0..3 {
+                fd[(k, c)] = dp[k];
+                fd[(3 + k, c)] = w[k];
+            }
+        }
+        assert_close(&j, &fd, FD_TOL, "J vs finite differences");
+        let jd = sk::jacobian_dot(&chain, &mut ws, &q, &qd)
+            .expect("J̇")
+            .clone();
+        let jp = sk::jacobian(&chain, &mut ws, &plus(&q, &qd, FD_STEP))
+            .expect("J")
+            .clone();
+        let jm = sk::jacobian(&chain, &mut ws, &plus(&q, &qd, -FD_STEP))
+            .expect("J")
+            .clone();
+        assert_close(
+            &jd,
+            &((jp - jm) / (2.0 * FD_STEP)),
+            FD_TOL,
+            "J̇ vs finite differences",
+        );
+        let jdqd = sk::jacobian_dot_times_qdot(&chain, &mut ws, &q, &qd).expect("J̇q̇");
+        let want = &jd * DVector::from_column_slice(&qd);
+        for k in 0..6 {
+            assert!((jdqd[k] - want[k]).abs() <= ROUTE_TOL * want.amax().max(1.0));
+        }
+    }
+}
+
+#[test]
+fn newton_euler_agrees_with_mass_coriolis_and_gravity() {
+    let mut r = rng(5);
+    for chain in chains() {
+        let n = chain.dof();
+        let mut ws = SpatialWorkspace::new(&chain);
+        let (q, qd, qdd) = state(&mut r, n);
+        let m = sd::mass_matrix(&chain, &mut ws, &q).expect("M").clone();
+        assert_close(&m, &m.transpose(), ROUTE_TOL, "M symmetric");
+        assert!(m.clone().cholesky().is_some(), "M positive definite");
+        let c = sd::coriolis_matrix(&chain, &mut ws, &q, &qd)
+            .expect("C")
+            .clone();
+        let g = sd::gravity_torques(&chain, &mut ws, &q).expect("g").clone();
+        let tau = sd::rnea(&chain, &mut ws, &q, &qd, &qdd)
+            .expect("rnea")
+            .clone();
+        let want =
+            &m * DVector::from_column_slice(&qdd) + &c * DVector::from_column_slice(&qd) + &g;
+        let tau_m = DMatrix::from_column_slice(n, 1, tau.as_slice());
+        let want_m = DMatrix::from_column_slice(n, 1, want.as_slice());
+        assert_close(&tau_m, &want_m, ROUTE_TOL, "RNEA vs M q̈ + C q̇ + g");
+        // Forward dynamics inverts RNEA.
+        let acc = sd::forward_dynamics(&chain, &mut ws, &q, &qd, tau.as_slice())
+            .expect("fd")
+            .clone();
+        let acc_m = DMatrix::from_column_slice(n, 1, acc.as_slice());
+        assert_close(
+            &acc_m,
+            &DMatrix::from_column_slice(n, 1, &qdd),
+            1e-8,
+            "ABA∘RNEA = id",
+        );
+        // Ṁ = C + Cᵀ along q̇.
+        let mp = sd::mass_matrix(&chain, &mut ws, &plus(&q, &qd, FD_STEP))
+            .expect("M")
+            .clone();
+        let mm = sd::mass_matrix(&chain, &mut ws, &plus(&q, &qd, -FD_STEP))
+            .expect("M")
+            .clone();
+        assert_close(
+            &(&c + c.transpose()),
+            &((mp - mm) / (2.0 * FD_STEP)),
+            FD_TOL,
+            "Ṁ = C + Cᵀ",
+        );
+        // g = ∂V/∂q, and ½ q̇ᵀ M q̇ is the bodies' kinetic energy.
+        let mut dv = DMatrix::zeros(n, 1);
+        for k in 0..n {
+            let mut e = vec![0.0; n];
+            e[k] = 1.0;
+            let vp = sd::potential_energy(&chain, &mut ws, &plus(&q, &e, FD_STEP)).expect("V");
+            let vm = sd::potential_energy(&chain, &mut ws, &plus(&q, &e, -FD_STEP)).expect("V");
+            dv[(k, 0)] = (vp - vm) / (2.0 * FD_STEP);
+        }
+        assert_close(
+            &DMatrix::from_column_slice(n, 1, g.as_slice()),
+            &dv,
+            FD_TOL,
+            "g = ∂V/∂q",
+        );
+        let t = sd::kinetic_energy(&chain, &mut ws, &q, &qd).expect("T");
+        let qv = DVector::from_column_slice(&qd);
+        let tm = 0.5 * qv.dot(&(&m * &qv));
+        assert!(
+            (t - tm).abs() <= ROUTE_TOL * tm.max(1.0),
+            "T {t} vs ½q̇ᵀMq̇ {tm}"
+        );
+    }
+}
+
+#[test]
+fn the_passive_chain_conserves_energy() {
+    let mut r = rng(9);
+    for chain in chains().into_iter().take(6) {
+        let n = chain.dof();
+        let mut ws = SpatialWorkspace::new(&chain);
+        let (mut q, mut qd, _) = state(&mut r, n);
+        let zero = vec![0.0; n];
+        let energy = |ws: &mut SpatialWorkspace, q: &[f64], qd: &[f64]| {
+            sd::kinetic_energy(&chain, ws, q, qd).expect("T")
+                + sd::potential_energy(&chain, ws, q).expect("V")
+        };
+        let e0 = energy(&mut ws, &q, &qd);
+        let dt = 1e-4;
+        let mut f = |q: &[f64], qd: &[f64]| -> Vec<f64> {
+            sd::forward_dynamics(&chain, &mut ws, q, qd, &zero)
+                .expect("fd")
+                .as_slice()
+                .to_vec()
+        };
+        for _ in 0..10_000 {
+            let k1 = (qd.clone(), f(&q, &qd));
+            let q2 = plus(&q, &k1.0, dt / 2.0);
+            let qd2 = plus(&qd, &k1.1, dt / 2.0);
+            let k2 = (qd2.clone(), f(&q2, &qd2));
+            let q3 = plus(&q, &k2.0, dt / 2.0);
+            let qd3 = plus(&qd, &k2.1, dt / 2.0);
+            let k3 = (qd3.clone(), f(&q3, &qd3));
+            let q4 = plus(&q, &k3.0, dt);
+            let qd4 = plus(&qd, &k3.1, dt);
+            let k4 = (qd4.clone(), f(&q4, &qd4));
+            for i in 0..n {
+                q[i] += dt / 6.0 * (k1.0[i] + 2.0 * k2.0[i] + 2.0 * k3.0[i] + k4.0[i]);
+                qd[i] += dt / 6.0 * (k1.1[i] + 2.0 * k2.1[i] + 2.0 * k3.1[i] + k4.1[i]);
+            }
+        }
+        let e1 = energy(&mut SpatialWorkspace::new(&chain), &q, &qd);
+        assert!(
+            (e1 - e0).abs() <= ENERGY_DRIFT_TOL * e0.abs().max(1.0),
+            "energy {e0} → {e1} (n = {n})"
+        );
+    }
+}
+
+#[test]
+fn the_robot_model_seam_serves_spatial_chains() {
+    let chain = parse_spatial_urdf(EXAMPLE_URDF, None).expect("example");
+    let task = Task::parse("xyz").expect("task");
+    let rows = chain.task_rows(&task).expect("rows");
+    assert_eq!(rows.rows(), &[0, 1, 2]);
+    assert!(
+        chain
+            .task_rows(&Task::parse("xyphi").expect("task"))
+            .is_err()
+    );
+    // The sampler and the batch calls are generic.
+    let mut opts = sampling::SamplingOptions::new(50);
+    opts.threshold = 0.05;
+    let qs = sampling::sample_configurations(&chain, &task, &opts).expect("samples");
+    assert_eq!(qs.len(), 50 * 3);
+    let mut minv = vec![0.0; 50 * 9];
+    batch::inverse_mass_matrices(&chain, &qs, &mut minv).expect("batch");
+    let mut ws = SpatialWorkspace::new(&chain);
+    let m = sd::mass_matrix(&chain, &mut ws, &qs[..3])
+        .expect("M")
+        .clone();
+    let prod = &m * DMatrix::from_row_slice(3, 3, &minv[..9]);
+    assert_close(&prod, &DMatrix::identity(3, 3), 1e-10, "M · M⁻¹");
+    // Bad input is refused with the culprit named.
+    let e = sk::jacobian(&chain, &mut ws, &[0.0, f64::NAN, 0.0]).expect_err("NaN");
+    assert!(e.to_string().contains("q"), "{e}");
+    let e = sd::mass_matrix(&chain, &mut ws, &[0.0; 2]).expect_err("length");
+    assert!(e.to_string().contains('3'), "{e}");
+    let other = random_spatial_chain(&mut rng(1), 5);
+    assert!(
+        sd::mass_matrix(&other, &mut ws, &[0.0; 5]).is_err(),
+        "foreign workspace"
+    );
+}
