@@ -298,3 +298,37 @@ fn the_robot_model_seam_serves_spatial_chains() {
         "foreign workspace"
     );
 }
+
+/// The shipped 7-DoF arms load with their joints, limits and tips.
+#[test]
+fn the_shipped_seven_dof_arms_load() {
+    use osmc_core::spatial::urdf::load_spatial_urdf;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/urdf");
+    for (file, tip, first, mass) in [
+        ("panda.urdf", "panda_hand_tcp", "panda_joint1", 15.0),
+        ("xarm7.urdf", "link_eef", "joint1", 9.0),
+    ] {
+        let arm = load_spatial_urdf(&root.join(file), Some(tip)).expect(file);
+        assert_eq!(arm.dof(), 7, "{file}");
+        assert_eq!(arm.joint_names()[0], first, "{file}");
+        assert!(
+            arm.limits().iter().all(Option::is_some),
+            "{file}: every joint has limits"
+        );
+        let total: f64 = arm.joints().iter().map(|j| j.body.mass).sum();
+        assert!(total > mass, "{file}: moving mass {total}");
+        let mut ws = SpatialWorkspace::new(&arm);
+        let m = sd::mass_matrix(&arm, &mut ws, &[0.1; 7])
+            .expect("M")
+            .clone();
+        assert!(m.cholesky().is_some(), "{file}: M positive definite");
+    }
+    // The Panda's hand branches into two fingers: without a tip the chain is ambiguous.
+    let e = load_spatial_urdf(&root.join("panda.urdf"), None).expect_err("ambiguous tip");
+    assert!(
+        e.to_string().contains("leaf") && e.to_string().contains("panda_hand_tcp"),
+        "{e}"
+    );
+    let xarm = load_spatial_urdf(&root.join("xarm7.urdf"), None).expect("one leaf");
+    assert_eq!(xarm.tip_name(), "link_eef");
+}
