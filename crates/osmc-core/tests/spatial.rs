@@ -194,6 +194,26 @@ fn newton_euler_agrees_with_mass_coriolis_and_gravity() {
             FD_TOL,
             "Ṁ = C + Cᵀ",
         );
+        // C is the Christoffel matrix, Cᵢⱼ = Σₖ ½(∂ₖMᵢⱼ + ∂ⱼMᵢₖ − ∂ᵢMⱼₖ) q̇ₖ.
+        let dm: Vec<DMatrix<f64>> = (0..n)
+            .map(|k| {
+                let mut e = vec![0.0; n];
+                e[k] = 1.0;
+                let p = sd::mass_matrix(&chain, &mut ws, &plus(&q, &e, FD_STEP))
+                    .expect("M")
+                    .clone();
+                let m = sd::mass_matrix(&chain, &mut ws, &plus(&q, &e, -FD_STEP))
+                    .expect("M")
+                    .clone();
+                (p - m) / (2.0 * FD_STEP)
+            })
+            .collect();
+        let christoffel = DMatrix::from_fn(n, n, |i, j| {
+            (0..n)
+                .map(|k| 0.5 * (dm[k][(i, j)] + dm[j][(i, k)] - dm[i][(j, k)]) * qd[k])
+                .sum()
+        });
+        assert_close(&c, &christoffel, FD_TOL, "C from the Christoffel symbols");
         // g = ∂V/∂q, and ½ q̇ᵀ M q̇ is the bodies' kinetic energy.
         let mut dv = DMatrix::zeros(n, 1);
         for k in 0..n {

@@ -13,6 +13,7 @@ mod diagnostics;
 mod errors;
 mod prefilter;
 mod sim;
+mod spatial;
 
 use pyo3::prelude::*;
 
@@ -20,6 +21,7 @@ use pyo3::prelude::*;
 fn _osmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<chain::PyPlanarChain>()?;
+    m.add_class::<spatial::PySpatialChain>()?;
     m.add_class::<coords::PyCoordinates>()?;
     m.add_class::<control::PyAugmentedImpedance>()?;
     m.add_class::<control::PyFeedforward>()?;

@@ -3,8 +3,10 @@
 //!
 //! * from the body Jacobians at the centres of mass (Jv,ᵢ, Jω,ᵢ, world frame; Siciliano et
 //!   al., *Robotics*, §7.2): M = Σ mᵢ Jv,ᵢᵀ Jv,ᵢ + Jω,ᵢᵀ Iᵢ Jω,ᵢ,
-//!   C = Σ mᵢ Jv,ᵢᵀ J̇v,ᵢ + Jω,ᵢᵀ (Iᵢ J̇ω,ᵢ + [ωᵢ]× Iᵢ Jω,ᵢ), g = −Σ mᵢ Jv,ᵢᵀ g₀. Because
-//!   İᵢ = [ωᵢ]× Iᵢ − Iᵢ [ωᵢ]×, this C satisfies Ṁ = C + Cᵀ exactly;
+//!   C = Σ mᵢ Jv,ᵢᵀ J̇v,ᵢ + Jω,ᵢᵀ (Iᵢ J̇ω,ᵢ + Bᵢ Jω,ᵢ) with
+//!   Bᵢ = ½([ωᵢ]× Iᵢ − Iᵢ [ωᵢ]× − [Iᵢ ωᵢ]×), g = −Σ mᵢ Jv,ᵢᵀ g₀. This C is the one of the
+//!   Christoffel symbols of M, Cᵢⱼ = Σₖ ½(∂ₖMᵢⱼ + ∂ⱼMᵢₖ − ∂ᵢMⱼₖ) q̇ₖ (Echeandia & Wensing,
+//!   2021; the planar chain's and Pinocchio's convention), so Ṁ = C + Cᵀ exactly;
 //! * the recursive Newton–Euler algorithm (Luh, Walker & Paul 1980) in the world frame,
 //!   with the base accelerated by −g₀: τ = RNEA(q, q̇, q̈) in O(n).
 //!
@@ -48,8 +50,12 @@ pub(crate) fn fill_coriolis(chain: &SpatialChain, ws: &mut SpatialWorkspace) {
         let (m, inertia, w) = (joint.body.mass, ws.inertia[i], ws.omega[i]);
         for k in 0..=i {
             let lin = ws.body_jv_dot[i * n + k] * m;
-            let ang =
-                inertia * ws.body_jw_dot[i * n + k] + w.cross(&(inertia * ws.body_jw[i * n + k]));
+            // B Jω,ₖ with B = ½([ω]× I − I [ω]× − [I ω]×), the Christoffel-consistent choice
+            // (Echeandia & Wensing 2021): B ω = ω × I ω and B + Bᵀ = İ.
+            let jw = ws.body_jw[i * n + k];
+            let b = (w.cross(&(inertia * jw)) - inertia * w.cross(&jw) - (inertia * w).cross(&jw))
+                * 0.5;
+            let ang = inertia * ws.body_jw_dot[i * n + k] + b;
             for j in 0..=i {
                 ws.coriolis[(j, k)] +=
                     ws.body_jv[i * n + j].dot(&lin) + ws.body_jw[i * n + j].dot(&ang);

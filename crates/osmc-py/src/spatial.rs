@@ -1,0 +1,365 @@
+//! `osmc.SpatialChain`: osmc-core's spatial serial chain with NumPy in and out.
+
+use crate::chain::blocked_by;
+use crate::convert::{boxes, finite, non_negative, out_matrix, out_nd, out1, rows, vector};
+use crate::errors::{IntoPyResult, SignalCheck, zeros};
+use numpy::{PyArray1, PyArrayDyn};
+use osmc_core::kinematics::select_task_rows;
+use osmc_core::robot::{RobotModel, TaskRows, TaskSpace};
+use osmc_core::sampling::{SamplingOptions, sample_configurations_until};
+use osmc_core::spatial::{SpatialChain, SpatialWorkspace, dynamics, kinematics, urdf};
+use osmc_core::{Task, batch};
+use pyo3::prelude::*;
+use std::sync::{Mutex, MutexGuard};
+
+/// Rows per block of the batched calls between two checks for Ctrl-C.
+const SIGNAL_BLOCK: usize = 4096;
+
+/// A spatial serial chain of revolute and prismatic joints read from a URDF (a Franka
+/// Panda, an xArm7), with fixed joints merged into their parent body.
+///
+/// Task strings name rows of the tip pose: ``"x"``, ``"y"``, ``"z"``, the orientation rows
+/// ``"rx"``, ``"ry"``, ``"rz"``, subsets such as ``"xyz"`` or ``"xz"``, and ``"pose"`` (all
+/// six). The Jacobian is Pinocchio's frame Jacobian in LOCAL_WORLD_ALIGNED: rows
+/// (v_x, v_y, v_z, ω_x, ω_y, ω_z) of the tip origin in world-aligned axes.
+///
+/// Example:
+///     >>> import osmc
+///     >>> arm = osmc.SpatialChain.from_urdf("models/urdf/panda.urdf", tip="panda_hand_tcp")
+///     >>> arm.dof, arm.joint_names[0], arm.tip
+///     (7, 'panda_joint1', 'panda_hand_tcp')
+///     >>> arm.jacobian([0.0] * 7, "pose").shape
+///     (6, 7)
+#[derive(Debug)]
+#[pyclass(name = "SpatialChain", module = "osmc", frozen)]
+pub struct PySpatialChain {
+    pub(crate) chain: SpatialChain,
+    ws: Mutex<SpatialWorkspace>,
+}
+
+impl PySpatialChain {
+    fn ws(&self) -> MutexGuard<'_, SpatialWorkspace> {
+        self.ws.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    fn q(&self, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
+        vector(obj, what, self.chain.dof())
+    }
+
+    fn rows(&self, task: &str) -> PyResult<(Task, TaskRows)> {
+        let t = Task::parse(task).py_err()?;
+        let r = self.chain.task_rows(&t).py_err()?;
+        Ok((t, r))
+    }
+}
+
+#[pymethods]
+impl PySpatialChain {
+    /// Reads a URDF; ``tip`` names the tip link (needed when the tree has several leaves,
+    /// e.g. the Panda's fingers: ``tip="panda_hand_tcp"``). Gravity acts along −z of the
+    /// root frame with magnitude ``gravity``.
+    #[staticmethod]
+    #[pyo3(signature = (path, tip=None, gravity=9.81))]
+    fn from_urdf(path: std::path::PathBuf, tip: Option<&str>, gravity: f64) -> PyResult<Self> {
+        let gravity = finite(gravity, "gravity")?;
+        let chain = urdf::load_spatial_urdf(&path, tip).py_err()?;
+        let chain = chain
+            .with_gravity(nalgebra::Vector3::new(0.0, 0.0, -gravity))
+            .py_err()?;
+        let ws = Mutex::new(SpatialWorkspace::new(&chain));
+        Ok(PySpatialChain { chain, ws })
+    }
+
+    /// Number of moving joints n.
+    #[getter]
+    fn dof(&self) -> usize {
+        self.chain.dof()
+    }
+
+    /// The moving joints' names, base to tip.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.chain.joint_names().to_vec()
+    }
+
+    /// The tip link's name.
+    #[getter]
+    fn tip(&self) -> String {
+        self.chain.tip_name().to_string()
+    }
+
+    /// Joint limits, shape (n, 2) (lower, upper); ±inf where the URDF gives none.
+    #[getter]
+    fn limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let data = self
+            .chain
+            .limits()
+            .iter()
+            .flat_map(|l| {
+                let (lo, hi) = l.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+                [lo, hi]
+            })
+            .collect();
+        out_nd(py, data, &[self.chain.dof(), 2])
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "SpatialChain(dof={}, tip={:?}, joints={:?})",
+            self.chain.dof(),
+            self.chain.tip_name(),
+            self.chain.joint_names()
+        )
+    }
+
+    /// The tip frame f(q) as a homogeneous 4 × 4 matrix.
+    fn frame_pose<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let q = self.q(q, "q")?;
+        let t = kinematics::frame_pose(&self.chain, &mut self.ws(), &q).py_err()?;
+        out_matrix(
+            py,
+            &nalgebra::DMatrix::from_iterator(4, 4, t.iter().copied()),
+        )
+    }
+
+    /// Origins of the n joints, then the tip, shape (n+1, 3) (for drawing).
+    fn joint_origins<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let q = self.q(q, "q")?;
+        let mut ws = self.ws();
+        kinematics::frame_pose(&self.chain, &mut ws, &q).py_err()?;
+        let data: Vec<f64> = ws.joint_origins().flat_map(|p| [p.x, p.y, p.z]).collect();
+        out_nd(py, data, &[self.chain.dof() + 1, 3])
+    }
+
+    /// The task rows of the tip frame Jacobian, shape (m, n).
+    #[pyo3(signature = (q, task="pose"))]
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        task: &str,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (_, r) = self.rows(task)?;
+        let q = self.q(q, "q")?;
+        let mut out = nalgebra::DMatrix::zeros(r.dim(), self.chain.dof());
+        self.chain
+            .task_jacobian(&mut self.ws(), &q, &r, &mut out)
+            .py_err()?;
+        out_matrix(py, &out)
+    }
+
+    /// The task rows of J̇(q, q̇), shape (m, n).
+    #[pyo3(signature = (q, qd, task="pose"))]
+    fn jacobian_dot<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        task: &str,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (_, r) = self.rows(task)?;
+        let (q, qd) = (self.q(q, "q")?, self.q(qd, "qd")?);
+        let mut out = nalgebra::DMatrix::zeros(r.dim(), self.chain.dof());
+        let mut ws = self.ws();
+        let jd = kinematics::jacobian_dot(&self.chain, &mut ws, &q, &qd).py_err()?;
+        select_task_rows(&r, jd, &mut out).py_err()?;
+        out_matrix(py, &out)
+    }
+
+    /// Mass matrix M(q), shape (n, n).
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let q = self.q(q, "q")?;
+        out_matrix(
+            py,
+            dynamics::mass_matrix(&self.chain, &mut self.ws(), &q).py_err()?,
+        )
+    }
+
+    /// Coriolis matrix C(q, q̇) with Ṁ = C + Cᵀ, shape (n, n).
+    fn coriolis_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (q, qd) = (self.q(q, "q")?, self.q(qd, "qd")?);
+        let mut ws = self.ws();
+        out_matrix(
+            py,
+            dynamics::coriolis_matrix(&self.chain, &mut ws, &q, &qd).py_err()?,
+        )
+    }
+
+    /// Gravity torques g(q), shape (n,).
+    fn gravity_torques<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let q = self.q(q, "q")?;
+        let mut ws = self.ws();
+        Ok(out1(
+            py,
+            dynamics::gravity_torques(&self.chain, &mut ws, &q)
+                .py_err()?
+                .as_slice(),
+        ))
+    }
+
+    /// Inverse dynamics τ = M q̈ + C q̇ + g (recursive Newton–Euler), shape (n,).
+    fn inverse_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (q, qd, qdd) = (self.q(q, "q")?, self.q(qd, "qd")?, self.q(qdd, "qdd")?);
+        let mut ws = self.ws();
+        let tau = dynamics::rnea(&self.chain, &mut ws, &q, &qd, &qdd).py_err()?;
+        Ok(out1(py, tau.as_slice()))
+    }
+
+    /// Forward dynamics q̈ = M⁻¹ (τ − C q̇ − g), shape (n,).
+    fn forward_dynamics<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (q, qd, tau) = (self.q(q, "q")?, self.q(qd, "qd")?, self.q(tau, "tau")?);
+        let mut ws = self.ws();
+        let qdd = dynamics::forward_dynamics(&self.chain, &mut ws, &q, &qd, &tau).py_err()?;
+        Ok(out1(py, qdd.as_slice()))
+    }
+
+    /// Kinetic energy T = ½ q̇ᵀ M q̇ in J (from the body velocities).
+    fn kinetic_energy(&self, q: &Bound<'_, PyAny>, qd: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let (q, qd) = (self.q(q, "q")?, self.q(qd, "qd")?);
+        dynamics::kinetic_energy(&self.chain, &mut self.ws(), &q, &qd).py_err()
+    }
+
+    /// Potential energy V(q) = −Σ mᵢ g₀ · cᵢ in J.
+    fn potential_energy(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let q = self.q(q, "q")?;
+        dynamics::potential_energy(&self.chain, &mut self.ws(), &q).py_err()
+    }
+
+    /// Task Jacobians of K configurations Q (K, n), shape (K, m, n); parallel, GIL released.
+    #[pyo3(signature = (Q, task="pose"))]
+    #[allow(non_snake_case)]
+    fn jacobians<'py>(
+        &self,
+        py: Python<'py>,
+        Q: &Bound<'py, PyAny>,
+        task: &str,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (t, _) = self.rows(task)?;
+        let n = self.chain.dof();
+        let (k, qs) = rows(Q, "Q", n)?;
+        let mut out = zeros(k.saturating_mul(t.dim() * n), "jacobians")?;
+        blocked_by(py, SIGNAL_BLOCK, n, t.dim() * n, &qs, &mut out, |q, o| {
+            batch::jacobians(&self.chain, &t, q, o)
+        })?;
+        out_nd(py, out, &[k, t.dim(), n])
+    }
+
+    /// Mass matrices of K configurations, shape (K, n, n); parallel, GIL released.
+    #[allow(non_snake_case)]
+    fn mass_matrices<'py>(
+        &self,
+        py: Python<'py>,
+        Q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.chain.dof();
+        let (k, qs) = rows(Q, "Q", n)?;
+        let mut out = zeros(k.saturating_mul(n * n), "mass_matrices")?;
+        blocked_by(py, SIGNAL_BLOCK, n, n * n, &qs, &mut out, |q, o| {
+            batch::mass_matrices(&self.chain, q, o)
+        })?;
+        out_nd(py, out, &[k, n, n])
+    }
+
+    /// Inverse mass matrices of K configurations, shape (K, n, n); parallel, GIL released.
+    #[allow(non_snake_case)]
+    fn inverse_mass_matrices<'py>(
+        &self,
+        py: Python<'py>,
+        Q: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.chain.dof();
+        let (k, qs) = rows(Q, "Q", n)?;
+        let mut out = zeros(k.saturating_mul(n * n), "inverse_mass_matrices")?;
+        blocked_by(py, SIGNAL_BLOCK, n, n * n, &qs, &mut out, |q, o| {
+            batch::inverse_mass_matrices(&self.chain, q, o)
+        })?;
+        out_nd(py, out, &[k, n, n])
+    }
+
+    /// ``count`` configurations (count, n) whose task Jacobian has σ_min ≥ ``threshold``
+    /// (thesis Algorithm 1), drawn uniformly inside ``bounds`` (default: the URDF's joint
+    /// limits, [−π, π] where it gives none), optionally with the task coordinates inside
+    /// ``region``. Deterministic for a seed; all cores, GIL released.
+    #[pyo3(signature = (count, task="xyz", threshold=0.05, bounds=None, region=None, seed=0, max_draws=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn sample_configurations<'py>(
+        &self,
+        py: Python<'py>,
+        count: i64,
+        task: &str,
+        threshold: f64,
+        bounds: Option<&Bound<'py, PyAny>>,
+        region: Option<&Bound<'py, PyAny>>,
+        seed: i64,
+        max_draws: Option<i64>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let (t, _) = self.rows(task)?;
+        let n = self.chain.dof();
+        let limits: Vec<[f64; 2]> = self
+            .chain
+            .limits()
+            .iter()
+            .map(|l| {
+                l.map_or([-std::f64::consts::PI, std::f64::consts::PI], |(a, b)| {
+                    [a, b]
+                })
+            })
+            .collect();
+        let opts = SamplingOptions {
+            count: non_negative(count, "count")?,
+            threshold: finite(threshold, "threshold")?,
+            bounds: Some(match bounds {
+                Some(b) => boxes(b, "bounds", n, false)?,
+                None => limits,
+            }),
+            region: region
+                .map(|r| boxes(r, "region", t.dim(), true))
+                .transpose()?,
+            seed: non_negative(seed, "seed")? as u64,
+            max_draws: max_draws
+                .map(|d| non_negative(d, "max_draws"))
+                .transpose()?,
+        };
+        let check = SignalCheck::default();
+        let stop = || check.stop();
+        let out = match py.detach(|| sample_configurations_until(&self.chain, &t, &opts, &stop)) {
+            Ok(out) => out,
+            Err(osmc_core::OsmcError::Interrupted { .. }) => return Err(check.error()),
+            Err(e) => return Err(crate::errors::to_py(e)),
+        };
+        out_nd(py, out, &[opts.count, n])
+    }
+}
