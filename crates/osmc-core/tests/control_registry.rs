@@ -108,6 +108,40 @@ fn every_registered_controller_steps_without_allocating() {
         }
     }
 
+    // The same table builds every controller for a spatial chain (position task x, y).
+    let arm =
+        osmc_core::spatial::urdf::parse_spatial_urdf(osmc_core::spatial::urdf::EXAMPLE_URDF, None)
+            .expect("spatial arm");
+    for reg in REGISTRY {
+        let mut ctl = control::build(reg.name, &arm, Some(&mlp), &spec(task, 3, &q0))
+            .unwrap_or_else(|e| panic!("{} on the spatial arm: {e}", reg.name));
+        step(ctl.as_mut(), 0);
+        let n = (0..ATTEMPTS)
+            .map(|_| {
+                let before = ALLOCATIONS.load(Ordering::SeqCst);
+                for i in 0..STEPS {
+                    step(ctl.as_mut(), i);
+                }
+                ALLOCATIONS.load(Ordering::SeqCst) - before
+            })
+            .min()
+            .unwrap_or(usize::MAX);
+        assert_eq!(n, 0, "{} on the spatial arm allocated {n} times", reg.name);
+        assert!(
+            ctl.output().command.iter().all(|t| t.is_finite()),
+            "{}",
+            reg.name
+        );
+    }
+    let e = control::build(
+        "task_impedance",
+        &arm,
+        None,
+        &spec(Task::parse("xphi").expect("task"), 3, &q0),
+    )
+    .expect_err("a spatial chain has no phi");
+    assert!(e.to_string().contains("phi"), "{e}");
+
     // The uniform step is the controller's own step.
     let mut ctl = control::build(
         "augmented_impedance",

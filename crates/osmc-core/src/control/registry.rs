@@ -11,6 +11,7 @@ use crate::control::gains::JointImpedance;
 use crate::coords::Coordinates;
 use crate::error::{OsmcError, Result};
 use crate::robot::RobotModel;
+use crate::spatial::SpatialChain;
 use crate::task::Task;
 
 /// Default gain of the resolved-rate correction q̇ = J⁺(ẋ_d + k (x_d − f)) (1/s).
@@ -116,6 +117,8 @@ pub type BuildFn<R> = fn(&R, Option<&Coordinates>, &ControllerSpec) -> Result<Bo
 pub struct BuildFns {
     /// For [`PlanarChain`].
     pub planar: BuildFn<PlanarChain>,
+    /// For [`SpatialChain`].
+    pub spatial: BuildFn<SpatialChain>,
 }
 
 /// A robot model the registry can build every controller for.
@@ -130,11 +133,18 @@ impl RegistryRobot for PlanarChain {
     }
 }
 
+impl RegistryRobot for SpatialChain {
+    fn constructor(fns: &BuildFns) -> BuildFn<Self> {
+        fns.spatial
+    }
+}
+
 /// [`BuildFns`] from a controller's generic `fn build<R: RobotModel>(…)`.
 macro_rules! build_fns {
     ($build:ident) => {
         $crate::control::registry::BuildFns {
             planar: $build::<$crate::chain::PlanarChain>,
+            spatial: $build::<$crate::spatial::SpatialChain>,
         }
     };
 }
