@@ -84,6 +84,22 @@ pub trait RobotModel: Clone + Send + Sync + std::fmt::Debug + 'static {
     /// (a planar chain has x, y, φ at rows 0, 1, 2).
     fn pose_row(&self, axis: TaskAxis) -> Option<usize>;
 
+    /// Refuses a task (already resolved to rows) this model cannot control, e.g. a partial
+    /// orientation; every axis the model has is accepted by default.
+    fn check_task(&self, _task: &Task, _rows: &TaskRows) -> Result<()> {
+        Ok(())
+    }
+
+    /// The task error e = x ⊖ x_d of two task vectors (m each) into `out`: x − x_d by
+    /// default; a model with orientation rows returns the rotation error there (for a
+    /// spatial chain log(R R_dᵀ), the world-frame rotation vector taking R_d to R), so that
+    /// ė = J q̇ − ẋ_d with the pose Jacobian's angular-velocity rows. Allocation-free.
+    fn task_error(&self, task: &TaskRows, x: &[f64], x_d: &[f64], out: &mut [f64]) {
+        for i in 0..task.dim() {
+            out[i] = x[i] - x_d[i];
+        }
+    }
+
     /// Resolves `task` against this model's pose; `InvalidTask` names an axis it lacks.
     fn task_rows(&self, task: &Task) -> Result<TaskRows> {
         let mut rows = [0; MAX_TASK_DIM];
@@ -98,10 +114,12 @@ pub trait RobotModel: Clone + Send + Sync + std::fmt::Debug + 'static {
                 ),
             })?;
         }
-        Ok(TaskRows {
+        let resolved = TaskRows {
             rows,
             len: task.dim(),
-        })
+        };
+        self.check_task(task, &resolved)?;
+        Ok(resolved)
     }
 
     /// The names of the pose axes in row order, for messages ("x, y, phi").

@@ -352,3 +352,53 @@ fn the_shipped_seven_dof_arms_load() {
     let xarm = load_spatial_urdf(&root.join("xarm7.urdf"), None).expect("one leaf");
     assert_eq!(xarm.tip_name(), "link_eef");
 }
+
+/// The pose task's error lives on SO(3): e = x ⊖ x_d has ė = J q̇ at x = x_d (the rows of the
+/// frame Jacobian), pose IK on the Panda converges through it, and a partial orientation
+/// task is refused.
+#[test]
+fn pose_tasks_use_the_rotation_error() {
+    let mut r = rng(21);
+    let chain = random_spatial_chain(&mut r, 7);
+    let pose = Task::parse("pose").expect("task");
+    let rows = chain.task_rows(&pose).expect("rows");
+    let mut ws = SpatialWorkspace::new(&chain);
+    for _ in 0..5 {
+        let (q, qd, _) = state(&mut r, 7);
+        let mut x0 = [0.0; 6];
+        chain.tip_pose(&mut ws, &q, &mut x0).expect("pose");
+        let at = |ws: &mut SpatialWorkspace, h: f64| {
+            let mut x = [0.0; 6];
+            chain.tip_pose(ws, &plus(&q, &qd, h), &mut x).expect("pose");
+            let mut e = [0.0; 6];
+            chain.task_error(&rows, &x, &x0, &mut e);
+            DMatrix::from_column_slice(6, 1, &e)
+        };
+        let rate = (at(&mut ws, FD_STEP) - at(&mut ws, -FD_STEP)) / (2.0 * FD_STEP);
+        let j = sk::jacobian(&chain, &mut ws, &q).expect("J").clone();
+        let want = &j * DMatrix::from_column_slice(7, 1, &qd);
+        assert_close(&rate, &want, FD_TOL, "d/dt (x ⊖ x_d) = J q̇");
+    }
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/urdf");
+    let panda = osmc_core::spatial::urdf::load_spatial_urdf(
+        &root.join("panda.urdf"),
+        Some("panda_hand_tcp"),
+    )
+    .expect("panda");
+    let target_q = [0.4, -0.3, 0.2, -2.0, 0.3, 1.8, 0.6];
+    let mut target = [0.0; 6];
+    let mut pws = SpatialWorkspace::new(&panda);
+    panda
+        .tip_pose(&mut pws, &target_q, &mut target)
+        .expect("pose");
+    let start: Vec<f64> = target_q.iter().map(|v| v + 0.25).collect();
+    let q = osmc_core::control::solve_task_ik(&panda, &pose, &start, &target, &Default::default())
+        .expect("pose IK converges");
+    let want = sk::frame_pose(&panda, &mut pws, &target_q).expect("pose");
+    let got = sk::frame_pose(&panda, &mut pws, &q).expect("pose");
+    assert!((got - want).amax() < 1e-8, "{got}\n{want}");
+    let e = panda
+        .task_rows(&Task::parse("xyzrx").expect("task"))
+        .expect_err("partial");
+    assert!(e.to_string().contains("orientation"), "{e}");
+}

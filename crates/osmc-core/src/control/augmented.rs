@@ -218,9 +218,9 @@ impl<C: SelfMotionCoordinates, R: RobotModel> AugmentedImpedance<C, R> {
             .damping
             .from_inverse_mass(&st.lambda, &self.config.gains, "J_a M⁻¹ J_aᵀ")?;
         let out = &mut ws.out;
+        chain.task_error(&rows, &st.x, x_d, &mut out.x_error);
         for i in 0..m {
             out.x[i] = st.x[i];
-            out.x_error[i] = st.x[i] - x_d[i];
             ws.e[i] = out.x_error[i];
         }
         for i in 0..n - m {

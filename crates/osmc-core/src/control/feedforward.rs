@@ -279,9 +279,7 @@ impl<C: SelfMotionCoordinates, R: RobotModel> FeedforwardController<C, R> {
         }
         mat_vec(ws.damping.mass(), &ws.rhs, &mut out.f_ff);
         // Feedback (6.7)
-        for i in 0..m {
-            out.xa_error[i] = st.x[i] - xa_d[i];
-        }
+        chain.task_error(&rows, &st.x, &xa_d[..m], &mut out.xa_error[..m]);
         for i in m..n {
             out.xa_error[i] = st.xi[i - m] - xa_d[i];
         }

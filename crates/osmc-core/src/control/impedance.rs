@@ -259,9 +259,9 @@ pub(crate) fn task_impedance_step<R: RobotModel>(
         .from_inverse_mass(&ws.lambda, &config.gains, "J M⁻¹ Jᵀ")?;
     let out = &mut ws.out;
     mat_vec(&ws.j, qd, &mut out.x_dot);
+    chain.task_error(&rows, &ws.x, x_d, &mut out.x_error);
     for i in 0..m {
         out.x[i] = ws.x[i];
-        out.x_error[i] = ws.x[i] - x_d[i];
         ws.v[i] = out.x_dot[i] - x_d_dot[i];
     }
     let k = config.gains.stiffness();

@@ -60,10 +60,12 @@ impl<R: RobotModel> Controller for JacobianTransposePd<R> {
         self.chain.stage_gravity(&mut self.ws);
         let j = self.ws.jacobian();
         let (k, z) = (self.gains.stiffness(), self.gains.damping_ratios());
+        // The error x ⊖ x_d into f first, then f = −K e − D (J q̇ − ẋ_d).
+        self.chain
+            .task_error(&self.rows, &self.x, sp.pos, &mut self.f);
         for (i, &r) in self.rows.rows().iter().enumerate() {
             let xd: f64 = (0..n).map(|c| j[(r, c)] * s.qd[c]).sum();
-            self.f[i] =
-                -k[i] * (self.x[i] - sp.pos[i]) - 2.0 * z[i] * k[i].sqrt() * (xd - sp.vel[i]);
+            self.f[i] = -k[i] * self.f[i] - 2.0 * z[i] * k[i].sqrt() * (xd - sp.vel[i]);
         }
         for c in 0..n {
             self.tau[c] = self

@@ -133,9 +133,9 @@ impl<C: SelfMotionCoordinates, R: RobotModel> KinematicController<C, R> {
         st.kinematics(&self.chain, &rows, &self.coords, q, None)?;
         let k = self.config.stiffness.values();
         let out = &mut ws.out;
+        self.chain.task_error(&rows, &st.x, x_d, &mut out.x_error);
         for i in 0..m {
             out.x[i] = st.x[i];
-            out.x_error[i] = st.x[i] - x_d[i];
             ws.ke[i] = -k[i] * out.x_error[i];
         }
         for i in 0..n - m {

@@ -171,8 +171,10 @@ impl<R: RobotModel> PseudoInverseResolver<R> {
                 threshold: self.singular_threshold,
             });
         }
-        for i in 0..m {
-            ws.y[i] = if target { v[i] - ws.out.x[i] } else { v[i] };
+        if target {
+            self.chain.task_error(&rows, v, &ws.out.x, &mut ws.y);
+        } else {
+            ws.y.copy_from_slice(v);
         }
         cholesky_solve_in_place(&ws.chol, &mut ws.y);
         tr_mat_vec(&ws.j, &ws.y, &mut ws.out.dq);
@@ -316,8 +318,10 @@ impl<C: SelfMotionCoordinates, R: RobotModel> AugmentedResolver<C, R> {
         }
         ws.out.x.copy_from_slice(&st.x);
         ws.out.xi.copy_from_slice(&st.xi);
-        for i in 0..m {
-            ws.rhs[i] = if target { v[i] - st.x[i] } else { v[i] };
+        if target {
+            self.chain.task_error(&rows, v, &st.x, &mut ws.rhs[..m]);
+        } else {
+            ws.rhs[..m].copy_from_slice(v);
         }
         for i in 0..n - m {
             ws.rhs[m + i] = self.config.xi_gain * (xi_ref[i] - st.xi[i]);
@@ -448,9 +452,7 @@ pub fn solve_task_ik<R: RobotModel>(
         chain.stage_positions(&mut ws, q);
         chain.staged_task_pose(&ws, &rows, &mut x);
         select_task_rows(&rows, ws.jacobian(), jac)?;
-        for i in 0..m {
-            e[i] = x0[i] - x[i];
-        }
+        chain.task_error(&rows, x0, &x, e);
         Ok(())
     })
 }
@@ -476,9 +478,7 @@ pub fn solve_augmented_ik<C: SelfMotionCoordinates, R: RobotModel>(
     damped_newton(q0, n, cfg, |q, e, jac| {
         check_vec("q (ik iterate)", q, n)?;
         st.kinematics(chain, &rows, coords, q, None)?;
-        for i in 0..m {
-            e[i] = x0[i] - st.x[i];
-        }
+        chain.task_error(&rows, x0, &st.x, &mut e[..m]);
         for i in 0..n - m {
             e[m + i] = xi0[i] - st.xi[i];
         }

@@ -183,7 +183,26 @@ pub fn jacobian_dot_times_qdot(
 /// derivative; the rotation vector's derivative is *not* the angular velocity (orientation
 /// tasks need an error on SO(3)).
 pub(crate) fn pose_vector(ws: &SpatialWorkspace, pose: &mut [f64]) {
-    let rv = nalgebra::Rotation3::from_matrix_unchecked(ws.tip_rot).scaled_axis();
+    let r = nalgebra::Rotation3::from_matrix_unchecked(ws.tip_rot);
+    let rv = rotation_log(&nalgebra::UnitQuaternion::from_rotation_matrix(&r));
     pose[..3].copy_from_slice(ws.tip_pos.as_slice());
     pose[3..6].copy_from_slice(rv.as_slice());
+}
+
+/// log of a rotation as a rotation vector (axis × angle, angle in [0, π]) by
+/// θ = 2 atan2(|v|, w) on the quaternion (w, v) with w ≥ 0: accurate to rounding for small
+/// angles, where an acos of the trace (or of w) loses half the digits (1e-6 relative at
+/// θ = 2e-5).
+pub(crate) fn rotation_log(q: &nalgebra::UnitQuaternion<f64>) -> Vector3<f64> {
+    let (mut w, mut v) = (q.scalar(), q.imag());
+    if w < 0.0 {
+        w = -w;
+        v = -v;
+    }
+    let s = v.norm();
+    if s < f64::EPSILON {
+        // θ/s → 2/w as s → 0 (w → 1).
+        return v * (2.0 / w);
+    }
+    v * (2.0 * s.atan2(w) / s)
 }

@@ -34,8 +34,8 @@ pub use model::{BodyInertia, JointKind, MAX_SPATIAL_DOF, SpatialChain, SpatialJo
 pub use workspace::SpatialWorkspace;
 
 use crate::error::{OsmcError, Result, check_vec};
-use crate::robot::{RobotData, RobotModel, TaskSpace};
-use crate::task::TaskAxis;
+use crate::robot::{RobotData, RobotModel, TaskRows, TaskSpace};
+use crate::task::{Task, TaskAxis};
 use nalgebra::{DMatrix, DVector};
 
 impl RobotData for SpatialWorkspace {
@@ -74,6 +74,39 @@ impl RobotModel for SpatialChain {
             TaskAxis::Ry => Some(4),
             TaskAxis::Rz => Some(5),
             TaskAxis::Phi => None,
+        }
+    }
+    fn check_task(&self, task: &Task, rows: &TaskRows) -> Result<()> {
+        let orientation = rows.rows().iter().filter(|&&r| r >= 3).count();
+        if orientation != 0 && orientation != 3 {
+            return Err(OsmcError::InvalidTask {
+                task: task.to_string(),
+                reason: format!(
+                    "{orientation} of the 3 orientation axes rx, ry, rz: an orientation task needs all three (an error on SO(3)); positions x, y, z may be any subset"
+                ),
+            });
+        }
+        Ok(())
+    }
+    fn task_error(&self, task: &TaskRows, x: &[f64], x_d: &[f64], out: &mut [f64]) {
+        let mut at = [usize::MAX; 3];
+        for (i, &r) in task.rows().iter().enumerate() {
+            if r >= 3 {
+                at[r - 3] = i;
+            } else {
+                out[i] = x[i] - x_d[i];
+            }
+        }
+        if at[0] != usize::MAX {
+            let rv = |v: &[f64]| {
+                nalgebra::UnitQuaternion::from_scaled_axis(nalgebra::Vector3::new(
+                    v[at[0]], v[at[1]], v[at[2]],
+                ))
+            };
+            let e = kinematics::rotation_log(&(rv(x) * rv(x_d).inverse()));
+            for k in 0..3 {
+                out[at[k]] = e[k];
+            }
         }
     }
     fn workspace(&self) -> SpatialWorkspace {
