@@ -5,42 +5,79 @@
 //! it from a function compiled with the detected target features (AVX2/FMA …), so the
 //! loops, including the inlined [`tanh`], auto-vectorise for them. (A closure passed to
 //! `Arch::dispatch` is not reliably inlined there and then runs as scalar SSE2 code.)
+//!
+//! The kernels are generic over [`Act`], the element type with its branch-free tanh: f64
+//! ([`tanh`]) and f32 ([`tanh_f32`]). Each instance is monomorphised and inlined into
+//! pulp's feature-specific function exactly like a concrete one.
 
 use super::tanh::tanh;
+use super::tanh_f32::tanh_f32;
 use pulp::{Simd, WithSimd};
+use std::ops::{Add, Mul, MulAssign, Sub};
 
-/// a ← tanh a.
-struct Value<'a> {
-    a: &'a mut [f64],
+/// An element type of the network's elementwise work: arithmetic, the constants the
+/// derivative factors need, and a tanh that vectorises when inlined into a loop.
+pub trait Act:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + MulAssign + 'static
+{
+    /// 1.
+    const ONE: Self;
+    /// 2.
+    const TWO: Self;
+    /// tanh of one element, branch-free (see the tanh modules for method and accuracy).
+    fn fast_tanh(self) -> Self;
 }
 
-impl WithSimd for Value<'_> {
+impl Act for f64 {
+    const ONE: f64 = 1.0;
+    const TWO: f64 = 2.0;
+    #[inline(always)]
+    fn fast_tanh(self) -> f64 {
+        tanh(self)
+    }
+}
+
+impl Act for f32 {
+    const ONE: f32 = 1.0;
+    const TWO: f32 = 2.0;
+    #[inline(always)]
+    fn fast_tanh(self) -> f32 {
+        tanh_f32(self)
+    }
+}
+
+/// a ← tanh a.
+struct Value<'a, T> {
+    a: &'a mut [T],
+}
+
+impl<T: Act> WithSimd for Value<'_, T> {
     type Output = ();
     #[inline(always)]
     fn with_simd<S: Simd>(self, _simd: S) {
         for x in self.a.iter_mut() {
-            *x = tanh(*x);
+            *x = x.fast_tanh();
         }
     }
 }
 
 /// a ← tanh a, then every direction column d ← (1 − a²) ⊙ d (forward accumulation).
-struct WithDirections<'a> {
-    a: &'a mut [f64],
-    dirs: &'a mut [f64],
+struct WithDirections<'a, T> {
+    a: &'a mut [T],
+    dirs: &'a mut [T],
 }
 
-impl WithSimd for WithDirections<'_> {
+impl<T: Act> WithSimd for WithDirections<'_, T> {
     type Output = ();
     #[inline(always)]
     fn with_simd<S: Simd>(self, _simd: S) {
         for x in self.a.iter_mut() {
-            *x = tanh(*x);
+            *x = x.fast_tanh();
         }
         let a = &*self.a;
         for col in self.dirs.chunks_exact_mut(a.len()) {
             for (d, &h) in col.iter_mut().zip(a) {
-                *d *= 1.0 - h * h;
+                *d *= T::ONE - h * h;
             }
         }
     }
@@ -48,13 +85,13 @@ impl WithSimd for WithDirections<'_> {
 
 /// Value, first and second derivative along a line: with h = tanh z,
 /// ḣ = (1 − h²) ż, ḧ = (1 − h²) z̈ − 2 h (1 − h²) ż².
-struct SecondOrder<'a> {
-    z: &'a mut [f64],
-    zd: &'a mut [f64],
-    zdd: &'a mut [f64],
+struct SecondOrder<'a, T> {
+    z: &'a mut [T],
+    zd: &'a mut [T],
+    zdd: &'a mut [T],
 }
 
-impl WithSimd for SecondOrder<'_> {
+impl<T: Act> WithSimd for SecondOrder<'_, T> {
     type Output = ();
     #[inline(always)]
     fn with_simd<S: Simd>(self, _simd: S) {
@@ -64,51 +101,51 @@ impl WithSimd for SecondOrder<'_> {
             .zip(self.zd.iter_mut())
             .zip(self.zdd.iter_mut())
         {
-            let h = tanh(*x);
-            let d = 1.0 - h * h;
+            let h = x.fast_tanh();
+            let d = T::ONE - h * h;
             let v = *zd;
             *x = h;
             *zd = d * v;
-            *zdd = d * *zdd - 2.0 * h * d * v * v;
+            *zdd = d * *zdd - T::TWO * h * d * v * v;
         }
     }
 }
 
 /// Every column g of `cols` ← (1 − h²) ⊙ g (reverse accumulation: Gᵀ ← D Gᵀ).
-struct ScaleColumns<'a> {
-    cols: &'a mut [f64],
-    h: &'a [f64],
+struct ScaleColumns<'a, T> {
+    cols: &'a mut [T],
+    h: &'a [T],
 }
 
-impl WithSimd for ScaleColumns<'_> {
+impl<T: Act> WithSimd for ScaleColumns<'_, T> {
     type Output = ();
     #[inline(always)]
     fn with_simd<S: Simd>(self, _simd: S) {
         for col in self.cols.chunks_exact_mut(self.h.len()) {
             for (g, &hi) in col.iter_mut().zip(self.h) {
-                *g *= 1.0 - hi * hi;
+                *g *= T::ONE - hi * hi;
             }
         }
     }
 }
 
 /// a ← tanh a.
-pub fn tanh_layer(arch: pulp::Arch, a: &mut [f64]) {
+pub fn tanh_layer<T: Act>(arch: pulp::Arch, a: &mut [T]) {
     arch.dispatch(Value { a });
 }
 
 /// a ← tanh a and each `a.len()`-long column of `dirs` scaled by 1 − a².
-pub fn tanh_layer_with_directions(arch: pulp::Arch, a: &mut [f64], dirs: &mut [f64]) {
+pub fn tanh_layer_with_directions<T: Act>(arch: pulp::Arch, a: &mut [T], dirs: &mut [T]) {
     arch.dispatch(WithDirections { a, dirs });
 }
 
 /// (z, ż, z̈) ← (h, ḣ, ḧ) of h = tanh z along a line (equal lengths).
-pub fn tanh_layer_second_order(arch: pulp::Arch, z: &mut [f64], zd: &mut [f64], zdd: &mut [f64]) {
+pub fn tanh_layer_second_order<T: Act>(arch: pulp::Arch, z: &mut [T], zd: &mut [T], zdd: &mut [T]) {
     arch.dispatch(SecondOrder { z, zd, zdd });
 }
 
 /// Each `h.len()`-long column of `cols` scaled by 1 − h² (h = the layer's tanh output).
-pub fn scale_by_tanh_derivative(arch: pulp::Arch, cols: &mut [f64], h: &[f64]) {
+pub fn scale_by_tanh_derivative<T: Act>(arch: pulp::Arch, cols: &mut [T], h: &[T]) {
     arch.dispatch(ScaleColumns { cols, h });
 }
 

@@ -210,7 +210,23 @@ impl JointDifferences {
     }
 }
 
-impl SelfMotionCoordinates for JointDifferences {
+impl JointDifferences {
+    /// n (the same in every scalar).
+    pub fn input_dim(&self) -> usize {
+        self.signs.len()
+    }
+
+    /// r = n − 1 (the same in every scalar).
+    pub fn output_dim(&self) -> usize {
+        self.signs.len() - 1
+    }
+
+    /// The (empty) workspace, in every scalar.
+    pub fn workspace(&self) {}
+}
+
+/// In any scalar: the signs are ±1, so ξ is one subtraction in f32 as in f64.
+impl<T: Real> SelfMotionCoordinates<T> for JointDifferences {
     type Workspace = ();
 
     fn input_dim(&self) -> usize {
@@ -223,13 +239,15 @@ impl SelfMotionCoordinates for JointDifferences {
 
     fn workspace(&self) -> Self::Workspace {}
 
-    fn value(&self, _ws: &mut (), q: &[f64], phi: &mut [f64]) -> Result<()> {
+    fn value(&self, _ws: &mut (), q: &[T], phi: &mut [T]) -> Result<()> {
         let n = self.signs.len();
-        check_vec("q", q, n)?;
-        check_out("phi", phi, n - 1)?;
-        let s = &self.signs;
+        check_input("q", q, n)?;
+        if phi.len() != n - 1 {
+            return Err(OsmcError::dim("phi", n - 1, phi.len()));
+        }
+        let s = |k: usize| T::from_subset(&self.signs[k]);
         for k in 0..n - 1 {
-            phi[k] = s[k] * q[k] - s[k + 1] * q[k + 1];
+            phi[k] = s(k) * q[k] - s(k + 1) * q[k + 1];
         }
         Ok(())
     }
@@ -237,33 +255,35 @@ impl SelfMotionCoordinates for JointDifferences {
     fn value_and_jacobian(
         &self,
         ws: &mut (),
-        q: &[f64],
-        phi: &mut [f64],
-        jac: &mut DMatrix<f64>,
+        q: &[T],
+        phi: &mut [T],
+        jac: &mut DMatrix<T>,
     ) -> Result<()> {
         let n = self.signs.len();
-        check_jac(jac, n - 1, n)?;
+        if jac.shape() != (n - 1, n) {
+            return Err(OsmcError::dim(
+                "N",
+                format!("({}, {n})", n - 1),
+                format!("{:?}", jac.shape()),
+            ));
+        }
         self.value(ws, q, phi)?;
-        jac.fill(0.0);
+        jac.fill(T::zero());
         for k in 0..n - 1 {
-            jac[(k, k)] = self.signs[k];
-            jac[(k, k + 1)] = -self.signs[k + 1];
+            jac[(k, k)] = T::from_subset(&self.signs[k]);
+            jac[(k, k + 1)] = -T::from_subset(&self.signs[k + 1]);
         }
         Ok(())
     }
 
-    fn jacobian_dot_times(
-        &self,
-        _ws: &mut (),
-        q: &[f64],
-        qd: &[f64],
-        out: &mut [f64],
-    ) -> Result<()> {
+    fn jacobian_dot_times(&self, _ws: &mut (), q: &[T], qd: &[T], out: &mut [T]) -> Result<()> {
         let n = self.signs.len();
-        check_vec("q", q, n)?;
-        check_vec("qd", qd, n)?;
-        check_out("Ndot qd", out, n - 1)?;
-        out.fill(0.0);
+        check_input("q", q, n)?;
+        check_input("qd", qd, n)?;
+        if out.len() != n - 1 {
+            return Err(OsmcError::dim("Ndot qd", n - 1, out.len()));
+        }
+        out.fill(T::zero());
         Ok(())
     }
 }
@@ -375,6 +395,96 @@ impl TwoLinkInverseMassPhi {
         let r = self.relative(q);
         r[0] + r[1] - self.alpha * self.primitive(r[1] + self.delta)
     }
+
+    /// N = (s₁, s₂(1 − α/(α + β cos u))).
+    fn eval_jacobian(&self, q: &[f64]) -> [f64; 2] {
+        let den = self.alpha + self.beta * (self.relative(q)[1] + self.delta).cos();
+        [self.signs[0], self.signs[1] * (1.0 - self.alpha / den)]
+    }
+
+    /// Ṅq̇ = φ₂₂ q̇₂².
+    fn eval_jacobian_dot_times(&self, q: &[f64], qd: &[f64]) -> f64 {
+        let u = self.relative(q)[1] + self.delta;
+        let den = self.alpha + self.beta * u.cos();
+        -self.alpha * self.beta * u.sin() / (den * den) * qd[1] * qd[1]
+    }
+
+    /// n = 2 (the same in every scalar).
+    pub fn input_dim(&self) -> usize {
+        2
+    }
+
+    /// r = 1 (the same in every scalar).
+    pub fn output_dim(&self) -> usize {
+        1
+    }
+
+    /// The (empty) workspace, in every scalar.
+    pub fn workspace(&self) {}
+}
+
+/// Lengths and finiteness of an f32 input, widened into a 2-array.
+fn widen2(what: &str, v: &[f32]) -> Result<[f64; 2]> {
+    check_input(what, v, 2)?;
+    Ok([f64::from(v[0]), f64::from(v[1])])
+}
+
+/// In f32 the closed form is evaluated in f64 on the widened input and rounded once: the
+/// primitive F(u) = (2/s) atan(k tan(u/2)) + … would lose digits to cancellation in
+/// ξ = q₁ + q₂ − α F(u) if evaluated in f32, and costs a few ns either way.
+impl SelfMotionCoordinates<f32> for TwoLinkInverseMassPhi {
+    type Workspace = ();
+
+    fn input_dim(&self) -> usize {
+        2
+    }
+
+    fn output_dim(&self) -> usize {
+        1
+    }
+
+    fn workspace(&self) -> Self::Workspace {}
+
+    fn value(&self, _ws: &mut (), q: &[f32], phi: &mut [f32]) -> Result<()> {
+        let q = widen2("q", q)?;
+        if phi.len() != 1 {
+            return Err(OsmcError::dim("phi", 1, phi.len()));
+        }
+        phi[0] = self.eval_value(&q) as f32;
+        Ok(())
+    }
+
+    fn value_and_jacobian(
+        &self,
+        ws: &mut (),
+        q: &[f32],
+        phi: &mut [f32],
+        jac: &mut DMatrix<f32>,
+    ) -> Result<()> {
+        if jac.shape() != (1, 2) {
+            return Err(OsmcError::dim("N", "(1, 2)", format!("{:?}", jac.shape())));
+        }
+        SelfMotionCoordinates::<f32>::value(self, ws, q, phi)?;
+        let n = self.eval_jacobian(&widen2("q", q)?);
+        jac[(0, 0)] = n[0] as f32;
+        jac[(0, 1)] = n[1] as f32;
+        Ok(())
+    }
+
+    fn jacobian_dot_times(
+        &self,
+        _ws: &mut (),
+        q: &[f32],
+        qd: &[f32],
+        out: &mut [f32],
+    ) -> Result<()> {
+        let (q, qd) = (widen2("q", q)?, widen2("qd", qd)?);
+        if out.len() != 1 {
+            return Err(OsmcError::dim("Ndot qd", 1, out.len()));
+        }
+        out[0] = self.eval_jacobian_dot_times(&q, &qd) as f32;
+        Ok(())
+    }
 }
 
 impl SelfMotionCoordinates for TwoLinkInverseMassPhi {
@@ -406,9 +516,9 @@ impl SelfMotionCoordinates for TwoLinkInverseMassPhi {
     ) -> Result<()> {
         check_jac(jac, 1, 2)?;
         self.value(ws, q, phi)?;
-        let den = self.alpha + self.beta * (self.relative(q)[1] + self.delta).cos();
-        jac[(0, 0)] = self.signs[0];
-        jac[(0, 1)] = self.signs[1] * (1.0 - self.alpha / den);
+        let n = self.eval_jacobian(q);
+        jac[(0, 0)] = n[0];
+        jac[(0, 1)] = n[1];
         Ok(())
     }
 
@@ -422,9 +532,7 @@ impl SelfMotionCoordinates for TwoLinkInverseMassPhi {
         check_vec("q", q, 2)?;
         check_vec("qd", qd, 2)?;
         check_out("Ndot qd", out, 1)?;
-        let u = self.relative(q)[1] + self.delta;
-        let den = self.alpha + self.beta * u.cos();
-        out[0] = -self.alpha * self.beta * u.sin() / (den * den) * qd[1] * qd[1];
+        out[0] = self.eval_jacobian_dot_times(q, qd);
         Ok(())
     }
 }

@@ -1,12 +1,14 @@
 //! [`Coordinates`]: the one run-time coordinate type — a trained [`Mlp`] or one of the
 //! analytic coordinates — used wherever the choice is made at run time (scenario files,
 //! the Python classes). Dispatch is a `match` on a closed enum, so the workspace needs no
-//! downcast and a call costs one branch.
+//! downcast and a call costs one branch. Evaluates in f64 (the default) or f32: the network
+//! through its f32 evaluation (the weights as trained), the analytic coordinates through
+//! their f32 implementations.
 
 use crate::chain::PlanarChain;
 use crate::coords::SelfMotionCoordinates;
 use crate::coords::analytic::{JointDifferences, JointSubset, TwoLinkInverseMassPhi};
-use crate::coords::mlp::{Mlp, MlpWorkspace};
+use crate::coords::mlp::{Mlp, MlpScalar, MlpWorkspace};
 use crate::error::{OsmcError, Result};
 use nalgebra::DMatrix;
 use std::sync::Arc;
@@ -31,11 +33,11 @@ pub enum Coordinates {
     TwoLinkInverseMassPhi(TwoLinkInverseMassPhi),
 }
 
-/// The workspace of [`Coordinates`].
+/// The workspace of [`Coordinates`] evaluated in `T`.
 #[derive(Debug)]
-pub enum CoordinatesWorkspace {
+pub enum CoordinatesWorkspace<T = f64> {
     /// The network's scratch.
-    Mlp(MlpWorkspace),
+    Mlp(MlpWorkspace<T>),
     /// Analytic coordinates need none.
     None,
 }
@@ -118,6 +120,39 @@ impl Coordinates {
         }
     }
 
+    /// n, the number of joints (the same in every scalar).
+    pub fn input_dim(&self) -> usize {
+        match self {
+            Coordinates::Mlp(c) => c.input_dim(),
+            Coordinates::JointSubset(c) => c.input_dim(),
+            Coordinates::JointDifferences(c) => c.input_dim(),
+            Coordinates::TwoLinkInverseMassPhi(c) => c.input_dim(),
+        }
+    }
+
+    /// r, the number of coordinates (the same in every scalar).
+    pub fn output_dim(&self) -> usize {
+        match self {
+            Coordinates::Mlp(c) => c.output_dim(),
+            Coordinates::JointSubset(c) => c.output_dim(),
+            Coordinates::JointDifferences(c) => c.output_dim(),
+            Coordinates::TwoLinkInverseMassPhi(c) => c.output_dim(),
+        }
+    }
+
+    /// The f64 workspace (`SelfMotionCoordinates::<f32>::workspace` makes the f32 one).
+    pub fn workspace(&self) -> CoordinatesWorkspace {
+        self.workspace_in::<f64>()
+    }
+
+    /// The workspace of an evaluation in `T`.
+    pub fn workspace_in<T: MlpScalar>(&self) -> CoordinatesWorkspace<T> {
+        match self {
+            Coordinates::Mlp(c) => CoordinatesWorkspace::Mlp(c.workspace_in::<T>()),
+            _ => CoordinatesWorkspace::None,
+        }
+    }
+
     /// The network, when these are learned coordinates.
     pub fn mlp(&self) -> Option<&Mlp> {
         match self {
@@ -152,58 +187,58 @@ macro_rules! dispatch {
     };
 }
 
-impl SelfMotionCoordinates for Coordinates {
-    type Workspace = CoordinatesWorkspace;
+/// The trait in one scalar: every variant implements it in f64 and f32.
+macro_rules! coordinates_in {
+    ($t:ty) => {
+        impl SelfMotionCoordinates<$t> for Coordinates {
+            type Workspace = CoordinatesWorkspace<$t>;
 
-    fn input_dim(&self) -> usize {
-        match self {
-            Coordinates::Mlp(c) => c.input_dim(),
-            Coordinates::JointSubset(c) => c.input_dim(),
-            Coordinates::JointDifferences(c) => c.input_dim(),
-            Coordinates::TwoLinkInverseMassPhi(c) => c.input_dim(),
+            fn input_dim(&self) -> usize {
+                Coordinates::input_dim(self)
+            }
+
+            fn output_dim(&self) -> usize {
+                Coordinates::output_dim(self)
+            }
+
+            fn workspace(&self) -> CoordinatesWorkspace<$t> {
+                self.workspace_in::<$t>()
+            }
+
+            fn value(
+                &self,
+                ws: &mut CoordinatesWorkspace<$t>,
+                q: &[$t],
+                phi: &mut [$t],
+            ) -> Result<()> {
+                dispatch!(self, ws, c, w => c.value(w, q, phi))
+            }
+
+            fn value_and_jacobian(
+                &self,
+                ws: &mut CoordinatesWorkspace<$t>,
+                q: &[$t],
+                phi: &mut [$t],
+                jac: &mut DMatrix<$t>,
+            ) -> Result<()> {
+                dispatch!(self, ws, c, w => c.value_and_jacobian(w, q, phi, jac))
+            }
+
+            fn jacobian_dot_times(
+                &self,
+                ws: &mut CoordinatesWorkspace<$t>,
+                q: &[$t],
+                qd: &[$t],
+                out: &mut [$t],
+            ) -> Result<()> {
+                dispatch!(self, ws, c, w => c.jacobian_dot_times(w, q, qd, out))
+            }
         }
-    }
-
-    fn output_dim(&self) -> usize {
-        match self {
-            Coordinates::Mlp(c) => c.output_dim(),
-            Coordinates::JointSubset(c) => c.output_dim(),
-            Coordinates::JointDifferences(c) => c.output_dim(),
-            Coordinates::TwoLinkInverseMassPhi(c) => c.output_dim(),
-        }
-    }
-
-    fn workspace(&self) -> CoordinatesWorkspace {
-        match self {
-            Coordinates::Mlp(c) => CoordinatesWorkspace::Mlp(c.workspace()),
-            _ => CoordinatesWorkspace::None,
-        }
-    }
-
-    fn value(&self, ws: &mut CoordinatesWorkspace, q: &[f64], phi: &mut [f64]) -> Result<()> {
-        dispatch!(self, ws, c, w => c.value(w, q, phi))
-    }
-
-    fn value_and_jacobian(
-        &self,
-        ws: &mut CoordinatesWorkspace,
-        q: &[f64],
-        phi: &mut [f64],
-        jac: &mut DMatrix<f64>,
-    ) -> Result<()> {
-        dispatch!(self, ws, c, w => c.value_and_jacobian(w, q, phi, jac))
-    }
-
-    fn jacobian_dot_times(
-        &self,
-        ws: &mut CoordinatesWorkspace,
-        q: &[f64],
-        qd: &[f64],
-        out: &mut [f64],
-    ) -> Result<()> {
-        dispatch!(self, ws, c, w => c.jacobian_dot_times(w, q, qd, out))
-    }
+    };
 }
+
+coordinates_in!(f64);
+coordinates_in!(f32);
 
 #[cfg(test)]
 mod tests {

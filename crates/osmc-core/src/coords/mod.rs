@@ -7,11 +7,13 @@ pub mod domain;
 pub mod dynamic;
 pub mod mlp;
 pub(crate) mod tanh;
+pub(crate) mod tanh_f32;
+pub(crate) mod tensors;
 pub mod weights;
 
 pub use domain::{Domain, DomainViolation};
 pub use dynamic::{ANALYTIC_NAMES, Coordinates, CoordinatesWorkspace};
-pub use mlp::{Accumulation, Mlp, MlpWorkspace, Normalisation};
+pub use mlp::{Accumulation, Mlp, MlpScalar, MlpWorkspace, Normalisation};
 pub use weights::{
     MAX_WEIGHTS_BYTES, Metric, ModelMetadata, RobotParams, load_weights, load_weights_from_bytes,
     save_weights, weights_to_bytes,

@@ -5,10 +5,15 @@
 //!
 //! Loading validates everything a controller relies on and returns
 //! [`OsmcError::Weights`] naming the tensor or metadata key and the shapes involved (or
-//! [`OsmcError::Io`] when the file cannot be read). F32 tensors are widened to f64.
+//! [`OsmcError::Io`] when the file cannot be read). The network's own consistency (bias
+//! lengths, chaining, finite numbers) is checked where the network is built
+//! (`coords/tensors.rs`, shared with [`Mlp::new`]); here only what the file adds: tensor
+//! names, dtypes and ranks, and agreement with the metadata (n inputs, r outputs). F32
+//! tensors are kept as f32 for the f32 evaluation and widened (exactly) for the f64 one.
 
 use super::domain::Domain;
 use super::mlp::{Mlp, Normalisation};
+use super::tensors::{RawLayer, Values, shape_str, weights_err};
 use crate::chain::{Link, PlanarChain};
 use crate::error::{OsmcError, Result};
 use crate::task::Task;
@@ -267,27 +272,6 @@ impl ModelMetadata {
     }
 }
 
-fn weights_err(tensor: impl Into<String>, reason: impl Into<String>) -> OsmcError {
-    OsmcError::Weights {
-        tensor: tensor.into(),
-        reason: reason.into(),
-    }
-}
-
-fn shape_str(shape: &[usize]) -> String {
-    match shape {
-        [a] => format!("({a},)"),
-        _ => format!(
-            "({})",
-            shape
-                .iter()
-                .map(|s| s.to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    }
-}
-
 /// Reads `path` with [`load_weights_from_bytes`]; a file that cannot be read is
 /// [`OsmcError::Io`].
 pub fn load_weights(path: impl AsRef<Path>) -> Result<(Mlp, ModelMetadata)> {
@@ -379,7 +363,6 @@ pub fn load_weights_from_bytes(bytes: &[u8]) -> Result<(Mlp, ModelMetadata)> {
     }
 
     let mut layers = Vec::with_capacity(count);
-    let mut prev_out = n;
     for l in 0..count {
         let wname = format!("layers.{l}.weight");
         let bname = format!("layers.{l}.bias");
@@ -398,30 +381,14 @@ pub fn load_weights_from_bytes(bytes: &[u8]) -> Result<(Mlp, ModelMetadata)> {
                 format!("shape {} must have 1 dimension (out,)", shape_str(&bs)),
             ));
         }
-        if bs[0] != rows {
+        if l == 0 && cols != n {
             return Err(weights_err(
-                &bname,
-                format!(
-                    "shape {} does not match {wname} of shape {}: expected ({rows},)",
-                    shape_str(&bs),
-                    shape_str(&ws)
-                ),
-            ));
-        }
-        if cols != prev_out {
-            let reason = if l == 0 {
+                &wname,
                 format!(
                     "shape {}: input size {cols} does not match the robot's n = {n} joints",
                     shape_str(&ws)
-                )
-            } else {
-                format!(
-                    "shape {} does not chain: layers.{}.weight has {prev_out} outputs, so {prev_out} inputs are expected",
-                    shape_str(&ws),
-                    l - 1
-                )
-            };
-            return Err(weights_err(&wname, reason));
+                ),
+            ));
         }
         if l == count - 1 && rows != r {
             return Err(weights_err(
@@ -433,12 +400,13 @@ pub fn load_weights_from_bytes(bytes: &[u8]) -> Result<(Mlp, ModelMetadata)> {
                 ),
             ));
         }
-        let wdata = to_f64(&wname, &w)?;
-        let bdata = to_f64(&bname, &b)?;
-        layers.push((wdata, [rows, cols], bdata));
-        prev_out = rows;
+        layers.push(RawLayer {
+            weight: read_values(&wname, &w)?,
+            shape: [rows, cols],
+            bias: read_values(&bname, &b)?,
+        });
     }
-    let mlp = Mlp::from_row_major(layers, meta.normalisation.clone())?;
+    let mlp = Mlp::from_raw(layers, meta.normalisation.clone())?;
     Ok((mlp, meta))
 }
 
@@ -448,18 +416,21 @@ fn get_tensor<'a>(tensors: &SafeTensors<'a>, name: &str) -> Result<TensorView<'a
         .map_err(|_| weights_err(name, "missing tensor"))
 }
 
-/// Widens an F32/F64 tensor to f64 and checks every element is finite.
-fn to_f64(name: &str, t: &TensorView<'_>) -> Result<Vec<f64>> {
+/// The numbers of an F32 or F64 tensor, in their own precision (finiteness is checked with
+/// the network, `tensors::check_network`).
+fn read_values(name: &str, t: &TensorView<'_>) -> Result<Values> {
     let data = t.data();
-    let values: Vec<f64> = match t.dtype() {
-        Dtype::F64 => data
-            .chunks_exact(8)
-            .map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
-            .collect(),
-        Dtype::F32 => data
-            .chunks_exact(4)
-            .map(|c| f64::from(f32::from_le_bytes([c[0], c[1], c[2], c[3]])))
-            .collect(),
+    Ok(match t.dtype() {
+        Dtype::F64 => Values::F64(
+            data.chunks_exact(8)
+                .map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
+                .collect(),
+        ),
+        Dtype::F32 => Values::F32(
+            data.chunks_exact(4)
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect(),
+        ),
         other => {
             return Err(weights_err(
                 name,
@@ -469,24 +440,7 @@ fn to_f64(name: &str, t: &TensorView<'_>) -> Result<Vec<f64>> {
                 ),
             ));
         }
-    };
-    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-        let shape = t.shape();
-        let at = if shape.len() == 2 {
-            format!("row {}, column {}", i / shape[1], i % shape[1])
-        } else {
-            format!("index {i}")
-        };
-        return Err(weights_err(
-            name,
-            format!(
-                "element at {at} of shape {} is not finite ({})",
-                shape_str(shape),
-                values[i]
-            ),
-        ));
-    }
-    Ok(values)
+    })
 }
 
 /// Classifies a safetensors parse failure: a file whose header announces more bytes than

@@ -25,20 +25,27 @@
 //!   ä' = (1 − a'²) z̈ − 2 a' (1 − a'²) ż²; input ȧ₀ = s ⊙ q̇, ä₀ = 0; output z̈_L = Ṅ q̇.
 //!
 //! Layer products use faer (single-threaded, `Par::Seq`), elementwise work (tanh, the
-//! derivative factors) runs vectorised under `pulp`'s runtime dispatch. Evaluation is f64;
-//! all scratch lives in an [`MlpWorkspace`], so no call allocates once it exists. The
-//! network and its value pass are here; the derivatives in `derivatives.rs`.
+//! derivative factors) runs vectorised under `pulp`'s runtime dispatch. The network
+//! evaluates in f64 (the default, `SelfMotionCoordinates<f64>`) or in f32
+//! (`SelfMotionCoordinates<f32>`, with the weights as trained: an F32 weight file's numbers
+//! are kept, not rounded back from f64) by one implementation generic over [`MlpScalar`]
+//! (`scalar.rs`), with the same accumulation choice. All scratch lives in an
+//! [`MlpWorkspace<T>`], so no call allocates once it exists. The network and its
+//! constructors are here; the value sweep in `sweep.rs`, the derivatives in `derivatives.rs`.
 
 mod derivatives;
+mod scalar;
+mod sweep;
 
-use super::SelfMotionCoordinates;
-use super::activation::tanh_layer;
-use crate::error::{OsmcError, Result};
-use faer::linalg::matmul::matmul;
-use faer::{Accum, Mat, MatMut, MatRef, Par};
+pub use scalar::MlpScalar;
+
+use super::tensors::{RawLayer, Values, check_network, check_normalisation, weights_err};
+use crate::error::Result;
+use faer::MatRef;
 use nalgebra::DMatrix;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use scalar::Params;
 
 /// Input normalisation q̃ = (q − offset) ⊙ scale, applied elementwise before layer 0.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -83,64 +90,57 @@ impl Accumulation {
 }
 
 /// A tanh multilayer perceptron ξ = φ(q) ∈ ℝʳ on ℝⁿ (thesis eq. 5.5): immutable, evaluated
-/// into an [`MlpWorkspace`].
+/// into an [`MlpWorkspace`], in f64 or f32.
+///
+/// The parameters are held in both scalars: the f64 copy is exact for weights given in f32
+/// or f64, the f32 copy holds an F32 file's numbers as stored (and the f32 rounding of
+/// weights given in f64).
 #[derive(Debug, Clone)]
 pub struct Mlp {
-    /// W_l, shape out_l × in_l (faer, column-major).
-    weights: Vec<Mat<f64>>,
-    /// W_lᵀ, shape in_l × out_l, column-major (i.e. W_l row-major): the same numbers in the
-    /// other layout, see [`Mlp::op`].
-    transposed: Vec<Mat<f64>>,
-    /// b_l, length out_l.
-    biases: Vec<Vec<f64>>,
-    /// o and s; identity (o = 0, s = 1) when absent.
-    offset: Vec<f64>,
-    scale: Vec<f64>,
-    normalised: bool,
+    p64: Params<f64>,
+    p32: Params<f32>,
+    /// The input normalisation as given (f64, as in the file's metadata).
+    normalisation: Option<Normalisation>,
     arch: pulp::Arch,
 }
 
-/// Preallocated scratch of one [`Mlp`] evaluation (see [`Mlp::workspace`]).
+/// Preallocated scratch of one [`Mlp`] evaluation in the scalar `T` (see
+/// [`Mlp::workspace`], [`Mlp::workspace_in`]).
 #[derive(Debug)]
-pub struct MlpWorkspace {
+pub struct MlpWorkspace<T = f64> {
     /// Network input block, n × COLS column-major: [q̃ | directions …].
-    input: Vec<f64>,
+    input: Vec<T>,
     /// Per layer l, out_l × COLS column-major: [a_l | derivatives …].
-    layer: Vec<Vec<f64>>,
+    layer: Vec<Vec<T>>,
     /// Reverse accumulation ping-pong buffers, max width × r.
-    back: [Vec<f64>; 2],
+    back: [Vec<T>; 2],
     /// Columns allocated per block.
     cols: usize,
-}
-
-fn weights_err(tensor: impl Into<String>, reason: impl Into<String>) -> OsmcError {
-    OsmcError::Weights {
-        tensor: tensor.into(),
-        reason: reason.into(),
-    }
 }
 
 impl Mlp {
     /// Builds a network from `(W_l, b_l)` pairs, W_l of shape out_l × in_l, and an optional
     /// input normalisation. Layers 0 … L−2 are followed by tanh, layer L−1 is linear.
     ///
-    /// Errors ([`OsmcError::Weights`], naming the tensor as in the weight file,
+    /// Errors ([`crate::OsmcError::Weights`], naming the tensor as in the weight file,
     /// `layers.{l}.weight` / `.bias` / `normalisation.offset` …): no layers, an empty
     /// matrix, a bias of the wrong length, shapes that do not chain (in_{l+1} ≠ out_l), a
-    /// normalisation of the wrong length, any non-finite number.
+    /// normalisation of the wrong length, any non-finite number. The checks are the weight
+    /// format's (`coords/tensors.rs`), shared with the file loader.
     pub fn new(
         layers: Vec<(DMatrix<f64>, Vec<f64>)>,
         normalisation: Option<Normalisation>,
     ) -> Result<Self> {
-        let mut weights = Vec::with_capacity(layers.len());
-        let mut biases = Vec::with_capacity(layers.len());
-        for (l, (w, b)) in layers.into_iter().enumerate() {
-            let name = format!("layers.{l}.weight");
-            check_finite_tensor(&name, w.as_slice())?;
-            weights.push(Mat::from_fn(w.nrows(), w.ncols(), |i, j| w[(i, j)]));
-            biases.push(b);
-        }
-        Self::from_parts(weights, biases, normalisation)
+        let raw = layers
+            .into_iter()
+            .map(|(w, b)| RawLayer {
+                // Row-major, as in the file.
+                weight: Values::F64(w.transpose().as_slice().to_vec()),
+                shape: [w.nrows(), w.ncols()],
+                bias: Values::F64(b),
+            })
+            .collect();
+        Self::from_raw(raw, normalisation)
     }
 
     /// Builds a network from row-major weight data (as stored in a weight file):
@@ -149,99 +149,50 @@ impl Mlp {
         layers: Vec<(Vec<f64>, [usize; 2], Vec<f64>)>,
         normalisation: Option<Normalisation>,
     ) -> Result<Self> {
-        let mut weights = Vec::with_capacity(layers.len());
-        let mut biases = Vec::with_capacity(layers.len());
-        for (l, (data, [rows, cols], b)) in layers.into_iter().enumerate() {
-            let name = format!("layers.{l}.weight");
-            if rows.checked_mul(cols) != Some(data.len()) {
-                return Err(weights_err(
-                    name,
-                    format!(
-                        "shape ({rows}, {cols}) needs {} numbers, got {}",
-                        rows * cols,
-                        data.len()
-                    ),
-                ));
-            }
-            check_finite_tensor(&name, &data)?;
-            weights.push(Mat::from_fn(rows, cols, |i, j| data[i * cols + j]));
-            biases.push(b);
-        }
-        Self::from_parts(weights, biases, normalisation)
+        let raw = layers
+            .into_iter()
+            .map(|(w, shape, b)| RawLayer {
+                weight: Values::F64(w),
+                shape,
+                bias: Values::F64(b),
+            })
+            .collect();
+        Self::from_raw(raw, normalisation)
     }
 
-    fn from_parts(
-        weights: Vec<Mat<f64>>,
-        biases: Vec<Vec<f64>>,
+    /// [`Mlp::from_row_major`] with f32 weights (a network trained in f32): the f32
+    /// evaluation uses exactly these numbers, the f64 one their exact widening.
+    pub fn from_row_major_f32(
+        layers: Vec<(Vec<f32>, [usize; 2], Vec<f32>)>,
         normalisation: Option<Normalisation>,
     ) -> Result<Self> {
-        if weights.is_empty() {
-            return Err(weights_err(
-                "layers.0.weight",
-                "a network needs at least one layer",
-            ));
-        }
-        for (l, (w, b)) in weights.iter().zip(&biases).enumerate() {
-            let (rows, cols) = (w.nrows(), w.ncols());
-            if rows == 0 || cols == 0 {
-                return Err(weights_err(
-                    format!("layers.{l}.weight"),
-                    format!("shape ({rows}, {cols}) is empty"),
-                ));
-            }
-            if b.len() != rows {
-                return Err(weights_err(
-                    format!("layers.{l}.bias"),
-                    format!(
-                        "shape ({},) does not match layers.{l}.weight of shape ({rows}, {cols}): expected ({rows},)",
-                        b.len()
-                    ),
-                ));
-            }
-            check_finite_tensor(&format!("layers.{l}.bias"), b)?;
-            if l > 0 {
-                let prev = weights[l - 1].nrows();
-                if cols != prev {
-                    return Err(weights_err(
-                        format!("layers.{l}.weight"),
-                        format!(
-                            "shape ({rows}, {cols}) does not chain: layers.{}.weight has {prev} outputs, so {prev} inputs are expected",
-                            l - 1
-                        ),
-                    ));
-                }
-            }
-        }
-        let n = weights[0].ncols();
-        let (offset, scale, normalised) = match normalisation {
-            None => (vec![0.0; n], vec![1.0; n], false),
-            Some(Normalisation { offset, scale }) => {
-                for (what, v) in [
-                    ("normalisation.offset", &offset),
-                    ("normalisation.scale", &scale),
-                ] {
-                    if v.len() != n {
-                        return Err(weights_err(
-                            what,
-                            format!(
-                                "length {} does not match the network input size n = {n}",
-                                v.len()
-                            ),
-                        ));
-                    }
-                    check_finite_tensor(what, v)?;
-                }
-                (offset, scale, true)
-            }
+        let raw = layers
+            .into_iter()
+            .map(|(w, shape, b)| RawLayer {
+                weight: Values::F32(w),
+                shape,
+                bias: Values::F32(b),
+            })
+            .collect();
+        Self::from_raw(raw, normalisation)
+    }
+
+    /// The one constructor: checks the layers (`tensors::check_network`) and stores them in
+    /// both scalars.
+    pub(crate) fn from_raw(
+        layers: Vec<RawLayer>,
+        normalisation: Option<Normalisation>,
+    ) -> Result<Self> {
+        check_network(&layers, normalisation.as_ref())?;
+        let n = layers[0].shape[1];
+        let (offset, scale) = match &normalisation {
+            None => (vec![0.0; n], vec![1.0; n]),
+            Some(Normalisation { offset, scale }) => (offset.clone(), scale.clone()),
         };
-        let transposed = weights.iter().map(|w| w.transpose().to_owned()).collect();
         Ok(Mlp {
-            weights,
-            transposed,
-            biases,
-            offset,
-            scale,
-            normalised,
+            p64: Params::from_raw(&layers, &offset, &scale),
+            p32: Params::from_raw(&layers, &offset, &scale),
+            normalisation,
             arch: pulp::Arch::new(),
         })
     }
@@ -268,204 +219,74 @@ impl Mlp {
     }
 
     /// The same network with another input normalisation (`None` removes it).
-    pub fn with_normalisation(self, normalisation: Option<Normalisation>) -> Result<Self> {
-        Self::from_parts(self.weights, self.biases, normalisation)
+    pub fn with_normalisation(mut self, normalisation: Option<Normalisation>) -> Result<Self> {
+        let n = self.n();
+        let (offset, scale) = match &normalisation {
+            None => (vec![0.0; n], vec![1.0; n]),
+            Some(norm) => {
+                check_normalisation(n, norm)?;
+                (norm.offset.clone(), norm.scale.clone())
+            }
+        };
+        self.p64.set_normalisation(&offset, &scale);
+        self.p32.set_normalisation(&offset, &scale);
+        self.normalisation = normalisation;
+        Ok(self)
     }
 
     /// L, the number of layers (hidden layers + the linear output layer).
     pub fn num_layers(&self) -> usize {
-        self.weights.len()
+        self.p64.weights.len()
     }
 
     /// Layer sizes [n, width₁, …, r].
     pub fn sizes(&self) -> Vec<usize> {
-        let mut s = vec![self.weights[0].ncols()];
-        s.extend(self.weights.iter().map(|w| w.nrows()));
+        let mut s = vec![self.n()];
+        s.extend(self.p64.weights.iter().map(|w| w.nrows()));
         s
     }
 
-    /// W_l (out_l × in_l).
+    /// W_l (out_l × in_l) in f64.
     pub fn weight(&self, l: usize) -> Option<MatRef<'_, f64>> {
-        self.weights.get(l).map(|w| w.as_ref())
+        self.weight_in(l)
     }
 
-    /// b_l (length out_l).
+    /// b_l (length out_l) in f64.
     pub fn bias(&self, l: usize) -> Option<&[f64]> {
-        self.biases.get(l).map(|b| b.as_slice())
+        self.bias_in(l)
+    }
+
+    /// W_l (out_l × in_l) as the evaluation in `T` uses it (`weight_in::<f32>` gives an F32
+    /// file's numbers as stored).
+    pub fn weight_in<T: MlpScalar>(&self, l: usize) -> Option<MatRef<'_, T>> {
+        T::params(self).weights.get(l).map(|w| w.as_ref())
+    }
+
+    /// b_l (length out_l) as the evaluation in `T` uses it.
+    pub fn bias_in<T: MlpScalar>(&self, l: usize) -> Option<&[T]> {
+        T::params(self).biases.get(l).map(|b| b.as_slice())
     }
 
     /// The input normalisation, if any.
     pub fn normalisation(&self) -> Option<Normalisation> {
-        self.normalised.then(|| Normalisation {
-            offset: self.offset.clone(),
-            scale: self.scale.clone(),
-        })
+        self.normalisation.clone()
     }
 
-    /// W_l (or W_lᵀ when `transpose`) as the left factor of a product with `k` right-hand
-    /// columns, in the stored layout for which faer's kernel is fastest. Measured on the
-    /// thesis's sizes (benches/BASELINES.md): a matrix–vector product (k = 1) is ≈ 1.7×
-    /// faster with a row-major matrix (dot products) than with a column-major one (axpys),
-    /// while a k ≥ 2 product is 3–4× faster with a column-major left factor. Keeping both
-    /// layouts costs memory only.
-    fn op(&self, l: usize, transpose: bool, k: usize) -> MatRef<'_, f64> {
-        match (transpose, k == 1) {
-            (false, true) => self.transposed[l].transpose(),
-            (false, false) => self.weights[l].as_ref(),
-            (true, true) => self.weights[l].transpose(),
-            (true, false) => self.transposed[l].as_ref(),
-        }
+    /// n, the number of inputs (joints).
+    pub fn input_dim(&self) -> usize {
+        self.n()
+    }
+
+    /// r, the number of outputs (coordinates).
+    pub fn output_dim(&self) -> usize {
+        self.r()
     }
 
     fn n(&self) -> usize {
-        self.weights[0].ncols()
+        self.p64.weights[0].ncols()
     }
 
     fn r(&self) -> usize {
-        self.weights[self.weights.len() - 1].nrows()
-    }
-
-    /// Allocates the workspace. It also runs one evaluation of each kind, because faer's
-    /// matrix–matrix kernel allocates a per-thread packing buffer on its first use; after
-    /// this (on the same thread) no call allocates.
-    pub fn workspace(&self) -> MlpWorkspace {
-        let (n, r) = (self.n(), self.r());
-        let cols = (n + 1).max(3);
-        let max_width = self.weights.iter().map(|w| w.ncols()).max().unwrap_or(n);
-        let mut ws = MlpWorkspace {
-            input: vec![0.0; n * cols],
-            layer: self
-                .weights
-                .iter()
-                .map(|w| vec![0.0; w.nrows() * cols])
-                .collect(),
-            back: [vec![0.0; max_width * r], vec![0.0; max_width * r]],
-            cols,
-        };
-        let q = vec![0.0; n];
-        let mut phi = vec![0.0; r];
-        let mut jac = DMatrix::zeros(r, n);
-        for mode in [Accumulation::Forward, Accumulation::Reverse] {
-            // Cannot fail: every shape was made to match above.
-            let _ = self.value_and_jacobian_with(&mut ws, &q, &mut phi, &mut jac, mode);
-        }
-        let _ = self.jacobian_dot_times(&mut ws, &q, &q, &mut phi);
-        ws
-    }
-
-    fn check_workspace(&self, ws: &MlpWorkspace) -> Result<()> {
-        let n = self.n();
-        let expected = (n + 1).max(3);
-        if ws.cols != expected
-            || ws.input.len() != n * expected
-            || ws.layer.len() != self.weights.len()
-            || ws.back[0].len() < self.r()
-        {
-            return Err(OsmcError::dim(
-                "MLP workspace",
-                format!(
-                    "one made by this network (n = {n}, {} layers)",
-                    self.weights.len()
-                ),
-                format!("{} layers, {} columns", ws.layer.len(), ws.cols),
-            ));
-        }
-        for (l, w) in self.weights.iter().enumerate() {
-            if ws.layer[l].len() != w.nrows() * expected {
-                return Err(OsmcError::dim(
-                    "MLP workspace",
-                    format!("layer {l} of {} units", w.nrows()),
-                    format!("{} entries", ws.layer[l].len()),
-                ));
-            }
-        }
-        Ok(())
-    }
-
-    /// The forward sweep on `k` columns: the input block [q̃ | …] must be filled in
-    /// `ws.input`; afterwards `ws.layer[l]` holds [a_l | …], with `hidden` applied to the
-    /// hidden layers' blocks after adding the bias to column 0. The output layer gets
-    /// its bias added to column 0 only.
-    fn sweep(
-        &self,
-        ws: &mut MlpWorkspace,
-        k: usize,
-        hidden: impl Fn(pulp::Arch, &mut [f64], usize),
-    ) {
-        let n = self.n();
-        let last = self.weights.len() - 1;
-        for (l, (w, b)) in self.weights.iter().zip(&self.biases).enumerate() {
-            let out = w.nrows();
-            let (before, rest) = ws.layer.split_at_mut(l);
-            let rhs: &[f64] = if l == 0 {
-                &ws.input[..n * k]
-            } else {
-                &before[l - 1][..w.ncols() * k]
-            };
-            let dst = &mut rest[0][..out * k];
-            matmul(
-                MatMut::from_column_major_slice_mut(dst, out, k),
-                Accum::Replace,
-                self.op(l, false, k),
-                MatRef::from_column_major_slice(rhs, w.ncols(), k),
-                1.0,
-                Par::Seq,
-            );
-            for (z, bi) in dst[..out].iter_mut().zip(b) {
-                *z += bi;
-            }
-            if l < last {
-                hidden(self.arch, dst, out);
-            }
-        }
-    }
-
-    fn check_phi(&self, phi: &[f64]) -> Result<()> {
-        if phi.len() != self.r() {
-            return Err(OsmcError::dim("phi", self.r(), phi.len()));
-        }
-        Ok(())
-    }
-
-    fn check_jac(&self, jac: &DMatrix<f64>) -> Result<()> {
-        let (r, n) = (self.r(), self.n());
-        if jac.shape() != (r, n) {
-            return Err(OsmcError::dim(
-                "jacobian",
-                format!("({r}, {n})"),
-                format!("({}, {})", jac.nrows(), jac.ncols()),
-            ));
-        }
-        Ok(())
-    }
-
-    fn load_input(&self, ws: &mut MlpWorkspace, q: &[f64]) {
-        for ((x, &qi), (&o, &s)) in ws
-            .input
-            .iter_mut()
-            .zip(q)
-            .zip(self.offset.iter().zip(&self.scale))
-        {
-            *x = (qi - o) * s;
-        }
-    }
-
-    /// Value pass only (one column): afterwards ws.layer[l][..out_l] = a_l, and the output
-    /// block holds φ.
-    fn forward_value(&self, ws: &mut MlpWorkspace, q: &[f64]) {
-        self.load_input(ws, q);
-        self.sweep(ws, 1, |arch, block, out| {
-            tanh_layer(arch, &mut block[..out])
-        });
-    }
-}
-
-fn check_finite_tensor(name: &str, v: &[f64]) -> Result<()> {
-    match v.iter().position(|x| !x.is_finite()) {
-        Some(i) => Err(weights_err(
-            name,
-            format!("element {i} is not finite ({})", v[i]),
-        )),
-        None => Ok(()),
+        self.p64.weights[self.p64.weights.len() - 1].nrows()
     }
 }

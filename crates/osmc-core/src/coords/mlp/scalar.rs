@@ -1,0 +1,133 @@
+//! The scalars the network evaluates in, and the network's numbers in each of them.
+//!
+//! One implementation of the sweeps (`sweep.rs`, `derivatives.rs`) serves f64 and f32: it is
+//! generic over [`MlpScalar`], which bundles what the sweeps need from a scalar — faer's
+//! matrix product (`faer::traits::ComplexField`), the vectorised elementwise kernels
+//! (`activation::Act`, with the f64 or f32 tanh) and the network's parameters stored in
+//! that scalar.
+
+use super::Mlp;
+use crate::coords::Real;
+use crate::coords::activation::Act;
+use crate::coords::tensors::RawLayer;
+use faer::{Mat, MatRef};
+
+/// A scalar an [`Mlp`] evaluates in: f64 (the default) or f32 (the network at the
+/// precision it was trained in). Sealed: the network stores its parameters in exactly these.
+pub trait MlpScalar: Real + faer::traits::ComplexField + Act + sealed::Sealed {}
+
+impl MlpScalar for f64 {}
+impl MlpScalar for f32 {}
+
+pub(crate) mod sealed {
+    use super::{Mlp, Params};
+
+    /// What the generic sweeps need beyond arithmetic (not nameable outside the crate).
+    pub trait Sealed: Sized {
+        /// The network's parameters in this scalar.
+        fn params(mlp: &Mlp) -> &Params<Self>;
+        /// An f64 (an input normalisation, a constant) in this scalar, rounded.
+        fn cast_f64(x: f64) -> Self;
+        /// Widened to f64 (for error reports).
+        fn widen(self) -> f64;
+        /// Element `i` of a stored tensor in this scalar (f32 data stays as stored).
+        fn tensor_elem(v: &crate::coords::tensors::Values, i: usize) -> Self;
+    }
+
+    impl Sealed for f64 {
+        fn params(mlp: &Mlp) -> &Params<f64> {
+            &mlp.p64
+        }
+        #[inline(always)]
+        fn cast_f64(x: f64) -> f64 {
+            x
+        }
+        fn widen(self) -> f64 {
+            self
+        }
+        fn tensor_elem(v: &crate::coords::tensors::Values, i: usize) -> f64 {
+            v.get_f64(i)
+        }
+    }
+
+    impl Sealed for f32 {
+        fn params(mlp: &Mlp) -> &Params<f32> {
+            &mlp.p32
+        }
+        #[inline(always)]
+        fn cast_f64(x: f64) -> f32 {
+            x as f32
+        }
+        fn widen(self) -> f64 {
+            f64::from(self)
+        }
+        fn tensor_elem(v: &crate::coords::tensors::Values, i: usize) -> f32 {
+            v.get_f32(i)
+        }
+    }
+}
+
+/// The network's numbers in one scalar (see [`Mlp`]).
+#[derive(Debug, Clone)]
+pub struct Params<T> {
+    /// W_l, shape out_l × in_l (faer, column-major).
+    pub(super) weights: Vec<Mat<T>>,
+    /// W_lᵀ, shape in_l × out_l, column-major (i.e. W_l row-major): the same numbers in the
+    /// other layout, see [`Params::op`].
+    pub(super) transposed: Vec<Mat<T>>,
+    /// b_l, length out_l.
+    pub(super) biases: Vec<Vec<T>>,
+    /// o and s; identity (o = 0, s = 1) when absent.
+    pub(super) offset: Vec<T>,
+    pub(super) scale: Vec<T>,
+}
+
+impl<T: MlpScalar> Params<T> {
+    /// The parameters of already checked layers, each number taken in T (f32 tensors as
+    /// stored, f64 ones rounded for T = f32).
+    pub(super) fn from_raw(layers: &[RawLayer], offset: &[f64], scale: &[f64]) -> Self {
+        let mut weights = Vec::with_capacity(layers.len());
+        let mut transposed = Vec::with_capacity(layers.len());
+        let mut biases = Vec::with_capacity(layers.len());
+        for layer in layers {
+            let [rows, cols] = layer.shape;
+            let w = &layer.weight;
+            weights.push(Mat::from_fn(rows, cols, |i, j| {
+                T::tensor_elem(w, i * cols + j)
+            }));
+            transposed.push(Mat::from_fn(cols, rows, |i, j| {
+                T::tensor_elem(w, j * cols + i)
+            }));
+            biases.push((0..rows).map(|i| T::tensor_elem(&layer.bias, i)).collect());
+        }
+        let mut p = Params {
+            weights,
+            transposed,
+            biases,
+            offset: Vec::new(),
+            scale: Vec::new(),
+        };
+        p.set_normalisation(offset, scale);
+        p
+    }
+
+    pub(super) fn set_normalisation(&mut self, offset: &[f64], scale: &[f64]) {
+        self.offset = offset.iter().map(|&x| T::cast_f64(x)).collect();
+        self.scale = scale.iter().map(|&x| T::cast_f64(x)).collect();
+    }
+
+    /// W_l (or W_lᵀ when `transpose`) as the left factor of a product with `k` right-hand
+    /// columns, in the stored layout for which faer's kernel is fastest. Measured on the
+    /// thesis's sizes (benches/BASELINES.md): a matrix–vector product (k = 1) is ≈ 1.7×
+    /// faster with a row-major matrix (dot products) than with a column-major one (axpys),
+    /// while a k ≥ 2 product is 3–4× faster with a column-major left factor. Keeping both
+    /// layouts costs memory only.
+    pub(super) fn op(&self, l: usize, transpose: bool, k: usize) -> MatRef<'_, T> {
+        match (transpose, k == 1) {
+            (false, true) => self.transposed[l].transpose(),
+            (false, false) => self.weights[l].as_ref(),
+            (true, true) => self.weights[l].transpose(),
+            (true, false) => self.transposed[l].as_ref(),
+        }
+    }
+}

@@ -1,0 +1,183 @@
+//! The forward sweep of the network (eq. 5.5: z_l = W_l a_{l−1} + b_l, a_l = tanh z_l) on
+//! a block of columns, its workspace, and the argument checks — one implementation for
+//! every [`MlpScalar`].
+
+use super::{Accumulation, Mlp, MlpScalar, MlpWorkspace, Params};
+use crate::coords::activation::tanh_layer;
+use crate::error::{OsmcError, Result};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
+use nalgebra::DMatrix;
+
+impl Mlp {
+    /// Allocates the f64 workspace (see [`Mlp::workspace_in`]).
+    pub fn workspace(&self) -> MlpWorkspace {
+        self.workspace_in::<f64>()
+    }
+
+    /// Allocates the workspace of an evaluation in `T`. It also runs one evaluation of each
+    /// kind, because faer's matrix–matrix kernel allocates a per-thread packing buffer on
+    /// its first use; after this (on the same thread) no call allocates.
+    pub fn workspace_in<T: MlpScalar>(&self) -> MlpWorkspace<T> {
+        let (n, r) = (self.n(), self.r());
+        let p = T::params(self);
+        let cols = (n + 1).max(3);
+        let max_width = p.weights.iter().map(|w| w.ncols()).max().unwrap_or(n);
+        let zero = T::cast_f64(0.0);
+        let mut ws = MlpWorkspace {
+            input: vec![zero; n * cols],
+            layer: p
+                .weights
+                .iter()
+                .map(|w| vec![zero; w.nrows() * cols])
+                .collect(),
+            back: [vec![zero; max_width * r], vec![zero; max_width * r]],
+            cols,
+        };
+        let q = vec![zero; n];
+        let mut phi = vec![zero; r];
+        let mut jac = DMatrix::from_element(r, n, zero);
+        for mode in [Accumulation::Forward, Accumulation::Reverse] {
+            // Cannot fail: every shape was made to match above.
+            let _ = self.value_and_jacobian_with(&mut ws, &q, &mut phi, &mut jac, mode);
+        }
+        let _ = self.jacobian_dot_times_in(&mut ws, &q, &q, &mut phi);
+        ws
+    }
+
+    pub(super) fn check_workspace<T>(&self, ws: &MlpWorkspace<T>) -> Result<()> {
+        let n = self.n();
+        let layers = self.num_layers();
+        let expected = (n + 1).max(3);
+        if ws.cols != expected
+            || ws.input.len() != n * expected
+            || ws.layer.len() != layers
+            || ws.back[0].len() < self.r()
+        {
+            return Err(OsmcError::dim(
+                "MLP workspace",
+                format!("one made by this network (n = {n}, {layers} layers)"),
+                format!("{} layers, {} columns", ws.layer.len(), ws.cols),
+            ));
+        }
+        for (l, w) in self.p64.weights.iter().enumerate() {
+            if ws.layer[l].len() != w.nrows() * expected {
+                return Err(OsmcError::dim(
+                    "MLP workspace",
+                    format!("layer {l} of {} units", w.nrows()),
+                    format!("{} entries", ws.layer[l].len()),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The forward sweep on `k` columns: the input block [q̃ | …] must be filled in
+    /// `ws.input`; afterwards `ws.layer[l]` holds [a_l | …], with `hidden` applied to the
+    /// hidden layers' blocks after adding the bias to column 0. The output layer gets
+    /// its bias added to column 0 only.
+    pub(super) fn sweep<T: MlpScalar>(
+        &self,
+        ws: &mut MlpWorkspace<T>,
+        k: usize,
+        hidden: impl Fn(pulp::Arch, &mut [T], usize),
+    ) {
+        let p: &Params<T> = T::params(self);
+        let n = self.n();
+        let last = p.weights.len() - 1;
+        for (l, (w, b)) in p.weights.iter().zip(&p.biases).enumerate() {
+            let out = w.nrows();
+            let (before, rest) = ws.layer.split_at_mut(l);
+            let rhs: &[T] = if l == 0 {
+                &ws.input[..n * k]
+            } else {
+                &before[l - 1][..w.ncols() * k]
+            };
+            let dst = &mut rest[0][..out * k];
+            matmul(
+                MatMut::from_column_major_slice_mut(dst, out, k),
+                Accum::Replace,
+                p.op(l, false, k),
+                MatRef::from_column_major_slice(rhs, w.ncols(), k),
+                T::ONE,
+                Par::Seq,
+            );
+            for (z, &bi) in dst[..out].iter_mut().zip(b) {
+                *z += bi;
+            }
+            if l < last {
+                hidden(self.arch, dst, out);
+            }
+        }
+    }
+
+    pub(super) fn check_phi<T>(&self, phi: &[T]) -> Result<()> {
+        if phi.len() != self.r() {
+            return Err(OsmcError::dim("phi", self.r(), phi.len()));
+        }
+        Ok(())
+    }
+
+    pub(super) fn check_jac<T: MlpScalar>(&self, jac: &DMatrix<T>) -> Result<()> {
+        let (r, n) = (self.r(), self.n());
+        if jac.shape() != (r, n) {
+            return Err(OsmcError::dim(
+                "jacobian",
+                format!("({r}, {n})"),
+                format!("({}, {})", jac.nrows(), jac.ncols()),
+            ));
+        }
+        Ok(())
+    }
+
+    pub(super) fn load_input<T: MlpScalar>(&self, ws: &mut MlpWorkspace<T>, q: &[T]) {
+        let p = T::params(self);
+        for ((x, &qi), (&o, &s)) in ws
+            .input
+            .iter_mut()
+            .zip(q)
+            .zip(p.offset.iter().zip(&p.scale))
+        {
+            *x = (qi - o) * s;
+        }
+    }
+
+    /// Value pass only (one column): afterwards ws.layer[l][..out_l] = a_l, and the output
+    /// block holds φ.
+    pub(super) fn forward_value<T: MlpScalar>(&self, ws: &mut MlpWorkspace<T>, q: &[T]) {
+        self.load_input(ws, q);
+        self.sweep(ws, 1, |arch, block, out| {
+            tanh_layer(arch, &mut block[..out])
+        });
+    }
+
+    /// φ(q) into `phi` (the trait's `value`, in any scalar).
+    pub(super) fn value_in<T: MlpScalar>(
+        &self,
+        ws: &mut MlpWorkspace<T>,
+        q: &[T],
+        phi: &mut [T],
+    ) -> Result<()> {
+        check_input("q", q, self.n())?;
+        self.check_phi(phi)?;
+        self.check_workspace(ws)?;
+        self.forward_value(ws, q);
+        phi.copy_from_slice(&ws.layer[self.num_layers() - 1][..self.r()]);
+        Ok(())
+    }
+}
+
+/// Length n and finite entries, in any scalar (the error reports the value widened).
+pub(super) fn check_input<T: MlpScalar>(what: &str, v: &[T], n: usize) -> Result<()> {
+    if v.len() != n {
+        return Err(OsmcError::dim(what, n, v.len()));
+    }
+    match v.iter().position(|&x| !x.widen().is_finite()) {
+        Some(index) => Err(OsmcError::NonFinite {
+            what: what.to_string(),
+            index,
+            value: v[index].widen(),
+        }),
+        None => Ok(()),
+    }
+}
