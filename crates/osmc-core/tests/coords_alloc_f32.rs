@@ -1,0 +1,118 @@
+//! The f32 evaluation of the MLP coordinates allocates nothing per call once its workspace
+//! exists (the f32 case of `coords_alloc.rs`, same counting allocator — a test binary has
+//! one global allocator, hence the separate file): `value`, `value_and_jacobian` (both
+//! accumulation orders) and `jacobian_dot_times`, directly and through `Coordinates`.
+
+// Implementing GlobalAlloc needs `unsafe impl`; it only forwards to System.
+#![allow(unsafe_code)]
+
+use nalgebra::DMatrix;
+use osmc_core::coords::{Accumulation, Coordinates, Mlp, Normalisation, SelfMotionCoordinates};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+struct Counting;
+
+thread_local! {
+    // Const-initialised and without destructor, so using it inside the allocator cannot
+    // itself allocate.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn bump() {
+    // try_with: the slot may be gone while a thread is being torn down.
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+// SAFETY: every call is forwarded unchanged to the system allocator.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        bump();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        bump();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        bump();
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(|c| c.get())
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    let before = allocations();
+    let v = std::hint::black_box(vec![1.0_f32; 100]);
+    assert!(allocations() > before, "the counting allocator must count");
+    drop(v);
+}
+
+#[test]
+fn f32_evaluations_allocate_nothing_after_the_workspace_exists() {
+    // The thesis's sizes, both shapes (r < n: reverse; n ≤ r: forward), with normalisation.
+    for sizes in [
+        vec![3, 512, 256, 2],
+        vec![4, 1024, 512, 2],
+        vec![2, 64, 5],
+        vec![3, 40, 30, 20, 1],
+        vec![7, 64, 32, 1],
+    ] {
+        let n = sizes[0];
+        let r = sizes[sizes.len() - 1];
+        let mlp = Mlp::random(&sizes, 7)
+            .expect("valid")
+            .with_normalisation(Some(Normalisation {
+                offset: vec![0.1; n],
+                scale: vec![0.9; n],
+            }))
+            .expect("valid");
+        let coords = Coordinates::from(mlp.clone());
+        let mut ws = mlp.workspace_in::<f32>();
+        let mut cws = SelfMotionCoordinates::<f32>::workspace(&coords);
+        let q: Vec<f32> = (0..n).map(|i| 0.3 * i as f32 - 0.5).collect();
+        let qd: Vec<f32> = (0..n).map(|i| 0.2 - 0.1 * i as f32).collect();
+        let mut phi = vec![0.0f32; r];
+        let mut jac = DMatrix::<f32>::zeros(r, n);
+        let mut ndot = vec![0.0f32; r];
+
+        let before = allocations();
+        for _ in 0..3 {
+            mlp.value(&mut ws, &q, &mut phi).expect("valid");
+            mlp.value_and_jacobian(&mut ws, &q, &mut phi, &mut jac)
+                .expect("valid");
+            for mode in [Accumulation::Forward, Accumulation::Reverse] {
+                mlp.value_and_jacobian_with(&mut ws, &q, &mut phi, &mut jac, mode)
+                    .expect("valid");
+            }
+            mlp.jacobian_dot_times(&mut ws, &q, &qd, &mut ndot)
+                .expect("valid");
+            coords
+                .value_and_jacobian(&mut cws, &q, &mut phi, &mut jac)
+                .expect("valid");
+            coords
+                .jacobian_dot_times(&mut cws, &q, &qd, &mut ndot)
+                .expect("valid");
+        }
+        let during = allocations() - before;
+        assert_eq!(
+            during, 0,
+            "{sizes:?}: {during} allocations in 21 f32 evaluations"
+        );
+        assert!(jac.norm() > 0.0 && ndot.iter().any(|x| *x != 0.0));
+    }
+}
