@@ -2,6 +2,8 @@
 //! Ṅq̇, and in the same run a roofline — the bare faer products the φ + N evaluation
 //! performs (same shapes, same memory layout, same kernels), without tanh, bias, derivative
 //! factors or bookkeeping. The ratio φ+N / roofline is the runtime's overhead (goal ≤ 2).
+//! For the 3-512-256-2 network also the f32 evaluation (`…_f32`: the same sweeps in f32,
+//! eight SIMD lanes instead of four) beside its own f32 roofline.
 //!
 //! Run: `cargo bench -p osmc-benches --bench coords -- --warm-up-time 1 --measurement-time 3`.
 //! Figures: benches/BASELINES.md, section "Coordinates (MLP)".
@@ -10,7 +12,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 use nalgebra::DMatrix;
-use osmc_core::coords::{Accumulation, Mlp, SelfMotionCoordinates};
+use osmc_core::coords::{Accumulation, Mlp, MlpScalar, SelfMotionCoordinates};
 use std::hint::black_box;
 
 /// The thesis's networks: [n, hidden…, r].
@@ -25,21 +27,21 @@ const SIZES: [&[usize]; 4] = [
 /// runtime's choice of stored copy (row-major W for one right-hand column, column-major
 /// for several): forward, W_l a (one column per layer); then, for reverse accumulation,
 /// W_lᵀ Gᵀ (r columns per hidden layer); for forward accumulation instead W_l [a | A]
-/// with 1 + n columns per layer.
-struct Roofline {
+/// with 1 + n columns per layer. In the scalar `T` (the network's f64 or f32 weights).
+struct Roofline<T> {
     /// W_l column-major and W_lᵀ column-major (= W_l row-major).
-    weights: Vec<Mat<f64>>,
-    transposed: Vec<Mat<f64>>,
+    weights: Vec<Mat<T>>,
+    transposed: Vec<Mat<T>>,
     /// Per layer output buffers, out_l × cols.
-    out: Vec<Vec<f64>>,
-    input: Vec<f64>,
-    back: [Vec<f64>; 2],
+    out: Vec<Vec<T>>,
+    input: Vec<T>,
+    back: [Vec<T>; 2],
     n: usize,
     r: usize,
 }
 
 /// The stored copy the runtime uses for a product with `k` right-hand columns.
-fn op<'a>(w: &'a Mat<f64>, wt: &'a Mat<f64>, transpose: bool, k: usize) -> MatRef<'a, f64> {
+fn op<'a, T>(w: &'a Mat<T>, wt: &'a Mat<T>, transpose: bool, k: usize) -> MatRef<'a, T> {
     match (transpose, k == 1) {
         (false, true) => wt.transpose(),
         (false, false) => w.as_ref(),
@@ -48,23 +50,30 @@ fn op<'a>(w: &'a Mat<f64>, wt: &'a Mat<f64>, transpose: bool, k: usize) -> MatRe
     }
 }
 
-impl Roofline {
+impl<T: MlpScalar> Roofline<T> {
     fn new(mlp: &Mlp) -> Self {
-        let weights: Vec<Mat<f64>> = (0..mlp.num_layers())
-            .map(|l| mlp.weight(l).expect("layer").to_owned())
+        let weights: Vec<Mat<T>> = (0..mlp.num_layers())
+            .map(|l| {
+                let w = mlp.weight_in::<T>(l).expect("layer");
+                Mat::from_fn(w.nrows(), w.ncols(), |i, j| w[(i, j)])
+            })
             .collect();
+        let fill: T = nalgebra::convert(0.1);
         let n = weights[0].ncols();
         let r = weights[weights.len() - 1].nrows();
         let cols = n + 3;
         let max_width = weights.iter().map(|w| w.ncols()).max().unwrap_or(n);
         Roofline {
-            transposed: weights.iter().map(|w| w.transpose().to_owned()).collect(),
+            transposed: weights
+                .iter()
+                .map(|w| Mat::from_fn(w.ncols(), w.nrows(), |i, j| w[(j, i)]))
+                .collect(),
             out: weights
                 .iter()
-                .map(|w| vec![0.1; w.nrows() * cols])
+                .map(|w| vec![fill; w.nrows() * cols])
                 .collect(),
-            input: vec![0.1; n * cols],
-            back: [vec![0.1; max_width * r], vec![0.1; max_width * r]],
+            input: vec![fill; n * cols],
+            back: [vec![fill; max_width * r], vec![fill; max_width * r]],
             weights,
             n,
             r,
@@ -87,7 +96,7 @@ impl Roofline {
                 Accum::Replace,
                 lhs,
                 MatRef::from_column_major_slice(&rhs[..cols * k], cols, k),
-                1.0,
+                nalgebra::convert(1.0),
                 Par::Seq,
             );
         }
@@ -112,7 +121,7 @@ impl Roofline {
                 Accum::Replace,
                 lhs,
                 MatRef::from_column_major_slice(&src[..rows * r], rows, r),
-                1.0,
+                nalgebra::convert(1.0),
                 Par::Seq,
             );
             cur = 1 - cur;
@@ -138,7 +147,7 @@ fn bench_coords(c: &mut Criterion) {
         let mut phi = vec![0.0; r];
         let mut jac = DMatrix::zeros(r, n);
         let mut ndot = vec![0.0; r];
-        let mut roof = Roofline::new(&mlp);
+        let mut roof = Roofline::<f64>::new(&mlp);
 
         let mut g = c.benchmark_group(format!("coords/{}", label(sizes)));
         g.bench_function("phi", |b| {
@@ -175,8 +184,44 @@ fn bench_coords(c: &mut Criterion) {
             })
         });
         g.bench_function("roofline_ndot_qd", |b| b.iter(|| roof.products(3)));
+        if sizes == [3, 512, 256, 2] {
+            bench_f32(&mut g, &mlp, &q, &qd);
+        }
         g.finish();
     }
+}
+
+/// The f32 evaluation of `mlp` (φ + N, Ṅq̇) and the bare f32 products of the same sweeps.
+fn bench_f32(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    mlp: &Mlp,
+    q: &[f64],
+    qd: &[f64],
+) {
+    let (n, r) = (mlp.input_dim(), mlp.output_dim());
+    let mut ws = mlp.workspace_in::<f32>();
+    let q: Vec<f32> = q.iter().map(|&x| x as f32).collect();
+    let qd: Vec<f32> = qd.iter().map(|&x| x as f32).collect();
+    let mut phi = vec![0.0f32; r];
+    let mut jac = DMatrix::<f32>::zeros(r, n);
+    let mut ndot = vec![0.0f32; r];
+    let mut roof = Roofline::<f32>::new(mlp);
+    g.bench_function("phi_n_f32", |b| {
+        b.iter(|| {
+            mlp.value_and_jacobian(&mut ws, black_box(&q), &mut phi, &mut jac)
+                .expect("valid")
+        })
+    });
+    g.bench_function("roofline_phi_n_f32", |b| {
+        b.iter(|| roof.phi_and_jacobian(Accumulation::Auto))
+    });
+    g.bench_function("ndot_qd_f32", |b| {
+        b.iter(|| {
+            mlp.jacobian_dot_times(&mut ws, black_box(&q), black_box(&qd), &mut ndot)
+                .expect("valid")
+        })
+    });
+    g.bench_function("roofline_ndot_qd_f32", |b| b.iter(|| roof.products(3)));
 }
 
 criterion_group!(benches, bench_coords);
