@@ -212,7 +212,7 @@ impl PyCoordinates {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let q = vector(q, "q", self.n())?;
         let mut phi = vec![0.0; self.r()];
-        self.coords.value(&mut self.ws(), &q, &mut phi).py_err()?;
+        self.coords.value(&mut *self.ws(), &q, &mut phi).py_err()?;
         Ok(out1(py, &phi))
     }
 
@@ -226,7 +226,7 @@ impl PyCoordinates {
         let mut phi = vec![0.0; self.r()];
         let mut jac = nalgebra::DMatrix::zeros(self.r(), self.n());
         self.coords
-            .value_and_jacobian(&mut self.ws(), &q, &mut phi, &mut jac)
+            .value_and_jacobian(&mut *self.ws(), &q, &mut phi, &mut jac)
             .py_err()?;
         out_matrix(py, &jac)
     }
@@ -242,7 +242,7 @@ impl PyCoordinates {
         let qd = vector(qd, "qd", self.n())?;
         let mut out = vec![0.0; self.r()];
         self.coords
-            .jacobian_dot_times(&mut self.ws(), &q, &qd, &mut out)
+            .jacobian_dot_times(&mut *self.ws(), &q, &qd, &mut out)
             .py_err()?;
         Ok(out1(py, &out))
     }
