@@ -407,3 +407,47 @@ fn dynamic_coordinates_evaluate_in_f32() {
         }
     }
 }
+
+#[test]
+fn f32_constructor_keeps_the_numbers_and_shares_the_checks() {
+    // f32 weights as a trainer would hand them over.
+    let w0: Vec<f32> = (0..12).map(|i| 0.1f32 * i as f32 - 0.55).collect();
+    let b0: Vec<f32> = vec![0.01, -0.02, 0.03, 0.7];
+    let w1: Vec<f32> = vec![0.3, -0.1, 0.25, 0.9];
+    let layers = vec![
+        (w0.clone(), [4, 3], b0.clone()),
+        (w1, [1, 4], vec![0.05f32]),
+    ];
+    let mlp = Mlp::from_row_major_f32(layers.clone(), None).expect("valid");
+    let w32 = mlp.weight_in::<f32>(0).expect("layer");
+    for (k, &x) in w0.iter().enumerate() {
+        assert_eq!(w32[(k / 3, k % 3)].to_bits(), x.to_bits());
+        assert_eq!(mlp.weight(0).expect("layer")[(k / 3, k % 3)], f64::from(x));
+    }
+    assert_eq!(mlp.bias_in::<f32>(0).expect("bias"), &b0[..]);
+    // The same checker as the f64 constructors and the loader: names and numbers.
+    let mut bad = layers.clone();
+    bad[0].2[2] = f32::NAN;
+    match Mlp::from_row_major_f32(bad, None) {
+        Err(osmc_core::OsmcError::Weights { tensor, reason }) => {
+            assert_eq!(tensor, "layers.0.bias");
+            assert!(
+                reason.contains("index 2") && reason.contains("NaN"),
+                "{reason}"
+            );
+        }
+        other => panic!("expected a Weights error, got {other:?}"),
+    }
+    let mut bad = layers;
+    bad[1].1 = [1, 5];
+    match Mlp::from_row_major_f32(bad, None) {
+        Err(osmc_core::OsmcError::Weights { tensor, reason }) => {
+            assert_eq!(tensor, "layers.1.weight");
+            assert!(
+                reason.contains("(1, 5)") && reason.contains("needs 5"),
+                "{reason}"
+            );
+        }
+        other => panic!("expected a Weights error, got {other:?}"),
+    }
+}
