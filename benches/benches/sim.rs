@@ -88,7 +88,7 @@ fn bench_sim(c: &mut Criterion) {
     }
     // Baseline: the network alone, one ξ, N evaluation per simulated step (10 000).
     let mlp = Mlp::random(&[3, 512, 256, 2], 7).expect("mlp");
-    let mut ws = SelfMotionCoordinates::workspace(&mlp);
+    let mut ws = SelfMotionCoordinates::<f64>::workspace(&mlp);
     let mut xi = [0.0; 2];
     let mut jac = nalgebra::DMatrix::zeros(2, 3);
     g.bench_function("mlp_value_and_jacobian_x10000", |b| {

@@ -12,7 +12,7 @@ use osmc_core::control::{
     self, Command, ControllerSpec, DEFAULT_CORRECTION_GAIN, GainLayout, IkConfig, JointGains,
     NeedsCoordinates, Prefilter, solve_augmented_ik, solve_task_ik,
 };
-use osmc_core::coords::{Coordinates, Domain, SelfMotionCoordinates};
+use osmc_core::coords::{Coordinates, Domain};
 use osmc_core::{PlanarChain, RobotModel, STANDARD_GRAVITY, Task};
 use std::path::Path;
 
