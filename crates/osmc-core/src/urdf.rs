@@ -108,12 +108,17 @@ pub(crate) fn check_size_and_depth(xml: &str) -> Result<()> {
 /// Reads a URDF file; see the module documentation for what is accepted.
 /// Gravity is [`STANDARD_GRAVITY`] (a URDF carries none; see [`PlanarChain::with_gravity`]).
 pub fn load_urdf(path: &Path, tip: Option<&str>) -> Result<PlanarChain> {
+    load_with(path, |xml| parse_urdf(xml, tip))
+}
+
+/// Reads the file at `path` (at most [`MAX_URDF_BYTES`] + 1 bytes, so that /dev/zero or a
+/// huge file is refused by the size check instead of filling the memory) and parses it
+/// with `parse`; URDF errors get the path in front of the element.
+pub(crate) fn load_with<T>(path: &Path, parse: impl FnOnce(&str) -> Result<T>) -> Result<T> {
     let io = |e: std::io::Error| OsmcError::Io {
         path: path.display().to_string(),
         reason: e.to_string(),
     };
-    // Read at most one byte past the limit, so that /dev/zero or a huge file is refused
-    // by check_size_and_depth instead of filling the memory.
     let mut xml = String::new();
     std::io::Read::read_to_string(
         &mut std::io::Read::take(
@@ -123,7 +128,7 @@ pub fn load_urdf(path: &Path, tip: Option<&str>) -> Result<PlanarChain> {
         &mut xml,
     )
     .map_err(io)?;
-    parse_urdf(&xml, tip).map_err(|e| match e {
+    parse(&xml).map_err(|e| match e {
         OsmcError::Urdf { element, reason } => OsmcError::Urdf {
             element: format!("{} {element}", path.display()),
             reason,

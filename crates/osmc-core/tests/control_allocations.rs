@@ -1,6 +1,5 @@
 //! No controller step allocates: a counting global allocator wraps the system one and
 //! every step runs many times between two readings of the counter.
-#![allow(unsafe_code)] // a GlobalAlloc impl is unsafe by definition; it only forwards.
 
 use osmc_core::control::{
     AugmentedImpedance, AugmentedImpedanceConfig, AugmentedResolver, AugmentedResolverConfig,
@@ -10,54 +9,21 @@ use osmc_core::control::{
 };
 use osmc_core::coords::{JointSubset, Mlp, TwoLinkInverseMassPhi};
 use osmc_core::{PlanarChain, Task};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        // SAFETY: forwards the caller's contract to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: as above.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        // SAFETY: as above.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+mod counting_alloc;
+use counting_alloc::allocations_in;
 
 const STEPS: usize = 100;
 
-/// Attempts per count: the counter is process-wide, so an allocation of another thread (the test
-/// harness, a thread pool starting up) can land inside one window; a step that allocates does so
-/// in every attempt, so the minimum over a few attempts is the step's own count.
-const ATTEMPTS: usize = 3;
-
-/// Runs `f` STEPS times and returns the number of allocations it made (the fewest over
-/// ATTEMPTS windows).
+/// Runs `f` STEPS times and returns the number of allocations it made (counted on this
+/// thread only, so other tests cannot land in the window).
 fn count(mut f: impl FnMut(usize)) -> usize {
     f(0); // warm-up outside the count (lazy statics, if any)
-    (0..ATTEMPTS)
-        .map(|_| {
-            let before = ALLOCATIONS.load(Ordering::SeqCst);
-            for i in 0..STEPS {
-                f(i);
-            }
-            ALLOCATIONS.load(Ordering::SeqCst) - before
-        })
-        .min()
-        .unwrap_or(usize::MAX)
+    allocations_in(|| {
+        for i in 0..STEPS {
+            f(i);
+        }
+    })
 }
 
 fn wiggle(i: usize, base: &[f64]) -> [f64; 16] {

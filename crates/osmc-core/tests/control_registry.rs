@@ -1,7 +1,6 @@
 //! Every registered controller, built from a spec through the registry on the run-time
 //! `Coordinates` (a network and analytic ones): the uniform step agrees with the
 //! controller's own API, and it does not allocate (counting global allocator).
-#![allow(unsafe_code)] // a GlobalAlloc impl is unsafe by definition; it only forwards.
 
 use osmc_core::control::{
     self, AugmentedImpedance, AugmentedImpedanceConfig, Controller, ControllerSpec, Gains,
@@ -9,36 +8,11 @@ use osmc_core::control::{
 };
 use osmc_core::coords::{Coordinates, Mlp};
 use osmc_core::{PlanarChain, Task};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        // SAFETY: forwards the caller's contract to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: as above.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        // SAFETY: as above.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+mod counting_alloc;
+use counting_alloc::allocations_in;
 
 const STEPS: usize = 50;
-/// The counter is process-wide: the fewest allocations over a few windows is the step's own.
-const ATTEMPTS: usize = 3;
 
 fn spec(task: Task, n: usize, q0: &[f64]) -> ControllerSpec {
     let mut s = ControllerSpec::new(task);
@@ -72,7 +46,6 @@ fn step(ctl: &mut dyn Controller, i: usize) {
     .expect("regular state");
 }
 
-// One test function: the counter is global, and tests in one binary run in parallel.
 #[test]
 fn every_registered_controller_steps_without_allocating() {
     let chain = PlanarChain::thesis(3).expect("chain");
@@ -87,16 +60,11 @@ fn every_registered_controller_steps_without_allocating() {
             assert_eq!(ctl.name(), reg.name);
             assert_eq!(ctl.command(), reg.command);
             step(ctl.as_mut(), 0); // warm-up outside the count
-            let n = (0..ATTEMPTS)
-                .map(|_| {
-                    let before = ALLOCATIONS.load(Ordering::SeqCst);
-                    for i in 0..STEPS {
-                        step(ctl.as_mut(), i);
-                    }
-                    ALLOCATIONS.load(Ordering::SeqCst) - before
-                })
-                .min()
-                .unwrap_or(usize::MAX);
+            let n = allocations_in(|| {
+                for i in 0..STEPS {
+                    step(ctl.as_mut(), i);
+                }
+            });
             assert_eq!(
                 n,
                 0,
@@ -116,16 +84,11 @@ fn every_registered_controller_steps_without_allocating() {
         let mut ctl = control::build(reg.name, &arm, Some(&mlp), &spec(task, 3, &q0))
             .unwrap_or_else(|e| panic!("{} on the spatial arm: {e}", reg.name));
         step(ctl.as_mut(), 0);
-        let n = (0..ATTEMPTS)
-            .map(|_| {
-                let before = ALLOCATIONS.load(Ordering::SeqCst);
-                for i in 0..STEPS {
-                    step(ctl.as_mut(), i);
-                }
-                ALLOCATIONS.load(Ordering::SeqCst) - before
-            })
-            .min()
-            .unwrap_or(usize::MAX);
+        let n = allocations_in(|| {
+            for i in 0..STEPS {
+                step(ctl.as_mut(), i);
+            }
+        });
         assert_eq!(n, 0, "{} on the spatial arm allocated {n} times", reg.name);
         assert!(
             ctl.output().command.iter().all(|t| t.is_finite()),

@@ -97,6 +97,12 @@ pub fn load_coordinates(
     {
         let (coords, domain) = crate::model_support::load(&p, chain, task)?;
         check_dims(sc, &coords, n, r)?;
+        let coords = match c.precision {
+            crate::scenario::Precision::F64 => coords,
+            crate::scenario::Precision::F32 => coords
+                .in_f32()
+                .map_err(|e| sc.bad("coordinates.precision", e))?,
+        };
         return Ok(Some((coords, domain)));
     } else if let Some(kind) = &c.analytic {
         match kind.as_str() {
@@ -155,6 +161,12 @@ pub fn load_coordinates(
         return Ok(None);
     };
     check_dims(sc, &coords, n, r)?;
+    if c.precision == crate::scenario::Precision::F32 {
+        return Err(sc.bad(
+            "coordinates.precision",
+            "\"f32\" applies to a model file; analytic coordinates are evaluated in f64",
+        ));
+    }
     Ok(Some((coords, None)))
 }
 

@@ -31,6 +31,10 @@ pub enum Coordinates {
     JointDifferences(JointDifferences),
     /// The closed-form coordinate orthogonal to "phi" under M⁻¹ on a 2-link chain.
     TwoLinkInverseMassPhi(TwoLinkInverseMassPhi),
+    /// A trained network evaluated in f32 — its weights as trained — inside the f64 robot
+    /// math: q (and q̇) are rounded to f32 on the way in, φ, N and Ṅq̇ widened on the way
+    /// out ([`Coordinates::in_f32`]).
+    MlpF32(Arc<Mlp>),
 }
 
 /// The workspace of [`Coordinates`] evaluated in `T`.
@@ -40,6 +44,105 @@ pub enum CoordinatesWorkspace<T = f64> {
     Mlp(MlpWorkspace<T>),
     /// Analytic coordinates need none.
     None,
+    /// The f32 network's scratch and its f32 copies of the inputs and outputs.
+    Widened(Box<WidenedWorkspace>),
+}
+
+/// The scratch of [`Coordinates::MlpF32`]: the f32 network workspace and f32 buffers for q,
+/// q̇, φ, N and Ṅq̇, so that the rounding in and the widening out allocate nothing.
+#[derive(Debug)]
+pub struct WidenedWorkspace {
+    ws: MlpWorkspace<f32>,
+    q: Vec<f32>,
+    qd: Vec<f32>,
+    phi: Vec<f32>,
+    out: Vec<f32>,
+    jac: DMatrix<f32>,
+}
+
+impl WidenedWorkspace {
+    fn new(mlp: &Mlp) -> Self {
+        let (n, r) = (mlp.input_dim(), mlp.output_dim());
+        WidenedWorkspace {
+            ws: mlp.workspace_in::<f32>(),
+            q: vec![0.0; n],
+            qd: vec![0.0; n],
+            phi: vec![0.0; r],
+            out: vec![0.0; r],
+            jac: DMatrix::zeros(r, n),
+        }
+    }
+
+    fn round_in<T: MlpScalar>(what: &str, dst: &mut [f32], src: &[T]) -> Result<()> {
+        if src.len() != dst.len() {
+            return Err(OsmcError::dim(what, dst.len(), src.len()));
+        }
+        for (d, s) in dst.iter_mut().zip(src) {
+            *d = s.widen() as f32;
+        }
+        Ok(())
+    }
+
+    fn widen_out<T: MlpScalar>(what: &str, dst: &mut [T], src: &[f32]) -> Result<()> {
+        if src.len() != dst.len() {
+            return Err(OsmcError::dim(what, src.len(), dst.len()));
+        }
+        for (d, s) in dst.iter_mut().zip(src) {
+            *d = T::cast_f64(f64::from(*s));
+        }
+        Ok(())
+    }
+
+    fn value<T: MlpScalar>(&mut self, mlp: &Mlp, q: &[T], phi: &mut [T]) -> Result<()> {
+        Self::round_in("q", &mut self.q, q)?;
+        SelfMotionCoordinates::<f32>::value(mlp, &mut self.ws, &self.q, &mut self.phi)?;
+        Self::widen_out("phi", phi, &self.phi)
+    }
+
+    fn value_and_jacobian<T: MlpScalar>(
+        &mut self,
+        mlp: &Mlp,
+        q: &[T],
+        phi: &mut [T],
+        jac: &mut DMatrix<T>,
+    ) -> Result<()> {
+        Self::round_in("q", &mut self.q, q)?;
+        if jac.shape() != self.jac.shape() {
+            return Err(OsmcError::dim(
+                "N",
+                format!("{:?}", self.jac.shape()),
+                format!("{:?}", jac.shape()),
+            ));
+        }
+        SelfMotionCoordinates::<f32>::value_and_jacobian(
+            mlp,
+            &mut self.ws,
+            &self.q,
+            &mut self.phi,
+            &mut self.jac,
+        )?;
+        Self::widen_out("N", jac.as_mut_slice(), self.jac.as_slice())?;
+        Self::widen_out("phi", phi, &self.phi)
+    }
+
+    fn jacobian_dot_times<T: MlpScalar>(
+        &mut self,
+        mlp: &Mlp,
+        q: &[T],
+        qd: &[T],
+        out: &mut [T],
+    ) -> Result<()> {
+        Self::round_in("q", &mut self.q, q)?;
+        Self::round_in("qd", &mut self.qd, qd)?;
+        SelfMotionCoordinates::<f32>::jacobian_dot_times(
+            mlp,
+            &mut self.ws,
+            &self.q,
+            &self.qd,
+            &mut self.out,
+        )?;
+        Self::widen_out("Ndot qd", out, &self.out)
+    }
 }
 
 impl From<Mlp> for Coordinates {
@@ -109,6 +212,31 @@ impl Coordinates {
             Coordinates::JointSubset(_) => ANALYTIC_NAMES[0],
             Coordinates::JointDifferences(_) => ANALYTIC_NAMES[1],
             Coordinates::TwoLinkInverseMassPhi(_) => ANALYTIC_NAMES[2],
+            Coordinates::MlpF32(_) => "mlp",
+        }
+    }
+
+    /// The same network evaluated in f32 (its weights as trained; see
+    /// [`Coordinates::MlpF32`]). Analytic coordinates are refused: they are exact in f64.
+    pub fn in_f32(self) -> Result<Self> {
+        match self {
+            Coordinates::Mlp(m) | Coordinates::MlpF32(m) => Ok(Coordinates::MlpF32(m)),
+            other => Err(OsmcError::InvalidParameter {
+                what: format!("precision of the {} coordinates", other.kind()),
+                index: 0,
+                value: 32.0,
+                reason:
+                    "f32 evaluation applies to a trained network; analytic coordinates stay f64"
+                        .into(),
+            }),
+        }
+    }
+
+    /// `"f32"` for a network evaluated in f32, else `"f64"`.
+    pub fn precision(&self) -> &'static str {
+        match self {
+            Coordinates::MlpF32(_) => "f32",
+            _ => "f64",
         }
     }
 
@@ -127,6 +255,7 @@ impl Coordinates {
             Coordinates::JointSubset(c) => c.input_dim(),
             Coordinates::JointDifferences(c) => c.input_dim(),
             Coordinates::TwoLinkInverseMassPhi(c) => c.input_dim(),
+            Coordinates::MlpF32(c) => c.input_dim(),
         }
     }
 
@@ -137,6 +266,7 @@ impl Coordinates {
             Coordinates::JointSubset(c) => c.output_dim(),
             Coordinates::JointDifferences(c) => c.output_dim(),
             Coordinates::TwoLinkInverseMassPhi(c) => c.output_dim(),
+            Coordinates::MlpF32(c) => c.output_dim(),
         }
     }
 
@@ -149,6 +279,9 @@ impl Coordinates {
     pub fn workspace_in<T: MlpScalar>(&self) -> CoordinatesWorkspace<T> {
         match self {
             Coordinates::Mlp(c) => CoordinatesWorkspace::Mlp(c.workspace_in::<T>()),
+            Coordinates::MlpF32(c) => {
+                CoordinatesWorkspace::Widened(Box::new(WidenedWorkspace::new(c)))
+            }
             _ => CoordinatesWorkspace::None,
         }
     }
@@ -156,7 +289,7 @@ impl Coordinates {
     /// The network, when these are learned coordinates.
     pub fn mlp(&self) -> Option<&Mlp> {
         match self {
-            Coordinates::Mlp(m) => Some(m),
+            Coordinates::Mlp(m) | Coordinates::MlpF32(m) => Some(m),
             _ => None,
         }
     }
@@ -211,6 +344,9 @@ macro_rules! coordinates_in {
                 q: &[$t],
                 phi: &mut [$t],
             ) -> Result<()> {
+                if let (Coordinates::MlpF32(c), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
+                    return w.value(c, q, phi);
+                }
                 dispatch!(self, ws, c, w => c.value(w, q, phi))
             }
 
@@ -221,6 +357,9 @@ macro_rules! coordinates_in {
                 phi: &mut [$t],
                 jac: &mut DMatrix<$t>,
             ) -> Result<()> {
+                if let (Coordinates::MlpF32(c), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
+                    return w.value_and_jacobian(c, q, phi, jac);
+                }
                 dispatch!(self, ws, c, w => c.value_and_jacobian(w, q, phi, jac))
             }
 
@@ -231,6 +370,9 @@ macro_rules! coordinates_in {
                 qd: &[$t],
                 out: &mut [$t],
             ) -> Result<()> {
+                if let (Coordinates::MlpF32(c), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
+                    return w.jacobian_dot_times(c, q, qd, out);
+                }
                 dispatch!(self, ws, c, w => c.jacobian_dot_times(w, q, qd, out))
             }
         }

@@ -16,9 +16,9 @@
 //! that is not a link, several leaves and no tip given, loops, duplicate names.
 
 use crate::chain::STANDARD_GRAVITY;
-use crate::error::{OsmcError, Result};
+use crate::error::Result;
 use crate::spatial::model::{BodyInertia, JointKind, SpatialChain, SpatialJoint};
-use crate::urdf::{MAX_URDF_BYTES, check_size_and_depth, finite, joint_el, link_el, urdf_err};
+use crate::urdf::{check_size_and_depth, finite, joint_el, link_el, urdf_err};
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use std::collections::HashMap;
 use std::path::Path;
@@ -77,26 +77,7 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<BodyInertia> {
 
 /// Reads a URDF file; see the module documentation.
 pub fn load_spatial_urdf(path: &Path, tip: Option<&str>) -> Result<SpatialChain> {
-    let io = |e: std::io::Error| OsmcError::Io {
-        path: path.display().to_string(),
-        reason: e.to_string(),
-    };
-    let mut xml = String::new();
-    std::io::Read::read_to_string(
-        &mut std::io::Read::take(
-            std::fs::File::open(path).map_err(io)?,
-            MAX_URDF_BYTES as u64 + 1,
-        ),
-        &mut xml,
-    )
-    .map_err(io)?;
-    parse_spatial_urdf(&xml, tip).map_err(|e| match e {
-        OsmcError::Urdf { element, reason } => OsmcError::Urdf {
-            element: format!("{} {element}", path.display()),
-            reason,
-        },
-        e => e,
-    })
+    crate::urdf::load_with(path, |xml| parse_spatial_urdf(xml, tip))
 }
 
 /// Parses URDF text; see the module documentation.

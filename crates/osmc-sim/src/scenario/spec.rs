@@ -148,6 +148,22 @@ pub struct CoordSpec {
     pub analytic: Option<String>,
     /// For "joint_subset": the joints (1-based) whose angles are the coordinates.
     pub joints: Option<Vec<usize>>,
+    /// The scalar a model file's network is evaluated in: "f64" (the default) or "f32" (the
+    /// weights as trained; inputs rounded to f32, φ, N, Ṅq̇ widened — the robot math and the
+    /// controllers stay f64). Analytic coordinates are always f64.
+    #[serde(default)]
+    pub precision: Precision,
+}
+
+/// The scalar of a network's evaluation.
+#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Precision {
+    /// Double precision (the default).
+    #[default]
+    F64,
+    /// Single precision, the weights as trained.
+    F32,
 }
 
 /// The resolver of the resolved-rate loop.
