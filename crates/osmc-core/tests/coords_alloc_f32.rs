@@ -71,3 +71,54 @@ fn f32_evaluations_allocate_nothing_after_the_workspace_exists() {
         assert!(jac.norm() > 0.0 && ndot.iter().any(|x| *x != 0.0));
     }
 }
+
+/// The f32 network inside the f64 pipeline (`Coordinates::in_f32`) rounds in and widens out
+/// without allocating, and agrees with the f64 evaluation to the f32 network's accuracy.
+#[test]
+fn widened_f32_coordinates_allocate_nothing_and_agree_with_f64() {
+    let mlp = Mlp::random(&[3, 64, 32, 2], 5).expect("mlp");
+    let c64 = Coordinates::from(mlp);
+    let c32 = c64.clone().in_f32().expect("a network");
+    assert_eq!(c32.precision(), "f32");
+    let (mut w64, mut w32) = (
+        SelfMotionCoordinates::<f64>::workspace(&c64),
+        SelfMotionCoordinates::<f64>::workspace(&c32),
+    );
+    let (q, qd) = ([0.3, -0.7, 1.1], [0.5, 0.2, -0.4]);
+    let (mut p64, mut p32) = ([0.0; 2], [0.0; 2]);
+    let (mut n64, mut n32) = (DMatrix::zeros(2, 3), DMatrix::zeros(2, 3));
+    let (mut d64, mut d32) = ([0.0; 2], [0.0; 2]);
+    c64.value_and_jacobian(&mut w64, &q, &mut p64, &mut n64)
+        .expect("f64");
+    c64.jacobian_dot_times(&mut w64, &q, &qd, &mut d64)
+        .expect("f64");
+    c32.value_and_jacobian(&mut w32, &q, &mut p32, &mut n32)
+        .expect("warm-up");
+    let before = allocations();
+    for _ in 0..10 {
+        c32.value(&mut w32, &q, &mut p32).expect("f32 φ");
+        c32.value_and_jacobian(&mut w32, &q, &mut p32, &mut n32)
+            .expect("f32 φ, N");
+        c32.jacobian_dot_times(&mut w32, &q, &qd, &mut d32)
+            .expect("f32 Ṅq̇");
+    }
+    assert_eq!(
+        allocations() - before,
+        0,
+        "the widened evaluation allocated"
+    );
+    let rel = |a: &[f64], b: &[f64]| {
+        let scale = b.iter().fold(1e-3f64, |s, x| s.max(x.abs()));
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+            / scale
+    };
+    // f32 accumulation over 64 and 32 products: well inside 1e-5 of the output scale.
+    assert!(rel(&p32, &p64) < 1e-5 && rel(n32.as_slice(), n64.as_slice()) < 1e-5);
+    assert!(rel(&d32, &d64) < 1e-5);
+    assert!(p32 != p64, "the f32 path must actually run in f32");
+    let subset = Coordinates::from(osmc_core::coords::JointSubset::new(3, &[1]).expect("subset"));
+    assert!(subset.in_f32().is_err(), "analytic coordinates stay f64");
+}
