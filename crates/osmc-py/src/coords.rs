@@ -66,8 +66,12 @@ impl PyCoordinates {
 impl PyCoordinates {
     /// Reads and validates a weight file; raises :class:`OsmcFileError` (naming the file and
     /// the tensor or metadata key) when it is missing, truncated or inconsistent.
+    /// ``precision="f32"`` evaluates the network in f32 — its weights as trained, about 2.5×
+    /// faster — with q rounded in and φ, N, Ṅq̇ widened out (the robot math and the
+    /// controllers built on it stay f64).
     #[staticmethod]
-    fn load(path: PathBuf) -> PyResult<Self> {
+    #[pyo3(signature = (path, precision="f64"))]
+    fn load(path: PathBuf, precision: &str) -> PyResult<Self> {
         let (mlp, meta) = load_weights(&path).map_err(|e| match e {
             // Format errors name the tensor; add the file so the message is complete.
             OsmcError::Weights { tensor, reason } => to_py(OsmcError::Weights {
@@ -77,13 +81,25 @@ impl PyCoordinates {
             e => to_py(e),
         })?;
         let task = Some(meta.task_space().py_err()?);
-        let coords = Coordinates::from(mlp);
+        let coords = match precision {
+            "f64" => Coordinates::from(mlp),
+            "f32" => Coordinates::from(mlp).in_f32().py_err()?,
+            other => {
+                return Err(value_error(format!(
+                    "precision: expected \"f64\" or \"f32\", got {other:?}"
+                )));
+            }
+        };
         let ws = Mutex::new(coords.workspace());
         Ok(PyCoordinates {
             coords,
             meta: Some(meta),
             task,
-            source: format!("path={:?}", path.display().to_string()),
+            source: if precision == "f32" {
+                format!("path={:?}, precision=\"f32\"", path.display().to_string())
+            } else {
+                format!("path={:?}", path.display().to_string())
+            },
             ws,
         })
     }
@@ -136,6 +152,12 @@ impl PyCoordinates {
     #[getter]
     fn kind(&self) -> &'static str {
         self.coords.kind()
+    }
+
+    /// ``"f32"`` for a network evaluated in single precision, else ``"f64"``.
+    #[getter]
+    fn precision(&self) -> &'static str {
+        self.coords.precision()
     }
 
     /// n, the number of joints (input size).

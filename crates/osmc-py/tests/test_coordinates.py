@@ -80,3 +80,24 @@ def test_bad_files_and_inputs(model, tmp_path):
         xi.jacobian_dot_times([0, 0, 0, 0], [np.nan, 0, 0, 0])
     with pytest.raises(osmc.OsmcValueError, match=r"Q: expected shape \(K, 4\)"):
         xi.jacobians(np.zeros((3, 3)))
+
+
+def test_f32_precision_evaluates_the_stored_weights_in_single_precision(tmp_path):
+    """precision="f32": the same network in f32 — within f32 round-off of the f64 evaluation
+    (relative to the output scale), not equal to it; a bad precision is refused."""
+    rng = np.random.default_rng(4)
+    chain = ref.random_chain(rng, 3)
+    layers = [(W.astype(np.float32).astype(float), b.astype(np.float32).astype(float))
+              for W, b in ref.random_mlp(rng, [3, 64, 32, 2])]
+    path = tmp_path / "coords.safetensors"
+    ref.write_weights(path, layers, chain, "x", dtype="F32")
+    x64, x32 = osmc.Coordinates.load(path), osmc.Coordinates.load(path, precision="f32")
+    assert (x64.precision, x32.precision) == ("f64", "f32")
+    Q = rng.uniform(-np.pi, np.pi, (50, 3))
+    for q in Q:
+        for f in ("phi", "jacobian"):
+            a, b = getattr(x32, f)(q), getattr(x64, f)(q)
+            assert np.abs(a - b).max() <= 1e-5 * max(np.abs(b).max(), 1e-3)
+    assert not np.array_equal(x32.phi(Q[0]), x64.phi(Q[0]))
+    with pytest.raises(ValueError, match="precision"):
+        osmc.Coordinates.load(path, precision="f16")
