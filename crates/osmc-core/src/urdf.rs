@@ -137,6 +137,38 @@ pub(crate) fn load_with<T>(path: &Path, parse: impl FnOnce(&str) -> Result<T>) -
     })
 }
 
+/// The links by name, after checking what every URDF reader needs: unique link and joint
+/// names, and every joint's parent and child link defined.
+pub(crate) fn index_links(robot: &urdf_rs::Robot) -> Result<HashMap<&str, &urdf_rs::Link>> {
+    let mut links: HashMap<&str, &urdf_rs::Link> = HashMap::new();
+    for l in &robot.links {
+        if links.insert(l.name.as_str(), l).is_some() {
+            return Err(urdf_err(
+                link_el(&l.name),
+                "defined twice; link names must be unique",
+            ));
+        }
+    }
+    let mut joint_names = HashSet::new();
+    for j in &robot.joints {
+        if !joint_names.insert(j.name.as_str()) {
+            return Err(urdf_err(
+                joint_el(&j.name),
+                "defined twice; joint names must be unique",
+            ));
+        }
+        for (role, name) in [("parent", &j.parent.link), ("child", &j.child.link)] {
+            if !links.contains_key(name.as_str()) {
+                return Err(urdf_err(
+                    joint_el(&j.name),
+                    format!("{role} link '{name}' does not exist"),
+                ));
+            }
+        }
+    }
+    Ok(links)
+}
+
 /// A planar pose (x, y, yaw).
 #[derive(Debug, Clone, Copy)]
 struct Pose2 {
@@ -233,35 +265,10 @@ pub fn parse_urdf(xml: &str, tip: Option<&str>) -> Result<PlanarChain> {
     let robot = urdf_rs::read_from_string(xml)
         .map_err(|e| urdf_err("file", format!("not a valid URDF: {e}")))?;
 
-    let mut links: HashMap<&str, &urdf_rs::Link> = HashMap::new();
-    for l in &robot.links {
-        if links.insert(l.name.as_str(), l).is_some() {
-            return Err(urdf_err(
-                link_el(&l.name),
-                "defined twice; link names must be unique",
-            ));
-        }
-    }
-    let mut joint_names = HashSet::new();
-    for j in &robot.joints {
-        if !joint_names.insert(j.name.as_str()) {
-            return Err(urdf_err(
-                joint_el(&j.name),
-                "defined twice; joint names must be unique",
-            ));
-        }
-    }
+    let links = index_links(&robot)?;
     let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
     let mut child_links = HashSet::new();
     for j in &robot.joints {
-        for (role, name) in [("parent", &j.parent.link), ("child", &j.child.link)] {
-            if !links.contains_key(name.as_str()) {
-                return Err(urdf_err(
-                    joint_el(&j.name),
-                    format!("{role} link '{name}' does not exist"),
-                ));
-            }
-        }
         children.entry(j.parent.link.as_str()).or_default().push(j);
         child_links.insert(j.child.link.as_str());
     }

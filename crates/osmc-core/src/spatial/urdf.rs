@@ -87,27 +87,11 @@ pub fn parse_spatial_urdf(xml: &str, tip: Option<&str>) -> Result<SpatialChain> 
         .map_err(|e| urdf_err("file", format!("XML does not parse: {e}")))?;
     let robot = urdf_rs::read_from_string(xml)
         .map_err(|e| urdf_err("file", format!("not a valid URDF: {e}")))?;
-    let mut links: HashMap<&str, &urdf_rs::Link> = HashMap::new();
-    for l in &robot.links {
-        if links.insert(l.name.as_str(), l).is_some() {
-            return Err(urdf_err(
-                link_el(&l.name),
-                "defined twice; link names must be unique",
-            ));
-        }
-    }
+    let links = crate::urdf::index_links(&robot)?;
     // The joint that has each link as its child, and each link's child joints.
     let mut parent_joint: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
     let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
     for j in &robot.joints {
-        for (role, name) in [("parent", &j.parent.link), ("child", &j.child.link)] {
-            if !links.contains_key(name.as_str()) {
-                return Err(urdf_err(
-                    joint_el(&j.name),
-                    format!("{role} link '{name}' does not exist"),
-                ));
-            }
-        }
         if parent_joint.insert(j.child.link.as_str(), j).is_some() {
             return Err(urdf_err(
                 link_el(&j.child.link),
@@ -288,6 +272,9 @@ mod tests {
         let floating = EXAMPLE_URDF.replace("type=\"continuous\"", "type=\"floating\"");
         let e = parse_spatial_urdf(&floating, None).expect_err("floating");
         assert!(e.to_string().contains("'j3'"), "{e}");
+        let twice = EXAMPLE_URDF.replace("name=\"tool_mount\"", "name=\"j1\"");
+        let e = parse_spatial_urdf(&twice, None).expect_err("duplicate joint name");
+        assert!(e.to_string().contains("defined twice"), "{e}");
         let e = parse_spatial_urdf(EXAMPLE_URDF, Some("base")).expect_err("no joint");
         assert!(e.to_string().contains("no revolute"), "{e}");
         assert!(parse_spatial_urdf("<robot", None).is_err());
