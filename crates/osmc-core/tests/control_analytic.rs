@@ -225,3 +225,27 @@ fn bad_constructions_are_refused() {
             .is_err()
     );
 }
+
+#[test]
+fn default_rate_matches_finite_differences_of_n() {
+    // The trait's default Ṅ(q, q̇) (polarisation of Ṅ(q, v) v) on the one analytic chart
+    // with curvature, against (N(q + h q̇) − N(q − h q̇)) / 2h.
+    const H: f64 = 1e-6;
+    let mut r = rng(32);
+    let two = TwoLinkInverseMassPhi::new(&offset_chain()).expect("alpha > beta");
+    let mut worst = 0.0f64;
+    for _ in 0..SAMPLES {
+        let q = uniform(&mut r, 2, -3.0, 3.0);
+        let qd = uniform(&mut r, 2, -2.0, 2.0);
+        let (mut phi, mut nm, mut rate) = ([0.0], DMatrix::zeros(1, 2), DMatrix::zeros(1, 2));
+        two.value_jacobian_and_rate(&mut (), &q, &qd, &mut phi, &mut nm, &mut rate)
+            .expect("valid");
+        let at = |t: f64| two.clone_jacobian(&[q[0] + t * qd[0], q[1] + t * qd[1]]);
+        let fd = (at(H) - at(-H)) / (2.0 * H);
+        assert!((&nm - two.clone_jacobian(&q)).amax() == 0.0);
+        let err = (&rate - &fd).amax() / fd.amax().max(1.0);
+        worst = worst.max(err);
+        assert!(err < FD_TOL, "at {q:?}, q̇ {qd:?}: Ṅ {rate} vs FD {fd}");
+    }
+    assert!(worst > 0.0);
+}

@@ -40,6 +40,7 @@ fn evaluations_allocate_nothing_after_the_workspace_exists() {
         let mut phi = vec![0.0; r];
         let mut jac = DMatrix::zeros(r, n);
         let mut ndot = vec![0.0; r];
+        let mut rate = DMatrix::zeros(r, n);
 
         let before = allocations();
         for _ in 0..3 {
@@ -52,11 +53,13 @@ fn evaluations_allocate_nothing_after_the_workspace_exists() {
             }
             mlp.jacobian_dot_times(&mut ws, &q, &qd, &mut ndot)
                 .expect("valid");
+            mlp.value_jacobian_and_rate(&mut ws, &q, &qd, &mut phi, &mut jac, &mut rate)
+                .expect("valid");
         }
         let during = allocations() - before;
         assert_eq!(
             during, 0,
-            "{sizes:?}: {during} allocations in 15 evaluations"
+            "{sizes:?}: {during} allocations in 18 evaluations"
         );
         assert!(jac.norm() > 0.0 && ndot.iter().any(|x| *x != 0.0));
     }

@@ -265,6 +265,48 @@ fn jacobian_dot_times_matches_finite_differences() {
 }
 
 #[test]
+fn rate_matches_finite_differences_of_n_and_the_quadratic_form() {
+    // Ṅ(q, q̇) from one sweep ([a | A | Ȧ], or reverse + polarisation for wide inputs)
+    // against (N(q + h q̇) − N(q − h q̇)) / 2h, and Ṅ(q, q̇) q̇ against jacobian_dot_times;
+    // φ and N as value_and_jacobian gives them.
+    for c in random_cases() {
+        let mut ws = c.mlp.workspace();
+        let (n, r) = (c.mlp.input_dim(), c.mlp.output_dim());
+        let (mut phi, mut jac, mut rate) = (vec![0.0; r], DMatrix::zeros(r, n), DMatrix::zeros(r, n));
+        c.mlp
+            .value_jacobian_and_rate(&mut ws, &c.q, &c.qd, &mut phi, &mut jac, &mut rate)
+            .expect("valid");
+        let np = jac_at(&c.mlp, &mut ws, &shifted(&c.q, &c.qd, FD_STEP), Accumulation::Auto);
+        let nm = jac_at(&c.mlp, &mut ws, &shifted(&c.q, &c.qd, -FD_STEP), Accumulation::Auto);
+        let fd = (np - nm) / (2.0 * FD_STEP);
+        let scale = rate.amax().max(1.0);
+        assert!(
+            (&rate - &fd).amax() < FD_TOL_NDOT * scale,
+            "{}: Ṅ(q, q̇) vs FD of N: {:.3e}",
+            c.label,
+            (&rate - &fd).amax()
+        );
+        let mut ndot = vec![0.0; r];
+        c.mlp.jacobian_dot_times(&mut ws, &c.q, &c.qd, &mut ndot).expect("valid");
+        let qd = nalgebra::DVector::from_column_slice(&c.qd);
+        let via_rate = &rate * &qd;
+        for i in 0..r {
+            assert!(
+                (via_rate[i] - ndot[i]).abs() < MODE_TOL * ndot[i].abs().max(1.0) * 1e3,
+                "{}: Ṅ(q, q̇) q̇ = {} vs Ṅq̇ = {}",
+                c.label,
+                via_rate[i],
+                ndot[i]
+            );
+        }
+        assert_eq!(phi, phi_at(&c.mlp, &mut ws, &c.q), "{}: φ", c.label);
+        let j = jac_at(&c.mlp, &mut ws, &c.q, Accumulation::Auto);
+        assert!((&jac - &j).amax() <= MODE_TOL * j.amax().max(1.0), "{}: N", c.label);
+        assert!(rate.amax() > 1e-4, "{}: Ṅ ≈ 0 tests nothing", c.label);
+    }
+}
+
+#[test]
 fn jacobian_dot_is_quadratic_in_the_velocity() {
     // Ṅ(q, c q̇) c q̇ = c² Ṅ(q, q̇) q̇, and a zero velocity gives zero.
     let mlp = Mlp::random(&[3, 17, 11, 2], 5).expect("valid");

@@ -82,6 +82,8 @@ pub(crate) struct AugmentedState<W, R: RobotModel> {
     pub xi: Vec<f64>,
     pub j: DMatrix<f64>,
     pub n_mat: DMatrix<f64>,
+    /// Ṅ(q, q̇) (r × n), filled by [`Self::kinematics_with_rate`] only.
+    pub n_dot: DMatrix<f64>,
     pub ja: DMatrix<f64>,
     pub gram: DMatrix<f64>,
     pub eig: SymmetricEigen,
@@ -111,6 +113,7 @@ impl<W, R: RobotModel> AugmentedState<W, R> {
             xi: vec![0.0; r],
             j: DMatrix::zeros(m, n),
             n_mat: DMatrix::zeros(r, n),
+            n_dot: DMatrix::zeros(r, n),
             ja: DMatrix::zeros(n, n),
             gram: DMatrix::zeros(n, n),
             eig: SymmetricEigen::new(n),
@@ -146,10 +149,47 @@ impl<W, R: RobotModel> AugmentedState<W, R> {
         q: &[f64],
         threshold: Option<f64>,
     ) -> Result<()> {
+        self.kinematics_impl(chain, task, coords, q, None, threshold)
+    }
+
+    /// [`Self::kinematics`], and Ṅ(q, q̇) into `n_dot` in the same coordinate evaluation
+    /// (one sweep of a network). `qd` must already be validated.
+    pub fn kinematics_with_rate<C: SelfMotionCoordinates<Workspace = W>>(
+        &mut self,
+        chain: &R,
+        task: &TaskRows,
+        coords: &C,
+        (q, qd): (&[f64], &[f64]),
+        threshold: Option<f64>,
+    ) -> Result<()> {
+        self.kinematics_impl(chain, task, coords, q, Some(qd), threshold)
+    }
+
+    fn kinematics_impl<C: SelfMotionCoordinates<Workspace = W>>(
+        &mut self,
+        chain: &R,
+        task: &TaskRows,
+        coords: &C,
+        q: &[f64],
+        qd: Option<&[f64]>,
+        threshold: Option<f64>,
+    ) -> Result<()> {
         chain.stage_positions(&mut self.chain, q);
         chain.staged_task_pose(&self.chain, task, &mut self.x);
         select_task_rows(task, self.chain.jacobian(), &mut self.j)?;
-        coords.value_and_jacobian(&mut self.coords, q, &mut self.xi, &mut self.n_mat)?;
+        match qd {
+            None => {
+                coords.value_and_jacobian(&mut self.coords, q, &mut self.xi, &mut self.n_mat)?
+            }
+            Some(qd) => coords.value_jacobian_and_rate(
+                &mut self.coords,
+                q,
+                qd,
+                &mut self.xi,
+                &mut self.n_mat,
+                &mut self.n_dot,
+            )?,
+        }
         let (m, n) = (self.m, self.ja.ncols());
         for c in 0..n {
             for i in 0..m {

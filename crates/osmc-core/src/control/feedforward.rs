@@ -8,9 +8,9 @@
 //! where x_d, ẋ_d, ẍ_d are the desired *augmented* coordinates [x; ξ] (n each), e.g. from
 //! the prefilter (6.13). J̇_a = J̇_a(q, q̇) and C = C(q, q̇) at the actual velocity, as
 //! written in 6.12; with q̇_d = J_a⁻¹ ẋ_d the term J̇_a q̇_d = [J̇ q̇_d; Ṅ(q, q̇) q̇_d].
-//! The coordinates only provide the quadratic form H(v) = Ṅ(q, v) v, which is symmetric
-//! bilinear in the velocity, so Ṅ(q, q̇) q̇_d = ¼ [H(q̇ + q̇_d) − H(q̇ − q̇_d)] exactly
-//! (polarisation). On the desired trajectory (f_a(q) = x_d, J_a q̇ = ẋ_d) the closed loop
+//! Ṅ(q, q̇) comes with φ and N from one evaluation of the coordinates
+//! ([`SelfMotionCoordinates::value_jacobian_and_rate`]: one sweep of a network, carrying
+//! [a | A | Ȧ]), and is applied to q̇_d once J_a is known. On the desired trajectory (f_a(q) = x_d, J_a q̇ = ẋ_d) the closed loop
 //! has ẍ_a = ẍ_d exactly.
 //!
 //! J_a⁻¹ is applied by an in-place LU with partial pivoting after the σ_min(J_a) check.
@@ -41,8 +41,8 @@ use crate::task::Task;
 /// feeds into f_FF.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum FeedforwardVelocity {
-    /// As written in 6.12: J̇_a(q, q̇) q̇_d and C(q, q̇) q̇_d with the *measured* q̇ (Ṅ by
-    /// polarisation: two Ṅq̇ evaluations of the coordinates).
+    /// As written in 6.12: J̇_a(q, q̇) q̇_d and C(q, q̇) q̇_d with the *measured* q̇ (Ṅ(q, q̇)
+    /// from the same coordinate evaluation as φ and N).
     #[default]
     Measured,
     /// J̇_a(q, q̇_d) q̇_d and C(q, q̇_d) q̇_d: a pure function of q and the desired
@@ -118,7 +118,6 @@ pub struct FeedforwardWorkspace<W, R: RobotModel = PlanarChain> {
     vp: Vec<f64>,
     vm: Vec<f64>,
     hp: Vec<f64>,
-    hm: Vec<f64>,
     out: FeedforwardOutput,
 }
 
@@ -183,7 +182,6 @@ impl<C: SelfMotionCoordinates, R: RobotModel> FeedforwardController<C, R> {
             vp: vec![0.0; n],
             vm: vec![0.0; n],
             hp: vec![0.0; r],
-            hm: vec![0.0; r],
             out: FeedforwardOutput {
                 tau: vec![0.0; n],
                 x: vec![0.0; m],
@@ -224,7 +222,14 @@ impl<C: SelfMotionCoordinates, R: RobotModel> FeedforwardController<C, R> {
         ws.state.check_dims(n, m)?;
         let st = &mut ws.state;
         let thr = self.config.singular_threshold;
-        st.kinematics(chain, &rows, &self.coords, q, Some(thr))?;
+        let desired = self.config.velocity == FeedforwardVelocity::Desired;
+        if desired {
+            st.kinematics(chain, &rows, &self.coords, q, Some(thr))?;
+        } else {
+            // φ, N and Ṅ(q, q̇) in one evaluation: Ṅ(q, q̇) q̇_d below needs q̇_d = J_a⁻¹ ẋ_d,
+            // which needs N, so a quadratic-form evaluation could only come after it.
+            st.kinematics_with_rate(chain, &rows, &self.coords, (q, qd), Some(thr))?;
+        }
         st.inverse_mass(chain)?;
         ws.damping
             .from_inverse_mass(&st.lambda, &self.config.gains, "J_a M⁻¹ J_aᵀ")?;
@@ -241,7 +246,6 @@ impl<C: SelfMotionCoordinates, R: RobotModel> FeedforwardController<C, R> {
         out.xi.copy_from_slice(&st.xi);
         // q̇_d = J_a⁻¹ ẋ_d
         ws.lu.solve(xa_d_dot, &mut out.qd_d);
-        let desired = self.config.velocity == FeedforwardVelocity::Desired;
         // J̇ and C at q̇ (measured) or q̇_d (desired).
         st.velocity_terms(chain, if desired { &out.qd_d } else { qd });
         // J̇_a(q, v) q̇_d: task rows of J̇, then Ṅ(q, v) q̇_d.
@@ -257,17 +261,13 @@ impl<C: SelfMotionCoordinates, R: RobotModel> FeedforwardController<C, R> {
                 .jacobian_dot_times(&mut st.coords, q, &out.qd_d, &mut ws.hp)?;
             out.ja_dot_qd_d[m..].copy_from_slice(&ws.hp);
         } else {
-            // Polarisation of the symmetric bilinear form Ṅ(q, a) b.
-            for k in 0..n {
-                ws.vp[k] = qd[k] + out.qd_d[k];
-                ws.vm[k] = qd[k] - out.qd_d[k];
-            }
-            self.coords
-                .jacobian_dot_times(&mut st.coords, q, &ws.vp, &mut ws.hp)?;
-            self.coords
-                .jacobian_dot_times(&mut st.coords, q, &ws.vm, &mut ws.hm)?;
+            // Ṅ(q, q̇) q̇_d with the rate from the kinematics.
             for i in 0..n - m {
-                out.ja_dot_qd_d[m + i] = 0.25 * (ws.hp[i] - ws.hm[i]);
+                let mut s = 0.0;
+                for k in 0..n {
+                    s += st.n_dot[(i, k)] * out.qd_d[k];
+                }
+                out.ja_dot_qd_d[m + i] = s;
             }
         }
         // J_a M⁻¹ C(q, v) q̇_d

@@ -24,6 +24,8 @@ pub trait Act:
     const ONE: Self;
     /// 2.
     const TWO: Self;
+    /// 0.
+    const ZERO: Self;
     /// tanh of one element, branch-free (see the tanh modules for method and accuracy).
     fn fast_tanh(self) -> Self;
 }
@@ -31,6 +33,7 @@ pub trait Act:
 impl Act for f64 {
     const ONE: f64 = 1.0;
     const TWO: f64 = 2.0;
+    const ZERO: f64 = 0.0;
     #[inline(always)]
     fn fast_tanh(self) -> f64 {
         tanh(self)
@@ -40,6 +43,7 @@ impl Act for f64 {
 impl Act for f32 {
     const ONE: f32 = 1.0;
     const TWO: f32 = 2.0;
+    const ZERO: f32 = 0.0;
     #[inline(always)]
     fn fast_tanh(self) -> f32 {
         tanh_f32(self)
@@ -111,6 +115,42 @@ impl<T: Act> WithSimd for SecondOrder<'_, T> {
     }
 }
 
+/// The block [z | Z_A | Ż_A] (out × (1 + 2n), column-major) of one layer of the rate sweep
+/// ← [h | A | Ȧ] with h = tanh z, d = 1 − h², A = d ⊙ Z_A, ż = Z_A q̇ (per row),
+/// ḋ = −2 h d ż and Ȧ = d ⊙ Ż_A + ḋ ⊙ Z_A (columnwise ⊙): the derivative along q̇ of
+/// A = ∂a/∂q, exact for any direction q̇.
+struct WithRate<'a, T> {
+    block: &'a mut [T],
+    out: usize,
+    qd: &'a [T],
+}
+
+impl<T: Act> WithSimd for WithRate<'_, T> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) {
+        let (out, n) = (self.out, self.qd.len());
+        let (a, rest) = self.block.split_at_mut(out);
+        let (za, zad) = rest.split_at_mut(n * out);
+        // Row by row: ż_i = (Z_A q̇)_i needs row i of Z_A before it is scaled.
+        for i in 0..out {
+            let mut zd = za[i] * self.qd[0];
+            for k in 1..n {
+                zd = zd + za[k * out + i] * self.qd[k];
+            }
+            let h = a[i].fast_tanh();
+            let d = T::ONE - h * h;
+            let dd = T::ZERO - T::TWO * h * d * zd;
+            a[i] = h;
+            for k in 0..n {
+                let z = za[k * out + i];
+                za[k * out + i] = d * z;
+                zad[k * out + i] = d * zad[k * out + i] + dd * z;
+            }
+        }
+    }
+}
+
 /// Every column g of `cols` ← (1 − h²) ⊙ g (reverse accumulation: Gᵀ ← D Gᵀ).
 struct ScaleColumns<'a, T> {
     cols: &'a mut [T],
@@ -142,6 +182,12 @@ pub fn tanh_layer_with_directions<T: Act>(arch: pulp::Arch, a: &mut [T], dirs: &
 /// (z, ż, z̈) ← (h, ḣ, ḧ) of h = tanh z along a line (equal lengths).
 pub fn tanh_layer_second_order<T: Act>(arch: pulp::Arch, z: &mut [T], zd: &mut [T], zdd: &mut [T]) {
     arch.dispatch(SecondOrder { z, zd, zdd });
+}
+
+/// One hidden layer of the rate sweep: [z | Z_A | Ż_A] ← [h | A | Ȧ] along q̇ (see
+/// `WithRate`); `block` is out × (1 + 2n) column-major, n = `qd.len()` ≥ 1.
+pub fn tanh_layer_with_rate<T: Act>(arch: pulp::Arch, block: &mut [T], out: usize, qd: &[T]) {
+    arch.dispatch(WithRate { block, out, qd });
 }
 
 /// Each `h.len()`-long column of `cols` scaled by 1 − h² (h = the layer's tanh output).

@@ -58,6 +58,7 @@ pub struct WidenedWorkspace {
     phi: Vec<f32>,
     out: Vec<f32>,
     jac: DMatrix<f32>,
+    jac_dot: DMatrix<f32>,
 }
 
 impl WidenedWorkspace {
@@ -70,6 +71,7 @@ impl WidenedWorkspace {
             phi: vec![0.0; r],
             out: vec![0.0; r],
             jac: DMatrix::zeros(r, n),
+            jac_dot: DMatrix::zeros(r, n),
         }
     }
 
@@ -122,6 +124,39 @@ impl WidenedWorkspace {
             &mut self.jac,
         )?;
         Self::widen_out("N", jac.as_mut_slice(), self.jac.as_slice())?;
+        Self::widen_out("phi", phi, &self.phi)
+    }
+
+    fn value_jacobian_and_rate<T: MlpScalar>(
+        &mut self,
+        mlp: &Mlp,
+        (q, qd): (&[T], &[T]),
+        phi: &mut [T],
+        jac: &mut DMatrix<T>,
+        jac_dot: &mut DMatrix<T>,
+    ) -> Result<()> {
+        Self::round_in("q", &mut self.q, q)?;
+        Self::round_in("qd", &mut self.qd, qd)?;
+        for (what, m) in [("N", &*jac), ("Ndot", &*jac_dot)] {
+            if m.shape() != self.jac.shape() {
+                return Err(OsmcError::dim(
+                    what,
+                    format!("{:?}", self.jac.shape()),
+                    format!("{:?}", m.shape()),
+                ));
+            }
+        }
+        SelfMotionCoordinates::<f32>::value_jacobian_and_rate(
+            mlp,
+            &mut self.ws,
+            &self.q,
+            &self.qd,
+            &mut self.phi,
+            &mut self.jac,
+            &mut self.jac_dot,
+        )?;
+        Self::widen_out("N", jac.as_mut_slice(), self.jac.as_slice())?;
+        Self::widen_out("Ndot", jac_dot.as_mut_slice(), self.jac_dot.as_slice())?;
         Self::widen_out("phi", phi, &self.phi)
     }
 
@@ -374,6 +409,21 @@ macro_rules! coordinates_in {
                     return w.jacobian_dot_times(c, q, qd, out);
                 }
                 dispatch!(self, ws, c, w => c.jacobian_dot_times(w, q, qd, out))
+            }
+
+            fn value_jacobian_and_rate(
+                &self,
+                ws: &mut CoordinatesWorkspace<$t>,
+                q: &[$t],
+                qd: &[$t],
+                phi: &mut [$t],
+                jac: &mut DMatrix<$t>,
+                jac_dot: &mut DMatrix<$t>,
+            ) -> Result<()> {
+                if let (Coordinates::MlpF32(c), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
+                    return w.value_jacobian_and_rate(c, (q, qd), phi, jac, jac_dot);
+                }
+                dispatch!(self, ws, c, w => c.value_jacobian_and_rate(w, q, qd, phi, jac, jac_dot))
             }
         }
     };

@@ -7,6 +7,7 @@ use super::{Accumulation, Mlp, MlpScalar, MlpWorkspace};
 use crate::coords::SelfMotionCoordinates;
 use crate::coords::activation::{
     scale_by_tanh_derivative, tanh_layer_second_order, tanh_layer_with_directions,
+    tanh_layer_with_rate,
 };
 use crate::error::{OsmcError, Result};
 use faer::linalg::matmul::matmul;
@@ -159,6 +160,57 @@ impl Mlp {
     }
 }
 
+impl Mlp {
+    /// φ(q), N(q) and Ṅ(q, q̇) (the trait's `value_jacobian_and_rate`, in any scalar): one
+    /// forward sweep of the blocks [a | A | Ȧ] (1 + 2n columns; the layer rule is in
+    /// `activation::tanh_layer_with_rate`; input [q̃ | diag(s) | 0]; the linear output layer
+    /// gives [φ | N | Ṅ]). Where the accumulation order would be reverse (many joints, few
+    /// coordinates), N comes from the reverse sweep and Ṅ by polarisation instead.
+    pub(super) fn value_jacobian_and_rate_in<T: MlpScalar>(
+        &self,
+        ws: &mut MlpWorkspace<T>,
+        q: &[T],
+        qd: &[T],
+        phi: &mut [T],
+        jac: &mut DMatrix<T>,
+        jac_dot: &mut DMatrix<T>,
+    ) -> Result<()> {
+        let (n, r) = (self.n(), self.r());
+        check_input("q", q, n)?;
+        check_input("qd", qd, n)?;
+        self.check_phi(phi)?;
+        self.check_jac(jac)?;
+        self.check_jac(jac_dot)?;
+        self.check_workspace(ws)?;
+        if !Accumulation::Auto.is_forward(n, r) {
+            self.jacobian_reverse(ws, q, phi, jac);
+            return crate::coords::rate_by_polarisation((n, r), qd, jac_dot, |v, out| {
+                self.jacobian_dot_times_in(ws, q, v, out)
+            });
+        }
+        let k = 1 + 2 * n;
+        let p = T::params(self);
+        self.load_input(ws, q);
+        let zero = T::cast_f64(0.0);
+        ws.input[n..k * n].fill(zero);
+        for j in 0..n {
+            ws.input[(j + 1) * n + j] = p.scale[j];
+        }
+        self.sweep(ws, k, |arch, block, out| {
+            tanh_layer_with_rate(arch, block, out, qd);
+        });
+        let outb = &ws.layer[self.num_layers() - 1];
+        phi.copy_from_slice(&outb[..r]);
+        for j in 0..n {
+            for i in 0..r {
+                jac[(i, j)] = outb[(j + 1) * r + i];
+                jac_dot[(i, j)] = outb[(n + j + 1) * r + i];
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The trait in one scalar, forwarding to the generic implementation.
 macro_rules! coordinates_in {
     ($t:ty, $doc:literal) => {
@@ -200,6 +252,18 @@ macro_rules! coordinates_in {
                 out: &mut [$t],
             ) -> Result<()> {
                 self.jacobian_dot_times_in(ws, q, qd, out)
+            }
+
+            fn value_jacobian_and_rate(
+                &self,
+                ws: &mut MlpWorkspace<$t>,
+                q: &[$t],
+                qd: &[$t],
+                phi: &mut [$t],
+                jac: &mut DMatrix<$t>,
+                jac_dot: &mut DMatrix<$t>,
+            ) -> Result<()> {
+                self.value_jacobian_and_rate_in(ws, q, qd, phi, jac, jac_dot)
             }
         }
     };

@@ -34,6 +34,7 @@
 //! constructors are here; the value sweep in `sweep.rs`, the derivatives in `derivatives.rs`.
 
 mod derivatives;
+mod panel;
 mod scalar;
 mod sweep;
 

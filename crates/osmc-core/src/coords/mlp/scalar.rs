@@ -7,6 +7,7 @@
 //! that scalar.
 
 use super::Mlp;
+use super::panel::{PackedLayer, PanelElem};
 use crate::coords::Real;
 use crate::coords::activation::Act;
 use crate::coords::tensors::RawLayer;
@@ -14,7 +15,7 @@ use faer::{Mat, MatRef};
 
 /// A scalar an [`Mlp`] evaluates in: f64 (the default) or f32 (the network at the
 /// precision it was trained in). Sealed: the network stores its parameters in exactly these.
-pub trait MlpScalar: Real + faer::traits::ComplexField + Act + sealed::Sealed {}
+pub trait MlpScalar: Real + faer::traits::ComplexField + Act + PanelElem + sealed::Sealed {}
 
 impl MlpScalar for f64 {}
 impl MlpScalar for f32 {}
@@ -75,6 +76,8 @@ pub struct Params<T> {
     /// W_lᵀ, shape in_l × out_l, column-major (i.e. W_l row-major): the same numbers in the
     /// other layout, see [`Params::op`].
     pub(super) transposed: Vec<Mat<T>>,
+    /// W_l packed in panels for the skinny products of the sweeps (`panel.rs`).
+    pub(super) packed: Vec<PackedLayer<T>>,
     /// b_l, length out_l.
     pub(super) biases: Vec<Vec<T>>,
     /// o and s; identity (o = 0, s = 1) when absent.
@@ -100,9 +103,14 @@ impl<T: MlpScalar> Params<T> {
             }));
             biases.push((0..rows).map(|i| T::tensor_elem(&layer.bias, i)).collect());
         }
+        let packed = weights
+            .iter()
+            .map(|w| PackedLayer::new(pulp::Arch::new(), w.nrows(), w.ncols(), |i, j| w[(i, j)]))
+            .collect();
         let mut p = Params {
             weights,
             transposed,
+            packed,
             biases,
             offset: Vec::new(),
             scale: Vec::new(),

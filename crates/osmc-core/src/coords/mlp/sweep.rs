@@ -2,6 +2,7 @@
 //! a block of columns, its workspace, and the argument checks — one implementation for
 //! every [`MlpScalar`].
 
+use super::panel::MAX_PANEL_COLUMNS;
 use super::{Accumulation, Mlp, MlpScalar, MlpWorkspace, Params};
 use crate::coords::activation::tanh_layer;
 use crate::error::{OsmcError, Result};
@@ -21,7 +22,7 @@ impl Mlp {
     pub fn workspace_in<T: MlpScalar>(&self) -> MlpWorkspace<T> {
         let (n, r) = (self.n(), self.r());
         let p = T::params(self);
-        let cols = (n + 1).max(3);
+        let cols = block_columns(n);
         let max_width = p.weights.iter().map(|w| w.ncols()).max().unwrap_or(n);
         let zero = T::cast_f64(0.0);
         let mut ws = MlpWorkspace {
@@ -42,13 +43,15 @@ impl Mlp {
             let _ = self.value_and_jacobian_with(&mut ws, &q, &mut phi, &mut jac, mode);
         }
         let _ = self.jacobian_dot_times_in(&mut ws, &q, &q, &mut phi);
+        let mut jac_dot = jac.clone();
+        let _ = self.value_jacobian_and_rate_in(&mut ws, &q, &q, &mut phi, &mut jac, &mut jac_dot);
         ws
     }
 
     pub(super) fn check_workspace<T>(&self, ws: &MlpWorkspace<T>) -> Result<()> {
         let n = self.n();
         let layers = self.num_layers();
-        let expected = (n + 1).max(3);
+        let expected = block_columns(n);
         if ws.cols != expected
             || ws.input.len() != n * expected
             || ws.layer.len() != layers
@@ -83,31 +86,60 @@ impl Mlp {
         hidden: impl Fn(pulp::Arch, &mut [T], usize),
     ) {
         let p: &Params<T> = T::params(self);
-        let n = self.n();
         let last = p.weights.len() - 1;
-        for (l, (w, b)) in p.weights.iter().zip(&p.biases).enumerate() {
-            let out = w.nrows();
-            let (before, rest) = ws.layer.split_at_mut(l);
-            let rhs: &[T] = if l == 0 {
-                &ws.input[..n * k]
-            } else {
-                &before[l - 1][..w.ncols() * k]
-            };
-            let dst = &mut rest[0][..out * k];
-            matmul(
-                MatMut::from_column_major_slice_mut(dst, out, k),
-                Accum::Replace,
-                p.op(l, false, k),
-                MatRef::from_column_major_slice(rhs, w.ncols(), k),
-                T::ONE,
-                Par::Seq,
-            );
+        for (l, b) in p.biases.iter().enumerate() {
+            let dst = self.layer_product(ws, l, k);
+            let out = b.len();
             for (z, &bi) in dst[..out].iter_mut().zip(b) {
                 *z += bi;
             }
             if l < last {
                 hidden(self.arch, dst, out);
             }
+        }
+    }
+
+    /// The product of layer `l` in a forward sweep on `k` columns: `ws.layer[l]` ←
+    /// W_l [a_{l−1} | …] (the panel kernel for k ≤ 8, faer beyond); returns that block.
+    fn layer_product<'w, T: MlpScalar>(
+        &self,
+        ws: &'w mut MlpWorkspace<T>,
+        l: usize,
+        k: usize,
+    ) -> &'w mut [T] {
+        let p: &Params<T> = T::params(self);
+        let w = &p.weights[l];
+        let (out, inn) = (w.nrows(), w.ncols());
+        let (before, rest) = ws.layer.split_at_mut(l);
+        let rhs: &[T] = if l == 0 {
+            &ws.input[..inn * k]
+        } else {
+            &before[l - 1][..inn * k]
+        };
+        let dst = &mut rest[0][..out * k];
+        if k <= MAX_PANEL_COLUMNS {
+            p.packed[l].product(self.arch, rhs, k, dst);
+        } else {
+            matmul(
+                MatMut::from_column_major_slice_mut(dst, out, k),
+                Accum::Replace,
+                p.op(l, false, k),
+                MatRef::from_column_major_slice(rhs, inn, k),
+                T::ONE,
+                Par::Seq,
+            );
+        }
+        dst
+    }
+
+    /// The layer products of a forward sweep on `k` columns and nothing else (no bias, tanh
+    /// or derivative factors), on whatever the workspace holds: the roofline the benches
+    /// compare the sweeps with. Not a numerical operation.
+    #[doc(hidden)]
+    pub fn forward_products_in<T: MlpScalar>(&self, ws: &mut MlpWorkspace<T>, k: usize) {
+        let k = k.min(ws.cols);
+        for l in 0..self.num_layers() {
+            self.layer_product(ws, l, k);
         }
     }
 
@@ -165,6 +197,11 @@ impl Mlp {
         phi.copy_from_slice(&ws.layer[self.num_layers() - 1][..self.r()]);
         Ok(())
     }
+}
+
+/// Columns of a sweep block: [a | A] (1 + n), [a | ȧ | ä] (3) or [a | A | Ȧ] (1 + 2n).
+fn block_columns(n: usize) -> usize {
+    (2 * n + 1).max(3)
 }
 
 /// Length n and finite entries, in any scalar (the error reports the value widened).

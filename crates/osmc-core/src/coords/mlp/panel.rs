@@ -1,0 +1,327 @@
+//! The layer product Z = W B of the network's sweeps for a few right-hand columns
+//! (B = [a | A | …], k ≤ [`MAX_PANEL_COLUMNS`]), register-blocked, under runtime SIMD dispatch.
+//!
+//! Why not faer's matrix product: the sweeps multiply a wide matrix (512 × 256 in the thesis's
+//! networks) by a *skinny* block of 1 to 2n + 1 columns. A general kernel packs and tiles for
+//! square products; measured on these shapes it reaches ≈ 15 multiply–adds per cycle and costs
+//! nearly as much for 3 columns as for 4 (benches/BASELINES.md, "f32 coordinates"), while the
+//! product is a stream over W doing k multiply–adds per weight. This kernel keeps that stream:
+//!
+//! - W is stored once more, **packed in panels** one SIMD vector high (16 rows of f32 under
+//!   AVX-512, 8 under AVX2; the last panel zero-padded), four panels to a group, interleaved
+//!   by column: a group holds its 4 panel rows of column 0, then of column 1, …, so a sweep
+//!   reads W as one sequential stream. The product is bound by that stream (the weights come
+//!   from L2: k ≤ 3 columns cost the same as one), so its layout matters more than the FMAs.
+//! - The k columns' partial sums of R panels (R·k vectors) stay in registers for the whole
+//!   pass over j: per j, R panel loads and k broadcasts feed R·k fused multiply–adds. R is
+//!   chosen by k and the register file (32 vector registers under AVX-512, 16 under AVX2).
+//! - Explicit `pulp` vector operations inside a [`pulp::WithSimd`], so pulp compiles the kernel
+//!   once per instruction set and picks one at run time. (Plain loops over fixed-size arrays
+//!   were measured 10× slower: LLVM kept the accumulators in memory and issued scalar FMAs.)
+//!
+//! Each entry is one FMA chain over j in order, the same sum as a dot product.
+
+use pulp::{Simd, WithSimd};
+
+/// The most right-hand columns the panel kernel carries; wider blocks use faer.
+pub(crate) const MAX_PANEL_COLUMNS: usize = 8;
+
+/// One layer's W (out × in) packed in panels (see the module docs).
+#[derive(Debug, Clone)]
+pub struct PackedLayer<T> {
+    /// panels × in × lanes, panel-major.
+    data: Vec<T>,
+    out: usize,
+    inn: usize,
+    /// Panel height: the SIMD lanes of `T` on this machine.
+    lanes: usize,
+}
+
+/// Panels are stored in groups of this many, interleaved by column (one sequential stream
+/// per group: the rows of all its panels at column j, then at j + 1, …).
+const GROUP: usize = 4;
+
+/// The group of a panel: its first panel and the number of panels in it (the last group
+/// holds the remainder).
+fn group_of(panel: usize, panels: usize) -> (usize, usize) {
+    let first = panel / GROUP * GROUP;
+    (first, GROUP.min(panels - first))
+}
+
+/// An element type the panel kernel works on.
+pub trait PanelElem: Copy + Default + Send + Sync + 'static {
+    /// SIMD lanes of this scalar under `arch`.
+    fn lanes(arch: pulp::Arch) -> usize;
+    /// The product in this scalar (dispatches on k).
+    fn panel_product(
+        arch: pulp::Arch,
+        w: &PackedLayer<Self>,
+        b: &[Self],
+        k: usize,
+        dst: &mut [Self],
+    );
+}
+
+impl<T: PanelElem> PackedLayer<T> {
+    /// Packs W given by `w(i, j)`, shape out × in, for the SIMD width `arch` detects.
+    pub(crate) fn new(
+        arch: pulp::Arch,
+        out: usize,
+        inn: usize,
+        w: impl Fn(usize, usize) -> T,
+    ) -> Self {
+        let p = T::lanes(arch);
+        let panels = out.div_ceil(p);
+        let mut data = vec![T::default(); panels * inn * p];
+        for panel in 0..panels {
+            let (first, g) = group_of(panel, panels);
+            let r = panel - first;
+            for j in 0..inn {
+                for t in 0..p {
+                    let i = panel * p + t;
+                    if i < out {
+                        data[(first * inn + j * g + r) * p + t] = w(i, j);
+                    }
+                }
+            }
+        }
+        PackedLayer {
+            data,
+            out,
+            inn,
+            lanes: p,
+        }
+    }
+
+    /// dst (out × k, column-major) = W · B with B (in × k, column-major), k ≤ 8, with the
+    /// `arch` the layer was packed for.
+    pub(crate) fn product(&self, arch: pulp::Arch, b: &[T], k: usize, dst: &mut [T]) {
+        assert!(
+            (1..=MAX_PANEL_COLUMNS).contains(&k)
+                && b.len() >= self.inn * k
+                && dst.len() >= self.out * k,
+            "panel product: k = {k}, B {} (need {}), dst {} (need {})",
+            b.len(),
+            self.inn * k,
+            dst.len(),
+            self.out * k
+        );
+        T::panel_product(arch, self, b, k, dst);
+    }
+}
+
+/// The kernel for one scalar: `$t` with pulp's `$v` vector operations.
+macro_rules! panel_kernel {
+    ($t:ty, $vec:ident, $lanes:ident, $as_simd:ident, $splat:ident, $fma:ident, $store:ident, $prod:ident) => {
+        /// The product with K columns, R panels at a time (a last group of fewer panels
+        /// one at a time).
+        struct $prod<'a, const R: usize, const K: usize> {
+            w: &'a PackedLayer<$t>,
+            b: &'a [$t],
+            dst: &'a mut [$t],
+        }
+
+        impl<const R: usize, const K: usize> WithSimd for $prod<'_, R, K> {
+            type Output = ();
+            #[inline(always)]
+            fn with_simd<S: Simd>(self, simd: S) {
+                let $prod { w, b, dst } = self;
+                // Packed for this arch (the same detection): one vector per panel row.
+                assert_eq!(w.lanes, S::$lanes, "panel height");
+                let (out, inn) = (w.out, w.inn);
+                let panels = out.div_ceil(S::$lanes);
+                let cols: [&[$t]; K] = std::array::from_fn(|c| &b[c * inn..(c + 1) * inn]);
+                let (vecs, _) = S::$as_simd(&w.data);
+                let mut first = 0;
+                while first < panels {
+                    let g = GROUP.min(panels - first);
+                    let base = first * inn;
+                    let mut r0 = 0;
+                    while r0 < g {
+                        if r0 + R <= g {
+                            group::<S, R, K>(
+                                simd,
+                                vecs,
+                                base,
+                                g,
+                                r0,
+                                inn,
+                                &cols,
+                                dst,
+                                out,
+                                first + r0,
+                            );
+                            r0 += R;
+                        } else {
+                            group::<S, 1, K>(
+                                simd,
+                                vecs,
+                                base,
+                                g,
+                                r0,
+                                inn,
+                                &cols,
+                                dst,
+                                out,
+                                first + r0,
+                            );
+                            r0 += 1;
+                        }
+                    }
+                    first += g;
+                }
+
+                /// Panels p0 … p0 + R − 1 (panels r0 … of the group at `base` with g panels).
+                #[inline(always)]
+                #[allow(clippy::too_many_arguments)]
+                fn group<S: Simd, const R: usize, const K: usize>(
+                    simd: S,
+                    vecs: &[S::$vec],
+                    base: usize,
+                    g: usize,
+                    r0: usize,
+                    inn: usize,
+                    cols: &[&[$t]; K],
+                    dst: &mut [$t],
+                    out: usize,
+                    p0: usize,
+                ) {
+                    let zero = simd.$splat(0.0);
+                    let mut acc = [[zero; R]; K];
+                    let block = &vecs[base..base + inn * g];
+                    for j in 0..inn {
+                        let row = &block[j * g + r0..j * g + r0 + R];
+                        let rows: [S::$vec; R] = std::array::from_fn(|r| row[r]);
+                        for c in 0..K {
+                            let bj = simd.$splat(cols[c][j]);
+                            for r in 0..R {
+                                acc[c][r] = simd.$fma(rows[r], bj, acc[c][r]);
+                            }
+                        }
+                    }
+                    for c in 0..K {
+                        for r in 0..R {
+                            let i0 = (p0 + r) * S::$lanes;
+                            let len = S::$lanes.min(out - i0);
+                            simd.$store(&mut dst[c * out + i0..c * out + i0 + len], acc[c][r]);
+                        }
+                    }
+                }
+            }
+        }
+
+        impl PanelElem for $t {
+            fn lanes(arch: pulp::Arch) -> usize {
+                struct Lanes;
+                impl WithSimd for Lanes {
+                    type Output = usize;
+                    #[inline(always)]
+                    fn with_simd<S: Simd>(self, _simd: S) -> usize {
+                        S::$lanes
+                    }
+                }
+                arch.dispatch(Lanes)
+            }
+
+            fn panel_product(
+                arch: pulp::Arch,
+                w: &PackedLayer<$t>,
+                b: &[$t],
+                k: usize,
+                dst: &mut [$t],
+            ) {
+                // R·k accumulators plus R panel rows and a broadcast within the register
+                // file: 32 vectors under AVX-512 (one 64-byte vector per panel row), 16 otherwise.
+                let wide = <$t as PanelElem>::lanes(arch) * std::mem::size_of::<$t>() >= 64;
+                match (k, wide) {
+                    (1, _) => arch.dispatch($prod::<4, 1> { w, b, dst }),
+                    (2, _) => arch.dispatch($prod::<4, 2> { w, b, dst }),
+                    (3, true) => arch.dispatch($prod::<4, 3> { w, b, dst }),
+                    (4, true) => arch.dispatch($prod::<4, 4> { w, b, dst }),
+                    (5, true) => arch.dispatch($prod::<4, 5> { w, b, dst }),
+                    (6, true) => arch.dispatch($prod::<4, 6> { w, b, dst }),
+                    (7, true) => arch.dispatch($prod::<2, 7> { w, b, dst }),
+                    (8, true) => arch.dispatch($prod::<2, 8> { w, b, dst }),
+                    (3, false) => arch.dispatch($prod::<2, 3> { w, b, dst }),
+                    (4, false) => arch.dispatch($prod::<2, 4> { w, b, dst }),
+                    (5, false) => arch.dispatch($prod::<2, 5> { w, b, dst }),
+                    (6, false) => arch.dispatch($prod::<2, 6> { w, b, dst }),
+                    (7, false) => arch.dispatch($prod::<1, 7> { w, b, dst }),
+                    (8, false) => arch.dispatch($prod::<1, 8> { w, b, dst }),
+                    _ => unreachable!("checked by PackedLayer::product"),
+                }
+            }
+        }
+    };
+}
+
+panel_kernel!(
+    f32,
+    f32s,
+    F32_LANES,
+    as_simd_f32s,
+    splat_f32s,
+    mul_add_e_f32s,
+    partial_store_f32s,
+    ProductF32
+);
+panel_kernel!(
+    f64,
+    f64s,
+    F64_LANES,
+    as_simd_f64s,
+    splat_f64s,
+    mul_add_e_f64s,
+    partial_store_f64s,
+    ProductF64
+);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn check<T: PanelElem + Into<f64>>(out: usize, inn: usize, tol: f64)
+    where
+        T: From<i16>,
+    {
+        let arch = pulp::Arch::new();
+        let wv = |i: usize, j: usize| T::from(((i * 7 + j * 13) % 19) as i16 - 9);
+        let packed = PackedLayer::new(arch, out, inn, wv);
+        for k in 1..=MAX_PANEL_COLUMNS {
+            let b: Vec<T> = (0..inn * k).map(|x| T::from((x % 11) as i16 - 5)).collect();
+            let mut dst = vec![T::default(); out * k];
+            packed.product(arch, &b, k, &mut dst);
+            for c in 0..k {
+                for i in 0..out {
+                    let want: f64 = (0..inn)
+                        .map(|j| wv(i, j).into() * b[c * inn + j].into())
+                        .sum();
+                    let got: f64 = dst[c * out + i].into();
+                    assert!(
+                        (got - want).abs() <= tol,
+                        "{out}×{inn}, k = {k}: ({i}, {c}) {got} vs {want}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn panel_products_equal_the_plain_sums() {
+        // Small integers: every product and partial sum is exact in both scalars, so the
+        // kernel must reproduce the sums exactly, padding and partial groups included.
+        for (out, inn) in [
+            (1, 1),
+            (2, 256),
+            (3, 5),
+            (17, 3),
+            (64, 9),
+            (100, 31),
+            (512, 3),
+            (256, 40),
+        ] {
+            check::<f32>(out, inn, 0.0);
+            check::<f64>(out, inn, 0.0);
+        }
+    }
+}
