@@ -1,9 +1,12 @@
 //! The MLP coordinate runtime (thesis eq. 5.5) at the thesis's network sizes: φ, φ + N,
-//! Ṅq̇, and in the same run a roofline — the bare faer products the φ + N evaluation
-//! performs (same shapes, same memory layout, same kernels), without tanh, bias, derivative
-//! factors or bookkeeping. The ratio φ+N / roofline is the runtime's overhead (goal ≤ 2).
-//! For the 3-512-256-2 network also the f32 evaluation (`…_f32`: the same sweeps in f32,
-//! eight SIMD lanes instead of four) beside its own f32 roofline.
+//! Ṅq̇, φ + N + Ṅ(q, q̇) in one sweep (`phi_n_rate`), and in the same run a roofline — the
+//! bare layer products each evaluation performs (same shapes, buffers and kernels: the panel
+//! kernel of `coords/mlp/panel.rs` for forward sweeps, faer for the reverse sweep's products),
+//! without tanh, bias, derivative factors or bookkeeping. The ratio evaluation / roofline is
+//! the runtime's overhead (goal ≤ 1.5). `faer_…` is the same forward products through faer's
+//! matrix product, what the sweeps used before the panel kernel. For the 3-512-256-2 network
+//! also the f32 evaluation (`…_f32`: the same sweeps in f32, twice the SIMD lanes) beside its
+//! own f32 roofline.
 //!
 //! Run: `cargo bench -p osmc-benches --bench coords -- --warm-up-time 1 --measurement-time 3`.
 //! Figures: benches/BASELINES.md, section "Coordinates (MLP)".
@@ -38,6 +41,9 @@ struct Roofline<T> {
     back: [Vec<T>; 2],
     n: usize,
     r: usize,
+    /// The network and a workspace of its own, for the forward products.
+    mlp: Mlp,
+    ws: osmc_core::coords::MlpWorkspace<T>,
 }
 
 /// The stored copy the runtime uses for a product with `k` right-hand columns.
@@ -77,11 +83,20 @@ impl<T: MlpScalar> Roofline<T> {
             weights,
             n,
             r,
+            mlp: mlp.clone(),
+            ws: mlp.workspace_in::<T>(),
         }
     }
 
-    /// W_l X_{l−1} for every layer, k columns.
+    /// W_l X_{l−1} for every layer, k columns, with the runtime's forward-sweep kernel (the
+    /// panel kernel up to 8 columns, faer beyond) on the runtime's buffers.
     fn products(&mut self, k: usize) {
+        self.mlp.forward_products_in(&mut self.ws, k);
+    }
+
+    /// W_l X_{l−1} for every layer with faer's product, as the sweeps did before the panel
+    /// kernel: the reference the panel kernel is measured against in the same run.
+    fn faer_products(&mut self, k: usize) {
         for l in 0..self.weights.len() {
             let (rows, cols) = (self.weights[l].nrows(), self.weights[l].ncols());
             let lhs = op(&self.weights[l], &self.transposed[l], false, k);
@@ -184,6 +199,26 @@ fn bench_coords(c: &mut Criterion) {
             })
         });
         g.bench_function("roofline_ndot_qd", |b| b.iter(|| roof.products(3)));
+        let mut rate = DMatrix::zeros(r, n);
+        g.bench_function("phi_n_rate", |b| {
+            b.iter(|| {
+                mlp.value_jacobian_and_rate(
+                    &mut ws,
+                    black_box(&q),
+                    black_box(&qd),
+                    &mut phi,
+                    &mut jac,
+                    &mut rate,
+                )
+                .expect("valid")
+            })
+        });
+        g.bench_function("roofline_phi_n_rate", |b| {
+            b.iter(|| roof.products(1 + 2 * n))
+        });
+        g.bench_function("faer_roofline_phi_n", |b| {
+            b.iter(|| roof.faer_products(1 + n))
+        });
         if sizes == [3, 512, 256, 2] {
             bench_f32(&mut g, &mlp, &q, &qd);
         }
@@ -222,6 +257,26 @@ fn bench_f32(
         })
     });
     g.bench_function("roofline_ndot_qd_f32", |b| b.iter(|| roof.products(3)));
+    let mut rate = DMatrix::<f32>::zeros(r, n);
+    g.bench_function("phi_n_rate_f32", |b| {
+        b.iter(|| {
+            mlp.value_jacobian_and_rate(
+                &mut ws,
+                black_box(&q),
+                black_box(&qd),
+                &mut phi,
+                &mut jac,
+                &mut rate,
+            )
+            .expect("valid")
+        })
+    });
+    g.bench_function("roofline_phi_n_rate_f32", |b| {
+        b.iter(|| roof.products(1 + 2 * n))
+    });
+    g.bench_function("faer_roofline_phi_n_f32", |b| {
+        b.iter(|| roof.faer_products(1 + n))
+    });
 }
 
 criterion_group!(benches, bench_coords);

@@ -272,12 +272,23 @@ fn rate_matches_finite_differences_of_n_and_the_quadratic_form() {
     for c in random_cases() {
         let mut ws = c.mlp.workspace();
         let (n, r) = (c.mlp.input_dim(), c.mlp.output_dim());
-        let (mut phi, mut jac, mut rate) = (vec![0.0; r], DMatrix::zeros(r, n), DMatrix::zeros(r, n));
+        let (mut phi, mut jac, mut rate) =
+            (vec![0.0; r], DMatrix::zeros(r, n), DMatrix::zeros(r, n));
         c.mlp
             .value_jacobian_and_rate(&mut ws, &c.q, &c.qd, &mut phi, &mut jac, &mut rate)
             .expect("valid");
-        let np = jac_at(&c.mlp, &mut ws, &shifted(&c.q, &c.qd, FD_STEP), Accumulation::Auto);
-        let nm = jac_at(&c.mlp, &mut ws, &shifted(&c.q, &c.qd, -FD_STEP), Accumulation::Auto);
+        let np = jac_at(
+            &c.mlp,
+            &mut ws,
+            &shifted(&c.q, &c.qd, FD_STEP),
+            Accumulation::Auto,
+        );
+        let nm = jac_at(
+            &c.mlp,
+            &mut ws,
+            &shifted(&c.q, &c.qd, -FD_STEP),
+            Accumulation::Auto,
+        );
         let fd = (np - nm) / (2.0 * FD_STEP);
         let scale = rate.amax().max(1.0);
         assert!(
@@ -287,7 +298,9 @@ fn rate_matches_finite_differences_of_n_and_the_quadratic_form() {
             (&rate - &fd).amax()
         );
         let mut ndot = vec![0.0; r];
-        c.mlp.jacobian_dot_times(&mut ws, &c.q, &c.qd, &mut ndot).expect("valid");
+        c.mlp
+            .jacobian_dot_times(&mut ws, &c.q, &c.qd, &mut ndot)
+            .expect("valid");
         let qd = nalgebra::DVector::from_column_slice(&c.qd);
         let via_rate = &rate * &qd;
         for i in 0..r {
@@ -301,7 +314,11 @@ fn rate_matches_finite_differences_of_n_and_the_quadratic_form() {
         }
         assert_eq!(phi, phi_at(&c.mlp, &mut ws, &c.q), "{}: φ", c.label);
         let j = jac_at(&c.mlp, &mut ws, &c.q, Accumulation::Auto);
-        assert!((&jac - &j).amax() <= MODE_TOL * j.amax().max(1.0), "{}: N", c.label);
+        assert!(
+            (&jac - &j).amax() <= MODE_TOL * j.amax().max(1.0),
+            "{}: N",
+            c.label
+        );
         assert!(rate.amax() > 1e-4, "{}: Ṅ ≈ 0 tests nothing", c.label);
     }
 }

@@ -115,10 +115,11 @@ impl<T: Act> WithSimd for SecondOrder<'_, T> {
     }
 }
 
-/// The block [z | Z_A | Ż_A] (out × (1 + 2n), column-major) of one layer of the rate sweep
-/// ← [h | A | Ȧ] with h = tanh z, d = 1 − h², A = d ⊙ Z_A, ż = Z_A q̇ (per row),
+/// The block [z | Z_A | Ż_A | scratch] (out × (2 + 2n), column-major) of one layer of the
+/// rate sweep ← [h | A | Ȧ | …] with h = tanh z, d = 1 − h², A = d ⊙ Z_A, ż = Z_A q̇,
 /// ḋ = −2 h d ż and Ȧ = d ⊙ Ż_A + ḋ ⊙ Z_A (columnwise ⊙): the derivative along q̇ of
-/// A = ∂a/∂q, exact for any direction q̇.
+/// A = ∂a/∂q, exact for any direction q̇. Column by column, so that every loop vectorises
+/// (ż and then ḋ live in the scratch column).
 struct WithRate<'a, T> {
     block: &'a mut [T],
     out: usize,
@@ -131,21 +132,28 @@ impl<T: Act> WithSimd for WithRate<'_, T> {
     fn with_simd<S: Simd>(self, _simd: S) {
         let (out, n) = (self.out, self.qd.len());
         let (a, rest) = self.block.split_at_mut(out);
-        let (za, zad) = rest.split_at_mut(n * out);
-        // Row by row: ż_i = (Z_A q̇)_i needs row i of Z_A before it is scaled.
-        for i in 0..out {
-            let mut zd = za[i] * self.qd[0];
-            for k in 1..n {
-                zd = zd + za[k * out + i] * self.qd[k];
+        let (za, rest) = rest.split_at_mut(n * out);
+        let (zad, rest) = rest.split_at_mut(n * out);
+        let dd = &mut rest[..out];
+        // ż = Z_A q̇
+        dd.fill(T::ZERO);
+        for (col, &v) in za.chunks_exact(out).zip(self.qd) {
+            for (s, &z) in dd.iter_mut().zip(col) {
+                *s = *s + z * v;
             }
-            let h = a[i].fast_tanh();
-            let d = T::ONE - h * h;
-            let dd = T::ZERO - T::TWO * h * d * zd;
-            a[i] = h;
-            for k in 0..n {
-                let z = za[k * out + i];
-                za[k * out + i] = d * z;
-                zad[k * out + i] = d * zad[k * out + i] + dd * z;
+        }
+        // h, and ḋ = −2 h (1 − h²) ż in place of ż; a keeps h.
+        for (x, s) in a.iter_mut().zip(dd.iter_mut()) {
+            let h = x.fast_tanh();
+            *x = h;
+            *s = T::ZERO - T::TWO * h * (T::ONE - h * h) * *s;
+        }
+        let (a, dd) = (&*a, &*dd);
+        for (col, cold) in za.chunks_exact_mut(out).zip(zad.chunks_exact_mut(out)) {
+            for (((z, zd), &h), &s) in col.iter_mut().zip(cold.iter_mut()).zip(a).zip(dd) {
+                let d = T::ONE - h * h;
+                *zd = d * *zd + s * *z;
+                *z *= d;
             }
         }
     }
@@ -185,7 +193,8 @@ pub fn tanh_layer_second_order<T: Act>(arch: pulp::Arch, z: &mut [T], zd: &mut [
 }
 
 /// One hidden layer of the rate sweep: [z | Z_A | Ż_A] ← [h | A | Ȧ] along q̇ (see
-/// `WithRate`); `block` is out × (1 + 2n) column-major, n = `qd.len()` ≥ 1.
+/// `WithRate`); `block` is out × (2 + 2n) column-major (the last column scratch),
+/// n = `qd.len()` ≥ 1.
 pub fn tanh_layer_with_rate<T: Act>(arch: pulp::Arch, block: &mut [T], out: usize, qd: &[T]) {
     arch.dispatch(WithRate { block, out, qd });
 }

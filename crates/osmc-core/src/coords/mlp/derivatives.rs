@@ -196,7 +196,7 @@ impl Mlp {
         for j in 0..n {
             ws.input[(j + 1) * n + j] = p.scale[j];
         }
-        self.sweep(ws, k, |arch, block, out| {
+        self.sweep_with_scratch(ws, k, 1, |arch, block, out| {
             tanh_layer_with_rate(arch, block, out, qd);
         });
         let outb = &ws.layer[self.num_layers() - 1];

@@ -85,11 +85,24 @@ impl Mlp {
         k: usize,
         hidden: impl Fn(pulp::Arch, &mut [T], usize),
     ) {
+        self.sweep_with_scratch(ws, k, 0, hidden);
+    }
+
+    /// [`Self::sweep`] whose `hidden` step sees `scratch` more columns after the k of the
+    /// product (workspace columns the product does not touch).
+    pub(super) fn sweep_with_scratch<T: MlpScalar>(
+        &self,
+        ws: &mut MlpWorkspace<T>,
+        k: usize,
+        scratch: usize,
+        hidden: impl Fn(pulp::Arch, &mut [T], usize),
+    ) {
         let p: &Params<T> = T::params(self);
         let last = p.weights.len() - 1;
         for (l, b) in p.biases.iter().enumerate() {
-            let dst = self.layer_product(ws, l, k);
+            self.layer_product(ws, l, k);
             let out = b.len();
+            let dst = &mut ws.layer[l][..out * (k + scratch)];
             for (z, &bi) in dst[..out].iter_mut().zip(b) {
                 *z += bi;
             }
@@ -100,13 +113,8 @@ impl Mlp {
     }
 
     /// The product of layer `l` in a forward sweep on `k` columns: `ws.layer[l]` ←
-    /// W_l [a_{l−1} | …] (the panel kernel for k ≤ 8, faer beyond); returns that block.
-    fn layer_product<'w, T: MlpScalar>(
-        &self,
-        ws: &'w mut MlpWorkspace<T>,
-        l: usize,
-        k: usize,
-    ) -> &'w mut [T] {
+    /// W_l [a_{l−1} | …] (the panel kernel for k ≤ 8, faer beyond).
+    fn layer_product<T: MlpScalar>(&self, ws: &mut MlpWorkspace<T>, l: usize, k: usize) {
         let p: &Params<T> = T::params(self);
         let w = &p.weights[l];
         let (out, inn) = (w.nrows(), w.ncols());
@@ -129,7 +137,6 @@ impl Mlp {
                 Par::Seq,
             );
         }
-        dst
     }
 
     /// The layer products of a forward sweep on `k` columns and nothing else (no bias, tanh
@@ -199,9 +206,10 @@ impl Mlp {
     }
 }
 
-/// Columns of a sweep block: [a | A] (1 + n), [a | ȧ | ä] (3) or [a | A | Ȧ] (1 + 2n).
+/// Columns of a sweep block: [a | A] (1 + n), [a | ȧ | ä] (3) or [a | A | Ȧ] (1 + 2n) and
+/// a scratch column for the rate sweep's elementwise step.
 fn block_columns(n: usize) -> usize {
-    (2 * n + 1).max(3)
+    (2 * n + 2).max(3)
 }
 
 /// Length n and finite entries, in any scalar (the error reports the value widened).
