@@ -100,6 +100,16 @@ pub trait RobotModel: Clone + Send + Sync + std::fmt::Debug + 'static {
         }
     }
 
+    /// The task vector x₀ ⊕ δ displaced by an offset δ (m each) into `out`, the inverse of
+    /// [`RobotModel::task_error`] (`task_error(x₀ ⊕ δ, x₀) = δ`): x₀ + δ by default; a model
+    /// with orientation rows rotates there, R = exp(δ_rot) R₀ (δ_rot a world-frame rotation
+    /// vector), and writes log(R). What a scenario's set-point offset `dx` means.
+    fn task_offset(&self, task: &TaskRows, x0: &[f64], delta: &[f64], out: &mut [f64]) {
+        for i in 0..task.dim() {
+            out[i] = x0[i] + delta[i];
+        }
+    }
+
     /// Resolves `task` against this model's pose; `InvalidTask` names an axis it lacks.
     fn task_rows(&self, task: &Task) -> Result<TaskRows> {
         let mut rows = [0; MAX_TASK_DIM];

@@ -402,3 +402,41 @@ fn pose_tasks_use_the_rotation_error() {
         .expect_err("partial");
     assert!(e.to_string().contains("orientation"), "{e}");
 }
+
+/// A pose offset composes on SO(3) and inverts the task error: x₀ ⊕ δ ⊖ x₀ = δ (so a
+/// scenario's `dx` is the error the controller sees right after the jump), the position
+/// rows add, and a pure position task is plain addition.
+#[test]
+fn pose_offsets_invert_the_task_error() {
+    let mut r = rng(22);
+    let chain = random_spatial_chain(&mut r, 7);
+    let pose = Task::parse("pose").expect("task");
+    let rows = chain.task_rows(&pose).expect("rows");
+    let mut ws = SpatialWorkspace::new(&chain);
+    for _ in 0..8 {
+        let (q, _, _) = state(&mut r, 7);
+        let mut x0 = [0.0; 6];
+        chain.tip_pose(&mut ws, &q, &mut x0).expect("pose");
+        let delta: Vec<f64> = (0..6).map(|_| r.random_range(-0.6..0.6)).collect();
+        let mut xd = [0.0; 6];
+        chain.task_offset(&rows, &x0, &delta, &mut xd);
+        let mut e = [0.0; 6];
+        chain.task_error(&rows, &xd, &x0, &mut e);
+        for k in 0..6 {
+            assert!(
+                (e[k] - delta[k]).abs() < ROUTE_TOL,
+                "row {k}: {e:?} vs {delta:?}"
+            );
+        }
+        // The rotation is exp(δ) R₀ in the world frame.
+        let rot = |v: &[f64]| nalgebra::Rotation3::new(Vector3::new(v[0], v[1], v[2]));
+        let want = rot(&delta[3..]) * rot(&x0[3..]);
+        assert!((rot(&xd[3..]).matrix() - want.matrix()).amax() < ROUTE_TOL);
+    }
+    let xyz = chain
+        .task_rows(&Task::parse("xz").expect("task"))
+        .expect("rows");
+    let mut out = [0.0; 2];
+    chain.task_offset(&xyz, &[1.0, 2.0], &[0.5, -0.25], &mut out);
+    assert_eq!(out, [1.5, 1.75]);
+}

@@ -109,15 +109,30 @@ impl PyCoordinates {
     /// (ξ_k = q_k − q_{k+1}, exactly orthogonal to the task "phi" under the identity metric)
     /// or ``"two_link_inverse_mass_phi"`` (2 links, task "phi", orthogonal under M⁻¹).
     /// ``task`` (the task they complete, m = n − r) lets controllers default to it.
+    /// ``chain`` is a ``PlanarChain`` or a ``SpatialChain`` (joint subsets and differences).
     #[staticmethod]
     #[pyo3(signature = (name, chain, joints=None, task=None))]
     fn analytic(
         name: &str,
-        chain: PyRef<'_, PyPlanarChain>,
+        chain: &Bound<'_, PyAny>,
         joints: Option<Vec<usize>>,
         task: Option<&str>,
     ) -> PyResult<Self> {
-        let coords = Coordinates::analytic(name, &chain.chain, joints.as_deref()).py_err()?;
+        let coords = if let Ok(c) = chain.cast::<PyPlanarChain>() {
+            Coordinates::analytic(name, &c.borrow().chain, joints.as_deref()).py_err()?
+        } else if let Ok(c) = chain.cast::<crate::spatial::PySpatialChain>() {
+            osmc_sim::robot::SimRobot::analytic_coordinates(
+                &c.borrow().chain,
+                name,
+                joints.as_deref(),
+            )
+            .py_err()?
+        } else {
+            return Err(value_error(format!(
+                "chain: expected a PlanarChain or a SpatialChain, got {}",
+                chain.get_type().name()?
+            )));
+        };
         let task = match task {
             Some(t) => {
                 let t = Task::parse(t).py_err()?;

@@ -5,7 +5,9 @@
 use crate::closed_loop::ClosedLoop;
 use crate::domain_watch::DomainWatch;
 use crate::error::{SimError, SimResult};
+use crate::robot::SimRobot;
 use crate::run::RunOptions;
+use crate::scenario::RobotKind;
 use crate::scenario::{ControlRate, Scenario, finite_list};
 use crate::square::SquarePath;
 use osmc_core::control::{
@@ -13,16 +15,17 @@ use osmc_core::control::{
     NeedsCoordinates, Prefilter, solve_augmented_ik, solve_task_ik,
 };
 use osmc_core::coords::{Coordinates, Domain};
-use osmc_core::{PlanarChain, RobotModel, STANDARD_GRAVITY, Task};
+use osmc_core::spatial::SpatialChain;
+use osmc_core::{PlanarChain, STANDARD_GRAVITY, Task};
 use std::path::Path;
 
 /// The largest IK residual accepted for the initial state.
 pub const IK_ACCEPT: f64 = 1e-8;
 
-/// A validated run, ready for the loop.
+/// A validated run on a robot of type `R`, ready for the loop.
 #[derive(Debug)]
-pub struct Prepared {
-    pub(crate) lp: ClosedLoop,
+pub struct Prepared<R: SimRobot> {
+    pub(crate) lp: ClosedLoop<R>,
     pub(crate) watch: Option<DomainWatch>,
     pub(crate) q0: Vec<f64>,
     pub(crate) qd0: Vec<f64>,
@@ -32,7 +35,43 @@ pub struct Prepared {
     pub(crate) passive: bool,
 }
 
-/// Builds the robot of a scenario.
+/// The robot of a scenario, of the model its `robot.kind` names.
+#[derive(Debug, Clone)]
+pub enum Robot {
+    /// `robot.kind = "planar"` (the default).
+    Planar(PlanarChain),
+    /// `robot.kind = "spatial"`.
+    Spatial(SpatialChain),
+}
+
+/// Builds the robot of a scenario: a planar chain, or for `robot.kind = "spatial"` a
+/// spatial chain read from the URDF (`robot.tip` names the tip link).
+pub fn build_robot(sc: &Scenario) -> SimResult<Robot> {
+    match sc.spec.robot.kind {
+        RobotKind::Planar => build_chain(sc).map(Robot::Planar),
+        RobotKind::Spatial => build_spatial(sc).map(Robot::Spatial),
+    }
+}
+
+/// Builds the spatial arm of a `robot.kind = "spatial"` scenario.
+pub fn build_spatial(sc: &Scenario) -> SimResult<SpatialChain> {
+    let r = &sc.spec.robot;
+    let Some(u) = &r.urdf else {
+        return Err(sc.bad("robot.urdf", "a spatial robot needs a URDF file"));
+    };
+    let path = sc.resolve(u);
+    if !path.exists() {
+        return Err(sc.bad("robot.urdf", format!("file {} not found", path.display())));
+    }
+    let chain = osmc_core::spatial::urdf::load_spatial_urdf(&path, r.tip.as_deref())
+        .map_err(|e| SimError::bad(&path.display().to_string(), "robot.urdf", e))?;
+    let gravity = r.gravity.unwrap_or(STANDARD_GRAVITY);
+    chain
+        .with_gravity(nalgebra::Vector3::new(0.0, 0.0, -gravity))
+        .map_err(|e| sc.bad("robot.gravity", e))
+}
+
+/// Builds the planar chain of a scenario.
 pub fn build_chain(sc: &Scenario) -> SimResult<PlanarChain> {
     let r = &sc.spec.robot;
     let gravity = r.gravity.unwrap_or(STANDARD_GRAVITY);
@@ -42,7 +81,7 @@ pub fn build_chain(sc: &Scenario) -> SimResult<PlanarChain> {
             return Err(sc.bad("robot.urdf", format!("file {} not found", path.display())));
         }
         let chain = crate::urdf_support::load(&path, r.tip.as_deref())
-            .map_err(|e| SimError::bad(&path.display().to_string(), "robot.urdf", e))?;
+            .map_err(|e| crate::robot::planar_urdf_error(&path.display().to_string(), e))?;
         return chain
             .with_gravity(gravity)
             .map_err(|e| sc.bad("robot.gravity", e));
@@ -82,9 +121,9 @@ pub fn build_chain(sc: &Scenario) -> SimResult<PlanarChain> {
 /// Loads the coordinates of a scenario (or the `model` override) and checks them against
 /// the robot (n inputs, r = n − m outputs, the model's robot and task). A trained model comes
 /// with the domain it was fitted on (if its file records one); analytic coordinates have none.
-pub fn load_coordinates(
+pub fn load_coordinates<R: SimRobot>(
     sc: &Scenario,
-    chain: &PlanarChain,
+    chain: &R,
     task: &Task,
     model: Option<&Path>,
 ) -> SimResult<Option<(Coordinates, Option<Domain>)>> {
@@ -95,7 +134,7 @@ pub fn load_coordinates(
         .map(Path::to_path_buf)
         .or_else(|| c.model.as_deref().map(|m| sc.resolve(m)))
     {
-        let (coords, domain) = crate::model_support::load(&p, chain, task)?;
+        let (coords, domain) = chain.load_model(&p, task)?;
         check_dims(sc, &coords, n, r)?;
         let coords = match c.precision {
             crate::scenario::Precision::F64 => coords,
@@ -137,17 +176,20 @@ pub fn load_coordinates(
                     }
                 }
                 let idx: Vec<usize> = joints.iter().map(|j| j - 1).collect();
-                Coordinates::analytic("joint_subset", chain, Some(&idx))
+                chain
+                    .analytic_coordinates("joint_subset", Some(&idx))
                     .map_err(|e| sc.bad("coordinates.joints", e))?
             }
             "joint_differences" => {
                 no_joints(sc)?;
-                Coordinates::analytic("joint_differences", chain, None)
+                chain
+                    .analytic_coordinates("joint_differences", None)
                     .map_err(|e| sc.bad("coordinates.analytic", e))?
             }
             "two_link_inverse_mass_phi" => {
                 no_joints(sc)?;
-                Coordinates::analytic("two_link_inverse_mass_phi", chain, None)
+                chain
+                    .analytic_coordinates("two_link_inverse_mass_phi", None)
                     .map_err(|e| sc.bad("coordinates.analytic", e))?
             }
             other => {
@@ -217,14 +259,13 @@ fn check_len(sc: &Scenario, field: &str, v: &[f64], len: usize) -> SimResult<()>
     finite_list(sc, field, v)
 }
 
-/// Builds everything a run needs from a parsed scenario, validating it on the way (every
-/// refusal names the scenario field).
-pub fn prepare(sc: &Scenario, opts: &RunOptions) -> SimResult<Prepared> {
+/// Builds everything a run on `chain` needs from a parsed scenario, validating it on the
+/// way (every refusal names the scenario field).
+pub fn prepare<R: SimRobot>(sc: &Scenario, opts: &RunOptions, chain: R) -> SimResult<Prepared<R>> {
     let spec = &sc.spec;
-    let chain = build_chain(sc)?;
     let n = chain.dof();
     let task = Task::parse(&spec.robot.task).map_err(|e| sc.bad("robot.task", e))?;
-    chain
+    let rows = chain
         .task_rows(&task)
         .map_err(|e| sc.bad("robot.task", e))?;
     let m = task.dim();
@@ -245,7 +286,10 @@ pub fn prepare(sc: &Scenario, opts: &RunOptions) -> SimResult<Prepared> {
         Some((c, d)) => (Some(c), d),
         None => (None, None),
     };
-    let watch = domain.map(|d| DomainWatch::new(d, &chain, &task));
+    let watch = match (domain, chain.as_planar()) {
+        (Some(d), Some(planar)) => Some(DomainWatch::new(d, planar, &task)),
+        _ => None,
+    };
     if coords.is_none() && reg.coordinates == NeedsCoordinates::Required {
         return Err(sc.bad(
             "coordinates",
@@ -367,7 +411,7 @@ pub fn prepare(sc: &Scenario, opts: &RunOptions) -> SimResult<Prepared> {
         ));
     }
     let mut lp = ClosedLoop::new(
-        chain,
+        chain.clone(),
         task,
         coords,
         ctl,
@@ -389,9 +433,8 @@ pub fn prepare(sc: &Scenario, opts: &RunOptions) -> SimResult<Prepared> {
         }
         if let Some(v) = &e.dx {
             check_len(sc, &f("dx"), v, m)?;
-            for k in 0..m {
-                sp[k] = xa0[k] + v[k];
-            }
+            // x₀ ⊕ dx: added, or for orientation rows composed on SO(3) by the robot model.
+            chain.task_offset(&rows, &xa0[..m], v, &mut sp[..m]);
         }
         if let Some(v) = &e.xi_d {
             check_len(sc, &f("xi_d"), v, r)?;
@@ -433,4 +476,54 @@ pub fn prepare(sc: &Scenario, opts: &RunOptions) -> SimResult<Prepared> {
         changes,
         passive,
     })
+}
+
+impl<R: SimRobot> Prepared<R> {
+    /// The closed loop's initial state y₀ = [q₀; q̇₀ (dynamic loop); prefilter state], with
+    /// the set point at the initial [x; ξ] (as the loop in `run.rs` starts).
+    pub fn initial_state(&mut self) -> Vec<f64> {
+        let n = self.lp.dof();
+        let mut y = vec![0.0; self.lp.state_dim()];
+        y[..n].copy_from_slice(&self.q0);
+        if !self.lp.is_kinematic() {
+            y[n..2 * n].copy_from_slice(&self.qd0);
+        }
+        let off = self.lp.prefilter_offset();
+        if self.lp.has_prefilter() {
+            y[off..off + n].copy_from_slice(&self.xa0);
+        }
+        self.lp.setpoint.copy_from_slice(&self.xa0);
+        y
+    }
+
+    /// The scratch of one integration step for states like [`Prepared::initial_state`].
+    pub fn integrator(&self) -> crate::rk4::Rk4 {
+        crate::rk4::Rk4::new(self.lp.state_dim())
+    }
+
+    /// Sets the raw set point [x_d; ξ_d] (n) held over the next steps.
+    pub fn set_setpoint(&mut self, setpoint: &[f64]) -> SimResult<()> {
+        if setpoint.len() != self.lp.dof() {
+            return Err(SimError::bad(
+                "set point",
+                "setpoint",
+                format!("expected {} values, got {}", self.lp.dof(), setpoint.len()),
+            ));
+        }
+        self.lp.setpoint.copy_from_slice(setpoint);
+        Ok(())
+    }
+
+    /// One RK4 step of the closed loop from (t, y), without logging or metrics — what the
+    /// run's inner loop does per step; allocation-free.
+    pub fn step(
+        &mut self,
+        rk: &mut crate::rk4::Rk4,
+        t: f64,
+        h: f64,
+        y: &mut [f64],
+    ) -> Result<(), crate::closed_loop::LoopFailure> {
+        self.lp.begin_step();
+        rk.step(&mut self.lp, t, h, y)
+    }
 }

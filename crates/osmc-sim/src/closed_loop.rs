@@ -11,13 +11,14 @@
 
 use crate::kin::Kin;
 use crate::rk4::OdeSystem;
+use crate::robot::SimRobot;
 use nalgebra::{DMatrix, DVector};
 use osmc_core::control::{
     AccelerationDecomposition, Command, Controller, Prefilter, Setpoint, State, augmented_sigma_min,
 };
 use osmc_core::coords::{Coordinates, CoordinatesWorkspace, SelfMotionCoordinates};
-use osmc_core::robot::{RobotModel, TaskRows};
-use osmc_core::{OsmcError, PlanarChain, Task, Workspace, dynamics, kinematics};
+use osmc_core::robot::TaskRows;
+use osmc_core::{OsmcError, Task};
 
 /// Desired trajectory in augmented coordinates: position, velocity, acceleration (n each).
 #[derive(Debug, Clone)]
@@ -69,13 +70,13 @@ pub trait TaskPath: Send {
     fn at(&self, t: f64, pos: &mut [f64], vel: &mut [f64]);
 }
 
-/// The closed loop ẏ = F(t, y).
-pub struct ClosedLoop {
-    chain: PlanarChain,
+/// The closed loop ẏ = F(t, y), for any robot the simulator runs.
+pub struct ClosedLoop<R: SimRobot> {
+    chain: R,
     task: Task,
     /// The task's rows in the chain's pose.
     rows: TaskRows,
-    ws: Workspace,
+    ws: R::Workspace,
     coords: Option<Coordinates>,
     cws: Option<CoordinatesWorkspace>,
     ctl: Box<dyn Controller>,
@@ -90,7 +91,7 @@ pub struct ClosedLoop {
     pub path: Option<Box<dyn TaskPath>>,
     kin: Kin,
     desired: Desired,
-    decomposition: AccelerationDecomposition,
+    decomposition: AccelerationDecomposition<R>,
     no_self_motion: Vec<f64>,
     held: bool,
     snapshot: DVector<f64>,
@@ -99,11 +100,16 @@ pub struct ClosedLoop {
     tau_total: Vec<f64>,
     path_pos: Vec<f64>,
     path_vel: Vec<f64>,
+    /// The tip pose (`pose_dim`).
+    pose: Vec<f64>,
+    /// The scene's points (base, joints, tip).
+    points: Vec<[f64; 3]>,
 }
 
-impl std::fmt::Debug for ClosedLoop {
+impl<R: SimRobot> std::fmt::Debug for ClosedLoop<R> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("ClosedLoop")
+            .field("robot", &R::KIND)
             .field("n", &self.chain.dof())
             .field("task", &self.task.to_string())
             .field("controller", &self.ctl.name())
@@ -112,11 +118,11 @@ impl std::fmt::Debug for ClosedLoop {
     }
 }
 
-impl ClosedLoop {
+impl<R: SimRobot> ClosedLoop<R> {
     /// Assembles a loop around a controller (its [`Command`] decides the plant: torque →
     /// M q̈ + C q̇ + g = τ, velocity → q̇ = u). `coords` are logged as ξ when present.
     pub fn new(
-        chain: PlanarChain,
+        chain: R,
         task: Task,
         coords: Option<Coordinates>,
         ctl: Box<dyn Controller>,
@@ -129,7 +135,9 @@ impl ClosedLoop {
         let r = n - m;
         let kinematic = ctl.command() == Command::Velocity;
         Ok(ClosedLoop {
-            ws: Workspace::new(&chain),
+            ws: chain.workspace(),
+            pose: vec![0.0; chain.pose_dim()],
+            points: Vec::with_capacity(chain.dof() + 2),
             decomposition: AccelerationDecomposition::new(&chain, rows),
             chain,
             task,
@@ -228,9 +236,9 @@ impl ClosedLoop {
     /// f_a(q) = [x; ξ] into the snapshot, by values only (no Jacobians).
     fn fill_xa(&mut self, q: &[f64]) -> Result<(), LoopFailure> {
         let m = self.task.dim();
-        let pose = kinematics::forward_kinematics(&self.chain, &mut self.ws, q)?;
+        self.chain.tip_pose(&mut self.ws, q, &mut self.pose)?;
         for (i, &row) in self.rows.rows().iter().enumerate() {
-            self.snapshot[i] = pose[row];
+            self.snapshot[i] = self.pose[row];
         }
         if let (Some(c), Some(cws)) = (self.coords.as_ref(), self.cws.as_mut()) {
             c.value(cws, q, &mut self.xi)?;
@@ -246,10 +254,11 @@ impl ClosedLoop {
         let n = self.dof();
         let m = self.task.dim();
         let r = n - m;
-        let pose = kinematics::forward_kinematics(&self.chain, &mut self.ws, q)?;
-        let jfull = kinematics::jacobian(&self.chain, &mut self.ws, q)?;
+        let jfull = self
+            .chain
+            .pose_and_jacobian(&mut self.ws, q, &mut self.pose)?;
         for (i, &row) in self.rows.rows().iter().enumerate() {
-            self.kin.xa[i] = pose[row];
+            self.kin.xa[i] = self.pose[row];
             for j in 0..n {
                 self.kin.ja[(i, j)] = jfull[(row, j)];
             }
@@ -325,9 +334,10 @@ impl ClosedLoop {
             (None, true) => augmented_sigma_min(&self.kin.ja)?,
             _ => 0.0,
         };
-        let kinetic = dynamics::kinetic_energy(&self.chain, &mut self.ws, q, qd)?;
-        let potential = dynamics::potential_energy(&self.chain, &mut self.ws, q)?;
-        let points = kinematics::joint_positions(&self.chain, &mut self.ws, q)?.to_vec();
+        let kinetic = self.chain.kinetic_energy(&mut self.ws, q, qd)?;
+        let potential = self.chain.potential_energy(&mut self.ws, q)?;
+        self.chain.scene_points(&mut self.ws, q, &mut self.points)?;
+        let points = self.points.clone();
         Ok(Diagnostics {
             xdd_err,
             xdd_curv,
@@ -341,8 +351,8 @@ impl ClosedLoop {
 
     /// T + V at (q, q̇) (J).
     pub fn energy(&mut self, q: &[f64], qd: &[f64]) -> Result<f64, LoopFailure> {
-        Ok(dynamics::kinetic_energy(&self.chain, &mut self.ws, q, qd)?
-            + dynamics::potential_energy(&self.chain, &mut self.ws, q)?)
+        Ok(self.chain.kinetic_energy(&mut self.ws, q, qd)?
+            + self.chain.potential_energy(&mut self.ws, q)?)
     }
 }
 
@@ -361,11 +371,11 @@ pub struct Diagnostics {
     pub kinetic: f64,
     /// Potential energy (J).
     pub potential: f64,
-    /// Base, joints and tip positions.
-    pub points: Vec<[f64; 2]>,
+    /// Base, joints and tip positions (m; z = 0 for a planar chain).
+    pub points: Vec<[f64; 3]>,
 }
 
-impl OdeSystem for ClosedLoop {
+impl<R: SimRobot> OdeSystem for ClosedLoop<R> {
     type Error = LoopFailure;
 
     fn derivative(&mut self, t: f64, y: &[f64], dy: &mut [f64]) -> Result<(), LoopFailure> {
@@ -413,8 +423,9 @@ impl OdeSystem for ClosedLoop {
             for i in 0..n {
                 self.tau_total[i] = u[i] + self.tau_ext[i];
             }
-            let qdd =
-                dynamics::forward_dynamics(&self.chain, &mut self.ws, q, qd, &self.tau_total)?;
+            let qdd = self
+                .chain
+                .forward_dynamics(&mut self.ws, q, qd, &self.tau_total)?;
             dy[..n].copy_from_slice(qd);
             dy[n..2 * n].copy_from_slice(qdd.as_slice());
         }

@@ -20,7 +20,7 @@
 #![warn(missing_docs)]
 
 pub mod build;
-mod closed_loop;
+pub mod closed_loop;
 mod domain_watch;
 pub mod error;
 pub mod fields;
@@ -31,7 +31,8 @@ pub mod log;
 pub mod metrics;
 pub mod model_support;
 mod output_file;
-mod rk4;
+pub mod rk4;
+pub mod robot;
 pub mod run;
 pub mod scenario;
 mod square;

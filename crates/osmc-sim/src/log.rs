@@ -326,8 +326,9 @@ impl RunLog {
     }
 
     /// Writes one `/arm` drawing: links as a line strip through the joint positions
-    /// (base … tip), joints as spheres. Skipped when the scene is off.
-    pub fn write_scene(&mut self, t: f64, points: &[[f64; 2]]) -> SimResult<()> {
+    /// (base … tip, 3-D; a planar chain's in z = 0), joints as spheres. Skipped when the
+    /// scene is off.
+    pub fn write_scene(&mut self, t: f64, points: &[[f64; 3]]) -> SimResult<()> {
         let Some(ch) = self.scene else {
             return Ok(());
         };
@@ -337,7 +338,7 @@ impl RunLog {
         });
         let pts: Vec<_> = points
             .iter()
-            .map(|p| serde_json::json!({"x": p[0], "y": p[1], "z": 0.0}))
+            .map(|p| serde_json::json!({"x": p[0], "y": p[1], "z": p[2]}))
             .collect();
         let last = points.len().saturating_sub(1);
         let spheres: Vec<_> = points
@@ -356,7 +357,7 @@ impl RunLog {
                     )
                 };
                 serde_json::json!({
-                    "pose": {"position": {"x": p[0], "y": p[1], "z": 0.0},
+                    "pose": {"position": {"x": p[0], "y": p[1], "z": p[2]},
                              "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}},
                     "size": {"x": size, "y": size, "z": size},
                     "color": color

@@ -138,3 +138,46 @@ pub fn describe(path: &Path) -> SimResult<String> {
     let _ = writeln!(s, "training     {training}");
     Ok(s)
 }
+
+/// Loads a model for a spatial chain: the task and the number of joints must match.
+/// The weights format (docs/weights.md) records a planar robot's links only, so the
+/// robot itself cannot be compared yet, and the recorded domain (a planar joint box and
+/// task region) is not watched on a spatial chain.
+pub fn load_for_spatial(
+    path: &Path,
+    chain: &osmc_core::spatial::SpatialChain,
+    task: &Task,
+) -> SimResult<(Coordinates, Option<Domain>)> {
+    let file = path.display().to_string();
+    if !path.exists() {
+        return Err(SimError::bad(&file, "coordinates.model", "file not found"));
+    }
+    let (mlp, meta) =
+        load_weights(path).map_err(|e| SimError::bad(&file, "coordinates.model", e))?;
+    let mtask = meta
+        .task_space()
+        .map_err(|e| SimError::bad(&file, "coordinates.model", e))?;
+    if mtask != *task {
+        return Err(SimError::bad(
+            &file,
+            "coordinates.model",
+            format!(
+                "model is for task {:?}, the scenario's robot.task is {:?}",
+                mtask.to_string(),
+                task.to_string()
+            ),
+        ));
+    }
+    let n = osmc_core::RobotModel::dof(chain);
+    if mlp.input_dim() != n {
+        return Err(SimError::bad(
+            &file,
+            "coordinates.model",
+            format!(
+                "model takes {} joints, the scenario's robot has {n}",
+                mlp.input_dim()
+            ),
+        ));
+    }
+    Ok((Coordinates::from(mlp), None))
+}

@@ -6,13 +6,14 @@
 //! [`run_scenario`]; both return a [`RunResult`] with the logged samples and the metrics —
 //! also for a run that failed (then `failure` is set and the log holds what was simulated).
 
-use crate::build::{Prepared, prepare};
+use crate::build::{Prepared, Robot, build_robot, prepare};
 use crate::domain_watch::DomainWatch;
 use crate::error::{SimError, SimResult};
 use crate::interrupt::{Interrupt, Poller};
 use crate::log::{Energy, RunLog, Stamp, StateMsg, StatusMsg};
 use crate::metrics::{Metrics, MetricsAcc};
 use crate::rk4::Rk4;
+use crate::robot::SimRobot;
 use crate::scenario::Scenario;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -84,11 +85,18 @@ pub fn run_scenario_file(path: &Path, opts: &RunOptions) -> SimResult<RunResult>
 
 /// Runs a parsed scenario.
 pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
-    let prepared = prepare(sc, opts)?;
-    simulate(sc, prepared, opts)
+    // The one dispatch on the robot model: the loop below is generic.
+    match build_robot(sc)? {
+        Robot::Planar(chain) => simulate(sc, prepare(sc, opts, chain)?, opts),
+        Robot::Spatial(chain) => simulate(sc, prepare(sc, opts, chain)?, opts),
+    }
 }
 
-fn simulate(sc: &Scenario, prepared: Prepared, opts: &RunOptions) -> SimResult<RunResult> {
+fn simulate<R: SimRobot>(
+    sc: &Scenario,
+    prepared: Prepared<R>,
+    opts: &RunOptions,
+) -> SimResult<RunResult> {
     let Prepared {
         mut lp,
         mut watch,
@@ -171,6 +179,7 @@ fn simulate(sc: &Scenario, prepared: Prepared, opts: &RunOptions) -> SimResult<R
             let command = if kinematic { "velocity" } else { "torque" };
             meta.insert("command".to_string(), command.to_string());
             meta.insert("task".to_string(), lp.task().to_string());
+            meta.insert("robot".to_string(), R::KIND.to_string());
             meta.insert("dof".to_string(), n.to_string());
             meta.insert("step".to_string(), h.to_string());
             meta.insert("duration".to_string(), duration.to_string());

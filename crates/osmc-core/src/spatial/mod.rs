@@ -109,6 +109,27 @@ impl RobotModel for SpatialChain {
             }
         }
     }
+    fn task_offset(&self, task: &TaskRows, x0: &[f64], delta: &[f64], out: &mut [f64]) {
+        let mut at = [usize::MAX; 3];
+        for (i, &r) in task.rows().iter().enumerate() {
+            if r >= 3 {
+                at[r - 3] = i;
+            } else {
+                out[i] = x0[i] + delta[i];
+            }
+        }
+        if at[0] != usize::MAX {
+            let rv = |v: &[f64]| {
+                nalgebra::UnitQuaternion::from_scaled_axis(nalgebra::Vector3::new(
+                    v[at[0]], v[at[1]], v[at[2]],
+                ))
+            };
+            let r = kinematics::rotation_log(&(rv(delta) * rv(x0)));
+            for k in 0..3 {
+                out[at[k]] = r[k];
+            }
+        }
+    }
     fn workspace(&self) -> SpatialWorkspace {
         SpatialWorkspace::new(self)
     }

@@ -150,7 +150,7 @@ class Coordinates:
     def load(path: str | PathLike[str], precision: str = "f64") -> Coordinates: ...
     @staticmethod
     def analytic(
-        name: str, chain: PlanarChain, joints: list[int] | None = None, task: str | None = None
+        name: str, chain: PlanarChain | SpatialChain, joints: list[int] | None = None, task: str | None = None
     ) -> Coordinates: ...
     @property
     def kind(self) -> str: ...
@@ -178,7 +178,7 @@ class Controller:
     def __new__(
         cls,
         name: str,
-        chain: PlanarChain,
+        chain: PlanarChain | SpatialChain,
         coords: Coordinates | None = None,
         stiffness: _Gain | None = None,
         damping_ratio: _Gain | None = None,
@@ -188,6 +188,7 @@ class Controller:
         xi_gain: float = 0.0,
         joint_stiffness: _Gain | None = None,
         joint_damping: _Gain | None = None,
+        joint_gains_at: ArrayLike | None = None,
     ) -> Controller: ...
     @property
     def name(self) -> str: ...

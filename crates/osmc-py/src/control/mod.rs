@@ -8,6 +8,7 @@ use crate::chain::PyPlanarChain;
 use crate::convert::{finite, out1, vector};
 use crate::coords::PyCoordinates;
 use crate::errors::{IntoPyResult, value_error};
+use crate::spatial::PySpatialChain;
 use numpy::PyArray1;
 use osmc_core::Task;
 use osmc_core::control::{
@@ -106,11 +107,27 @@ impl Stepper {
         coords: Option<&PyCoordinates>,
         spec: &ControllerSpec,
     ) -> PyResult<Self> {
-        if let Some(c) = coords {
-            check_dof(chain, c)?;
+        Self::build_for(name, &chain.chain, coords, spec)
+    }
+
+    /// The same for any robot model the registry serves.
+    pub(super) fn build_for<R: control::registry::RegistryRobot>(
+        name: &str,
+        chain: &R,
+        coords: Option<&PyCoordinates>,
+        spec: &ControllerSpec,
+    ) -> PyResult<Self> {
+        if let Some(c) = coords
+            && chain.dof() != c.input_dim()
+        {
+            return Err(value_error(format!(
+                "coords: expected coordinates for {} joints (the chain's), got {}",
+                chain.dof(),
+                c.input_dim()
+            )));
         }
         let c: Option<&Coordinates> = coords.map(|c| &c.coords);
-        let ctl = control::build(name, &chain.chain, c, spec).py_err()?;
+        let ctl = control::build(name, chain, c, spec).py_err()?;
         Ok(Stepper {
             n: ctl.dof(),
             m: ctl.task().dim(),
@@ -187,10 +204,14 @@ pub(super) fn augmented_spec(
 }
 
 /// Any registered controller by name (``osmc.controllers()`` lists them), on learned or
-/// analytic coordinates. ``step(q, qd, pos, vel=None, acc=None)`` returns
-/// ``(command, log)``: torques or joint velocities (``command_kind``) and the
-/// controller's named diagnostics. The set points have ``setpoint_dim`` entries, task
-/// first. Gains are scalars or vectors (n entries with coordinates, else m).
+/// analytic coordinates, for a ``PlanarChain`` or a ``SpatialChain``.
+/// ``step(q, qd, pos, vel=None, acc=None)`` returns ``(command, log)``: torques or joint
+/// velocities (``command_kind``) and the controller's named diagnostics. The set points
+/// have ``setpoint_dim`` entries, task first. Gains are scalars or vectors (n entries with
+/// coordinates, else m). The null-space baseline's joint impedance is either
+/// ``joint_stiffness`` and ``joint_damping`` or, with ``joint_gains_at=q0``, the
+/// coordinate stiffness and damping ratios turned into D₀ᵢ = 2 ζ √(K₀ᵢ Mᵢᵢ(q₀)) at q₀
+/// (what a scenario does).
 #[derive(Debug)]
 #[pyclass(name = "Controller", module = "osmc", frozen)]
 pub struct PyController {
@@ -202,11 +223,11 @@ pub struct PyController {
 #[pymethods]
 impl PyController {
     #[new]
-    #[pyo3(signature = (name, chain, coords=None, stiffness=None, damping_ratio=None, task=None, singular_threshold=1e-6, correction_gain=10.0, xi_gain=0.0, joint_stiffness=None, joint_damping=None))]
+    #[pyo3(signature = (name, chain, coords=None, stiffness=None, damping_ratio=None, task=None, singular_threshold=1e-6, correction_gain=10.0, xi_gain=0.0, joint_stiffness=None, joint_damping=None, joint_gains_at=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         name: &str,
-        chain: PyRef<'_, PyPlanarChain>,
+        chain: &Bound<'_, PyAny>,
         coords: Option<PyRef<'_, PyCoordinates>>,
         stiffness: Option<&Bound<'_, PyAny>>,
         damping_ratio: Option<&Bound<'_, PyAny>>,
@@ -216,7 +237,20 @@ impl PyController {
         xi_gain: f64,
         joint_stiffness: Option<&Bound<'_, PyAny>>,
         joint_damping: Option<&Bound<'_, PyAny>>,
+        joint_gains_at: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let planar = chain.cast::<PyPlanarChain>().ok().map(|c| c.borrow());
+        let spatial = chain.cast::<PySpatialChain>().ok().map(|c| c.borrow());
+        let n = match (&planar, &spatial) {
+            (Some(p), _) => p.chain.dof(),
+            (None, Some(s)) => s.chain.dof(),
+            (None, None) => {
+                return Err(value_error(format!(
+                    "chain: expected a PlanarChain or a SpatialChain, got {}",
+                    chain.get_type().name()?
+                )));
+            }
+        };
         let reg = control::registry::lookup(name).ok_or_else(|| {
             value_error(format!(
                 "name: unknown controller {name:?}; known: {}",
@@ -225,7 +259,6 @@ impl PyController {
         })?;
         let coords = coords.as_deref();
         let task = task_of(task, coords)?;
-        let n = chain.chain.dof();
         let dim = match reg.gains {
             GainLayout::Joints => n,
             GainLayout::Task => task.dim(),
@@ -249,7 +282,21 @@ impl PyController {
                 .py_err()?,
             ));
         }
-        let inner = Stepper::build(reg.name, &chain, coords, &spec)?;
+        if let Some(q0) = joint_gains_at {
+            if spec.joint_gains.is_some() {
+                return Err(value_error(
+                    "joint_gains_at: give either it or joint_stiffness and joint_damping",
+                ));
+            }
+            spec.joint_gains = Some(JointGains::RatiosAt {
+                q0: vector(q0, "joint_gains_at", n)?,
+            });
+        }
+        let inner = match (&planar, &spatial) {
+            (Some(p), _) => Stepper::build_for(reg.name, &p.chain, coords, &spec)?,
+            (None, Some(s)) => Stepper::build_for(reg.name, &s.chain, coords, &spec)?,
+            (None, None) => unreachable!("checked above"),
+        };
         Ok(PyController {
             inner,
             name: reg.name,

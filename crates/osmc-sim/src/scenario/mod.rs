@@ -148,6 +148,17 @@ impl Scenario {
                 format!("give exactly one of urdf, links, lengths (got {sources})"),
             ));
         }
+        if s.robot.kind == RobotKind::Spatial {
+            if s.robot.urdf.is_none() {
+                return Err(self.bad(
+                    "robot.urdf",
+                    "robot.kind = \"spatial\" reads its arm from a URDF file (links and lengths describe planar chains)",
+                ));
+            }
+            if s.robot.masses.is_some() {
+                return Err(self.bad("robot.masses", "a spatial arm's masses come from its URDF"));
+            }
+        }
         let csources = [
             s.coordinates.model.is_some(),
             s.coordinates.analytic.is_some(),

@@ -119,6 +119,11 @@ fn default_step() -> f64 {
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct RobotSpec {
+    /// The robot model: "planar" (the default: `urdf`, `links` or `lengths` describe a
+    /// planar chain, joints about z) or "spatial" (a URDF serial arm such as the Panda,
+    /// read by osmc-core's spatial reader; `urdf` and `tip` only).
+    #[serde(default)]
+    pub kind: RobotKind,
     /// URDF file (relative to the scenario file).
     pub urdf: Option<String>,
     /// Tip link of the URDF chain (default: the last link).
@@ -129,9 +134,11 @@ pub struct RobotSpec {
     pub lengths: Option<Vec<f64>>,
     /// Explicit link masses (kg), with `lengths`.
     pub masses: Option<Vec<f64>>,
-    /// Gravity along −y (m/s²), default 9.81.
+    /// Gravity (m/s²), default 9.81: along −y of the base for a planar chain, along −z
+    /// of the URDF root for a spatial one.
     pub gravity: Option<f64>,
-    /// Task space: an ordered subset of x, y, phi, e.g. "x" or "xy".
+    /// Task space: an ordered subset of x, y, phi, e.g. "x" or "xy" (planar); of x, y, z
+    /// with rx, ry, rz all or none, e.g. "pose" or "xyz" (spatial).
     pub task: String,
 }
 
@@ -153,6 +160,18 @@ pub struct CoordSpec {
     /// controllers stay f64). Analytic coordinates are always f64.
     #[serde(default)]
     pub precision: Precision,
+}
+
+/// Which robot model a scenario's `[robot]` describes.
+#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum RobotKind {
+    /// A planar chain (osmc-core's `PlanarChain`): the thesis's robots.
+    #[default]
+    Planar,
+    /// A spatial serial chain from URDF (osmc-core's `SpatialChain`): 6-D tip pose
+    /// x, y, z, rx, ry, rz (position, rotation vector), tasks such as "pose" or "xyz".
+    Spatial,
 }
 
 /// The scalar of a network's evaluation.

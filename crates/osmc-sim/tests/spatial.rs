@@ -1,0 +1,297 @@
+//! Scenarios on spatial arms (`robot.kind = "spatial"`): the shipped Panda scenario under the
+//! null-space projector holds the end-effector pose while the redundant joint moves, stays in
+//! the URDF's joint limits, a pose offset lands where the SO(3) composition says; the
+//! augmented controllers run on any 7-joint coordinates; bad input is refused with the field
+//! named; one closed-loop step on the Panda allocates nothing.
+
+mod common;
+#[path = "../../osmc-core/tests/counting_alloc/mod.rs"]
+mod counting_alloc;
+
+use common::{repo, scenarios};
+use osmc_core::RobotModel;
+use osmc_core::spatial::urdf::load_spatial_urdf;
+use osmc_sim::build::{Robot, build_robot, prepare};
+use osmc_sim::{RunOptions, RunResult, Scenario, run_scenario};
+
+/// The Panda scenario shipped for the null-space baseline.
+const PANDA: &str = "g_panda_nullspace_elbow.toml";
+/// Peak end-effector position deviation (m) per radian of joint reconfiguration accepted
+/// while the projector moves ξ = q₃ (the planar baseline of issue 8 reaches ~1e-2 m/rad).
+const MAX_DEVIATION_PER_RAD: f64 = 0.02;
+/// The fraction of each ξ jump the projector must have covered by the next one (its
+/// projected joint spring converges slowly: the null-space inertia of q₃ is large).
+const XI_PROGRESS: f64 = 0.6;
+/// How close the end effector must settle to a pose jump's target (m, rad).
+const POSE_SETTLED: f64 = 2e-3;
+
+fn parse(text: &str) -> Scenario {
+    Scenario::from_str_in(text, "test.toml", &scenarios()).expect("valid scenario")
+}
+
+fn panda_text(extra_robot: &str, controller: &str, initial: &str, schedule: &str) -> String {
+    format!(
+        r#"
+name = "panda_test"
+description = "test"
+duration = 0.3
+step = 0.001
+[robot]
+kind = "spatial"
+urdf = "../models/urdf/panda.urdf"
+task = "pose"
+{extra_robot}
+[coordinates]
+analytic = "joint_subset"
+joints = [3]
+[controller]
+{controller}
+[initial]
+{initial}
+{schedule}
+"#
+    )
+}
+
+const NULLSPACE: &str = r#"kind = "nullspace"
+stiffness_x = [1500.0, 1500.0, 1500.0, 150.0, 150.0, 150.0]
+stiffness_xi = 20.0
+damping_ratio = 0.7"#;
+const TIP: &str = r#"tip = "panda_hand_tcp""#;
+const Q0: &str = "q0 = [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8]";
+
+fn column(res: &RunResult, field: &str) -> (usize, usize, Vec<f64>) {
+    res.array(field).unwrap_or_else(|| panic!("field {field}"))
+}
+
+/// The shipped Panda scenario: every joint inside the URDF's limits, ξ reaches its set
+/// points, the end effector's peak position deviation per radian of reconfiguration is
+/// small during the ξ jumps, and the pose jump settles on x₀ ⊕ dx.
+#[test]
+fn panda_nullspace_scenario_holds_the_pose_while_the_elbow_moves() {
+    let path = scenarios().join(PANDA);
+    let sc = Scenario::from_file(&path).expect("scenario");
+    let res = run_scenario(&sc, &RunOptions::default()).expect("runs");
+    assert!(res.failure.is_none(), "{:?}", res.failure);
+    assert_eq!(res.dims, (7, 6, 1));
+    let (rows, _, t) = column(&res, "t");
+    let (_, n, q) = column(&res, "q");
+    let (_, m, x) = column(&res, "x");
+    let (_, _, xi) = column(&res, "xi");
+    let (_, _, xi_set) = column(&res, "xi_set");
+    let arm = load_spatial_urdf(
+        &repo().join("models/urdf/panda.urdf"),
+        Some("panda_hand_tcp"),
+    )
+    .expect("panda");
+    for (j, lim) in arm.limits().iter().enumerate() {
+        let (lo, hi) = lim.expect("limited joint");
+        for k in 0..rows {
+            let v = q[k * n + j];
+            assert!(
+                lo < v && v < hi,
+                "q{} = {v} outside [{lo}, {hi}] at t = {}",
+                j + 1,
+                t[k]
+            );
+        }
+    }
+    // The two ξ phases: [0.5, 1.75) and [1.75, 3.0).
+    for (start, end) in [(0.5, 1.75), (1.75, 3.0)] {
+        let ks: Vec<usize> = (0..rows).filter(|&k| t[k] >= start && t[k] < end).collect();
+        let k0 = ks[0].saturating_sub(1);
+        let mut dev: f64 = 0.0;
+        let mut reconf: f64 = 0.0;
+        for &k in &ks {
+            let d: f64 = (0..3)
+                .map(|i| (x[k * m + i] - x[k0 * m + i]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            dev = dev.max(d);
+            let dq: f64 = (0..n)
+                .map(|j| (q[k * n + j] - q[k0 * n + j]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            reconf = reconf.max(dq);
+        }
+        let last = *ks.last().expect("samples");
+        let ratio = dev / reconf;
+        println!(
+            "xi phase [{start}, {end}): peak EE deviation {dev:.3e} m over {reconf:.3} rad of joint motion = {ratio:.3e} m/rad"
+        );
+        assert!(reconf > 0.25, "the arm reconfigures: {reconf} rad");
+        assert!(ratio < MAX_DEVIATION_PER_RAD, "{ratio} m/rad");
+        let jump = xi_set[last] - xi[k0];
+        let covered = (xi[last] - xi[k0]) / jump;
+        println!("  xi covered {covered:.2} of its jump {jump:.2} rad");
+        assert!(
+            covered > XI_PROGRESS,
+            "ξ moves: {} towards {}",
+            xi[last],
+            xi_set[last]
+        );
+    }
+    // The pose jump settles on its target x₀ ⊕ dx (the logged set point).
+    let (_, _, x_set) = column(&res, "x_set");
+    let last = rows - 1;
+    for i in 0..m {
+        let e = (x[last * m + i] - x_set[last * m + i]).abs();
+        assert!(
+            e < POSE_SETTLED,
+            "x[{i}] = {} vs {}",
+            x[last * m + i],
+            x_set[last * m + i]
+        );
+    }
+    let x0 = &x[..m];
+    let target = &x_set[last * m..];
+    let mut want = [0.0; 6];
+    let rows6 = arm
+        .task_rows(&osmc_core::Task::parse("pose").expect("task"))
+        .expect("rows");
+    arm.task_offset(&rows6, x0, &[0.05, -0.04, 0.03, 0.0, 0.0, 0.15], &mut want);
+    for i in 0..6 {
+        assert!((target[i] - want[i]).abs() < 1e-12, "x_set[{i}]");
+    }
+}
+
+/// The augmented impedance and the feed-forward controller run on the Panda with any
+/// 7-joint coordinates (here the analytic joint subset: no trained Panda model needed).
+#[test]
+fn augmented_controllers_run_on_the_panda_with_seven_joint_coordinates() {
+    let aug = r#"kind = "augmented_impedance"
+stiffness_x = [1500.0, 1500.0, 1500.0, 150.0, 150.0, 150.0]
+stiffness_xi = 20.0
+damping_ratio = 0.7"#;
+    let sched = "[[schedule]]\nt = 0.05\ndxi = [0.1]";
+    let res = run_scenario(
+        &parse(&panda_text(TIP, aug, Q0, sched)),
+        &RunOptions::default(),
+    )
+    .expect("runs");
+    assert!(res.failure.is_none(), "{:?}", res.failure);
+    let (rows, _, xi) = column(&res, "xi");
+    assert!(xi[rows - 1] > xi[0] + 0.02, "ξ moves towards its set point");
+    let ff = r#"kind = "feedforward"
+stiffness_x = [1500.0, 1500.0, 1500.0, 150.0, 150.0, 150.0]
+stiffness_xi = 20.0
+damping_ratio = 0.7
+[prefilter]
+omega0 = 6.283185307179586
+zeta = 1.0"#;
+    let res = run_scenario(
+        &parse(&panda_text(TIP, ff, Q0, sched)),
+        &RunOptions::default(),
+    )
+    .expect("runs");
+    assert!(res.failure.is_none(), "{:?}", res.failure);
+}
+
+/// Bad spatial input is refused with the field named, never a panic.
+#[test]
+fn bad_spatial_scenarios_are_refused_naming_the_field() {
+    let err = |text: String| -> String {
+        match Scenario::from_str_in(&text, "test.toml", &scenarios()) {
+            Err(e) => e.to_string(),
+            Ok(sc) => run_scenario(&sc, &RunOptions::default())
+                .expect_err("refused")
+                .to_string(),
+        }
+    };
+    // No tip: the Panda's hand branches into two fingers.
+    let e = err(panda_text("", NULLSPACE, Q0, ""));
+    assert!(
+        e.contains("robot.urdf") && e.contains("panda_hand_tcp"),
+        "{e}"
+    );
+    // A q0 of the wrong length.
+    let e = err(panda_text(TIP, NULLSPACE, "q0 = [0.0, 0.1]", ""));
+    assert!(e.contains("initial.q0") && e.contains("expected 7"), "{e}");
+    // A planar task axis.
+    let e = err(panda_text(TIP, NULLSPACE, Q0, "").replace("task = \"pose\"", "task = \"xyphi\""));
+    assert!(e.contains("robot.task") && e.contains("phi"), "{e}");
+    // A partial orientation.
+    let e = err(panda_text(TIP, NULLSPACE, Q0, "").replace("task = \"pose\"", "task = \"xyzrx\""));
+    assert!(e.contains("robot.task") && e.contains("orientation"), "{e}");
+    // An unknown kind.
+    let e =
+        err(panda_text(TIP, NULLSPACE, Q0, "").replace("kind = \"spatial\"", "kind = \"cable\""));
+    assert!(e.contains("kind") && e.contains("spatial"), "{e}");
+    // A spatial robot from links.
+    let e = err(panda_text(TIP, NULLSPACE, Q0, "")
+        .replace("urdf = \"../models/urdf/panda.urdf\"", "links = 3"));
+    assert!(e.contains("robot.urdf") && e.contains("spatial"), "{e}");
+    // The Panda read as a planar chain: the hint names robot.kind.
+    let e = err(panda_text(TIP, NULLSPACE, Q0, "").replace("kind = \"spatial\"\n", ""));
+    assert!(e.contains("robot.urdf") && e.contains("robot.kind"), "{e}");
+    // A planar-only analytic coordinate.
+    let e = err(panda_text(TIP, NULLSPACE, Q0, "").replace(
+        "analytic = \"joint_subset\"\njoints = [3]",
+        "analytic = \"two_link_inverse_mass_phi\"",
+    ));
+    assert!(
+        e.contains("coordinates.analytic") && e.contains("planar"),
+        "{e}"
+    );
+    // A joint that does not exist.
+    let e = err(panda_text(TIP, NULLSPACE, Q0, "").replace("joints = [3]", "joints = [8]"));
+    assert!(
+        e.contains("coordinates.joints[0]") && e.contains("1..=7"),
+        "{e}"
+    );
+    // A pose offset of the wrong length.
+    let e = err(panda_text(
+        TIP,
+        NULLSPACE,
+        Q0,
+        "[[schedule]]\nt = 0.1\ndx = [0.1, 0.0, 0.0]",
+    ));
+    assert!(
+        e.contains("schedule[0].dx") && e.contains("expected 6"),
+        "{e}"
+    );
+    // A missing model file.
+    let e = err(panda_text(TIP, NULLSPACE, Q0, "").replace(
+        "analytic = \"joint_subset\"\njoints = [3]",
+        "model = \"no_such_model.safetensors\"",
+    ));
+    assert!(
+        e.contains("coordinates.model") && e.contains("not found"),
+        "{e}"
+    );
+}
+
+/// One closed-loop RK4 step on the Panda (controller, forward dynamics, four stages)
+/// allocates nothing once the run is prepared.
+#[test]
+fn a_spatial_closed_loop_step_allocates_nothing() {
+    let sc = Scenario::from_file(&scenarios().join(PANDA)).expect("scenario");
+    let Robot::Spatial(arm) = build_robot(&sc).expect("robot") else {
+        panic!("a spatial robot");
+    };
+    let mut p = prepare(&sc, &RunOptions::default(), arm).expect("prepared");
+    let mut y = p.initial_state();
+    let mut rk = p.integrator();
+    p.step(&mut rk, 0.0, 1e-3, &mut y).expect("warm-up step");
+    let before = counting_alloc::allocations();
+    for k in 1..20 {
+        p.step(&mut rk, k as f64 * 1e-3, 1e-3, &mut y)
+            .expect("step");
+    }
+    let allocs = counting_alloc::allocations() - before;
+    assert_eq!(allocs, 0, "allocations in 19 spatial closed-loop steps");
+    assert!(y.iter().all(|v| v.is_finite()));
+}
+
+/// The planar scenarios keep their robot: `robot.kind` defaults to "planar".
+#[test]
+fn planar_scenarios_stay_planar() {
+    let sc = Scenario::from_file(&scenarios().join("e_nullspace_interleaved_3dof.toml"))
+        .expect("scenario");
+    assert!(matches!(build_robot(&sc).expect("robot"), Robot::Planar(_)));
+    let sc = Scenario::from_file(&scenarios().join(PANDA)).expect("scenario");
+    assert!(matches!(
+        build_robot(&sc).expect("robot"),
+        Robot::Spatial(_)
+    ));
+}
