@@ -137,3 +137,63 @@ def test_divergent_run_leaves_a_readable_log(tmp_path: Path):
     with out.open("rb") as f:
         topics = [ch.topic for _s, ch, _m in make_reader(f).iter_messages()]
     assert "/state" in topics and topics[-1] == "/status"
+
+
+# The spatial arm: base, 7 joint origins and the tool centre point.
+PANDA_POINTS = 9
+# The drawn tip is the logged tip position (both f64 from the same evaluation, via JSON).
+TIP_TOL = 1e-12
+
+
+@pytest.fixture(scope="module")
+def panda_log(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("logs") / "panda.mcap"
+    scenario = ROOT / "scenarios" / "g_panda_nullspace_elbow.toml"
+    res = subprocess.run(
+        [str(osmc_binary()), "run", str(scenario), "--out", str(out), "--duration", "1.0", "--json"],
+        cwd=ROOT, capture_output=True, text=True,
+    )
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)["status"] == "ok"
+    return out
+
+
+def test_spatial_arm_scene_is_three_dimensional(panda_log: Path):
+    """The Panda's /arm drawing is a 3-D line strip through base, joint origins and tip, whose
+    last point is the logged tip position, and it moves while ξ = q₃ jumps."""
+    from mcap.reader import make_reader
+
+    states, scenes = {}, {}
+    with panda_log.open("rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages():
+            msg = json.loads(message.data)
+            if channel.topic == "/state":
+                states[message.log_time] = msg
+            elif channel.topic == "/arm":
+                ent = msg["entities"][0]
+                pts = [(p["x"], p["y"], p["z"]) for p in ent["lines"][0]["points"]]
+                assert len(pts) == PANDA_POINTS and len(ent["spheres"]) == PANDA_POINTS
+                sphere = ent["spheres"][-1]["pose"]["position"]
+                assert (sphere["x"], sphere["y"], sphere["z"]) == pts[-1]
+                scenes[message.log_time] = pts
+    assert states.keys() == scenes.keys() and len(states) == 101
+    for stamp, pts in scenes.items():
+        st = states[stamp]
+        assert len(st["q"]) == 7 and len(st["x"]) == 6 and len(st["xi"]) == 1
+        assert max(abs(a - b) for a, b in zip(pts[-1], st["x"][:3])) < TIP_TOL
+        assert pts[0] == (0.0, 0.0, 0.0)
+    zs = [p[2] for pts in scenes.values() for p in pts]
+    assert max(zs) > 0.5, "the arm stands up in z"
+    first, last = scenes[min(scenes)], scenes[max(scenes)]
+    moved = max(abs(a - b) for p, r in zip(first, last) for a, b in zip(p, r))
+    assert moved > 0.05, f"the elbow moves: {moved} m"
+
+
+def test_plot_draws_the_spatial_arm_in_3d(panda_log: Path, tmp_path: Path):
+    plot = load_plot()
+    log = plot.read_log(panda_log)
+    assert log.arm_points[0].shape == (PANDA_POINTS, 3)
+    png = tmp_path / "panda.png"
+    rc = plot.main([str(panda_log), "-o", str(tmp_path / "panels.png"), "--arm3d", str(png), "--poses", "4"])
+    assert rc == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000

@@ -306,3 +306,43 @@ def test_diagnostics_are_reachable(setup):
     k0, d0 = osmc.nullspace_joint_impedance(arm, q, [2], [4.0], [0.5])
     assert k0[2] == 4.0 and d0[2] == pytest.approx(2 * 0.5 * np.sqrt(4.0 * M[2, 2]))
     np.testing.assert_allclose(k0[:2], 4.0)
+
+
+PANDA_URDF = __import__("pathlib").Path(__file__).resolve().parents[3] / "models" / "urdf" / "panda.urdf"
+
+
+def test_registry_controllers_take_a_spatial_chain():
+    """osmc.Controller builds registered controllers for a SpatialChain too: the null-space
+    baseline on joint-subset coordinates with its joint gains from ratios at q0 holds the pose
+    task at rest as τ = g (zero error, zero velocity), and bad combinations are refused."""
+    arm = osmc.SpatialChain.from_urdf(PANDA_URDF, tip="panda_hand_tcp")
+    q0 = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8])
+    coords = osmc.Coordinates.analytic("joint_subset", arm, joints=[2], task="pose")
+    assert (coords.dof, coords.dim) == (7, 1)
+    np.testing.assert_array_equal(coords.phi(q0), [q0[2]])
+    ctl = osmc.Controller(
+        "nullspace", arm, coords=coords, stiffness=[1500.0] * 3 + [150.0] * 3 + [20.0],
+        damping_ratio=0.7, joint_gains_at=q0,
+    )
+    assert ctl.setpoint_dim == 7
+    T = arm.frame_pose(q0)
+    import pinocchio as pin  # noqa: PLC0415 (the log map of SO(3), independently)
+
+    x0 = np.concatenate([T[:3, 3], pin.log3(T[:3, :3]), [q0[2]]])
+    tau, _ = ctl.step(q0, np.zeros(7), x0)
+    np.testing.assert_allclose(tau, arm.gravity_torques(q0), atol=LAW_TOL)
+    aug = osmc.Controller("augmented_impedance", arm, coords=coords, stiffness=100.0)
+    assert aug.setpoint_dim == 7
+    with pytest.raises(ValueError, match="joint_gains_at"):
+        osmc.Controller(
+            "nullspace", arm, coords=coords, stiffness=20.0, joint_gains_at=q0,
+            joint_stiffness=1.0, joint_damping=1.0,
+        )
+    with pytest.raises(ValueError, match="joint_gains_at"):
+        osmc.Controller("nullspace", arm, coords=coords, stiffness=20.0, joint_gains_at=q0[:3])
+    with pytest.raises(ValueError, match="PlanarChain or a SpatialChain"):
+        osmc.Controller("passive", "not a chain")
+    with pytest.raises(ValueError, match="planar"):
+        osmc.Coordinates.analytic("two_link_inverse_mass_phi", arm)
+    with pytest.raises(ValueError, match="PlanarChain or a SpatialChain"):
+        osmc.Coordinates.analytic("joint_subset", 3, joints=[0])

@@ -41,6 +41,7 @@ class Log:
     scenario: dict[str, str] = field(default_factory=dict)
     status: dict[str, Any] = field(default_factory=dict)
     arm_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    #: The ``/arm`` drawings: (points × 3) base → joints → tip (z = 0 for a planar arm).
     arm_points: list[np.ndarray] = field(default_factory=list)
 
     def __getitem__(self, name: str) -> np.ndarray:
@@ -86,7 +87,9 @@ def _read_log(path: Path) -> Log:
                 msg = json.loads(message.data)
                 for ent in msg.get("entities", []):
                     for line in ent.get("lines", []):
-                        pts = np.array([[p["x"], p["y"]] for p in line["points"]], dtype=float)
+                        pts = np.array(
+                            [[p["x"], p["y"], p.get("z", 0.0)] for p in line["points"]], dtype=float
+                        )
                         arm_points.append(pts)
                         arm_t.append(message.log_time * 1e-9)
             elif channel.topic == STATUS_TOPIC:
@@ -241,12 +244,54 @@ def animate_arm(log: Log, out: str | Path, fps: int = 25, speed: float = 1.0):
     plt.close(fig)
 
 
+def draw_arm_3d(log: Log, out: str | Path, poses: int = 6, title: str | None = None):
+    """Draws ``poses`` snapshots of the arm from the ``/arm`` drawings, evenly spaced in
+    time, in one 3-D axes (matplotlib), older ones lighter, with the tip's path; a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not log.arm_points:
+        raise ValueError("the log has no /arm scene messages (log.scene = false?)")
+    if poses < 1:
+        raise ValueError(f"poses: must be >= 1, got {poses}")
+    idx = np.unique(np.linspace(0, len(log.arm_points) - 1, poses).round().astype(int))
+    fig = plt.figure(figsize=(6, 6))
+    ax = fig.add_subplot(projection="3d")
+    tips = np.array([p[-1] for p in log.arm_points])
+    ax.plot(tips[:, 0], tips[:, 1], tips[:, 2], "-", color="tab:orange", lw=1, label="tip path")
+    for k, i in enumerate(idx):
+        pts = log.arm_points[i]
+        alpha = 0.25 + 0.75 * (k + 1) / len(idx)
+        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "-o", color="tab:blue", lw=3, ms=4,
+                mfc="0.2", alpha=alpha)
+        ax.text(*pts[-2], f" {log.arm_t[i]:.1f} s", fontsize=7, alpha=alpha)
+    allp = np.concatenate(log.arm_points)
+    centre = 0.5 * (allp.max(axis=0) + allp.min(axis=0))
+    half = 0.55 * float((allp.max(axis=0) - allp.min(axis=0)).max())
+    for set_lim, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre):
+        set_lim(c - half, c + half)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    ax.set_title(title or log.scenario.get("name", ""), fontsize=9)
+    ax.legend(loc="upper left", fontsize=7)
+    fig.tight_layout()
+    fig.savefig(str(out), dpi=110)
+    plt.close(fig)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m osmc.plot", description=__doc__.splitlines()[0])
     p.add_argument("log", help="an osmc MCAP log")
     p.add_argument("-o", "--out", help="PNG of the panels (default: <log>.png)")
     p.add_argument("--gif", nargs="?", const="", default=None,
                    help="also animate the arm into this GIF (default name: <log>.gif)")
+    p.add_argument("--arm3d", nargs="?", const="", default=None,
+                   help="also draw a few poses of the arm in 3-D into this PNG (default: <log>.arm.png)")
+    p.add_argument("--poses", type=int, default=6, help="poses drawn by --arm3d")
     p.add_argument("--fps", type=int, default=25, help="GIF frames per second")
     p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per second of GIF")
     args = p.parse_args(argv)
@@ -266,6 +311,14 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: {e}", file=sys.stderr)
             return 2
         print(gif)
+    if args.arm3d is not None:
+        png = args.arm3d or str(Path(args.log).with_suffix(".arm.png"))
+        try:
+            draw_arm_3d(log, png, poses=args.poses)
+        except (ValueError, RuntimeError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        print(png)
     return 0
 
 

@@ -43,7 +43,8 @@ enum Command {
         #[arg(long)]
         duration: Option<f64>,
     },
-    /// Simulate a scenario file.
+    /// Simulate a scenario file (also `osmc run`).
+    #[command(visible_alias = "run")]
     Simulate {
         /// The scenario (TOML).
         scenario: PathBuf,
