@@ -260,13 +260,13 @@ def draw_arm_3d(log: Log, out: str | Path, poses: int = 6, title: str | None = N
     fig = plt.figure(figsize=(6, 6))
     ax = fig.add_subplot(projection="3d")
     tips = np.array([p[-1] for p in log.arm_points])
-    ax.plot(tips[:, 0], tips[:, 1], tips[:, 2], "-", color="tab:orange", lw=1, label="tip path")
+    colours = plt.get_cmap("viridis")(np.linspace(0.0, 0.9, len(idx)))
     for k, i in enumerate(idx):
         pts = log.arm_points[i]
-        alpha = 0.25 + 0.75 * (k + 1) / len(idx)
-        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "-o", color="tab:blue", lw=3, ms=4,
-                mfc="0.2", alpha=alpha)
-        ax.text(*pts[-2], f" {log.arm_t[i]:.1f} s", fontsize=7, alpha=alpha)
+        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "-o", color=colours[k], lw=2.5, ms=4,
+                mfc="0.2", label=f"t = {log.arm_t[i]:.1f} s")
+    ax.plot(tips[:, 0], tips[:, 1], tips[:, 2], "-", color="tab:orange", lw=2, label="tip path")
+    ax.view_init(elev=18, azim=-70)
     allp = np.concatenate(log.arm_points)
     centre = 0.5 * (allp.max(axis=0) + allp.min(axis=0))
     half = 0.55 * float((allp.max(axis=0) - allp.min(axis=0)).max())
