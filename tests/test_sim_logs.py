@@ -143,6 +143,8 @@ def test_divergent_run_leaves_a_readable_log(tmp_path: Path):
 PANDA_POINTS = 9
 # The drawn tip is the logged tip position (both f64 from the same evaluation, via JSON).
 TIP_TOL = 1e-12
+# How far some drawn joint must move while ξ = q₃ jumps by 0.5 rad (m): ~0.05 m in 1.75 s.
+ELBOW_MOTION = 0.02
 
 
 @pytest.fixture(scope="module")
@@ -150,7 +152,7 @@ def panda_log(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("logs") / "panda.mcap"
     scenario = ROOT / "scenarios" / "g_panda_nullspace_elbow.toml"
     res = subprocess.run(
-        [str(osmc_binary()), "run", str(scenario), "--out", str(out), "--duration", "1.0", "--json"],
+        [str(osmc_binary()), "run", str(scenario), "--out", str(out), "--duration", "1.75", "--json"],
         cwd=ROOT, capture_output=True, text=True,
     )
     assert res.returncode == 0, res.stderr
@@ -176,7 +178,7 @@ def test_spatial_arm_scene_is_three_dimensional(panda_log: Path):
                 sphere = ent["spheres"][-1]["pose"]["position"]
                 assert (sphere["x"], sphere["y"], sphere["z"]) == pts[-1]
                 scenes[message.log_time] = pts
-    assert states.keys() == scenes.keys() and len(states) == 101
+    assert states.keys() == scenes.keys() and len(states) == 176  # 1.75 s every 10 ms
     for stamp, pts in scenes.items():
         st = states[stamp]
         assert len(st["q"]) == 7 and len(st["x"]) == 6 and len(st["xi"]) == 1
@@ -186,7 +188,7 @@ def test_spatial_arm_scene_is_three_dimensional(panda_log: Path):
     assert max(zs) > 0.5, "the arm stands up in z"
     first, last = scenes[min(scenes)], scenes[max(scenes)]
     moved = max(abs(a - b) for p, r in zip(first, last) for a, b in zip(p, r))
-    assert moved > 0.05, f"the elbow moves: {moved} m"
+    assert moved > ELBOW_MOTION, f"the elbow moves: {moved} m"
 
 
 def test_plot_draws_the_spatial_arm_in_3d(panda_log: Path, tmp_path: Path):

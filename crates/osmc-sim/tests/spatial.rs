@@ -22,6 +22,8 @@ const MAX_DEVIATION_PER_RAD: f64 = 0.02;
 /// The fraction of each ξ jump the projector must have covered by the next one (its
 /// projected joint spring converges slowly: the null-space inertia of q₃ is large).
 const XI_PROGRESS: f64 = 0.6;
+/// Peak end-effector orientation deviation (rad) per radian of joint reconfiguration.
+const MAX_ROTATION_PER_RAD: f64 = 0.02;
 /// How close the end effector must settle to a pose jump's target (m, rad).
 const POSE_SETTLED: f64 = 2e-3;
 
@@ -58,7 +60,7 @@ stiffness_x = [1500.0, 1500.0, 1500.0, 150.0, 150.0, 150.0]
 stiffness_xi = 20.0
 damping_ratio = 0.7"#;
 const TIP: &str = r#"tip = "panda_hand_tcp""#;
-const Q0: &str = "q0 = [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8]";
+const Q0: &str = "q0 = [0.0, -0.3, 0.0, -2.2, 0.0, 0.8, -1.6]";
 
 fn column(res: &RunResult, field: &str) -> (usize, usize, Vec<f64>) {
     res.array(field).unwrap_or_else(|| panic!("field {field}"))
@@ -96,13 +98,26 @@ fn panda_nullspace_scenario_holds_the_pose_while_the_elbow_moves() {
             );
         }
     }
+    let rows6 = arm
+        .task_rows(&osmc_core::Task::parse("pose").expect("task"))
+        .expect("rows");
     // The two ξ phases: [0.5, 1.75) and [1.75, 3.0).
     for (start, end) in [(0.5, 1.75), (1.75, 3.0)] {
         let ks: Vec<usize> = (0..rows).filter(|&k| t[k] >= start && t[k] < end).collect();
         let k0 = ks[0].saturating_sub(1);
         let mut dev: f64 = 0.0;
+        let mut rot: f64 = 0.0;
         let mut reconf: f64 = 0.0;
         for &k in &ks {
+            // The orientation error on SO(3) from the start of the phase.
+            let mut e = [0.0; 6];
+            arm.task_error(
+                &rows6,
+                &x[k * m..(k + 1) * m],
+                &x[k0 * m..(k0 + 1) * m],
+                &mut e,
+            );
+            rot = rot.max((e[3] * e[3] + e[4] * e[4] + e[5] * e[5]).sqrt());
             let d: f64 = (0..3)
                 .map(|i| (x[k * m + i] - x[k0 * m + i]).powi(2))
                 .sum::<f64>()
@@ -117,7 +132,13 @@ fn panda_nullspace_scenario_holds_the_pose_while_the_elbow_moves() {
         let last = *ks.last().expect("samples");
         let ratio = dev / reconf;
         println!(
-            "xi phase [{start}, {end}): peak EE deviation {dev:.3e} m over {reconf:.3} rad of joint motion = {ratio:.3e} m/rad"
+            "xi phase [{start}, {end}): peak EE deviation {dev:.3e} m and {rot:.3e} rad over {reconf:.3} rad of joint motion = {ratio:.3e} m/rad, {:.3e} rad/rad",
+            rot / reconf
+        );
+        assert!(
+            rot / reconf < MAX_ROTATION_PER_RAD,
+            "{} rad/rad",
+            rot / reconf
         );
         assert!(reconf > 0.25, "the arm reconfigures: {reconf} rad");
         assert!(ratio < MAX_DEVIATION_PER_RAD, "{ratio} m/rad");
@@ -146,9 +167,6 @@ fn panda_nullspace_scenario_holds_the_pose_while_the_elbow_moves() {
     let x0 = &x[..m];
     let target = &x_set[last * m..];
     let mut want = [0.0; 6];
-    let rows6 = arm
-        .task_rows(&osmc_core::Task::parse("pose").expect("task"))
-        .expect("rows");
     arm.task_offset(&rows6, x0, &[0.05, -0.04, 0.03, 0.0, 0.0, 0.15], &mut want);
     for i in 0..6 {
         assert!((target[i] - want[i]).abs() < 1e-12, "x_set[{i}]");
