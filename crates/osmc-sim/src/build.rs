@@ -501,19 +501,6 @@ impl<R: SimRobot> Prepared<R> {
         crate::rk4::Rk4::new(self.lp.state_dim())
     }
 
-    /// Sets the raw set point [x_d; ξ_d] (n) held over the next steps.
-    pub fn set_setpoint(&mut self, setpoint: &[f64]) -> SimResult<()> {
-        if setpoint.len() != self.lp.dof() {
-            return Err(SimError::bad(
-                "set point",
-                "setpoint",
-                format!("expected {} values, got {}", self.lp.dof(), setpoint.len()),
-            ));
-        }
-        self.lp.setpoint.copy_from_slice(setpoint);
-        Ok(())
-    }
-
     /// One RK4 step of the closed loop from (t, y), without logging or metrics — what the
     /// run's inner loop does per step; allocation-free.
     pub fn step(

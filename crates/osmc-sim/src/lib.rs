@@ -7,7 +7,9 @@
 //!
 //! A run is two steps: [`build::prepare`] turns a [`Scenario`] into a validated, typed run
 //! (robot, coordinates, a controller from osmc-core's registry, initial state, schedule) and
-//! the loop in [`run`] integrates, logs ([`fields::FIELDS`] names what) and measures it.
+//! the loop in [`run`] integrates, logs ([`fields::FIELDS`] names what) and measures it. Both
+//! are generic over the robot ([`robot::SimRobot`]: a planar chain, or a spatial arm from
+//! URDF with `robot.kind = "spatial"`); [`run_scenario`] picks the type once.
 //!
 //! Entry points (also for the Python binding `osmc.simulate(scenario, model=None, out=None)`):
 //! [`run_scenario_file`] / [`run_scenario`] with [`RunOptions`] (model override, log path,
