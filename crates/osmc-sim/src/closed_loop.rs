@@ -164,6 +164,13 @@ impl<R: SimRobot> ClosedLoop<R> {
         })
     }
 
+    /// x ⊖ x_d of two task vectors as the robot model defines it (`RobotModel::task_error`:
+    /// a rotation error on SO(3) for orientation rows), for the metrics.
+    pub(crate) fn task_difference(&self) -> crate::metrics::TaskDifference {
+        let (robot, rows) = (self.chain.clone(), self.rows);
+        Box::new(move |x, x_d, out| robot.task_error(&rows, x, x_d, out))
+    }
+
     /// The task space.
     pub fn task(&self) -> &Task {
         &self.task

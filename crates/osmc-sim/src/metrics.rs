@@ -94,9 +94,16 @@ struct PhaseAcc {
     seen: bool,
 }
 
+/// The task error e = x ⊖ x_d of two task vectors into the last argument (m each): the
+/// robot model's `task_error` (a rotation error on SO(3) for orientation rows).
+pub(crate) type TaskDifference = Box<dyn Fn(&[f64], &[f64], &mut [f64]) + Send>;
+
 /// Streaming accumulator of [`Metrics`].
 pub(crate) struct MetricsAcc {
     m: usize,
+    /// x ⊖ x_d of the task rows, and its scratch (m).
+    task_diff: TaskDifference,
+    diff: Vec<f64>,
     phases: Vec<PhaseAcc>,
     current: usize,
     energy: Option<EnergyDrift>,
@@ -116,10 +123,18 @@ fn norm_diff(a: &[f64], b: &[f64]) -> f64 {
         .sqrt()
 }
 
+fn task_norm(task_diff: &TaskDifference, diff: &mut [f64], a: &[f64], b: &[f64]) -> f64 {
+    task_diff(a, b, diff);
+    diff.iter().map(|v| v * v).sum::<f64>().sqrt()
+}
+
 impl MetricsAcc {
     /// `changes`: (time, set point after the change) for every schedule entry, in order;
-    /// `initial`: the set point at t = 0; m: task dimension.
+    /// `initial`: the set point at t = 0; m: task dimension; task deviations are measured
+    /// with `task_diff` (the robot's task error).
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn new(
+        task_diff: TaskDifference,
         m: usize,
         initial: &[f64],
         changes: &[(f64, Vec<f64>)],
@@ -128,12 +143,13 @@ impl MetricsAcc {
         settle_abs: f64,
         step: f64,
     ) -> Self {
+        let mut diff = vec![0.0; m];
         let mut phases = Vec::new();
         let mut prev = initial.to_vec();
         let mut starts: Vec<(f64, Vec<f64>, PhaseKind, f64, f64)> =
             vec![(0.0, initial.to_vec(), PhaseKind::Initial, 0.0, 0.0)];
         for (t, sp) in changes {
-            let dx = norm_diff(&sp[..m], &prev[..m]);
+            let dx = task_norm(&task_diff, &mut diff, &sp[..m], &prev[..m]);
             let dxi = norm_diff(&sp[m..], &prev[m..]);
             let kind = match (dx > 0.0, dxi > 0.0) {
                 (true, false) => PhaseKind::TaskOnly,
@@ -171,6 +187,8 @@ impl MetricsAcc {
         }
         MetricsAcc {
             m,
+            task_diff,
+            diff,
             phases,
             current: 0,
             energy: None,
@@ -206,7 +224,7 @@ impl MetricsAcc {
         let m = self.m;
         let p = &mut self.phases[self.current];
         p.seen = true;
-        let ex = norm_diff(&xa[..m], &p.target[..m]);
+        let ex = task_norm(&self.task_diff, &mut self.diff, &xa[..m], &p.target[..m]);
         let exi = norm_diff(&xa[m..], &p.target[m..]);
         p.m.peak_task_deviation = p.m.peak_task_deviation.max(ex);
         p.m.peak_self_deviation = p.m.peak_self_deviation.max(exi);

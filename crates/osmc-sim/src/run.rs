@@ -154,6 +154,7 @@ fn simulate<R: SimRobot>(
     let mut rk = Rk4::new(y.len());
 
     let mut acc = MetricsAcc::new(
+        lp.task_difference(),
         m,
         xa0,
         changes,

@@ -171,6 +171,39 @@ fn panda_nullspace_scenario_holds_the_pose_while_the_elbow_moves() {
     for i in 0..6 {
         assert!((target[i] - want[i]).abs() < 1e-12, "x_set[{i}]");
     }
+    // The metrics' size of that jump is |dx| (the task error on SO(3)).
+    let jump = res.metrics.phases[3].task_jump;
+    let want = [0.05f64, -0.04, 0.03, 0.0, 0.0, 0.15]
+        .iter()
+        .map(|v| v * v)
+        .sum::<f64>()
+        .sqrt();
+    assert!((jump - want).abs() < 1e-9, "{jump} vs {want}");
+}
+
+/// The metrics measure pose deviations with the robot's task error: a pose jump's size is
+/// |dx| (the SO(3) offset), also for a hand pointing straight down, whose rotation vector
+/// sits at the wrap-around angle π (a plain difference of rotation vectors would read ≈ 2π).
+#[test]
+fn pose_metrics_use_the_rotation_error() {
+    let down = "q0 = [0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8]"; // |log R| = 3.1409 rad
+    let dx = [0.02, 0.0, -0.01, 0.0, 0.05, 0.1];
+    let sched = format!("[[schedule]]\nt = 0.05\ndx = {dx:?}");
+    let res = run_scenario(
+        &parse(&panda_text(TIP, NULLSPACE, down, &sched)),
+        &RunOptions::default(),
+    )
+    .expect("runs");
+    assert!(res.failure.is_none(), "{:?}", res.failure);
+    let jump = res.metrics.phases[1].task_jump;
+    let want = dx.iter().map(|v| v * v).sum::<f64>().sqrt();
+    assert!(
+        (jump - want).abs() < 1e-9,
+        "task jump {jump} vs |dx| = {want}"
+    );
+    for p in &res.metrics.phases {
+        assert!(p.peak_task_deviation <= want * (1.0 + 1e-6), "{p:?}");
+    }
 }
 
 /// The augmented impedance and the feed-forward controller run on the Panda with any
