@@ -346,3 +346,40 @@ fn planar_scenarios_stay_planar() {
         Robot::Spatial(_)
     ));
 }
+
+/// A spatial initial state may be a 6-D pose `x0` (+ `xi0`), reached by the core's IK from
+/// `q_guess`: the run starts at that pose.
+#[test]
+fn a_pose_initial_state_is_reached_by_inverse_kinematics() {
+    let arm = load_spatial_urdf(
+        &repo().join("models/urdf/panda.urdf"),
+        Some("panda_hand_tcp"),
+    )
+    .expect("panda");
+    let q_ref = [0.1, -0.2, 0.1, -2.1, 0.1, 0.9, -1.5];
+    let mut x0 = [0.0; 6];
+    let mut ws = arm.workspace();
+    arm.tip_pose(&mut ws, &q_ref, &mut x0).expect("pose");
+    let initial =
+        format!("x0 = {x0:?}\nxi0 = [0.15]\nq_guess = [0.0, -0.3, 0.0, -2.2, 0.0, 0.8, -1.6]");
+    let res = run_scenario(
+        &parse(&panda_text(TIP, NULLSPACE, &initial, "")),
+        &RunOptions {
+            duration: Some(0.01),
+            ..Default::default()
+        },
+    )
+    .expect("runs");
+    assert!(res.failure.is_none(), "{:?}", res.failure);
+    let (_, m, x) = column(&res, "x");
+    let (_, _, xi) = column(&res, "xi");
+    for i in 0..m {
+        assert!(
+            (x[i] - x0[i]).abs() < 1e-8,
+            "x[{i}] = {} vs {}",
+            x[i],
+            x0[i]
+        );
+    }
+    assert!((xi[0] - 0.15).abs() < 1e-8, "ξ₀ = {}", xi[0]);
+}
