@@ -451,3 +451,60 @@ fn f32_constructor_keeps_the_numbers_and_shares_the_checks() {
         other => panic!("expected a Weights error, got {other:?}"),
     }
 }
+
+/// φ of the f32 mode against the f64 network: the same f64 sums of the same (f32) weights,
+/// so rounding level in f64 relative to the output's size — not f32's 10⁻⁶.
+const MIXED_PHI_TOL: f64 = 1e-12;
+
+#[test]
+fn the_f32_mode_computes_phi_in_f64_and_the_derivatives_in_f32() {
+    // `Coordinates::in_f32` on every shipped model: φ from the f64 value column of the f32
+    // sweep agrees with the f64 network to f64 rounding; N, Ṅ(q, q̇) and Ṅq̇ agree to the
+    // f32 tolerance and are not bit-equal to f64 (they are really computed in f32).
+    for path in models() {
+        let (mlp, meta) = load_weights(&path).expect("load");
+        let c64 = Coordinates::from(mlp.clone());
+        let c32 = c64.clone().in_f32().expect("network");
+        let (n, r) = (c64.input_dim(), c64.output_dim());
+        let (mut w64, mut w32) = (c64.workspace(), c32.workspace());
+        let (mut worst_phi, mut worst_n, mut scale_phi, mut scale_n) =
+            (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for q in domain_configs(&meta, 64, 5) {
+            let q = widen(&q);
+            let qd: Vec<f64> = (0..n).map(|i| 0.4 - 0.3 * i as f64).collect();
+            let (mut pa, mut pb) = (vec![0.0; r], vec![0.0; r]);
+            let (mut ja, mut jb) = (DMatrix::zeros(r, n), DMatrix::zeros(r, n));
+            let (mut ra, mut rb) = (DMatrix::zeros(r, n), DMatrix::zeros(r, n));
+            c64.value_jacobian_and_rate(&mut w64, &q, &qd, &mut pa, &mut ja, &mut ra)
+                .expect("f64");
+            c32.value_jacobian_and_rate(&mut w32, &q, &qd, &mut pb, &mut jb, &mut rb)
+                .expect("f32");
+            for i in 0..r {
+                worst_phi = worst_phi.max((pa[i] - pb[i]).abs());
+                scale_phi = scale_phi.max(pa[i].abs());
+            }
+            worst_n = worst_n.max((&ja - &jb).amax()).max((&ra - &rb).amax());
+            scale_n = scale_n.max(ja.amax()).max(ra.amax());
+            let mut phi_only = vec![0.0; r];
+            c32.value(&mut w32, &q, &mut phi_only).expect("value");
+            assert_eq!(
+                phi_only,
+                pb,
+                "{}: φ alone and with the derivatives",
+                path.display()
+            );
+        }
+        let (rel_phi, rel_n) = (worst_phi / scale_phi.max(1.0), worst_n / scale_n.max(1.0));
+        println!("{}: φ {rel_phi:.2e}, N and Ṅ {rel_n:.2e}", path.display());
+        assert!(
+            rel_phi <= MIXED_PHI_TOL,
+            "{}: φ differs by {rel_phi:.3e}",
+            path.display()
+        );
+        assert!(
+            rel_n <= F32_REL_TOL && rel_n > 0.0,
+            "{}: N, Ṅ differ by {rel_n:.3e}",
+            path.display()
+        );
+    }
+}

@@ -1,17 +1,17 @@
 //! `coordinates.precision = "f32"`: the demo (experiment (d) on model 5, feed-forward with
-//! prefilter, continuous RK4 at 1 kHz for 30 s) with the network evaluated in f32 stays close
-//! to the f64 trajectory; analytic coordinates refuse f32.
+//! prefilter, continuous RK4 at 1 kHz for 30 s) with the network evaluated in f32 stays within
+//! the real-time issue's 1e-6 rad of the f64 trajectory; analytic coordinates refuse f32.
 //!
-//! Measured: max |q_f32 − q_f64| = 1.6e-5 rad over the 30 s (not the 1e-6 rad the real-time
-//! issue asks for). The f32 network's own error — ≈ 1e-6 relative on φ from accumulating
-//! 512 and 256 products in f32 — moves the equilibrium the ξ controller settles at, φ(q) = ξ_d,
-//! by that error over the size of N; the test guards that figure against regressions.
+//! Measured: max |q_f32 − q_f64| = 3.0e-7 rad over the 30 s. The f32 mode computes N and Ṅ
+//! in f32 and φ in f64 from the same f32 weights: with φ in f32 as well the figure was
+//! 1.6e-5 rad — the f32 rounding of φ (|φ| ≈ 13–36, one ulp ≈ 4e-6) moves the equilibrium
+//! φ(q) = ξ_d by that error over σ_min(N).
 
 use osmc_sim::{RunOptions, Scenario, run_scenario};
 use std::path::Path;
 
-/// Regression guard: 3× the measured 1.6e-5 rad (see the module docs; not the issue's target).
-const F32_TRAJECTORY_GUARD: f64 = 5e-5;
+/// The real-time issue's bound on the f32 demo trajectory (measured 3.0e-7 rad).
+const F32_TRAJECTORY_TOL: f64 = 1e-6;
 
 fn demo(precision: &str) -> Scenario {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
@@ -41,7 +41,7 @@ fn the_demo_in_f32_follows_the_f64_trajectory() {
         "the f32 run must differ from the f64 one (not the same path)"
     );
     assert!(
-        worst <= F32_TRAJECTORY_GUARD,
+        worst <= F32_TRAJECTORY_TOL,
         "max |q_f32 − q_f64| = {worst:.3e} rad"
     );
 }

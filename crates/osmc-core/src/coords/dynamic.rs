@@ -32,8 +32,12 @@ pub enum Coordinates {
     /// The closed-form coordinate orthogonal to "phi" under M⁻¹ on a 2-link chain.
     TwoLinkInverseMassPhi(TwoLinkInverseMassPhi),
     /// A trained network evaluated in f32 — its weights as trained — inside the f64 robot
-    /// math: q (and q̇) are rounded to f32 on the way in, φ, N and Ṅq̇ widened on the way
-    /// out ([`Coordinates::in_f32`]).
+    /// math ([`Coordinates::in_f32`]): N, Ṅq̇ and Ṅ(q, q̇) from the f32 sweeps (q and q̇
+    /// rounded to f32 on the way in, the results widened on the way out), and φ in f64 from
+    /// the same f32 weights widened exactly, in the same pass over W (`mlp/panel.rs`). Why
+    /// φ in f64: |φ| reaches tens on the shipped models, where one f32 ulp is ≈ 4·10⁻⁶; an
+    /// f32 φ moves the equilibrium φ(q) = ξ_d by that over σ_min(N) — measured 1.6·10⁻⁵ rad
+    /// on the demo — while derivatives rounded to f32 only perturb the torque.
     MlpF32(Arc<Mlp>),
 }
 
@@ -59,19 +63,22 @@ pub struct WidenedWorkspace {
     out: Vec<f32>,
     jac: DMatrix<f32>,
     jac_dot: DMatrix<f32>,
+    /// q widened back (the f64 value sweep's input: the caller's q, not its f32 rounding).
+    q64: Vec<f64>,
 }
 
 impl WidenedWorkspace {
     fn new(mlp: &Mlp) -> Self {
         let (n, r) = (mlp.input_dim(), mlp.output_dim());
         WidenedWorkspace {
-            ws: mlp.workspace_in::<f32>(),
+            ws: mlp.workspace_mixed(),
             q: vec![0.0; n],
             qd: vec![0.0; n],
             phi: vec![0.0; r],
             out: vec![0.0; r],
             jac: DMatrix::zeros(r, n),
             jac_dot: DMatrix::zeros(r, n),
+            q64: vec![0.0; n],
         }
     }
 
@@ -81,6 +88,34 @@ impl WidenedWorkspace {
         }
         for (d, s) in dst.iter_mut().zip(src) {
             *d = s.widen() as f32;
+        }
+        Ok(())
+    }
+
+    /// q into the f32 buffer and, widened, into the f64 value sweep's input.
+    fn load_q<T: MlpScalar>(&mut self, mlp: &Mlp, q: &[T]) -> Result<()> {
+        Self::round_in("q", &mut self.q, q)?;
+        for (d, s) in self.q64.iter_mut().zip(q) {
+            *d = s.widen();
+        }
+        mlp.load_value_input(&mut self.ws, &self.q64);
+        Ok(())
+    }
+
+    /// φ from the f64 value sweep of the last evaluation.
+    fn phi_out<T: MlpScalar>(&self, mlp: &Mlp, phi: &mut [T]) -> Result<()> {
+        let v = mlp.mixed_value(&self.ws).ok_or_else(|| {
+            OsmcError::dim(
+                "f32 coordinate workspace",
+                "one with the f64 value sweep",
+                "none",
+            )
+        })?;
+        if phi.len() != v.len() {
+            return Err(OsmcError::dim("phi", v.len(), phi.len()));
+        }
+        for (d, &s) in phi.iter_mut().zip(v) {
+            *d = T::cast_f64(s);
         }
         Ok(())
     }
@@ -96,9 +131,9 @@ impl WidenedWorkspace {
     }
 
     fn value<T: MlpScalar>(&mut self, mlp: &Mlp, q: &[T], phi: &mut [T]) -> Result<()> {
-        Self::round_in("q", &mut self.q, q)?;
+        self.load_q(mlp, q)?;
         SelfMotionCoordinates::<f32>::value(mlp, &mut self.ws, &self.q, &mut self.phi)?;
-        Self::widen_out("phi", phi, &self.phi)
+        self.phi_out(mlp, phi)
     }
 
     fn value_and_jacobian<T: MlpScalar>(
@@ -108,7 +143,7 @@ impl WidenedWorkspace {
         phi: &mut [T],
         jac: &mut DMatrix<T>,
     ) -> Result<()> {
-        Self::round_in("q", &mut self.q, q)?;
+        self.load_q(mlp, q)?;
         if jac.shape() != self.jac.shape() {
             return Err(OsmcError::dim(
                 "N",
@@ -124,7 +159,7 @@ impl WidenedWorkspace {
             &mut self.jac,
         )?;
         Self::widen_out("N", jac.as_mut_slice(), self.jac.as_slice())?;
-        Self::widen_out("phi", phi, &self.phi)
+        self.phi_out(mlp, phi)
     }
 
     fn value_jacobian_and_rate<T: MlpScalar>(
@@ -135,7 +170,7 @@ impl WidenedWorkspace {
         jac: &mut DMatrix<T>,
         jac_dot: &mut DMatrix<T>,
     ) -> Result<()> {
-        Self::round_in("q", &mut self.q, q)?;
+        self.load_q(mlp, q)?;
         Self::round_in("qd", &mut self.qd, qd)?;
         for (what, m) in [("N", &*jac), ("Ndot", &*jac_dot)] {
             if m.shape() != self.jac.shape() {
@@ -157,7 +192,7 @@ impl WidenedWorkspace {
         )?;
         Self::widen_out("N", jac.as_mut_slice(), self.jac.as_slice())?;
         Self::widen_out("Ndot", jac_dot.as_mut_slice(), self.jac_dot.as_slice())?;
-        Self::widen_out("phi", phi, &self.phi)
+        self.phi_out(mlp, phi)
     }
 
     fn jacobian_dot_times<T: MlpScalar>(
@@ -167,7 +202,7 @@ impl WidenedWorkspace {
         qd: &[T],
         out: &mut [T],
     ) -> Result<()> {
-        Self::round_in("q", &mut self.q, q)?;
+        self.load_q(mlp, q)?;
         Self::round_in("qd", &mut self.qd, qd)?;
         SelfMotionCoordinates::<f32>::jacobian_dot_times(
             mlp,

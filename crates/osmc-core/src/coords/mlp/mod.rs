@@ -117,6 +117,17 @@ pub struct MlpWorkspace<T = f64> {
     back: [Vec<T>; 2],
     /// Columns allocated per block.
     cols: usize,
+    /// The value column in f64 beside an f32 evaluation ([`Mlp::workspace_mixed`]).
+    mixed: Option<MixedValue>,
+}
+
+/// The f64 value sweep of a mixed-precision evaluation: the normalised input and each
+/// layer's value (z, then tanh z for the hidden layers), computed from the f32 weights
+/// widened exactly, in the same pass over W as the f32 derivative columns.
+#[derive(Debug)]
+pub(crate) struct MixedValue {
+    input: Vec<f64>,
+    layers: Vec<Vec<f64>>,
 }
 
 impl Mlp {

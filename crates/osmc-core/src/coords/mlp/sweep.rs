@@ -3,7 +3,7 @@
 //! every [`MlpScalar`].
 
 use super::panel::MAX_PANEL_COLUMNS;
-use super::{Accumulation, Mlp, MlpScalar, MlpWorkspace, Params};
+use super::{Accumulation, MixedValue, Mlp, MlpScalar, MlpWorkspace, Params};
 use crate::coords::activation::tanh_layer;
 use crate::error::{OsmcError, Result};
 use faer::linalg::matmul::matmul;
@@ -34,6 +34,7 @@ impl Mlp {
                 .collect(),
             back: [vec![zero; max_width * r], vec![zero; max_width * r]],
             cols,
+            mixed: None,
         };
         let q = vec![zero; n];
         let mut phi = vec![zero; r];
@@ -46,6 +47,46 @@ impl Mlp {
         let mut jac_dot = jac.clone();
         let _ = self.value_jacobian_and_rate_in(&mut ws, &q, &q, &mut phi, &mut jac, &mut jac_dot);
         ws
+    }
+
+    /// An f32 workspace that also carries the value in f64 (mixed precision): every f32
+    /// evaluation into it computes φ as the f64 network does — the f32 weights widened
+    /// exactly, in the same pass over W — beside the f32 derivative columns. Set the f64
+    /// input with [`Self::load_value_input`] before each evaluation and read φ with
+    /// [`Self::mixed_value`]. (Crate-internal: `Coordinates::in_mixed` is the public face.)
+    pub(crate) fn workspace_mixed(&self) -> MlpWorkspace<f32> {
+        let mut ws = self.workspace_in::<f32>();
+        ws.mixed = Some(MixedValue {
+            input: vec![0.0; self.n()],
+            layers: self
+                .p64
+                .weights
+                .iter()
+                .map(|w| vec![0.0; w.nrows()])
+                .collect(),
+        });
+        ws
+    }
+
+    /// The normalised f64 input (q − o) ⊙ s of a mixed evaluation (no-op otherwise).
+    pub(crate) fn load_value_input(&self, ws: &mut MlpWorkspace<f32>, q: &[f64]) {
+        if let Some(m) = &mut ws.mixed {
+            for ((x, &qi), (&o, &s)) in m
+                .input
+                .iter_mut()
+                .zip(q)
+                .zip(self.p64.offset.iter().zip(&self.p64.scale))
+            {
+                *x = (qi - o) * s;
+            }
+        }
+    }
+
+    /// φ in f64 from the last mixed evaluation.
+    pub(crate) fn mixed_value<'w>(&self, ws: &'w MlpWorkspace<f32>) -> Option<&'w [f64]> {
+        ws.mixed
+            .as_ref()
+            .map(|m| &m.layers[self.num_layers() - 1][..self.r()])
     }
 
     pub(super) fn check_workspace<T>(&self, ws: &MlpWorkspace<T>) -> Result<()> {
@@ -103,8 +144,23 @@ impl Mlp {
             self.layer_product(ws, l, k);
             let out = b.len();
             let dst = &mut ws.layer[l][..out * (k + scratch)];
-            for (z, &bi) in dst[..out].iter_mut().zip(b) {
-                *z += bi;
+            if let Some(m) = &mut ws.mixed {
+                // The f64 value: bias in f64, tanh in f64; the f32 block's value column takes
+                // the rounded f64 pre-activation, so its derivative factors start from it.
+                let z64 = &mut m.layers[l];
+                for (z, &bi) in z64.iter_mut().zip(&self.p64.biases[l]) {
+                    *z += bi;
+                }
+                for (z, &v) in dst[..out].iter_mut().zip(z64.iter()) {
+                    *z = T::cast_f64(v);
+                }
+                if l < last {
+                    tanh_layer(self.arch, z64);
+                }
+            } else {
+                for (z, &bi) in dst[..out].iter_mut().zip(b) {
+                    *z += bi;
+                }
             }
             if l < last {
                 hidden(self.arch, dst, out);
@@ -125,7 +181,16 @@ impl Mlp {
             &before[l - 1][..inn * k]
         };
         let dst = &mut rest[0][..out * k];
-        if k <= MAX_PANEL_COLUMNS {
+        if let (Some(m), true) = (&mut ws.mixed, k <= MAX_PANEL_COLUMNS) {
+            let (before64, rest64) = m.layers.split_at_mut(l);
+            let v64: &[f64] = if l == 0 { &m.input } else { &before64[l - 1] };
+            T::product_mixed(
+                self.arch,
+                &p.packed[l],
+                (rhs, k, dst),
+                (v64, &mut rest64[0]),
+            );
+        } else if k <= MAX_PANEL_COLUMNS {
             p.packed[l].product(self.arch, rhs, k, dst);
         } else {
             matmul(
@@ -136,6 +201,18 @@ impl Mlp {
                 T::ONE,
                 Par::Seq,
             );
+            if let Some(m) = &mut ws.mixed {
+                // Wider than the panel kernel: the f64 value in a pass of its own (with
+                // column 0 recomputed beside it, the same sums).
+                let (before64, rest64) = m.layers.split_at_mut(l);
+                let v64: &[f64] = if l == 0 { &m.input } else { &before64[l - 1] };
+                T::product_mixed(
+                    self.arch,
+                    &p.packed[l],
+                    (&rhs[..inn], 1, &mut dst[..out]),
+                    (v64, &mut rest64[0]),
+                );
+            }
         }
     }
 
