@@ -457,14 +457,18 @@ fn f32_constructor_keeps_the_numbers_and_shares_the_checks() {
 const MIXED_PHI_TOL: f64 = 1e-12;
 
 #[test]
-fn the_f32_mode_computes_phi_in_f64_and_the_derivatives_in_f32() {
-    // `Coordinates::in_f32` on every shipped model: φ from the f64 value column of the f32
-    // sweep agrees with the f64 network to f64 rounding; N, Ṅ(q, q̇) and Ṅq̇ agree to the
-    // f32 tolerance and are not bit-equal to f64 (they are really computed in f32).
+fn the_mixed_mode_computes_phi_in_f64_and_the_derivatives_in_f32() {
+    // `Coordinates::in_mixed` on every shipped model: φ from the f64 value column of the f32
+    // sweep agrees with the f64 network to f64 rounding; N and Ṅ(q, q̇) agree to the f32
+    // tolerance and are not bit-equal to f64 (they are really computed in f32); the pure
+    // f32 mode's φ is not at f64 accuracy.
     for path in models() {
         let (mlp, meta) = load_weights(&path).expect("load");
         let c64 = Coordinates::from(mlp.clone());
-        let c32 = c64.clone().in_f32().expect("network");
+        let c32 = c64.clone().in_mixed().expect("network");
+        let pure = c64.clone().in_f32().expect("network");
+        let mut wp = pure.workspace();
+        let mut worst_pure = 0.0f64;
         let (n, r) = (c64.input_dim(), c64.output_dim());
         let (mut w64, mut w32) = (c64.workspace(), c32.workspace());
         let (mut worst_phi, mut worst_n, mut scale_phi, mut scale_n) =
@@ -493,12 +497,21 @@ fn the_f32_mode_computes_phi_in_f64_and_the_derivatives_in_f32() {
                 "{}: φ alone and with the derivatives",
                 path.display()
             );
+            pure.value(&mut wp, &q, &mut phi_only).expect("value");
+            for i in 0..r {
+                worst_pure = worst_pure.max((phi_only[i] - pa[i]).abs());
+            }
         }
         let (rel_phi, rel_n) = (worst_phi / scale_phi.max(1.0), worst_n / scale_n.max(1.0));
         println!("{}: φ {rel_phi:.2e}, N and Ṅ {rel_n:.2e}", path.display());
         assert!(
             rel_phi <= MIXED_PHI_TOL,
             "{}: φ differs by {rel_phi:.3e}",
+            path.display()
+        );
+        assert!(
+            worst_pure / scale_phi.max(1.0) > MIXED_PHI_TOL,
+            "{}: the f32 mode's φ is f32",
             path.display()
         );
         assert!(

@@ -68,7 +68,8 @@ impl PyCoordinates {
     /// the tensor or metadata key) when it is missing, truncated or inconsistent.
     /// ``precision="f32"`` evaluates the network in f32 — its weights as trained, about 2.5×
     /// faster — with q rounded in and φ, N, Ṅq̇ widened out (the robot math and the
-    /// controllers built on it stay f64).
+    /// controllers built on it stay f64). ``precision="mixed"`` does the same with φ in f64
+    /// from the same weights (φ as the f64 evaluation gives it; the derivatives f32).
     #[staticmethod]
     #[pyo3(signature = (path, precision="f64"))]
     fn load(path: PathBuf, precision: &str) -> PyResult<Self> {
@@ -84,9 +85,10 @@ impl PyCoordinates {
         let coords = match precision {
             "f64" => Coordinates::from(mlp),
             "f32" => Coordinates::from(mlp).in_f32().py_err()?,
+            "mixed" => Coordinates::from(mlp).in_mixed().py_err()?,
             other => {
                 return Err(value_error(format!(
-                    "precision: expected \"f64\" or \"f32\", got {other:?}"
+                    "precision: expected \"f64\", \"f32\" or \"mixed\", got {other:?}"
                 )));
             }
         };
@@ -95,8 +97,11 @@ impl PyCoordinates {
             coords,
             meta: Some(meta),
             task,
-            source: if precision == "f32" {
-                format!("path={:?}, precision=\"f32\"", path.display().to_string())
+            source: if precision != "f64" {
+                format!(
+                    "path={:?}, precision={precision:?}",
+                    path.display().to_string()
+                )
             } else {
                 format!("path={:?}", path.display().to_string())
             },
@@ -169,7 +174,8 @@ impl PyCoordinates {
         self.coords.kind()
     }
 
-    /// ``"f32"`` for a network evaluated in single precision, else ``"f64"``.
+    /// ``"f32"`` for a network evaluated in single precision, ``"mixed"`` with φ in f64,
+    /// else ``"f64"``.
     #[getter]
     fn precision(&self) -> &'static str {
         self.coords.precision()

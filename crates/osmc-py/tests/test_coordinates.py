@@ -99,5 +99,13 @@ def test_f32_precision_evaluates_the_stored_weights_in_single_precision(tmp_path
             a, b = getattr(x32, f)(q), getattr(x64, f)(q)
             assert np.abs(a - b).max() <= 1e-5 * max(np.abs(b).max(), 1e-3)
     assert not np.array_equal(x32.phi(Q[0]), x64.phi(Q[0]))
+    # "mixed": φ as the f64 evaluation gives it (the same f64 sums of the f32 weights), the
+    # Jacobian still f32.
+    xm = osmc.Coordinates.load(path, precision="mixed")
+    assert xm.precision == "mixed" and "mixed" in repr(xm)
+    for q in Q:
+        assert np.abs(xm.phi(q) - x64.phi(q)).max() <= 1e-12 * max(np.abs(x64.phi(q)).max(), 1.0)
+        assert np.abs(xm.jacobian(q) - x64.jacobian(q)).max() <= 1e-5 * max(np.abs(x64.jacobian(q)).max(), 1e-3)
+    assert np.array_equal(xm.jacobian(Q[0]), x32.jacobian(Q[0]))
     with pytest.raises(ValueError, match="precision"):
         osmc.Coordinates.load(path, precision="f16")

@@ -141,6 +141,9 @@ pub fn load_coordinates<R: SimRobot>(
             crate::scenario::Precision::F32 => coords
                 .in_f32()
                 .map_err(|e| sc.bad("coordinates.precision", e))?,
+            crate::scenario::Precision::Mixed => coords
+                .in_mixed()
+                .map_err(|e| sc.bad("coordinates.precision", e))?,
         };
         return Ok(Some((coords, domain)));
     } else if let Some(kind) = &c.analytic {
@@ -203,10 +206,10 @@ pub fn load_coordinates<R: SimRobot>(
         return Ok(None);
     };
     check_dims(sc, &coords, n, r)?;
-    if c.precision == crate::scenario::Precision::F32 {
+    if c.precision != crate::scenario::Precision::F64 {
         return Err(sc.bad(
             "coordinates.precision",
-            "\"f32\" applies to a model file; analytic coordinates are evaluated in f64",
+            "\"f32\" and \"mixed\" apply to a model file; analytic coordinates are evaluated in f64",
         ));
     }
     Ok(Some((coords, None)))

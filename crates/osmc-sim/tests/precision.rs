@@ -1,17 +1,21 @@
-//! `coordinates.precision = "f32"`: the demo (experiment (d) on model 5, feed-forward with
-//! prefilter, continuous RK4 at 1 kHz for 30 s) with the network evaluated in f32 stays within
-//! the real-time issue's 1e-6 rad of the f64 trajectory; analytic coordinates refuse f32.
+//! `coordinates.precision = "mixed"` and `"f32"`: the demo (experiment (d) on model 5,
+//! feed-forward with prefilter, continuous RK4 at 1 kHz for 30 s) with the network's
+//! derivatives in f32 and φ in f64 ("mixed") stays within the real-time issue's 1e-6 rad of
+//! the f64 trajectory; all in f32 ("f32") it does not, by the measured cause below;
+//! analytic coordinates refuse both.
 //!
-//! Measured: max |q_f32 − q_f64| = 3.0e-7 rad over the 30 s. The f32 mode computes N and Ṅ
-//! in f32 and φ in f64 from the same f32 weights: with φ in f32 as well the figure was
-//! 1.6e-5 rad — the f32 rounding of φ (|φ| ≈ 13–36, one ulp ≈ 4e-6) moves the equilibrium
-//! φ(q) = ξ_d by that error over σ_min(N).
+//! Measured: max |q − q_f64| = 3.0e-7 rad ("mixed") and 1.6e-5 rad ("f32") over the 30 s.
+//! The f32 rounding of φ (|φ| ≈ 13–36, one ulp ≈ 4e-6) moves the equilibrium φ(q) = ξ_d by
+//! that error over σ_min(N); derivatives rounded to f32 only perturb the torque.
 
 use osmc_sim::{RunOptions, Scenario, run_scenario};
 use std::path::Path;
 
-/// The real-time issue's bound on the f32 demo trajectory (measured 3.0e-7 rad).
-const F32_TRAJECTORY_TOL: f64 = 1e-6;
+/// The real-time issue's bound on the demo trajectory with f32 derivatives (measured
+/// 3.0e-7 rad with φ in f64).
+const MIXED_TRAJECTORY_TOL: f64 = 1e-6;
+/// Regression guard for the all-f32 mode: 3× its measured 1.6e-5 rad (not the target).
+const F32_TRAJECTORY_GUARD: f64 = 5e-5;
 
 fn demo(precision: &str) -> Scenario {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
@@ -23,11 +27,11 @@ fn demo(precision: &str) -> Scenario {
     Scenario::from_str_in(&text, "d_feedforward_long_3dof.toml", &dir).expect("valid")
 }
 
-#[test]
-fn the_demo_in_f32_follows_the_f64_trajectory() {
+/// max |q − q_f64| of the demo in `precision` against the f64 run.
+fn demo_difference(precision: &str) -> f64 {
     let opts = RunOptions::default();
     let a = run_scenario(&demo("f64"), &opts).expect("f64 run");
-    let b = run_scenario(&demo("f32"), &opts).expect("f32 run");
+    let b = run_scenario(&demo(precision), &opts).expect("reduced-precision run");
     assert!(a.failure.is_none() && b.failure.is_none());
     assert_eq!(a.samples.len(), b.samples.len());
     let mut worst = 0.0f64;
@@ -38,10 +42,25 @@ fn the_demo_in_f32_follows_the_f64_trajectory() {
     }
     assert!(
         worst > 0.0,
-        "the f32 run must differ from the f64 one (not the same path)"
+        "the {precision} run must differ from the f64 one (not the same path)"
     );
+    worst
+}
+
+#[test]
+fn the_demo_with_f32_derivatives_follows_the_f64_trajectory() {
+    let worst = demo_difference("mixed");
     assert!(
-        worst <= F32_TRAJECTORY_TOL,
+        worst <= MIXED_TRAJECTORY_TOL,
+        "max |q_mixed − q_f64| = {worst:.3e} rad"
+    );
+}
+
+#[test]
+fn the_demo_all_in_f32_stays_near_the_f64_trajectory() {
+    let worst = demo_difference("f32");
+    assert!(
+        worst <= F32_TRAJECTORY_GUARD,
         "max |q_f32 − q_f64| = {worst:.3e} rad"
     );
 }
@@ -51,8 +70,13 @@ fn analytic_coordinates_refuse_f32() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
     let text = std::fs::read_to_string(dir.join("d_feedforward_joint_subset_3dof.toml"))
         .expect("scenario");
-    let text = text.replace("[coordinates]\n", "[coordinates]\nprecision = \"f32\"\n");
-    let sc = Scenario::from_str_in(&text, "x.toml", &dir).expect("parses");
-    let e = run_scenario(&sc, &RunOptions::default()).expect_err("refused");
-    assert!(e.to_string().contains("coordinates.precision"), "{e}");
+    for precision in ["f32", "mixed"] {
+        let text = text.replace(
+            "[coordinates]\n",
+            &format!("[coordinates]\nprecision = \"{precision}\"\n"),
+        );
+        let sc = Scenario::from_str_in(&text, "x.toml", &dir).expect("parses");
+        let e = run_scenario(&sc, &RunOptions::default()).expect_err("refused");
+        assert!(e.to_string().contains("coordinates.precision"), "{e}");
+    }
 }

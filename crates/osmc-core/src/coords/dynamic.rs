@@ -32,13 +32,17 @@ pub enum Coordinates {
     /// The closed-form coordinate orthogonal to "phi" under M⁻¹ on a 2-link chain.
     TwoLinkInverseMassPhi(TwoLinkInverseMassPhi),
     /// A trained network evaluated in f32 — its weights as trained — inside the f64 robot
-    /// math ([`Coordinates::in_f32`]): N, Ṅq̇ and Ṅ(q, q̇) from the f32 sweeps (q and q̇
-    /// rounded to f32 on the way in, the results widened on the way out), and φ in f64 from
-    /// the same f32 weights widened exactly, in the same pass over W (`mlp/panel.rs`). Why
-    /// φ in f64: |φ| reaches tens on the shipped models, where one f32 ulp is ≈ 4·10⁻⁶; an
-    /// f32 φ moves the equilibrium φ(q) = ξ_d by that over σ_min(N) — measured 1.6·10⁻⁵ rad
-    /// on the demo — while derivatives rounded to f32 only perturb the torque.
+    /// math ([`Coordinates::in_f32`]): q (and q̇) rounded to f32 on the way in, φ, N and
+    /// the derivatives widened on the way out. The fastest evaluation; φ carries f32's
+    /// rounding (|φ| reaches tens on the shipped models, where one ulp is ≈ 4·10⁻⁶).
     MlpF32(Arc<Mlp>),
+    /// [`Coordinates::MlpF32`] with φ in f64 ([`Coordinates::in_mixed`]): N and the
+    /// derivatives from the f32 sweeps, φ from the same f32 weights widened exactly, in the
+    /// same pass over W (`mlp/panel.rs`), as the f64 network computes it. Why: an f32 φ moves
+    /// the equilibrium φ(q) = ξ_d by its rounding over σ_min(N) — 1.6·10⁻⁵ rad on the demo —
+    /// while derivatives rounded to f32 only perturb the torque (3·10⁻⁷ rad). The widening
+    /// costs ≈ 8 µs per evaluation of the 512 × 256 layer (benches/BASELINES.md).
+    MlpMixed(Arc<Mlp>),
 }
 
 /// The workspace of [`Coordinates`] evaluated in `T`.
@@ -52,7 +56,7 @@ pub enum CoordinatesWorkspace<T = f64> {
     Widened(Box<WidenedWorkspace>),
 }
 
-/// The scratch of [`Coordinates::MlpF32`]: the f32 network workspace and f32 buffers for q,
+/// The scratch of [`Coordinates::MlpF32`] and [`Coordinates::MlpMixed`]: the f32 network workspace and f32 buffers for q,
 /// q̇, φ, N and Ṅq̇, so that the rounding in and the widening out allocate nothing.
 #[derive(Debug)]
 pub struct WidenedWorkspace {
@@ -68,10 +72,15 @@ pub struct WidenedWorkspace {
 }
 
 impl WidenedWorkspace {
-    fn new(mlp: &Mlp) -> Self {
+    /// With `value64`, φ comes from the f64 value column ([`Coordinates::MlpMixed`]).
+    fn new(mlp: &Mlp, value64: bool) -> Self {
         let (n, r) = (mlp.input_dim(), mlp.output_dim());
         WidenedWorkspace {
-            ws: mlp.workspace_mixed(),
+            ws: if value64 {
+                mlp.workspace_mixed()
+            } else {
+                mlp.workspace_in::<f32>()
+            },
             q: vec![0.0; n],
             qd: vec![0.0; n],
             phi: vec![0.0; r],
@@ -102,22 +111,21 @@ impl WidenedWorkspace {
         Ok(())
     }
 
-    /// φ from the f64 value sweep of the last evaluation.
+    /// φ of the last evaluation: from the f64 value column when the workspace has one,
+    /// else the f32 value widened.
     fn phi_out<T: MlpScalar>(&self, mlp: &Mlp, phi: &mut [T]) -> Result<()> {
-        let v = mlp.mixed_value(&self.ws).ok_or_else(|| {
-            OsmcError::dim(
-                "f32 coordinate workspace",
-                "one with the f64 value sweep",
-                "none",
-            )
-        })?;
-        if phi.len() != v.len() {
-            return Err(OsmcError::dim("phi", v.len(), phi.len()));
+        match mlp.mixed_value(&self.ws) {
+            Some(v) => {
+                if phi.len() != v.len() {
+                    return Err(OsmcError::dim("phi", v.len(), phi.len()));
+                }
+                for (d, &s) in phi.iter_mut().zip(v) {
+                    *d = T::cast_f64(s);
+                }
+                Ok(())
+            }
+            None => Self::widen_out("phi", phi, &self.phi),
         }
-        for (d, &s) in phi.iter_mut().zip(v) {
-            *d = T::cast_f64(s);
-        }
-        Ok(())
     }
 
     fn widen_out<T: MlpScalar>(what: &str, dst: &mut [T], src: &[f32]) -> Result<()> {
@@ -282,17 +290,30 @@ impl Coordinates {
             Coordinates::JointSubset(_) => ANALYTIC_NAMES[0],
             Coordinates::JointDifferences(_) => ANALYTIC_NAMES[1],
             Coordinates::TwoLinkInverseMassPhi(_) => ANALYTIC_NAMES[2],
-            Coordinates::MlpF32(_) => "mlp",
+            Coordinates::MlpF32(_) | Coordinates::MlpMixed(_) => "mlp",
         }
     }
 
     /// The same network evaluated in f32 (its weights as trained; see
     /// [`Coordinates::MlpF32`]). Analytic coordinates are refused: they are exact in f64.
     pub fn in_f32(self) -> Result<Self> {
+        self.network_in("f32", Coordinates::MlpF32)
+    }
+
+    /// The same network with its derivatives in f32 and φ in f64 (see
+    /// [`Coordinates::MlpMixed`]). Analytic coordinates are refused.
+    pub fn in_mixed(self) -> Result<Self> {
+        self.network_in("mixed", Coordinates::MlpMixed)
+    }
+
+    fn network_in(self, precision: &str, wrap: fn(Arc<Mlp>) -> Self) -> Result<Self> {
         match self {
-            Coordinates::Mlp(m) | Coordinates::MlpF32(m) => Ok(Coordinates::MlpF32(m)),
+            Coordinates::Mlp(m) | Coordinates::MlpF32(m) | Coordinates::MlpMixed(m) => Ok(wrap(m)),
             other => Err(OsmcError::InvalidParameter {
-                what: format!("precision of the {} coordinates", other.kind()),
+                what: format!(
+                    "precision {precision:?} of the {} coordinates",
+                    other.kind()
+                ),
                 index: 0,
                 value: 32.0,
                 reason:
@@ -302,10 +323,11 @@ impl Coordinates {
         }
     }
 
-    /// `"f32"` for a network evaluated in f32, else `"f64"`.
+    /// `"f32"` for a network evaluated in f32, `"mixed"` with φ in f64, else `"f64"`.
     pub fn precision(&self) -> &'static str {
         match self {
             Coordinates::MlpF32(_) => "f32",
+            Coordinates::MlpMixed(_) => "mixed",
             _ => "f64",
         }
     }
@@ -325,7 +347,7 @@ impl Coordinates {
             Coordinates::JointSubset(c) => c.input_dim(),
             Coordinates::JointDifferences(c) => c.input_dim(),
             Coordinates::TwoLinkInverseMassPhi(c) => c.input_dim(),
-            Coordinates::MlpF32(c) => c.input_dim(),
+            Coordinates::MlpF32(c) | Coordinates::MlpMixed(c) => c.input_dim(),
         }
     }
 
@@ -336,7 +358,7 @@ impl Coordinates {
             Coordinates::JointSubset(c) => c.output_dim(),
             Coordinates::JointDifferences(c) => c.output_dim(),
             Coordinates::TwoLinkInverseMassPhi(c) => c.output_dim(),
-            Coordinates::MlpF32(c) => c.output_dim(),
+            Coordinates::MlpF32(c) | Coordinates::MlpMixed(c) => c.output_dim(),
         }
     }
 
@@ -350,7 +372,10 @@ impl Coordinates {
         match self {
             Coordinates::Mlp(c) => CoordinatesWorkspace::Mlp(c.workspace_in::<T>()),
             Coordinates::MlpF32(c) => {
-                CoordinatesWorkspace::Widened(Box::new(WidenedWorkspace::new(c)))
+                CoordinatesWorkspace::Widened(Box::new(WidenedWorkspace::new(c, false)))
+            }
+            Coordinates::MlpMixed(c) => {
+                CoordinatesWorkspace::Widened(Box::new(WidenedWorkspace::new(c, true)))
             }
             _ => CoordinatesWorkspace::None,
         }
@@ -359,7 +384,7 @@ impl Coordinates {
     /// The network, when these are learned coordinates.
     pub fn mlp(&self) -> Option<&Mlp> {
         match self {
-            Coordinates::Mlp(m) | Coordinates::MlpF32(m) => Some(m),
+            Coordinates::Mlp(m) | Coordinates::MlpF32(m) | Coordinates::MlpMixed(m) => Some(m),
             _ => None,
         }
     }
@@ -414,7 +439,7 @@ macro_rules! coordinates_in {
                 q: &[$t],
                 phi: &mut [$t],
             ) -> Result<()> {
-                if let (Coordinates::MlpF32(c), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
+                if let (Coordinates::MlpF32(c) | Coordinates::MlpMixed(c), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
                     return w.value(c, q, phi);
                 }
                 dispatch!(self, ws, c, w => c.value(w, q, phi))
@@ -427,7 +452,7 @@ macro_rules! coordinates_in {
                 phi: &mut [$t],
                 jac: &mut DMatrix<$t>,
             ) -> Result<()> {
-                if let (Coordinates::MlpF32(c), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
+                if let (Coordinates::MlpF32(c) | Coordinates::MlpMixed(c), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
                     return w.value_and_jacobian(c, q, phi, jac);
                 }
                 dispatch!(self, ws, c, w => c.value_and_jacobian(w, q, phi, jac))
@@ -440,7 +465,7 @@ macro_rules! coordinates_in {
                 qd: &[$t],
                 out: &mut [$t],
             ) -> Result<()> {
-                if let (Coordinates::MlpF32(c), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
+                if let (Coordinates::MlpF32(c) | Coordinates::MlpMixed(c), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
                     return w.jacobian_dot_times(c, q, qd, out);
                 }
                 dispatch!(self, ws, c, w => c.jacobian_dot_times(w, q, qd, out))
@@ -455,7 +480,7 @@ macro_rules! coordinates_in {
                 jac: &mut DMatrix<$t>,
                 jac_dot: &mut DMatrix<$t>,
             ) -> Result<()> {
-                if let (Coordinates::MlpF32(c), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
+                if let (Coordinates::MlpF32(c) | Coordinates::MlpMixed(c), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
                     return w.value_jacobian_and_rate(c, (q, qd), phi, jac, jac_dot);
                 }
                 dispatch!(self, ws, c, w => c.value_jacobian_and_rate(w, q, qd, phi, jac, jac_dot))

@@ -155,9 +155,11 @@ pub struct CoordSpec {
     pub analytic: Option<String>,
     /// For "joint_subset": the joints (1-based) whose angles are the coordinates.
     pub joints: Option<Vec<usize>>,
-    /// The scalar a model file's network is evaluated in: "f64" (the default) or "f32" (the
+    /// The scalar a model file's network is evaluated in: "f64" (the default), "f32" (the
     /// weights as trained; inputs rounded to f32, φ, N, Ṅq̇ widened — the robot math and the
-    /// controllers stay f64). Analytic coordinates are always f64.
+    /// controllers stay f64; fastest) or "mixed" (as "f32", with φ in f64 from the same
+    /// weights: the trajectory of the f64 run to ≈ 3·10⁻⁷ rad on the demo instead of
+    /// 1.6·10⁻⁵, at ≈ 8 µs more per evaluation). Analytic coordinates are always f64.
     #[serde(default)]
     pub precision: Precision,
 }
@@ -183,6 +185,8 @@ pub enum Precision {
     F64,
     /// Single precision, the weights as trained.
     F32,
+    /// Single-precision derivatives, φ in f64 from the same weights.
+    Mixed,
 }
 
 /// The resolver of the resolved-rate loop.
