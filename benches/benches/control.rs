@@ -87,42 +87,55 @@ fn controllers(c: &mut Criterion) {
     });
 
     // The same two steps with the network in f32 (its weights as trained) inside the f64
-    // robot math: `Coordinates::in_f32`, what `coordinates.precision = "f32"` selects.
-    let c32 = Coordinates::from(mlp.clone()).in_f32().expect("a network");
-    let aug32 = AugmentedImpedance::new(
-        &chain,
-        c32.clone(),
-        AugmentedImpedanceConfig::new(task, gains.clone()),
-    )
-    .expect("valid controller");
-    let mut aws32 = aug32.workspace();
-    g.bench_function("augmented_step_f32", |b| {
-        b.iter(|| {
-            black_box(
-                aug32
-                    .torque(&mut aws32, black_box(&q), black_box(&qd), &x_d, &xi_d)
-                    .expect("regular"),
-            );
-        })
-    });
-    let ff32 = FeedforwardController::new(&chain, c32, FeedforwardConfig::new(task, gains.clone()))
+    // robot math: `Coordinates::in_f32` (all f32) and `in_mixed` (φ in f64), what
+    // `coordinates.precision = "f32"` / `"mixed"` select.
+    for (suffix, coords) in [
+        (
+            "f32",
+            Coordinates::from(mlp.clone()).in_f32().expect("a network"),
+        ),
+        (
+            "mixed",
+            Coordinates::from(mlp.clone())
+                .in_mixed()
+                .expect("a network"),
+        ),
+    ] {
+        let aug = AugmentedImpedance::new(
+            &chain,
+            coords.clone(),
+            AugmentedImpedanceConfig::new(task, gains.clone()),
+        )
         .expect("valid controller");
-    let mut fws32 = ff32.workspace();
-    g.bench_function("feedforward_step_f32", |b| {
-        b.iter(|| {
-            black_box(
-                ff32.torque(
-                    &mut fws32,
-                    black_box(&q),
-                    black_box(&qd),
-                    &xa_d,
-                    &xa_dd,
-                    &xa_ddd,
-                )
-                .expect("regular"),
-            );
-        })
-    });
+        let mut aws = aug.workspace();
+        g.bench_function(format!("augmented_step_{suffix}"), |b| {
+            b.iter(|| {
+                black_box(
+                    aug.torque(&mut aws, black_box(&q), black_box(&qd), &x_d, &xi_d)
+                        .expect("regular"),
+                );
+            })
+        });
+        let ff =
+            FeedforwardController::new(&chain, coords, FeedforwardConfig::new(task, gains.clone()))
+                .expect("valid controller");
+        let mut fws = ff.workspace();
+        g.bench_function(format!("feedforward_step_{suffix}"), |b| {
+            b.iter(|| {
+                black_box(
+                    ff.torque(
+                        &mut fws,
+                        black_box(&q),
+                        black_box(&qd),
+                        &xa_d,
+                        &xa_dd,
+                        &xa_ddd,
+                    )
+                    .expect("regular"),
+                );
+            })
+        });
+    }
 
     let mut desired = FeedforwardConfig::new(task, gains.clone());
     desired.velocity = FeedforwardVelocity::Desired;
