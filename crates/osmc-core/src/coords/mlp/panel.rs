@@ -552,10 +552,7 @@ fn mixed_group<S: Widen, const RR: usize, const K: usize>(
 mod tests {
     use super::*;
 
-    fn check<T: PanelElem + Into<f64>>(out: usize, inn: usize, tol: f64)
-    where
-        T: From<i16>,
-    {
+    fn check<T: PanelElem + Into<f64> + From<i16>>(out: usize, inn: usize, tol: f64) {
         let arch = pulp::Arch::new();
         let wv = |i: usize, j: usize| T::from(((i * 7 + j * 13) % 19) as i16 - 9);
         let packed = PackedLayer::new(arch, out, inn, wv);
