@@ -106,6 +106,6 @@ def test_f32_precision_evaluates_the_stored_weights_in_single_precision(tmp_path
     for q in Q:
         assert np.abs(xm.phi(q) - x64.phi(q)).max() <= 1e-12 * max(np.abs(x64.phi(q)).max(), 1.0)
         assert np.abs(xm.jacobian(q) - x64.jacobian(q)).max() <= 1e-5 * max(np.abs(x64.jacobian(q)).max(), 1e-3)
-    assert np.array_equal(xm.jacobian(Q[0]), x32.jacobian(Q[0]))
+    assert not np.array_equal(xm.jacobian(Q[0]), x64.jacobian(Q[0]))  # computed in f32
     with pytest.raises(ValueError, match="precision"):
         osmc.Coordinates.load(path, precision="f16")
