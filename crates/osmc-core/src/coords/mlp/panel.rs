@@ -27,14 +27,57 @@ use pulp::{Simd, WithSimd};
 pub(crate) const MAX_PANEL_COLUMNS: usize = 8;
 
 /// One layer's W (out × in) packed in panels (see the module docs).
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct PackedLayer<T> {
-    /// panels × in × lanes, panel-major.
-    data: Vec<T>,
+    /// panels × in × lanes, panel-major, from `start` on: the buffer is over-allocated by
+    /// one cache line and the panels start at its first 64-byte boundary, so no vector
+    /// load straddles two lines (a large allocation is typically 16 bytes off a page).
+    buf: Vec<T>,
+    start: usize,
+    len: usize,
     out: usize,
     inn: usize,
     /// Panel height: the SIMD lanes of `T` on this machine.
     lanes: usize,
+}
+
+/// A zeroed buffer of `len` + one cache line of elements and the index of its first element
+/// on a 64-byte boundary.
+fn aligned_buffer<T: Clone>(len: usize, fill: T) -> (Vec<T>, usize) {
+    let size = std::mem::size_of::<T>().max(1);
+    let extra = 64 / size;
+    let buf = vec![fill; len + extra];
+    let misalign = (buf.as_ptr() as usize) % 64;
+    let start = if misalign == 0 {
+        0
+    } else {
+        (64 - misalign) / size
+    };
+    (buf, start)
+}
+
+impl<T: Clone> Clone for PackedLayer<T> {
+    /// A new buffer, aligned afresh (a derived clone would keep the offset of the old one).
+    fn clone(&self) -> Self {
+        // The buffer always holds the extra line, so it has a first element.
+        let (mut buf, start) = aligned_buffer(self.len, self.buf[0].clone());
+        buf[start..start + self.len].clone_from_slice(self.data());
+        PackedLayer {
+            buf,
+            start,
+            len: self.len,
+            out: self.out,
+            inn: self.inn,
+            lanes: self.lanes,
+        }
+    }
+}
+
+impl<T> PackedLayer<T> {
+    /// The packed panels.
+    fn data(&self) -> &[T] {
+        &self.buf[self.start..self.start + self.len]
+    }
 }
 
 /// Panels are stored in groups of this many, interleaved by column (one sequential stream
@@ -80,7 +123,9 @@ impl<T: PanelElem> PackedLayer<T> {
     ) -> Self {
         let p = T::lanes(arch);
         let panels = out.div_ceil(p);
-        let mut data = vec![T::default(); panels * inn * p];
+        let len = panels * inn * p;
+        let (mut buf, start) = aligned_buffer(len, T::default());
+        let data = &mut buf[start..start + len];
         for panel in 0..panels {
             let (first, g) = group_of(panel, panels);
             let r = panel - first;
@@ -94,7 +139,9 @@ impl<T: PanelElem> PackedLayer<T> {
             }
         }
         PackedLayer {
-            data,
+            buf,
+            start,
+            len,
             out,
             inn,
             lanes: p,
@@ -139,7 +186,7 @@ macro_rules! panel_kernel {
                 let (out, inn) = (w.out, w.inn);
                 let panels = out.div_ceil(S::$lanes);
                 let cols: [&[$t]; K] = std::array::from_fn(|c| &b[c * inn..(c + 1) * inn]);
-                let (vecs, _) = S::$as_simd(&w.data);
+                let (vecs, _) = S::$as_simd(w.data());
                 let mut first = 0;
                 while first < panels {
                     let g = GROUP.min(panels - first);
@@ -340,7 +387,7 @@ pub(crate) fn product_with_f64_value(
         for t in 0..p.min(w.out - panel * p) {
             let mut s = 0.0f64;
             for (j, &x) in v64[..w.inn].iter().enumerate() {
-                s = f64::from(w.data[(first * w.inn + j * g + r) * p + t]).mul_add(x, s);
+                s = f64::from(w.data()[(first * w.inn + j * g + r) * p + t]).mul_add(x, s);
             }
             dst64[panel * p + t] = s;
         }
@@ -462,7 +509,7 @@ fn mixed_panels<S: Widen, const R: usize, const K: usize>(simd: S, m: Mixed<'_>)
     debug_assert_eq!(w.lanes, S::F32_LANES);
     let panels = out.div_ceil(S::F32_LANES);
     let cols: [&[f32]; K] = std::array::from_fn(|c| &b[c * inn..(c + 1) * inn]);
-    let (vecs, _) = S::as_simd_f32s(&w.data);
+    let (vecs, _) = S::as_simd_f32s(w.data());
     let mut first = 0;
     while first < panels {
         let g = GROUP.min(panels - first);
@@ -620,6 +667,24 @@ mod tests {
                     dst64[i]
                 );
             }
+        }
+    }
+
+    #[test]
+    fn packed_panels_start_on_a_cache_line_also_after_a_clone() {
+        let arch = pulp::Arch::new();
+        for (out, inn) in [(1, 1), (256, 512), (37, 5)] {
+            let a = PackedLayer::<f32>::new(arch, out, inn, |i, j| (i + j) as f32);
+            let b = a.clone();
+            let c = PackedLayer::<f64>::new(arch, out, inn, |i, j| (i * j) as f64).clone();
+            for ptr in [
+                a.data().as_ptr() as usize,
+                b.data().as_ptr() as usize,
+                c.data().as_ptr() as usize,
+            ] {
+                assert_eq!(ptr % 64, 0, "{out}×{inn}");
+            }
+            assert_eq!(a.data(), b.data());
         }
     }
 }
