@@ -198,7 +198,7 @@ fn metadata_describes_the_robot() {
     let (_, back) =
         load_weights_from_bytes(&weights_to_bytes(&mlp, &meta).expect("save")).expect("load");
     assert_eq!(back.chain().expect("chain"), chain);
-    assert_eq!(back.robot.gravity, 0.0);
+    assert_eq!(back.robot.gravity(), 0.0);
     assert_eq!(back.metric, Metric::Identity);
 }
 
@@ -553,5 +553,127 @@ fn malformed_domain_is_named() {
         let (tensor, reason) = weights_error(load(&t, &j));
         assert_eq!(tensor, want_tensor, "{domain}: {reason}");
         assert!(reason.contains(want_reason), "{domain}: {reason}");
+    }
+}
+
+fn panda() -> osmc_core::spatial::SpatialChain {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/urdf/panda.urdf");
+    osmc_core::spatial::urdf::load_spatial_urdf(&path, Some("panda_hand_tcp")).expect("panda")
+}
+
+fn spatial_parts(task: &str) -> (Mlp, Vec<RawTensor>, Value) {
+    use osmc_core::coords::{RobotReference, SpatialRobot};
+    let chain = panda();
+    let t = Task::parse(task).expect("task");
+    let r = 7 - t.dim();
+    let mlp = Mlp::random(&[7, 10, r], 5).expect("valid");
+    let robot = SpatialRobot {
+        reference: Some(RobotReference {
+            q: vec![0.1; 7],
+            tip_position: [0.3, 0.0, 0.5],
+            mass_diagonal: vec![1.0; 7],
+        }),
+        ..SpatialRobot::new("models/urdf/panda.urdf", &chain)
+    };
+    let meta = ModelMetadata::new_spatial(robot, &t, Metric::InverseMass, json!({}));
+    let tensors = tensors_of(&mlp, f64_tensor);
+    let json = json_of(&mlp, &meta);
+    (mlp, tensors, json)
+}
+
+#[test]
+fn spatial_robot_record_round_trips() {
+    for task in ["pose", "xyz"] {
+        let (mlp, tensors, json) = spatial_parts(task);
+        assert_eq!(json["robot"]["kind"], "spatial");
+        assert_eq!(json["robot"]["tip"], "panda_hand_tcp");
+        assert_eq!(
+            json["robot"]["joint_names"].as_array().map(Vec::len),
+            Some(7)
+        );
+        let (back, meta) = load(&tensors, &json).expect("loads");
+        assert_eq!(meta.dof(), 7);
+        assert_eq!(meta.robot.kind(), "spatial");
+        assert_eq!(meta.robot.gravity(), 9.81);
+        let s = meta.robot.spatial().expect("spatial");
+        assert_eq!(s.joint_names, panda().joint_names());
+        assert_eq!(meta.task_space().expect("task").to_string(), task);
+        assert_eq!(back.output_dim(), mlp.output_dim());
+        // Written again, it is the same document.
+        let bytes = weights_to_bytes(&back, &meta).expect("bytes");
+        let (_, again) = load_weights_from_bytes(&bytes).expect("loads");
+        assert_eq!(again, meta);
+        // A spatial model has no planar chain; the error says what it is.
+        let e = meta.chain().expect_err("no planar chain").to_string();
+        assert!(e.contains("spatial") && e.contains("panda_hand_tcp"), "{e}");
+    }
+}
+
+#[test]
+fn spatial_record_errors_are_named() {
+    let (_, tensors, json) = spatial_parts("pose");
+    let mut j = json.clone();
+    j["robot"]["kind"] = json!("humanoid");
+    let (tensor, reason) = weights_error(load(&tensors, &j));
+    assert_eq!(tensor, "metadata.robot.kind");
+    assert!(reason.contains("humanoid"), "{reason}");
+    for key in ["urdf", "tip", "gravity", "joint_names"] {
+        let mut j = json.clone();
+        j["robot"].as_object_mut().expect("object").remove(key);
+        let (tensor, reason) = weights_error(load(&tensors, &j));
+        assert_eq!(tensor, format!("metadata.robot.{key}"), "{reason}");
+    }
+    let mut j = json.clone();
+    j["robot"]["reference"]["mass_diagonal"] = json!([1.0, 2.0]);
+    let (tensor, reason) = weights_error(load(&tensors, &j));
+    assert_eq!(tensor, "metadata.robot.reference.mass_diagonal");
+    assert!(
+        reason.contains("2 entries") && reason.contains('7'),
+        "{reason}"
+    );
+    let mut j = json.clone();
+    j["robot"]["gravity"] = json!(-1.0);
+    let (tensor, reason) = weights_error(load(&tensors, &j));
+    assert_eq!(tensor, "metadata.robot.gravity");
+    assert!(reason.contains("-1"), "{reason}");
+    // Six joints named but a 7-input network: the first layer's shape is named.
+    let (_, xyz_tensors, mut j) = spatial_parts("xyz");
+    j["robot"]["joint_names"]
+        .as_array_mut()
+        .expect("array")
+        .pop();
+    j["robot"]
+        .as_object_mut()
+        .expect("object")
+        .remove("reference");
+    let (tensor, reason) = weights_error(load(&xyz_tensors, &j));
+    assert_eq!(tensor, "layers.0.weight", "{reason}");
+    assert!(reason.contains("n = 6"), "{reason}");
+    // Unknown keys in a spatial record are refused.
+    let mut j = json;
+    j["robot"]["lengths"] = json!([1.0]);
+    let (tensor, _) = weights_error(load(&tensors, &j));
+    assert_eq!(tensor, "metadata.robot");
+}
+
+#[test]
+fn shipped_planar_models_load_unchanged() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models");
+    for name in [
+        "m1_2dof_x_identity",
+        "m2_3dof_xy_identity",
+        "m3_3dof_x_identity",
+        "m4_4dof_xy_identity",
+        "m5_3dof_x_inverse_mass",
+    ] {
+        let (_, meta) =
+            load_weights(root.join(name).join("model.safetensors")).expect("shipped model loads");
+        assert_eq!(meta.robot.kind(), "planar", "{name}");
+        assert!(meta.robot.planar().is_some() && meta.robot.spatial().is_none());
+        assert_eq!(meta.chain().expect("planar chain").dof(), meta.dof());
+        // Written back, a planar record has no kind key (files stay as they were).
+        let v = serde_json::to_value(&meta).expect("json");
+        assert!(v["robot"].get("kind").is_none(), "{name}");
     }
 }

@@ -286,8 +286,12 @@ pub fn prepare<R: SimRobot>(sc: &Scenario, opts: &RunOptions, chain: R) -> SimRe
         Some((c, d)) => (Some(c), d),
         None => (None, None),
     };
-    let watch = match (domain, chain.as_planar()) {
-        (Some(d), Some(planar)) => Some(DomainWatch::new(d, planar, &task)),
+    let watch = match (domain, chain.as_planar(), chain.as_spatial()) {
+        (Some(d), Some(planar), _) => Some(DomainWatch::new(d, planar, &task)),
+        (Some(d), None, Some(spatial)) => Some(
+            DomainWatch::new_spatial(d, spatial, &task)
+                .map_err(|e| sc.bad("coordinates.model", e))?,
+        ),
         _ => None,
     };
     if coords.is_none() && reg.coordinates == NeedsCoordinates::Required {

@@ -4,7 +4,8 @@
 //! summary in the metrics (first exit, time outside, the bound that was crossed), and, when
 //! the scenario sets `limits.stop_outside_domain`, the end of the run.
 
-use osmc_core::coords::{Domain, DomainViolation};
+use osmc_core::coords::{Domain, DomainProbe, DomainViolation};
+use osmc_core::spatial::SpatialChain;
 use osmc_core::{PlanarChain, Result, Task, Workspace};
 use serde::Serialize;
 
@@ -26,21 +27,49 @@ pub struct DomainReport {
 #[derive(Debug)]
 pub(crate) struct DomainWatch {
     domain: Domain,
-    chain: PlanarChain,
-    task: Task,
-    ws: Workspace,
+    robot: Probe,
     report: DomainReport,
     /// Whether the last observed state was inside.
     pub inside: bool,
 }
 
+/// What evaluates the bounds: the planar chain through [`Domain::check`] (as always), a
+/// spatial chain through the core's [`DomainProbe`].
+#[derive(Debug)]
+enum Probe {
+    Planar {
+        chain: PlanarChain,
+        task: Task,
+        ws: Workspace,
+    },
+    Spatial(Box<DomainProbe<SpatialChain>>),
+}
+
 impl DomainWatch {
     pub(crate) fn new(domain: Domain, chain: &PlanarChain, task: &Task) -> Self {
+        Self::with_probe(
+            domain,
+            Probe::Planar {
+                ws: Workspace::new(chain),
+                chain: chain.clone(),
+                task: *task,
+            },
+        )
+    }
+
+    /// A watch on a spatial chain (the domain's joint box, σ_min of the task rows and the
+    /// task region, as on a planar chain).
+    pub(crate) fn new_spatial(domain: Domain, chain: &SpatialChain, task: &Task) -> Result<Self> {
+        Ok(Self::with_probe(
+            domain,
+            Probe::Spatial(Box::new(DomainProbe::new(chain, task)?)),
+        ))
+    }
+
+    fn with_probe(domain: Domain, robot: Probe) -> Self {
         DomainWatch {
             domain,
-            ws: Workspace::new(chain),
-            chain: chain.clone(),
-            task: *task,
+            robot,
             report: DomainReport {
                 stayed_inside: true,
                 first_exit: None,
@@ -59,9 +88,10 @@ impl DomainWatch {
         dt: f64,
         q: &[f64],
     ) -> Result<Option<DomainViolation>> {
-        let v = self
-            .domain
-            .check(&self.chain, &mut self.ws, &self.task, q)?;
+        let v = match &mut self.robot {
+            Probe::Planar { chain, task, ws } => self.domain.check(chain, ws, task, q)?,
+            Probe::Spatial(p) => p.check(&self.domain, q)?,
+        };
         self.inside = v.is_none();
         if let Some(v) = &v {
             self.report.time_outside += dt;

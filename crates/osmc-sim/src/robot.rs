@@ -47,6 +47,11 @@ pub trait SimRobot: RegistryRobot {
     fn as_planar(&self) -> Option<&PlanarChain> {
         None
     }
+    /// The spatial chain, when this is one (its model's domain is watched through the core's
+    /// `DomainProbe`).
+    fn as_spatial(&self) -> Option<&SpatialChain> {
+        None
+    }
 }
 
 impl SimRobot for PlanarChain {
@@ -142,6 +147,9 @@ impl SimRobot for SpatialChain {
     }
     fn load_model(&self, path: &Path, task: &Task) -> SimResult<(Coordinates, Option<Domain>)> {
         crate::model_support::load_for_spatial(path, self, task)
+    }
+    fn as_spatial(&self) -> Option<&SpatialChain> {
+        Some(self)
     }
 }
 

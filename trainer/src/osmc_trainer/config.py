@@ -25,6 +25,10 @@ RESIDUALS = ("l2", "l1", "huber", "logcosh")
 #: torch sees one, else cpu). Sampling (osmc), evaluation and export stay on the CPU.
 DEVICES = ("cpu", "cuda", "auto")
 TASK_LETTERS = ("x", "y", "phi")
+#: The robot models: a planar chain (tasks of x, y, phi) or a spatial chain (osmc.SpatialChain; tasks
+#: of x, y, z, rx, ry, rz, "pose" = all six).
+ROBOTS = ("planar", "spatial")
+SPATIAL_AXES = ("x", "y", "z", "rx", "ry", "rz")
 
 
 class ConfigError(ValueError):
@@ -37,14 +41,17 @@ class TrainConfig:
 
     #: Model name; also the default output directory name under ``models/``.
     name: str = "model"
+    #: Robot model (ROBOTS): "planar" (osmc.PlanarChain.from_urdf) or "spatial" (osmc.SpatialChain).
+    robot: str = "planar"
     #: URDF of the robot, relative to the repository root (or absolute).
     urdf: str = "models/urdf/planar2.urdf"
     #: Tip link of the URDF chain (None = the last link).
     tip: str | None = None
-    #: Gravity along -y of the base (a URDF carries none); M⁻¹ does not depend on it, it is recorded
-    #: in the exported robot metadata for the simulator.
+    #: Gravity along -y of the base (planar) or -z (spatial); a URDF carries none. M⁻¹ does not depend
+    #: on it, it is recorded in the exported robot metadata for the simulator.
     gravity: float = 9.81
-    #: Task coordinates, an ordered subset of x, y, phi ("x", "xy", ...).
+    #: Task coordinates, an ordered subset of x, y, phi ("x", "xy", ...); on a spatial robot of
+    #: x, y, z, rx, ry, rz ("xyz", "pose" = all six).
     task: str = "x"
     #: Metric A(q) of the orthogonality condition J A Nᵀ = 0 (eq. 5.1): "identity" or "inverse_mass".
     metric: str = "identity"
@@ -52,7 +59,8 @@ class TrainConfig:
     hidden: list[int] = field(default_factory=lambda: [512, 128])
     #: Normalise the input: q̃ = (q - offset) * scale maps the sampling bounds onto [-1, 1].
     normalise: bool = False
-    #: Joint sampling bounds (Algorithm 1, line 4): one value (all joints) or one per joint.
+    #: Joint sampling bounds (Algorithm 1, line 4): one value (all joints) or one per joint; on a
+    #: spatial robot empty lists = the URDF's joint limits.
     q_min: list[float] = field(default_factory=lambda: [-math.pi])
     q_max: list[float] = field(default_factory=lambda: [math.pi])
     #: Singularity threshold on the task Jacobian's smallest singular value (Algorithm 1, line 6),
@@ -151,8 +159,11 @@ class TrainConfig:
 
         if self.metric not in METRICS:
             raise bad("metric", f"must be one of {METRICS}")
-        if not _task_ok(self.task):
-            raise bad("task", "must be a non-empty ordered subset of x, y, phi without repeats")
+        if self.robot not in ROBOTS:
+            raise bad("robot", f"must be one of {ROBOTS}")
+        if not _task_ok(self.task, self.robot):
+            axes = "x, y, z, rx, ry, rz (or 'pose')" if self.robot == "spatial" else "x, y, phi"
+            raise bad("task", f"must be a non-empty ordered subset of {axes} without repeats for a {self.robot} robot")
         if not self.hidden or any(h < 1 for h in self.hidden):
             raise bad("hidden", "must be a non-empty list of positive widths")
         for key in ("epochs", "steps_per_epoch", "samples_per_epoch", "val_samples", "threads", "eval_samples"):
@@ -173,11 +184,13 @@ class TrainConfig:
             raise bad("threshold", "must be >= 0")
         for key in ("q_min", "q_max"):
             vals = getattr(self, key)
-            if len(vals) == 0 or not all(math.isfinite(v) for v in vals):
-                raise bad(key, "must be a non-empty list of finite numbers")
+            if (len(vals) == 0 and self.robot != "spatial") or not all(math.isfinite(v) for v in vals):
+                raise bad(key, "must be a non-empty list of finite numbers (empty = the URDF's limits on a spatial robot only)")
+        if (len(self.q_min) == 0) != (len(self.q_max) == 0):
+            raise bad("q_max", "and q_min must both be empty (the URDF's limits) or both given")
         if len(self.region_min) != len(self.region_max):
             raise bad("region_max", f"must have as many entries as region_min ({len(self.region_min)})")
-        if self.region_min and len(self.region_min) != len(task_letters(self.task)):
+        if self.region_min and len(self.region_min) != len(task_letters(self.task, self.robot)):
             raise bad("region_min", f"must have one entry per task coordinate of '{self.task}'")
         for lo, hi in zip(self.region_min, self.region_max):
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
@@ -197,9 +210,17 @@ class TrainConfig:
         if self.export_dtype not in ("float32", "float64"):
             raise bad("export_dtype", "must be 'float32' or 'float64'")
 
-    def bounds(self, dof: int) -> list[tuple[float, float]]:
-        """Per-joint sampling bounds, broadcasting a single value to all joints."""
+    def bounds(self, dof: int, limits: list[tuple[float, float]] | None = None) -> list[tuple[float, float]]:
+        """Per-joint sampling bounds, broadcasting a single value to all joints; empty q_min/q_max take
+        ``limits`` (a spatial robot's URDF limits, which must then be finite)."""
         lo, hi = self.q_min, self.q_max
+        if not lo and not hi:
+            if limits is None or len(limits) != dof:
+                raise ConfigError(f"keys 'q_min'/'q_max' are empty but the robot gives no joint limits for its {dof} joints")
+            for i, (a, b) in enumerate(limits):
+                if not (math.isfinite(a) and math.isfinite(b) and a < b):
+                    raise ConfigError(f"keys 'q_min'/'q_max' are empty and joint {i + 1}'s URDF limits [{a}, {b}] are not a finite box: give q_min/q_max")
+            return [(float(a), float(b)) for a, b in limits]
         for key, vals in (("q_min", lo), ("q_max", hi)):
             if len(vals) not in (1, dof):
                 raise ConfigError(f"key '{key}' must have 1 or {dof} entries for a {dof}-dof robot (got {len(vals)})")
@@ -230,25 +251,29 @@ class TrainConfig:
 
 
 # ---------------------------------------------------------------------- helpers
-def task_letters(task: str) -> list[str]:
-    """Split a task string "xyphi" into ["x", "y", "phi"]; raise on anything else."""
+def task_letters(task: str, robot: str = "planar") -> list[str]:
+    """Split a task string into its axes: "xyphi" → ["x", "y", "phi"] (planar), "xyz" → ["x", "y", "z"]
+    and "pose" → x, y, z, rx, ry, rz (spatial); raise on anything else."""
+    if robot == "spatial":
+        if task == "pose":
+            return list(SPATIAL_AXES)
+        tokens, what = ("rx", "ry", "rz", "x", "y", "z"), "x, y, z, rx, ry, rz"
+    else:
+        tokens, what = ("phi", "x", "y"), "x, y, phi"
     out: list[str] = []
     i = 0
     while i < len(task):
-        if task.startswith("phi", i):
-            out.append("phi")
-            i += 3
-        elif task[i] in "xy":
-            out.append(task[i])
-            i += 1
-        else:
-            raise ConfigError(f"key 'task': '{task}' is not made of x, y, phi")
+        tok = next((t for t in tokens if task.startswith(t, i)), None)
+        if tok is None:
+            raise ConfigError(f"key 'task': '{task}' is not made of {what}")
+        out.append(tok)
+        i += len(tok)
     return out
 
 
-def _task_ok(task: str) -> bool:
+def _task_ok(task: str, robot: str = "planar") -> bool:
     try:
-        letters = task_letters(task)
+        letters = task_letters(task, robot)
     except ConfigError:
         return False
     return 0 < len(letters) == len(set(letters))

@@ -33,12 +33,23 @@ def resolve_path(path: str) -> Path:
     return repo_root() / p
 
 
-def load_chain(cfg: TrainConfig) -> osmc.PlanarChain:
-    """The robot from the config's URDF (path relative to the repository root)."""
+def load_chain(cfg: TrainConfig) -> osmc.PlanarChain | osmc.SpatialChain:
+    """The robot from the config's URDF (path relative to the repository root): an osmc.PlanarChain,
+    or an osmc.SpatialChain for ``robot = "spatial"``."""
     path = resolve_path(cfg.urdf)
     if not path.exists():
         raise ConfigError(f"key 'urdf': file '{cfg.urdf}' not found (looked at {path})")
+    if cfg.robot == "spatial":
+        return osmc.SpatialChain.from_urdf(str(path), tip=cfg.tip, gravity=cfg.gravity)
     return osmc.PlanarChain.from_urdf(str(path), tip=cfg.tip, gravity=cfg.gravity)
+
+
+def joint_limits(chain: osmc.PlanarChain | osmc.SpatialChain) -> list[tuple[float, float]] | None:
+    """A spatial chain's URDF joint limits (the default sampling box); None for a planar chain."""
+    limits = getattr(chain, "limits", None)
+    if limits is None:
+        return None
+    return [(float(a), float(b)) for a, b in np.asarray(limits)]
 
 
 def derive_seed(seed: int, stream: int, epoch: int) -> int:
@@ -65,7 +76,7 @@ class Sampler:
         self.dtype = dtype
         self.device = torch.device("cpu") if device is None else device
         self.n = chain.dof
-        self.bounds = cfg.bounds(self.n)
+        self.bounds = cfg.bounds(self.n, joint_limits(chain))
         self.region = cfg.region()
 
     def configurations(self, count: int, seed: int, threshold: float | None = None, use_region: bool = True) -> np.ndarray:

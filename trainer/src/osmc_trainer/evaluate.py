@@ -27,7 +27,7 @@ import osmc
 
 from . import export, plots
 from .config import TrainConfig, task_letters
-from .data import STREAM_EVAL, Sampler, derive_seed
+from .data import STREAM_EVAL, Sampler, derive_seed, resolve_path
 from .loss import angles_deg, per_sample_loss, self_cosines, task_cosines
 
 #: A row of N at a sample is vanishing when its A-norm is below this fraction of the row's median
@@ -39,6 +39,10 @@ SLAB_HALF_WIDTH = 0.004
 
 
 def chain_from_metadata(robot: dict[str, Any]) -> Any:
+    """The osmc chain a model's robot record describes (a spatial one from its URDF)."""
+    if robot.get("kind") == "spatial":
+        path = resolve_path(robot["urdf"])
+        return osmc.SpatialChain.from_urdf(str(path), tip=robot["tip"], gravity=robot["gravity"])
     return osmc.PlanarChain(robot["lengths"], masses=robot["masses"], com=robot["com"], inertia=robot["inertia"], gravity=robot["gravity"])
 
 
@@ -185,7 +189,7 @@ def self_motion_picture(ev: Evaluator, path: Path, title: str) -> None:
     coloured by the first self-motion coordinate."""
     cfg = ev.cfg
     region = cfg.region()
-    dims = len(task_letters(cfg.task))
+    dims = len(task_letters(cfg.task, cfg.robot))
     if region is None:
         region = [(-0.8, 0.8)] * dims
     targets = []

@@ -21,8 +21,28 @@ from .model import CoordinateMLP
 FORMAT_VERSION = 1
 
 
-def robot_metadata(chain: Any) -> dict[str, Any]:
-    """Robot parameters as the osmc chain reports them (lengths, masses, CoM, inertia, gravity)."""
+def robot_metadata(chain: Any, cfg: Any = None, bounds: list[tuple[float, float]] | None = None) -> dict[str, Any]:
+    """The robot record of docs/weights.md. Planar: the parameters as the osmc chain reports them
+    (lengths, masses, CoM, inertia, gravity). Spatial (an osmc.SpatialChain): kind, the config's URDF
+    path, tip, gravity, joint names, and a reference — tip position and diag M at the centre of the
+    sampling box, from osmc — by which a runtime checks that its URDF is the same robot."""
+    if hasattr(chain, "joint_names"):
+        lo = np.array([b[0] for b in bounds]) if bounds else np.zeros(chain.dof)
+        hi = np.array([b[1] for b in bounds]) if bounds else np.zeros(chain.dof)
+        q = (lo + hi) / 2
+        pose = np.asarray(chain.frame_pose(q))
+        return {
+            "kind": "spatial",
+            "urdf": str(cfg.urdf) if cfg is not None else "",
+            "tip": str(chain.tip),
+            "gravity": float(cfg.gravity) if cfg is not None else 9.81,
+            "joint_names": [str(j) for j in chain.joint_names],
+            "reference": {
+                "q": [float(v) for v in q],
+                "tip_position": [float(v) for v in pose[:3, 3]],
+                "mass_diagonal": [float(v) for v in np.diag(np.asarray(chain.mass_matrix(q)))],
+            },
+        }
     return {
         "lengths": [float(v) for v in chain.lengths],
         "masses": [float(v) for v in chain.masses],

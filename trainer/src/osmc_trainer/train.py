@@ -70,7 +70,7 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
     """Train one model; with ``out_dir`` write config.toml, log.csv, loss.png and model.safetensors."""
     setup_torch(cfg)
     chain = load_chain(cfg)
-    n, m = chain.dof, len(task_letters(cfg.task))
+    n, m = chain.dof, len(task_letters(cfg.task, cfg.robot))
     r = n - m
     if r < 1:
         raise ConfigError(f"key 'task': '{cfg.task}' has m = {m} coordinates, the robot has n = {n} joints; need m < n")
@@ -166,7 +166,7 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
         log.close()
         plots.loss_curves(rows, out / "loss.png", f"{cfg.name}: {n}-DoF, task {cfg.task}, {cfg.metric}, {cfg.hidden}")
         domain = export.domain_metadata(sampler.bounds, cfg.threshold, sampler.region)
-        meta = export.build_metadata(model, export.robot_metadata(chain), cfg.task, cfg.metric, result.record, domain)
+        meta = export.build_metadata(model, export.robot_metadata(chain, cfg, sampler.bounds), cfg.task, cfg.metric, result.record, domain)
         export.save_model(out / "model.safetensors", model, meta, cfg.export_dtype)
     return result
 

@@ -17,8 +17,10 @@ use crate::chain::{PlanarChain, Workspace};
 use crate::error::{OsmcError, Result};
 use crate::kinematics::{forward_kinematics, jacobian};
 use crate::linalg::singular::task_min_singular_value;
-use crate::robot::RobotModel;
+use crate::linalg::symmetric_eigen::SymmetricEigen;
+use crate::robot::{RobotData, RobotModel, TaskRows};
 use crate::task::Task;
+use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -197,6 +199,96 @@ impl Domain {
     }
 }
 
+/// Checks configurations of any robot against a [`Domain`] with preallocated buffers: the
+/// same bounds in the same order as [`Domain::check`] (joint box, σ_min of the task rows of
+/// the pose Jacobian, task region), for a spatial chain as for a planar one. σ_min is
+/// √λ_min(J Jᵀ) by the in-place Jacobi solver, so no task size allocates.
+#[derive(Debug, Clone)]
+pub struct DomainProbe<R: RobotModel> {
+    robot: R,
+    ws: R::Workspace,
+    task: Task,
+    rows: TaskRows,
+    pose: Vec<f64>,
+    gram: DMatrix<f64>,
+    eigen: SymmetricEigen,
+}
+
+impl<R: RobotModel> DomainProbe<R> {
+    /// A probe for `task` on `robot` (refuses an axis the robot lacks).
+    pub fn new(robot: &R, task: &Task) -> Result<Self> {
+        let rows = robot.task_rows(task)?;
+        let m = task.dim();
+        Ok(DomainProbe {
+            robot: robot.clone(),
+            ws: robot.workspace(),
+            task: *task,
+            rows,
+            pose: vec![0.0; m],
+            gram: DMatrix::zeros(m, m),
+            eigen: SymmetricEigen::new(m),
+        })
+    }
+
+    /// `None` when `q` lies in `domain`, else the first violated bound; allocation-free.
+    /// Errors on a domain or q of the wrong size.
+    pub fn check(&mut self, domain: &Domain, q: &[f64]) -> Result<Option<DomainViolation>> {
+        let n = self.robot.dof();
+        if q.len() != n || domain.q_min.len() != n {
+            return Err(OsmcError::dim("q", domain.q_min.len(), q.len()));
+        }
+        for (joint, ((&value, &lo), &hi)) in
+            q.iter().zip(&domain.q_min).zip(&domain.q_max).enumerate()
+        {
+            if value.is_nan() || value < lo || value > hi {
+                return Ok(Some(DomainViolation::Joint {
+                    joint,
+                    value,
+                    lo,
+                    hi,
+                }));
+            }
+        }
+        self.robot.stage_positions(&mut self.ws, q);
+        let j = self.ws.jacobian();
+        let rows = self.rows.rows();
+        for (a, &ra) in rows.iter().enumerate() {
+            for (b, &rb) in rows.iter().enumerate().skip(a) {
+                let v = j.row(ra).dot(&j.row(rb));
+                self.gram[(a, b)] = v;
+                self.gram[(b, a)] = v;
+            }
+        }
+        let sigma = match self.eigen.compute(&self.gram) {
+            Ok(()) => self.eigen.min_value().max(0.0).sqrt(),
+            Err(_) => f64::NAN,
+        };
+        if sigma.is_nan() || sigma < domain.min_sigma {
+            return Ok(Some(DomainViolation::Singular {
+                sigma,
+                min_sigma: domain.min_sigma,
+            }));
+        }
+        if let (Some(lo), Some(hi)) = (&domain.task_min, &domain.task_max) {
+            self.robot
+                .staged_task_pose(&self.ws, &self.rows, &mut self.pose);
+            for (((axis, &value), &lo), &hi) in
+                self.task.axes().iter().zip(&self.pose).zip(lo).zip(hi)
+            {
+                if value.is_nan() || value < lo || value > hi {
+                    return Ok(Some(DomainViolation::Task {
+                        axis: axis.name(),
+                        value,
+                        lo,
+                        hi,
+                    }));
+                }
+            }
+        }
+        Ok(None)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -262,6 +354,47 @@ mod tests {
                 .expect("check"),
             Some(DomainViolation::Joint { joint: 0, .. })
         ));
+    }
+
+    #[test]
+    fn probe_agrees_with_the_planar_check() {
+        let chain = PlanarChain::thesis(3).expect("thesis robot");
+        let mut ws = Workspace::new(&chain);
+        let task = Task::parse("x").expect("task");
+        let mut probe = DomainProbe::new(&chain, &task).expect("probe");
+        let d = domain3();
+        let strict = Domain {
+            min_sigma: 0.5,
+            ..d.clone()
+        };
+        let qs: [[f64; 3]; 5] = [
+            [1.2, 0.6, 0.4],
+            [1.2, 2.6, 0.4],
+            [-0.6, 0.3, 0.3],
+            [0.0, 0.11, 0.11],
+            [f64::NAN, 0.6, 0.4],
+        ];
+        for dom in [&d, &strict] {
+            for q in &qs {
+                let a = dom.check(&chain, &mut ws, &task, q).expect("check");
+                let b = probe.check(dom, q).expect("probe");
+                assert_eq!(
+                    std::mem::discriminant(&a),
+                    std::mem::discriminant(&b),
+                    "{q:?}"
+                );
+                match (a, b) {
+                    (
+                        Some(DomainViolation::Singular { sigma: s1, .. }),
+                        Some(DomainViolation::Singular { sigma: s2, .. }),
+                    ) => assert!((s1 - s2).abs() < 1e-12, "{s1} vs {s2}"),
+                    (a, b) => {
+                        assert_eq!(a.map(|v| v.to_string()), b.map(|v| v.to_string()), "{q:?}")
+                    }
+                }
+            }
+        }
+        assert!(probe.check(&d, &[0.0; 2]).is_err());
     }
 
     #[test]

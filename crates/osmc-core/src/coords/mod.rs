@@ -11,12 +11,12 @@ pub(crate) mod tanh_f32;
 pub(crate) mod tensors;
 pub mod weights;
 
-pub use domain::{Domain, DomainViolation};
+pub use domain::{Domain, DomainProbe, DomainViolation};
 pub use dynamic::{ANALYTIC_NAMES, Coordinates, CoordinatesWorkspace};
 pub use mlp::{Accumulation, Mlp, MlpScalar, MlpWorkspace, Normalisation};
 pub use weights::{
-    MAX_WEIGHTS_BYTES, Metric, ModelMetadata, RobotParams, load_weights, load_weights_from_bytes,
-    save_weights, weights_to_bytes,
+    MAX_WEIGHTS_BYTES, Metric, ModelMetadata, RobotParams, RobotRecord, RobotReference,
+    SpatialRobot, load_weights, load_weights_from_bytes, save_weights, weights_to_bytes,
 };
 
 use crate::error::Result;

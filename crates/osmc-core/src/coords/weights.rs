@@ -108,13 +108,202 @@ impl RobotParams {
     }
 }
 
+/// A spatial robot as stored in the file: where its URDF is, which tip link, gravity and the
+/// joints in order. The URDF itself is not in the file; whoever runs the model loads its own
+/// URDF and compares it with this record ([`SpatialRobot::reference`] pins the kinematics and
+/// masses by numbers, so a changed URDF under the same name is caught).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpatialRobot {
+    /// Always `"spatial"` (the tag that tells a spatial record from a planar one).
+    pub kind: String,
+    /// The URDF the model was trained on, as the trainer named it (relative to the
+    /// repository root, or absolute).
+    pub urdf: String,
+    /// The tip link of the chain.
+    pub tip: String,
+    /// Gravity magnitude along −z of the base (m/s²).
+    pub gravity: f64,
+    /// The actuated joints, base to tip (n = their number).
+    pub joint_names: Vec<String>,
+    /// Numbers that pin the robot: the tip position and diag M at one configuration.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference: Option<RobotReference>,
+}
+
+/// The tip position and the mass matrix diagonal of a spatial robot at one configuration,
+/// recorded by the trainer so that a runtime can check it holds the same robot.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotReference {
+    /// The configuration (rad / m), n entries.
+    pub q: Vec<f64>,
+    /// Tip position (m) in the base frame at `q`.
+    pub tip_position: [f64; 3],
+    /// diag M(q) (kg·m² / kg), n entries.
+    pub mass_diagonal: Vec<f64>,
+}
+
+/// The robot a model belongs to: a planar chain by its parameters (format version 1 as
+/// shipped) or a spatial chain by its URDF ([`SpatialRobot`], tagged `"kind": "spatial"`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum RobotRecord {
+    /// A planar chain (no `kind` key, or `"kind": "planar"` on reading).
+    Planar(RobotParams),
+    /// A spatial chain from a URDF.
+    Spatial(SpatialRobot),
+}
+
+impl RobotRecord {
+    /// Number of joints n.
+    pub fn dof(&self) -> usize {
+        match self {
+            RobotRecord::Planar(p) => p.lengths.len(),
+            RobotRecord::Spatial(s) => s.joint_names.len(),
+        }
+    }
+
+    /// Gravity (m/s²) the model was trained with.
+    pub fn gravity(&self) -> f64 {
+        match self {
+            RobotRecord::Planar(p) => p.gravity,
+            RobotRecord::Spatial(s) => s.gravity,
+        }
+    }
+
+    /// The planar parameters, if this is a planar robot.
+    pub fn planar(&self) -> Option<&RobotParams> {
+        match self {
+            RobotRecord::Planar(p) => Some(p),
+            RobotRecord::Spatial(_) => None,
+        }
+    }
+
+    /// The spatial record, if this is a spatial robot.
+    pub fn spatial(&self) -> Option<&SpatialRobot> {
+        match self {
+            RobotRecord::Spatial(s) => Some(s),
+            RobotRecord::Planar(_) => None,
+        }
+    }
+
+    /// `"planar"` or `"spatial"`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            RobotRecord::Planar(_) => "planar",
+            RobotRecord::Spatial(_) => "spatial",
+        }
+    }
+
+    /// Parses `metadata.robot`: `"kind": "spatial"` selects [`SpatialRobot`], no kind or
+    /// `"planar"` the planar parameters; anything else is refused naming the key.
+    fn from_value(value: &Value) -> Result<Self> {
+        let Value::Object(robot) = value else {
+            return Err(weights_err(
+                "metadata.robot",
+                format!("must be a JSON object (got {value})"),
+            ));
+        };
+        match robot.get("kind").map(|k| k.as_str()) {
+            Some(Some("spatial")) => {
+                for key in ["urdf", "tip", "gravity", "joint_names"] {
+                    if !robot.contains_key(key) {
+                        return Err(weights_err(format!("metadata.robot.{key}"), "missing key"));
+                    }
+                }
+                let s: SpatialRobot = serde_json::from_value(value.clone())
+                    .map_err(|e| weights_err("metadata.robot", e.to_string()))?;
+                s.validate()?;
+                Ok(RobotRecord::Spatial(s))
+            }
+            None | Some(Some("planar")) => {
+                for key in ["lengths", "masses", "com", "inertia", "gravity"] {
+                    if !robot.contains_key(key) {
+                        return Err(weights_err(format!("metadata.robot.{key}"), "missing key"));
+                    }
+                }
+                let mut planar = robot.clone();
+                planar.remove("kind");
+                let p: RobotParams = serde_json::from_value(Value::Object(planar))
+                    .map_err(|e| weights_err("metadata.robot", e.to_string()))?;
+                Ok(RobotRecord::Planar(p))
+            }
+            Some(_) => Err(weights_err(
+                "metadata.robot.kind",
+                format!(
+                    "unknown robot kind {}; expected \"planar\" or \"spatial\"",
+                    robot["kind"]
+                ),
+            )),
+        }
+    }
+}
+
+impl SpatialRobot {
+    /// A record for the URDF `urdf` (as the caller names it) of `chain`; no reference
+    /// numbers (see [`SpatialRobot::with_reference`]).
+    pub fn new(urdf: impl Into<String>, chain: &crate::spatial::SpatialChain) -> Self {
+        SpatialRobot {
+            kind: "spatial".to_string(),
+            urdf: urdf.into(),
+            tip: chain.tip_name().to_string(),
+            gravity: chain.gravity().norm(),
+            joint_names: chain.joint_names().to_vec(),
+            reference: None,
+        }
+    }
+
+    /// Checks the record on its own: kind, at least one joint, finite gravity ≥ 0, a
+    /// reference of n entries with finite numbers.
+    pub fn validate(&self) -> Result<()> {
+        if self.kind != "spatial" {
+            return Err(weights_err(
+                "metadata.robot.kind",
+                format!("expected \"spatial\", got {:?}", self.kind),
+            ));
+        }
+        let n = self.joint_names.len();
+        if n == 0 {
+            return Err(weights_err(
+                "metadata.robot.joint_names",
+                "is empty: a robot needs at least one joint",
+            ));
+        }
+        if !(self.gravity.is_finite() && self.gravity >= 0.0) {
+            return Err(weights_err(
+                "metadata.robot.gravity",
+                format!("must be finite and >= 0 (got {})", self.gravity),
+            ));
+        }
+        if let Some(r) = &self.reference {
+            for (key, len) in [("q", r.q.len()), ("mass_diagonal", r.mass_diagonal.len())] {
+                if len != n {
+                    return Err(weights_err(
+                        format!("metadata.robot.reference.{key}"),
+                        format!("has {len} entries but robot.joint_names has {n}"),
+                    ));
+                }
+            }
+            let all = r.q.iter().chain(&r.tip_position).chain(&r.mass_diagonal);
+            if let Some(v) = all.copied().find(|v| !v.is_finite()) {
+                return Err(weights_err(
+                    "metadata.robot.reference",
+                    format!("holds a non-finite number ({v})"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The JSON document stored under the metadata key `"osmc"` (see docs/weights.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelMetadata {
     /// Format version; only [`FORMAT_VERSION`] is known.
     pub format_version: u64,
-    /// The robot the coordinates belong to.
-    pub robot: RobotParams,
+    /// The robot the coordinates belong to (planar parameters or a spatial URDF record).
+    pub robot: RobotRecord,
     /// The task string (`"x"`, `"xy"`, …); m = its size, r = n − m.
     pub task: String,
     /// The orthogonality metric.
@@ -137,7 +326,7 @@ impl ModelMetadata {
     pub fn new(chain: &PlanarChain, task: &Task, metric: Metric, training: Value) -> Self {
         ModelMetadata {
             format_version: FORMAT_VERSION,
-            robot: RobotParams::from_chain(chain),
+            robot: RobotRecord::Planar(RobotParams::from_chain(chain)),
             task: task.to_string(),
             metric,
             activation: "tanh".to_string(),
@@ -147,9 +336,40 @@ impl ModelMetadata {
         }
     }
 
-    /// The chain the model was trained for.
+    /// Metadata for coordinates of a spatial robot (`robot` as recorded by the caller).
+    pub fn new_spatial(robot: SpatialRobot, task: &Task, metric: Metric, training: Value) -> Self {
+        ModelMetadata {
+            format_version: FORMAT_VERSION,
+            robot: RobotRecord::Spatial(robot),
+            task: task.to_string(),
+            metric,
+            activation: "tanh".to_string(),
+            normalisation: None,
+            training,
+            domain: None,
+        }
+    }
+
+    /// The planar chain the model was trained for; a spatial model has none (its chain
+    /// comes from its URDF, [`ModelMetadata::robot`]'s [`SpatialRobot`]).
     pub fn chain(&self) -> Result<PlanarChain> {
-        self.robot.chain()
+        match &self.robot {
+            RobotRecord::Planar(p) => p.chain(),
+            RobotRecord::Spatial(s) => Err(weights_err(
+                "metadata.robot",
+                format!(
+                    "the model is for a spatial robot (URDF {:?}, tip {:?}, {} joints), not a planar chain; load the chain from its URDF",
+                    s.urdf,
+                    s.tip,
+                    s.joint_names.len()
+                ),
+            )),
+        }
+    }
+
+    /// Number of joints n of the model's robot.
+    pub fn dof(&self) -> usize {
+        self.robot.dof()
     }
 
     /// The task space the coordinates complete.
@@ -220,18 +440,10 @@ impl ModelMetadata {
                 ));
             }
         }
-        if let Value::Object(robot) = &map["robot"] {
-            for key in ["lengths", "masses", "com", "inertia", "gravity"] {
-                if !robot.contains_key(key) {
-                    return Err(weights_err(format!("metadata.robot.{key}"), "missing key"));
-                }
-            }
-        }
         let field = |key: &str| -> String { format!("metadata.{key}") };
         let meta = ModelMetadata {
             format_version: FORMAT_VERSION,
-            robot: serde_json::from_value(map["robot"].clone())
-                .map_err(|e| weights_err(field("robot"), e.to_string()))?,
+            robot: RobotRecord::from_value(&map["robot"])?,
             task: serde_json::from_value(map["task"].clone())
                 .map_err(|e| weights_err(field("task"), e.to_string()))?,
             metric: serde_json::from_value(map["metric"].clone())
@@ -248,9 +460,12 @@ impl ModelMetadata {
                 ),
             },
         };
-        let chain = meta.chain()?;
+        let n = match &meta.robot {
+            RobotRecord::Planar(_) => meta.chain()?.dof(),
+            RobotRecord::Spatial(s) => s.joint_names.len(),
+        };
         let task = meta.task_space()?;
-        let (n, m) = (chain.dof(), task.dim());
+        let m = task.dim();
         if m >= n {
             return Err(weights_err(
                 "metadata.task",
@@ -319,7 +534,7 @@ pub fn load_weights_from_bytes(bytes: &[u8]) -> Result<(Mlp, ModelMetadata)> {
             )
         })?;
     let meta = ModelMetadata::from_json(json)?;
-    let n = meta.robot.lengths.len();
+    let n = meta.dof();
     let m = meta.task_space()?.dim();
     let r = n - m;
 
