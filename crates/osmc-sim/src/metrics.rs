@@ -7,6 +7,10 @@
 use crate::domain_watch::DomainReport;
 use serde::Serialize;
 
+/// A set-point change of at most this norm is no change: a zero pose offset composed on SO(3)
+/// (x₀ ⊕ 0) comes back with rounding of ~1e-17, which must not turn a ξ-only phase into "both".
+pub const SET_POINT_CHANGE_TOL: f64 = 1e-12;
+
 /// What changed at the start of a phase.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
@@ -151,7 +155,7 @@ impl MetricsAcc {
         for (t, sp) in changes {
             let dx = task_norm(&task_diff, &mut diff, &sp[..m], &prev[..m]);
             let dxi = norm_diff(&sp[m..], &prev[m..]);
-            let kind = match (dx > 0.0, dxi > 0.0) {
+            let kind = match (dx > SET_POINT_CHANGE_TOL, dxi > SET_POINT_CHANGE_TOL) {
                 (true, false) => PhaseKind::TaskOnly,
                 (false, true) => PhaseKind::SelfOnly,
                 (true, true) => PhaseKind::Both,

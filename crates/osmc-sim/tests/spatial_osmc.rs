@@ -11,9 +11,13 @@ use osmc_sim::{RunOptions, Scenario, run_scenario};
 
 const OSMC: &str = "g_panda_osmc_elbow.toml";
 /// Peak end-effector position deviation (m) per radian of joint reconfiguration accepted in
-/// the first ξ jump of the OSMC run (measured 0.0 m/rad; the projector's run reaches 0.0 m/rad,
-/// the target of issue 13 is within 2× of it).
-const MAX_DEVIATION_PER_RAD: f64 = 0.05;
+/// the first ξ jump of the OSMC impedance run (full run measured 6.5e-3 m/rad: the fit error
+/// of the learned ξ, median 0.9° in the M⁻¹ metric, leaks into the task; the projector's run
+/// reaches 2.5e-5 m/rad — issue 13's target of "within 2×" is not met by the impedance).
+const MAX_DEVIATION_PER_RAD: f64 = 0.02;
+/// The same for augmented feed-forward with the prefilter (measured 2.7e-12 m/rad: the
+/// feed-forward along the smooth ξ trajectory cancels the coupling the fit leaves).
+const MAX_FEEDFORWARD_DEVIATION_PER_RAD: f64 = 1e-6;
 /// The fraction of the first ξ jump (0.5) covered by t = 1.2 s.
 const XI_PROGRESS: f64 = 0.6;
 
@@ -27,7 +31,21 @@ fn parse(text: &str) -> Scenario {
 
 #[test]
 fn osmc_panda_scenario_holds_the_pose_while_the_elbow_moves() {
-    let sc = Scenario::from_file(&scenarios().join(OSMC)).expect("scenario");
+    first_xi_jump(OSMC, MAX_DEVIATION_PER_RAD);
+}
+
+#[test]
+fn osmc_panda_feedforward_holds_the_pose_to_rounding() {
+    first_xi_jump(
+        "g_panda_feedforward_elbow.toml",
+        MAX_FEEDFORWARD_DEVIATION_PER_RAD,
+    );
+}
+
+/// Runs a Panda scenario to t = 1.2 s (the first ξ jump at 0.5 s) and checks ξ's progress, the
+/// elbow's swing, the hand's peak position deviation per radian and the domain report.
+fn first_xi_jump(file: &str, max_per_rad: f64) {
+    let sc = Scenario::from_file(&scenarios().join(file)).expect("scenario");
     let res = run_scenario(
         &sc,
         &RunOptions {
@@ -67,7 +85,7 @@ fn osmc_panda_scenario_holds_the_pose_while_the_elbow_moves() {
     );
     assert!(reconf > 0.2, "the elbow swings: |Δq| = {reconf} rad");
     assert!(
-        dev / reconf < MAX_DEVIATION_PER_RAD,
+        dev / reconf < max_per_rad,
         "peak hand deviation {dev} m over {reconf} rad = {} m/rad",
         dev / reconf
     );
