@@ -215,7 +215,8 @@ impl PyCoordinates {
     }
 
     /// The robot the coordinates were trained for, as a :class:`PlanarChain` (trained
-    /// models only; analytic coordinates raise :class:`OsmcValueError`).
+    /// planar models only; analytic coordinates and models of a spatial robot — whose chain
+    /// comes from the URDF named in ``metadata["robot"]`` — raise :class:`OsmcValueError`).
     fn chain(&self) -> PyResult<PyPlanarChain> {
         match &self.meta {
             Some(m) => Ok(PyPlanarChain::wrap(m.chain().py_err()?)),

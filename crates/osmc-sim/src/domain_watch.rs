@@ -37,23 +37,26 @@ pub(crate) struct DomainWatch {
 /// spatial chain through the core's [`DomainProbe`].
 #[derive(Debug)]
 enum Probe {
-    Planar {
-        chain: PlanarChain,
-        task: Task,
-        ws: Workspace,
-    },
+    Planar(Box<PlanarProbe>),
     Spatial(Box<DomainProbe<SpatialChain>>),
+}
+
+#[derive(Debug)]
+struct PlanarProbe {
+    chain: PlanarChain,
+    task: Task,
+    ws: Workspace,
 }
 
 impl DomainWatch {
     pub(crate) fn new(domain: Domain, chain: &PlanarChain, task: &Task) -> Self {
         Self::with_probe(
             domain,
-            Probe::Planar {
+            Probe::Planar(Box::new(PlanarProbe {
                 ws: Workspace::new(chain),
                 chain: chain.clone(),
                 task: *task,
-            },
+            })),
         )
     }
 
@@ -89,7 +92,10 @@ impl DomainWatch {
         q: &[f64],
     ) -> Result<Option<DomainViolation>> {
         let v = match &mut self.robot {
-            Probe::Planar { chain, task, ws } => self.domain.check(chain, ws, task, q)?,
+            Probe::Planar(p) => {
+                let PlanarProbe { chain, task, ws } = p.as_mut();
+                self.domain.check(chain, ws, task, q)?
+            }
             Probe::Spatial(p) => p.check(&self.domain, q)?,
         };
         self.inside = v.is_none();
