@@ -26,7 +26,7 @@ def robot_metadata(chain: Any, cfg: Any = None, bounds: list[tuple[float, float]
     (lengths, masses, CoM, inertia, gravity). Spatial (an osmc.SpatialChain): kind, the config's URDF
     path, tip, gravity, joint names, and a reference — tip position and diag M at the centre of the
     sampling box, from osmc — by which a runtime checks that its URDF is the same robot."""
-    if hasattr(chain, "joint_names"):
+    if cfg is not None and cfg.robot == "spatial":
         lo = np.array([b[0] for b in bounds]) if bounds else np.zeros(chain.dof)
         hi = np.array([b[1] for b in bounds]) if bounds else np.zeros(chain.dof)
         q = (lo + hi) / 2
