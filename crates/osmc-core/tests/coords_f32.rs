@@ -89,9 +89,32 @@ fn models() -> Vec<PathBuf> {
 /// already rounded to f32 so both evaluations see the same point.
 fn domain_configs(meta: &ModelMetadata, count: usize, seed: u64) -> Vec<Vec<f32>> {
     let domain: &Domain = meta.domain.as_ref().expect("shipped models have a domain");
-    let chain: PlanarChain = meta.chain().expect("chain");
     let task: Task = meta.task_space().expect("task");
-    let mut ws = Workspace::new(&chain);
+    // A planar model checks its domain on its chain; a spatial one (the Panda models) on the
+    // URDF its record names, through the core's DomainProbe.
+    let mut inside: Box<dyn FnMut(&[f64]) -> bool> = match meta.robot.spatial() {
+        None => {
+            let chain: PlanarChain = meta.chain().expect("chain");
+            let mut ws = Workspace::new(&chain);
+            let domain = domain.clone();
+            Box::new(move |q| {
+                domain
+                    .check(&chain, &mut ws, &task, q)
+                    .expect("check")
+                    .is_none()
+            })
+        }
+        Some(rec) => {
+            let urdf = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("../..")
+                .join(&rec.urdf);
+            let chain = osmc_core::spatial::urdf::load_spatial_urdf(&urdf, Some(&rec.tip))
+                .expect("the model's URDF");
+            let mut probe = osmc_core::coords::DomainProbe::new(&chain, &task).expect("probe");
+            let domain = domain.clone();
+            Box::new(move |q| probe.check(&domain, q).expect("check").is_none())
+        }
+    };
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut out = Vec::with_capacity(count);
     let mut tries = 0;
@@ -105,11 +128,7 @@ fn domain_configs(meta: &ModelMetadata, count: usize, seed: u64) -> Vec<Vec<f32>
             .map(|(&lo, &hi)| rng.random_range(lo..hi) as f32)
             .collect();
         let q64: Vec<f64> = q.iter().map(|&x| f64::from(x)).collect();
-        if domain
-            .check(&chain, &mut ws, &task, &q64)
-            .expect("check")
-            .is_none()
-        {
+        if inside(&q64) {
             out.push(q);
         }
     }
