@@ -85,6 +85,9 @@ fn models() -> Vec<PathBuf> {
     found
 }
 
+/// Whether a configuration lies in a model's domain.
+type InsideCheck = Box<dyn FnMut(&[f64]) -> bool>;
+
 /// `count` configurations inside the model's domain (rejection sampling in its joint box),
 /// already rounded to f32 so both evaluations see the same point.
 fn domain_configs(meta: &ModelMetadata, count: usize, seed: u64) -> Vec<Vec<f32>> {
@@ -92,7 +95,7 @@ fn domain_configs(meta: &ModelMetadata, count: usize, seed: u64) -> Vec<Vec<f32>
     let task: Task = meta.task_space().expect("task");
     // A planar model checks its domain on its chain; a spatial one (the Panda models) on the
     // URDF its record names, through the core's DomainProbe.
-    let mut inside: Box<dyn FnMut(&[f64]) -> bool> = match meta.robot.spatial() {
+    let mut inside: InsideCheck = match meta.robot.spatial() {
         None => {
             let chain: PlanarChain = meta.chain().expect("chain");
             let mut ws = Workspace::new(&chain);
