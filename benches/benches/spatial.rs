@@ -1,7 +1,10 @@
 //! Spatial-chain kinematics and dynamics on the shipped 7-DoF arms (Franka Panda, xArm7):
 //! frame pose, frame Jacobian, CRBA-equivalent mass matrix, Coriolis matrix, gravity, RNEA
 //! and forward dynamics (issue goals: M ≤ 0.5 µs, RNEA ≤ 0.3 µs). Pinocchio's figures for
-//! the same arms come from `benches/python/bench_spatial.py`, run beside this one.
+//! the same arms come from `benches/python/bench_spatial.py`, run beside this one. Also the
+//! full augmented impedance step on the Panda with the shipped pose model
+//! (`models/panda_pose_inverse_mass`, 6-D pose task, r = 1; issue goal ≤ 20 µs), with the
+//! network in f64 and in f32, beside the bare φ + N of the same network.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use osmc_core::spatial::{SpatialWorkspace, dynamics as sd, kinematics as sk, urdf};
@@ -41,6 +44,63 @@ fn bench(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("forward_dynamics", name), |b| {
             b.iter(|| {
                 black_box(sd::forward_dynamics(&arm, &mut ws, black_box(&q), &qd, &qdd).is_ok())
+            })
+        });
+    }
+    g.finish();
+    bench_panda_controller(c);
+}
+
+/// The augmented impedance step (4.27–4.29) on the Panda with its shipped pose model.
+fn bench_panda_controller(c: &mut Criterion) {
+    use nalgebra::DMatrix;
+    use osmc_core::control::{AugmentedImpedance, AugmentedImpedanceConfig, Gains};
+    use osmc_core::coords::{Coordinates, SelfMotionCoordinates, load_weights};
+    use osmc_core::{RobotModel, Task};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models");
+    let arm = urdf::load_spatial_urdf(&root.join("urdf/panda.urdf"), Some("panda_hand_tcp"))
+        .expect("shipped URDF");
+    let (mlp, _) = load_weights(root.join("panda_pose_inverse_mass/model.safetensors"))
+        .expect("shipped Panda model");
+    let task = Task::parse("pose").expect("pose task");
+    let gains = Gains::uniform(50.0, 0.7, 7).expect("gains");
+    let q = [0.1, -0.3, 0.1, -2.0, 0.05, 1.8, 0.7];
+    let qd = [0.2, -0.3, 0.4, 0.1, -0.5, 0.3, 0.2];
+    // The set point: the pose at q, so the step is a regular one near the task.
+    let mut pose = vec![0.0; 6];
+    arm.tip_pose(&mut arm.workspace(), &q, &mut pose)
+        .expect("pose");
+    let xi_d = [0.0];
+    let mut g = c.benchmark_group("spatial/panda_pose_mlp");
+    let (n, r) = (mlp.input_dim(), mlp.output_dim());
+    let mut mws = mlp.workspace();
+    let (mut phi, mut jac) = (vec![0.0; r], DMatrix::zeros(r, n));
+    g.bench_function("phi_and_N", |b| {
+        b.iter(|| {
+            mlp.value_and_jacobian(&mut mws, black_box(&q), &mut phi, &mut jac)
+                .expect("valid")
+        })
+    });
+    for (name, coords) in [
+        ("augmented_step", Coordinates::from(mlp.clone())),
+        (
+            "augmented_step_f32",
+            Coordinates::from(mlp.clone()).in_f32().expect("network"),
+        ),
+    ] {
+        let aug = AugmentedImpedance::new(
+            &arm,
+            coords,
+            AugmentedImpedanceConfig::new(task.clone(), gains.clone()),
+        )
+        .expect("valid controller");
+        let mut ws = aug.workspace();
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                black_box(
+                    aug.torque(&mut ws, black_box(&q), black_box(&qd), &pose, &xi_d)
+                        .expect("regular"),
+                );
             })
         });
     }
