@@ -91,7 +91,7 @@ fn bench_panda_controller(c: &mut Criterion) {
         let aug = AugmentedImpedance::new(
             &arm,
             coords,
-            AugmentedImpedanceConfig::new(task.clone(), gains.clone()),
+            AugmentedImpedanceConfig::new(task, gains.clone()),
         )
         .expect("valid controller");
         let mut ws = aug.workspace();
