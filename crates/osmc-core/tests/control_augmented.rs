@@ -6,7 +6,7 @@ mod control_support;
 
 use control_support::{closed_loop_jacobian, modal_ratios, rk4_step, rng, uniform};
 use nalgebra::DMatrix;
-use osmc_core::control::{AugmentedImpedance, AugmentedImpedanceConfig, Gains};
+use osmc_core::control::{AugmentedImpedance, AugmentedImpedanceConfig, DampingStructure, Gains};
 use osmc_core::coords::{JointSubset, SelfMotionCoordinates, TwoLinkInverseMassPhi};
 use osmc_core::{OsmcError, PlanarChain, Task, Workspace, dynamics, kinematics};
 
@@ -361,4 +361,115 @@ fn bad_configuration_and_inputs_are_refused() {
             .is_ok()
     );
     let _ = DMatrix::<f64>::zeros(1, 1);
+}
+
+fn with_damping<C: SelfMotionCoordinates>(
+    chain: &PlanarChain,
+    coords: C,
+    structure: DampingStructure,
+) -> AugmentedImpedance<C> {
+    let gains = Gains::new(&[400.0, 4.0], &[0.7, 0.7]).expect("valid gains");
+    let mut config = AugmentedImpedanceConfig::new(Task::parse("phi").expect("task"), gains);
+    config.damping = structure;
+    AugmentedImpedance::new(chain, coords, config).expect("valid controller")
+}
+
+/// The independent design (eq. 4.20–4.24): D_a = diag(D_x, D_ξ) with each block the 1-D
+/// design 2ζ√(m k) on M_x = 1/(J M⁻¹ Jᵀ) and M_ξ = 1/(N M⁻¹ Nᵀ), so the task force does not
+/// depend on ξ̇ — even for coordinates far from orthogonal (ξ = q₂), where the augmented
+/// design (4.28) makes it depend on ξ̇.
+#[test]
+fn independent_damping_keeps_the_task_force_free_of_xi_rate() {
+    let chain = PlanarChain::thesis(2).expect("valid");
+    let ind = with_damping(
+        &chain,
+        JointSubset::new(2, &[1]).expect("ok"),
+        DampingStructure::Independent,
+    );
+    let aug = with_damping(
+        &chain,
+        JointSubset::new(2, &[1]).expect("ok"),
+        DampingStructure::Augmented,
+    );
+    let (mut wi, mut wa) = (ind.workspace(), aug.workspace());
+    let mut r = rng(43);
+    for _ in 0..50 {
+        let q = uniform(&mut r, 2, -3.0, 3.0);
+        let qd = uniform(&mut r, 2, -2.0, 2.0);
+        // A self-motion velocity: J = [1 1] for "phi", so J (1, −1) = 0 — ẋ unchanged, ξ̇ not.
+        let qd2 = [qd[0] + 0.8, qd[1] - 0.8];
+        let f = |c: &AugmentedImpedance<JointSubset>, w: &mut _, v: &[f64]| {
+            c.torque(w, &q, v, &[0.1], &[0.5])
+                .expect("regular")
+                .f_a
+                .clone()
+        };
+        let (fi, fi2) = (f(&ind, &mut wi, &qd), f(&ind, &mut wi, &qd2));
+        assert!(
+            (fi[0] - fi2[0]).abs() <= DECOUPLING_TOL * fi[0].abs().max(1.0),
+            "independent: task force moved with ξ̇: {} vs {}",
+            fi[0],
+            fi2[0]
+        );
+        let d = wi.augmented_damping();
+        assert_eq!((d[(0, 1)], d[(1, 0)]), (0.0, 0.0));
+        let lam = wi.inverse_augmented_mass();
+        let expect = [
+            2.0 * 0.7 * (400.0 / lam[(0, 0)]).sqrt(),
+            2.0 * 0.7 * (4.0 / lam[(1, 1)]).sqrt(),
+        ];
+        for i in 0..2 {
+            assert!((d[(i, i)] - expect[i]).abs() <= DECOUPLING_TOL * expect[i] * 1e3);
+        }
+        let (fa, fa2) = (f(&aug, &mut wa, &qd), f(&aug, &mut wa, &qd2));
+        assert!(
+            (fa[0] - fa2[0]).abs() > 1e-3,
+            "augmented: the cross damping should show with ξ = q₂"
+        );
+    }
+}
+
+/// With exactly orthogonal coordinates M_a = diag(M_x, M_ξ): both designs give one torque.
+#[test]
+fn damping_designs_agree_for_exact_coordinates() {
+    let chain = PlanarChain::thesis(2).expect("valid");
+    let exact = TwoLinkInverseMassPhi::new(&chain).expect("ok");
+    let ind = with_damping(&chain, exact.clone(), DampingStructure::Independent);
+    let aug = with_damping(&chain, exact, DampingStructure::Augmented);
+    let (mut wi, mut wa) = (ind.workspace(), aug.workspace());
+    let mut r = rng(44);
+    for _ in 0..50 {
+        let q = uniform(&mut r, 2, -3.0, 3.0);
+        let qd = uniform(&mut r, 2, -2.0, 2.0);
+        let ti = ind
+            .torque(&mut wi, &q, &qd, &[0.1], &[0.5])
+            .expect("ok")
+            .tau
+            .clone();
+        let ta = aug
+            .torque(&mut wa, &q, &qd, &[0.1], &[0.5])
+            .expect("ok")
+            .tau
+            .clone();
+        for k in 0..2 {
+            assert!(
+                (ti[k] - ta[k]).abs() <= 1e-9 * ta[k].abs().max(1.0),
+                "{ti:?} vs {ta:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn damping_design_names_parse_and_unknown_ones_are_refused() {
+    for s in [DampingStructure::Independent, DampingStructure::Augmented] {
+        assert_eq!(DampingStructure::parse(s.name()).expect("known"), s);
+    }
+    let err = DampingStructure::parse("block")
+        .expect_err("unknown")
+        .to_string();
+    assert!(
+        err.contains("block") && err.contains("independent"),
+        "{err}"
+    );
 }

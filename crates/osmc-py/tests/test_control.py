@@ -80,6 +80,30 @@ def test_augmented_impedance(setup):
     np.testing.assert_array_equal(a.torque(q, qd, x_d, xi_d)[0], b.torque(q, qd, x_d, xi_d)[0])
 
 
+def test_independent_damping_design(setup):
+    """damping_design="independent" (eq. 4.20–4.24): D = diag(D_x on M_x, D_ξ on M_ξ)."""
+    arm, xi, rng = setup
+    k, zeta = np.array([80.0, 60.0, 20.0]), np.array([0.7, 0.5, 1.0])
+    ctrl = osmc.AugmentedImpedance(arm, xi, stiffness=k, damping_ratio=zeta, damping_design="independent")
+    generic = osmc.Controller("augmented_impedance", arm, coords=xi, stiffness=k, damping_ratio=zeta, damping_design="independent")
+    for q, qd in states(arm, xi, rng):
+        x_d, xi_d = arm.forward_kinematics(q)[:2], xi.phi(q) + 0.1
+        tau, _ = ctrl.torque(q, qd, x_d, xi_d)
+        Ja = augmented(arm, xi, q)
+        lam = Ja @ np.linalg.inv(arm.mass_matrix(q)) @ Ja.T
+        D = np.zeros((3, 3))
+        D[:2, :2] = damping_design(lam[:2, :2], k[:2], zeta[:2])
+        D[2:, 2:] = damping_design(lam[2:, 2:], k[2:], zeta[2:])
+        e = np.concatenate([arm.forward_kinematics(q)[:2] - x_d, xi.phi(q) - xi_d])
+        f = -k * e - D @ (Ja @ qd)
+        np.testing.assert_allclose(tau, Ja.T @ f + arm.gravity_torques(q), atol=LAW_TOL, rtol=0)
+        np.testing.assert_array_equal(generic.step(q, qd, np.concatenate([x_d, xi_d]))[0], tau)
+    with pytest.raises(osmc.OsmcValueError, match=r"damping_design: unknown damping design \"block\""):
+        osmc.AugmentedImpedance(arm, xi, 1.0, damping_design="block")
+    with pytest.raises(osmc.OsmcValueError, match="only the augmented impedance"):
+        osmc.Controller("augmented_feedforward", arm, coords=xi, stiffness=1.0, damping_design="independent")
+
+
 def test_feedforward_tracks_the_desired_acceleration(setup):
     """On the desired trajectory the closed loop has ẍ_a = ẍ_d (thesis §6.3.1)."""
     arm, xi, rng = setup

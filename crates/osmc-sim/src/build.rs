@@ -11,8 +11,8 @@ use crate::scenario::RobotKind;
 use crate::scenario::{ControlRate, Scenario, finite_list};
 use crate::square::SquarePath;
 use osmc_core::control::{
-    self, Command, ControllerSpec, DEFAULT_CORRECTION_GAIN, GainLayout, IkConfig, JointGains,
-    NeedsCoordinates, Prefilter, solve_augmented_ik, solve_task_ik,
+    self, Command, ControllerSpec, DEFAULT_CORRECTION_GAIN, DampingStructure, GainLayout, IkConfig,
+    JointGains, NeedsCoordinates, Prefilter, solve_augmented_ik, solve_task_ik,
 };
 use osmc_core::coords::{Coordinates, Domain};
 use osmc_core::spatial::SpatialChain;
@@ -352,6 +352,16 @@ pub fn prepare<R: SimRobot>(sc: &Scenario, opts: &RunOptions, chain: R) -> SimRe
     cspec.stiffness.extend_from_slice(&kxi);
     cspec.damping_ratio = zeta;
     cspec.correction_gain = c.correction_gain.unwrap_or(DEFAULT_CORRECTION_GAIN);
+    if let Some(d) = &c.damping_design {
+        if reg.name != "augmented_impedance" {
+            return Err(sc.bad(
+                "controller.damping_design",
+                format!("only the augmented impedance takes it, not {}", reg.name),
+            ));
+        }
+        cspec.damping =
+            DampingStructure::parse(d).map_err(|e| sc.bad("controller.damping_design", e))?;
+    }
     if !(cspec.correction_gain.is_finite() && cspec.correction_gain > 0.0) {
         return Err(sc.bad(
             "controller.correction_gain",

@@ -3,7 +3,10 @@
 //! f_a = −K_a (f_a(q) − x_{a,d}) − D_a(q) J_a q̇,   τ = J_aᵀ f_a + g(q),
 //!
 //! on the augmented coordinates x_a = [f(q); φ(q)] with J_a = [J; N] (n × n),
-//! M_a = (J_a M⁻¹ J_aᵀ)⁻¹ and D_a by damping design (3.29/4.28). Besides τ the step
+//! M_a = (J_a M⁻¹ J_aᵀ)⁻¹ and D_a by damping design (3.29) — by default on the two
+//! blocks M_x and M_ξ separately (eq. 4.20–4.24, [`DampingStructure::Independent`]), or on
+//! the whole M_a as eq. 4.28 writes it ([`DampingStructure::Augmented`]); the two agree
+//! for exactly orthogonal coordinates. Besides τ the step
 //! reports the task-acceleration decomposition of eq. 6.5,
 //!
 //! ẍ = M_x⁻¹ f + ẍ_err + ẍ_curv − ẍ_CC,  ẍ_err = J M⁻¹ Nᵀ η,  ẍ_curv = J̇ q̇,
@@ -20,7 +23,7 @@ use crate::control::controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, TaskAccelerations, check_step,
     visit_all,
 };
-use crate::control::damping::DampingDesign;
+use crate::control::damping::{DampingDesign, DampingStructure};
 use crate::control::gains::{Gains, check_gain_dim};
 use crate::control::registry::{
     ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, build_fns, required,
@@ -41,15 +44,19 @@ pub struct AugmentedImpedanceConfig {
     pub gains: Gains,
     /// σ_min(J_a) below which the step returns `OsmcError::Singular`.
     pub singular_threshold: f64,
+    /// The mass the damping is designed on.
+    pub damping: DampingStructure,
 }
 
 impl AugmentedImpedanceConfig {
-    /// A configuration with [`DEFAULT_SINGULAR_THRESHOLD`].
+    /// A configuration with [`DEFAULT_SINGULAR_THRESHOLD`] and the default
+    /// [`DampingStructure`].
     pub fn new(task: Task, gains: Gains) -> Self {
         AugmentedImpedanceConfig {
             task,
             gains,
             singular_threshold: DEFAULT_SINGULAR_THRESHOLD,
+            damping: DampingStructure::default(),
         }
     }
 }
@@ -105,6 +112,8 @@ impl AugmentedImpedanceOutput {
 pub struct AugmentedImpedanceWorkspace<W, R: RobotModel = PlanarChain> {
     pub(crate) state: AugmentedState<W, R>,
     pub(crate) damping: DampingDesign,
+    /// Λ_a with its off-diagonal blocks zeroed (the independent design).
+    pub(crate) lambda_blocks: nalgebra::DMatrix<f64>,
     pub(crate) e: Vec<f64>,
     pub(crate) v: Vec<f64>,
     pub(crate) out: AugmentedImpedanceOutput,
@@ -116,7 +125,8 @@ impl<W, R: RobotModel> AugmentedImpedanceWorkspace<W, R> {
         &self.out
     }
 
-    /// M_a of the last step (n × n).
+    /// The mass the last step's damping was designed on (n × n): M_a, or diag(M_x, M_ξ)
+    /// with [`DampingStructure::Independent`].
     pub fn augmented_mass(&self) -> &nalgebra::DMatrix<f64> {
         self.damping.mass()
     }
@@ -180,6 +190,7 @@ impl<C: SelfMotionCoordinates, R: RobotModel> AugmentedImpedance<C, R> {
         AugmentedImpedanceWorkspace {
             state: AugmentedState::new(&self.chain, &self.config.task, &self.coords),
             damping: DampingDesign::new(n),
+            lambda_blocks: nalgebra::DMatrix::zeros(n, n),
             e: vec![0.0; n],
             v: vec![0.0; n],
             out: AugmentedImpedanceOutput::new(n, m),
@@ -214,9 +225,13 @@ impl<C: SelfMotionCoordinates, R: RobotModel> AugmentedImpedance<C, R> {
             Some(self.config.singular_threshold),
         )?;
         st.inverse_mass(chain)?;
+        let design = self
+            .config
+            .damping
+            .inverse_mass(&st.lambda, m, &mut ws.lambda_blocks);
         let d = ws
             .damping
-            .from_inverse_mass(&st.lambda, &self.config.gains, "J_a M⁻¹ J_aᵀ")?;
+            .from_inverse_mass(design, &self.config.gains, "J_a M⁻¹ J_aᵀ")?;
         let out = &mut ws.out;
         chain.task_error(&rows, &st.x, x_d, &mut out.x_error);
         for i in 0..m {
@@ -341,6 +356,7 @@ fn build<R: RobotModel>(
     let mut config =
         AugmentedImpedanceConfig::new(spec.task, Gains::new(&spec.stiffness, &spec.damping_ratio)?);
     config.singular_threshold = spec.singular_threshold;
+    config.damping = spec.damping;
     Ok(Box::new(AugmentedImpedanceStepper::new(
         AugmentedImpedance::new(chain, coords, config)?,
     )))

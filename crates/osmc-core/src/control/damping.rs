@@ -14,6 +14,79 @@ use crate::error::{OsmcError, Result};
 use crate::linalg::symmetric_eigen::SymmetricEigen;
 use nalgebra::DMatrix;
 
+/// Which mass the augmented impedance's damping is designed on (thesis §4.3). The two agree
+/// for exactly orthogonal coordinates, where M_a = diag(M_x, M_ξ).
+///
+/// * [`DampingStructure::Independent`] — eq. 4.20–4.24, the two independent impedance
+///   controllers of "the overall controller" (4.22): D_x by damping design on
+///   M_x = (J M⁻¹ Jᵀ)⁻¹ and D_ξ on M_ξ = (N M⁻¹ Nᵀ)⁻¹, so D_a = diag(D_x, D_ξ). The task
+///   force never depends on ξ̇, nor η on ẋ.
+/// * [`DampingStructure::Augmented`] — eq. 4.27–4.28: D_a on the full
+///   M_a = (J_a M⁻¹ J_aᵀ)⁻¹. Where the learned N is not exactly orthogonal, M_a has
+///   off-diagonal blocks (J M⁻¹ Nᵀ ≠ 0), and so has D_a: the task force then carries a
+///   term D_xξ ξ̇ that pushes the task whenever ξ moves — with a stiff task and a soft ξ, a
+///   coupling far larger than the fit error's own J M⁻¹ Nᵀ η (measured on the Panda:
+///   scripts/panda_decoupling.py).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum DampingStructure {
+    /// D_x on M_x and D_ξ on M_ξ (eq. 4.20–4.24).
+    Independent,
+    /// D_a on M_a (eq. 4.27–4.28). The default: on the planar arm with model 5 (m = 1,
+    /// exact coordinates exist) the two measure alike — speed-matched OSMC/projector
+    /// median 1.25 vs 1.06, worst 2.83 vs 4.14 over the same 12 trials, both set by the path
+    /// (scripts/decoupling.py) — so the thesis's controller as the experiments ran it stays.
+    #[default]
+    Augmented,
+}
+
+impl DampingStructure {
+    /// The scenario / Python spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            DampingStructure::Independent => "independent",
+            DampingStructure::Augmented => "augmented",
+        }
+    }
+
+    /// Parses [`Self::name`]; the error lists the accepted names.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "independent" => Ok(DampingStructure::Independent),
+            "augmented" => Ok(DampingStructure::Augmented),
+            other => Err(OsmcError::UnknownName {
+                what: "damping design".into(),
+                got: other.into(),
+                known: "independent (eq. 4.20-4.24), augmented (eq. 4.27-4.28)".into(),
+            }),
+        }
+    }
+
+    /// The inverse mass the design uses: Λ_a itself, or Λ_a with its off-diagonal blocks
+    /// (task rows 0..m against ξ rows m..n) zeroed into `out` — whose inverse is
+    /// diag(M_x, M_ξ) because the diagonal blocks of Λ_a are J M⁻¹ Jᵀ and N M⁻¹ Nᵀ.
+    pub fn inverse_mass<'a>(
+        self,
+        lambda_a: &'a DMatrix<f64>,
+        m: usize,
+        out: &'a mut DMatrix<f64>,
+    ) -> &'a DMatrix<f64> {
+        match self {
+            DampingStructure::Augmented => lambda_a,
+            DampingStructure::Independent => {
+                out.copy_from(lambda_a);
+                let n = lambda_a.nrows();
+                for i in 0..m {
+                    for j in m..n {
+                        out[(i, j)] = 0.0;
+                        out[(j, i)] = 0.0;
+                    }
+                }
+                out
+            }
+        }
+    }
+}
+
 /// Relative eigenvalue floor for the inverse mass Λ: λ_min(Λ) ≤ this × λ_max(Λ) means Λ
 /// is numerically singular (its mass matrix would be garbage). A singular Jacobian is
 /// normally caught before by the controller's σ_min threshold; this guards the rest.

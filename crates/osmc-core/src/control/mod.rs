@@ -71,7 +71,7 @@ pub use augmented::{
     AugmentedImpedanceStepper, AugmentedImpedanceWorkspace,
 };
 pub use augmented_state::DEFAULT_SINGULAR_THRESHOLD;
-pub use damping::{DampingDesign, INVERSE_MASS_RELATIVE_FLOOR};
+pub use damping::{DampingDesign, DampingStructure, INVERSE_MASS_RELATIVE_FLOOR};
 pub use feedforward::{
     FeedforwardConfig, FeedforwardController, FeedforwardOutput, FeedforwardStepper,
     FeedforwardVelocity, FeedforwardWorkspace,

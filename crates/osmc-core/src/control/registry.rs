@@ -6,6 +6,7 @@
 use crate::chain::PlanarChain;
 use crate::control::augmented_state::DEFAULT_SINGULAR_THRESHOLD;
 use crate::control::controller::{Command, Controller};
+use crate::control::damping::DampingStructure;
 use crate::control::feedforward::FeedforwardVelocity;
 use crate::control::gains::JointImpedance;
 use crate::coords::Coordinates;
@@ -58,6 +59,8 @@ pub struct ControllerSpec {
     pub joint_gains: Option<JointGains>,
     /// Feed-forward: the velocity of the J̇_a and C terms.
     pub feedforward_velocity: FeedforwardVelocity,
+    /// Augmented impedance: the mass its damping is designed on.
+    pub damping: DampingStructure,
 }
 
 impl ControllerSpec {
@@ -73,6 +76,7 @@ impl ControllerSpec {
             joints: None,
             joint_gains: None,
             feedforward_velocity: FeedforwardVelocity::Measured,
+            damping: DampingStructure::default(),
         }
     }
 }

@@ -7,12 +7,12 @@ use super::{
 use crate::chain::PyPlanarChain;
 use crate::convert::{finite, out_matrix, vector};
 use crate::coords::PyCoordinates;
-use crate::errors::IntoPyResult;
+use crate::errors::{IntoPyResult, value_error};
 use numpy::PyArrayDyn;
 use osmc_core::Task;
 use osmc_core::control::{
-    ControllerSpec, JointGains, JointImpedance, KinematicConfig, KinematicController,
-    KinematicStepper, Stiffness,
+    ControllerSpec, DampingStructure, JointGains, JointImpedance, KinematicConfig,
+    KinematicController, KinematicStepper, Stiffness,
 };
 use osmc_core::coords::Coordinates;
 use pyo3::prelude::*;
@@ -36,7 +36,7 @@ pub struct PyAugmentedImpedance {
 #[pymethods]
 impl PyAugmentedImpedance {
     #[new]
-    #[pyo3(signature = (chain, coords, stiffness, damping_ratio=None, task=None, singular_threshold=1e-6))]
+    #[pyo3(signature = (chain, coords, stiffness, damping_ratio=None, task=None, singular_threshold=1e-6, damping_design="augmented"))]
     fn new(
         chain: PyRef<'_, PyPlanarChain>,
         coords: PyRef<'_, PyCoordinates>,
@@ -44,8 +44,9 @@ impl PyAugmentedImpedance {
         damping_ratio: Option<&Bound<'_, PyAny>>,
         task: Option<&str>,
         singular_threshold: f64,
+        damping_design: &str,
     ) -> PyResult<Self> {
-        let spec = augmented_spec(
+        let mut spec = augmented_spec(
             &chain,
             &coords,
             stiffness,
@@ -53,6 +54,8 @@ impl PyAugmentedImpedance {
             task,
             singular_threshold,
         )?;
+        spec.damping = DampingStructure::parse(damping_design)
+            .map_err(|e| value_error(format!("damping_design: {e}")))?;
         let inner = Stepper::build("augmented_impedance", &chain, Some(&coords), &spec)?;
         Ok(PyAugmentedImpedance { inner })
     }
@@ -99,7 +102,7 @@ pub struct PyFeedforward {
 #[pymethods]
 impl PyFeedforward {
     #[new]
-    #[pyo3(signature = (chain, coords, stiffness, damping_ratio=None, task=None, singular_threshold=1e-6))]
+    #[pyo3(signature = (chain, coords, stiffness, damping_ratio=None, task=None, singular_threshold=1e-6, damping_design="augmented"))]
     fn new(
         chain: PyRef<'_, PyPlanarChain>,
         coords: PyRef<'_, PyCoordinates>,
@@ -107,8 +110,9 @@ impl PyFeedforward {
         damping_ratio: Option<&Bound<'_, PyAny>>,
         task: Option<&str>,
         singular_threshold: f64,
+        damping_design: &str,
     ) -> PyResult<Self> {
-        let spec = augmented_spec(
+        let mut spec = augmented_spec(
             &chain,
             &coords,
             stiffness,
@@ -116,6 +120,8 @@ impl PyFeedforward {
             task,
             singular_threshold,
         )?;
+        spec.damping = DampingStructure::parse(damping_design)
+            .map_err(|e| value_error(format!("damping_design: {e}")))?;
         let inner = Stepper::build("augmented_feedforward", &chain, Some(&coords), &spec)?;
         Ok(PyFeedforward { inner })
     }

@@ -13,7 +13,7 @@ use numpy::PyArray1;
 use osmc_core::Task;
 use osmc_core::control::{
     self, Controller, ControllerSpec, DEFAULT_DAMPING_RATIO, DEFAULT_SINGULAR_THRESHOLD,
-    Diagnostic, GainLayout, JointGains, JointImpedance, Setpoint, State,
+    DampingStructure, Diagnostic, GainLayout, JointGains, JointImpedance, Setpoint, State,
 };
 use osmc_core::coords::Coordinates;
 use pyo3::prelude::*;
@@ -223,7 +223,7 @@ pub struct PyController {
 #[pymethods]
 impl PyController {
     #[new]
-    #[pyo3(signature = (name, chain, coords=None, stiffness=None, damping_ratio=None, task=None, singular_threshold=1e-6, correction_gain=10.0, xi_gain=0.0, joint_stiffness=None, joint_damping=None, joint_gains_at=None))]
+    #[pyo3(signature = (name, chain, coords=None, stiffness=None, damping_ratio=None, task=None, singular_threshold=1e-6, correction_gain=10.0, xi_gain=0.0, joint_stiffness=None, joint_damping=None, joint_gains_at=None, damping_design=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         name: &str,
@@ -238,6 +238,7 @@ impl PyController {
         joint_stiffness: Option<&Bound<'_, PyAny>>,
         joint_damping: Option<&Bound<'_, PyAny>>,
         joint_gains_at: Option<&Bound<'_, PyAny>>,
+        damping_design: Option<&str>,
     ) -> PyResult<Self> {
         let planar = chain.cast::<PyPlanarChain>().ok().map(|c| c.borrow());
         let spatial = chain.cast::<PySpatialChain>().ok().map(|c| c.borrow());
@@ -273,6 +274,16 @@ impl PyController {
         spec.singular_threshold = finite(singular_threshold, "singular_threshold")?;
         spec.correction_gain = finite(correction_gain, "correction_gain")?;
         spec.xi_gain = finite(xi_gain, "xi_gain")?;
+        if let Some(d) = damping_design {
+            if reg.name != "augmented_impedance" {
+                return Err(value_error(format!(
+                    "damping_design: only the augmented impedance takes it, not {}",
+                    reg.name
+                )));
+            }
+            spec.damping = DampingStructure::parse(d)
+                .map_err(|e| value_error(format!("damping_design: {e}")))?;
+        }
         if let (Some(k), Some(d)) = (joint_stiffness, joint_damping) {
             spec.joint_gains = Some(JointGains::Impedance(
                 JointImpedance::new(

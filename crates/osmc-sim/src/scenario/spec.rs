@@ -234,6 +234,9 @@ pub struct ControllerSpec {
     pub resolver: Option<Resolver>,
     /// Gain of the correctional velocity of the resolved-rate loop (1/s).
     pub correction_gain: Option<f64>,
+    /// The augmented impedance's damping design: "independent" (eq. 4.20–4.24: D_x on
+    /// M_x, D_ξ on M_ξ; the default) or "augmented" (eq. 4.27–4.28: D_a on the full M_a).
+    pub damping_design: Option<String>,
 }
 
 /// Second-order prefilter G(s) = ω₀² / (s² + 2ζ_p ω₀ s + ω₀²) applied per coordinate.

@@ -1,0 +1,163 @@
+#!/usr/bin/env python3
+"""Do exact orthogonal self-motion coordinates exist for this robot, task and metric? (Frobenius)
+
+Coordinates ξ = φ(q) with J A Nᵀ = 0 (N = ∂φ/∂q) have level sets whose tangent spaces are
+ker N = span(A Jᵀ): the m columns of A Jᵀ must be tangent to the level sets of φ. By Frobenius'
+theorem (thesis Thm. 1) such level sets exist — locally — if and only if the distribution
+Δ = span(A Jᵀ) is involutive: the Lie bracket of any two fields in Δ stays in Δ.
+
+* m = 1: Δ is one-dimensional, always involutive; exact coordinates exist locally (they are
+  constant along the flow of A Jᵀ). Model 5 (3-DoF, task x) and model 3 are of this kind.
+* m ≥ 2: Δ is involutive only for special robots (a Cartesian gantry, say). The thesis's
+  argument for existence (sec. 4.2.1, Observation 3) applies Frobenius to the tangent spaces of
+  the self-motion manifolds, ker J — the distribution of f's level sets, which is always
+  involutive — not to span(A Jᵀ), the distribution of φ's level sets. Where Δ is not
+  involutive, no φ has J A Nᵀ = 0 on an open set, and a learned model's residual angle has a
+  floor that no training removes.
+
+The measure printed is the *twist* of Δ: with X₁ … X_m an orthonormal frame of Δ in the
+metric A⁻¹ (the kinetic-energy metric M for A = M⁻¹; Cholesky of Gram(A Jᵀ), smooth in q), the
+largest A⁻¹-norm of the part of [Xᵢ, Xⱼ] normal to Δ. It does not depend on the frame (the
+normal part of a bracket is tensorial) and is 0 exactly when Δ is involutive. Physically: a
+small loop of area S traced inside Δ ends a distance ≈ twist · S off the leaf it started on
+(lengths in the metric A⁻¹: radians for A = I, √(kg·m²)·rad — kinetic energy — for A = M⁻¹, so
+the two metrics' figures are not comparable with each other). For
+m = 2 in three joints and A = I it is |n · (∇ × n)| of the unit normal n — the classical
+condition for a field of planes to be integrable; the test checks the two against each other.
+
+The brackets come from central differences of A Jᵀ (osmc's J and M; step `H`), so a value of
+≲ 1e-7 means "involutive, up to the difference quotient".
+
+    python scripts/integrability.py models/urdf/panda.urdf --tip panda_hand_tcp --task pose
+    python scripts/integrability.py models/m4_4dof_xy_identity/model.safetensors
+
+Prints the median, p95 and largest twist over sampled configurations and the verdict;
+`--json FILE` writes them. Exit 0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import osmc
+
+ROOT = Path(__file__).resolve().parent.parent
+#: Central-difference step (rad) of the Lie brackets.
+H = 1e-6
+#: Twist below which the distribution counts as involutive: the difference quotient's error of a
+#: bracket of O(1) fields with H = 1e-6 is ≈ 1e-9–1e-8.
+INVOLUTIVE_TOL = 1e-6
+
+
+def frame(chain, task: str, q: np.ndarray, inverse_mass: bool) -> tuple[np.ndarray, np.ndarray]:
+    """(X, B): an A⁻¹-orthonormal frame X (n × m) of span(A Jᵀ) and the metric B = A⁻¹ on vectors."""
+    jac = np.asarray(chain.jacobian(q, task), dtype=float)
+    n = jac.shape[1]
+    if inverse_mass:
+        mass = np.asarray(chain.mass_matrix(q), dtype=float)
+        u, metric = np.linalg.solve(mass, jac.T), mass
+    else:
+        u, metric = jac.T.copy(), np.eye(n)
+    chol = np.linalg.cholesky(u.T @ metric @ u)
+    return np.linalg.solve(chol, u.T).T, metric
+
+
+def twist(chain, task: str, q, inverse_mass: bool) -> float:
+    """Largest A⁻¹-norm of the part of [Xᵢ, Xⱼ] normal to span(A Jᵀ) at q (0: involutive)."""
+    q = np.asarray(q, dtype=float)
+    x, metric = frame(chain, task, q, inverse_mass)
+    n, m = x.shape
+    if m < 2:
+        return 0.0
+    dx = np.zeros((n, m, n))  # dx[:, i, k] = ∂X_i/∂q_k
+    for k in range(n):
+        e = np.zeros(n)
+        e[k] = H
+        dx[:, :, k] = (frame(chain, task, q + e, inverse_mass)[0] - frame(chain, task, q - e, inverse_mass)[0]) / (2 * H)
+    worst = 0.0
+    for i in range(m):
+        for j in range(i + 1, m):
+            bracket = dx[:, j, :] @ x[:, i] - dx[:, i, :] @ x[:, j]
+            normal = bracket - x @ (x.T @ metric @ bracket)
+            worst = max(worst, float(np.sqrt(max(normal @ metric @ normal, 0.0))))
+    return worst
+
+
+def survey(chain, task: str, inverse_mass: bool, qs: np.ndarray) -> dict:
+    vals = np.array([twist(chain, task, q, inverse_mass) for q in qs])
+    return {
+        "task": task,
+        "metric": "inverse_mass" if inverse_mass else "identity",
+        "samples": len(vals),
+        "median": float(np.median(vals)),
+        "p95": float(np.percentile(vals, 95)),
+        "max": float(vals.max()),
+        "involutive": bool(vals.max() <= INVOLUTIVE_TOL),
+    }
+
+
+def verdict(res: dict) -> str:
+    if res["involutive"]:
+        return "involutive: exact orthogonal coordinates exist locally"
+    return "not involutive: no exact orthogonal coordinates (a learned model's angle has a floor)"
+
+
+def load_chain(path: Path, tip: str | None):
+    """A `SpatialChain` with `tip` given, else a `PlanarChain` if the URDF is planar, else a `SpatialChain`."""
+    if tip is not None:
+        return osmc.SpatialChain.from_urdf(str(path), tip=tip)
+    try:
+        return osmc.PlanarChain.from_urdf(str(path))
+    except osmc.OsmcValueError:
+        return osmc.SpatialChain.from_urdf(str(path))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("source", type=Path, help="a URDF (planar or spatial) or a coordinate model (.safetensors)")
+    ap.add_argument("--tip", default=None, help="tip link of a spatial URDF")
+    ap.add_argument("--task", default=None, help='task string ("x", "xy", "pose", "xyz", ...); default: the model\'s')
+    ap.add_argument("--metric", choices=["inverse_mass", "identity"], default=None, help="A (default: the model's, else inverse_mass)")
+    ap.add_argument("--samples", type=int, default=100)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--json", type=Path, default=None)
+    args = ap.parse_args(argv)
+    src = args.source
+    if src.suffix == ".safetensors":
+        coords = osmc.Coordinates.load(str(src))
+        robot = coords.metadata.get("robot") or {}
+        if robot.get("kind") == "spatial":
+            chain = osmc.SpatialChain.from_urdf(str(ROOT / robot["urdf"]), tip=robot.get("tip"))
+        else:
+            chain = coords.chain()
+        task = args.task or coords.task
+        metric = args.metric or coords.metric
+        dom = coords.metadata.get("domain") or {}
+        bounds = list(zip(dom["q_min"], dom["q_max"])) if "q_min" in dom else None
+        threshold = float(dom.get("min_sigma", 1e-3))
+    else:
+        chain = load_chain(src, args.tip)
+        if args.task is None:
+            print("error: --task is needed with a URDF", file=sys.stderr)
+            return 2
+        task, metric, bounds, threshold = args.task, args.metric or "inverse_mass", None, 1e-3
+    kw = {"seed": args.seed, "threshold": threshold}
+    if bounds is not None:
+        kw["bounds"] = bounds
+    qs = np.asarray(chain.sample_configurations(args.samples, task, **kw))
+    res = survey(chain, task, metric == "inverse_mass", qs) | {"source": str(src)}
+    name = src.parent.name if src.suffix == ".safetensors" else src.name
+    print(f"{name}: task {task}, A = {'M⁻¹' if metric == 'inverse_mass' else 'I'}, {res['samples']} configurations: "
+          f"twist of span(A Jᵀ) median {res['median']:.3g}, p95 {res['p95']:.3g}, max {res['max']:.3g} — {verdict(res)}")
+    if args.json:
+        args.json.write_text(json.dumps(res, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
