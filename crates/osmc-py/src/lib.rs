@@ -37,6 +37,7 @@ fn _osmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::PyPseudoInverseResolver>()?;
     m.add_class::<control::PyAugmentedResolver>()?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::simulate_many, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("LOG_FIELDS", osmc_sim::fields::FIELDS.to_vec())?;
     Ok(())

@@ -38,9 +38,11 @@ pub mod robot;
 pub mod run;
 pub mod scenario;
 mod square;
+pub mod sweep;
 mod urdf_support;
 
 pub use error::{SimError, SimResult};
 pub use metrics::Metrics;
 pub use run::{RunOptions, RunResult, run_scenario, run_scenario_file};
 pub use scenario::Scenario;
+pub use sweep::{Progress, SweepOptions, SweepResult, SweepRow, perturbed_configurations, sweep};

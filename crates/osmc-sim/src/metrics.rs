@@ -47,6 +47,9 @@ pub struct PhaseMetrics {
     /// Time from `start` until the changed coordinates stay inside the settling band
     /// (None: still outside at the end of the phase, or nothing changed).
     pub settling_time: Option<f64>,
+    /// ‖q(last sample) − q(first sample)‖ over the phase (rad): the joint reconfiguration
+    /// that `peak_task_deviation` is compared with ("per radian").
+    pub joint_travel: f64,
 }
 
 /// Energy drift of a passive run.
@@ -70,7 +73,7 @@ pub struct CycleMetrics {
 }
 
 /// All metrics of a run.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Default, Serialize, PartialEq)]
 pub struct Metrics {
     /// Simulated time reached (s).
     pub t_end: f64,
@@ -96,6 +99,8 @@ struct PhaseAcc {
     band_xi: f64,
     last_out: Option<f64>,
     seen: bool,
+    /// q at the phase's first recorded sample (n; preallocated).
+    q_first: Vec<f64>,
 }
 
 /// The task error e = x ⊖ x_d of two task vectors into the last argument (m each): the
@@ -181,12 +186,14 @@ impl MetricsAcc {
                     peak_task_deviation: 0.0,
                     peak_self_deviation: 0.0,
                     settling_time: None,
+                    joint_travel: 0.0,
                 },
                 target: sp.clone(),
                 band_x: (settle_fraction * dx).max(settle_abs),
                 band_xi: (settle_fraction * dxi).max(settle_abs),
                 last_out: None,
                 seen: false,
+                q_first: vec![0.0; initial.len()],
             });
         }
         MetricsAcc {
@@ -227,7 +234,11 @@ impl MetricsAcc {
         }
         let m = self.m;
         let p = &mut self.phases[self.current];
+        if !p.seen {
+            p.q_first.copy_from_slice(q);
+        }
         p.seen = true;
+        p.m.joint_travel = norm_diff(q, &p.q_first);
         let ex = task_norm(&self.task_diff, &mut self.diff, &xa[..m], &p.target[..m]);
         let exi = norm_diff(&xa[m..], &p.target[m..]);
         p.m.peak_task_deviation = p.m.peak_task_deviation.max(ex);

@@ -38,6 +38,7 @@ from osmc._osmc import (
     task_accelerations,
 )
 from osmc._osmc import simulate as _simulate
+from osmc._osmc import simulate_many as _simulate_many
 
 __all__ = [
     "AugmentedImpedance",
@@ -63,6 +64,7 @@ __all__ = [
     "nullspace_joint_impedance",
     "sigma_min",
     "simulate",
+    "simulate_many",
     "task_accelerations",
 ]
 
@@ -111,3 +113,46 @@ def simulate(scenario, model=None, out=None, duration=None):
     )
     run["metrics"] = json.loads(run.pop("metrics_json"))
     return run
+
+
+def simulate_many(scenario, q0=None, samples=100, spread=0.3, seed=0, jobs=0, model=None, duration=None):
+    """Run a scenario from many initial configurations at once (``osmc sweep``): all cores,
+    no logs, one row of metrics per run — how the decoupling is measured across a model's
+    domain rather than on one schedule.
+
+    Args:
+        scenario: path of the scenario file. Schedules written as offsets (``dx``, ``dxi``)
+            move every run by the same amounts from its own start.
+        q0: the initial configurations, an array (runs × n). Without it, ``samples``
+            configurations are drawn around the scenario's start (``initial.q0``, or the IK
+            solution of ``initial.x0``), each joint offset uniformly by up to ``spread`` rad;
+            the first run is the start itself.
+        samples, spread, seed: the draw when ``q0`` is not given.
+        jobs: worker threads (0: one per core).
+        model: coordinate model file replacing the scenario's ``coordinates.model``.
+        duration: simulated seconds per run replacing the scenario's duration.
+
+    Returns:
+        dict with one entry per run in the order of the configurations: ``q0`` (runs × n),
+        ``ok`` (bool), ``coupling_per_rad`` (max over the ξ-only phases of the peak task
+        deviation over the joint travel; NaN where no phase moved the joints by 0.05 rad),
+        ``peak_task_deviation``, ``peak_self_deviation`` (over the task-only phases),
+        ``max_settling_time`` (NaN if a phase did not settle), ``left_domain`` (1/0, NaN
+        without a domain), ``wall_time``, ``reason`` (list of str); and ``name``,
+        ``duration``, ``jobs``, ``wall_s`` (the whole sweep).
+
+    Raises:
+        OsmcValueError: a malformed scenario, ``q0`` of the wrong shape, bad counts.
+        OsmcFileError: a missing file.
+        KeyboardInterrupt: Ctrl-C (checked every 50 ms).
+
+    Example:
+        >>> t = osmc.simulate_many("scenarios/b_interleaved_3dof_zeta07.toml", samples=8, duration=5.0)  # doctest: +SKIP
+        >>> float(np.nanmedian(t["coupling_per_rad"]))  # doctest: +SKIP
+    """
+    import os
+
+    return _simulate_many(
+        os.fspath(scenario), q0, samples, spread, seed, jobs,
+        None if model is None else os.fspath(model), duration,
+    )

@@ -312,3 +312,13 @@ def simulate(
     out: str | PathLike[str] | None = None,
     duration: float | None = None,
 ) -> dict[str, Any]: ...
+def simulate_many(
+    scenario: str | PathLike[str],
+    q0: ArrayLike | None = None,
+    samples: int = 100,
+    spread: float = 0.3,
+    seed: int = 0,
+    jobs: int = 0,
+    model: str | PathLike[str] | None = None,
+    duration: float | None = None,
+) -> dict[str, Any]: ...

@@ -3,7 +3,8 @@
 ``python -m osmc.plot run.mcap -o run.png`` draws thesis Fig. 6.13-style panels: task
 coordinates (desired dashed), self-motion coordinates (desired dashed), the disturbing task
 accelerations of eq. 6.5, and the joint angles. ``--gif [run.gif]`` animates the arm from the
-``/arm`` scene messages.
+``/arm`` scene messages. ``python -m osmc.plot sweep.csv -o sweep.png`` draws the coupling
+statistics of a sweep table (``osmc sweep``, ``osmc.simulate_many``).
 
 Pure Python: reads the log with the ``mcap`` package, draws with matplotlib (Pillow for GIFs).
 """
@@ -283,9 +284,76 @@ def draw_arm_3d(log: Log, out: str | Path, poses: int = 6, title: str | None = N
     plt.close(fig)
 
 
+def read_sweep(path: str | Path) -> dict[str, np.ndarray]:
+    """A sweep table (CSV of ``osmc sweep``) as columns: ``q0`` (runs × n), ``ok`` and the
+    metric columns as float arrays (``left_domain`` NaN where the run had no domain)."""
+    import csv
+
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows or "coupling_per_rad" not in rows[0]:
+        raise ValueError(f"{path}: not a sweep table (no rows, or no coupling_per_rad column)")
+    qcols = sorted((k for k in rows[0] if k.startswith("q0_")), key=lambda k: int(k[3:]))
+
+    def num(v: str) -> float:
+        return float(v) if v not in ("", "NaN", "nan") else float("nan")
+
+    out: dict[str, np.ndarray] = {"q0": np.array([[num(r[k]) for k in qcols] for r in rows]),
+                                  "ok": np.array([r["status"] == "ok" for r in rows])}
+    for k in ("coupling_per_rad", "peak_task_deviation", "peak_self_deviation", "max_settling_time", "left_domain", "wall_s"):
+        out[k] = np.array([num(r[k]) for r in rows])
+    return out
+
+
+def plot_sweep(table: dict[str, np.ndarray], out: str | Path, title: str = "") -> None:
+    """Three panels of a sweep: the distribution of the task deviation per radian of
+    reconfiguration (log scale), the same against the start's distance from the first run's
+    start, and the starts in the plane of the first two joints coloured by it; runs that
+    left the coordinates' domain are marked, failed runs drawn as crosses."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    c, ok = table["coupling_per_rad"], table["ok"]
+    left = table["left_domain"] == 1.0
+    good = ok & np.isfinite(c) & (c > 0)
+    if not good.any():
+        raise ValueError("no finished run reconfigured the arm in a xi-only phase: nothing to plot")
+    q0 = table["q0"]
+    dist = np.linalg.norm(q0 - q0[0], axis=1)
+    fig, ax = plt.subplots(1, 3, figsize=(13, 3.8))
+    bins = np.logspace(np.log10(c[good].min()), np.log10(c[good].max()) + 1e-9, 30)
+    ax[0].hist([c[good & ~left], c[good & left]], bins=bins, stacked=True, color=["tab:blue", "tab:orange"],
+               label=["inside the domain", "left the domain"])
+    ax[0].set_xscale("log")
+    med = float(np.median(c[good]))
+    ax[0].axvline(med, color="k", ls="--", lw=1, label=f"median {med:.2e}")
+    ax[0].set_xlabel("peak task deviation per rad of reconfiguration")
+    ax[0].set_ylabel("runs")
+    ax[0].legend(fontsize=7)
+    ax[1].scatter(dist[good & ~left], c[good & ~left], s=10, color="tab:blue")
+    ax[1].scatter(dist[good & left], c[good & left], s=10, color="tab:orange")
+    ax[1].set_yscale("log")
+    ax[1].set_xlabel("‖q₀ − q₀(run 0)‖ (rad)")
+    ax[1].set_ylabel("per rad")
+    if q0.shape[1] >= 2:
+        sc = ax[2].scatter(q0[good, 0], q0[good, 1], c=np.log10(c[good]), s=12, cmap="viridis")
+        ax[2].scatter(q0[~ok, 0], q0[~ok, 1], marker="x", color="tab:red", label="failed")
+        fig.colorbar(sc, ax=ax[2], label="log₁₀ per rad")
+        ax[2].set_xlabel("q₀₁ (rad)")
+        ax[2].set_ylabel("q₀₂ (rad)")
+        if (~ok).any():
+            ax[2].legend(fontsize=7)
+    fig.suptitle(title or f"sweep: {len(c)} runs, {int((~ok).sum())} failed, {int(left.sum())} left the domain", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(str(out), dpi=110)
+    plt.close(fig)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m osmc.plot", description=__doc__.splitlines()[0])
-    p.add_argument("log", help="an osmc MCAP log")
+    p.add_argument("log", help="an osmc MCAP log, or a sweep table (.csv) of osmc sweep")
     p.add_argument("-o", "--out", help="PNG of the panels (default: <log>.png)")
     p.add_argument("--gif", nargs="?", const="", default=None,
                    help="also animate the arm into this GIF (default name: <log>.gif)")
@@ -295,6 +363,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--fps", type=int, default=25, help="GIF frames per second")
     p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per second of GIF")
     args = p.parse_args(argv)
+    if args.log.endswith(".csv"):
+        out = args.out or str(Path(args.log).with_suffix(".png"))
+        try:
+            plot_sweep(read_sweep(args.log), out)
+        except (OSError, ValueError, KeyError) as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        print(out)
+        return 0
     try:
         log = read_log(args.log)
     except (OSError, ValueError) as e:

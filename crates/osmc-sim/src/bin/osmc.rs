@@ -64,6 +64,35 @@ enum Command {
         #[arg(long)]
         duration: Option<f64>,
     },
+    /// Run a scenario from many initial configurations (q0 perturbed uniformly by ±spread
+    /// per joint; the first run is q0 itself) on all cores, without logs; write one CSV row
+    /// of metrics per run and print the coupling statistics. Plot the table with
+    /// `python -m osmc.plot TABLE.csv -o sweep.png`.
+    Sweep {
+        /// The scenario (TOML) with `initial.q0`.
+        scenario: PathBuf,
+        /// Number of runs.
+        #[arg(long, default_value_t = 100)]
+        samples: usize,
+        /// Largest offset of each joint from the scenario's q0 (rad).
+        #[arg(long, default_value_t = 0.3)]
+        spread: f64,
+        /// Seed of the offsets.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Worker threads (default: one per core).
+        #[arg(long, default_value_t = 0)]
+        jobs: usize,
+        /// The table (CSV).
+        #[arg(long, default_value = "sweep.csv")]
+        out: PathBuf,
+        /// Replace the scenario's coordinate model.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Simulate only this long (s) per run.
+        #[arg(long)]
+        duration: Option<f64>,
+    },
     /// List the shipped scenarios, one line each.
     Scenarios {
         /// The directory to list (default: scenarios/ of the repository).
@@ -164,6 +193,70 @@ fn run(
     }
 }
 
+#[allow(clippy::too_many_arguments)]
+fn sweep(
+    path: &Path,
+    samples: usize,
+    spread: f64,
+    seed: u64,
+    jobs: usize,
+    out: &Path,
+    model: Option<PathBuf>,
+    duration: Option<f64>,
+) -> ExitCode {
+    if samples == 0 {
+        eprintln!("error: --samples: must be at least 1");
+        return ExitCode::from(2);
+    }
+    let sc = match Scenario::from_file(path) {
+        Ok(sc) => sc,
+        Err(e) => return fail(&e),
+    };
+    let q0s = match osmc_sim::perturbed_configurations(&sc, samples, spread, seed) {
+        Ok(q) => q,
+        Err(e) => return fail(&e),
+    };
+    let signals = Signals::install().ok();
+    let bar = indicatif::ProgressBar::new(samples as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} runs, {elapsed} ({eta} left)",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let tick = bar.clone();
+    let opts = osmc_sim::SweepOptions {
+        model,
+        duration,
+        jobs,
+        interrupt: signals.as_ref().map(Signals::interrupt),
+        progress: Some(osmc_sim::Progress(std::sync::Arc::new(move |d, _| {
+            tick.set_position(d as u64)
+        }))),
+    };
+    let res = match osmc_sim::sweep(&sc, &q0s, &opts) {
+        Ok(r) => r,
+        Err(e) => {
+            bar.abandon();
+            return fail(&e);
+        }
+    };
+    bar.finish_and_clear();
+    if let Err(e) = std::fs::write(out, res.csv()) {
+        eprintln!("error: {}: cannot write the table: {e}", out.display());
+        return ExitCode::from(2);
+    }
+    print!("{}", res.summary());
+    println!("table: {}", out.display());
+    match &res.interrupted {
+        Some(_) => {
+            let sig = signals.as_ref().and_then(Signals::received).unwrap_or(2);
+            ExitCode::from((128 + sig).clamp(1, 255) as u8)
+        }
+        None => ExitCode::SUCCESS,
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
@@ -178,6 +271,18 @@ fn main() -> ExitCode {
             Some(out),
             duration,
             json,
+        ),
+        Command::Sweep {
+            scenario,
+            samples,
+            spread,
+            seed,
+            jobs,
+            out,
+            model,
+            duration,
+        } => sweep(
+            &scenario, samples, spread, seed, jobs, &out, model, duration,
         ),
         Command::Simulate {
             scenario,
