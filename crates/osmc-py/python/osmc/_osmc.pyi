@@ -33,6 +33,7 @@ __all__ = [
     "nullspace_joint_impedance",
     "sigma_min",
     "simulate",
+    "simulate_many",
     "task_accelerations",
 ]
 

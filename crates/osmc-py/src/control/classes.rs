@@ -102,7 +102,7 @@ pub struct PyFeedforward {
 #[pymethods]
 impl PyFeedforward {
     #[new]
-    #[pyo3(signature = (chain, coords, stiffness, damping_ratio=None, task=None, singular_threshold=1e-6, damping_design="augmented"))]
+    #[pyo3(signature = (chain, coords, stiffness, damping_ratio=None, task=None, singular_threshold=1e-6))]
     fn new(
         chain: PyRef<'_, PyPlanarChain>,
         coords: PyRef<'_, PyCoordinates>,
@@ -110,9 +110,8 @@ impl PyFeedforward {
         damping_ratio: Option<&Bound<'_, PyAny>>,
         task: Option<&str>,
         singular_threshold: f64,
-        damping_design: &str,
     ) -> PyResult<Self> {
-        let mut spec = augmented_spec(
+        let spec = augmented_spec(
             &chain,
             &coords,
             stiffness,
@@ -120,8 +119,6 @@ impl PyFeedforward {
             task,
             singular_threshold,
         )?;
-        spec.damping = DampingStructure::parse(damping_design)
-            .map_err(|e| value_error(format!("damping_design: {e}")))?;
         let inner = Stepper::build("augmented_feedforward", &chain, Some(&coords), &spec)?;
         Ok(PyFeedforward { inner })
     }
