@@ -17,7 +17,7 @@ SCENARIO = ROOT / "scenarios" / "b_interleaved_3dof_zeta07.toml"
 DURATION = 6.5
 
 
-def test_rows_are_the_single_runs():
+def test_rows_are_the_single_runs(tmp_path):
     t = osmc.simulate_many(SCENARIO, samples=3, spread=0.1, seed=2, jobs=2, duration=DURATION)
     assert t["q0"].shape == (3, 3) and t["ok"].all() and t["jobs"] == 2
     assert t["reason"] == ["", "", ""]
@@ -27,12 +27,10 @@ def test_rows_are_the_single_runs():
     # Row 1 is what osmc.simulate reports for that start.
     text = SCENARIO.read_text()
     start = text[text.index("[initial]"):text.index("[[schedule]]")]
-    single = SCENARIO.parent / "_sweep_row_test.toml"
-    try:
-        single.write_text(text.replace(start, f"[initial]\nq0 = {t['q0'][1].tolist()}\n\n"))
-        run = osmc.simulate(single, duration=DURATION)
-    finally:
-        single.unlink(missing_ok=True)
+    single = tmp_path / "row1.toml"
+    text = text.replace('"../models/', f'"{ROOT}/models/')
+    single.write_text(text.replace(start, f"[initial]\nq0 = {t['q0'][1].tolist()}\n\n"))
+    run = osmc.simulate(single, duration=DURATION)
     phase = next(p for p in run["metrics"]["phases"] if p["kind"] == "self_only")
     assert t["coupling_per_rad"][1] == pytest.approx(phase["peak_task_deviation"] / phase["joint_travel"], rel=1e-12)
     assert t["left_domain"][1] in (0.0, 1.0)
