@@ -1160,6 +1160,8 @@ def main(argv: list[str] | None = None) -> int:
     say("decoupling across model 5's domain")
     tr_safe(rep, lambda: section_domain_decoupling(rep, models_dir, args.fast))
     tr_safe(rep, lambda: __import__("report_figures").section_thesis_figures(rep, models_dir, args.fast))
+    say("spatial arms, integrability, MuJoCo, a sweep")
+    tr_safe(rep, lambda: __import__("report_spatial").section_spatial(rep, models_dir, osmc_bin, args.fast))
     say("control experiments, the loop, springs, animations")
     tr_safe(rep, lambda: __import__("report_control").section_control(rep, runs, args.fast))
     sim = section_runs_table(rep, runs)
