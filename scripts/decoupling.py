@@ -83,13 +83,19 @@ class Trial:
         return None if self.exact_per_rad is None else self.exact_per_rad / self.nullspace_per_rad
 
 
+#: The OSMC controller's damping design (`--damping-design`): "augmented" (eq. 4.28, the default) or
+#: "independent" (eq. 4.20–4.24).
+DAMPING_DESIGN = ["augmented"]
+
+
 def scenario_text(name: str, urdf: Path, task: str, coordinates: str, controller: str, q0, schedule: list[str], stiffness_xi: float = STIFFNESS_XI) -> str:
+    design = [f'damping_design = "{DAMPING_DESIGN[0]}"'] if controller == "augmented_impedance" else []
     return "\n".join([
         f'name = "{name}"', 'description = "decoupling check"', f"duration = {5 * PHASE_S + 1.0}", "step = 0.001",
         "[robot]", f'urdf = "{urdf}"', f'task = "{task}"',
         "[coordinates]", coordinates,
         "[controller]", f'kind = "{controller}"', f"stiffness_x = {STIFFNESS_X}", f"stiffness_xi = {stiffness_xi}",
-        f"damping_ratio = {ZETA}",
+        f"damping_ratio = {ZETA}", *design,
         "[initial]", f"q0 = {list(map(float, q0))}",
         *schedule,
     ]) + "\n"
@@ -146,7 +152,8 @@ def exact_orthogonality_per_rad(coords: osmc.Coordinates, chain: osmc.PlanarChai
     τ = τ_OSMC − Jᵀ Λ J M⁻¹ Nᵀη with η the ξ part of the controller's F_a: J M⁻¹ (τ − g − Jᵀf) = 0.
     Classic RK4 at `step`, the controller evaluated at every stage (the simulator's continuous mode)."""
     n, r, task = coords.dof, coords.dim, coords.task
-    ctl = osmc.AugmentedImpedance(chain, coords, [STIFFNESS_X] * (n - r) + [stiffness_xi] * r, ZETA, task=task)
+    ctl = osmc.AugmentedImpedance(chain, coords, [STIFFNESS_X] * (n - r) + [stiffness_xi] * r, ZETA, task=task,
+                                  damping_design=DAMPING_DESIGN[0])
     axes = task_axes(task)
     x0, xi0 = np.asarray(chain.forward_kinematics(q0))[axes], coords.phi(q0)
     t1, t2, t3, t4 = 1.0, 1.0 + PHASE_S, 1.0 + 2 * PHASE_S, 1.0 + 3 * PHASE_S
@@ -245,7 +252,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--dxi", type=float, default=0.4, help="norm of the ξ jump (ξ units ≈ rad for unit-scaled models)")
     ap.add_argument("--json", type=Path, default=None)
     ap.add_argument("--no-exact", action="store_true", help="skip the exact-orthogonality control run (≈ 3 s per trial)")
+    ap.add_argument("--damping-design", choices=["augmented", "independent"], default="augmented",
+                    help="the OSMC controller's damping design (eq. 4.28 or 4.20-4.24)")
     args = ap.parse_args(argv)
+    DAMPING_DESIGN[0] = args.damping_design
     model = args.model.resolve()
     coords = osmc.Coordinates.load(str(model))
     chain = coords.chain()
