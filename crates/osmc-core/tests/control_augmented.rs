@@ -434,7 +434,7 @@ fn independent_damping_keeps_the_task_force_free_of_xi_rate() {
 fn damping_designs_agree_for_exact_coordinates() {
     let chain = PlanarChain::thesis(2).expect("valid");
     let exact = TwoLinkInverseMassPhi::new(&chain).expect("ok");
-    let ind = with_damping(&chain, exact.clone(), DampingStructure::Independent);
+    let ind = with_damping(&chain, exact, DampingStructure::Independent);
     let aug = with_damping(&chain, exact, DampingStructure::Augmented);
     let (mut wi, mut wa) = (ind.workspace(), aug.workspace());
     let mut r = rng(44);
