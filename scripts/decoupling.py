@@ -180,16 +180,27 @@ def exact_orthogonality_per_rad(coords: osmc.Coordinates, chain: osmc.PlanarChai
                 rows.append((float(np.linalg.norm(np.asarray(chain.forward_kinematics(y[:n]))[axes] - x0 - off)), y[:n].copy()))
         if k == steps:
             break
-        tt = t + 0.5 * step * 1e-6  # the set point of the step that starts at t
-        k1 = rhs(tt, y)
-        k2 = rhs(tt, y + 0.5 * step * k1)
-        k3 = rhs(tt, y + 0.5 * step * k2)
-        k4 = rhs(tt, y + step * k3)
-        y = y + step / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        y = rk4_step(rhs, t + 0.5 * step * 1e-6, y, step)  # the set point of the step that starts at t
         if not np.all(np.isfinite(y)):
             return None
+    return peak_per_rad(phases.values())
+
+
+def rk4_step(rhs, arg, y: np.ndarray, h: float) -> np.ndarray:
+    """One classic RK4 step of y' = rhs(arg, y), the controller evaluated at every stage with the
+    same `arg` (the step's set point): the simulator's continuous mode."""
+    k1 = rhs(arg, y)
+    k2 = rhs(arg, y + 0.5 * h * k1)
+    k3 = rhs(arg, y + 0.5 * h * k2)
+    k4 = rhs(arg, y + h * k3)
+    return y + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def peak_per_rad(phases) -> float | None:
+    """max over phases (each a list of (task deviation, q) samples) of the peak deviation over the
+    phase's joint travel; phases that moved less than MIN_MOTION_RAD are skipped."""
     best = None
-    for rows in phases.values():
+    for rows in phases:
         d = float(np.linalg.norm(rows[-1][1] - rows[0][1]))
         if d > MIN_MOTION_RAD:
             v = max(e for e, _ in rows) / d

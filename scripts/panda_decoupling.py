@@ -37,7 +37,7 @@ import numpy as np
 import osmc
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from decoupling import MIN_MOTION_RAD, peak_speed, per_rad, q_at  # noqa: E402
+from decoupling import MIN_MOTION_RAD, peak_per_rad, peak_speed, per_rad, q_at, rk4_step  # noqa: E402
 from integrability import twist  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -119,21 +119,10 @@ def exact_per_rad(arm, coords, r: dict, q0, stiffness_xi: float) -> float | None
             phases[0 if t < HOLD_S + PHASE_S else 1].append((float(np.hypot(dp, dth)), y[:n].copy()))
         if k == steps:
             break
-        sp = np.concatenate([x_set[sample], xi_set[sample]])
-        k1 = rhs(sp, y)
-        k2 = rhs(sp, y + 0.5 * STEP * k1)
-        k3 = rhs(sp, y + 0.5 * STEP * k2)
-        k4 = rhs(sp, y + STEP * k3)
-        y = y + STEP / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        y = rk4_step(rhs, np.concatenate([x_set[sample], xi_set[sample]]), y, STEP)
         if not np.all(np.isfinite(y)):
             return None
-    best = None
-    for rows in phases.values():
-        d = float(np.linalg.norm(rows[-1][1] - rows[0][1]))
-        if d > MIN_MOTION_RAD:
-            v = max(e for e, _ in rows) / d
-            best = v if best is None else max(best, v)
-    return best
+    return peak_per_rad(phases.values())
 
 
 def trial(arm, coords, work: Path, k: int, q0, dxi: float, exact: bool) -> dict:

@@ -10,6 +10,24 @@ use pyo3::types::PyDict;
 use std::path::PathBuf;
 use std::sync::Arc;
 
+/// The checks both entry points make before touching the scenario.
+fn check_run_args(scenario: &std::path::Path, duration: Option<f64>) -> PyResult<()> {
+    if let Some(d) = duration
+        && !(d.is_finite() && d > 0.0)
+    {
+        return Err(value_error(format!(
+            "duration: must be a positive number of seconds, got {d}"
+        )));
+    }
+    if !scenario.is_file() {
+        return Err(file_error(format!(
+            "{}: scenario file not found",
+            scenario.display()
+        )));
+    }
+    Ok(())
+}
+
 /// Runs the scenario file `scenario` (TOML, see docs/logs.md) and returns a dict with
 /// `name`, `dims` (n, m, r), `log` (path or None), `metrics_json` (str), `failure`
 /// (None, or the reason when the run diverged — the arrays then hold what was simulated)
@@ -28,19 +46,7 @@ pub fn simulate<'py>(
     out: Option<PathBuf>,
     duration: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    if let Some(d) = duration
-        && !(d.is_finite() && d > 0.0)
-    {
-        return Err(value_error(format!(
-            "duration: must be a positive number of seconds, got {d}"
-        )));
-    }
-    if !scenario.is_file() {
-        return Err(file_error(format!(
-            "{}: scenario file not found",
-            scenario.display()
-        )));
-    }
+    check_run_args(&scenario, duration)?;
     let check = Arc::new(SignalCheck::default());
     let poll = Arc::clone(&check);
     let opts = RunOptions {
@@ -109,19 +115,7 @@ pub fn simulate_many<'py>(
     model: Option<PathBuf>,
     duration: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    if let Some(d) = duration
-        && !(d.is_finite() && d > 0.0)
-    {
-        return Err(value_error(format!(
-            "duration: must be a positive number of seconds, got {d}"
-        )));
-    }
-    if !scenario.is_file() {
-        return Err(file_error(format!(
-            "{}: scenario file not found",
-            scenario.display()
-        )));
-    }
+    check_run_args(&scenario, duration)?;
     if !(spread.is_finite() && spread >= 0.0) {
         return Err(value_error(format!(
             "spread: must be a finite angle >= 0 (rad), got {spread}"
