@@ -12,10 +12,12 @@ use crate::build::{Robot, build_robot, prepare};
 use crate::error::{SimError, SimResult};
 use crate::interrupt::Interrupt;
 use crate::metrics::{Metrics, PhaseKind};
+use crate::output_file::{OutputFile, check_target, io_reason};
 use crate::run::{RunOptions, run_scenario};
 use crate::scenario::Scenario;
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
@@ -155,6 +157,16 @@ impl SweepResult {
         s
     }
 
+    /// Writes [`Self::csv`] to `out`, whole or not at all (a temporary renamed onto it; the
+    /// target must be absent or a regular file — check it with [`check_table_target`]
+    /// before the sweep, so that a bad path does not cost the runs).
+    pub fn write_csv(&self, out: &Path) -> SimResult<PathBuf> {
+        let mut f = OutputFile::create(out)?;
+        f.write_all(self.csv().as_bytes())
+            .map_err(|e| SimError::output(out, io_reason(&e)))?;
+        f.commit()
+    }
+
     /// A few lines for the terminal: counts, the coupling distribution and the throughput.
     pub fn summary(&self) -> String {
         let total = self.rows.len();
@@ -174,8 +186,9 @@ impl SweepResult {
         c.sort_by(f64::total_cmp);
         let q = |p: f64| c[((c.len() - 1) as f64 * p).round() as usize];
         let mut s = format!(
-            "sweep {}: {total} runs ({failed} failed, {left} left the coordinates' domain), {:.0} simulated s each\n",
-            self.name, self.duration
+            "sweep {}: {total} runs ({failed} failed, {left} left the coordinates' domain), {} simulated s each\n",
+            self.name,
+            osmc_core::fmt_num(self.duration)
         );
         if c.is_empty() {
             s.push_str("task deviation per rad of reconfiguration in the xi-only phases: no run reconfigured the arm\n");
@@ -192,18 +205,24 @@ impl SweepResult {
         let cpu: f64 = self.rows.iter().map(|r| r.wall_time).sum();
         let _ = writeln!(
             s,
-            "{:.1} s wall on {} threads ({:.2} runs/s, {:.1}x real time per thread summed: {:.0} simulated s per wall s)",
+            "{:.1} s wall on {} threads: {:.2} runs/s, {:.0} simulated s per wall s (each run {:.1}x real time on its thread)",
             self.wall_time,
             self.jobs,
             total as f64 / self.wall_time.max(1e-9),
-            total as f64 * self.duration / cpu.max(1e-9),
-            total as f64 * self.duration / self.wall_time.max(1e-9)
+            total as f64 * self.duration / self.wall_time.max(1e-9),
+            total as f64 * self.duration / cpu.max(1e-9)
         );
         if let Some(why) = &self.interrupted {
             let _ = writeln!(s, "interrupted by {why}: the table holds the finished runs");
         }
         s
     }
+}
+
+/// Refuses a table path that cannot be written (a directory, a FIFO, a device, a missing
+/// file name) before anything is simulated.
+pub fn check_table_target(out: &Path) -> SimResult<()> {
+    check_target(out)
 }
 
 /// The configuration a scenario starts from: `initial.q0`, or the inverse-kinematics

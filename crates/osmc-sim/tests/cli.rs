@@ -2,7 +2,9 @@
 
 mod common;
 
-use common::{GOOD_CONTROLLER, osmc, read_mcap, scenario_text, scenarios, stderr, temp_dir};
+use common::{
+    GOOD_CONTROLLER, files_in, osmc, read_mcap, scenario_text, scenarios, stderr, temp_dir,
+};
 use std::process::Output;
 
 /// Writes `text` as a scenario and runs `osmc simulate` on it.
@@ -160,4 +162,43 @@ damping_ratio = 0.0"#;
         last_t < 0.5,
         "failed before the end, last sample at {last_t}"
     );
+}
+
+#[test]
+fn sweep_writes_its_table_and_refuses_a_bad_target_before_running() {
+    let dir = temp_dir("sweep");
+    let table = dir.join("t.csv");
+    let scen = scenarios().join("b_interleaved_3dof_zeta07.toml");
+    let (scen_s, table_s) = (scen.display().to_string(), table.display().to_string());
+    let args = [
+        "sweep",
+        &scen_s,
+        "--samples",
+        "3",
+        "--spread",
+        "0.1",
+        "--duration",
+        "6.5",
+        "--out",
+        &table_s,
+    ];
+    let o = osmc(&args, &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&table).expect("table written");
+    assert_eq!(text.lines().count(), 4, "{text}");
+    assert!(text.starts_with("run,q0_1,q0_2,q0_3,status,coupling_per_rad"));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("3 runs (0 failed") && out.contains("runs/s"),
+        "{out}"
+    );
+    // A directory as the table: refused at once (exit 2, naming --out), nothing simulated.
+    let d = dir.display().to_string();
+    let o = osmc(&["sweep", &scen_s, "--samples", "1000", "--out", &d], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--out"), "{}", stderr(&o));
+    let o = osmc(&["sweep", &scen_s, "--samples", "0"], &dir);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--samples"), "{}", stderr(&o));
+    assert!(files_in(&dir).iter().all(|f| !f.ends_with(".partial")));
 }

@@ -208,6 +208,9 @@ fn sweep(
         eprintln!("error: --samples: must be at least 1");
         return ExitCode::from(2);
     }
+    if let Err(e) = osmc_sim::sweep::check_table_target(out) {
+        return fail(&e);
+    }
     let sc = match Scenario::from_file(path) {
         Ok(sc) => sc,
         Err(e) => return fail(&e),
@@ -242,9 +245,8 @@ fn sweep(
         }
     };
     bar.finish_and_clear();
-    if let Err(e) = std::fs::write(out, res.csv()) {
-        eprintln!("error: {}: cannot write the table: {e}", out.display());
-        return ExitCode::from(2);
+    if let Err(e) = res.write_csv(out) {
+        return fail(&e);
     }
     print!("{}", res.summary());
     println!("table: {}", out.display());
