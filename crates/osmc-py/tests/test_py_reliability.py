@@ -96,6 +96,15 @@ def test_ctrl_c_interrupts_simulate_and_finishes_its_log(tmp_path):
     assert status and status[0]["status"] == "interrupted"
 
 
+def test_ctrl_c_interrupts_simulate_many_on_every_thread(tmp_path):
+    """The sweep's workers stop too: the calling thread asks Python's signal handlers (only the
+    main thread can) and tells the others; 4 runs of 5000 s on 2 threads would take minutes."""
+    sc = tmp_path / "s.toml"
+    sc.write_text(SCENARIO.format(duration=5000.0))
+    lag = interrupted_after(f"osmc.simulate_many({str(sc)!r}, samples=4, spread=0.05, jobs=2)", delay=1.0)
+    assert lag < 1.0
+
+
 def test_an_allocation_that_cannot_fit_is_a_memory_error():
     res = run_python("""
         import resource
