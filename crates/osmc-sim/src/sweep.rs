@@ -225,6 +225,14 @@ pub fn check_table_target(out: &Path) -> SimResult<()> {
     check_target(out)
 }
 
+/// The scenario with `initial.q0 = q` (and no `x0`).
+fn starting_at(sc: &Scenario, q: &[f64]) -> Scenario {
+    let mut one = sc.clone();
+    one.spec.initial.q0 = Some(q.to_vec());
+    one.spec.initial.x0 = None;
+    one
+}
+
 /// The configuration a scenario starts from: `initial.q0`, or the inverse-kinematics
 /// solution of `initial.x0` (and `xi0`) that `osmc simulate` would start from.
 pub fn initial_configuration(sc: &Scenario) -> SimResult<Vec<f64>> {
@@ -302,13 +310,7 @@ pub fn sweep(sc: &Scenario, q0s: &[Vec<f64>], opts: &SweepOptions) -> SimResult<
     // the sweep with its error; a later configuration that cannot (q0 of the wrong length,
     // say) becomes a failed row.
     if let Some(q) = q0s.first() {
-        let mut one = sc.clone();
-        one.spec.initial.q0 = Some(q.clone());
-        one.spec.initial.x0 = None;
-        match build_robot(&one)? {
-            Robot::Planar(chain) => drop(prepare(&one, &run_opts, chain)?),
-            Robot::Spatial(chain) => drop(prepare(&one, &run_opts, chain)?),
-        }
+        initial_configuration(&starting_at(sc, q))?;
     }
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
@@ -332,10 +334,7 @@ pub fn sweep(sc: &Scenario, q0s: &[Vec<f64>], opts: &SweepOptions) -> SimResult<
                 stop.store(true, Ordering::Relaxed);
                 break;
             }
-            let mut one = sc.clone();
-            one.spec.initial.q0 = Some(q0s[k].clone());
-            one.spec.initial.x0 = None;
-            match run_scenario(&one, &run_opts) {
+            match run_scenario(&starting_at(sc, &q0s[k]), &run_opts) {
                 Ok(res) => {
                     if let Some(why) = res.interrupted {
                         *interrupted.lock().unwrap_or_else(|e| e.into_inner()) = Some(why);
