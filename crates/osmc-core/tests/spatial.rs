@@ -22,6 +22,11 @@ const FD_TOL: f64 = 1e-7;
 const ROUTE_TOL: f64 = 1e-10;
 /// RK4 at 0.1 ms for 1 s: relative energy drift.
 const ENERGY_DRIFT_TOL: f64 = 1e-7;
+/// The CRBA against the body-Jacobian M, relative to the largest entry: two exact routes
+/// with different roundings (entries O(1) kg·m², ~50 operations each).
+const CRBA_TOL: f64 = 1e-12;
+/// The frame pose against the product of the joints' isometries (rounding only).
+const POSE_TOL: f64 = 1e-13;
 
 fn random_spatial_chain(r: &mut ChaCha8Rng, n: usize) -> SpatialChain {
     let unit = |r: &mut ChaCha8Rng| {
@@ -69,12 +74,53 @@ fn random_spatial_chain(r: &mut ChaCha8Rng, n: usize) -> SpatialChain {
     SpatialChain::new(joints, tip, "tip", Vector3::new(0.0, 0.0, -9.81)).expect("valid")
 }
 
+/// The same chain with every axis replaced by a random ±x, ±y or ±z (the kinematics take a
+/// shortcut for coordinate axes, as on the shipped arms).
+fn with_coordinate_axes(r: &mut ChaCha8Rng, chain: &SpatialChain) -> SpatialChain {
+    let joints = chain
+        .joints()
+        .iter()
+        .map(|j| {
+            let mut axis = Vector3::zeros();
+            axis[r.random_range(0..3)] = if r.random_range(0.0..1.0) < 0.5 {
+                -1.0
+            } else {
+                1.0
+            };
+            SpatialJoint { axis, ..j.clone() }
+        })
+        .collect();
+    SpatialChain::new(joints, *chain.tip_offset(), "tip", chain.gravity()).expect("valid")
+}
+
+/// The shipped 7-DoF arms: (file, tip).
+const SHIPPED_ARMS: [(&str, &str); 2] =
+    [("panda.urdf", "panda_hand_tcp"), ("xarm7.urdf", "link_eef")];
+
+fn shipped_arms() -> Vec<SpatialChain> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/urdf");
+    SHIPPED_ARMS
+        .iter()
+        .map(|(file, tip)| {
+            osmc_core::spatial::urdf::load_spatial_urdf(&root.join(file), Some(tip)).expect(file)
+        })
+        .collect()
+}
+
+/// 20 random chains with arbitrary axes, the example URDF, then 6 random chains with
+/// coordinate axes and the two shipped arms.
 fn chains() -> Vec<SpatialChain> {
     let mut r = rng(11);
     let mut out: Vec<SpatialChain> = (0..20)
         .map(|k| random_spatial_chain(&mut r, 1 + k % 8))
         .collect();
     out.push(parse_spatial_urdf(EXAMPLE_URDF, None).expect("example"));
+    let mut r = rng(12);
+    for k in 0..6 {
+        let chain = random_spatial_chain(&mut r, 2 + k);
+        out.push(with_coordinate_axes(&mut r, &chain));
+    }
+    out.extend(shipped_arms());
     out
 }
 
@@ -145,6 +191,89 @@ fn jacobian_and_its_derivative_match_finite_differences() {
         for k in 0..6 {
             assert!((jdqd[k] - want[k]).abs() <= ROUTE_TOL * want.amax().max(1.0));
         }
+    }
+}
+
+/// Tᵢ = Tᵢ₋₁ · originᵢ · motionᵢ(qᵢ) by nalgebra's isometries, the tip last.
+fn frame_by_isometries(chain: &SpatialChain, q: &[f64]) -> nalgebra::Matrix4<f64> {
+    let mut t = Isometry3::identity();
+    for (j, &qi) in chain.joints().iter().zip(q) {
+        let motion = match j.kind {
+            JointKind::Revolute => Isometry3::from_parts(
+                nalgebra::Translation3::identity(),
+                nalgebra::UnitQuaternion::from_axis_angle(
+                    &nalgebra::Unit::new_unchecked(j.axis),
+                    qi,
+                ),
+            ),
+            JointKind::Prismatic => {
+                Isometry3::translation(j.axis.x * qi, j.axis.y * qi, j.axis.z * qi)
+            }
+        };
+        t = t * j.origin * motion;
+    }
+    (t * chain.tip_offset()).to_homogeneous()
+}
+
+/// The frame pose is the product of the joints' isometries, for arbitrary and for
+/// coordinate axes (where the kinematics rotate two columns instead of a Rodrigues product).
+#[test]
+fn the_frame_pose_is_the_product_of_the_joint_motions() {
+    let mut r = rng(4);
+    for chain in chains() {
+        let n = chain.dof();
+        let mut ws = SpatialWorkspace::new(&chain);
+        for _ in 0..4 {
+            let (q, _, _) = state(&mut r, n);
+            let got = sk::frame_pose(&chain, &mut ws, &q).expect("pose");
+            let want = frame_by_isometries(&chain, &q);
+            let err = (got - want).amax();
+            assert!(
+                err <= POSE_TOL * want.amax(),
+                "n = {n}: {err:.3e}\n{got}\n{want}"
+            );
+        }
+    }
+}
+
+/// The composite-rigid-body M equals the body-Jacobian M (O(n³), the second route) on the
+/// shipped arms and on random chains with arbitrary and coordinate axes and prismatic
+/// joints.
+#[test]
+fn crba_equals_the_body_jacobian_mass_matrix() {
+    let mut r = rng(13);
+    let mut checked = 0;
+    for chain in chains() {
+        let n = chain.dof();
+        let mut ws = SpatialWorkspace::new(&chain);
+        for _ in 0..5 {
+            let (q, _, _) = state(&mut r, n);
+            let crba = sd::mass_matrix(&chain, &mut ws, &q).expect("M").clone();
+            let bodies = sd::mass_matrix_body_jacobians(&chain, &mut ws, &q)
+                .expect("M")
+                .clone();
+            assert_eq!(crba, crba.transpose(), "CRBA M exactly symmetric");
+            let err = (&crba - &bodies).amax();
+            assert!(
+                err <= CRBA_TOL * bodies.amax(),
+                "n = {n}: CRBA vs body Jacobians {err:.3e} (scale {:.3e})\n{crba}\n{bodies}",
+                bodies.amax()
+            );
+        }
+        checked += 1;
+    }
+    assert!(checked >= 20 + 2, "{checked} chains");
+    // The RobotModel stage and forward dynamics use the same M.
+    for arm in shipped_arms() {
+        let mut ws = arm.workspace();
+        let q = [0.3, -0.4, 0.2, -1.9, 0.1, 1.6, 0.5];
+        arm.stage_positions(&mut ws, &q);
+        arm.stage_mass(&mut ws);
+        let staged = ws.mass.clone();
+        let bodies = sd::mass_matrix_body_jacobians(&arm, &mut ws, &q)
+            .expect("M")
+            .clone();
+        assert!((&staged - &bodies).amax() <= CRBA_TOL * bodies.amax());
     }
 }
 

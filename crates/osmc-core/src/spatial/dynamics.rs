@@ -1,26 +1,32 @@
-//! Rigid-body dynamics of a spatial serial chain, M(q) q̈ + C(q, q̇) q̇ + g(q) = τ, by two
+//! Rigid-body dynamics of a spatial serial chain, M(q) q̈ + C(q, q̇) q̇ + g(q) = τ, by
 //! routes that the tests hold against each other and against Pinocchio:
 //!
+//! * M by the composite-rigid-body algorithm (`spatial/crba.rs`, O(n²)), the one
+//!   every caller gets;
 //! * from the body Jacobians at the centres of mass (Jv,ᵢ, Jω,ᵢ, world frame; Siciliano et
 //!   al., *Robotics*, §7.2): M = Σ mᵢ Jv,ᵢᵀ Jv,ᵢ + Jω,ᵢᵀ Iᵢ Jω,ᵢ,
 //!   C = Σ mᵢ Jv,ᵢᵀ J̇v,ᵢ + Jω,ᵢᵀ (Iᵢ J̇ω,ᵢ + Bᵢ Jω,ᵢ) with
 //!   Bᵢ = ½([ωᵢ]× Iᵢ − Iᵢ [ωᵢ]× − [Iᵢ ωᵢ]×), g = −Σ mᵢ Jv,ᵢᵀ g₀. This C is the one of the
 //!   Christoffel symbols of M, Cᵢⱼ = Σₖ ½(∂ₖMᵢⱼ + ∂ⱼMᵢₖ − ∂ᵢMⱼₖ) q̇ₖ (Echeandia & Wensing,
 //!   2021; the planar chain's and Pinocchio's convention), so Ṁ = C + Cᵀ exactly;
-//! * the recursive Newton–Euler algorithm (Luh, Walker & Paul 1980) in the world frame,
+//!   (M this way, O(n³), is the CRBA's second route: [`mass_matrix_body_jacobians`]);
+//! * the recursive Newton–Euler algorithm (`spatial/rnea.rs`) in the world frame,
 //!   with the base accelerated by −g₀: τ = RNEA(q, q̇, q̈) in O(n).
 //!
 //! Forward dynamics solves M q̈ = τ − RNEA(q, q̇, 0) by Cholesky.
 
 use crate::error::{OsmcError, Result, check_vec};
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::spatial::crba::fill_mass;
 use crate::spatial::kinematics::{fill_body_jacobians, update_positions, update_velocities};
-use crate::spatial::model::{JointKind, SpatialChain};
+use crate::spatial::model::SpatialChain;
+use crate::spatial::rnea::fill_rnea;
 use crate::spatial::workspace::SpatialWorkspace;
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DMatrix, DVector};
 
-/// M(q) into `ws.mass` (after the positions).
-pub(crate) fn fill_mass(chain: &SpatialChain, ws: &mut SpatialWorkspace) {
+/// M(q) = Σ mᵢ Jv,ᵢᵀ Jv,ᵢ + Jω,ᵢᵀ Iᵢ Jω,ᵢ into `ws.mass` (after the positions): the
+/// body-Jacobian route, O(n³), kept as the second route of the CRBA.
+pub(crate) fn fill_mass_body_jacobians(chain: &SpatialChain, ws: &mut SpatialWorkspace) {
     fill_body_jacobians(chain, ws);
     let n = ws.n;
     ws.mass.fill(0.0);
@@ -78,46 +84,6 @@ pub(crate) fn fill_gravity(chain: &SpatialChain, ws: &mut SpatialWorkspace) {
     }
 }
 
-/// τ = M q̈ + C q̇ + g by recursive Newton–Euler into `ws.tau` (after the positions).
-pub(crate) fn fill_rnea(chain: &SpatialChain, ws: &mut SpatialWorkspace, qd: &[f64], qdd: &[f64]) {
-    let n = ws.n;
-    let (mut w, mut wd) = (Vector3::zeros(), Vector3::zeros());
-    let (mut a, mut o) = (-chain.gravity, Vector3::zeros());
-    for (i, joint) in chain.joints.iter().enumerate() {
-        let z = ws.axis[i];
-        let d = ws.origin[i] - o;
-        // The origin as a point of the previous body, then the joint's own motion.
-        a += wd.cross(&d) + w.cross(&w.cross(&d));
-        match joint.kind {
-            JointKind::Revolute => {
-                wd += z * qdd[i] + w.cross(&z) * qd[i];
-                w += z * qd[i];
-            }
-            JointKind::Prismatic => a += z * qdd[i] + w.cross(&z) * (2.0 * qd[i]),
-        }
-        o = ws.origin[i];
-        let r = ws.com[i] - o;
-        let ac = a + wd.cross(&r) + w.cross(&w.cross(&r));
-        let inertia = ws.inertia[i];
-        ws.alpha[i] = wd;
-        ws.accel[i] = ac * joint.body.mass;
-        ws.force[i] = inertia * wd + w.cross(&(inertia * w));
-    }
-    let (mut f, mut mo) = (Vector3::zeros(), Vector3::zeros());
-    for i in (0..n).rev() {
-        let o = ws.origin[i];
-        let next = if i + 1 < n { ws.origin[i + 1] } else { o };
-        // Moments about oᵢ: the body's, its inertial force's and the child's.
-        mo = ws.force[i] + (ws.com[i] - o).cross(&ws.accel[i]) + mo + (next - o).cross(&f);
-        f += ws.accel[i];
-        ws.moment[i] = mo;
-        ws.tau[i] = match chain.joints[i].kind {
-            JointKind::Revolute => ws.axis[i].dot(&mo),
-            JointKind::Prismatic => ws.axis[i].dot(&f),
-        };
-    }
-}
-
 fn checked(chain: &SpatialChain, ws: &mut SpatialWorkspace, q: &[f64]) -> Result<()> {
     ws.check(chain)?;
     check_vec("q", q, chain.dof())?;
@@ -125,7 +91,8 @@ fn checked(chain: &SpatialChain, ws: &mut SpatialWorkspace, q: &[f64]) -> Result
     Ok(())
 }
 
-/// The joint-space mass matrix M(q), n × n, symmetric positive definite.
+/// The joint-space mass matrix M(q), n × n, symmetric positive definite, by the
+/// composite-rigid-body algorithm (`spatial/crba.rs`).
 pub fn mass_matrix<'w>(
     chain: &SpatialChain,
     ws: &'w mut SpatialWorkspace,
@@ -133,6 +100,18 @@ pub fn mass_matrix<'w>(
 ) -> Result<&'w DMatrix<f64>> {
     checked(chain, ws, q)?;
     fill_mass(chain, ws);
+    Ok(&ws.mass)
+}
+
+/// M(q) by the body-Jacobian route (O(n³)), the second route against which the tests and
+/// the benches hold [`mass_matrix`] (the CRBA); same result to rounding.
+pub fn mass_matrix_body_jacobians<'w>(
+    chain: &SpatialChain,
+    ws: &'w mut SpatialWorkspace,
+    q: &[f64],
+) -> Result<&'w DMatrix<f64>> {
+    checked(chain, ws, q)?;
+    fill_mass_body_jacobians(chain, ws);
     Ok(&ws.mass)
 }
 

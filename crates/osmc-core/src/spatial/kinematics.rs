@@ -20,43 +20,101 @@ use nalgebra::{DMatrix, Matrix3, Matrix4, Vector3};
 
 /// Fills the body frames, axes, centres of mass, world inertias, the tip frame and the tip
 /// Jacobian for `q` (unchecked; callers validate).
+///
+/// A revolute joint whose axis is a coordinate axis ±eₖ (every joint of the shipped arms)
+/// rotates two columns of the frame in place, R·Rot(±eₖ, q): 12 products where the
+/// Rodrigues matrix costs a 3 × 3 product (Pinocchio's `JointModelRX/RY/RZ` for the same
+/// reason); any other axis uses R·(1 + sin q [a]× + (1 − cos q) [a]×²). The world inertia
+/// Rᵢ Īᵢ Rᵢᵀ is formed on its upper triangle and mirrored, so it is exactly symmetric.
 pub(crate) fn update_positions(chain: &SpatialChain, ws: &mut SpatialWorkspace, q: &[f64]) {
     let mut r = Matrix3::identity();
     let mut p = Vector3::zeros();
-    for (i, joint) in chain.joints.iter().enumerate() {
-        p += r * chain.origin_pos[i];
-        r *= chain.origin_rot[i];
+    let frames = ws
+        .rot
+        .iter_mut()
+        .zip(ws.origin.iter_mut())
+        .zip(ws.axis.iter_mut())
+        .zip(ws.com.iter_mut())
+        .zip(ws.inertia.iter_mut());
+    let model = chain
+        .joints
+        .iter()
+        .zip(&chain.origin_pos)
+        .zip(&chain.origin_rot)
+        .zip(&chain.axis_cross)
+        .zip(&chain.axis_cross2)
+        .zip(q);
+    for (((((rot, origin), axis), com), inertia), (((((joint, op), or), ax), ax2), &qi)) in
+        frames.zip(model)
+    {
+        p += r * op;
+        r *= or;
         let z = r * joint.axis;
         match joint.kind {
             JointKind::Revolute => {
-                let (s, c) = q[i].sin_cos();
-                r *= Matrix3::identity()
-                    + chain.axis_cross[i] * s
-                    + chain.axis_cross2[i] * (1.0 - c);
+                let (s, c) = qi.sin_cos();
+                match coordinate_axis(&joint.axis) {
+                    Some((k, sign)) => r = rotate_columns(&r, k, sign * s, c),
+                    None => r *= Matrix3::identity() + ax * s + ax2 * (1.0 - c),
+                }
             }
-            JointKind::Prismatic => p += z * q[i],
+            JointKind::Prismatic => p += z * qi,
         }
-        ws.rot[i] = r;
-        ws.origin[i] = p;
-        ws.axis[i] = z;
-        ws.com[i] = p + r * joint.body.com;
-        ws.inertia[i] = r * joint.body.inertia * r.transpose();
+        *rot = r;
+        *origin = p;
+        *axis = z;
+        *com = p + r * joint.body.com;
+        *inertia = rotated_inertia(&r, &joint.body.inertia);
     }
     ws.tip_pos = p + r * chain.tip.translation.vector;
     ws.tip_rot = r * chain.tip_rot;
-    for (j, joint) in chain.joints.iter().enumerate() {
-        let z = ws.axis[j];
+    let columns = ws.jacobian.as_mut_slice().chunks_exact_mut(6);
+    for (((col, joint), z), o) in columns.zip(&chain.joints).zip(&ws.axis).zip(&ws.origin) {
         let (lin, ang) = match joint.kind {
-            JointKind::Revolute => (z.cross(&(ws.tip_pos - ws.origin[j])), z),
-            JointKind::Prismatic => (z, Vector3::zeros()),
+            JointKind::Revolute => (z.cross(&(ws.tip_pos - o)), *z),
+            JointKind::Prismatic => (*z, Vector3::zeros()),
         };
-        for k in 0..3 {
-            ws.jacobian[(k, j)] = lin[k];
-            ws.jacobian[(3 + k, j)] = ang[k];
-        }
+        col[..3].copy_from_slice(lin.as_slice());
+        col[3..].copy_from_slice(ang.as_slice());
     }
     ws.q.copy_from_slice(q);
     ws.bodies_current = false;
+}
+
+/// `Some((k, ±1))` when `a` is exactly ±eₖ.
+fn coordinate_axis(a: &Vector3<f64>) -> Option<(usize, f64)> {
+    match (a.x, a.y, a.z) {
+        (x, 0.0, 0.0) if x.abs() == 1.0 => Some((0, x)),
+        (0.0, y, 0.0) if y.abs() == 1.0 => Some((1, y)),
+        (0.0, 0.0, z) if z.abs() == 1.0 => Some((2, z)),
+        _ => None,
+    }
+}
+
+/// R·Rot(eₖ, θ) given sin θ and cos θ: with (a, b) = (k + 1, k + 2) mod 3, column a
+/// becomes c·Rₐ + s·R_b and column b becomes c·R_b − s·Rₐ; column k stays. (Built by value
+/// with constant column indices: storing columns at a run-time index and reloading the
+/// matrix stalls store forwarding.)
+fn rotate_columns(r: &Matrix3<f64>, k: usize, s: f64, c: f64) -> Matrix3<f64> {
+    let (r0, r1, r2) = (
+        r.fixed_view::<3, 1>(0, 0).into_owned(),
+        r.fixed_view::<3, 1>(0, 1).into_owned(),
+        r.fixed_view::<3, 1>(0, 2).into_owned(),
+    );
+    match k {
+        0 => Matrix3::from_columns(&[r0, r1 * c + r2 * s, r2 * c - r1 * s]),
+        1 => Matrix3::from_columns(&[r0 * c - r2 * s, r1, r2 * c + r0 * s]),
+        _ => Matrix3::from_columns(&[r0 * c + r1 * s, r1 * c - r0 * s, r2]),
+    }
+}
+
+/// R Ī Rᵀ from T = R Ī: the six entries of the upper triangle, mirrored.
+fn rotated_inertia(r: &Matrix3<f64>, body: &Matrix3<f64>) -> Matrix3<f64> {
+    let t = r * body;
+    let e =
+        |i: usize, j: usize| t[(i, 0)] * r[(j, 0)] + t[(i, 1)] * r[(j, 1)] + t[(i, 2)] * r[(j, 2)];
+    let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }
 
 /// The Jacobians of every body's centre of mass (after [`update_positions`]).

@@ -24,9 +24,11 @@
 //! # Ok::<(), osmc_core::OsmcError>(())
 //! ```
 
+mod crba;
 pub mod dynamics;
 pub mod kinematics;
 pub mod model;
+mod rnea;
 pub mod urdf;
 pub mod workspace;
 
@@ -150,7 +152,7 @@ impl RobotModel for SpatialChain {
         kinematics::update_velocities(self, ws, qd);
     }
     fn stage_mass(&self, ws: &mut SpatialWorkspace) {
-        dynamics::fill_mass(self, ws);
+        crba::fill_mass(self, ws);
     }
     fn stage_coriolis(&self, ws: &mut SpatialWorkspace) {
         dynamics::fill_coriolis(self, ws);

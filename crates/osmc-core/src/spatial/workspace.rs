@@ -36,11 +36,9 @@ pub struct SpatialWorkspace {
     pub(crate) body_jw_dot: Vec<Vector3<f64>>,
     /// Whether `body_jv`/`body_jw` belong to the current positions.
     pub(crate) bodies_current: bool,
-    /// RNEA scratch: angular and linear accelerations, forces and moments.
-    pub(crate) alpha: Vec<Vector3<f64>>,
+    /// RNEA scratch: each body's inertial force fᵢ and its moment about the world origin.
     pub(crate) accel: Vec<Vector3<f64>>,
     pub(crate) force: Vec<Vector3<f64>>,
-    pub(crate) moment: Vec<Vector3<f64>>,
     /// Tip frame Jacobian, rows (v_x, v_y, v_z, ω_x, ω_y, ω_z) in world-aligned axes at the
     /// tip origin (Pinocchio's LOCAL_WORLD_ALIGNED): 6 × n.
     pub jacobian: DMatrix<f64>,
@@ -86,10 +84,8 @@ impl SpatialWorkspace {
             body_jv_dot: v(n * n),
             body_jw_dot: v(n * n),
             bodies_current: false,
-            alpha: v(n),
             accel: v(n),
-            force: v(n + 1),
-            moment: v(n + 1),
+            force: v(n),
             jacobian: DMatrix::zeros(6, n),
             jacobian_dot: DMatrix::zeros(6, n),
             mass: DMatrix::zeros(n, n),
