@@ -1,5 +1,6 @@
 //! Spatial-chain kinematics and dynamics on the shipped 7-DoF arms (Franka Panda, xArm7):
-//! frame pose, frame Jacobian, CRBA-equivalent mass matrix, Coriolis matrix, gravity, RNEA
+//! frame pose, frame Jacobian, mass matrix (CRBA, and the body-Jacobian route it replaced as
+//! the baseline), Coriolis matrix, gravity, RNEA
 //! and forward dynamics (issue goals: M ≤ 0.5 µs, RNEA ≤ 0.3 µs). Pinocchio's figures for
 //! the same arms come from `benches/python/bench_spatial.py`, run beside this one. Also the
 //! full augmented impedance step on the Panda with the shipped pose model
@@ -31,6 +32,12 @@ fn bench(c: &mut Criterion) {
         });
         g.bench_function(BenchmarkId::new("mass_matrix", name), |b| {
             b.iter(|| black_box(sd::mass_matrix(&arm, &mut ws, black_box(&q)).is_ok()))
+        });
+        // The O(n³) body-Jacobian route M used before the CRBA: the in-run baseline.
+        g.bench_function(BenchmarkId::new("mass_matrix_body_jacobians", name), |b| {
+            b.iter(|| {
+                black_box(sd::mass_matrix_body_jacobians(&arm, &mut ws, black_box(&q)).is_ok())
+            })
         });
         g.bench_function(BenchmarkId::new("coriolis", name), |b| {
             b.iter(|| black_box(sd::coriolis_matrix(&arm, &mut ws, black_box(&q), &qd).is_ok()))

@@ -12,11 +12,13 @@
 //!
 //! M_ij = Sᵢ · (Ĩⱼ Sⱼ) for i ≤ j, M_ji = M_ij.
 
+use crate::spatial::kinematics::fill_world_inertias;
 use crate::spatial::model::{JointKind, MAX_SPATIAL_DOF, SpatialChain};
 use crate::spatial::workspace::SpatialWorkspace;
 use nalgebra::{Matrix3, Vector3};
 
 /// Sⱼ = (angular, linear) of joint j in world Plücker coordinates at the origin.
+#[inline(always)]
 pub(crate) fn motion_subspace(
     kind: JointKind,
     axis: &Vector3<f64>,
@@ -32,6 +34,26 @@ pub(crate) fn motion_subspace(
 /// body to the composite inertia, forms Fⱼ = Ĩⱼ Sⱼ and projects it on Sᵢ, i ≤ j. No
 /// allocation; every intermediate is a fixed-size vector or 3 × 3 matrix.
 pub(crate) fn fill_mass(chain: &SpatialChain, ws: &mut SpatialWorkspace) {
+    crate::spatial::simd::dispatch(Crba { chain, ws });
+}
+
+/// [`fill_mass`] under [`crate::spatial::simd::dispatch`].
+struct Crba<'a> {
+    chain: &'a SpatialChain,
+    ws: &'a mut SpatialWorkspace,
+}
+
+impl pulp::WithSimd for Crba<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        fill_mass_impl(self.chain, self.ws);
+    }
+}
+
+#[inline(always)]
+fn fill_mass_impl(chain: &SpatialChain, ws: &mut SpatialWorkspace) {
+    fill_world_inertias(chain, ws);
     let n = ws.n;
     let mut s = [(Vector3::zeros(), Vector3::zeros()); MAX_SPATIAL_DOF];
     for ((sj, joint), (z, o)) in s

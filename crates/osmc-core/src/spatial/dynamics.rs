@@ -18,7 +18,9 @@
 use crate::error::{OsmcError, Result, check_vec};
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
 use crate::spatial::crba::fill_mass;
-use crate::spatial::kinematics::{fill_body_jacobians, update_positions, update_velocities};
+use crate::spatial::kinematics::{
+    fill_body_jacobians, fill_world_inertias, update_positions, update_velocities,
+};
 use crate::spatial::model::SpatialChain;
 use crate::spatial::rnea::fill_rnea;
 use crate::spatial::workspace::SpatialWorkspace;
@@ -28,6 +30,7 @@ use nalgebra::{DMatrix, DVector};
 /// body-Jacobian route, O(n³), kept as the second route of the CRBA.
 pub(crate) fn fill_mass_body_jacobians(chain: &SpatialChain, ws: &mut SpatialWorkspace) {
     fill_body_jacobians(chain, ws);
+    fill_world_inertias(chain, ws);
     let n = ws.n;
     ws.mass.fill(0.0);
     for (i, joint) in chain.joints.iter().enumerate() {
@@ -50,6 +53,7 @@ pub(crate) fn fill_mass_body_jacobians(chain: &SpatialChain, ws: &mut SpatialWor
 
 /// C(q, q̇) into `ws.coriolis` (after the velocities).
 pub(crate) fn fill_coriolis(chain: &SpatialChain, ws: &mut SpatialWorkspace) {
+    fill_world_inertias(chain, ws);
     let n = ws.n;
     ws.coriolis.fill(0.0);
     for (i, joint) in chain.joints.iter().enumerate() {
@@ -207,6 +211,7 @@ pub fn kinetic_energy(
     checked(chain, ws, q)?;
     check_vec("qd", qd, chain.dof())?;
     update_velocities(chain, ws, qd);
+    fill_world_inertias(chain, ws);
     Ok(chain
         .joints
         .iter()

@@ -14,19 +14,47 @@
 //! tip origin in world-aligned axes; J̇ q̇ is then the tip's classical acceleration at q̈ = 0.
 
 use crate::error::{Result, check_vec};
-use crate::spatial::model::{JointKind, SpatialChain};
+use crate::spatial::model::{JointKind, MAX_SPATIAL_DOF, SpatialChain};
 use crate::spatial::workspace::SpatialWorkspace;
 use nalgebra::{DMatrix, Matrix3, Matrix4, Vector3};
 
-/// Fills the body frames, axes, centres of mass, world inertias, the tip frame and the tip
-/// Jacobian for `q` (unchecked; callers validate).
+/// Fills the body frames, axes, centres of mass, the tip frame and the tip Jacobian for `q`
+/// (unchecked; callers validate); the world inertias follow on demand
+/// ([`fill_world_inertias`]).
 ///
 /// A revolute joint whose axis is a coordinate axis ±eₖ (every joint of the shipped arms)
 /// rotates two columns of the frame in place, R·Rot(±eₖ, q): 12 products where the
 /// Rodrigues matrix costs a 3 × 3 product (Pinocchio's `JointModelRX/RY/RZ` for the same
-/// reason); any other axis uses R·(1 + sin q [a]× + (1 − cos q) [a]×²). The world inertia
-/// Rᵢ Īᵢ Rᵢᵀ is formed on its upper triangle and mirrored, so it is exactly symmetric.
+/// reason); any other axis uses R·(1 + sin q [a]× + (1 − cos q) [a]×²).
 pub(crate) fn update_positions(chain: &SpatialChain, ws: &mut SpatialWorkspace, q: &[f64]) {
+    crate::spatial::simd::dispatch(Positions { chain, ws, q });
+}
+
+/// [`update_positions`] under [`crate::spatial::simd::dispatch`].
+struct Positions<'a> {
+    chain: &'a SpatialChain,
+    ws: &'a mut SpatialWorkspace,
+    q: &'a [f64],
+}
+
+impl pulp::WithSimd for Positions<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        update_positions_impl(self.chain, self.ws, self.q);
+    }
+}
+
+#[inline(always)]
+fn update_positions_impl(chain: &SpatialChain, ws: &mut SpatialWorkspace, q: &[f64]) {
+    // The sines and cosines first: a libm call inside the frame loop would spill every live
+    // vector register around it (none is callee-saved) and sit on the loop's critical path.
+    let mut sin_cos = [(0.0, 1.0); MAX_SPATIAL_DOF];
+    for ((sc, joint), qi) in sin_cos.iter_mut().zip(&chain.joints).zip(q) {
+        if joint.kind == JointKind::Revolute {
+            *sc = qi.sin_cos();
+        }
+    }
     let mut r = Matrix3::identity();
     let mut p = Vector3::zeros();
     let frames = ws
@@ -34,8 +62,7 @@ pub(crate) fn update_positions(chain: &SpatialChain, ws: &mut SpatialWorkspace, 
         .iter_mut()
         .zip(ws.origin.iter_mut())
         .zip(ws.axis.iter_mut())
-        .zip(ws.com.iter_mut())
-        .zip(ws.inertia.iter_mut());
+        .zip(ws.com.iter_mut());
     let model = chain
         .joints
         .iter()
@@ -43,28 +70,24 @@ pub(crate) fn update_positions(chain: &SpatialChain, ws: &mut SpatialWorkspace, 
         .zip(&chain.origin_rot)
         .zip(&chain.axis_cross)
         .zip(&chain.axis_cross2)
-        .zip(q);
-    for (((((rot, origin), axis), com), inertia), (((((joint, op), or), ax), ax2), &qi)) in
+        .zip(q.iter().zip(&sin_cos));
+    for ((((rot, origin), axis), com), (((((joint, op), or), ax), ax2), (&qi, &(s, c)))) in
         frames.zip(model)
     {
         p += r * op;
         r *= or;
         let z = r * joint.axis;
         match joint.kind {
-            JointKind::Revolute => {
-                let (s, c) = qi.sin_cos();
-                match coordinate_axis(&joint.axis) {
-                    Some((k, sign)) => r = rotate_columns(&r, k, sign * s, c),
-                    None => r *= Matrix3::identity() + ax * s + ax2 * (1.0 - c),
-                }
-            }
+            JointKind::Revolute => match coordinate_axis(&joint.axis) {
+                Some((k, sign)) => r = rotate_columns(&r, k, sign * s, c),
+                None => r *= Matrix3::identity() + ax * s + ax2 * (1.0 - c),
+            },
             JointKind::Prismatic => p += z * qi,
         }
         *rot = r;
         *origin = p;
         *axis = z;
         *com = p + r * joint.body.com;
-        *inertia = rotated_inertia(&r, &joint.body.inertia);
     }
     ws.tip_pos = p + r * chain.tip.translation.vector;
     ws.tip_rot = r * chain.tip_rot;
@@ -79,9 +102,24 @@ pub(crate) fn update_positions(chain: &SpatialChain, ws: &mut SpatialWorkspace, 
     }
     ws.q.copy_from_slice(q);
     ws.bodies_current = false;
+    ws.inertias_current = false;
+}
+
+/// The world inertias Iᵢ = Rᵢ Īᵢ Rᵢᵀ about the centres of mass (after [`update_positions`];
+/// once per configuration: the kinematics alone never need them, and the RNEA applies
+/// Īᵢ in the body frame instead).
+pub(crate) fn fill_world_inertias(chain: &SpatialChain, ws: &mut SpatialWorkspace) {
+    if ws.inertias_current {
+        return;
+    }
+    for ((inertia, r), joint) in ws.inertia.iter_mut().zip(&ws.rot).zip(&chain.joints) {
+        *inertia = rotated_inertia(r, &joint.body.inertia);
+    }
+    ws.inertias_current = true;
 }
 
 /// `Some((k, ±1))` when `a` is exactly ±eₖ.
+#[inline(always)]
 fn coordinate_axis(a: &Vector3<f64>) -> Option<(usize, f64)> {
     match (a.x, a.y, a.z) {
         (x, 0.0, 0.0) if x.abs() == 1.0 => Some((0, x)),
@@ -95,6 +133,7 @@ fn coordinate_axis(a: &Vector3<f64>) -> Option<(usize, f64)> {
 /// becomes c·Rₐ + s·R_b and column b becomes c·R_b − s·Rₐ; column k stays. (Built by value
 /// with constant column indices: storing columns at a run-time index and reloading the
 /// matrix stalls store forwarding.)
+#[inline(always)]
 fn rotate_columns(r: &Matrix3<f64>, k: usize, s: f64, c: f64) -> Matrix3<f64> {
     let (r0, r1, r2) = (
         r.fixed_view::<3, 1>(0, 0).into_owned(),
@@ -108,7 +147,9 @@ fn rotate_columns(r: &Matrix3<f64>, k: usize, s: f64, c: f64) -> Matrix3<f64> {
     }
 }
 
-/// R Ī Rᵀ from T = R Ī: the six entries of the upper triangle, mirrored.
+/// R Ī Rᵀ from T = R Ī: the six entries of the upper triangle, mirrored (so it is exactly
+/// symmetric).
+#[inline(always)]
 fn rotated_inertia(r: &Matrix3<f64>, body: &Matrix3<f64>) -> Matrix3<f64> {
     let t = r * body;
     let e =

@@ -29,6 +29,7 @@ pub mod dynamics;
 pub mod kinematics;
 pub mod model;
 mod rnea;
+mod simd;
 pub mod urdf;
 pub mod workspace;
 

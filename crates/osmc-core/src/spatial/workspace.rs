@@ -16,7 +16,8 @@ pub struct SpatialWorkspace {
     pub(crate) origin: Vec<Vector3<f64>>,
     /// Joint axes zᵢ in the world.
     pub(crate) axis: Vec<Vector3<f64>>,
-    /// Centres of mass cᵢ and inertias Rᵢ Īᵢ Rᵢᵀ in the world.
+    /// Centres of mass cᵢ and inertias Rᵢ Īᵢ Rᵢᵀ in the world (the inertias filled on
+    /// demand: `inertias_current`).
     pub(crate) com: Vec<Vector3<f64>>,
     pub(crate) inertia: Vec<Matrix3<f64>>,
     /// The tip frame.
@@ -36,6 +37,8 @@ pub struct SpatialWorkspace {
     pub(crate) body_jw_dot: Vec<Vector3<f64>>,
     /// Whether `body_jv`/`body_jw` belong to the current positions.
     pub(crate) bodies_current: bool,
+    /// Whether `inertia` belongs to the current positions.
+    pub(crate) inertias_current: bool,
     /// RNEA scratch: each body's inertial force fᵢ and its moment about the world origin.
     pub(crate) accel: Vec<Vector3<f64>>,
     pub(crate) force: Vec<Vector3<f64>>,
@@ -84,6 +87,7 @@ impl SpatialWorkspace {
             body_jv_dot: v(n * n),
             body_jw_dot: v(n * n),
             bodies_current: false,
+            inertias_current: false,
             accel: v(n),
             force: v(n),
             jacobian: DMatrix::zeros(6, n),
