@@ -18,9 +18,9 @@ use crate::spatial::model::{JointKind, MAX_SPATIAL_DOF, SpatialChain};
 use crate::spatial::workspace::SpatialWorkspace;
 use nalgebra::{DMatrix, Matrix3, Matrix4, Vector3};
 
-/// Fills the body frames, axes, centres of mass, the tip frame and the tip Jacobian for `q`
-/// (unchecked; callers validate); the world inertias follow on demand
-/// ([`fill_world_inertias`]).
+/// Fills the body frames, axes, centres of mass and the tip frame for `q` (unchecked;
+/// callers validate); the tip Jacobian ([`fill_jacobian`]) and the world inertias
+/// ([`fill_world_inertias`]) follow on demand.
 ///
 /// A revolute joint whose axis is a coordinate axis ±eₖ (every joint of the shipped arms)
 /// rotates two columns of the frame in place, R·Rot(±eₖ, q): 12 products where the
@@ -91,6 +91,15 @@ fn update_positions_impl(chain: &SpatialChain, ws: &mut SpatialWorkspace, q: &[f
     }
     ws.tip_pos = p + r * chain.tip.translation.vector;
     ws.tip_rot = r * chain.tip_rot;
+    ws.q.copy_from_slice(q);
+    ws.bodies_current = false;
+    ws.inertias_current = false;
+}
+
+/// The tip frame Jacobian into `ws.jacobian` (after [`update_positions`]; the dynamics
+/// never need it, so only `jacobian`, `jacobian_dot` and the positions stage fill it, as
+/// for the planar chain).
+pub(crate) fn fill_jacobian(chain: &SpatialChain, ws: &mut SpatialWorkspace) {
     let columns = ws.jacobian.as_mut_slice().chunks_exact_mut(6);
     for (((col, joint), z), o) in columns.zip(&chain.joints).zip(&ws.axis).zip(&ws.origin) {
         let (lin, ang) = match joint.kind {
@@ -100,9 +109,6 @@ fn update_positions_impl(chain: &SpatialChain, ws: &mut SpatialWorkspace, q: &[f
         col[..3].copy_from_slice(lin.as_slice());
         col[3..].copy_from_slice(ang.as_slice());
     }
-    ws.q.copy_from_slice(q);
-    ws.bodies_current = false;
-    ws.inertias_current = false;
 }
 
 /// The world inertias Iᵢ = Rᵢ Īᵢ Rᵢᵀ about the centres of mass (after [`update_positions`];
@@ -245,6 +251,7 @@ pub fn jacobian<'w>(
     q: &[f64],
 ) -> Result<&'w DMatrix<f64>> {
     frame_pose(chain, ws, q)?;
+    fill_jacobian(chain, ws);
     Ok(&ws.jacobian)
 }
 
@@ -255,7 +262,7 @@ pub fn jacobian_dot<'w>(
     q: &[f64],
     qd: &[f64],
 ) -> Result<&'w DMatrix<f64>> {
-    frame_pose(chain, ws, q)?;
+    jacobian(chain, ws, q)?;
     check_vec("qd", qd, chain.dof())?;
     update_velocities(chain, ws, qd);
     Ok(&ws.jacobian_dot)

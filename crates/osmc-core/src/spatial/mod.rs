@@ -141,6 +141,7 @@ impl RobotModel for SpatialChain {
     }
     fn stage_positions(&self, ws: &mut SpatialWorkspace, q: &[f64]) {
         kinematics::update_positions(self, ws, q);
+        kinematics::fill_jacobian(self, ws);
     }
     fn staged_task_pose(&self, ws: &SpatialWorkspace, task: &impl TaskSpace, out: &mut [f64]) {
         let mut pose = [0.0; 6];

@@ -43,7 +43,8 @@ pub struct SpatialWorkspace {
     pub(crate) accel: Vec<Vector3<f64>>,
     pub(crate) force: Vec<Vector3<f64>>,
     /// Tip frame Jacobian, rows (v_x, v_y, v_z, ω_x, ω_y, ω_z) in world-aligned axes at the
-    /// tip origin (Pinocchio's LOCAL_WORLD_ALIGNED): 6 × n.
+    /// tip origin (Pinocchio's LOCAL_WORLD_ALIGNED): 6 × n; filled by `kinematics::jacobian`,
+    /// `kinematics::jacobian_dot` and the positions stage (not by the dynamics calls).
     pub jacobian: DMatrix<f64>,
     /// Its time derivative J̇(q, q̇): 6 × n.
     pub jacobian_dot: DMatrix<f64>,
