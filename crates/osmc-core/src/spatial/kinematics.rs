@@ -15,6 +15,7 @@
 
 use crate::error::{Result, check_vec};
 use crate::spatial::model::{JointKind, MAX_SPATIAL_DOF, SpatialChain};
+use crate::spatial::sincos::sin_cos_all;
 use crate::spatial::workspace::SpatialWorkspace;
 use nalgebra::{DMatrix, Matrix3, Matrix4, Vector3};
 
@@ -47,14 +48,11 @@ impl pulp::WithSimd for Positions<'_> {
 
 #[inline(always)]
 fn update_positions_impl(chain: &SpatialChain, ws: &mut SpatialWorkspace, q: &[f64]) {
-    // The sines and cosines first: a libm call inside the frame loop would spill every live
-    // vector register around it (none is callee-saved) and sit on the loop's critical path.
-    let mut sin_cos = [(0.0, 1.0); MAX_SPATIAL_DOF];
-    for ((sc, joint), qi) in sin_cos.iter_mut().zip(&chain.joints).zip(q) {
-        if joint.kind == JointKind::Revolute {
-            *sc = qi.sin_cos();
-        }
-    }
+    // The sines and cosines first, all at once (vectorised across joints; prismatic joints'
+    // are computed and ignored): a libm call inside the frame loop would spill every live
+    // vector register around it (none is callee-saved) and sit on the critical path.
+    let (mut sin, mut cos) = ([0.0; MAX_SPATIAL_DOF], [0.0; MAX_SPATIAL_DOF]);
+    sin_cos_all(q, &mut sin, &mut cos);
     let mut r = Matrix3::identity();
     let mut p = Vector3::zeros();
     let frames = ws
@@ -70,8 +68,8 @@ fn update_positions_impl(chain: &SpatialChain, ws: &mut SpatialWorkspace, q: &[f
         .zip(&chain.origin_rot)
         .zip(&chain.axis_cross)
         .zip(&chain.axis_cross2)
-        .zip(q.iter().zip(&sin_cos));
-    for ((((rot, origin), axis), com), (((((joint, op), or), ax), ax2), (&qi, &(s, c)))) in
+        .zip(q.iter().zip(sin.iter().zip(&cos)));
+    for ((((rot, origin), axis), com), (((((joint, op), or), ax), ax2), (&qi, (&s, &c)))) in
         frames.zip(model)
     {
         p += r * op;

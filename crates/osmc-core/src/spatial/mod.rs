@@ -30,6 +30,7 @@ pub mod kinematics;
 pub mod model;
 mod rnea;
 mod simd;
+mod sincos;
 pub mod urdf;
 pub mod workspace;
 
