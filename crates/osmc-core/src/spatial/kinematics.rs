@@ -74,9 +74,13 @@ fn update_positions_impl(chain: &SpatialChain, ws: &mut SpatialWorkspace, q: &[f
     {
         p += r * op;
         r *= or;
-        let z = r * joint.axis;
+        let aligned = coordinate_axis(&joint.axis);
+        let z = match aligned {
+            Some((k, sign)) => column(&r, k) * sign,
+            None => r * joint.axis,
+        };
         match joint.kind {
-            JointKind::Revolute => match coordinate_axis(&joint.axis) {
+            JointKind::Revolute => match aligned {
                 Some((k, sign)) => r = rotate_columns(&r, k, sign * s, c),
                 None => r *= Matrix3::identity() + ax * s + ax2 * (1.0 - c),
             },
@@ -89,7 +93,6 @@ fn update_positions_impl(chain: &SpatialChain, ws: &mut SpatialWorkspace, q: &[f
     }
     ws.tip_pos = p + r * chain.tip.translation.vector;
     ws.tip_rot = r * chain.tip_rot;
-    ws.q.copy_from_slice(q);
     ws.bodies_current = false;
     ws.inertias_current = false;
 }
@@ -130,6 +133,16 @@ fn coordinate_axis(a: &Vector3<f64>) -> Option<(usize, f64)> {
         (0.0, y, 0.0) if y.abs() == 1.0 => Some((1, y)),
         (0.0, 0.0, z) if z.abs() == 1.0 => Some((2, z)),
         _ => None,
+    }
+}
+
+/// Column k of R (R eₖ, the world axis of a joint along eₖ, without the product).
+#[inline(always)]
+fn column(r: &Matrix3<f64>, k: usize) -> Vector3<f64> {
+    match k {
+        0 => r.fixed_view::<3, 1>(0, 0).into_owned(),
+        1 => r.fixed_view::<3, 1>(0, 1).into_owned(),
+        _ => r.fixed_view::<3, 1>(0, 2).into_owned(),
     }
 }
 

@@ -59,7 +59,6 @@ pub struct SpatialWorkspace {
     /// Joint accelerations of the last forward-dynamics call.
     pub qdd: DVector<f64>,
     pub(crate) chol: DMatrix<f64>,
-    pub(crate) q: Vec<f64>,
     /// n zeros (q̈ = 0 for the bias forces).
     pub(crate) zeros: Vec<f64>,
 }
@@ -99,7 +98,6 @@ impl SpatialWorkspace {
             tau: DVector::zeros(n),
             qdd: DVector::zeros(n),
             chol: DMatrix::zeros(n, n),
-            q: vec![0.0; n],
             zeros: vec![0.0; n],
         }
     }
