@@ -24,9 +24,13 @@
 //! # Ok::<(), osmc_core::OsmcError>(())
 //! ```
 
+mod crba;
 pub mod dynamics;
 pub mod kinematics;
 pub mod model;
+mod rnea;
+mod simd;
+mod sincos;
 pub mod urdf;
 pub mod workspace;
 
@@ -138,6 +142,7 @@ impl RobotModel for SpatialChain {
     }
     fn stage_positions(&self, ws: &mut SpatialWorkspace, q: &[f64]) {
         kinematics::update_positions(self, ws, q);
+        kinematics::fill_jacobian(self, ws);
     }
     fn staged_task_pose(&self, ws: &SpatialWorkspace, task: &impl TaskSpace, out: &mut [f64]) {
         let mut pose = [0.0; 6];
@@ -150,7 +155,7 @@ impl RobotModel for SpatialChain {
         kinematics::update_velocities(self, ws, qd);
     }
     fn stage_mass(&self, ws: &mut SpatialWorkspace) {
-        dynamics::fill_mass(self, ws);
+        crba::fill_mass(self, ws);
     }
     fn stage_coriolis(&self, ws: &mut SpatialWorkspace) {
         dynamics::fill_coriolis(self, ws);

@@ -16,7 +16,8 @@ pub struct SpatialWorkspace {
     pub(crate) origin: Vec<Vector3<f64>>,
     /// Joint axes zᵢ in the world.
     pub(crate) axis: Vec<Vector3<f64>>,
-    /// Centres of mass cᵢ and inertias Rᵢ Īᵢ Rᵢᵀ in the world.
+    /// Centres of mass cᵢ and inertias Rᵢ Īᵢ Rᵢᵀ in the world (the inertias filled on
+    /// demand: `inertias_current`).
     pub(crate) com: Vec<Vector3<f64>>,
     pub(crate) inertia: Vec<Matrix3<f64>>,
     /// The tip frame.
@@ -36,13 +37,14 @@ pub struct SpatialWorkspace {
     pub(crate) body_jw_dot: Vec<Vector3<f64>>,
     /// Whether `body_jv`/`body_jw` belong to the current positions.
     pub(crate) bodies_current: bool,
-    /// RNEA scratch: angular and linear accelerations, forces and moments.
-    pub(crate) alpha: Vec<Vector3<f64>>,
+    /// Whether `inertia` belongs to the current positions.
+    pub(crate) inertias_current: bool,
+    /// RNEA scratch: each body's inertial force fᵢ and its moment about the world origin.
     pub(crate) accel: Vec<Vector3<f64>>,
     pub(crate) force: Vec<Vector3<f64>>,
-    pub(crate) moment: Vec<Vector3<f64>>,
     /// Tip frame Jacobian, rows (v_x, v_y, v_z, ω_x, ω_y, ω_z) in world-aligned axes at the
-    /// tip origin (Pinocchio's LOCAL_WORLD_ALIGNED): 6 × n.
+    /// tip origin (Pinocchio's LOCAL_WORLD_ALIGNED): 6 × n; filled by `kinematics::jacobian`,
+    /// `kinematics::jacobian_dot` and the positions stage (not by the dynamics calls).
     pub jacobian: DMatrix<f64>,
     /// Its time derivative J̇(q, q̇): 6 × n.
     pub jacobian_dot: DMatrix<f64>,
@@ -57,7 +59,6 @@ pub struct SpatialWorkspace {
     /// Joint accelerations of the last forward-dynamics call.
     pub qdd: DVector<f64>,
     pub(crate) chol: DMatrix<f64>,
-    pub(crate) q: Vec<f64>,
     /// n zeros (q̈ = 0 for the bias forces).
     pub(crate) zeros: Vec<f64>,
 }
@@ -86,10 +87,9 @@ impl SpatialWorkspace {
             body_jv_dot: v(n * n),
             body_jw_dot: v(n * n),
             bodies_current: false,
-            alpha: v(n),
+            inertias_current: false,
             accel: v(n),
-            force: v(n + 1),
-            moment: v(n + 1),
+            force: v(n),
             jacobian: DMatrix::zeros(6, n),
             jacobian_dot: DMatrix::zeros(6, n),
             mass: DMatrix::zeros(n, n),
@@ -98,7 +98,6 @@ impl SpatialWorkspace {
             tau: DVector::zeros(n),
             qdd: DVector::zeros(n),
             chol: DMatrix::zeros(n, n),
-            q: vec![0.0; n],
             zeros: vec![0.0; n],
         }
     }
