@@ -106,3 +106,23 @@ def test_cli_bad_config_exit_code_2_names_key(tmp_path):
     res = _cli("train", str(_write(tmp_path, GOOD)), "--set", "epochs=abc", "--out", str(tmp_path / "o"))
     assert res.returncode == 2
     assert "'epochs'" in res.stderr
+
+
+def test_threads_default_to_the_physical_cores(tmp_path):
+    from osmc_trainer.config import physical_cores
+
+    # A fake sysfs: CPUs 0/2 and 1/3 are hyper-thread siblings of two cores, CPU 4 has no topology file.
+    for cpu, siblings in {0: "0,2", 1: "1,3", 2: "0,2", 3: "1,3"}.items():
+        d = tmp_path / f"cpu{cpu}" / "topology"
+        d.mkdir(parents=True)
+        (d / "thread_siblings_list").write_text(siblings + "\n")
+    assert physical_cores({0, 1, 2, 3}, tmp_path) == 2
+    assert physical_cores({0, 2}, tmp_path) == 1  # affinity to one core's two threads
+    assert physical_cores({0, 1, 2, 3, 4}, tmp_path) == 3  # no topology: the CPU counts as a core
+    assert physical_cores(set(), tmp_path) == 1
+    # The default config takes this machine's count (of the CPUs the process may use).
+    assert TrainConfig().threads == physical_cores() >= 1
+    assert physical_cores() <= len(os.sched_getaffinity(0))
+    # The speed run measures the shipped default: its config sets no thread count.
+    speed = Path(__file__).resolve().parents[1] / "configs" / "speed_4dof_xy_hyper.toml"
+    assert TrainConfig.load(speed).threads == physical_cores()

@@ -155,3 +155,59 @@ def test_device_auto_trains_on_what_torch_has_and_cuda_without_gpu_is_refused():
     if not torch.cuda.is_available():
         with pytest.raises(ConfigError, match="'device'.*no CUDA device"):
             train(tiny(epochs=1, device="cuda"), progress=False)
+
+
+STEP_FAULTS = """
+import resource, sys, torch
+from osmc_trainer.train import keep_freed_memory
+from osmc_trainer.model import CoordinateMLP
+from osmc_trainer.loss import orthogonality_loss
+if sys.argv[1] == "keep":
+    assert keep_freed_memory()
+torch.set_num_threads(1)
+torch.manual_seed(0)
+model = CoordinateMLP(4, 2, [1024, 512])
+opt = torch.optim.Adam(model.parameters(), lr=1e-3, fused=True)
+q, j = torch.rand(100, 4) * 6 - 3, torch.randn(100, 2, 4)
+def step():
+    opt.zero_grad(set_to_none=True)
+    orthogonality_loss(j, model.jacobian(q), None, "thesis", "l2", 1.0).backward()
+    opt.step()
+for _ in range(10):
+    step()
+before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+for _ in range(20):
+    step()
+print((resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before) / 20)
+"""
+
+
+def test_freed_step_memory_is_kept_not_refaulted():
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    if not sys.platform.startswith("linux"):
+        pytest.skip("glibc malloc tuning is Linux-only")
+    # The speed run's step (4-DoF, 1024/512, 100 samples) in a fresh process, whose allocation history
+    # is the trainer's: glibc's defaults return its 0.4-2 MB blocks to the OS and fault them in again
+    # (570-840 minor page faults per step measured); keep_freed_memory() keeps them for the next step.
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1] / "src"))
+    def faults(mode: str) -> float:
+        out = subprocess.run([sys.executable, "-c", STEP_FAULTS, mode], env=env, capture_output=True, text=True, check=True)
+        return float(out.stdout.split()[-1])
+
+    kept, default = faults("keep"), faults("default")
+    assert kept < 5, f"{kept} minor page faults per step with keep_freed_memory() (glibc's defaults: {default})"
+
+
+def test_results_do_not_depend_on_the_speed_settings():
+    # A constant lr runs without a scheduler; a "decay" from lr to lr_final = lr runs through LambdaLR
+    # with factor 1: the same numbers, bit for bit.
+    cfg = tiny(epochs=2, lr_final=None)
+    a = train(cfg, progress=False)
+    b = train(cfg.replace(lr_final=cfg.lr, lr_schedule="exponential"), progress=False)
+    for pa, pb in zip(a.model.parameters(), b.model.parameters()):
+        assert torch.equal(pa, pb)
+    assert [r["val_loss"] for r in a.rows] == [r["val_loss"] for r in b.rows]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import tomllib
 import types
 import typing
@@ -91,8 +92,11 @@ class TrainConfig:
     self_weight: float = 0.1
     #: Seed for the weights (torch) and, derived per epoch, for the osmc sampler.
     seed: int = 0
-    #: torch intra-op threads (the machine has 2 shared cores).
-    threads: int = 2
+    #: torch intra-op threads; default: the physical cores this process may run on (physical_cores()).
+    #: One thread per core is fastest on an idle machine (4-DoF speed run: 97 vs 63 steps/s with 2 vs
+    #: 1 threads on 2 cores); hyper-threads add nothing to these GEMMs. On a machine busy with other
+    #: jobs use fewer (`--set threads=1`): each parallel op waits for its slowest thread.
+    threads: int = field(default_factory=lambda: physical_cores())
     #: Arithmetic of the training steps: "float32", or "bf16" (autocast of the network's matrix
     #: products to bfloat16; validation, evaluation and export stay float32).
     precision: str = "float32"
@@ -251,6 +255,29 @@ class TrainConfig:
 
 
 # ---------------------------------------------------------------------- helpers
+#: Linux's CPU topology; a parameter of physical_cores() so that tests can give a fake one.
+SYSFS_CPU = Path("/sys/devices/system/cpu")
+
+
+def physical_cores(cpus: set[int] | None = None, sysfs: Path = SYSFS_CPU) -> int:
+    """Physical cores among ``cpus`` (default: the CPUs this process may run on, its affinity mask),
+    hyper-thread siblings counted once, from the Linux topology files; without them (another OS) every
+    CPU counts as a core (os.cpu_count()). At least 1."""
+    if cpus is None:
+        try:
+            cpus = os.sched_getaffinity(0)
+        except (AttributeError, OSError):  # not Linux
+            return max(1, os.cpu_count() or 1)
+    cores = set()
+    for cpu in cpus:
+        try:
+            # Siblings of one core share this list ("0,2" or "0-1"); a core without SMT lists itself.
+            cores.add((sysfs / f"cpu{cpu}" / "topology" / "thread_siblings_list").read_text().strip())
+        except OSError:
+            cores.add(str(cpu))
+    return max(1, len(cores))
+
+
 def task_letters(task: str, robot: str = "planar") -> list[str]:
     """Split a task string into its axes: "xyphi" → ["x", "y", "phi"] (planar), "xyz" → ["x", "y", "z"]
     and "pose" → x, y, z, rx, ry, rz (spatial); raise on anything else."""

@@ -60,18 +60,21 @@ class CoordinateMLP(nn.Module):
         """φ_θ(q) for q of shape (K, n) → (K, r)."""
         return self.layers[-1](self._hidden_states(q)[-1])
 
-    def phi_and_jacobian(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """φ_θ(q) (K, r) and N_θ(q) (K, r, n), the Jacobian as the product of layer Jacobians."""
-        states = self._hidden_states(q)
-        phi = self.layers[-1](states[-1])
+    def _jacobian_of_states(self, states: list[torch.Tensor]) -> torch.Tensor:
         # G starts as W_L (r × d_{L-1}) and is pulled back through each tanh layer.
         g = self.layers[-1].weight.unsqueeze(0)  # (1, r, d)
         for layer, h in zip(reversed(self.layers[:-1]), reversed(states)):
             g = (g * (1.0 - h * h).unsqueeze(1)) @ layer.weight  # (K, r, d_prev)
-        return phi, g * self.scale
+        return g * self.scale
+
+    def phi_and_jacobian(self, q: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """φ_θ(q) (K, r) and N_θ(q) (K, r, n), the Jacobian as the product of layer Jacobians."""
+        states = self._hidden_states(q)
+        return self.layers[-1](states[-1]), self._jacobian_of_states(states)
 
     def jacobian(self, q: torch.Tensor) -> torch.Tensor:
-        return self.phi_and_jacobian(q)[1]
+        """N_θ(q) alone: the loss needs no φ, so the training step skips the output layer's forward."""
+        return self._jacobian_of_states(self._hidden_states(q))
 
     def normalisation(self) -> dict[str, list[float]] | None:
         if not self.normalised:
