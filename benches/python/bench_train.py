@@ -14,7 +14,14 @@ Each figure is the best of ``--repeats`` timed blocks of ``--steps`` steps after
 median: on a shared machine the slow blocks are other jobs). Ratios are against the autograd-rows
 transcription run in the same process. Measure on an idle machine (load average < 1).
 
+With ``--whole-run`` it times instead the whole training loop of ``trainer/configs/speed_4dof_xy_hyper.toml``
+(5000 steps with the per-epoch sampling, validation and logging) through ``osmc_trainer.train.train`` at the
+config's settings (``--set key=value`` overrides them, e.g. ``--set precision=bf16``), and prints the wall
+time beside the load average before and after. To compare two versions of the trainer, run each with
+``PYTHONPATH=<its trainer/src>`` alternately.
+
 Usage: python benches/python/bench_train.py [--threads 2] [--steps 50] [--repeats 5] [--omp-wait-policy=default|active|passive]
+       python benches/python/bench_train.py --whole-run [--set key=value ...]
 """
 
 from __future__ import annotations
@@ -37,7 +44,8 @@ import torch  # noqa: E402
 import osmc  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "trainer" / "src"))
+if not os.environ.get("PYTHONPATH"):  # an explicit PYTHONPATH chooses the trainer under test
+    sys.path.insert(0, str(ROOT / "trainer" / "src"))
 
 from osmc_trainer.loss import orthogonality_loss  # noqa: E402
 from osmc_trainer.model import CoordinateMLP  # noqa: E402
@@ -129,7 +137,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--omp-wait-policy", choices=("default", "active", "passive"), default="default",
                     help="OMP_WAIT_POLICY for this process (write it as --omp-wait-policy=X; read before torch loads)")
+    ap.add_argument("--whole-run", action="store_true", help="time the whole speed run through train() instead of single steps")
+    ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="with --whole-run: override a config key")
     args = ap.parse_args(argv)
+    if args.whole_run:
+        return whole_run(args.overrides)
     torch.set_num_threads(args.threads)
     torch.set_flush_denormal(True)
     q, j = data()
@@ -143,6 +155,22 @@ def main(argv: list[str] | None = None) -> int:
     print("| step | steps/s | 5000 steps (s) | × baseline |\n|---|---|---|---|")
     for name, rate in rows:
         print(f"| {name} | {rate:.1f} | {5000 / rate:.1f} | {rate / base:.2f} |")
+    return 0
+
+
+def whole_run(overrides: list[str]) -> int:
+    """The speed run's whole training loop (train(), without evaluation and files), timed once."""
+    import osmc_trainer
+    from osmc_trainer.config import TrainConfig
+    from osmc_trainer.train import train
+
+    cfg = TrainConfig.load(ROOT / "trainer" / "configs" / "speed_4dof_xy_hyper.toml", overrides)
+    before = os.getloadavg()
+    res = train(cfg, None, progress=False)
+    after = os.getloadavg()
+    print(f"whole run ({osmc_trainer.__file__}): {cfg.epochs * cfg.steps_per_epoch} steps, {cfg.threads} threads, {cfg.precision}: "
+          f"{res.wall_time_s:.1f} s ({res.steps_per_s:.1f} steps/s); final train loss {res.final_train_loss:.4e}, "
+          f"val loss {res.final_val_loss:.4e}; load average before {before[0]:.2f} / {before[1]:.2f}, after {after[0]:.2f} / {after[1]:.2f}")
     return 0
 
 
