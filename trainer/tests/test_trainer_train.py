@@ -199,7 +199,9 @@ def test_freed_step_memory_is_kept_not_refaulted():
         return float(out.stdout.split()[-1])
 
     kept, default = faults("keep"), faults("default")
-    assert kept < 5, f"{kept} minor page faults per step with keep_freed_memory() (glibc's defaults: {default})"
+    # Kept: 0-26 faults per step over repeated runs (pages Python's own allocator or the libraries map
+    # and unmap), against 570-840 with glibc's defaults.
+    assert kept < 100, f"{kept} minor page faults per step with keep_freed_memory() (glibc's defaults: {default})"
 
 
 def test_results_do_not_depend_on_the_speed_settings():

@@ -67,7 +67,7 @@ def keep_freed_memory() -> bool:
     (1024/512 network, 100 samples). Under glibc's adaptive defaults such blocks are mmap'ed and
     unmapped, or trimmed off the heap top, again and again: 400–860 minor page faults per step on the
     4-DoF speed run (trainer/configs/speed_4dof_xy_hyper.toml), each a zeroed page, and with two threads
-    every unmap also interrupts the other core (TLB shootdown). Fixed thresholds stop that: 0.1 faults
+    every unmap also interrupts the other core (TLB shootdown). Fixed thresholds stop that: 0–26 faults
     per step, 11–13 % less CPU time per step with 1 thread, bit-equal results. Process-wide, like the
     torch thread settings beside it; True if applied, False where malloc is not glibc's (nothing done)."""
     if not sys.platform.startswith("linux"):
