@@ -159,7 +159,7 @@ def part_sweep(R: Any, rep: Any, s: Any, osmc_bin: Path | None, fast: bool) -> N
         plot.plot_sweep(t, rep.fig_dir / fig, title=f"osmc sweep {SWEEP_SCENARIO} --samples {samples} --spread {SWEEP_SPREAD}")
     c = t["coupling_per_rad"][t["ok"] & np.isfinite(t["coupling_per_rad"])]
     left = int((t["left_domain"] == 1.0).sum())
-    thr = re.search(r"([\d.]+) s wall on (\d+) threads \(([\d.]+) runs/s", p.stdout)
+    thr = re.search(r"([\d.]+) s wall on (\d+) threads: ([\d.]+) runs/s", p.stdout)
     s.row(f"experiment (b) from {samples} starts within ±{SWEEP_SPREAD} rad of its own (`osmc sweep`)",
           "the coupling across the domain, not on one schedule",
           f"task deviation per rad in the ξ-only phases: median {R.fmt(float(np.median(c)))}, p95 {R.fmt(float(np.percentile(c, 95)))}, "

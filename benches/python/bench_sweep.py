@@ -49,8 +49,11 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=0)
     args = ap.parse_args()
     print(f"load average {os.getloadavg()[0]:.2f}; {args.scenario}, {args.duration} s per run")
-    first = osmc.simulate_many(args.scenario, samples=args.samples, spread=args.spread, duration=args.duration, jobs=1 if args.samples <= 1 else args.jobs)
-    q0 = first["q0"]
+    # The scenario's start (a one-run sweep of 0.1 s), then uniform offsets of ±spread per joint.
+    start = osmc.simulate_many(args.scenario, samples=1, duration=0.1)["q0"][0]
+    rng = np.random.default_rng(0)
+    q0 = start + rng.uniform(-args.spread, args.spread, (args.samples, len(start)))
+    q0[0] = start
     text = Path(args.scenario).read_text()
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
