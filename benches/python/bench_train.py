@@ -4,8 +4,9 @@
 The step is the thesis's hyper-parameter setting (sec. 5.3): 4-DoF arm, task xy, 1024/512 neurons,
 100 samples, loss eq. 5.10 (thesis normalisation, l2, self term weight 1), one Adam step. Timed:
 
-* ``trainer``: osmc_trainer's step as train.py runs it (N by the layer-Jacobian product of model.py,
-  fused Adam), in float32 and with bf16 autocast;
+* ``trainer``: osmc_trainer's step as train.py runs it (``train.TrainingStep``: N by the layer-Jacobian
+  product of model.py, fused Adam), in float32, in float32 through torch.compile (the compilation is
+  outside the timed blocks: its warm-up steps) and with bf16 autocast;
 * ``plain, autograd rows``: the transcription most users write — ``nn.Sequential``, N row by row with
   ``torch.autograd.grad(..., create_graph=True)``, the same loss, ``torch.optim.Adam``;
 * ``plain, vmap(jacrev)``: the torch.func idiom for per-sample Jacobians.
@@ -48,7 +49,9 @@ if not os.environ.get("PYTHONPATH"):  # an explicit PYTHONPATH chooses the train
     sys.path.insert(0, str(ROOT / "trainer" / "src"))
 
 from osmc_trainer.loss import orthogonality_loss  # noqa: E402
+from osmc_trainer.data import Batch  # noqa: E402
 from osmc_trainer.model import CoordinateMLP  # noqa: E402
+from osmc_trainer.train import TrainingStep  # noqa: E402
 
 N, R, HIDDEN, SAMPLES = 4, 2, [1024, 512], 100
 
@@ -63,19 +66,14 @@ def loss_of(j: torch.Tensor, n: torch.Tensor) -> torch.Tensor:
     return orthogonality_loss(j, n, None, "thesis", "l2", 1.0)
 
 
-def trainer_step(q: torch.Tensor, j: torch.Tensor, bf16: bool):
+def trainer_step(q: torch.Tensor, j: torch.Tensor, bf16: bool, compiled: bool = False):
+    """The trainer's own step (train.TrainingStep, as train() runs it) on the bench's batch."""
     torch.manual_seed(0)
     model = CoordinateMLP(N, R, HIDDEN)
     opt = torch.optim.Adam(model.parameters(), lr=1e-3, fused=True)
-
-    def step() -> None:
-        opt.zero_grad(set_to_none=True)
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
-            n = model.jacobian(q)
-        loss_of(j, n.float()).backward()
-        opt.step()
-
-    return step
+    step = TrainingStep(model, opt, lambda jj, n, a: loss_of(jj, n), bf16=bf16, compile_step=compiled)
+    batch = Batch(q, j, None)
+    return lambda: step(batch)
 
 
 def plain_sequential() -> torch.nn.Module:
@@ -151,6 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = [("plain, autograd rows (baseline)", base),
             ("plain, vmap(jacrev)", best_rate(plain_vmap_step(q, j), args.steps, args.repeats)),
             ("trainer, float32", best_rate(trainer_step(q, j, False), args.steps, args.repeats)),
+            ("trainer, float32, torch.compile", best_rate(trainer_step(q, j, False, True), args.steps, args.repeats)),
             ("trainer, bf16 autocast", best_rate(trainer_step(q, j, True), args.steps, args.repeats))]
     print("| step | steps/s | 5000 steps (s) | × baseline |\n|---|---|---|---|")
     for name, rate in rows:
@@ -168,7 +167,8 @@ def whole_run(overrides: list[str]) -> int:
     before = os.getloadavg()
     res = train(cfg, None, progress=False)
     after = os.getloadavg()
-    print(f"whole run ({osmc_trainer.__file__}): {cfg.epochs * cfg.steps_per_epoch} steps, {cfg.threads} threads, {cfg.precision}: "
+    print(f"whole run ({osmc_trainer.__file__}): {cfg.epochs * cfg.steps_per_epoch} steps, {cfg.threads} threads, {cfg.precision}, "
+          f"{'compiled' if res.record['compiled'] else 'eager'} (compile = {cfg.compile!r}): "
           f"{res.wall_time_s:.1f} s ({res.steps_per_s:.1f} steps/s); final train loss {res.final_train_loss:.4e}, "
           f"val loss {res.final_val_loss:.4e}; load average before {before[0]:.2f} / {before[1]:.2f}, after {after[0]:.2f} / {after[1]:.2f}")
     return 0

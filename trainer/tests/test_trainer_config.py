@@ -71,6 +71,8 @@ def test_unknown_key_refused(tmp_path, text, key):
         ("epochs=0", "epochs"),
         ("lr=-1", "lr"),
         ("device='gpu'", "device"),
+        ("compile='yes'", "compile"),
+        ("compile=true", "compile"),
     ],
 )
 def test_wrong_type_or_value_refused_naming_key(tmp_path, override, key):

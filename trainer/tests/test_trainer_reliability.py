@@ -32,6 +32,9 @@ samples_per_epoch = 64
 val_samples = 64
 eval_samples = 100
 threads = 1
+# What these tests check is the handling of outputs and input; a 100000-epoch run would otherwise
+# compile its step first (compile = "auto"), a minute of nothing to interrupt on a cold cache.
+compile = "off"
 """
 
 

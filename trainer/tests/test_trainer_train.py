@@ -8,7 +8,8 @@ import pytest
 import torch
 
 from osmc_trainer.config import ConfigError, TrainConfig
-from osmc_trainer.train import train
+from osmc_trainer import train as train_module
+from osmc_trainer.train import COMPILE_MIN_STEPS, compiles, train
 
 
 def tiny(**changes) -> TrainConfig:
@@ -155,6 +156,49 @@ def test_device_auto_trains_on_what_torch_has_and_cuda_without_gpu_is_refused():
     if not torch.cuda.is_available():
         with pytest.raises(ConfigError, match="'device'.*no CUDA device"):
             train(tiny(epochs=1, device="cuda"), progress=False)
+
+
+def test_compile_auto_compiles_long_runs_only():
+    cfg = tiny()
+    assert cfg.compile == "auto"
+    assert not compiles(cfg, COMPILE_MIN_STEPS - 1) and compiles(cfg, COMPILE_MIN_STEPS)
+    assert compiles(cfg.replace(compile="on"), 1)
+    assert not compiles(cfg.replace(compile="off"), 10 * COMPILE_MIN_STEPS)
+    assert train(tiny(epochs=1), progress=False).record["compiled"] is False  # 15 steps: eager
+
+
+#: Compiled against eager training: inductor fuses the same float32 operations in another order, so
+#: the runs agree to rounding, which 30 Adam steps at lr 1e-2 amplify to ~1e-6 relative in the loss.
+COMPILED_LOSS_RTOL = 1e-4
+
+
+def test_a_compiled_training_step_follows_the_eager_one():
+    eager = train(tiny(epochs=2, compile="off"), progress=False)
+    compiled = train(tiny(epochs=2, compile="on"), progress=False)
+    assert compiled.record["compiled"] is True, "torch.compile fell back (see the warning)"
+    for a, b in zip(eager.rows, compiled.rows):
+        for key in ("train_loss", "val_loss"):
+            assert b[key] == pytest.approx(a[key], rel=COMPILED_LOSS_RTOL), (key, a, b)
+    for pa, pb in zip(eager.model.parameters(), compiled.model.parameters()):
+        torch.testing.assert_close(pb, pa, rtol=1e-3, atol=1e-5)
+
+
+def test_a_failed_compilation_warns_and_trains_from_the_same_state(monkeypatch):
+    def no_compiler(fn):
+        def fails(*args):
+            raise RuntimeError("InductorError: no C++ compiler found\n(a long traceback)")
+
+        return fails
+
+    monkeypatch.setattr(train_module.torch, "compile", no_compiler)
+    with pytest.warns(RuntimeWarning, match=r"torch.compile of the training step failed \(RuntimeError: InductorError: no C\+\+ compiler found\)"):
+        fell_back = train(tiny(epochs=2, compile="on"), progress=False)
+    assert fell_back.record["compiled"] is False
+    monkeypatch.undo()
+    eager = train(tiny(epochs=2, compile="off"), progress=False)
+    assert [r["val_loss"] for r in fell_back.rows] == [r["val_loss"] for r in eager.rows]  # bit-equal: step 1 was redone
+    for pa, pb in zip(eager.model.parameters(), fell_back.model.parameters()):
+        assert torch.equal(pa, pb)
 
 
 STEP_FAULTS = """

@@ -25,6 +25,9 @@ RESIDUALS = ("l2", "l1", "huber", "logcosh")
 #: Where the training steps run: "cpu", "cuda" (an NVIDIA GPU through torch), or "auto" (cuda when
 #: torch sees one, else cpu). Sampling (osmc), evaluation and export stay on the CPU.
 DEVICES = ("cpu", "cuda", "auto")
+#: Whether the training step goes through torch.compile: "on", "off", or "auto" (on for runs of at
+#: least train.COMPILE_MIN_STEPS steps, where the one-off compilation is paid back).
+COMPILE_MODES = ("auto", "on", "off")
 TASK_LETTERS = ("x", "y", "phi")
 #: The robot models: a planar chain (tasks of x, y, phi) or a spatial chain (osmc.SpatialChain; tasks
 #: of x, y, z, rx, ry, rz, "pose" = all six).
@@ -102,6 +105,12 @@ class TrainConfig:
     precision: str = "float32"
     #: Device of the training steps (DEVICES); "auto" uses a GPU where torch finds one.
     device: str = "auto"
+    #: torch.compile of the training step (COMPILE_MODES): the loss and its backward as fused kernels,
+    #: ≈ 15 % less time per step on a CPU, for a one-off compilation of ≈ 40 s (seconds once cached);
+    #: "auto" compiles runs of at least train.COMPILE_MIN_STEPS (20000) steps. Compiled and eager runs
+    #: round differently, so long runs drift apart as runs on different thread counts do. A failed
+    #: compilation warns and the run goes on without it.
+    compile: str = "auto"
     #: Rescale each output ξ_j after training so that a unit step of ξ_j (x and the other ξ held)
     #: moves the joints by a median of one radian over the domain: gains and jumps in ξ then compare
     #: with joint-space ones. Orthogonality is invariant to it (rows scale, angles do not).
@@ -211,6 +220,8 @@ class TrainConfig:
             raise bad("precision", "must be 'float32' or 'bf16'")
         if self.device not in DEVICES:
             raise bad("device", f"must be one of {DEVICES}")
+        if self.compile not in COMPILE_MODES:
+            raise bad("compile", f"must be one of {COMPILE_MODES}")
         if self.export_dtype not in ("float32", "float64"):
             raise bad("export_dtype", "must be 'float32' or 'float64'")
 

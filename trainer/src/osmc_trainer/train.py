@@ -9,6 +9,8 @@ import math
 import platform
 import sys
 import time
+import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -18,7 +20,7 @@ from tqdm import tqdm
 
 from . import export, plots
 from .config import ConfigError, TrainConfig, task_letters
-from .data import STREAM_TRAIN, STREAM_VAL, Sampler, load_chain
+from .data import STREAM_TRAIN, STREAM_VAL, Batch, Sampler, load_chain
 from .loss import orthogonality_loss
 from .model import CoordinateMLP
 
@@ -113,7 +115,8 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
     total = cfg.epochs * cfg.steps_per_epoch
     # A constant step size needs no scheduler (its per-step Python would set the same lr again).
     schedule = None if cfg.lr_final is None else torch.optim.lr_scheduler.LambdaLR(optimiser, lr_factor(cfg, total))
-    loss_of = lambda b, n_jac: orthogonality_loss(b.j, n_jac, b.a, cfg.normalisation, cfg.residual, cfg.self_weight)  # noqa: E731
+    loss_terms = lambda j, n_jac, a: orthogonality_loss(j, n_jac, a, cfg.normalisation, cfg.residual, cfg.self_weight)  # noqa: E731
+    loss_of = lambda b, n_jac: loss_terms(b.j, n_jac, b.a)  # noqa: E731
 
     out = Path(out_dir) if out_dir is not None else None
     log = None
@@ -124,7 +127,9 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
 
     # bf16 autocast runs the network's GEMMs on bfloat16 (AMX/AVX512-BF16) with float32 accumulation;
     # the loss, the optimiser state and every evaluation stay float32.
-    mixed = cfg.precision == "bf16"
+    step = TrainingStep(model, optimiser, loss_terms, bf16=cfg.precision == "bf16", compile_step=compiles(cfg, total))
+    if step.compiled and progress:
+        tqdm.write(f"{cfg.name}: compiling the training step with torch.compile (about a minute the first time, seconds once cached)")
     rows: list[dict[str, Any]] = []
     start = time.perf_counter()
     with torch.no_grad():  # step 0: the initialised network on the first epoch's data and the first validation set
@@ -141,15 +146,9 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
         batch = first if epoch == 0 else sampler.batch(cfg.samples_per_epoch, STREAM_TRAIN, epoch)
         running = torch.zeros((), device=device)
         for _ in range(cfg.steps_per_epoch):
-            optimiser.zero_grad(set_to_none=True)
-            with torch.autocast(device.type, dtype=torch.bfloat16, enabled=mixed):
-                n_jac = model.jacobian(batch.q)
-            loss = loss_of(batch, n_jac.float())
-            loss.backward()
-            optimiser.step()
+            running += step(batch)
             if schedule is not None:
                 schedule.step()
-            running += loss.detach()
         with torch.no_grad():
             train_loss = float(loss_of(batch, model.jacobian(batch.q)))
             val = sampler.batch(cfg.val_samples, STREAM_VAL, epoch + 1)
@@ -194,6 +193,7 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
         "machine": f"{platform.machine()} {platform.python_implementation()} {platform.python_version()}, torch {torch.__version__}, "
                    + (f"{cfg.threads} threads" if device.type == "cpu" else torch.cuda.get_device_name(device)),
         "device": device.type,
+        "compiled": step.compiled,
     }
     if out is not None:
         assert log is not None
@@ -203,6 +203,72 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
         meta = export.build_metadata(model, export.robot_metadata(chain, cfg, sampler.bounds), cfg.task, cfg.metric, result.record, domain)
         export.save_model(out / "model.safetensors", model, meta, cfg.export_dtype)
     return result
+
+
+#: compile = "auto" compiles the training step of runs of at least this many steps. On the 2-core CPU
+#: torch.compile (inductor) takes ≈ 35–45 s the first time and ≈ 4 s from its on-disk cache, and saves
+#: ≈ 2.7 ms of a ≈ 15 ms step of the 4-DoF speed run (1.14× on the whole run from a warm cache;
+#: benches/BASELINES.md, "torch.compile of the training step"): a cold cache is paid back after
+#: ≈ 15000 steps, so only runs as long as the shipped models' (2·10⁴ steps) compile by default.
+COMPILE_MIN_STEPS = 20000
+
+
+def compiles(cfg: TrainConfig, total_steps: int) -> bool:
+    """Whether the training step goes through torch.compile: compile = "on", or "auto" on a run of at
+    least COMPILE_MIN_STEPS steps (a shorter one would spend longer compiling than it saves)."""
+    return cfg.compile == "on" or (cfg.compile == "auto" and total_steps >= COMPILE_MIN_STEPS)
+
+
+class TrainingStep:
+    """One step of Algorithm 2 (lines 7–9): N_θ on the batch (its GEMMs in bf16 under autocast if
+    asked), the loss eq. 5.11, its gradient and one Adam step. With ``compile_step`` the loss and its
+    backward run as the kernels torch.compile fuses from them (the optimiser step is fused already).
+
+    A compilation that fails — inductor finds no C++ compiler, a platform torch.compile does not
+    support — warns once and the run goes on eagerly from the same state: the failure comes in the
+    first step's forward or backward, before the optimiser has moved, and that step is redone."""
+
+    def __init__(
+        self,
+        model: CoordinateMLP,
+        optimiser: torch.optim.Optimizer,
+        loss_of: Callable[[torch.Tensor, torch.Tensor, torch.Tensor | None], torch.Tensor],
+        bf16: bool = False,
+        compile_step: bool = False,
+    ) -> None:
+        self.model, self.optimiser, self.loss_of, self.bf16 = model, optimiser, loss_of, bf16
+        #: Whether the steps run compiled (False again after a failed compilation).
+        self.compiled = compile_step
+        self._fn = torch.compile(self._loss) if compile_step else self._loss
+        self._untried = compile_step
+
+    def _loss(self, q: torch.Tensor, j: torch.Tensor, a: torch.Tensor | None) -> torch.Tensor:
+        with torch.autocast(q.device.type, dtype=torch.bfloat16, enabled=self.bf16):
+            n_jac = self.model.jacobian(q)
+        return self.loss_of(j, n_jac.float(), a)
+
+    def _backward(self, batch: Batch) -> torch.Tensor:
+        self.optimiser.zero_grad(set_to_none=True)
+        loss = self._fn(batch.q, batch.j, batch.a)
+        loss.backward()
+        return loss
+
+    def __call__(self, batch: Batch) -> torch.Tensor:
+        """One step on ``batch``; returns the loss before it (detached)."""
+        if self._untried:
+            self._untried = False
+            try:
+                loss = self._backward(batch)
+            except Exception as e:  # noqa: BLE001 — any compiler failure; KeyboardInterrupt passes
+                first = (str(e).strip().splitlines() or [""])[0][:200]
+                warnings.warn(f"torch.compile of the training step failed ({type(e).__name__}: {first}); "
+                              "training without it (set compile = \"off\" to skip the attempt)", RuntimeWarning, stacklevel=2)
+                self._fn, self.compiled = self._loss, False
+                loss = self._backward(batch)
+        else:
+            loss = self._backward(batch)
+        self.optimiser.step()
+        return loss.detach()
 
 
 #: A row of N whose median norm over a batch is below this is "vanishing": the coordinate is constant.
