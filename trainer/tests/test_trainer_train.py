@@ -168,7 +168,7 @@ def test_compile_auto_compiles_long_runs_only():
 
 
 #: Compiled against eager training: inductor fuses the same float32 operations in another order, so
-#: the runs agree to rounding, which 30 Adam steps at lr 1e-2 amplify to ~1e-6 relative in the loss.
+#: the runs agree to rounding, which 30 Adam steps at lr 1e-2 amplify to 2e-7 relative in the loss (measured).
 COMPILED_LOSS_RTOL = 1e-4
 
 
