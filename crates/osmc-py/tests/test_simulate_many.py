@@ -49,6 +49,14 @@ def test_bad_input_is_refused_by_name(tmp_path):
         osmc.simulate_many(SCENARIO, duration=0.0)
     with pytest.raises(osmc.OsmcFileError, match="not found"):
         osmc.simulate_many(tmp_path / "missing.toml")
+    # Past the limit: refused before the draws are allocated (once an out-of-memory abort).
+    with pytest.raises(osmc.OsmcValueError, match="MAX_SWEEP_RUNS"):
+        osmc.simulate_many(SCENARIO, samples=10**11)
+    # A model that does not load fails the call, not every row.
+    junk = tmp_path / "junk.safetensors"
+    junk.write_text("not a model")
+    with pytest.raises(osmc.OsmcError, match="junk.safetensors"):
+        osmc.simulate_many(SCENARIO, samples=2, model=junk, duration=0.5)
 
 
 def test_a_sweep_table_plots(tmp_path):

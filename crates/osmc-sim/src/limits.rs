@@ -10,6 +10,11 @@ pub const MAX_STEPS: u64 = 100_000_000;
 /// hundred MB. Longer runs write a log (`out=`) and read it back.
 pub const MAX_KEPT_SAMPLES: u64 = 2_000_000;
 
+/// Most runs of one sweep (`osmc sweep --samples`, `osmc.simulate_many(samples=)`): 10⁶.
+/// Its table holds ≈ 0.3 kB per run, and a million runs of even the cheapest scenario take
+/// hours; `--samples 99999999999` would otherwise ask for terabytes before the first run.
+pub const MAX_SWEEP_RUNS: usize = 1_000_000;
+
 /// The number of steps of `duration` at `step`, or why it is refused.
 pub fn step_count(duration: f64, step: f64) -> Result<usize, String> {
     let steps = (duration / step).round();

@@ -92,6 +92,42 @@ pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
     }
 }
 
+/// Where a run's duration comes from, for its errors: the `--duration` override or the
+/// scenario's `duration`.
+fn duration_field(opts: &RunOptions) -> &'static str {
+    if opts.duration.is_some() {
+        "--duration"
+    } else {
+        "duration"
+    }
+}
+
+/// The duration of a run of `sc` with `opts` and its number of steps, or why it is refused
+/// (not finite, not > 0, shorter than a step, more than `limits::MAX_STEPS`).
+pub(crate) fn run_length(sc: &Scenario, opts: &RunOptions) -> SimResult<(f64, usize)> {
+    let duration = opts.duration.unwrap_or(sc.spec.duration);
+    let dfield = duration_field(opts);
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(sc.bad(
+            dfield,
+            format!("{} must be > 0", osmc_core::fmt_num(duration)),
+        ));
+    }
+    let steps = crate::limits::step_count(duration, sc.spec.step).map_err(|e| sc.bad(dfield, e))?;
+    Ok((duration, steps))
+}
+
+/// Builds a run of `sc` with `opts` without simulating it: the robot, the coordinates
+/// (`opts.model` included), the controller and the start, and the run's length — every
+/// error a run would stop with before its first step.
+pub(crate) fn check_run(sc: &Scenario, opts: &RunOptions) -> SimResult<()> {
+    run_length(sc, opts)?;
+    match build_robot(sc)? {
+        Robot::Planar(chain) => prepare(sc, opts, chain).map(drop),
+        Robot::Spatial(chain) => prepare(sc, opts, chain).map(drop),
+    }
+}
+
 fn simulate<R: SimRobot>(
     sc: &Scenario,
     prepared: Prepared<R>,
@@ -112,19 +148,8 @@ fn simulate<R: SimRobot>(
     let m = lp.task().dim();
     let r = n - m;
     let h = spec.step;
-    let duration = opts.duration.unwrap_or(spec.duration);
-    let dfield = if opts.duration.is_some() {
-        "--duration"
-    } else {
-        "duration"
-    };
-    if !(duration.is_finite() && duration > 0.0) {
-        return Err(sc.bad(
-            dfield,
-            format!("{} must be > 0", osmc_core::fmt_num(duration)),
-        ));
-    }
-    let steps = crate::limits::step_count(duration, h).map_err(|e| sc.bad(dfield, e))?;
+    let (duration, steps) = run_length(sc, opts)?;
+    let dfield = duration_field(opts);
     let log_every = ((spec.log.every / h).round() as usize).max(1);
     if !opts.discard_samples {
         let kept = (steps / log_every) as u64 + 2;

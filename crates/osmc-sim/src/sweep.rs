@@ -263,6 +263,7 @@ pub fn perturbed_configurations(
             format!("{spread} must be a finite angle ≥ 0 (rad)"),
         ));
     }
+    check_run_count(sc, count)?;
     let q0 = initial_configuration(sc)?;
     let mut state = seed ^ 0x9E37_79B9_7F4A_7C15;
     let mut next = || {
@@ -288,6 +289,20 @@ pub fn perturbed_configurations(
         .collect())
 }
 
+/// `count` runs are at most [`crate::limits::MAX_SWEEP_RUNS`].
+fn check_run_count(sc: &Scenario, count: usize) -> SimResult<()> {
+    if count > crate::limits::MAX_SWEEP_RUNS {
+        return Err(sc.bad(
+            "--samples",
+            format!(
+                "{count} runs exceed the limit of {} runs per sweep (osmc_sim::limits::MAX_SWEEP_RUNS)",
+                crate::limits::MAX_SWEEP_RUNS
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Runs the scenario once per configuration in `q0s` and collects the table. A scenario
 /// that cannot be built is an error (the first run's); a run that diverges is a row with
 /// its `failure`.
@@ -306,11 +321,13 @@ pub fn sweep(sc: &Scenario, q0s: &[Vec<f64>], opts: &SweepOptions) -> SimResult<
         interrupt: opts.interrupt.clone(),
         discard_samples: true,
     };
-    // Build the first configuration's run once here: a scenario that cannot be built fails
-    // the sweep with its error; a later configuration that cannot (q0 of the wrong length,
-    // say) becomes a failed row.
+    // Build the first configuration's run once here, with the runs' options: a scenario, a
+    // model or a duration that cannot be run fails the sweep with its error instead of
+    // failing every row; a later configuration that cannot (q0 of the wrong length, say)
+    // becomes a failed row.
+    check_run_count(sc, q0s.len())?;
     if let Some(q) = q0s.first() {
-        initial_configuration(&starting_at(sc, q))?;
+        crate::run::check_run(&starting_at(sc, q), &run_opts)?;
     }
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);

@@ -200,5 +200,24 @@ fn sweep_writes_its_table_and_refuses_a_bad_target_before_running() {
     let o = osmc(&["sweep", &scen_s, "--samples", "0"], &dir);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--samples"), "{}", stderr(&o));
+    // A count past the limit (once an out-of-memory abort), a NaN duration and a model that
+    // does not load (once tables of failed rows): exit 2 naming the culprit, no table.
+    let junk = dir.join("junk.safetensors");
+    std::fs::write(&junk, "not a model").expect("write");
+    let junk_s = junk.display().to_string();
+    for (extra, culprit) in [
+        (&["--samples", "99999999999"][..], "MAX_SWEEP_RUNS"),
+        (&["--duration", "nan"][..], "--duration"),
+        (&["--model", &junk_s][..], "junk.safetensors"),
+    ] {
+        let bad = dir.join("bad.csv");
+        let bad_s = bad.display().to_string();
+        let mut a = vec!["sweep", &scen_s, "--out", &bad_s];
+        a.extend_from_slice(extra);
+        let o = osmc(&a, &dir);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(culprit), "{extra:?}: {}", stderr(&o));
+        assert!(!bad.exists(), "{extra:?} wrote a table");
+    }
     assert!(files_in(&dir).iter().all(|f| !f.ends_with(".partial")));
 }

@@ -109,3 +109,45 @@ fn a_failing_configuration_is_a_row_and_a_bad_scenario_an_error() {
     let err = perturbed_configurations(&sc, 2, f64::NAN, 0).expect_err("NaN spread");
     assert!(err.to_string().contains("spread"), "{err}");
 }
+
+/// What would fail every run — a model that does not load, a duration that is not one —
+/// fails the sweep up front with that error, instead of a table of failed rows; a count
+/// past the limit is refused before anything is allocated for it.
+#[test]
+fn what_fails_every_run_fails_the_sweep_and_absurd_counts_are_refused() {
+    let sc = scenario("b_interleaved_3dof_zeta07.toml");
+    let q0s = perturbed_configurations(&sc, 3, 0.1, 0).expect("draws");
+    let dir = tempfile::tempdir().expect("tmp");
+    let junk = dir.path().join("junk.safetensors");
+    std::fs::write(&junk, b"not a safetensors file").expect("write");
+    let bad_model = SweepOptions {
+        model: Some(junk.clone()),
+        ..opts(2)
+    };
+    let err = sweep(&sc, &q0s, &bad_model).expect_err("model cannot load");
+    let msg = err.to_string();
+    assert!(
+        msg.contains("junk.safetensors") && msg.contains("safetensors"),
+        "{msg}"
+    );
+    for d in [f64::NAN, -1.0, 0.0] {
+        let err = sweep(
+            &sc,
+            &q0s,
+            &SweepOptions {
+                duration: Some(d),
+                ..opts(1)
+            },
+        )
+        .expect_err("no duration");
+        assert!(err.to_string().contains("--duration"), "{d}: {err}");
+    }
+    let limit = osmc_sim::limits::MAX_SWEEP_RUNS;
+    let err = perturbed_configurations(&sc, 99_999_999_999, 0.1, 0).expect_err("too many");
+    let msg = err.to_string();
+    assert!(
+        msg.contains("--samples") && msg.contains("MAX_SWEEP_RUNS"),
+        "{msg}"
+    );
+    assert!(perturbed_configurations(&sc, limit + 1, 0.1, 0).is_err());
+}
