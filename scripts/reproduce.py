@@ -1039,7 +1039,7 @@ def section_performance(rep: Report, models_dir: Path, fast: bool, sim: tuple[fl
         est = total / sps
         shutil.rmtree(out, ignore_errors=True)
         extra = "" if steps == total else f"; ran {steps} of {total} steps ({epochs} epochs) and extrapolated linearly"
-        tab.append(f"| 4-DoF hyper-parameter run (1024/512, {total} steps, 100 samples/epoch), CPU 1 thread | {sps:.1f} steps/s → {est:.0f} s for {total} steps{extra} | thesis, GPU | 162.6 s (2.71 min) | {THESIS_SPEED_RUN_S / est:.2f}× |")
+        tab.append(f"| 4-DoF hyper-parameter run (1024/512, {total} steps, 100 samples/epoch), CPU, the trainer's default threads (one per physical core) | {sps:.1f} steps/s → {est:.0f} s for {total} steps{extra} | thesis, GPU | 162.6 s (2.71 min) | {THESIS_SPEED_RUN_S / est:.2f}× |")
         full = ROOT / "trainer" / "results" / "speed_4dof_xy_hyper" / "log.csv"
         fr: list[dict[str, float]] = []
         if full.is_file():

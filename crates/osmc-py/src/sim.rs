@@ -110,7 +110,7 @@ pub fn simulate_many<'py>(
     q0: Option<&Bound<'py, PyAny>>,
     samples: i64,
     spread: f64,
-    seed: u64,
+    seed: i64,
     jobs: i64,
     model: Option<PathBuf>,
     duration: Option<f64>,
@@ -123,6 +123,7 @@ pub fn simulate_many<'py>(
     }
     let samples = non_negative(samples, "samples")?;
     let jobs = non_negative(jobs, "jobs")?;
+    let seed = non_negative(seed, "seed")? as u64;
     let to_py = |e: SimError| match e {
         SimError::Output { .. } => file_error(e.to_string()),
         other => value_error(other.to_string()),

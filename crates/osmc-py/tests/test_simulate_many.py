@@ -45,6 +45,8 @@ def test_bad_input_is_refused_by_name(tmp_path):
         osmc.simulate_many(SCENARIO, samples=0)
     with pytest.raises(osmc.OsmcValueError, match="spread"):
         osmc.simulate_many(SCENARIO, spread=-1.0)
+    with pytest.raises(osmc.OsmcValueError, match="seed: expected a non-negative integer, got -1"):
+        osmc.simulate_many(SCENARIO, seed=-1)
     with pytest.raises(osmc.OsmcValueError, match="duration"):
         osmc.simulate_many(SCENARIO, duration=0.0)
     with pytest.raises(osmc.OsmcFileError, match="not found"):
