@@ -121,6 +121,7 @@ fn controller_steps_do_not_allocate() {
         NullspaceImpedanceConfig {
             task: TaskImpedanceConfig::new(xy, Gains::uniform(30.0, 0.7, 2).expect("ok")),
             joint: JointImpedance::new(&[2.0; 3], &[0.3; 3]).expect("ok"),
+            compensate_velocity: false,
         },
     )
     .expect("ok");

@@ -24,6 +24,7 @@ fn baseline(chain: &PlanarChain, task: &str) -> NullspaceImpedance {
     let config = NullspaceImpedanceConfig {
         task: TaskImpedanceConfig::new(task, Gains::uniform(50.0, 0.7, m).expect("ok")),
         joint: JointImpedance::new(&vec![5.0; n], &vec![0.5; n]).expect("ok"),
+        compensate_velocity: false,
     };
     NullspaceImpedance::new(chain, config).expect("valid")
 }
@@ -158,6 +159,7 @@ fn singular_task_jacobian_and_bad_gains_are_refused() {
     let wrong = NullspaceImpedanceConfig {
         task: TaskImpedanceConfig::new(task, Gains::uniform(1.0, 0.7, 2).expect("ok")),
         joint: JointImpedance::new(&[1.0; 3], &[0.1; 3]).expect("ok"),
+        compensate_velocity: false,
     };
     assert!(matches!(
         NullspaceImpedance::new(&chain, wrong),

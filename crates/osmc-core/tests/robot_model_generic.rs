@@ -226,6 +226,7 @@ fn nullspace_resolver_ik_and_batch_agree_on_a_second_robot_model() {
     let config = NullspaceImpedanceConfig {
         task: TaskImpedanceConfig::new(task, Gains::new(&[300.0, 300.0], &[0.7, 0.7]).expect("g")),
         joint: JointImpedance::new(&[20.0; 3], &[2.0; 3]).expect("joint"),
+        compensate_velocity: false,
     };
     let a = NullspaceImpedance::new(&chain, config.clone()).expect("planar");
     let b = NullspaceImpedance::new(&arm, config).expect("rnea");

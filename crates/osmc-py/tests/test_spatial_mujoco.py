@@ -1,9 +1,10 @@
-"""osmc's spatial dynamics against MuJoCo, an independent physics engine (issue 13, item 7).
+"""osmc's spatial dynamics against MuJoCo, an independent physics engine.
 
-The same URDF is loaded into MuJoCo with its meshes stripped (no geometry, so no contacts),
-fixed joints fused into their parents, the Panda's finger slides made fixed (osmc merges the
-off-path fingers into the hand), inertias from the URDF (not from geometry: checked by the total
-mass), and joint limits, damping, armature and friction switched off. Then
+The same URDF is loaded into MuJoCo by ``osmc.mujoco_plant.mujoco_model``: its meshes stripped
+(no geometry, so no contacts), fixed joints fused into their parents, the Panda's finger slides
+made fixed (osmc merges the off-path fingers into the hand), inertias from the URDF (not from
+geometry: checked by the total mass), and joint limits, damping, armature and friction switched
+off. Then
 
 (a) the mass matrix (``mj_fullM``) and the bias forces (``qfrc_bias`` = C q̇ + g) agree with
     ``osmc.SpatialChain`` at seeded random states on the Panda and the xArm7;
@@ -13,7 +14,6 @@ mass), and joint limits, damping, armature and friction switched off. Then
     joint trajectory stays within ``TRAJECTORY_TOL`` of ``osmc.simulate``'s.
 """
 
-import re
 import tomllib
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -25,6 +25,8 @@ import osmc
 
 mujoco = pytest.importorskip("mujoco")
 
+from osmc.mujoco_plant import dense_mass_matrix, mujoco_model  # noqa: E402
+
 ROOT = Path(__file__).resolve().parents[3]
 URDF = ROOT / "models" / "urdf"
 SHIPPED = [("panda.urdf", "panda_hand_tcp"), ("xarm7.urdf", "link_eef")]
@@ -34,38 +36,12 @@ PANDA_SCENARIO = ROOT / "scenarios" / "g_panda_nullspace_elbow.toml"
 DYNAMICS_TOL = 1e-12
 # Total mass: MuJoCo's sum of body masses vs the URDF's <mass> values, to rounding.
 MASS_TOL = 1e-9
-# The issue's criterion for the closed loop in MuJoCo vs osmc-sim (rad).
+# The required agreement of the closed loop in MuJoCo vs osmc-sim (rad).
 TRAJECTORY_TOL = 1e-3
 # What two classical RK4s of the same dynamics and controller actually reach over 5 s
 # (measured ≤ 1e-15 rad): rounding, amplified little by the stable closed loop.
 TRAJECTORY_ROUNDING_TOL = 1e-9
 STATES = 20
-
-
-def mujoco_model(path: Path):
-    """MuJoCo's model of the URDF: dynamics only (see the module docstring)."""
-    xml = path.read_text()
-    xml = re.sub(r"<!--.*?-->", "", xml, flags=re.S)
-    xml = re.sub(r"<(visual|collision)\b.*?</\1>", "", xml, flags=re.S)
-    xml = re.sub(r"<transmission\b.*?</transmission>", "", xml, flags=re.S)
-    # osmc merges the joints off the root→tip path (the Panda's fingers) into their body.
-    xml = xml.replace('type="prismatic"', 'type="fixed"')
-    compiler = (
-        '<mujoco><compiler fusestatic="true" discardvisual="true" '
-        'balanceinertia="false" inertiafromgeom="false"/></mujoco>'
-    )
-    xml = re.sub(r"(<robot\b[^>]*>)", r"\1" + compiler, xml, count=1)
-    m = mujoco.MjModel.from_xml_string(xml)
-    m.dof_damping[:] = 0.0
-    m.dof_armature[:] = 0.0
-    m.dof_frictionloss[:] = 0.0
-    m.opt.disableflags |= (
-        mujoco.mjtDisableBit.mjDSBL_LIMIT
-        | mujoco.mjtDisableBit.mjDSBL_CONTACT
-        | mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
-    )
-    m.opt.gravity[:] = (0.0, 0.0, -9.81)
-    return m
 
 
 def urdf_moving_mass(path: Path) -> float:
@@ -88,16 +64,6 @@ def urdf_moving_mass(path: Path) -> float:
         if mass is not None and moves(link.get("name")):
             total += float(mass.get("value"))
     return total
-
-
-def dense_mass_matrix(m, d) -> np.ndarray:
-    """``mj_fullM`` after ``mj_forward``: MuJoCo ≥ 3.5 takes the data, older ones its ``qM``."""
-    full = np.zeros((m.nv, m.nv))
-    if hasattr(d, "qM"):
-        mujoco.mj_fullM(m, full, d.qM)
-    else:
-        mujoco.mj_fullM(m, d, full)
-    return full
 
 
 @pytest.mark.parametrize("file,tip", SHIPPED)

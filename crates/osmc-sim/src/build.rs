@@ -195,10 +195,28 @@ pub fn load_coordinates<R: SimRobot>(
                     .analytic_coordinates("two_link_inverse_mass_phi", None)
                     .map_err(|e| sc.bad("coordinates.analytic", e))?
             }
+            "swivel" => {
+                // Optional: shoulder, elbow, wrist joints (1-based), default 2, 4, 6.
+                let idx = match &c.joints {
+                    None => None,
+                    Some(j) => {
+                        if let Some(i) = j.iter().position(|&k| k == 0 || k > n) {
+                            return Err(sc.bad(
+                                &format!("coordinates.joints[{i}]"),
+                                format!("{} is not a joint number in 1..={n}", j[i]),
+                            ));
+                        }
+                        Some(j.iter().map(|k| k - 1).collect::<Vec<_>>())
+                    }
+                };
+                chain
+                    .analytic_coordinates("swivel", idx.as_deref())
+                    .map_err(|e| sc.bad("coordinates.analytic", e))?
+            }
             other => {
                 return Err(sc.bad(
                     "coordinates.analytic",
-                    format!("unknown analytic coordinate {other:?}; known: \"joint_subset\", \"joint_differences\", \"two_link_inverse_mass_phi\""),
+                    format!("unknown analytic coordinate {other:?}; known: \"joint_subset\", \"joint_differences\", \"two_link_inverse_mass_phi\", \"swivel\" (spatial)"),
                 ));
             }
         }
@@ -353,14 +371,20 @@ pub fn prepare<R: SimRobot>(sc: &Scenario, opts: &RunOptions, chain: R) -> SimRe
     cspec.damping_ratio = zeta;
     cspec.correction_gain = c.correction_gain.unwrap_or(DEFAULT_CORRECTION_GAIN);
     if let Some(d) = &c.damping_design {
-        if reg.name != "augmented_impedance" {
-            return Err(sc.bad(
-                "controller.damping_design",
-                format!("only the augmented impedance takes it, not {}", reg.name),
-            ));
-        }
+        control::check_option(reg, "damping_design")
+            .map_err(|e| sc.bad("controller.damping_design", e))?;
         cspec.damping =
             DampingStructure::parse(d).map_err(|e| sc.bad("controller.damping_design", e))?;
+    }
+    if let Some(p) = &c.projection {
+        control::check_option(reg, "projection").map_err(|e| sc.bad("controller.projection", e))?;
+        cspec.projection =
+            control::Projection::parse(p).map_err(|e| sc.bad("controller.projection", e))?;
+    }
+    if let Some(v) = c.compensate_velocity {
+        control::check_option(reg, "compensate_velocity")
+            .map_err(|e| sc.bad("controller.compensate_velocity", e))?;
+        cspec.compensate_velocity = v;
     }
     if !(cspec.correction_gain.is_finite() && cspec.correction_gain > 0.0) {
         return Err(sc.bad(

@@ -137,11 +137,26 @@ impl SimRobot for SpatialChain {
                 what: "joints of the joint_differences coordinates".into(),
                 reason: "only joint_subset takes joints".into(),
             }),
+            ("swivel", joints) => {
+                let joints = match joints {
+                    None => osmc_core::spatial::swivel::DEFAULT_SWIVEL_JOINTS,
+                    Some(&[s, e, w]) => [s, e, w],
+                    Some(j) => {
+                        return Err(OsmcError::DimensionMismatch {
+                            what: "swivel joints (shoulder, elbow, wrist)".into(),
+                            expected: "3".into(),
+                            got: j.len().to_string(),
+                        });
+                    }
+                };
+                Ok(osmc_core::spatial::SwivelAngle::new(self, joints, [0.0, 0.0, 1.0])?.into())
+            }
             (other, _) => Err(OsmcError::UnknownName {
                 what: "analytic coordinate for a spatial chain".into(),
                 got: other.to_string(),
-                known: "joint_subset, joint_differences (two_link_inverse_mass_phi is planar)"
-                    .into(),
+                known:
+                    "joint_subset, joint_differences, swivel (two_link_inverse_mass_phi is planar)"
+                        .into(),
             }),
         }
     }

@@ -375,6 +375,7 @@ pub(crate) const REGISTRATION: Registration = Registration {
         damping_ratio: true,
         correction_gain: false,
     },
+    options: &["damping_design"],
     gains: GainLayout::Joints,
     build: build_fns!(build),
 };

@@ -420,6 +420,7 @@ pub(crate) const REGISTRATION: Registration = Registration {
         damping_ratio: true,
         correction_gain: false,
     },
+    options: &[],
     gains: GainLayout::Joints,
     build: build_fns!(build),
 };

@@ -380,6 +380,7 @@ pub(crate) const REGISTRATION: Registration = Registration {
         damping_ratio: true,
         correction_gain: false,
     },
+    options: &[],
     gains: GainLayout::Task,
     build: build_fns!(build),
 };

@@ -292,6 +292,7 @@ pub(crate) const REGISTRATION: Registration = Registration {
         damping_ratio: false,
         correction_gain: false,
     },
+    options: &[],
     gains: GainLayout::Joints,
     build: build_fns!(build),
 };

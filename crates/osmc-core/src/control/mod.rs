@@ -12,6 +12,10 @@
 //! * [`kinematic`] — the first-order kinematic controller (6.2) and its linearisation (6.3).
 //! * [`nullspace`] — the state-of-the-art baseline (3.33) with the dynamically consistent
 //!   projector.
+//! * [`projected`] — projected OSMC: the augmented impedance with the ξ torque through the
+//!   dynamically consistent projector (eq. 4.22, 7.5), for tasks of m ≥ 2.
+//! * [`cartesian_impedance`], [`operational_space`] — the practitioners' 7-DoF controllers
+//!   (franka_ros's Cartesian impedance example, robosuite's OSC), for comparison.
 //! * [`resolve`] — position-level resolvers for square tracing (7.3, 7.4) and numerical IK.
 //!
 //! Controllers that invert J, J_a or their masses refuse a (near-)singular matrix — the
@@ -40,6 +44,7 @@
 
 pub mod augmented;
 pub(crate) mod augmented_state;
+pub mod cartesian_impedance;
 pub mod controller;
 pub mod damping;
 pub mod diagnostics;
@@ -49,19 +54,25 @@ pub mod impedance;
 pub mod jacobian_transpose;
 pub mod kinematic;
 pub mod nullspace;
+pub mod operational_space;
 pub mod passive;
 pub mod prefilter;
+pub mod projected;
 pub mod registry;
 pub mod resolve;
 pub mod resolved_rate;
+pub(crate) mod task_dynamics;
 
+pub use cartesian_impedance::CartesianImpedance;
 pub use controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, TaskAccelerations,
 };
 pub use diagnostics::{AccelerationDecomposition, augmented_sigma_min};
+pub use operational_space::OperationalSpace;
+pub use projected::ProjectedOsmc;
 pub use registry::{
     ControllerSpec, DEFAULT_CORRECTION_GAIN, DEFAULT_DAMPING_RATIO, GainLayout, JointGains,
-    NeedsCoordinates, REGISTRY, Registration, Uses, build,
+    NeedsCoordinates, Projection, REGISTRY, Registration, Uses, build, check_option,
 };
 pub use resolved_rate::ResolvedRate;
 

@@ -20,7 +20,7 @@ use crate::control::registry::{
 };
 use crate::coords::Coordinates;
 use crate::error::{Result, check_vec};
-use crate::robot::RobotModel;
+use crate::robot::{RobotData, RobotModel};
 use crate::task::Task;
 use nalgebra::DMatrix;
 
@@ -31,6 +31,8 @@ pub struct NullspaceImpedanceConfig {
     pub task: TaskImpedanceConfig,
     /// K₀, D₀ of the joint impedance (n entries each).
     pub joint: JointImpedance,
+    /// Add the operational-space velocity compensation Jᵀ μ, μ = M_x (J M⁻¹ C q̇ − J̇ q̇).
+    pub compensate_velocity: bool,
 }
 
 /// Everything a log needs from one baseline step.
@@ -44,6 +46,8 @@ pub struct NullspaceImpedanceOutput {
     pub tau0: Vec<f64>,
     /// The projected torque τ_N = P τ₀ (n).
     pub tau_null: Vec<f64>,
+    /// The velocity compensation μ (m; zeros when it is off).
+    pub mu: Vec<f64>,
 }
 
 /// Preallocated workspace of [`NullspaceImpedance`].
@@ -52,6 +56,8 @@ pub struct NullspaceImpedanceWorkspace<R: RobotModel = PlanarChain> {
     task: TaskImpedanceWorkspace<R>,
     jsharp_t: DMatrix<f64>,
     projector: DMatrix<f64>,
+    acc: Vec<f64>,
+    col: Vec<f64>,
     out: NullspaceImpedanceOutput,
 }
 
@@ -110,8 +116,11 @@ impl<R: RobotModel> NullspaceImpedance<R> {
                 tau: vec![0.0; n],
                 tau0: vec![0.0; n],
                 tau_null: vec![0.0; n],
+                mu: vec![0.0; m],
             },
             task,
+            acc: vec![0.0; m],
+            col: vec![0.0; n],
             jsharp_t: DMatrix::zeros(m, n),
             projector: DMatrix::zeros(n, n),
         }
@@ -178,6 +187,26 @@ impl<R: RobotModel> NullspaceImpedance<R> {
         out.task.copy_from(&t.out);
         for i in 0..n {
             out.tau[i] = t.out.tau[i] + out.tau_null[i];
+        }
+        if self.config.compensate_velocity {
+            // μ = M_x (J M⁻¹ C q̇ − J̇ q̇), τ += Jᵀ μ.
+            let t = &mut ws.task;
+            self.chain.stage_velocities(&mut t.chain, qd);
+            self.chain.stage_coriolis(&mut t.chain);
+            let rows = self.chain.task_rows(&self.config.task.task)?;
+            crate::linalg::dense::mat_vec(t.chain.coriolis(), qd, &mut ws.col);
+            crate::linalg::cholesky_solve_in_place(&t.chol, &mut ws.col);
+            crate::linalg::dense::mat_vec(&t.j, &ws.col, &mut ws.acc);
+            for (i, &r) in rows.rows().iter().enumerate() {
+                for k in 0..n {
+                    ws.acc[i] -= t.chain.jacobian_dot()[(r, k)] * qd[k];
+                }
+            }
+            crate::linalg::dense::mat_vec(t.damping.mass(), &ws.acc, &mut ws.out.mu);
+            crate::linalg::dense::tr_mat_vec(&t.j, &ws.out.mu, &mut ws.col);
+            for i in 0..n {
+                ws.out.tau[i] += ws.col[i];
+            }
         }
         Ok(&ws.out)
     }
@@ -322,6 +351,7 @@ impl<R: RobotModel> Controller for NullspaceStepper<R> {
                 ("tau_task", &t.tau),
                 ("tau0", &o.tau0),
                 ("tau_null", &o.tau_null),
+                ("mu", &o.mu),
             ],
             &[("sigma_min_j", t.sigma_min_j)],
         );
@@ -372,6 +402,7 @@ fn build<R: RobotModel>(
             singular_threshold: spec.singular_threshold,
         },
         joint,
+        compensate_velocity: spec.compensate_velocity,
     };
     Ok(Box::new(NullspaceStepper::new(
         NullspaceImpedance::new(chain, config)?,
@@ -392,6 +423,7 @@ pub(crate) const REGISTRATION: Registration = Registration {
         damping_ratio: true,
         correction_gain: false,
     },
+    options: &["compensate_velocity"],
     gains: GainLayout::Joints,
     build: build_fns!(build),
 };

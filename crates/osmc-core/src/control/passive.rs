@@ -82,6 +82,7 @@ pub(crate) const REGISTRATION: Registration = Registration {
         damping_ratio: false,
         correction_gain: false,
     },
+    options: &[],
     gains: GainLayout::Task,
     build: build_fns!(build),
 };

@@ -35,6 +35,54 @@ pub enum JointGains {
     },
 }
 
+/// Whether a controller passes its self-motion torque through the dynamically consistent
+/// null-space projector P = I − Jᵀ J^{M#ᵀ} (docs/nullspace.md).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Projection {
+    /// On for tasks of m ≥ 2 coordinates (where exact orthogonal coordinates generically do
+    /// not exist), off for m = 1.
+    #[default]
+    Auto,
+    /// Always.
+    On,
+    /// Never.
+    Off,
+}
+
+impl Projection {
+    /// The scenario / Python spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            Projection::Auto => "auto",
+            Projection::On => "on",
+            Projection::Off => "off",
+        }
+    }
+
+    /// Parses [`Self::name`]; the error lists the accepted names.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "auto" => Ok(Projection::Auto),
+            "on" => Ok(Projection::On),
+            "off" => Ok(Projection::Off),
+            other => Err(OsmcError::UnknownName {
+                what: "projection".into(),
+                got: other.into(),
+                known: "auto (on for m >= 2), on, off".into(),
+            }),
+        }
+    }
+
+    /// Whether the projection applies to a task of `m` coordinates.
+    pub fn enabled(self, m: usize) -> bool {
+        match self {
+            Projection::Auto => m >= 2,
+            Projection::On => true,
+            Projection::Off => false,
+        }
+    }
+}
+
 /// Everything a controller may be configured with. Each controller reads the fields its
 /// law uses (its [`Registration::uses`]); the others keep their defaults.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,6 +109,12 @@ pub struct ControllerSpec {
     pub feedforward_velocity: FeedforwardVelocity,
     /// Augmented impedance: the mass its damping is designed on.
     pub damping: DampingStructure,
+    /// Projected OSMC: whether the ξ torque goes through the projector.
+    pub projection: Projection,
+    /// Controllers with a task part: add the operational-space velocity compensation
+    /// Jᵀ μ, μ = M_x (J M⁻¹ C q̇ − J̇ q̇), so that the task dynamics do not see the
+    /// self-motion's velocity terms.
+    pub compensate_velocity: bool,
 }
 
 impl ControllerSpec {
@@ -77,6 +131,8 @@ impl ControllerSpec {
             joint_gains: None,
             feedforward_velocity: FeedforwardVelocity::Measured,
             damping: DampingStructure::default(),
+            projection: Projection::default(),
+            compensate_velocity: false,
         }
     }
 }
@@ -171,6 +227,10 @@ pub struct Registration {
     pub trajectory: bool,
     /// Spec fields it reads.
     pub uses: Uses,
+    /// The named options it reads beyond the gains, as front ends spell them
+    /// (`"damping_design"`, `"projection"`, `"compensate_velocity"`); a front end refuses
+    /// an option the controller does not list.
+    pub options: &'static [&'static str],
     /// How many stiffness / damping-ratio entries it takes.
     pub gains: GainLayout,
     /// The constructors, one per robot-model type.
@@ -188,6 +248,9 @@ pub const REGISTRY: &[Registration] = &[
     crate::control::resolved_rate::PSEUDOINVERSE_REGISTRATION,
     crate::control::resolved_rate::AUGMENTED_INVERSE_REGISTRATION,
     crate::control::jacobian_transpose::REGISTRATION,
+    crate::control::projected::REGISTRATION,
+    crate::control::cartesian_impedance::REGISTRATION,
+    crate::control::operational_space::REGISTRATION,
 ];
 
 /// The registration named `name` (or aliased so).
@@ -195,6 +258,32 @@ pub fn lookup(name: &str) -> Option<&'static Registration> {
     REGISTRY
         .iter()
         .find(|r| r.name == name || r.aliases.contains(&name))
+}
+
+/// Refuses `option` for a controller whose registration does not list it (a front end's
+/// check before it sets the spec field).
+pub fn check_option(reg: &Registration, option: &str) -> Result<()> {
+    if reg.options.contains(&option) {
+        return Ok(());
+    }
+    let takers: Vec<&str> = REGISTRY
+        .iter()
+        .filter(|r| r.options.contains(&option))
+        .map(|r| r.name)
+        .collect();
+    Err(OsmcError::UnknownName {
+        what: format!(
+            "option of {} (the controllers taking {option}: {})",
+            reg.name,
+            takers.join(", ")
+        ),
+        got: option.to_string(),
+        known: if reg.options.is_empty() {
+            "none".to_string()
+        } else {
+            reg.options.join(", ")
+        },
+    })
 }
 
 /// The names of [`REGISTRY`].

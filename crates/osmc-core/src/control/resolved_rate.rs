@@ -231,6 +231,7 @@ pub(crate) const PSEUDOINVERSE_REGISTRATION: Registration = Registration {
     coordinates: NeedsCoordinates::No,
     trajectory: false,
     uses: RESOLVER_USES,
+    options: &[],
     gains: GainLayout::Task,
     build: build_fns!(build_pseudoinverse),
 };
@@ -244,6 +245,7 @@ pub(crate) const AUGMENTED_INVERSE_REGISTRATION: Registration = Registration {
     coordinates: NeedsCoordinates::Required,
     trajectory: false,
     uses: RESOLVER_USES,
+    options: &[],
     gains: GainLayout::Task,
     build: build_fns!(build_augmented_inverse),
 };

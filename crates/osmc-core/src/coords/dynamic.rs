@@ -10,6 +10,7 @@ use crate::coords::SelfMotionCoordinates;
 use crate::coords::analytic::{JointDifferences, JointSubset, TwoLinkInverseMassPhi};
 use crate::coords::mlp::{Mlp, MlpScalar, MlpWorkspace};
 use crate::error::{OsmcError, Result};
+use crate::spatial::swivel::{SwivelAngle, SwivelWorkspace};
 use nalgebra::DMatrix;
 use std::sync::Arc;
 
@@ -43,7 +44,13 @@ pub enum Coordinates {
     /// while derivatives rounded to f32 only perturb the torque (3·10⁻⁷ rad). The widening
     /// costs ≈ 8 µs per evaluation of the 512 × 256 layer (benches/BASELINES.md).
     MlpMixed(Arc<Mlp>),
+    /// The elbow swivel angle of a 7-DoF spatial arm, with its exact Jacobian
+    /// ([`SwivelAngle`]; r = 1).
+    Swivel(Arc<SwivelAngle>),
 }
+
+/// The kind name of [`Coordinates::Swivel`], as scenario files and Python spell it.
+pub const SWIVEL_NAME: &str = "swivel";
 
 /// The workspace of [`Coordinates`] evaluated in `T`.
 #[derive(Debug)]
@@ -54,6 +61,8 @@ pub enum CoordinatesWorkspace<T = f64> {
     None,
     /// The f32 network's scratch and its f32 copies of the inputs and outputs.
     Widened(Box<WidenedWorkspace>),
+    /// The swivel angle's chain workspace.
+    Swivel(Box<SwivelWorkspace>),
 }
 
 /// The scratch of [`Coordinates::MlpF32`] and [`Coordinates::MlpMixed`]: the f32 network workspace and f32 buffers for q,
@@ -241,6 +250,12 @@ impl From<JointDifferences> for Coordinates {
     }
 }
 
+impl From<SwivelAngle> for Coordinates {
+    fn from(c: SwivelAngle) -> Self {
+        Coordinates::Swivel(Arc::new(c))
+    }
+}
+
 impl From<TwoLinkInverseMassPhi> for Coordinates {
     fn from(c: TwoLinkInverseMassPhi) -> Self {
         Coordinates::TwoLinkInverseMassPhi(c)
@@ -290,6 +305,7 @@ impl Coordinates {
             Coordinates::JointSubset(_) => ANALYTIC_NAMES[0],
             Coordinates::JointDifferences(_) => ANALYTIC_NAMES[1],
             Coordinates::TwoLinkInverseMassPhi(_) => ANALYTIC_NAMES[2],
+            Coordinates::Swivel(_) => SWIVEL_NAME,
             Coordinates::MlpF32(_) | Coordinates::MlpMixed(_) => "mlp",
         }
     }
@@ -348,6 +364,7 @@ impl Coordinates {
             Coordinates::JointDifferences(c) => c.input_dim(),
             Coordinates::TwoLinkInverseMassPhi(c) => c.input_dim(),
             Coordinates::MlpF32(c) | Coordinates::MlpMixed(c) => c.input_dim(),
+            Coordinates::Swivel(c) => SelfMotionCoordinates::<f64>::input_dim(&**c),
         }
     }
 
@@ -359,6 +376,7 @@ impl Coordinates {
             Coordinates::JointDifferences(c) => c.output_dim(),
             Coordinates::TwoLinkInverseMassPhi(c) => c.output_dim(),
             Coordinates::MlpF32(c) | Coordinates::MlpMixed(c) => c.output_dim(),
+            Coordinates::Swivel(c) => SelfMotionCoordinates::<f64>::output_dim(&**c),
         }
     }
 
@@ -377,6 +395,9 @@ impl Coordinates {
             Coordinates::MlpMixed(c) => {
                 CoordinatesWorkspace::Widened(Box::new(WidenedWorkspace::new(c, true)))
             }
+            Coordinates::Swivel(c) => CoordinatesWorkspace::Swivel(Box::new(
+                SelfMotionCoordinates::<f64>::workspace(&**c),
+            )),
             _ => CoordinatesWorkspace::None,
         }
     }
@@ -404,6 +425,10 @@ macro_rules! dispatch {
             }
             (Coordinates::TwoLinkInverseMassPhi($c), CoordinatesWorkspace::None) => {
                 let $w = &mut ();
+                $body
+            }
+            (Coordinates::Swivel(a), CoordinatesWorkspace::Swivel(b)) => {
+                let ($c, $w) = (&**a, &mut **b);
                 $body
             }
             _ => Err(OsmcError::dim(

@@ -31,10 +31,12 @@ pub mod model;
 mod rnea;
 mod simd;
 mod sincos;
+pub mod swivel;
 pub mod urdf;
 pub mod workspace;
 
 pub use model::{BodyInertia, JointKind, MAX_SPATIAL_DOF, SpatialChain, SpatialJoint};
+pub use swivel::{SwivelAngle, SwivelWorkspace};
 pub use workspace::SpatialWorkspace;
 
 use crate::error::{OsmcError, Result, check_vec};

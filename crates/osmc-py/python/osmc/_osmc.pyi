@@ -191,6 +191,8 @@ class Controller:
         joint_damping: _Gain | None = None,
         joint_gains_at: ArrayLike | None = None,
         damping_design: str | None = None,
+        projection: str | None = None,
+        compensate_velocity: bool | None = None,
     ) -> Controller: ...
     @property
     def name(self) -> str: ...

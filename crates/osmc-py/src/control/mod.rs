@@ -223,7 +223,7 @@ pub struct PyController {
 #[pymethods]
 impl PyController {
     #[new]
-    #[pyo3(signature = (name, chain, coords=None, stiffness=None, damping_ratio=None, task=None, singular_threshold=1e-6, correction_gain=10.0, xi_gain=0.0, joint_stiffness=None, joint_damping=None, joint_gains_at=None, damping_design=None))]
+    #[pyo3(signature = (name, chain, coords=None, stiffness=None, damping_ratio=None, task=None, singular_threshold=1e-6, correction_gain=10.0, xi_gain=0.0, joint_stiffness=None, joint_damping=None, joint_gains_at=None, damping_design=None, projection=None, compensate_velocity=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         name: &str,
@@ -239,6 +239,8 @@ impl PyController {
         joint_damping: Option<&Bound<'_, PyAny>>,
         joint_gains_at: Option<&Bound<'_, PyAny>>,
         damping_design: Option<&str>,
+        projection: Option<&str>,
+        compensate_velocity: Option<bool>,
     ) -> PyResult<Self> {
         let planar = chain.cast::<PyPlanarChain>().ok().map(|c| c.borrow());
         let spatial = chain.cast::<PySpatialChain>().ok().map(|c| c.borrow());
@@ -274,15 +276,22 @@ impl PyController {
         spec.singular_threshold = finite(singular_threshold, "singular_threshold")?;
         spec.correction_gain = finite(correction_gain, "correction_gain")?;
         spec.xi_gain = finite(xi_gain, "xi_gain")?;
+        let option = |name: &str| {
+            control::check_option(reg, name).map_err(|e| value_error(format!("{name}: {e}")))
+        };
         if let Some(d) = damping_design {
-            if reg.name != "augmented_impedance" {
-                return Err(value_error(format!(
-                    "damping_design: only the augmented impedance takes it, not {}",
-                    reg.name
-                )));
-            }
+            option("damping_design")?;
             spec.damping = DampingStructure::parse(d)
                 .map_err(|e| value_error(format!("damping_design: {e}")))?;
+        }
+        if let Some(p) = projection {
+            option("projection")?;
+            spec.projection = control::Projection::parse(p)
+                .map_err(|e| value_error(format!("projection: {e}")))?;
+        }
+        if let Some(v) = compensate_velocity {
+            option("compensate_velocity")?;
+            spec.compensate_velocity = v;
         }
         if let (Some(k), Some(d)) = (joint_stiffness, joint_damping) {
             spec.joint_gains = Some(JointGains::Impedance(

@@ -237,6 +237,12 @@ pub struct ControllerSpec {
     /// The augmented impedance's damping design: "independent" (eq. 4.20–4.24: D_x on
     /// M_x, D_ξ on M_ξ; the default) or "augmented" (eq. 4.27–4.28: D_a on the full M_a).
     pub damping_design: Option<String>,
+    /// Projected OSMC: "auto" (the default: on for tasks of m ≥ 2), "on" or "off" — whether
+    /// the ξ torque goes through the dynamically consistent null-space projector.
+    pub projection: Option<String>,
+    /// Controllers with a task part that list it (`osmc scenarios --controllers`): add the
+    /// operational-space velocity compensation μ = M_x (J M⁻¹ C q̇ − J̇ q̇) (default false).
+    pub compensate_velocity: Option<bool>,
 }
 
 /// Second-order prefilter G(s) = ω₀² / (s² + 2ζ_p ω₀ s + ω₀²) applied per coordinate.
