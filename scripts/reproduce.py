@@ -1162,6 +1162,8 @@ def main(argv: list[str] | None = None) -> int:
     tr_safe(rep, lambda: __import__("report_figures").section_thesis_figures(rep, models_dir, args.fast))
     say("spatial arms, integrability, MuJoCo, a sweep")
     tr_safe(rep, lambda: __import__("report_spatial").section_spatial(rep, models_dir, osmc_bin, args.fast))
+    say("null-space control on 7-DoF arms (projected OSMC and the practitioners' controllers)")
+    tr_safe(rep, lambda: __import__("report_nullspace").section_nullspace(rep, args.fast))
     say("control experiments, the loop, springs, animations")
     tr_safe(rep, lambda: __import__("report_control").section_control(rep, runs, args.fast))
     sim = section_runs_table(rep, runs)

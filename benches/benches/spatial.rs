@@ -56,6 +56,66 @@ fn bench(c: &mut Criterion) {
     }
     g.finish();
     bench_panda_controller(c);
+    bench_panda_nullspace_controllers(c);
+}
+
+/// Every controller of the 7-DoF null-space comparison on the Panda (pose task), one
+/// `Controller::step` through the registry, as the simulator and Python call it.
+fn bench_panda_nullspace_controllers(c: &mut Criterion) {
+    use osmc_core::control::{self, ControllerSpec, JointGains, Setpoint, State};
+    use osmc_core::coords::{Coordinates, load_weights};
+    use osmc_core::spatial::SwivelAngle;
+    use osmc_core::{RobotModel, Task};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models");
+    let arm = urdf::load_spatial_urdf(&root.join("urdf/panda.urdf"), Some("panda_hand_tcp"))
+        .expect("shipped URDF");
+    let (mlp, _) = load_weights(root.join("panda_pose_inverse_mass/model.safetensors"))
+        .expect("shipped Panda model");
+    let learned = Coordinates::from(mlp);
+    let swivel = Coordinates::from(SwivelAngle::seven_dof(&arm).expect("swivel"));
+    let posture = Coordinates::from(
+        osmc_core::coords::JointSubset::new(7, &[2]).expect("joint subset"),
+    );
+    let q = [0.1, -0.3, 0.1, -2.0, 0.05, 1.8, 0.7];
+    let qd = [0.2, -0.3, 0.4, 0.1, -0.5, 0.3, 0.2];
+    let mut pos = vec![0.0; 7];
+    arm.tip_pose(&mut arm.workspace(), &q, &mut pos[..6]).expect("pose");
+    let zeros = [0.0; 7];
+    let mut spec = ControllerSpec::new(Task::parse("pose").expect("pose task"));
+    spec.stiffness = vec![1500.0, 1500.0, 1500.0, 150.0, 150.0, 150.0, 20.0];
+    spec.damping_ratio = vec![0.7; 7];
+    spec.joint_gains = Some(JointGains::RatiosAt { q0: q.to_vec() });
+    let mut mu = spec.clone();
+    mu.compensate_velocity = true;
+    let mut independent = spec.clone();
+    independent.damping = control::DampingStructure::Independent;
+    let cases: [(&str, &str, &Coordinates, &ControllerSpec); 9] = [
+        ("cartesian_impedance", "cartesian_impedance", &posture, &spec),
+        ("operational_space", "operational_space", &posture, &spec),
+        ("nullspace", "nullspace", &posture, &spec),
+        ("projected_osmc_swivel", "projected_osmc", &swivel, &spec),
+        ("projected_osmc_swivel_mu", "projected_osmc", &swivel, &mu),
+        ("projected_osmc_mlp", "projected_osmc", &learned, &spec),
+        ("projected_osmc_mlp_mu", "projected_osmc", &learned, &mu),
+        ("augmented_mlp_independent", "augmented_impedance", &learned, &independent),
+        ("augmented_mlp", "augmented_impedance", &learned, &spec),
+    ];
+    let mut g = c.benchmark_group("spatial/panda_nullspace_step");
+    for (label, name, coords, spec) in cases {
+        let mut ctl = control::build(name, &arm, Some(coords), spec).expect("controller");
+        pos[6] = 0.1;
+        g.bench_function(label, |b| {
+            b.iter(|| {
+                ctl.step(
+                    State { q: black_box(&q), qd: black_box(&qd) },
+                    Setpoint { pos: &pos, vel: &zeros, acc: &zeros },
+                )
+                .expect("regular");
+                black_box(ctl.output().command[0]);
+            })
+        });
+    }
+    g.finish();
 }
 
 /// The augmented impedance step (4.27–4.29) on the Panda with its shipped pose model.

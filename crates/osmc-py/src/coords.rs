@@ -114,7 +114,10 @@ impl PyCoordinates {
     /// (ξ_k = q_k − q_{k+1}, exactly orthogonal to the task "phi" under the identity metric)
     /// or ``"two_link_inverse_mass_phi"`` (2 links, task "phi", orthogonal under M⁻¹).
     /// ``task`` (the task they complete, m = n − r) lets controllers default to it.
-    /// ``chain`` is a ``PlanarChain`` or a ``SpatialChain`` (joint subsets and differences).
+    /// ``chain`` is a ``PlanarChain`` or a ``SpatialChain`` (joint subsets and differences),
+    /// and for a 7-DoF ``SpatialChain`` also ``"swivel"``: the elbow's swivel (arm) angle about
+    /// the shoulder–wrist axis with its exact Jacobian (r = 1; ``joints`` = the 0-based
+    /// shoulder, elbow and wrist joints whose origins define it, default ``[1, 3, 5]``).
     #[staticmethod]
     #[pyo3(signature = (name, chain, joints=None, task=None))]
     fn analytic(

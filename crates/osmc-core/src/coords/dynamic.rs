@@ -291,7 +291,12 @@ impl Coordinates {
                 Ok(TwoLinkInverseMassPhi::new(chain)?.into())
             }
             other => Err(OsmcError::UnknownName {
-                what: "analytic coordinate".into(),
+                what: if other == SWIVEL_NAME {
+                    "analytic coordinate for a planar chain (swivel needs a 7-DoF spatial arm)"
+                        .into()
+                } else {
+                    "analytic coordinate".into()
+                },
                 got: other.to_string(),
                 known: ANALYTIC_NAMES.join(", "),
             }),

@@ -211,7 +211,12 @@ pub(super) fn augmented_spec(
 /// coordinates, else m). The null-space baseline's joint impedance is either
 /// ``joint_stiffness`` and ``joint_damping`` or, with ``joint_gains_at=q0``, the
 /// coordinate stiffness and damping ratios turned into D₀ᵢ = 2 ζ √(K₀ᵢ Mᵢᵢ(q₀)) at q₀
-/// (what a scenario does).
+/// (what a scenario does). ``damping_design`` (augmented impedance), ``projection``
+/// (``"auto"``, ``"on"``, ``"off"``: projected OSMC) and ``compensate_velocity`` (the
+/// operational-space μ, for the controllers listing it) are refused by controllers that do
+/// not take them. For 7-DoF arms: ``"projected_osmc"`` (learned or ``"swivel"`` coordinates),
+/// ``"nullspace"``, and the practitioners' ``"cartesian_impedance"`` (franka_ros) and
+/// ``"operational_space"`` (robosuite); docs/nullspace.md compares them.
 #[derive(Debug)]
 #[pyclass(name = "Controller", module = "osmc", frozen)]
 pub struct PyController {

@@ -1,0 +1,88 @@
+"""Report section: null-space control on 7-DoF arms (called by scripts/reproduce.py).
+
+Runs `osmc.nullspace_benchmark` (the library's entry point; `python -m osmc.nullspace_benchmark`)
+on the Panda and the xArm7 — every controller of the comparison, the four experiments, the library's
+simulator and MuJoCo with the exact model and ±10 % / ±20 % model error — and writes its tables,
+the figures of the swing and the goal experiments, and the per-step compute cost measured by the
+Rust bench (`benches/BASELINES.md`, group `spatial/panda_nullspace_step`).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _r(rep: Any):
+    return sys.modules[type(rep).__module__]
+
+
+def section_nullspace(rep: Any, fast: bool) -> None:
+    R = _r(rep)
+    s = rep.add(R.Section(
+        "Null-space control on 7-DoF arms",
+        "Projected OSMC (the ξ torque through the dynamically consistent projector, D_ξ on the projected ξ inertia, "
+        "optionally the operational-space velocity compensation μ) against the controllers 7-DoF users run today: "
+        "franka_ros's Cartesian impedance (Moore–Penrose null space on a joint-posture PD), robosuite's OSC, the "
+        "dynamically consistent projector with joint posture and with the swivel angle as ξ, and feedback-only OSMC. "
+        "`python -m osmc.nullspace_benchmark`; the laws, the rest-point and stability arguments in docs/nullspace.md. "
+        "Medians over the starts; `sim` is this library's RK4 with the exact model, `mujoco` MuJoCo at 1 kHz with "
+        "the torque held over each millisecond, `mujoco_10`/`mujoco_20` with ±10 %/±20 % inertial model error plus "
+        "friction, noise and torque limits.",
+    ))
+    from osmc import nullspace_benchmark as nb
+
+    starts = 1 if fast else 3
+    for robot in ("panda", "xarm7"):
+        R.say(f"null-space benchmark: {robot}, {starts} starts")
+        rows = nb.benchmark(robot, nb.PLANTS, nb.EXPERIMENTS, starts, quiet=True)
+        summary = nb.summarise(rows)
+        (rep.out_dir / "report").mkdir(exist_ok=True)
+        (rep.fig_dir / f"nullspace_{robot}.json").write_text(json.dumps({"rows": rows, "summary": summary}, indent=1) + "\n")
+        s.tables.append(f"### {robot}\n" + nb.table(summary))
+        R.guarded(f"{robot} figure", s, lambda: figure(R, rep, s, robot, summary))
+    s.tables.append(bench_rows())
+
+
+def figure(R: Any, rep: Any, s: Any, robot: str, summary: list[dict[str, Any]]) -> None:
+    plt = R.plt()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    plants = ["sim", "mujoco", "mujoco_10", "mujoco_20"]
+    for ax, (exp, key, label) in zip(axes, [("swing", "per_rad", "task deviation per rad of self-motion"),
+                                            ("goal", "residual", "self-motion residual at rest")]):
+        ctls = sorted({x["controller"] for x in summary if x["experiment"] == exp})
+        width = 0.8 / len(plants)
+        for i, p in enumerate(plants):
+            vals = []
+            for c in ctls:
+                v = next((x.get(key) for x in summary if (x["experiment"], x["plant"], x["controller"]) == (exp, p, c)), None)
+                vals.append(np.nan if v is None else max(v, 1e-14))
+            ax.bar(np.arange(len(ctls)) + i * width, vals, width, label=p)
+        ax.set_yscale("log")
+        ax.set_xticks(np.arange(len(ctls)) + 0.4)
+        ax.set_xticklabels(ctls, rotation=60, ha="right", fontsize=7)
+        ax.set_title(f"{robot}: {label}", fontsize=9)
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    name = f"nullspace_{robot}.png"
+    fig.savefig(rep.fig_dir / name, dpi=110)
+    plt.close(fig)
+    s.figures.append((name, f"{robot}: median per-radian task deviation in the swing (left) and residual ξ (or posture joint) "
+                            "error at rest after the goal step (right), per controller and plant (log scale)."))
+
+
+def bench_rows() -> str:
+    """The compute cost per step from benches/BASELINES.md (the Rust bench), if recorded there."""
+    text = (ROOT / "benches" / "BASELINES.md").read_text()
+    start = text.find("### Null-space controllers")
+    if start < 0:
+        return "*Compute per step: not recorded in benches/BASELINES.md yet.*"
+    end = text.find("\n## ", start + 1)
+    return "Compute per step (Rust bench, `cargo bench -p osmc-benches --bench spatial -- panda_nullspace_step`):\n" + \
+        text[start:end if end > 0 else None].split("\n", 1)[1]
