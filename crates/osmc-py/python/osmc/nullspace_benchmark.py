@@ -63,6 +63,8 @@ ROOT = _find_root()
 POSTURE_JOINT = 2
 #: Joint motion (rad) below which a swing is no reconfiguration (the per-radian ratio is undefined).
 MIN_MOTION_RAD = 0.05
+#: Speed and motion matching of the swing: relative tolerance and at most this many reruns.
+MATCH_TOL, MATCH_ITERATIONS = 0.03, 4
 #: Self-motion jump of the swing and goal experiments (rad of the chart: q₃, ψ or the learned ξ).
 SWING = 0.4
 #: The hand's circle in the cycles experiment: radius (m), period (s), waypoints per cycle.
@@ -170,11 +172,12 @@ def check_arguments(robot: str, plants: Sequence[str], experiments: Sequence[str
 Schedule = list[tuple[float, list[float], float]]
 
 
-def schedule(experiment: str) -> tuple[Schedule, float]:
-    """The set-point changes of an experiment and its duration."""
+def schedule(experiment: str, swing: float = SWING) -> tuple[Schedule, float]:
+    """The set-point changes of an experiment and its duration; `swing` is the self-motion jump of
+    the swing experiment."""
     zero6 = [0.0] * 6
     if experiment == "swing":
-        return [(HOLD, zero6, SWING), (HOLD + PHASE, zero6, 0.0)], HOLD + 2 * PHASE
+        return [(HOLD, zero6, swing), (HOLD + PHASE, zero6, 0.0)], HOLD + 2 * PHASE
     if experiment == "goal":
         return [(HOLD, zero6, SWING)], HOLD + PHASE + SETTLE
     if experiment == "cycles":
@@ -234,8 +237,9 @@ class Run:
     seconds: float
 
 
-def run_sim(robot: Robot, case: ControllerCase, q0: np.ndarray, experiment: str, k_xi: float, work: Path) -> Run:
-    sched, duration = schedule(experiment)
+def run_sim(robot: Robot, case: ControllerCase, q0: np.ndarray, experiment: str, k_xi: float, work: Path,
+            swing: float = SWING) -> Run:
+    sched, duration = schedule(experiment, swing)
     k, zeta = gains(case, k_xi)
     opts = [f"{key} = {json.dumps(v)}" for key, v in case.options.items()]
     lines = [
@@ -245,6 +249,8 @@ def run_sim(robot: Robot, case: ControllerCase, q0: np.ndarray, experiment: str,
         "[controller]", f'kind = "{case.name}"', f"stiffness_x = {k[:6]}", f"stiffness_xi = {k[6]}",
         f"damping_ratio = {zeta}", *opts,
         "[initial]", f"q0 = {[float(v) for v in q0]}",
+        # Every step (as the MuJoCo loop records): peaks of 1-ms events need it.
+        "[log]", f"every = {STEP}", "scene = false",
     ]
     for t, dx, dxi in sched:
         lines += ["[[schedule]]", f"t = {t}", f"dx = {dx}", f"dxi = [{dxi}]"]
@@ -271,10 +277,10 @@ def plant_options(robot: Robot, plant: str, seed: int, contact_at: np.ndarray | 
 
 
 def run_mujoco(robot: Robot, arm: osmc.SpatialChain, case: ControllerCase, q0: np.ndarray, experiment: str, k_xi: float,
-               plant: str, seed: int) -> Run:
+               plant: str, seed: int, swing: float = SWING) -> Run:
     from osmc import mujoco_plant as mp
 
-    sched, duration = schedule(experiment)
+    sched, duration = schedule(experiment, swing)
     k, zeta = gains(case, k_xi)
     coords = coordinates(robot, arm, case)
     kwargs: dict[str, Any] = dict(case.options)
@@ -328,20 +334,22 @@ def task_deviation(arm: osmc.SpatialChain, q: np.ndarray, q_ref: np.ndarray) -> 
 
 
 def swing_metrics(arm: osmc.SpatialChain, r: Run) -> dict[str, float | None]:
-    """Peak task deviation per radian of joint motion over the two swing phases; peak |q̇|."""
-    best, speed = None, 0.0
+    """Peak task deviation per radian of joint motion over the two swing phases; peak |q̇|; the
+    joint motion of the first phase."""
+    best, speed, first = None, 0.0, None
     for a, b in ((HOLD, HOLD + PHASE), (HOLD + PHASE, HOLD + 2 * PHASE)):
         k = (r.t >= a) & (r.t < b)
         if not k.any():
             continue
         idx = np.flatnonzero(k)
-        qs = r.q[idx[::5]]
+        qs = r.q[idx]
         motion = float(np.linalg.norm(r.q[idx[-1]] - r.q[idx[0]]))
+        first = motion if first is None else first
         speed = max(speed, float(np.abs(r.qd[idx]).max()))
         if motion > MIN_MOTION_RAD:
             v = float(task_deviation(arm, qs, r.q[idx[0]]).max()) / motion
             best = v if best is None else max(best, v)
-    return {"per_rad": best, "peak_speed": speed}
+    return {"per_rad": best, "peak_speed": speed, "motion": first}
 
 
 def cycles_metrics(r: Run, q0: np.ndarray) -> dict[str, float | None]:
@@ -349,7 +357,22 @@ def cycles_metrics(r: Run, q0: np.ndarray) -> dict[str, float | None]:
     return {"xi_drift": float(abs(r.xi[-1] - r.xi[0])), "posture_drift": float(np.linalg.norm(r.q[-1] - q0))}
 
 
-def goal_metrics(r: Run, case: ControllerCase, k_xi: float, zeta: float) -> dict[str, float | None]:
+def stored_energy(r: Run, case: ControllerCase, k_xi: float, q0: np.ndarray) -> float | None:
+    """The energy left in the null-space spring at the end: ½ K_ξ e_ξ² for a ξ impedance and the
+    library's joint-posture projector (its other joints follow q: no spring); franka_ros's posture
+    PD springs every joint to its start but the driven one, ½ K₀ ‖q − q_d‖²; robosuite's posture
+    torque M(q) k₀ (q_d − q) is no potential's gradient (none)."""
+    e = r.xi[-1] - r.xi_goal[-1]
+    if case.style == "osc":
+        return None
+    if case.style == "franka":
+        q_d = np.array(q0, dtype=float)
+        q_d[POSTURE_JOINT] = r.xi_goal[-1]
+        return 0.5 * gains(case, k_xi)[0][6] * float(np.sum((r.q[-1] - q_d) ** 2))
+    return 0.5 * k_xi * float(e) ** 2
+
+
+def goal_metrics(r: Run, case: ControllerCase, k_xi: float, zeta: float, q0: np.ndarray) -> dict[str, float | None]:
     """Residual |ξ − ξ_d| at rest, stored null-space spring energy, overshoot and settling (2 %)."""
     goal = r.xi_goal[-1]
     start = r.xi[np.searchsorted(r.t, HOLD) - 1]
@@ -361,7 +384,7 @@ def goal_metrics(r: Run, case: ControllerCase, k_xi: float, zeta: float) -> dict
     settling = float(r.t[k][outside[-1]] - HOLD) if outside.size else 0.0
     residual = float(abs(r.xi[-1] - goal))
     designed = math.exp(-math.pi * zeta / math.sqrt(1 - zeta * zeta)) if zeta < 1 else 0.0
-    return {"residual": residual, "energy": 0.5 * k_xi * residual**2, "overshoot": overshoot, "designed_overshoot": designed,
+    return {"residual": residual, "energy": stored_energy(r, case, k_xi, q0), "overshoot": overshoot, "designed_overshoot": designed,
             "settling": settling}
 
 
@@ -428,13 +451,13 @@ def benchmark(robot: str = "panda", plants: Sequence[str] = ("sim", "mujoco"), e
     with tempfile.TemporaryDirectory(prefix="osmc-bench-") as tmp:
         for plant, exp in jobs:
             for s, q0 in enumerate(qs):
-                ref_speed = None
+                ref_speed = ref_motion = None
                 ordered = sorted(cases, key=lambda c: c.label != REFERENCE)
                 for case in ordered:
-                    def once(k_xi: float) -> Run:
+                    def once(k_xi: float, swing: float = SWING) -> Run:
                         if plant == "sim":
-                            return run_sim(rb, case, q0, exp, k_xi, Path(tmp))
-                        return run_mujoco(rb, arm, case, q0, exp, k_xi, plant, seed + s)
+                            return run_sim(rb, case, q0, exp, k_xi, Path(tmp), swing)
+                        return run_mujoco(rb, arm, case, q0, exp, k_xi, plant, seed + s, swing)
 
                     k_xi = STIFFNESS_XI
                     try:
@@ -451,19 +474,36 @@ def benchmark(robot: str = "panda", plants: Sequence[str] = ("sim", "mujoco"), e
                     if exp == "swing" and r.failure is None:
                         m = swing_metrics(arm, r)
                         if case.label == REFERENCE:
-                            ref_speed = m["peak_speed"]
-                        elif ref_speed and m["peak_speed"]:
-                            k_xi = STIFFNESS_XI * (ref_speed / m["peak_speed"]) ** 2
-                            try:
-                                r = once(k_xi)
+                            ref_speed, ref_motion = m["peak_speed"], m["motion"]
+                        elif ref_speed and m["peak_speed"] and m["motion"] and ref_motion:
+                            # The same reconfiguration at the same speed: the jump scaled to the
+                            # reference's joint motion, the stiffness to its peak speed (a linear
+                            # response's peak speed grows with the jump and with √K), repeated
+                            # until both agree to MATCH_TOL.
+                            swing = SWING
+                            for _ in range(MATCH_ITERATIONS):
+                                if (abs(m["peak_speed"] / ref_speed - 1) < MATCH_TOL
+                                        and abs(m["motion"] / ref_motion - 1) < MATCH_TOL):
+                                    break
+                                new_swing = swing * ref_motion / m["motion"]
+                                k_xi *= (ref_speed / (m["peak_speed"] * new_swing / swing)) ** 2
+                                swing = new_swing
+                                try:
+                                    r = once(k_xi, swing)
+                                except (osmc.OsmcError, ValueError) as e:
+                                    row["failure"] = f"speed-matched rerun: {type(e).__name__}: {e}"
+                                    break
                                 row["failure"] = r.failure
-                                m = swing_metrics(arm, r) if r.failure is None else m
-                            except (osmc.OsmcError, ValueError) as e:
-                                row["failure"] = f"speed-matched rerun: {type(e).__name__}: {e}"
+                                if r.failure is not None:
+                                    break
+                                m = swing_metrics(arm, r)
+                                if not (m["peak_speed"] and m["motion"]):
+                                    break
+                            row["swing"] = swing
                         row |= m | {"k_xi": k_xi}
                     elif r.failure is None:
                         _, zeta = gains(case, k_xi)
-                        row |= {"cycles": lambda: cycles_metrics(r, q0), "goal": lambda: goal_metrics(r, case, k_xi, zeta),
+                        row |= {"cycles": lambda: cycles_metrics(r, q0), "goal": lambda: goal_metrics(r, case, k_xi, zeta, q0),
                                 "contact": lambda: contact_metrics(r, case), "swing": lambda: {}}[exp]()
                     progress(f"{plant} {exp} {case.label}")
                     rows.append(row)
@@ -472,7 +512,7 @@ def benchmark(robot: str = "panda", plants: Sequence[str] = ("sim", "mujoco"), e
     return rows
 
 
-SUMMARY_KEYS = {"swing": ["per_rad", "peak_speed"], "cycles": ["xi_drift", "posture_drift"],
+SUMMARY_KEYS = {"swing": ["per_rad", "peak_speed", "motion"], "cycles": ["xi_drift", "posture_drift"],
                 "goal": ["residual", "energy", "overshoot", "designed_overshoot", "settling"],
                 "contact": ["force", "force_expected", "xi_motion_in_contact"]}
 
