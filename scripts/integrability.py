@@ -25,14 +25,19 @@ the two metrics' figures are not comparable with each other). For
 m = 2 in three joints and A = I it is |n · (∇ × n)| of the unit normal n — the classical
 condition for a field of planes to be integrable; the test checks the two against each other.
 
-The brackets come from central differences of A Jᵀ (osmc's J and M; step `H`), so a value of
-≲ 1e-7 means "involutive, up to the difference quotient".
+The library computes it: `osmc.integrability(chain, task, metric, samples, seed, bounds,
+threshold)` (osmc-core's `integrability` module: B-orthonormal frame by Cholesky of the Gram
+matrix, brackets by central differences of A Jᵀ with step 1e-6, ≲ 1e-7 meaning "involutive, up
+to the difference quotient"), and `osmc integrability` is the same on the command line. This
+script is a thin entry point over it (same arguments and output), plus `twist`, a pure-NumPy
+reference of the same definition that tests/test_integrability.py uses as the independent
+second route.
 
     python scripts/integrability.py models/urdf/panda.urdf --tip panda_hand_tcp --task pose
     python scripts/integrability.py models/m4_4dof_xy_identity/model.safetensors
 
-Prints the median, p95 and largest twist over sampled configurations and the verdict;
-`--json FILE` writes them. Exit 0.
+Prints the median, p95 and largest twist over sampled configurations, the verdict and which
+controller to use; `--json FILE` writes them. Exit 0 (2 for bad input).
 """
 
 from __future__ import annotations
@@ -47,10 +52,9 @@ import numpy as np
 import osmc
 
 ROOT = Path(__file__).resolve().parent.parent
-#: Central-difference step (rad) of the Lie brackets.
+#: Central-difference step (rad) of the reference route's Lie brackets (the library's `H`).
 H = 1e-6
-#: Twist below which the distribution counts as involutive: the difference quotient's error of a
-#: bracket of O(1) fields with H = 1e-6 is ≈ 1e-9–1e-8.
+#: Twist below which the distribution counts as involutive (the library's `INVOLUTIVE_TOL`).
 INVOLUTIVE_TOL = 1e-6
 
 
@@ -68,7 +72,9 @@ def frame(chain, task: str, q: np.ndarray, inverse_mass: bool) -> tuple[np.ndarr
 
 
 def twist(chain, task: str, q, inverse_mass: bool) -> float:
-    """Largest A⁻¹-norm of the part of [Xᵢ, Xⱼ] normal to span(A Jᵀ) at q (0: involutive)."""
+    """NumPy reference: largest A⁻¹-norm of the part of [Xᵢ, Xⱼ] normal to span(A Jᵀ) at q (0: involutive).
+
+    The product is `osmc.integrability`; this second route exists for the tests."""
     q = np.asarray(q, dtype=float)
     x, metric = frame(chain, task, q, inverse_mass)
     n, m = x.shape
@@ -89,16 +95,9 @@ def twist(chain, task: str, q, inverse_mass: bool) -> float:
 
 
 def survey(chain, task: str, inverse_mass: bool, qs: np.ndarray) -> dict:
-    vals = np.array([twist(chain, task, q, inverse_mass) for q in qs])
-    return {
-        "task": task,
-        "metric": "inverse_mass" if inverse_mass else "identity",
-        "samples": len(vals),
-        "median": float(np.median(vals)),
-        "p95": float(np.percentile(vals, 95)),
-        "max": float(vals.max()),
-        "involutive": bool(vals.max() <= INVOLUTIVE_TOL),
-    }
+    """The library's survey at the configurations `qs` (k × n)."""
+    metric = "inverse_mass" if inverse_mass else "identity"
+    return osmc.integrability(chain, task, metric, configurations=np.asarray(qs, dtype=float))
 
 
 def verdict(res: dict) -> str:
@@ -146,14 +145,18 @@ def main(argv: list[str] | None = None) -> int:
             print("error: --task is needed with a URDF", file=sys.stderr)
             return 2
         task, metric, bounds, threshold = args.task, args.metric or "inverse_mass", None, 1e-3
-    kw = {"seed": args.seed, "threshold": threshold}
+    kw = {"metric": metric, "samples": args.samples, "seed": args.seed, "threshold": threshold}
     if bounds is not None:
         kw["bounds"] = bounds
-    qs = np.asarray(chain.sample_configurations(args.samples, task, **kw))
-    res = survey(chain, task, metric == "inverse_mass", qs) | {"source": str(src)}
+    try:
+        res = osmc.integrability(chain, task, **kw) | {"source": str(src)}
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     name = src.parent.name if src.suffix == ".safetensors" else src.name
     print(f"{name}: task {task}, A = {'M⁻¹' if metric == 'inverse_mass' else 'I'}, {res['samples']} configurations: "
-          f"twist of span(A Jᵀ) median {res['median']:.3g}, p95 {res['p95']:.3g}, max {res['max']:.3g} — {verdict(res)}")
+          f"twist of span(A Jᵀ) median {res['median']:.3g}, p95 {res['p95']:.3g}, max {res['max']:.3g} — {verdict(res)}; "
+          f"{res['recommendation']}")
     if args.json:
         args.json.write_text(json.dumps(res, indent=2) + "\n")
     return 0

@@ -18,7 +18,7 @@ of the pose model's joint box), holds the pose for 1 s, jumps ξ by ±Δξ, and 
 Measure: peak pose deviation (‖Δp‖ in m and ‖Δθ‖ in rad together, as the simulator's metrics) per
 radian of joint reconfiguration in the ξ phases; the ratio OSMC / projector. Beside it, the eq. 6.5
 terms of the speed-matched run (peak J M⁻¹ Nᵀη — the fit error — against J̇q̇ and J M⁻¹ C q̇) and
-the twist of span(M⁻¹ Jᵀ) at q₀ (scripts/integrability.py): where that distribution is not
+the twist of span(M⁻¹ Jᵀ) at q₀ (`osmc.integrability`): where that distribution is not
 involutive, exact coordinates do not exist and the fit error has a floor.
 
     python scripts/panda_decoupling.py --trials 4 --json panda.json
@@ -38,7 +38,6 @@ import osmc
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from decoupling import MIN_MOTION_RAD, peak_per_rad, peak_speed, per_rad, q_at, rk4_step  # noqa: E402
-from integrability import twist  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 MODEL = ROOT / "models" / "panda_pose_inverse_mass" / "model.safetensors"
@@ -140,7 +139,7 @@ def trial(arm, coords, work: Path, k: int, q0, dxi: float, exact: bool) -> dict:
         raise RuntimeError(f"trial {k}: a ξ phase moved the joints less than {MIN_MOTION_RAD} rad")
     out = {"q0": [float(v) for v in q0], "dxi": dxi, "osmc_per_rad": pa, "projector_per_rad": pb,
            "matched_per_rad": pc, "stiffness_xi_matched": k_match, "ratio_matched": pc / pb, "ratio_equal_gains": pa / pb,
-           "terms_matched": term_peaks(c), "twist_q0": twist(arm, TASK, np.asarray(q0), True)}
+           "terms_matched": term_peaks(c), "twist_q0": osmc.integrability(arm, TASK, configurations=[q0])["max"]}
     if exact:
         e = exact_per_rad(arm, coords, c, q0, k_match)
         out |= {"exact_per_rad": e, "ratio_exact": None if e is None else e / pb}

@@ -23,7 +23,8 @@ def _r(rep: Any):
     return sys.modules[type(rep).__module__]
 
 
-def section_nullspace(rep: Any, fast: bool) -> None:
+def section_nullspace(rep: Any, fast: bool, results: dict[str, list[dict[str, Any]]] | None = None) -> None:
+    """The section; `results` (robot → benchmark rows) skips running the benchmark."""
     R = _r(rep)
     s = rep.add(R.Section(
         "Null-space control on 7-DoF arms",
@@ -40,14 +41,71 @@ def section_nullspace(rep: Any, fast: bool) -> None:
 
     starts = 1 if fast else 3
     for robot in ("panda", "xarm7"):
-        R.say(f"null-space benchmark: {robot}, {starts} starts")
-        rows = nb.benchmark(robot, nb.PLANTS, nb.EXPERIMENTS, starts, quiet=True)
+        if results is not None and robot in results:
+            rows = results[robot]
+        else:
+            R.say(f"null-space benchmark: {robot}, {starts} starts")
+            rows = nb.benchmark(robot, nb.PLANTS, nb.EXPERIMENTS, starts, quiet=True)
         summary = nb.summarise(rows)
+        criteria(s, robot, rows, summary)
         (rep.out_dir / "report").mkdir(exist_ok=True)
         (rep.fig_dir / f"nullspace_{robot}.json").write_text(json.dumps({"rows": rows, "summary": summary}, indent=1) + "\n")
         s.tables.append(f"### {robot}\n" + nb.table(summary))
         R.guarded(f"{robot} figure", s, lambda: figure(R, rep, s, robot, summary))
     s.tables.append(bench_rows())
+
+
+def _get(summary: list[dict[str, Any]], plant: str, exp: str, ctl: str, key: str) -> float | None:
+    return next((x.get(key) for x in summary if (x["plant"], x["experiment"], x["controller"]) == (plant, exp, ctl)), None)
+
+
+def _f(v: float | None) -> str:
+    return "—" if v is None else f"{v:.2g}"
+
+
+def criteria(s: Any, robot: str, rows: list[dict[str, Any]], summary: list[dict[str, Any]]) -> None:
+    """The rows of the section's table: each measured figure against what it should be."""
+    ref = "DC projector, joint posture"
+    for plant in ("sim", "mujoco"):
+        where = "library's RK4, exact model" if plant == "sim" else "MuJoCo 1 kHz, torque held, exact model"
+        for ctl in ("projected OSMC + mu", "DC projector, swivel angle + mu"):
+            v = _get(summary, plant, "swing", ctl, "per_rad")
+            if v is not None or plant == "sim":
+                s.row(f"{robot}, {where}: {ctl}, task deviation per rad of swing (median)", "≤ 1e-8 m/rad (integration error)"
+                      if plant == "sim" else "reported", f"{_f(v)} (worst {_f(_get(summary, plant, 'swing', ctl, 'per_rad_max'))})",
+                      ("yes" if v is not None and v <= 1e-8 else "no") if plant == "sim" else "—")
+        d = _get(summary, plant, "swing", ref, "per_rad")
+        for ctl in ("projected OSMC", "DC projector, swivel angle"):
+            v = _get(summary, plant, "swing", ctl, "per_rad")
+            ratio = None if v is None or not d else v / d
+            s.row(f"{robot}, {where}: {ctl} without mu, per rad / the joint-posture projector's ({_f(d)}), medians",
+                  "≤ 1.5" if plant == "sim" else "reported", _f(ratio),
+                  ("yes" if ratio is not None and ratio <= 1.5 else "no") if plant == "sim" else "—")
+        for ctl in ("projected OSMC", "DC projector, swivel angle"):
+            v = _get(summary, plant, "goal", ctl, "residual")
+            if v is None:
+                continue
+            s.row(f"{robot}, {where}: {ctl}, |ξ − ξ_d| at rest (worst over starts)", "≤ 1e-4",
+                  f"{_f(_get(summary, plant, 'goal', ctl, 'residual_max'))}; joint-posture projector's residual "
+                  f"{_f(_get(summary, plant, 'goal', ref, 'residual'))} rad with {_f(_get(summary, plant, 'goal', ref, 'energy'))} J "
+                  f"left in its spring; franka_ros {_f(_get(summary, plant, 'goal', 'franka_ros Cartesian impedance', 'residual'))} rad, "
+                  f"{_f(_get(summary, plant, 'goal', 'franka_ros Cartesian impedance', 'energy'))} J",
+                  "yes" if (_get(summary, plant, "goal", ctl, "residual_max") or 1) <= 1e-4 else "no")
+            over = [r["overshoot"] for r in rows if (r["plant"], r["experiment"], r["controller"]) == (plant, "goal", ctl) and r.get("overshoot") is not None]
+            des = _get(summary, plant, "goal", ctl, "designed_overshoot")
+            if over and des is not None:
+                worst = max(abs(o - des) for o in over)
+                s.row(f"{robot}, {where}: {ctl}, ξ overshoot against the designed ζ = 0.7's {100 * des:.1f} % (every start)",
+                      "within ±5 percentage points", ", ".join(f"{100 * o:.1f} %" for o in over),
+                      "yes" if worst <= 0.05 else "no")
+        for ctl in ("projected OSMC", "DC projector, swivel angle"):
+            v = _get(summary, plant, "cycles", ctl, "xi_drift_max")
+            if v is None:
+                continue
+            s.row(f"{robot}, {where}: {ctl}, elbow drift after 10 hand cycles (worst)", "≤ 1e-3 rad",
+                  f"{_f(v)}; franka_ros {_f(_get(summary, plant, 'cycles', 'franka_ros Cartesian impedance', 'xi_drift'))}, "
+                  f"robosuite {_f(_get(summary, plant, 'cycles', 'robosuite OSC', 'xi_drift'))}, joint-posture projector "
+                  f"{_f(_get(summary, plant, 'cycles', ref, 'xi_drift'))} rad (medians)", "yes" if v <= 1e-3 else "no")
 
 
 def figure(R: Any, rep: Any, s: Any, robot: str, summary: list[dict[str, Any]]) -> None:

@@ -73,13 +73,13 @@ fn bench_panda_nullspace_controllers(c: &mut Criterion) {
         .expect("shipped Panda model");
     let learned = Coordinates::from(mlp);
     let swivel = Coordinates::from(SwivelAngle::seven_dof(&arm).expect("swivel"));
-    let posture = Coordinates::from(
-        osmc_core::coords::JointSubset::new(7, &[2]).expect("joint subset"),
-    );
+    let posture =
+        Coordinates::from(osmc_core::coords::JointSubset::new(7, &[2]).expect("joint subset"));
     let q = [0.1, -0.3, 0.1, -2.0, 0.05, 1.8, 0.7];
     let qd = [0.2, -0.3, 0.4, 0.1, -0.5, 0.3, 0.2];
     let mut pos = vec![0.0; 7];
-    arm.tip_pose(&mut arm.workspace(), &q, &mut pos[..6]).expect("pose");
+    arm.tip_pose(&mut arm.workspace(), &q, &mut pos[..6])
+        .expect("pose");
     let zeros = [0.0; 7];
     let mut spec = ControllerSpec::new(Task::parse("pose").expect("pose task"));
     spec.stiffness = vec![1500.0, 1500.0, 1500.0, 150.0, 150.0, 150.0, 20.0];
@@ -90,14 +90,24 @@ fn bench_panda_nullspace_controllers(c: &mut Criterion) {
     let mut independent = spec.clone();
     independent.damping = control::DampingStructure::Independent;
     let cases: [(&str, &str, &Coordinates, &ControllerSpec); 9] = [
-        ("cartesian_impedance", "cartesian_impedance", &posture, &spec),
+        (
+            "cartesian_impedance",
+            "cartesian_impedance",
+            &posture,
+            &spec,
+        ),
         ("operational_space", "operational_space", &posture, &spec),
         ("nullspace", "nullspace", &posture, &spec),
         ("projected_osmc_swivel", "projected_osmc", &swivel, &spec),
         ("projected_osmc_swivel_mu", "projected_osmc", &swivel, &mu),
         ("projected_osmc_mlp", "projected_osmc", &learned, &spec),
         ("projected_osmc_mlp_mu", "projected_osmc", &learned, &mu),
-        ("augmented_mlp_independent", "augmented_impedance", &learned, &independent),
+        (
+            "augmented_mlp_independent",
+            "augmented_impedance",
+            &learned,
+            &independent,
+        ),
         ("augmented_mlp", "augmented_impedance", &learned, &spec),
     ];
     let mut g = c.benchmark_group("spatial/panda_nullspace_step");
@@ -107,8 +117,15 @@ fn bench_panda_nullspace_controllers(c: &mut Criterion) {
         g.bench_function(label, |b| {
             b.iter(|| {
                 ctl.step(
-                    State { q: black_box(&q), qd: black_box(&qd) },
-                    Setpoint { pos: &pos, vel: &zeros, acc: &zeros },
+                    State {
+                        q: black_box(&q),
+                        qd: black_box(&qd),
+                    },
+                    Setpoint {
+                        pos: &pos,
+                        vel: &zeros,
+                        acc: &zeros,
+                    },
                 )
                 .expect("regular");
                 black_box(ctl.output().command[0]);

@@ -64,6 +64,18 @@ def test_outputs_written(tmp_path):
     assert len(rows) == 3 and float(rows[-1]["val_loss"]) == pytest.approx(res.final_val_loss, rel=1e-5)
 
 
+def test_training_prints_whether_exact_coordinates_exist(capsys):
+    """m ≥ 2: one line from osmc.integrability before training (xy on 3 joints: not involutive, use the
+    projector); m = 1 is always involutive and prints nothing."""
+    train(tiny(task="xy", metric="identity", epochs=1, steps_per_epoch=1), progress=False)
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if "span(A Jᵀ)" in ln]
+    assert len(lines) == 1, lines
+    assert "task xy, identity, 20 configurations" in lines[0] and "not involutive" in lines[0], lines[0]
+    assert "projected_osmc" in lines[0] and "nullspace" in lines[0], lines[0]
+    train(tiny(epochs=1, steps_per_epoch=1), progress=False)
+    assert "span(A Jᵀ)" not in capsys.readouterr().out
+
+
 def test_task_without_redundancy_refused():
     with pytest.raises(ConfigError, match="'task'"):
         train(tiny(urdf="models/urdf/planar2.urdf", task="xy"), progress=False)

@@ -28,6 +28,8 @@ pub mod control;
 pub mod coords;
 pub mod dynamics;
 pub mod error;
+/// Where exact orthogonal self-motion coordinates exist: the twist of span(A Jᵀ) (Frobenius).
+pub mod integrability;
 pub mod kinematics;
 pub(crate) mod linalg;
 pub mod robot;
@@ -43,6 +45,7 @@ pub struct ReadmeDoctests;
 
 pub use chain::{Link, MAX_DOF, Placement, PlanarChain, STANDARD_GRAVITY, Workspace};
 pub use error::{OsmcError, Result, fmt_num};
+pub use integrability::{IntegrabilityReport, IntegrabilityWorkspace};
 pub use linalg::singular;
 pub use robot::{RobotModel, TaskSpace};
 pub use task::{Task, TaskAxis};

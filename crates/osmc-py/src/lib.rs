@@ -11,6 +11,7 @@ mod convert;
 mod coords;
 mod diagnostics;
 mod errors;
+mod integrability;
 mod prefilter;
 mod sim;
 mod spatial;
@@ -36,6 +37,7 @@ fn _osmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::PyNullspaceImpedance>()?;
     m.add_class::<control::PyPseudoInverseResolver>()?;
     m.add_class::<control::PyAugmentedResolver>()?;
+    m.add_function(wrap_pyfunction!(integrability::integrability, m)?)?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::simulate_many, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

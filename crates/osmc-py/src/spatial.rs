@@ -46,6 +46,19 @@ impl PySpatialChain {
         vector(obj, what, self.chain.dof())
     }
 
+    /// The default joint box of the sampler: the URDF's limits, [−π, π] where it gives none.
+    pub(crate) fn sampling_box(&self) -> Vec<[f64; 2]> {
+        self.chain
+            .limits()
+            .iter()
+            .map(|l| {
+                l.map_or([-std::f64::consts::PI, std::f64::consts::PI], |(a, b)| {
+                    [a, b]
+                })
+            })
+            .collect()
+    }
+
     fn rows(&self, task: &str) -> PyResult<(Task, TaskRows)> {
         let t = Task::parse(task).py_err()?;
         let r = self.chain.task_rows(&t).py_err()?;
@@ -328,16 +341,7 @@ impl PySpatialChain {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (t, _) = self.rows(task)?;
         let n = self.chain.dof();
-        let limits: Vec<[f64; 2]> = self
-            .chain
-            .limits()
-            .iter()
-            .map(|l| {
-                l.map_or([-std::f64::consts::PI, std::f64::consts::PI], |(a, b)| {
-                    [a, b]
-                })
-            })
-            .collect();
+        let limits = self.sampling_box();
         let opts = SamplingOptions {
             count: non_negative(count, "count")?,
             threshold: finite(threshold, "threshold")?,

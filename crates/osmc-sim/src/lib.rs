@@ -26,6 +26,7 @@ pub mod closed_loop;
 mod domain_watch;
 pub mod error;
 pub mod fields;
+pub mod integrability;
 pub mod interrupt;
 mod kin;
 pub mod limits;

@@ -221,3 +221,86 @@ fn sweep_writes_its_table_and_refuses_a_bad_target_before_running() {
     }
     assert!(files_in(&dir).iter().all(|f| !f.ends_with(".partial")));
 }
+
+/// `osmc integrability`: one task coordinate is involutive (exit 0, one line, the JSON
+/// figures), the Panda's pose task is not, and bad input exits 2 naming the argument.
+#[test]
+fn integrability_reports_the_verdict_and_refuses_bad_input() {
+    let dir = temp_dir("integrability");
+    let urdf = common::repo().join("models/urdf");
+    let planar = urdf.join("planar3.urdf").display().to_string();
+    let json = dir.join("r.json");
+    let json_s = json.display().to_string();
+    let o = osmc(
+        &[
+            "integrability",
+            &planar,
+            "--task",
+            "x",
+            "--samples",
+            "10",
+            "--json",
+            &json_s,
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(text.lines().count(), 1, "{text}");
+    assert!(
+        text.contains("involutive: exact orthogonal coordinates exist locally")
+            && text.contains("augmented_impedance"),
+        "{text}"
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("--json written"))
+            .expect("JSON");
+    assert_eq!(v["involutive"], true);
+    assert_eq!(v["max"], 0.0);
+    assert_eq!(v["samples"], 10);
+    assert_eq!(
+        (v["task"].as_str(), v["metric"].as_str()),
+        (Some("x"), Some("inverse_mass"))
+    );
+
+    let panda = urdf.join("panda.urdf").display().to_string();
+    let o = osmc(
+        &[
+            "integrability",
+            &panda,
+            "--tip",
+            "panda_hand_tcp",
+            "--task",
+            "pose",
+            "--metric",
+            "identity",
+            "--samples",
+            "5",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("A = I") && text.contains("not involutive") && text.contains("nullspace"),
+        "{text}"
+    );
+
+    for (args, culprit) in [
+        (&["--task", "xq"][..], "\"xq\""),
+        (&["--task", "xyz"][..], "\"xyz\""),
+        (&[][..], "--task"),
+        (&["--task", "xy", "--samples", "0"][..], "--samples"),
+        (&["--task", "xy", "--metric", "mass"][..], "mass"),
+    ] {
+        let mut a = vec!["integrability", planar.as_str()];
+        a.extend_from_slice(args);
+        let o = osmc(&a, &dir);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(culprit), "{args:?}: {}", stderr(&o));
+        assert!(o.stdout.is_empty(), "{args:?}");
+    }
+    let o = osmc(&["integrability", "no/such.urdf", "--task", "x"], &dir);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no/such.urdf"), "{}", stderr(&o));
+}

@@ -18,6 +18,8 @@ from typing import Any
 import torch
 from tqdm import tqdm
 
+import osmc
+
 from . import export, plots
 from .config import ConfigError, TrainConfig, task_letters
 from .data import STREAM_TRAIN, STREAM_VAL, Batch, Sampler, load_chain
@@ -110,6 +112,8 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
         raise ConfigError(f"key 'task': '{cfg.task}' has m = {m} coordinates, the robot has n = {n} joints; need m < n")
     device = training_device(cfg)
     sampler = Sampler(cfg, chain, device=device)
+    if m >= 2:
+        print(integrability_line(chain, cfg, sampler.bounds))
     model = build_model(cfg, n, r, sampler.bounds).to(device)
     optimiser = torch.optim.Adam(model.parameters(), lr=cfg.lr, fused=True)
     total = cfg.epochs * cfg.steps_per_epoch
@@ -203,6 +207,26 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
         meta = export.build_metadata(model, export.robot_metadata(chain, cfg, sampler.bounds), cfg.task, cfg.metric, result.record, domain)
         export.save_model(out / "model.safetensors", model, meta, cfg.export_dtype)
     return result
+
+
+#: Configurations of the integrability check printed before training (≈ 10 ms for the Panda).
+INTEGRABILITY_SAMPLES = 20
+#: Smallest σ_min(J) of those configurations (the frame of span(A Jᵀ) needs J of full rank).
+INTEGRABILITY_MIN_THRESHOLD = 1e-3
+
+
+def integrability_line(chain: osmc.PlanarChain | osmc.SpatialChain, cfg: TrainConfig, bounds: list[tuple[float, float]]) -> str:
+    """One line: do exact orthogonal coordinates exist for this task and metric (``osmc.integrability``,
+    the twist of span(A Jᵀ) over a few configurations of the training box)? For m ≥ 2 generically not
+    (Frobenius): the loss then has a floor, and the line names the controller to use instead."""
+    try:
+        res = osmc.integrability(chain, cfg.task, cfg.metric, samples=INTEGRABILITY_SAMPLES, seed=cfg.seed, bounds=bounds,
+                                 threshold=max(cfg.threshold, INTEGRABILITY_MIN_THRESHOLD))
+    except osmc.OsmcError as e:  # a diagnostic only: never stops a training run
+        return f"{cfg.name}: integrability check skipped ({e})"
+    verdict = "involutive" if res["involutive"] else "not involutive"
+    return (f"{cfg.name}: twist of span(A Jᵀ), task {cfg.task}, {cfg.metric}, {res['samples']} configurations: median "
+            f"{res['median']:.3g}, max {res['max']:.3g} — {verdict}; {res['recommendation']}")
 
 
 #: compile = "auto" compiles the training step of runs of at least this many steps. On the 2-core CPU

@@ -165,7 +165,7 @@ impl SwivelAngle {
         let y = u.dot(&a_x_p);
         let x = a.dot(&p) - pu * au;
         let rho2 = x * x + y * y;
-        if !(rho2 >= SWIVEL_SINGULAR_THRESHOLD) {
+        if rho2.is_nan() || rho2 < SWIVEL_SINGULAR_THRESHOLD {
             return Err(OsmcError::Singular {
                 what: "swivel angle (elbow on the shoulder-wrist axis, or the axis along the reference)".into(),
                 sigma_min: rho2.sqrt(),

@@ -30,6 +30,7 @@ __all__ = [
     "LOG_FIELDS",
     "__version__",
     "controllers",
+    "integrability",
     "nullspace_joint_impedance",
     "sigma_min",
     "simulate",
@@ -209,6 +210,16 @@ def task_accelerations(
     chain: PlanarChain, q: ArrayLike, qd: ArrayLike, u_self: ArrayLike, task: str = "xy", kinematic: bool = False
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]: ...
 def sigma_min(a: ArrayLike) -> float: ...
+def integrability(
+    chain: PlanarChain | SpatialChain,
+    task: str,
+    metric: str = "inverse_mass",
+    samples: int = 100,
+    seed: int = 1,
+    bounds: ArrayLike | None = None,
+    threshold: float = 1e-3,
+    configurations: ArrayLike | None = None,
+) -> dict[str, Any]: ...
 def nullspace_joint_impedance(
     chain: PlanarChain, q0: ArrayLike, joints: list[int], stiffness: ArrayLike, damping_ratio: ArrayLike
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...

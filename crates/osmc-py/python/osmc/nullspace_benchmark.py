@@ -133,7 +133,10 @@ CONTROLLERS = [
     ControllerCase("projected OSMC + mu", "projected_osmc", "learned", {"compensate_velocity": True}),
     ControllerCase("OSMC augmented (D on M_x, M_xi)", "augmented_impedance", "learned", {"damping_design": "independent"}),
     ControllerCase("OSMC augmented (D on M_a)", "augmented_impedance", "learned", {"damping_design": "augmented"}),
+    ControllerCase("OSMC feed-forward + prefilter", "augmented_feedforward", "learned", style="feedforward"),
 ]
+#: The feed-forward controller's set-point prefilter (thesis §6.3.1): ω₀ (rad/s), ζ_p.
+PREFILTER_OMEGA, PREFILTER_ZETA = 2 * math.pi, 0.7
 #: The reference of the speed matching.
 REFERENCE = "DC projector, joint posture"
 #: The plants: name → MuJoCo options (None: the library's simulator).
@@ -248,6 +251,7 @@ def run_sim(robot: Robot, case: ControllerCase, q0: np.ndarray, experiment: str,
         "[coordinates]", scenario_coordinates(robot, case),
         "[controller]", f'kind = "{case.name}"', f"stiffness_x = {k[:6]}", f"stiffness_xi = {k[6]}",
         f"damping_ratio = {zeta}", *opts,
+        *([f"[prefilter]", f"omega = {PREFILTER_OMEGA}", f"zeta = {PREFILTER_ZETA}"] if case.style == "feedforward" else []),
         "[initial]", f"q0 = {[float(v) for v in q0]}",
         # Every step (as the MuJoCo loop records): peaks of 1-ms events need it.
         "[log]", f"every = {STEP}", "scene = false",
@@ -299,9 +303,16 @@ def run_mujoco(robot: Robot, arm: osmc.SpatialChain, case: ControllerCase, q0: n
     times = np.array([s[0] for s in sched])
     setpoints = [np.concatenate([x0, [xi0]])] + [np.concatenate([x0 + np.asarray(dx), [xi0 + dxi]]) for _, dx, dxi in sched]
     zeros = np.zeros(ctl.setpoint_dim)
+    prefilter = osmc.Prefilter(setpoints[0], PREFILTER_OMEGA, PREFILTER_ZETA) if case.style == "feedforward" else None
 
     def policy(t: float, q: np.ndarray, qd: np.ndarray):
-        return ctl.step(q, qd, setpoints[int(np.searchsorted(times, t + 0.5 * STEP, side="right"))], zeros, zeros)
+        target = setpoints[int(np.searchsorted(times, t + 0.5 * STEP, side="right"))]
+        if prefilter is not None:
+            # The prefilter's output at the start of this millisecond, then one step toward the target.
+            pos, vel, acc = prefilter.desired(target)
+            prefilter.step(target, STEP)
+            return ctl.step(q, qd, pos, vel, acc)
+        return ctl.step(q, qd, target, zeros, zeros)
 
     t0 = time.perf_counter()
     out = mp.run(plant_, policy, q0, duration, record=() if case.posture else ("xi",))
@@ -448,6 +459,8 @@ def benchmark(robot: str = "panda", plants: Sequence[str] = ("sim", "mujoco"), e
     jobs = [(p, e) for p in plants for e in experiments if not (e == "contact" and p == "sim")]
     progress = Progress(len(cases) * len(qs) * len(jobs), quiet)
     rows: list[dict[str, Any]] = []
+    # (controller, start) → the swing's matched (K_ξ, jump) on the exact model.
+    tuned: dict[tuple[str, int], tuple[float, float]] = {}
     with tempfile.TemporaryDirectory(prefix="osmc-bench-") as tmp:
         for plant, exp in jobs:
             for s, q0 in enumerate(qs):
@@ -475,6 +488,17 @@ def benchmark(robot: str = "panda", plants: Sequence[str] = ("sim", "mujoco"), e
                         m = swing_metrics(arm, r)
                         if case.label == REFERENCE:
                             ref_speed, ref_motion = m["peak_speed"], m["motion"]
+                        elif (case.label, s) in tuned and plant not in ("sim", "mujoco"):
+                            # With model error: the gains tuned on the exact model, as a robot is
+                            # tuned on its nominal model and then deployed.
+                            k_xi, swing = tuned[(case.label, s)]
+                            row["swing"] = swing
+                            try:
+                                r = once(k_xi, swing)
+                                row["failure"] = r.failure
+                                m = swing_metrics(arm, r) if r.failure is None else m
+                            except (osmc.OsmcError, ValueError) as e:
+                                row["failure"] = f"{type(e).__name__}: {e}"
                         elif ref_speed and m["peak_speed"] and m["motion"] and ref_motion:
                             # The same reconfiguration at the same speed: the jump scaled to the
                             # reference's joint motion, the stiffness to its peak speed (a linear
@@ -500,6 +524,7 @@ def benchmark(robot: str = "panda", plants: Sequence[str] = ("sim", "mujoco"), e
                                 if not (m["peak_speed"] and m["motion"]):
                                     break
                             row["swing"] = swing
+                            tuned[(case.label, s)] = (k_xi, swing)
                         row |= m | {"k_xi": k_xi}
                     elif r.failure is None:
                         _, zeta = gains(case, k_xi)
@@ -520,7 +545,9 @@ SUMMARY_KEYS = {"swing": ["per_rad", "peak_speed", "motion"], "cycles": ["xi_dri
 def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Median over starts of every metric, per (plant, experiment, controller)."""
     out = []
-    keys = sorted({(r["plant"], r["experiment"], r["controller"]) for r in rows}, key=lambda k: (PLANTS.index(k[0]), EXPERIMENTS.index(k[1])))
+    order = [c.label for c in CONTROLLERS]
+    keys = sorted({(r["plant"], r["experiment"], r["controller"]) for r in rows},
+                  key=lambda k: (EXPERIMENTS.index(k[1]), PLANTS.index(k[0]), order.index(k[2]) if k[2] in order else len(order)))
     for plant, exp, ctl in keys:
         sel = [r for r in rows if (r["plant"], r["experiment"], r["controller"]) == (plant, exp, ctl)]
         s: dict[str, Any] = {"plant": plant, "experiment": exp, "controller": ctl, "runs": len(sel),

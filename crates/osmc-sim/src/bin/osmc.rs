@@ -104,6 +104,60 @@ enum Command {
         /// The model (.safetensors).
         model: PathBuf,
     },
+    /// Do exact orthogonal self-motion coordinates exist? The twist of span(A Jᵀ) over
+    /// sampled configurations (Frobenius: 0 where they exist), the verdict and which
+    /// controller to use.
+    Integrability {
+        /// A URDF (planar or spatial) or a coordinate model (.safetensors).
+        source: PathBuf,
+        /// The task ("x", "xy", "pose", "xyz", ...); default: the model's.
+        #[arg(long)]
+        task: Option<String>,
+        /// The tip link of a spatial URDF.
+        #[arg(long)]
+        tip: Option<String>,
+        /// A (default: the model's, else inverse_mass).
+        #[arg(long, value_enum)]
+        metric: Option<MetricArg>,
+        /// Number of sampled configurations.
+        #[arg(long, default_value_t = 100)]
+        samples: usize,
+        /// Seed of the sampler.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Also write the figures as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+}
+
+/// The metric A of `osmc integrability`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum MetricArg {
+    /// A = M⁻¹ (dynamic decoupling).
+    #[value(name = "inverse_mass")]
+    InverseMass,
+    /// A = I (kinematic decoupling).
+    Identity,
+}
+
+fn integrability(
+    opts: &osmc_sim::integrability::IntegrabilityOptions,
+    json: Option<&Path>,
+) -> ExitCode {
+    let res = match osmc_sim::integrability::integrability(opts) {
+        Ok(r) => r,
+        Err(e) => return fail(&e),
+    };
+    println!("{}", res.line());
+    if let Some(path) = json {
+        let text = serde_json::to_string_pretty(&res.json()).unwrap_or_default() + "\n";
+        if let Err(e) = std::fs::write(path, text) {
+            eprintln!("error: {}: {e}", path.display());
+            return ExitCode::from(1);
+        }
+    }
+    ExitCode::SUCCESS
 }
 
 /// scenarios/ in the current directory (the repository root), else the one next to the
@@ -339,5 +393,28 @@ fn main() -> ExitCode {
             }
             Err(e) => fail(&e),
         },
+        Command::Integrability {
+            source,
+            task,
+            tip,
+            metric,
+            samples,
+            seed,
+            json,
+        } => {
+            let metric = metric.map(|m| match m {
+                MetricArg::InverseMass => osmc_core::coords::Metric::InverseMass,
+                MetricArg::Identity => osmc_core::coords::Metric::Identity,
+            });
+            let opts = osmc_sim::integrability::IntegrabilityOptions {
+                source,
+                task,
+                tip,
+                metric,
+                samples,
+                seed,
+            };
+            integrability(&opts, json.as_deref())
+        }
     }
 }

@@ -1,0 +1,294 @@
+//! `osmc integrability`: do exact orthogonal self-motion coordinates exist for a robot, a
+//! task and a metric? The robot comes from a URDF (planar or spatial) or from a coordinate
+//! model's record, the configurations from the core's sampler (thesis Algorithm 1), the
+//! twist of span(A Jᵀ) from `osmc_core::integrability` (Frobenius; the math is there).
+
+use crate::error::{SimError, SimResult};
+use osmc_core::coords::{Metric, load_weights};
+use osmc_core::integrability::{IntegrabilityReport, survey};
+use osmc_core::sampling::{SamplingOptions, sample_configurations};
+use osmc_core::spatial::SpatialChain;
+use osmc_core::{PlanarChain, RobotModel, Task};
+use std::path::{Path, PathBuf};
+
+/// σ_min(J) below which sampled configurations are rejected when the source records none
+/// (a URDF): away from singular J, where the frame of span(A Jᵀ) is well defined.
+pub const DEFAULT_THRESHOLD: f64 = 1e-3;
+
+/// What `osmc integrability` was asked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IntegrabilityOptions {
+    /// A URDF (planar or spatial) or a coordinate model (`.safetensors`).
+    pub source: PathBuf,
+    /// The task string; required with a URDF, a model's own by default.
+    pub task: Option<String>,
+    /// The tip link of a spatial URDF (given: the URDF is read as a spatial chain).
+    pub tip: Option<String>,
+    /// A; default: the model's, else A = M⁻¹.
+    pub metric: Option<Metric>,
+    /// Number of configurations (≥ 1).
+    pub samples: usize,
+    /// Seed of the sampler.
+    pub seed: u64,
+}
+
+/// The survey and where it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IntegrabilityRun {
+    /// The source file as given.
+    pub source: String,
+    /// The name printed: the model's directory, or the URDF's file name.
+    pub name: String,
+    /// The twist statistics, verdict and recommendation.
+    pub report: IntegrabilityReport,
+}
+
+impl IntegrabilityRun {
+    /// The one line the CLI prints: median, p95, max, the verdict and the recommendation.
+    pub fn line(&self) -> String {
+        let r = &self.report;
+        let a = match r.metric {
+            Metric::InverseMass => "M⁻¹",
+            Metric::Identity => "I",
+        };
+        format!(
+            "{}: task {}, A = {a}, {} configurations: twist of span(A Jᵀ) median {}, p95 {}, max {} — {}; {}",
+            self.name,
+            r.task,
+            r.samples,
+            fmt_g3(r.median),
+            fmt_g3(r.p95),
+            fmt_g3(r.max),
+            r.verdict(),
+            r.recommendation
+        )
+    }
+
+    /// The report as JSON, with the source (the keys of scripts/integrability.py's `--json`).
+    pub fn json(&self) -> serde_json::Value {
+        let mut v = serde_json::to_value(&self.report).unwrap_or_default();
+        if let Some(o) = v.as_object_mut() {
+            o.insert("source".into(), self.source.clone().into());
+        }
+        v
+    }
+}
+
+/// A number with three significant digits, as Python's `{:.3g}` (exponent form outside
+/// [1e-4, 1e3), trailing zeros dropped).
+pub fn fmt_g3(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let e = format!("{v:.2e}");
+    let (mantissa, exp) = e.split_once('e').unwrap_or((&e, "0"));
+    let exp: i32 = exp.parse().unwrap_or(0);
+    let trim = |s: &str| {
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s.to_string()
+        }
+    };
+    if !(-4..3).contains(&exp) {
+        let sign = if exp < 0 { '-' } else { '+' };
+        format!("{}e{sign}{:02}", trim(mantissa), exp.abs())
+    } else {
+        let decimals = (2 - exp).max(0) as usize;
+        trim(&format!("{v:.decimals$}"))
+    }
+}
+
+/// The robot of a survey.
+enum Robot {
+    Planar(PlanarChain),
+    Spatial(SpatialChain),
+}
+
+/// A URDF as a spatial chain with `tip` given, else as a planar chain if it is one, else
+/// as a spatial chain.
+fn load_urdf(path: &Path, tip: Option<&str>) -> SimResult<Robot> {
+    let file = path.display().to_string();
+    if !path.exists() {
+        return Err(SimError::bad(&file, "file", "file not found"));
+    }
+    let spatial = |tip| {
+        osmc_core::spatial::urdf::load_spatial_urdf(path, tip)
+            .map(Robot::Spatial)
+            .map_err(|e| SimError::bad(&file, "URDF", e))
+    };
+    if tip.is_some() {
+        return spatial(tip);
+    }
+    match osmc_core::urdf::load_urdf(path, None) {
+        Ok(chain) => Ok(Robot::Planar(chain)),
+        Err(planar) => spatial(None).map_err(|e| match e {
+            SimError::BadInput {
+                file,
+                field,
+                reason,
+                cause,
+            } => SimError::BadInput {
+                file,
+                field,
+                reason: format!("not a planar chain ({planar}), nor a spatial one: {reason}"),
+                cause,
+            },
+            other => other,
+        }),
+    }
+}
+
+/// A model's URDF path: absolute, relative to the current directory, else to the
+/// repository this binary was built from (the trainer records it relative to the root).
+fn model_urdf(recorded: &str) -> PathBuf {
+    let p = PathBuf::from(recorded);
+    if p.is_absolute() || p.exists() {
+        return p;
+    }
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(p)
+}
+
+/// The joint box of the survey: the model's domain, a spatial URDF's joint limits ([−π, π]
+/// where it gives none), else the sampler's default [−π, π]ⁿ.
+fn spatial_limits(chain: &SpatialChain) -> Vec<[f64; 2]> {
+    use std::f64::consts::PI;
+    chain
+        .limits()
+        .iter()
+        .map(|l| l.map_or([-PI, PI], |(a, b)| [a, b]))
+        .collect()
+}
+
+/// Runs the survey `opts` asks for. Bad input (a missing or malformed file, a bad task, no
+/// samples) is `SimError::BadInput` naming the argument; a singular J at a sampled
+/// configuration cannot happen above the threshold but would be reported the same way.
+pub fn integrability(opts: &IntegrabilityOptions) -> SimResult<IntegrabilityRun> {
+    let src = &opts.source;
+    let file = src.display().to_string();
+    if opts.samples == 0 {
+        return Err(SimError::bad(&file, "--samples", "must be at least 1"));
+    }
+    let is_model = src.extension().is_some_and(|x| x == "safetensors");
+    let (robot, task, metric, bounds, threshold, name) = if is_model {
+        if !src.exists() {
+            return Err(SimError::bad(&file, "file", "file not found"));
+        }
+        let (_, meta) = load_weights(src).map_err(|e| SimError::bad(&file, "model", e))?;
+        let robot = match meta.robot.spatial() {
+            Some(s) => {
+                let urdf = model_urdf(&s.urdf);
+                if !urdf.exists() {
+                    return Err(SimError::bad(
+                        &file,
+                        "robot.urdf",
+                        format!("the model's URDF {} is not found", urdf.display()),
+                    ));
+                }
+                load_urdf(&urdf, Some(&s.tip))?
+            }
+            None => Robot::Planar(meta.chain().map_err(|e| SimError::bad(&file, "model", e))?),
+        };
+        let task = opts.task.clone().unwrap_or_else(|| meta.task.clone());
+        let (bounds, threshold) = match &meta.domain {
+            Some(d) => (
+                Some(
+                    d.q_min
+                        .iter()
+                        .zip(&d.q_max)
+                        .map(|(&a, &b)| [a, b])
+                        .collect(),
+                ),
+                d.min_sigma,
+            ),
+            None => (None, DEFAULT_THRESHOLD),
+        };
+        let name = src
+            .parent()
+            .and_then(Path::file_name)
+            .map_or_else(|| file.clone(), |s| s.to_string_lossy().into_owned());
+        (
+            robot,
+            task,
+            opts.metric.unwrap_or(meta.metric),
+            bounds,
+            threshold,
+            name,
+        )
+    } else {
+        let Some(task) = opts.task.clone() else {
+            return Err(SimError::bad(&file, "--task", "is needed with a URDF"));
+        };
+        let robot = load_urdf(src, opts.tip.as_deref())?;
+        let name = src
+            .file_name()
+            .map_or_else(|| file.clone(), |s| s.to_string_lossy().into_owned());
+        (
+            robot,
+            task,
+            opts.metric.unwrap_or(Metric::InverseMass),
+            None,
+            DEFAULT_THRESHOLD,
+            name,
+        )
+    };
+    let parsed = Task::parse(&task).map_err(|e| SimError::bad(&file, "--task", e))?;
+    let sampling = |bounds| SamplingOptions {
+        count: opts.samples,
+        threshold,
+        bounds,
+        region: None,
+        seed: opts.seed,
+        max_draws: None,
+    };
+    let report = match &robot {
+        Robot::Planar(chain) => run(chain, &parsed, metric, &sampling(bounds), &file)?,
+        Robot::Spatial(chain) => {
+            let bounds = bounds.or_else(|| Some(spatial_limits(chain)));
+            run(chain, &parsed, metric, &sampling(bounds), &file)?
+        }
+    };
+    Ok(IntegrabilityRun {
+        source: file,
+        name,
+        report,
+    })
+}
+
+fn run<R: RobotModel>(
+    robot: &R,
+    task: &Task,
+    metric: Metric,
+    sampling: &SamplingOptions,
+    file: &str,
+) -> SimResult<IntegrabilityReport> {
+    robot
+        .task_rows(task)
+        .map_err(|e| SimError::bad(file, "--task", e))?;
+    let qs = sample_configurations(robot, task, sampling)
+        .map_err(|e| SimError::bad(file, "sampling", e))?;
+    survey(robot, task, metric, &qs).map_err(|e| SimError::bad(file, "configurations", e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn three_significant_digits_as_python() {
+        for (v, want) in [
+            (0.0, "0"),
+            (1.0, "1"),
+            (0.98765, "0.988"),
+            (12.345, "12.3"),
+            (123.4, "123"),
+            (1234.0, "1.23e+03"),
+            (0.000123, "0.000123"),
+            (1.2e-5, "1.2e-05"),
+            (2.5e-10, "2.5e-10"),
+            (0.5, "0.5"),
+        ] {
+            assert_eq!(fmt_g3(v), want, "{v}");
+        }
+    }
+}
