@@ -48,6 +48,7 @@ def section_nullspace(rep: Any, fast: bool, results: dict[str, list[dict[str, An
             rows = nb.benchmark(robot, nb.PLANTS, nb.EXPERIMENTS, starts, quiet=True)
         summary = nb.summarise(rows)
         criteria(s, robot, rows, summary)
+        s.tables.append(best_table(robot, summary))
         (rep.out_dir / "report").mkdir(exist_ok=True)
         (rep.fig_dir / f"nullspace_{robot}.json").write_text(json.dumps({"rows": rows, "summary": summary}, indent=1) + "\n")
         s.tables.append(f"### {robot}\n" + nb.table(summary))
@@ -106,6 +107,34 @@ def criteria(s: Any, robot: str, rows: list[dict[str, Any]], summary: list[dict[
                   f"{_f(v)}; franka_ros {_f(_get(summary, plant, 'cycles', 'franka_ros Cartesian impedance', 'xi_drift'))}, "
                   f"robosuite {_f(_get(summary, plant, 'cycles', 'robosuite OSC', 'xi_drift'))}, joint-posture projector "
                   f"{_f(_get(summary, plant, 'cycles', ref, 'xi_drift'))} rad (medians)", "yes" if v <= 1e-3 else "no")
+
+
+#: Per experiment: the metric ranked, lower is better.
+RANKED = [("swing", "per_rad", "task deviation per rad (m/rad)"), ("cycles", "xi_drift", "elbow drift after 10 cycles (rad)"),
+          ("goal", "residual", "self-motion residual at rest"), ("contact", "force_error", "contact force against K_z δ, relative error")]
+
+
+def best_table(robot: str, summary: list[dict[str, Any]]) -> str:
+    """The best controller per metric and plant (medians over starts; runs that failed on any start
+    are not ranked)."""
+    plants = ["sim", "mujoco", "mujoco_10", "mujoco_20"]
+    lines = [f"\n**{robot}: the best controller per metric** (median over starts; controllers with a failed start not ranked)\n",
+             "| metric | " + " | ".join(plants) + " |", "|---" * (len(plants) + 1) + "|"]
+    for exp, key, label in RANKED:
+        cells = []
+        for p in plants:
+            cand = []
+            for x in summary:
+                if (x["plant"], x["experiment"]) != (p, exp) or x["failed"]:
+                    continue
+                v = x.get(key)
+                if key == "force_error" and x.get("force") is not None and x.get("force_expected") is not None:
+                    v = abs(x["force"] / x["force_expected"] - 1)
+                if v is not None:
+                    cand.append((v, x["controller"]))
+            cells.append("—" if not cand else f"{min(cand)[1]} ({min(cand)[0]:.2g})")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def figure(R: Any, rep: Any, s: Any, robot: str, summary: list[dict[str, Any]]) -> None:

@@ -4,6 +4,7 @@
 //! orthogonal at all; with the velocity compensation the task does not move while ξ does.
 
 mod common;
+mod counting_alloc;
 
 use common::{FD_STEP, rng};
 use nalgebra::DMatrix;
@@ -299,4 +300,53 @@ fn with_velocity_compensation_the_task_holds_while_xi_moves() {
         "uncompensated: {:.2e} m",
         deviation[1]
     );
+}
+
+/// Every controller of the 7-DoF comparison steps without allocating on the Panda, with the
+/// coordinates it is used with (the registry test covers the planar arm and the example chain).
+#[test]
+fn the_seven_dof_controllers_step_on_the_panda_without_allocating() {
+    let arm = arms().remove(0);
+    let n = arm.dof();
+    let pose = Task::parse("pose").expect("task");
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models");
+    let (mlp, _) = osmc_core::coords::load_weights(root.join("panda_pose_inverse_mass/model.safetensors"))
+        .expect("shipped Panda model");
+    let learned = Coordinates::from(mlp);
+    let swivel = Coordinates::from(SwivelAngle::seven_dof(&arm).expect("swivel"));
+    let posture = Coordinates::from(osmc_core::coords::JointSubset::new(n, &[2]).expect("subset"));
+    let q = [0.1, -0.3, 0.1, -2.0, 0.05, 1.8, 0.7];
+    let qd = [0.2, -0.3, 0.4, 0.1, -0.5, 0.3, 0.2];
+    let mut pos = vec![0.0; n];
+    arm.tip_pose(&mut arm.workspace(), &q, &mut pos[..6]).expect("pose");
+    let z = vec![0.0; n];
+    let k = [1500.0, 1500.0, 1500.0, 150.0, 150.0, 150.0, 20.0];
+    for (name, coords) in [
+        ("cartesian_impedance", &posture),
+        ("operational_space", &posture),
+        ("nullspace", &posture),
+        ("projected_osmc", &swivel),
+        ("projected_osmc", &learned),
+        ("augmented_impedance", &learned),
+    ] {
+        for compensate in [false, true] {
+            let mut sp = spec(pose, &k, Projection::Auto, compensate);
+            sp.joint_gains = Some(control::JointGains::RatiosAt { q0: q.to_vec() });
+            if name == "augmented_impedance" {
+                sp.compensate_velocity = false;
+            }
+            let mut ctl = control::build(name, &arm, Some(coords), &sp).expect("build");
+            let mut step = || {
+                ctl.step(State { q: &q, qd: &qd }, Setpoint { pos: &pos, vel: &z, acc: &z })
+                    .expect("regular state")
+            };
+            step();
+            let allocations = counting_alloc::allocations_in(|| {
+                for _ in 0..20 {
+                    step();
+                }
+            });
+            assert_eq!(allocations, 0, "{name} on {} allocated", coords.kind());
+        }
+    }
 }

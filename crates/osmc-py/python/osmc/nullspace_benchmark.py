@@ -103,7 +103,7 @@ ROBOTS = {
     "panda": Robot("panda", ROOT / "models/urdf/panda.urdf", "panda_hand_tcp",
                    (0.0, -0.3, 0.0, -2.2, 0.0, 0.8, -1.6), ROOT / "models/panda_pose_inverse_mass/model.safetensors", 1000.0),
     "xarm7": Robot("xarm7", ROOT / "models/urdf/xarm7.urdf", "link_eef",
-                   (0.0, 0.3, 0.0, 1.2, 0.0, 0.9, 0.0), None, 1000.0),
+                   (0.0, 0.3, 0.0, 1.2, 0.0, 0.9, 0.0), ROOT / "models/xarm7_pose_inverse_mass/model.safetensors", 1000.0),
 }
 
 
@@ -202,9 +202,18 @@ def gains(case: ControllerCase, k_xi: float) -> tuple[list[float], float]:
     """(stiffness, ζ) of a case: n entries, task first."""
     if case.style == "osc":
         return [OSC_KP] * 6 + [OSC_K0 * k_xi / STIFFNESS_XI], PUBLISHED_ZETA
+    if case.style == "feedforward":
+        # Its speed is the prefilter's (prefilter_omega), its feedback keeps the nominal gains.
+        return STIFFNESS_X + [STIFFNESS_XI], ZETA
     if case.style == "franka":
         return FRANKA_KX + [FRANKA_KNS * k_xi / STIFFNESS_XI], PUBLISHED_ZETA
     return STIFFNESS_X + [k_xi], ZETA
+
+
+def prefilter_omega(k_xi: float) -> float:
+    """The feed-forward controller's prefilter ω₀ for the speed matching's stiffness: a prefiltered
+    step's peak speed grows with ω₀ as an impedance's with √K."""
+    return PREFILTER_OMEGA * math.sqrt(k_xi / STIFFNESS_XI)
 
 
 def coordinates(robot: Robot, arm: osmc.SpatialChain, case: ControllerCase) -> osmc.Coordinates | None:
@@ -251,7 +260,7 @@ def run_sim(robot: Robot, case: ControllerCase, q0: np.ndarray, experiment: str,
         "[coordinates]", scenario_coordinates(robot, case),
         "[controller]", f'kind = "{case.name}"', f"stiffness_x = {k[:6]}", f"stiffness_xi = {k[6]}",
         f"damping_ratio = {zeta}", *opts,
-        *([f"[prefilter]", f"omega = {PREFILTER_OMEGA}", f"zeta = {PREFILTER_ZETA}"] if case.style == "feedforward" else []),
+        *([f"[prefilter]", f"omega = {prefilter_omega(k_xi)}", f"zeta = {PREFILTER_ZETA}"] if case.style == "feedforward" else []),
         "[initial]", f"q0 = {[float(v) for v in q0]}",
         # Every step (as the MuJoCo loop records): peaks of 1-ms events need it.
         "[log]", f"every = {STEP}", "scene = false",
@@ -303,7 +312,7 @@ def run_mujoco(robot: Robot, arm: osmc.SpatialChain, case: ControllerCase, q0: n
     times = np.array([s[0] for s in sched])
     setpoints = [np.concatenate([x0, [xi0]])] + [np.concatenate([x0 + np.asarray(dx), [xi0 + dxi]]) for _, dx, dxi in sched]
     zeros = np.zeros(ctl.setpoint_dim)
-    prefilter = osmc.Prefilter(setpoints[0], PREFILTER_OMEGA, PREFILTER_ZETA) if case.style == "feedforward" else None
+    prefilter = osmc.Prefilter(setpoints[0], prefilter_omega(k_xi), PREFILTER_ZETA) if case.style == "feedforward" else None
 
     def policy(t: float, q: np.ndarray, qd: np.ndarray):
         target = setpoints[int(np.searchsorted(times, t + 0.5 * STEP, side="right"))]
@@ -585,11 +594,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--experiments", default="swing,cycles,goal", help=f"comma-separated, of {', '.join(EXPERIMENTS)}")
     ap.add_argument("--starts", type=int, default=3, help="seeded starts (the shipped one first)")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--controllers", default=None,
+                    help="semicolon-separated labels of the controllers to run (default: all): " + "; ".join(c.label for c in CONTROLLERS))
     ap.add_argument("--json", type=Path, default=None, help="write the rows and the summary")
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args(argv)
     try:
-        rows = benchmark(a.robot, a.plants.split(","), a.experiments.split(","), a.starts, a.seed, quiet=a.quiet)
+        chosen = None if a.controllers is None else [c.strip() for c in a.controllers.split(";") if c.strip()]
+        rows = benchmark(a.robot, a.plants.split(","), a.experiments.split(","), a.starts, a.seed, chosen, quiet=a.quiet)
     except osmc.OsmcValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
