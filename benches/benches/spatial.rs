@@ -89,7 +89,8 @@ fn bench_panda_nullspace_controllers(c: &mut Criterion) {
     mu.compensate_velocity = true;
     let mut independent = spec.clone();
     independent.damping = control::DampingStructure::Independent;
-    let cases: [(&str, &str, &Coordinates, &ControllerSpec); 9] = [
+    let learned_f32 = learned.clone().in_f32().expect("network");
+    let cases: [(&str, &str, &Coordinates, &ControllerSpec); 12] = [
         (
             "cartesian_impedance",
             "cartesian_impedance",
@@ -109,6 +110,9 @@ fn bench_panda_nullspace_controllers(c: &mut Criterion) {
             &independent,
         ),
         ("augmented_mlp", "augmented_impedance", &learned, &spec),
+        ("feedforward_mlp", "augmented_feedforward", &learned, &spec),
+        ("feedforward_mlp_f32", "augmented_feedforward", &learned_f32, &spec),
+        ("projected_osmc_mlp_f32_mu", "projected_osmc", &learned_f32, &mu),
     ];
     let mut g = c.benchmark_group("spatial/panda_nullspace_step");
     for (label, name, coords, spec) in cases {
