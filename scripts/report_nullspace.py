@@ -40,12 +40,17 @@ def section_nullspace(rep: Any, fast: bool, results: dict[str, list[dict[str, An
     from osmc import nullspace_benchmark as nb
 
     starts = 1 if fast else 3
-    for robot in ("panda", "xarm7"):
+    # Fast mode (the report generator's own test): one cheap experiment on the Panda, two
+    # controllers, the library's simulator only — the section's machinery, not its numbers.
+    robots = ("panda",) if fast else ("panda", "xarm7")
+    plants, experiments = (["sim"], ["goal"]) if fast else (list(nb.PLANTS), list(nb.EXPERIMENTS))
+    controllers = [nb.REFERENCE, "DC projector, swivel angle + mu"] if fast else None
+    for robot in robots:
         if results is not None and robot in results:
             rows = results[robot]
         else:
             R.say(f"null-space benchmark: {robot}, {starts} starts")
-            rows = nb.benchmark(robot, nb.PLANTS, nb.EXPERIMENTS, starts, quiet=True)
+            rows = nb.benchmark(robot, plants, experiments, starts, controllers=controllers, quiet=True)
         summary = nb.summarise(rows)
         criteria(s, robot, rows, summary)
         s.tables.append(best_table(robot, summary))
