@@ -275,7 +275,7 @@ def run_sim(robot: Robot, case: ControllerCase, q0: np.ndarray, experiment: str,
     return Run(a["t"][:, 0], a["q"], a["qd"], a["xi"][:, 0], a["xi_set"][:, 0], None, r["failure"], time.perf_counter() - t0)
 
 
-def plant_options(robot: Robot, plant: str, seed: int, contact_at: np.ndarray | None):
+def plant_options(robot: Robot, plant: str, seed: int, contact_at: np.ndarray | None) -> Any:
     from osmc import mujoco_plant as mp
 
     error = {"mujoco": 0.0, "mujoco_10": 0.1, "mujoco_20": 0.2}[plant]
@@ -314,7 +314,7 @@ def run_mujoco(robot: Robot, arm: osmc.SpatialChain, case: ControllerCase, q0: n
     zeros = np.zeros(ctl.setpoint_dim)
     prefilter = osmc.Prefilter(setpoints[0], prefilter_omega(k_xi), PREFILTER_ZETA) if case.style == "feedforward" else None
 
-    def policy(t: float, q: np.ndarray, qd: np.ndarray):
+    def policy(t: float, q: np.ndarray, qd: np.ndarray) -> Any:
         target = setpoints[int(np.searchsorted(times, t + 0.5 * STEP, side="right"))]
         if prefilter is not None:
             # The prefilter's output at the start of this millisecond, then one step toward the target.
