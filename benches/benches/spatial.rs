@@ -111,8 +111,18 @@ fn bench_panda_nullspace_controllers(c: &mut Criterion) {
         ),
         ("augmented_mlp", "augmented_impedance", &learned, &spec),
         ("feedforward_mlp", "augmented_feedforward", &learned, &spec),
-        ("feedforward_mlp_f32", "augmented_feedforward", &learned_f32, &spec),
-        ("projected_osmc_mlp_f32_mu", "projected_osmc", &learned_f32, &mu),
+        (
+            "feedforward_mlp_f32",
+            "augmented_feedforward",
+            &learned_f32,
+            &spec,
+        ),
+        (
+            "projected_osmc_mlp_f32_mu",
+            "projected_osmc",
+            &learned_f32,
+            &mu,
+        ),
     ];
     let mut g = c.benchmark_group("spatial/panda_nullspace_step");
     for (label, name, coords, spec) in cases {

@@ -310,15 +310,17 @@ fn the_seven_dof_controllers_step_on_the_panda_without_allocating() {
     let n = arm.dof();
     let pose = Task::parse("pose").expect("task");
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models");
-    let (mlp, _) = osmc_core::coords::load_weights(root.join("panda_pose_inverse_mass/model.safetensors"))
-        .expect("shipped Panda model");
+    let (mlp, _) =
+        osmc_core::coords::load_weights(root.join("panda_pose_inverse_mass/model.safetensors"))
+            .expect("shipped Panda model");
     let learned = Coordinates::from(mlp);
     let swivel = Coordinates::from(SwivelAngle::seven_dof(&arm).expect("swivel"));
     let posture = Coordinates::from(osmc_core::coords::JointSubset::new(n, &[2]).expect("subset"));
     let q = [0.1, -0.3, 0.1, -2.0, 0.05, 1.8, 0.7];
     let qd = [0.2, -0.3, 0.4, 0.1, -0.5, 0.3, 0.2];
     let mut pos = vec![0.0; n];
-    arm.tip_pose(&mut arm.workspace(), &q, &mut pos[..6]).expect("pose");
+    arm.tip_pose(&mut arm.workspace(), &q, &mut pos[..6])
+        .expect("pose");
     let z = vec![0.0; n];
     let k = [1500.0, 1500.0, 1500.0, 150.0, 150.0, 150.0, 20.0];
     for (name, coords) in [
@@ -337,8 +339,15 @@ fn the_seven_dof_controllers_step_on_the_panda_without_allocating() {
             }
             let mut ctl = control::build(name, &arm, Some(coords), &sp).expect("build");
             let mut step = || {
-                ctl.step(State { q: &q, qd: &qd }, Setpoint { pos: &pos, vel: &z, acc: &z })
-                    .expect("regular state")
+                ctl.step(
+                    State { q: &q, qd: &qd },
+                    Setpoint {
+                        pos: &pos,
+                        vel: &z,
+                        acc: &z,
+                    },
+                )
+                .expect("regular state")
             };
             step();
             let allocations = counting_alloc::allocations_in(|| {

@@ -383,3 +383,50 @@ fn a_pose_initial_state_is_reached_by_inverse_kinematics() {
     }
     assert!((xi[0] - 0.15).abs() < 1e-8, "ξ₀ = {}", xi[0]);
 }
+
+/// A controller option the controller does not take is refused naming the field and the
+/// controllers that take it; a bad value naming the accepted ones.
+#[test]
+fn controller_options_are_checked_against_the_registration() {
+    let err = |controller: &str| -> String {
+        let sc = Scenario::from_str_in(
+            &panda_text(TIP, controller, Q0, ""),
+            "test.toml",
+            &scenarios(),
+        )
+        .expect("parses");
+        run_scenario(&sc, &RunOptions::default())
+            .expect_err("refused")
+            .to_string()
+    };
+    let e = err(&format!("{NULLSPACE}\nprojection = \"on\""));
+    assert!(
+        e.contains("controller.projection") && e.contains("projected_osmc"),
+        "{e}"
+    );
+    let e = err(&format!("{NULLSPACE}\ndamping_design = \"independent\""));
+    assert!(
+        e.contains("controller.damping_design") && e.contains("augmented_impedance"),
+        "{e}"
+    );
+    let projected = NULLSPACE.replace("\"nullspace\"", "\"projected_osmc\"");
+    let e = err(&format!("{projected}\nprojection = \"sideways\""));
+    assert!(
+        e.contains("controller.projection") && e.contains("auto"),
+        "{e}"
+    );
+    // The option a controller does take is accepted.
+    let sc = Scenario::from_str_in(
+        &panda_text(
+            TIP,
+            &format!("{NULLSPACE}\ncompensate_velocity = true"),
+            Q0,
+            "",
+        ),
+        "test.toml",
+        &scenarios(),
+    )
+    .expect("parses");
+    let res = run_scenario(&sc, &RunOptions::default()).expect("runs");
+    assert!(res.failure.is_none(), "{:?}", res.failure);
+}
