@@ -330,21 +330,21 @@ fn the_seven_dof_controllers_step_on_the_panda_without_allocating() {
         ("projected_osmc", &swivel),
         ("projected_osmc", &learned),
         ("augmented_impedance", &learned),
+        ("task_impedance", &posture),
+        ("jacobian_transpose", &posture),
     ] {
         for compensate in [false, true] {
             let mut sp = spec(pose, &k, Projection::Auto, compensate);
             sp.joint_gains = Some(control::JointGains::RatiosAt { q0: q.to_vec() });
-            if name == "augmented_impedance" {
-                sp.compensate_velocity = false;
-            }
             let mut ctl = control::build(name, &arm, Some(coords), &sp).expect("build");
+            let d = ctl.setpoint_dim();
             let mut step = || {
                 ctl.step(
                     State { q: &q, qd: &qd },
                     Setpoint {
-                        pos: &pos,
-                        vel: &z,
-                        acc: &z,
+                        pos: &pos[..d],
+                        vel: &z[..d],
+                        acc: &z[..d],
                     },
                 )
                 .expect("regular state")
@@ -356,6 +356,74 @@ fn the_seven_dof_controllers_step_on_the_panda_without_allocating() {
                 }
             });
             assert_eq!(allocations, 0, "{name} on {} allocated", coords.kind());
+        }
+    }
+}
+
+/// With `compensate_velocity` every task controller adds exactly Jᵀ μ, μ = M_x (J M⁻¹ C q̇ −
+/// J̇ q̇), computed here from the robot's checked calls with nalgebra; the two
+/// practitioners' controllers, which compensate C q̇ in joint space already, add −Jᵀ M_x J̇ q̇.
+#[test]
+fn velocity_compensation_adds_the_operational_space_term() {
+    let arm = arms().remove(0);
+    let n = arm.dof();
+    let pose = Task::parse("pose").expect("task");
+    let mut ws = arm.workspace();
+    let q = [0.1, -0.3, 0.1, -2.0, 0.05, 1.8, 0.7];
+    let qd = [0.2, -0.3, 0.4, 0.1, -0.5, 0.3, 0.2];
+    let j = arm.pose_jacobian(&mut ws, &q).expect("J").clone();
+    let m = arm.mass_matrix(&mut ws, &q).expect("M").clone();
+    let c = arm.coriolis_matrix(&mut ws, &q, &qd).expect("C").clone();
+    let mut jdot_qd = vec![0.0; 6];
+    arm.pose_jacobian_dot_times(&mut ws, &q, &qd, &mut jdot_qd)
+        .expect("Jdot qd");
+    let (qdv, jd) = (
+        nalgebra::DVector::from_column_slice(&qd),
+        nalgebra::DVector::from_vec(jdot_qd),
+    );
+    let minv = m.clone().try_inverse().expect("M invertible");
+    let mx = (&j * &minv * j.transpose())
+        .try_inverse()
+        .expect("J M^-1 J^T invertible");
+    let full = j.transpose() * &mx * (&j * &minv * &c * &qdv - &jd);
+    let jdot_only = -(j.transpose() * &mx * &jd);
+    let swivel = Coordinates::from(SwivelAngle::seven_dof(&arm).expect("swivel"));
+    let posture = Coordinates::from(osmc_core::coords::JointSubset::new(n, &[2]).expect("subset"));
+    let mut pos = vec![0.0; n];
+    arm.tip_pose(&mut ws, &q, &mut pos[..6]).expect("pose");
+    pos[0] += 0.01;
+    let z = vec![0.0; n];
+    let k = [1500.0, 1500.0, 1500.0, 150.0, 150.0, 150.0, 20.0];
+    for (name, coords, expected) in [
+        ("task_impedance", &posture, &full),
+        ("jacobian_transpose", &posture, &full),
+        ("nullspace", &posture, &full),
+        ("augmented_impedance", &swivel, &full),
+        ("projected_osmc", &swivel, &full),
+        ("cartesian_impedance", &posture, &jdot_only),
+        ("operational_space", &posture, &jdot_only),
+    ] {
+        let mut tau = [Vec::new(), Vec::new()];
+        for (i, on) in [false, true].into_iter().enumerate() {
+            let mut sp = spec(pose, &k, Projection::Auto, on);
+            sp.joint_gains = Some(control::JointGains::RatiosAt { q0: q.to_vec() });
+            let mut ctl = control::build(name, &arm, Some(coords), &sp).expect("build");
+            let spt = Setpoint {
+                pos: &pos[..ctl.setpoint_dim()],
+                vel: &z[..ctl.setpoint_dim()],
+                acc: &z[..ctl.setpoint_dim()],
+            };
+            ctl.step(State { q: &q, qd: &qd }, spt).expect("step");
+            tau[i] = ctl.output().command.to_vec();
+        }
+        let scale = expected.amax().max(1.0);
+        for r in 0..n {
+            let added = tau[1][r] - tau[0][r];
+            assert!(
+                (added - expected[r]).abs() < 1e-9 * scale,
+                "{name}: joint {r} adds {added}, expected {}",
+                expected[r]
+            );
         }
     }
 }

@@ -100,7 +100,7 @@ def test_independent_damping_design(setup):
         np.testing.assert_array_equal(generic.step(q, qd, np.concatenate([x_d, xi_d]))[0], tau)
     with pytest.raises(osmc.OsmcValueError, match=r"damping_design: unknown damping design \"block\""):
         osmc.AugmentedImpedance(arm, xi, 1.0, damping_design="block")
-    with pytest.raises(osmc.OsmcValueError, match="only the augmented impedance"):
+    with pytest.raises(osmc.OsmcValueError, match="does not take damping_design.*augmented_impedance"):
         osmc.Controller("augmented_feedforward", arm, coords=xi, stiffness=1.0, damping_design="independent")
 
 

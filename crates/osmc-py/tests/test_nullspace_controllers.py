@@ -547,5 +547,5 @@ def test_bad_arguments_are_refused_by_name(panda):
         osmc.Coordinates.analytic("swivel", panda, joints=[1, 3])
     with pytest.raises(ValueError, match=r"swivel joints.*strictly increasing"):
         osmc.Coordinates.analytic("swivel", panda, joints=[3, 1, 5])
-    with pytest.raises(ValueError, match=r'unknown analytic coordinate "swivel"'):
+    with pytest.raises(ValueError, match=r"swivel needs a 7-DoF spatial arm"):
         osmc.Coordinates.analytic("swivel", osmc.PlanarChain([1.0, 1.0, 1.0]))

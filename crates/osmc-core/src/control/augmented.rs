@@ -46,6 +46,8 @@ pub struct AugmentedImpedanceConfig {
     pub singular_threshold: f64,
     /// The mass the damping is designed on.
     pub damping: DampingStructure,
+    /// Add Jᵀ μ, μ = M_x (J M⁻¹ C q̇ − J̇ q̇): the task loses the self-motion's velocity terms.
+    pub compensate_velocity: bool,
 }
 
 impl AugmentedImpedanceConfig {
@@ -57,6 +59,7 @@ impl AugmentedImpedanceConfig {
             gains,
             singular_threshold: DEFAULT_SINGULAR_THRESHOLD,
             damping: DampingStructure::default(),
+            compensate_velocity: false,
         }
     }
 }
@@ -116,6 +119,7 @@ pub struct AugmentedImpedanceWorkspace<W, R: RobotModel = PlanarChain> {
     pub(crate) lambda_blocks: nalgebra::DMatrix<f64>,
     pub(crate) e: Vec<f64>,
     pub(crate) v: Vec<f64>,
+    pub(crate) velocity: crate::control::task_dynamics::VelocityCompensation,
     pub(crate) out: AugmentedImpedanceOutput,
 }
 
@@ -193,6 +197,7 @@ impl<C: SelfMotionCoordinates, R: RobotModel> AugmentedImpedance<C, R> {
             lambda_blocks: nalgebra::DMatrix::zeros(n, n),
             e: vec![0.0; n],
             v: vec![0.0; n],
+            velocity: crate::control::task_dynamics::VelocityCompensation::new(n, m),
             out: AugmentedImpedanceOutput::new(n, m),
         }
     }
@@ -266,6 +271,12 @@ impl<C: SelfMotionCoordinates, R: RobotModel> AugmentedImpedance<C, R> {
             &mut out.xdd_curv,
             &mut out.xdd_cc,
         );
+        if self.config.compensate_velocity {
+            ws.velocity.update(chain, &mut st.chain, &rows, &st.j, qd)?;
+            for (t, c) in ws.out.tau.iter_mut().zip(&ws.velocity.torque) {
+                *t += c;
+            }
+        }
         Ok(&ws.out)
     }
 }
@@ -357,6 +368,7 @@ fn build<R: RobotModel>(
         AugmentedImpedanceConfig::new(spec.task, Gains::new(&spec.stiffness, &spec.damping_ratio)?);
     config.singular_threshold = spec.singular_threshold;
     config.damping = spec.damping;
+    config.compensate_velocity = spec.compensate_velocity;
     Ok(Box::new(AugmentedImpedanceStepper::new(
         AugmentedImpedance::new(chain, coords, config)?,
     )))
@@ -375,7 +387,7 @@ pub(crate) const REGISTRATION: Registration = Registration {
         damping_ratio: true,
         correction_gain: false,
     },
-    options: &["damping_design"],
+    options: &["damping_design", "compensate_velocity"],
     gains: GainLayout::Joints,
     build: build_fns!(build),
 };

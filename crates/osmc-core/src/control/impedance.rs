@@ -286,13 +286,28 @@ pub(crate) fn task_impedance_step<R: RobotModel>(
 pub struct TaskImpedanceStepper<R: RobotModel = PlanarChain> {
     ctl: TaskImpedance<R>,
     ws: TaskImpedanceWorkspace<R>,
+    /// With it, Jᵀ μ is added (μ = M_x (J M⁻¹ C q̇ − J̇ q̇)).
+    velocity: Option<crate::control::task_dynamics::VelocityCompensation>,
 }
 
 impl<R: RobotModel> TaskImpedanceStepper<R> {
     /// Pairs the controller with a fresh workspace.
     pub fn new(ctl: TaskImpedance<R>) -> Self {
         let ws = ctl.workspace();
-        TaskImpedanceStepper { ctl, ws }
+        TaskImpedanceStepper {
+            ctl,
+            ws,
+            velocity: None,
+        }
+    }
+
+    /// Adds the operational-space velocity compensation Jᵀ μ to every step.
+    pub fn with_velocity_compensation(mut self) -> Self {
+        let (n, m) = (self.ctl.chain.dof(), self.ctl.config.task.dim());
+        self.velocity = Some(crate::control::task_dynamics::VelocityCompensation::new(
+            n, m,
+        ));
+        self
     }
 }
 
@@ -322,7 +337,21 @@ impl<R: RobotModel> Controller for TaskImpedanceStepper<R> {
             state.qd,
             sp.pos,
             sp.vel,
-        )
+        )?;
+        if let Some(v) = &mut self.velocity {
+            let rows = self.ctl.chain.task_rows(&self.ctl.config.task)?;
+            v.update(
+                &self.ctl.chain,
+                &mut self.ws.chain,
+                &rows,
+                &self.ws.j,
+                state.qd,
+            )?;
+            for (t, c) in self.ws.out.tau.iter_mut().zip(&v.torque) {
+                *t += c;
+            }
+        }
+        Ok(())
     }
     fn output(&self) -> StepView<'_> {
         let o = &self.ws.out;
@@ -362,9 +391,12 @@ fn build<R: RobotModel>(
     let gains = Gains::new(&k[..m.min(k.len())], &z[..m.min(z.len())])?;
     let mut config = TaskImpedanceConfig::new(spec.task, gains);
     config.singular_threshold = spec.singular_threshold;
-    Ok(Box::new(TaskImpedanceStepper::new(TaskImpedance::new(
-        chain, config,
-    )?)))
+    let stepper = TaskImpedanceStepper::new(TaskImpedance::new(chain, config)?);
+    Ok(Box::new(if spec.compensate_velocity {
+        stepper.with_velocity_compensation()
+    } else {
+        stepper
+    }))
 }
 
 /// The registry row of the task impedance (eq. 3.31).
@@ -380,7 +412,7 @@ pub(crate) const REGISTRATION: Registration = Registration {
         damping_ratio: true,
         correction_gain: false,
     },
-    options: &[],
+    options: &["compensate_velocity"],
     gains: GainLayout::Task,
     build: build_fns!(build),
 };

@@ -29,6 +29,11 @@ pub struct JacobianTransposePd<R: RobotModel = PlanarChain> {
     x: Vec<f64>,
     f: Vec<f64>,
     tau: Vec<f64>,
+    /// With it, Jᵀ μ is added (μ = M_x (J M⁻¹ C q̇ − J̇ q̇)), J's task rows in `jt`.
+    velocity: Option<(
+        crate::control::task_dynamics::VelocityCompensation,
+        nalgebra::DMatrix<f64>,
+    )>,
 }
 
 impl<R: RobotModel> Controller for JacobianTransposePd<R> {
@@ -79,6 +84,13 @@ impl<R: RobotModel> Controller for JacobianTransposePd<R> {
         for c in 0..n {
             self.tau[c] += g[c];
         }
+        if let Some((v, jt)) = &mut self.velocity {
+            crate::kinematics::select_task_rows(&self.rows, self.ws.jacobian(), jt)?;
+            v.update(&self.chain, &mut self.ws, &self.rows, jt, s.qd)?;
+            for (t, c) in self.tau.iter_mut().zip(&v.torque) {
+                *t += c;
+            }
+        }
         Ok(())
     }
     fn output(&self) -> StepView<'_> {
@@ -114,6 +126,12 @@ fn build<R: RobotModel>(
         x: vec![0.0; m],
         f: vec![0.0; m],
         tau: vec![0.0; chain.dof()],
+        velocity: spec.compensate_velocity.then(|| {
+            (
+                crate::control::task_dynamics::VelocityCompensation::new(chain.dof(), m),
+                nalgebra::DMatrix::zeros(m, chain.dof()),
+            )
+        }),
     }))
 }
 
@@ -130,7 +148,7 @@ pub(crate) const REGISTRATION: Registration = Registration {
         damping_ratio: true,
         correction_gain: false,
     },
-    options: &[],
+    options: &["compensate_velocity"],
     gains: GainLayout::Task,
     build: build_fns!(build),
 };

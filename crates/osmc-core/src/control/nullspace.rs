@@ -20,7 +20,7 @@ use crate::control::registry::{
 };
 use crate::coords::Coordinates;
 use crate::error::{Result, check_vec};
-use crate::robot::{RobotData, RobotModel};
+use crate::robot::RobotModel;
 use crate::task::Task;
 use nalgebra::DMatrix;
 
@@ -56,8 +56,7 @@ pub struct NullspaceImpedanceWorkspace<R: RobotModel = PlanarChain> {
     task: TaskImpedanceWorkspace<R>,
     jsharp_t: DMatrix<f64>,
     projector: DMatrix<f64>,
-    acc: Vec<f64>,
-    col: Vec<f64>,
+    velocity: crate::control::task_dynamics::VelocityCompensation,
     out: NullspaceImpedanceOutput,
 }
 
@@ -119,8 +118,7 @@ impl<R: RobotModel> NullspaceImpedance<R> {
                 mu: vec![0.0; m],
             },
             task,
-            acc: vec![0.0; m],
-            col: vec![0.0; n],
+            velocity: crate::control::task_dynamics::VelocityCompensation::new(n, m),
             jsharp_t: DMatrix::zeros(m, n),
             projector: DMatrix::zeros(n, n),
         }
@@ -189,23 +187,13 @@ impl<R: RobotModel> NullspaceImpedance<R> {
             out.tau[i] = t.out.tau[i] + out.tau_null[i];
         }
         if self.config.compensate_velocity {
-            // μ = M_x (J M⁻¹ C q̇ − J̇ q̇), τ += Jᵀ μ.
-            let t = &mut ws.task;
-            self.chain.stage_velocities(&mut t.chain, qd);
-            self.chain.stage_coriolis(&mut t.chain);
             let rows = self.chain.task_rows(&self.config.task.task)?;
-            crate::linalg::dense::mat_vec(t.chain.coriolis(), qd, &mut ws.col);
-            crate::linalg::cholesky_solve_in_place(&t.chol, &mut ws.col);
-            crate::linalg::dense::mat_vec(&t.j, &ws.col, &mut ws.acc);
-            for (i, &r) in rows.rows().iter().enumerate() {
-                for k in 0..n {
-                    ws.acc[i] -= t.chain.jacobian_dot()[(r, k)] * qd[k];
-                }
-            }
-            crate::linalg::dense::mat_vec(t.damping.mass(), &ws.acc, &mut ws.out.mu);
-            crate::linalg::dense::tr_mat_vec(&t.j, &ws.out.mu, &mut ws.col);
-            for i in 0..n {
-                ws.out.tau[i] += ws.col[i];
+            let t = &mut ws.task;
+            ws.velocity
+                .update(&self.chain, &mut t.chain, &rows, &t.j, qd)?;
+            ws.out.mu.copy_from_slice(&ws.velocity.mu);
+            for (o, c) in ws.out.tau.iter_mut().zip(&ws.velocity.torque) {
+                *o += c;
             }
         }
         Ok(&ws.out)

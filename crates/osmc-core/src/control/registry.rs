@@ -271,18 +271,18 @@ pub fn check_option(reg: &Registration, option: &str) -> Result<()> {
         .filter(|r| r.options.contains(&option))
         .map(|r| r.name)
         .collect();
-    Err(OsmcError::UnknownName {
-        what: format!(
-            "option of {} (the controllers taking {option}: {})",
+    Err(OsmcError::Missing {
+        what: reg.name.to_string(),
+        reason: format!(
+            "does not take {option} (the controllers that do: {}; {} takes {})",
+            takers.join(", "),
             reg.name,
-            takers.join(", ")
+            if reg.options.is_empty() {
+                "no option".to_string()
+            } else {
+                reg.options.join(", ")
+            }
         ),
-        got: option.to_string(),
-        known: if reg.options.is_empty() {
-            "none".to_string()
-        } else {
-            reg.options.join(", ")
-        },
     })
 }
 

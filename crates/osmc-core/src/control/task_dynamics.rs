@@ -267,3 +267,84 @@ pub(crate) fn rescale_rotation_error(e: &mut [f64], start: usize, scale: impl Fn
         *x *= s;
     }
 }
+
+/// The operational-space velocity compensation μ = M_x (J M⁻¹ C q̇ − J̇ q̇) (Khatib 1987) for a
+/// controller that does not otherwise form M_x, in its own buffers: with Jᵀ μ added to its
+/// torque the task acceleration loses the self-motion's velocity terms.
+#[derive(Debug, Clone)]
+pub(crate) struct VelocityCompensation {
+    chol: DMatrix<f64>,
+    lambda: DMatrix<f64>,
+    minv_jt: DMatrix<f64>,
+    col: Vec<f64>,
+    acc: Vec<f64>,
+    /// μ of the last call (m).
+    pub mu: Vec<f64>,
+    /// Jᵀ μ of the last call (n).
+    pub torque: Vec<f64>,
+}
+
+impl VelocityCompensation {
+    pub fn new(n: usize, m: usize) -> Self {
+        VelocityCompensation {
+            chol: DMatrix::zeros(n, n),
+            lambda: DMatrix::zeros(m, m),
+            minv_jt: DMatrix::zeros(n, m),
+            col: vec![0.0; n],
+            acc: vec![0.0; m],
+            mu: vec![0.0; m],
+            torque: vec![0.0; n],
+        }
+    }
+
+    /// μ and Jᵀ μ at the state whose positions are staged in `ws` (J the task rows, m × n):
+    /// stages M, q̇'s velocities and C itself. `qd` validated by the caller.
+    pub fn update<R: RobotModel>(
+        &mut self,
+        chain: &R,
+        ws: &mut R::Workspace,
+        rows: &TaskRows,
+        j: &DMatrix<f64>,
+        qd: &[f64],
+    ) -> Result<()> {
+        let (n, m) = (chain.dof(), self.mu.len());
+        chain.stage_mass(ws);
+        self.chol.copy_from(ws.mass());
+        if !cholesky_in_place(&mut self.chol) {
+            return Err(OsmcError::NotPositiveDefinite {
+                what: "mass matrix".into(),
+            });
+        }
+        for i in 0..m {
+            for k in 0..n {
+                self.col[k] = j[(i, k)];
+            }
+            cholesky_solve_in_place(&self.chol, &mut self.col);
+            for k in 0..n {
+                self.minv_jt[(k, i)] = self.col[k];
+            }
+        }
+        mul(j, &self.minv_jt, &mut self.lambda);
+        symmetrize(&mut self.lambda);
+        if !cholesky_in_place(&mut self.lambda) {
+            return Err(OsmcError::NotPositiveDefinite {
+                what: "J M⁻¹ Jᵀ".into(),
+            });
+        }
+        chain.stage_velocities(ws, qd);
+        chain.stage_coriolis(ws);
+        mat_vec(ws.coriolis(), qd, &mut self.col);
+        cholesky_solve_in_place(&self.chol, &mut self.col);
+        mat_vec(j, &self.col, &mut self.acc);
+        for (i, &r) in rows.rows().iter().enumerate() {
+            for k in 0..n {
+                self.acc[i] -= ws.jacobian_dot()[(r, k)] * qd[k];
+            }
+        }
+        // μ = (J M⁻¹ Jᵀ)⁻¹ acc by the factor of J M⁻¹ Jᵀ.
+        self.mu.copy_from_slice(&self.acc);
+        cholesky_solve_in_place(&self.lambda, &mut self.mu);
+        tr_mat_vec(j, &self.mu, &mut self.torque);
+        Ok(())
+    }
+}
