@@ -91,7 +91,7 @@ def criteria(s: Any, robot: str, rows: list[dict[str, Any]], summary: list[dict[
             v = _get(summary, plant, "goal", ctl, "residual")
             if v is None:
                 continue
-            s.row(f"{robot}, {where}: {ctl}, |ξ − ξ_d| at rest (worst over starts)", "≤ 1e-4",
+            s.row(f"{robot}, {where}: {ctl}, ‖ξ − ξ_d‖ at rest (worst over starts)", "≤ 1e-4",
                   f"{_f(_get(summary, plant, 'goal', ctl, 'residual_max'))}; joint-posture projector's residual "
                   f"{_f(_get(summary, plant, 'goal', ref, 'residual'))} rad with {_f(_get(summary, plant, 'goal', ref, 'energy'))} J "
                   f"left in its spring; franka_ros {_f(_get(summary, plant, 'goal', 'franka_ros Cartesian impedance', 'residual'))} rad, "

@@ -19,8 +19,9 @@ The experiments (each a piecewise-constant set-point schedule, the same in both 
   q̇²);
 * ``cycles`` — the hand along a circle for 10 cycles with the self-motion goal fixed: the drift of
   the elbow (ξ or the posture joint) and of the whole posture after the hand has come back;
-* ``goal`` — a self-motion goal away from the start: the residual error at rest, the energy left
-  in the null-space spring, the overshoot and settling time against the designed ζ's;
+* ``goal`` — a self-motion goal away from the start (the swing's jump, matched to the same joint
+  motion): the residual error at rest, the energy left in the null-space spring, the overshoot and
+  settling time against the designed ζ's;
 * ``contact`` (MuJoCo) — the hand commanded 2 cm into a plane: the contact force against the
   stiffness's K·δ, and the self-motion during contact.
 
@@ -177,12 +178,12 @@ Schedule = list[tuple[float, list[float], float]]
 
 def schedule(experiment: str, swing: float = SWING) -> tuple[Schedule, float]:
     """The set-point changes of an experiment and its duration; `swing` is the self-motion jump of
-    the swing experiment."""
+    the swing and goal experiments."""
     zero6 = [0.0] * 6
     if experiment == "swing":
         return [(HOLD, zero6, swing), (HOLD + PHASE, zero6, 0.0)], HOLD + 2 * PHASE
     if experiment == "goal":
-        return [(HOLD, zero6, SWING)], HOLD + PHASE + SETTLE
+        return [(HOLD, zero6, swing)], HOLD + PHASE + SETTLE
     if experiment == "cycles":
         out: Schedule = []
         for k in range(1, CYCLES * CIRCLE_POINTS + 1):
@@ -482,8 +483,11 @@ def benchmark(robot: str = "panda", plants: Sequence[str] = ("sim", "mujoco"), e
                         return run_mujoco(rb, arm, case, q0, exp, k_xi, plant, seed + s, swing)
 
                     k_xi = STIFFNESS_XI
+                    # The goal: the swing's jump matched to the reference's joint motion (a jump of
+                    # SWING in a learned chart can lie beyond the chart's end), at the nominal K_ξ.
+                    jump = tuned[(case.label, s)][1] if exp == "goal" and (case.label, s) in tuned else SWING
                     try:
-                        r = once(k_xi)
+                        r = once(k_xi, jump)
                     except (osmc.OsmcError, ValueError) as e:
                         # A controller that cannot run here (e.g. σ_min below its threshold
                         # at this start) is a row with its reason, not the end of the table.
