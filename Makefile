@@ -1,5 +1,5 @@
 # Top-level tasks; the work is done by the scripts they call.
-#   make reproduce  - docs/REPORT.md + docs/report/*.png from the shipped models and scenarios (< 10 min)
+#   make reproduce  - docs/REPORT.md + docs/report/*.png from the shipped models and scenarios (about 30 min: the null-space benchmark on two arms is 15–20 of them)
 #   make retrain    - retrain the five models of thesis Table 6.1 into models/ (long: see REPORT.md)
 #   make test       - every test (scripts/test.sh)
 MODELS := m1_2dof_x_identity m2_3dof_xy_identity m3_3dof_x_identity m4_4dof_xy_identity m5_3dof_x_inverse_mass

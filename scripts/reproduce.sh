@@ -4,7 +4,7 @@
 #   1. scripts/setup.sh: .venv with torch, Pinocchio, ..., the osmc wheel and the trainer;
 #   2. the `osmc` binary in release;
 #   3. the report generator: every scenario at full length, the models' evaluations, timings.
-# Extra arguments go to scripts/reproduce.py (e.g. --fast). Under 10 minutes on a 2-core machine.
+# Extra arguments go to scripts/reproduce.py (e.g. --fast). About 30 minutes on a 2-core machine (the null-space benchmark on two arms is 15–20 of them).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 START=$(date +%s)
