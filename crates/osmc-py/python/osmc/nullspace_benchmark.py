@@ -482,10 +482,13 @@ def benchmark(robot: str = "panda", plants: Sequence[str] = ("sim", "mujoco"), e
                             return run_sim(rb, case, q0, exp, k_xi, Path(tmp), swing)
                         return run_mujoco(rb, arm, case, q0, exp, k_xi, plant, seed + s, swing)
 
-                    k_xi = STIFFNESS_XI
-                    # The goal: the swing's jump matched to the reference's joint motion (a jump of
-                    # SWING in a learned chart can lie beyond the chart's end), at the nominal K_ξ.
-                    jump = tuned[(case.label, s)][1] if exp == "goal" and (case.label, s) in tuned else SWING
+                    k_xi, jump = STIFFNESS_XI, SWING
+                    if exp == "goal" and (case.label, s) in tuned:
+                        # The swing's matched jump and stiffness: the same reconfiguration at the
+                        # same speed as the reference (a jump of SWING in a learned chart can lie
+                        # beyond the chart's end, and K_ξ per unit of a flat chart is a weak spring
+                        # that does not come to rest within the run).
+                        k_xi, jump = tuned[(case.label, s)]
                     try:
                         r = once(k_xi, jump)
                     except (osmc.OsmcError, ValueError) as e:
