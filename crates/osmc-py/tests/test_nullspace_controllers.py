@@ -530,14 +530,14 @@ def test_bad_arguments_are_refused_by_name(panda):
     subset = osmc.Coordinates.analytic("joint_subset", panda, joints=[2], task="pose")
     with pytest.raises(ValueError, match=r'projection: unknown projection "sideways"'):
         osmc.Controller("projected_osmc", panda, coords=swivel, stiffness=100.0, projection="sideways")
-    with pytest.raises(ValueError, match=r"projection: unknown option of nullspace"):
+    with pytest.raises(ValueError, match=r"projection: nullspace: does not take projection.*projected_osmc"):
         osmc.Controller(
             "nullspace", panda, coords=subset, stiffness=100.0, joint_stiffness=10.0,
             joint_damping=2.0, projection="on",
         )
-    with pytest.raises(ValueError, match=r"compensate_velocity: unknown option of augmented_impedance"):
+    with pytest.raises(ValueError, match=r"compensate_velocity: augmented_feedforward: does not take compensate_velocity"):
         osmc.Controller(
-            "augmented_impedance", panda, coords=swivel, stiffness=100.0, compensate_velocity=True
+            "augmented_feedforward", panda, coords=swivel, stiffness=100.0, compensate_velocity=True
         )
     ctl = osmc.Controller("projected_osmc", panda, coords=swivel, stiffness=100.0)
     q = np.array([0.3, -0.3, 0.2, -2.2, 0.1, 2.0, 0.8])
