@@ -72,6 +72,9 @@ SWING = 0.4
 CIRCLE_RADIUS, CIRCLE_PERIOD, CIRCLE_POINTS, CYCLES = 0.05, 2.0, 40, 10
 #: Timing (s).
 HOLD, PHASE, SETTLE = 0.5, 2.5, 3.0
+#: The goal experiment's time after the jump (s): the matched (soft) self-motion springs settle to 2 %
+#: in about 2.5 s, so at 10 s the residual is the rest point's, not the transient's.
+GOAL_REST = 10.0
 STEP = 1e-3
 #: Task stiffness (N/m, N·m/rad) and self-motion stiffness (N·m/rad) of the shipped Panda scenarios.
 STIFFNESS_X = [1500.0, 1500.0, 1500.0, 150.0, 150.0, 150.0]
@@ -183,7 +186,7 @@ def schedule(experiment: str, swing: float = SWING) -> tuple[Schedule, float]:
     if experiment == "swing":
         return [(HOLD, zero6, swing), (HOLD + PHASE, zero6, 0.0)], HOLD + 2 * PHASE
     if experiment == "goal":
-        return [(HOLD, zero6, swing)], HOLD + PHASE + SETTLE
+        return [(HOLD, zero6, swing)], HOLD + GOAL_REST
     if experiment == "cycles":
         out: Schedule = []
         for k in range(1, CYCLES * CIRCLE_POINTS + 1):
