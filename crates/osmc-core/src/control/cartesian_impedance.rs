@@ -77,20 +77,13 @@ impl<R: RobotModel> CartesianImpedance<R> {
         singular_threshold: f64,
     ) -> Result<Self> {
         let (n, m) = (chain.dof(), task.dim());
-        chain.task_rows(&task)?;
-        if m >= n {
-            return Err(OsmcError::dim("task dimension m", format!("< {n}"), m));
-        }
-        crate::control::gains::Gains::new(k, zeta)?;
-        crate::control::gains::check_gain_dim("task gains", k.len(), m)?;
-        crate::control::gains::JointImpedance::new(&k0, &d0)?;
-        crate::control::gains::check_gain_dim("joint gains", k0.len(), n)?;
-        crate::control::augmented_state::check_threshold(singular_threshold)?;
-        let d = k
-            .iter()
-            .zip(zeta)
-            .map(|(k, z)| 2.0 * z * k.sqrt())
-            .collect();
+        let d = crate::control::task_dynamics::check_posture_controller(
+            chain,
+            &task,
+            (k, zeta),
+            (&k0, &d0),
+            singular_threshold,
+        )?;
         let r = joints.len();
         Ok(CartesianImpedance {
             chain: chain.clone(),
@@ -245,6 +238,32 @@ pub(crate) fn posture_joints(
     }
 }
 
+/// What a practitioners' controller takes from a spec: its task gains (K, ζ: the first m entries),
+/// its posture gains (K₀, D₀) and its posture joints.
+#[allow(clippy::type_complexity)]
+pub(crate) fn posture_controller_spec<R: RobotModel>(
+    chain: &R,
+    coords: Option<&Coordinates>,
+    spec: &ControllerSpec,
+    what: &str,
+) -> Result<((Vec<f64>, Vec<f64>), (Vec<f64>, Vec<f64>), Vec<usize>)> {
+    let (n, m) = (chain.dof(), spec.task.dim());
+    let joints = posture_joints(n, coords, spec);
+    let posture = spec_posture_gains(n, &joints, spec)?;
+    if spec.stiffness.len() < m || spec.damping_ratio.len() < m {
+        return Err(OsmcError::dim(
+            what,
+            format!(">= m = {m}"),
+            spec.stiffness.len().min(spec.damping_ratio.len()),
+        ));
+    }
+    let task = (
+        spec.stiffness[..m].to_vec(),
+        spec.damping_ratio[..m].to_vec(),
+    );
+    Ok((task, posture, joints))
+}
+
 /// (K₀, D₀) from the spec: explicit joint gains, else [`posture_gains`].
 pub(crate) fn spec_posture_gains(
     n: usize,
@@ -268,21 +287,13 @@ fn build<R: RobotModel>(
     coords: Option<&Coordinates>,
     spec: &ControllerSpec,
 ) -> Result<Box<dyn Controller>> {
-    let (n, m) = (chain.dof(), spec.task.dim());
-    let joints = posture_joints(n, coords, spec);
-    let gains = spec_posture_gains(n, &joints, spec)?;
-    if spec.stiffness.len() < m || spec.damping_ratio.len() < m {
-        return Err(OsmcError::dim(
-            "Cartesian impedance task gains",
-            format!(">= m = {m}"),
-            spec.stiffness.len().min(spec.damping_ratio.len()),
-        ));
-    }
+    let (task_gains, posture, joints) =
+        posture_controller_spec(chain, coords, spec, "Cartesian impedance task gains")?;
     Ok(Box::new(CartesianImpedance::new(
         chain,
         spec.task,
-        (&spec.stiffness[..m], &spec.damping_ratio[..m]),
-        gains,
+        (&task_gains.0, &task_gains.1),
+        posture,
         joints,
         spec.compensate_velocity,
         spec.singular_threshold,

@@ -19,7 +19,7 @@
 //! * q_d: the set point's posture joints, the others at the first step's configuration
 //!   (robosuite's `initial_joint`).
 
-use crate::control::cartesian_impedance::{posture_joints, spec_posture_gains};
+use crate::control::cartesian_impedance::posture_controller_spec;
 use crate::control::controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
 };
@@ -74,20 +74,13 @@ impl<R: RobotModel> OperationalSpace<R> {
         singular_threshold: f64,
     ) -> Result<Self> {
         let (n, m) = (chain.dof(), task.dim());
-        chain.task_rows(&task)?;
-        if m >= n {
-            return Err(OsmcError::dim("task dimension m", format!("< {n}"), m));
-        }
-        crate::control::gains::Gains::new(kp, zeta)?;
-        crate::control::gains::check_gain_dim("task gains", kp.len(), m)?;
-        crate::control::gains::JointImpedance::new(&k0, &d0)?;
-        crate::control::gains::check_gain_dim("joint gains", k0.len(), n)?;
-        crate::control::augmented_state::check_threshold(singular_threshold)?;
-        let kv = kp
-            .iter()
-            .zip(zeta)
-            .map(|(k, z)| 2.0 * z * k.sqrt())
-            .collect();
+        let kv = crate::control::task_dynamics::check_posture_controller(
+            chain,
+            &task,
+            (kp, zeta),
+            (&k0, &d0),
+            singular_threshold,
+        )?;
         let r = joints.len();
         Ok(OperationalSpace {
             chain: chain.clone(),
@@ -248,21 +241,13 @@ fn build<R: RobotModel>(
     coords: Option<&Coordinates>,
     spec: &ControllerSpec,
 ) -> Result<Box<dyn Controller>> {
-    let (n, m) = (chain.dof(), spec.task.dim());
-    let joints = posture_joints(n, coords, spec);
-    let gains = spec_posture_gains(n, &joints, spec)?;
-    if spec.stiffness.len() < m || spec.damping_ratio.len() < m {
-        return Err(OsmcError::dim(
-            "operational-space task gains",
-            format!(">= m = {m}"),
-            spec.stiffness.len().min(spec.damping_ratio.len()),
-        ));
-    }
+    let (task_gains, posture, joints) =
+        posture_controller_spec(chain, coords, spec, "operational-space task gains")?;
     Ok(Box::new(OperationalSpace::new(
         chain,
         spec.task,
-        (&spec.stiffness[..m], &spec.damping_ratio[..m]),
-        gains,
+        (&task_gains.0, &task_gains.1),
+        posture,
         joints,
         spec.compensate_velocity,
         spec.singular_threshold,

@@ -348,3 +348,29 @@ impl VelocityCompensation {
         Ok(())
     }
 }
+
+/// Validates a practitioners' controller's configuration — the task (m < n, on this robot), task
+/// gains K, ζ (m each), joint gains K₀, D₀ (n each), the singularity threshold — and returns the
+/// task damping 2 ζ √K per axis (a unit-mass design, as franka_ros and robosuite write it).
+pub(crate) fn check_posture_controller<R: RobotModel>(
+    chain: &R,
+    task: &crate::task::Task,
+    (k, zeta): (&[f64], &[f64]),
+    (k0, d0): (&[f64], &[f64]),
+    singular_threshold: f64,
+) -> Result<Vec<f64>> {
+    let (n, m) = (chain.dof(), task.dim());
+    chain.task_rows(task)?;
+    if m >= n {
+        return Err(OsmcError::dim("task dimension m", format!("< {n}"), m));
+    }
+    crate::control::gains::Gains::new(k, zeta)?;
+    crate::control::gains::check_gain_dim("task gains", k.len(), m)?;
+    crate::control::gains::JointImpedance::new(k0, d0)?;
+    crate::control::gains::check_gain_dim("joint gains", k0.len(), n)?;
+    crate::control::augmented_state::check_threshold(singular_threshold)?;
+    Ok(k.iter()
+        .zip(zeta)
+        .map(|(k, z)| 2.0 * z * k.sqrt())
+        .collect())
+}
