@@ -191,9 +191,9 @@ fn controllers(c: &mut Criterion) {
             );
         })
     });
-    let mut spec = ControllerSpec::new(task);
-    spec.stiffness = vec![50.0; 3];
-    spec.damping_ratio = vec![0.7; 3];
+    let spec = ControllerSpec::new(task)
+        .with("stiffness", 50.0)
+        .with("damping_ratio", 0.7);
     let pos = [x_d[0], xi_d[0], xi_d[1]];
     let zeros = [0.0; 3];
     let setpoint = Setpoint {

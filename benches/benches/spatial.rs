@@ -62,7 +62,7 @@ fn bench(c: &mut Criterion) {
 /// Every controller of the 7-DoF null-space comparison on the Panda (pose task), one
 /// `Controller::step` through the registry, as the simulator and Python call it.
 fn bench_panda_nullspace_controllers(c: &mut Criterion) {
-    use osmc_core::control::{self, ControllerSpec, JointGains, Setpoint, State};
+    use osmc_core::control::{self, ControllerSpec, Setpoint, State};
     use osmc_core::coords::{Coordinates, load_weights};
     use osmc_core::spatial::SwivelAngle;
     use osmc_core::{RobotModel, Task};
@@ -81,14 +81,15 @@ fn bench_panda_nullspace_controllers(c: &mut Criterion) {
     arm.tip_pose(&mut arm.workspace(), &q, &mut pos[..6])
         .expect("pose");
     let zeros = [0.0; 7];
-    let mut spec = ControllerSpec::new(Task::parse("pose").expect("pose task"));
-    spec.stiffness = vec![1500.0, 1500.0, 1500.0, 150.0, 150.0, 150.0, 20.0];
-    spec.damping_ratio = vec![0.7; 7];
-    spec.joint_gains = Some(JointGains::RatiosAt { q0: q.to_vec() });
-    let mut mu = spec.clone();
-    mu.compensate_velocity = true;
-    let mut independent = spec.clone();
-    independent.damping = control::DampingStructure::Independent;
+    let spec = ControllerSpec::new(Task::parse("pose").expect("pose task"))
+        .with(
+            "stiffness",
+            vec![1500.0, 1500.0, 1500.0, 150.0, 150.0, 150.0, 20.0],
+        )
+        .with("damping_ratio", 0.7)
+        .with("joint_gains_at", &q[..]);
+    let mu = spec.clone().with("compensate_velocity", true);
+    let independent = spec.clone().with("damping_design", "independent");
     let learned_f32 = learned.clone().in_f32().expect("network");
     let cases: [(&str, &str, &Coordinates, &ControllerSpec); 12] = [
         (
@@ -126,7 +127,9 @@ fn bench_panda_nullspace_controllers(c: &mut Criterion) {
     ];
     let mut g = c.benchmark_group("spatial/panda_nullspace_step");
     for (label, name, coords, spec) in cases {
-        let mut ctl = control::build(name, &arm, Some(coords), spec).expect("controller");
+        let reg = control::registration(name).expect("registered");
+        let spec = spec.for_controller(reg);
+        let mut ctl = control::build(name, &arm, Some(coords), &spec).expect("controller");
         pos[6] = 0.1;
         g.bench_function(label, |b| {
             b.iter(|| {

@@ -105,13 +105,25 @@ fn swivel_jacobian_and_rate_match_finite_differences() {
     }
 }
 
-fn spec(task: Task, k: &[f64], projection: Projection, compensate: bool) -> ControllerSpec {
-    let mut s = ControllerSpec::new(task);
-    s.stiffness = k.to_vec();
-    s.damping_ratio = vec![0.7; k.len()];
-    s.projection = projection;
-    s.compensate_velocity = compensate;
-    s
+/// K (task part, then ξ), ζ = 0.7, the projection and the velocity compensation, and the
+/// joint-impedance design point `q0`, cut to what `name` declares.
+fn spec(
+    name: &str,
+    task: Task,
+    k: &[f64],
+    projection: Projection,
+    compensate: bool,
+    q0: &[f64],
+) -> ControllerSpec {
+    let m = task.dim();
+    ControllerSpec::new(task)
+        .with("stiffness_x", &k[..m])
+        .with("stiffness_xi", &k[m..])
+        .with("damping_ratio", 0.7)
+        .with("projection", projection.name())
+        .with("compensate_velocity", compensate)
+        .with("joint_gains_at", q0)
+        .for_controller(control::registration(name).expect("registered"))
 }
 
 #[test]
@@ -132,7 +144,7 @@ fn projected_self_motion_torque_causes_no_task_acceleration() {
                 "projected_osmc",
                 &arm,
                 Some(c),
-                &spec(pose, &k, Projection::Auto, true),
+                &spec("projected_osmc", pose, &k, Projection::Auto, true, &[]),
             )
             .expect("build");
             for _ in 0..10 {
@@ -239,7 +251,14 @@ fn projected_osmc_rests_at_the_commanded_xi_with_non_orthogonal_coordinates() {
         "projected_osmc",
         &chain,
         Some(&coords),
-        &spec(xy, &[60.0, 60.0, 5.0], Projection::Auto, false),
+        &spec(
+            "projected_osmc",
+            xy,
+            &[60.0, 60.0, 5.0],
+            Projection::Auto,
+            false,
+            &[],
+        ),
     )
     .expect("build");
     let (mut q, mut qd) = (vec![0.4, 0.9, -0.6], vec![0.0; 3]);
@@ -282,7 +301,14 @@ fn with_velocity_compensation_the_task_holds_while_xi_moves() {
             "projected_osmc",
             &chain,
             Some(&coords),
-            &spec(xy, &[60.0, 60.0, 20.0], Projection::On, compensate),
+            &spec(
+                "projected_osmc",
+                xy,
+                &[60.0, 60.0, 20.0],
+                Projection::On,
+                compensate,
+                &[],
+            ),
         )
         .expect("build");
         let (mut q, mut qd) = (q_start.clone(), vec![0.0; 3]);
@@ -334,8 +360,7 @@ fn the_seven_dof_controllers_step_on_the_panda_without_allocating() {
         ("jacobian_transpose", &posture),
     ] {
         for compensate in [false, true] {
-            let mut sp = spec(pose, &k, Projection::Auto, compensate);
-            sp.joint_gains = Some(control::JointGains::RatiosAt { q0: q.to_vec() });
+            let sp = spec(name, pose, &k, Projection::Auto, compensate, &q);
             let mut ctl = control::build(name, &arm, Some(coords), &sp).expect("build");
             let d = ctl.setpoint_dim();
             let mut step = || {
@@ -405,8 +430,7 @@ fn velocity_compensation_adds_the_operational_space_term() {
     ] {
         let mut tau = [Vec::new(), Vec::new()];
         for (i, on) in [false, true].into_iter().enumerate() {
-            let mut sp = spec(pose, &k, Projection::Auto, on);
-            sp.joint_gains = Some(control::JointGains::RatiosAt { q0: q.to_vec() });
+            let sp = spec(name, pose, &k, Projection::Auto, on, &q);
             let mut ctl = control::build(name, &arm, Some(coords), &sp).expect("build");
             let spt = Setpoint {
                 pos: &pos[..ctl.setpoint_dim()],

@@ -4,7 +4,7 @@
 
 use osmc_core::control::{
     self, AugmentedImpedance, AugmentedImpedanceConfig, Controller, ControllerSpec, Gains,
-    JointGains, REGISTRY, Setpoint, State,
+    REGISTRY, Setpoint, State,
 };
 use osmc_core::coords::{Coordinates, Mlp};
 use osmc_core::{PlanarChain, Task};
@@ -14,13 +14,15 @@ use counting_alloc::allocations_in;
 
 const STEPS: usize = 50;
 
-fn spec(task: Task, n: usize, q0: &[f64]) -> ControllerSpec {
-    let mut s = ControllerSpec::new(task);
-    s.stiffness = vec![40.0; n];
-    s.damping_ratio = vec![0.7; n];
-    s.joint_gains = Some(JointGains::RatiosAt { q0: q0.to_vec() });
-    s.joints = Some(vec![2]); // the null-space baseline drives joint 3
-    s
+/// One spec for every controller, cut to what `name` declares.
+fn spec(name: &str, task: Task, q0: &[f64]) -> ControllerSpec {
+    let reg = control::registration(name).expect("registered");
+    ControllerSpec::new(task)
+        .with("stiffness", 40.0)
+        .with("damping_ratio", 0.7)
+        .with("joint_gains_at", q0)
+        .with("joints", vec![2usize]) // the null-space baseline drives joint 3
+        .for_controller(reg)
 }
 
 fn step(ctl: &mut dyn Controller, i: usize) {
@@ -55,8 +57,9 @@ fn every_registered_controller_steps_without_allocating() {
     let subset = Coordinates::analytic("joint_subset", &chain, Some(&[2])).expect("subset");
     for coords in [&mlp, &subset] {
         for reg in REGISTRY {
-            let mut ctl = control::build(reg.name, &chain, Some(coords), &spec(task, 3, &q0))
-                .unwrap_or_else(|e| panic!("{}: {e}", reg.name));
+            let mut ctl =
+                control::build(reg.name, &chain, Some(coords), &spec(reg.name, task, &q0))
+                    .unwrap_or_else(|e| panic!("{}: {e}", reg.name));
             assert_eq!(ctl.name(), reg.name);
             assert_eq!(ctl.command(), reg.command);
             step(ctl.as_mut(), 0); // warm-up outside the count
@@ -81,7 +84,7 @@ fn every_registered_controller_steps_without_allocating() {
         osmc_core::spatial::urdf::parse_spatial_urdf(osmc_core::spatial::urdf::EXAMPLE_URDF, None)
             .expect("spatial arm");
     for reg in REGISTRY {
-        let mut ctl = control::build(reg.name, &arm, Some(&mlp), &spec(task, 3, &q0))
+        let mut ctl = control::build(reg.name, &arm, Some(&mlp), &spec(reg.name, task, &q0))
             .unwrap_or_else(|e| panic!("{} on the spatial arm: {e}", reg.name));
         step(ctl.as_mut(), 0);
         let n = allocations_in(|| {
@@ -100,7 +103,7 @@ fn every_registered_controller_steps_without_allocating() {
         "task_impedance",
         &arm,
         None,
-        &spec(Task::parse("xphi").expect("task"), 3, &q0),
+        &spec("task_impedance", Task::parse("xphi").expect("task"), &q0),
     )
     .expect_err("a spatial chain has no phi");
     assert!(e.to_string().contains("phi"), "{e}");
@@ -110,7 +113,7 @@ fn every_registered_controller_steps_without_allocating() {
         "augmented_impedance",
         &chain,
         Some(&mlp),
-        &spec(task, 3, &q0),
+        &spec("augmented_impedance", task, &q0),
     )
     .expect("ok");
     step(ctl.as_mut(), 7);

@@ -29,6 +29,7 @@ fn _osmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<prefilter::PyPrefilter>()?;
     m.add_class::<control::PyController>()?;
     m.add_function(wrap_pyfunction!(control::controllers, m)?)?;
+    m.add_function(wrap_pyfunction!(control::controller_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(diagnostics::task_accelerations, m)?)?;
     m.add_function(wrap_pyfunction!(diagnostics::sigma_min, m)?)?;
     m.add_function(wrap_pyfunction!(diagnostics::nullspace_joint_impedance, m)?)?;

@@ -370,3 +370,56 @@ def test_registry_controllers_take_a_spatial_chain():
         osmc.Coordinates.analytic("two_link_inverse_mass_phi", arm)
     with pytest.raises(ValueError, match="PlanarChain or a SpatialChain"):
         osmc.Coordinates.analytic("joint_subset", 3, joints=[0])
+
+
+# --- declared parameters -------------------------------------------------------------------
+
+
+def test_controller_keywords_are_the_declared_parameters():
+    """Each keyword of osmc.Controller is a declared parameter; undeclared ones are refused
+    naming the controllers that take them; the stub lists exactly the declared names."""
+    import ast
+    import pathlib
+
+    import osmc
+
+    decl = osmc.controller_parameters()
+    names = {d["name"] for d in decl}
+    assert {"stiffness", "damping_ratio", "projection", "damping_design"} <= names
+    for d in decl:
+        assert d["doc"] and d["controllers"], d
+    per = {c: {d["name"] for d in osmc.controller_parameters(c)} for c in osmc.controllers()}
+    assert per["passive"] == set()
+    assert "projection" in per["projected_osmc"] and "projection" not in per["augmented_impedance"]
+    # The stub's keyword-only arguments: the declared names and the parts of n-sized ones.
+    stub = pathlib.Path(osmc.__file__).with_name("_osmc.pyi").read_text()
+    tree = ast.parse(stub)
+    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "Controller")
+    new = next(f for f in cls.body if isinstance(f, ast.FunctionDef) and f.name == "__new__")
+    stub_kw = {a.arg for a in new.args.kwonlyargs}
+    parts = {f"{d['name']}{s}" for d in decl if d["shape"].startswith("number or n = m + r") for s in ("_x", "_xi")}
+    assert stub_kw == names | parts, (stub_kw ^ (names | parts))
+
+
+def test_controller_refuses_an_undeclared_keyword():
+    import numpy as np
+    import pytest
+
+    import osmc
+
+    arm = osmc.PlanarChain([1 / 3, 1 / 3, 1 / 3])
+    xi = osmc.Coordinates.analytic("joint_subset", arm, joints=[1, 2])
+    with pytest.raises(osmc.OsmcValueError, match=r"projection.*projected_osmc"):
+        osmc.Controller("augmented_impedance", arm, xi, task="x", stiffness=10.0, projection="on")
+    with pytest.raises(osmc.OsmcValueError, match=r"correction_gain"):
+        osmc.Controller("kinematic", arm, xi, task="x", stiffness=1.0, correction_gain=3.0)
+    with pytest.raises(osmc.OsmcValueError, match=r"stiffness\[1\].*>= 0"):
+        osmc.Controller("augmented_impedance", arm, xi, task="x", stiffness=[1.0, -1.0, 1.0])
+    with pytest.raises(osmc.OsmcValueError, match=r"joints\[0\]"):
+        osmc.Controller("nullspace", arm, xi, task="x", stiffness=1.0, joints=[-1], joint_gains_at=[0.3, 0.6, 0.4])
+    # Parts and a None value ("not given").
+    a = osmc.Controller("augmented_impedance", arm, xi, task="x", stiffness_x=50.0, stiffness_xi=[5.0, 5.0], damping_ratio=None)
+    b = osmc.Controller("augmented_impedance", arm, xi, task="x", stiffness=[50.0, 5.0, 5.0])
+    q, qd = np.array([0.3, 0.8, -0.5]), np.array([0.1, -0.2, 0.3])
+    pos = np.array([0.5, 0.7, -0.4])
+    np.testing.assert_array_equal(a.step(q, qd, pos)[0], b.step(q, qd, pos)[0])

@@ -11,8 +11,7 @@ use crate::scenario::RobotKind;
 use crate::scenario::{ControlRate, Scenario, finite_list};
 use crate::square::SquarePath;
 use osmc_core::control::{
-    self, Command, ControllerSpec, DEFAULT_CORRECTION_GAIN, DampingStructure, GainLayout, IkConfig,
-    JointGains, NeedsCoordinates, Prefilter, solve_augmented_ik, solve_task_ik,
+    self, Command, IkConfig, NeedsCoordinates, Prefilter, solve_augmented_ik, solve_task_ik,
 };
 use osmc_core::coords::{Coordinates, Domain};
 use osmc_core::spatial::SpatialChain;
@@ -254,25 +253,6 @@ fn no_joints(sc: &Scenario) -> SimResult<()> {
     Ok(())
 }
 
-fn expand(
-    sc: &Scenario,
-    field: &str,
-    v: &Option<crate::scenario::OneOrMany>,
-    len: usize,
-    default: Option<f64>,
-) -> SimResult<Vec<f64>> {
-    let v = match (v, default) {
-        (Some(v), _) => v.expand(len).map_err(|e| sc.bad(field, e))?,
-        (None, Some(d)) => vec![d; len],
-        (None, None) => return Err(sc.bad(field, "required by this controller")),
-    };
-    finite_list(sc, field, &v)?;
-    if let Some(i) = v.iter().position(|&x| x < 0.0) {
-        return Err(sc.bad(&format!("{field}[{i}]"), format!("{} must be >= 0", v[i])));
-    }
-    Ok(v)
-}
-
 fn check_len(sc: &Scenario, field: &str, v: &[f64], len: usize) -> SimResult<()> {
     if v.len() != len {
         return Err(sc.bad(field, format!("expected {len} values, got {}", v.len())));
@@ -340,59 +320,6 @@ pub fn prepare<R: SimRobot>(sc: &Scenario, opts: &RunOptions, chain: R) -> SimRe
         return Err(sc.bad("torque_pulse", "torque pulses need the dynamic loop"));
     }
 
-    // Gains: what the controller's law reads is required, the rest defaults to 0.
-    let c = &spec.controller;
-    let kx = expand(
-        sc,
-        "controller.stiffness_x",
-        &c.stiffness_x,
-        m,
-        (!reg.uses.stiffness).then_some(0.0),
-    )?;
-    // Task-sized gains (the registration's layout) leave K_ξ unused.
-    let xi_unused = !reg.uses.stiffness || reg.gains == GainLayout::Task;
-    let kxi = expand(
-        sc,
-        "controller.stiffness_xi",
-        &c.stiffness_xi,
-        r,
-        xi_unused.then_some(0.0),
-    )?;
-    let zeta = expand(
-        sc,
-        "controller.damping_ratio",
-        &c.damping_ratio,
-        n,
-        (!reg.uses.damping_ratio).then_some(0.0),
-    )?;
-    let mut cspec = ControllerSpec::new(task);
-    cspec.stiffness = kx;
-    cspec.stiffness.extend_from_slice(&kxi);
-    cspec.damping_ratio = zeta;
-    cspec.correction_gain = c.correction_gain.unwrap_or(DEFAULT_CORRECTION_GAIN);
-    if let Some(d) = &c.damping_design {
-        control::check_option(reg, "damping_design")
-            .map_err(|e| sc.bad("controller.damping_design", e))?;
-        cspec.damping =
-            DampingStructure::parse(d).map_err(|e| sc.bad("controller.damping_design", e))?;
-    }
-    if let Some(p) = &c.projection {
-        control::check_option(reg, "projection").map_err(|e| sc.bad("controller.projection", e))?;
-        cspec.projection =
-            control::Projection::parse(p).map_err(|e| sc.bad("controller.projection", e))?;
-    }
-    if let Some(v) = c.compensate_velocity {
-        control::check_option(reg, "compensate_velocity")
-            .map_err(|e| sc.bad("controller.compensate_velocity", e))?;
-        cspec.compensate_velocity = v;
-    }
-    if !(cspec.correction_gain.is_finite() && cspec.correction_gain > 0.0) {
-        return Err(sc.bad(
-            "controller.correction_gain",
-            format!("{} must be > 0", cspec.correction_gain),
-        ));
-    }
-
     // Initial state.
     let init = &spec.initial;
     let q0 = match (&init.q0, &init.x0) {
@@ -433,21 +360,18 @@ pub fn prepare<R: SimRobot>(sc: &Scenario, opts: &RunOptions, chain: R) -> SimRe
         Some(p) => Some(Prefilter::new(n, p.omega0, p.zeta).map_err(|e| sc.bad("prefilter", e))?),
         None => None,
     };
-    cspec.joint_gains = Some(JointGains::RatiosAt { q0: q0.clone() });
-    let ctl = control::build(reg.name, &chain, coords.as_ref(), &cspec)
+    let (_, params) = crate::controller_params::controller_params(sc, reg, n, task, &q0)?;
+    let ctl = control::build_resolved(reg, &chain, coords.as_ref(), &task, &params)
         .map_err(|e| sc.bad("controller", e))?;
     let k = ctl.setpoint_dim();
     if k != n && k != m {
         return Err(sc.bad(
             "coordinates",
             format!(
-                "{} takes {k} set points, but the task and coordinates give m + r = {n}{}",
+                "{} takes {k} set points, but the task and coordinates give m + r = {n} (a \
+                 controller that drives joints takes one set point per driven joint after the \
+                 task part: give analytic = \"joint_subset\" coordinates of r joints)",
                 reg.name,
-                if reg.name == "nullspace" {
-                    " (the null-space baseline acts on analytic = \"joint_subset\" coordinates)"
-                } else {
-                    ""
-                }
             ),
         ));
     }

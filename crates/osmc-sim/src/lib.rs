@@ -23,6 +23,7 @@
 
 pub mod build;
 pub mod closed_loop;
+pub mod controller_params;
 mod domain_watch;
 pub mod error;
 pub mod fields;

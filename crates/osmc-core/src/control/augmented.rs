@@ -25,9 +25,11 @@ use crate::control::controller::{
 };
 use crate::control::damping::{DampingDesign, DampingStructure};
 use crate::control::gains::{Gains, check_gain_dim};
-use crate::control::registry::{
-    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, build_fns, required,
+use crate::control::params::{
+    self, Bounds, COMPENSATE_VELOCITY, DAMPING_RATIO, Param, Params, SINGULAR_THRESHOLD, STIFFNESS,
+    Shape,
 };
+use crate::control::registry::{NeedsCoordinates, Registration, build_fns, required};
 use crate::coords::Coordinates;
 use crate::coords::SelfMotionCoordinates;
 use crate::error::{Result, check_vec};
@@ -361,18 +363,29 @@ where
 fn build<R: RobotModel>(
     chain: &R,
     coords: Option<&Coordinates>,
-    spec: &ControllerSpec,
+    task: &Task,
+    p: &Params,
 ) -> Result<Box<dyn Controller>> {
     let coords = required(coords, REGISTRATION.name)?.clone();
-    let mut config =
-        AugmentedImpedanceConfig::new(spec.task, Gains::new(&spec.stiffness, &spec.damping_ratio)?);
-    config.singular_threshold = spec.singular_threshold;
-    config.damping = spec.damping;
-    config.compensate_velocity = spec.compensate_velocity;
+    let gains = Gains::new(p.numbers(&STIFFNESS)?, p.numbers(&DAMPING_RATIO)?)?;
+    let mut config = AugmentedImpedanceConfig::new(*task, gains);
+    config.singular_threshold = p.number(&SINGULAR_THRESHOLD)?;
+    config.damping = DampingStructure::parse(p.choice(&DAMPING_DESIGN)?)?;
+    config.compensate_velocity = p.flag(&COMPENSATE_VELOCITY)?;
     Ok(Box::new(AugmentedImpedanceStepper::new(
         AugmentedImpedance::new(chain, coords, config)?,
     )))
 }
+
+/// The mass the augmented impedance's damping is designed on ([`DampingStructure`]).
+pub const DAMPING_DESIGN: Param = Param {
+    name: "damping_design",
+    shape: Shape::Choice(&["augmented", "independent"]),
+    unit: "",
+    default: params::Default::Choice(DampingStructure::DEFAULT.name()),
+    bounds: Bounds::ANY,
+    doc: "D_a on the whole M_a (eq. 4.27–4.28) or D_x on M_x and D_ξ on M_ξ (eq. 4.20–4.24)",
+};
 
 /// The registry row of the augmented impedance (eq. 4.27–4.29, 6.4).
 pub(crate) const REGISTRATION: Registration = Registration {
@@ -382,12 +395,12 @@ pub(crate) const REGISTRATION: Registration = Registration {
     command: Command::Torque,
     coordinates: NeedsCoordinates::Required,
     trajectory: false,
-    uses: Uses {
-        stiffness: true,
-        damping_ratio: true,
-        correction_gain: false,
-    },
-    options: &["damping_design", "compensate_velocity"],
-    gains: GainLayout::Joints,
+    params: &[
+        STIFFNESS,
+        DAMPING_RATIO,
+        SINGULAR_THRESHOLD,
+        DAMPING_DESIGN,
+        COMPENSATE_VELOCITY,
+    ],
     build: build_fns!(build),
 };

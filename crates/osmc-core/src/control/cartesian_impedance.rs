@@ -23,9 +23,13 @@
 use crate::control::controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
 };
-use crate::control::registry::{
-    ControllerSpec, GainLayout, JointGains, NeedsCoordinates, Registration, Uses, build_fns,
+use crate::control::nullspace::{
+    JOINT_DAMPING, JOINT_STIFFNESS, JOINTS, given_joint_impedance, posture_joints,
 };
+use crate::control::params::{
+    COMPENSATE_VELOCITY, DAMPING_RATIO, Param, Params, SINGULAR_THRESHOLD, STIFFNESS,
+};
+use crate::control::registry::{NeedsCoordinates, Registration, build_fns};
 use crate::control::task_dynamics::{
     Posture, TaskDynamics, posture_gains, rescale_rotation_error, rotation_rows,
 };
@@ -224,79 +228,51 @@ impl<R: RobotModel> Controller for CartesianImpedance<R> {
     }
 }
 
-/// The posture joints of a practitioners' controller: the spec's, else the coordinates'
-/// joint subset, else every joint.
-pub(crate) fn posture_joints(
-    n: usize,
-    coords: Option<&Coordinates>,
-    spec: &ControllerSpec,
-) -> Vec<usize> {
-    match (&spec.joints, coords.and_then(Coordinates::joint_subset)) {
-        (Some(j), _) => j.clone(),
-        (None, Some(j)) => j.to_vec(),
-        (None, None) => (0..n).collect(),
-    }
-}
-
-/// What a practitioners' controller takes from a spec: its task gains (K, ζ: the first m entries),
-/// its posture gains (K₀, D₀) and its posture joints.
+/// What a practitioners' controller takes from its parameters: its task gains (K, ζ: the
+/// first m entries), its posture gains (K₀, D₀) and its posture joints.
 #[allow(clippy::type_complexity)]
 pub(crate) fn posture_controller_spec<R: RobotModel>(
     chain: &R,
     coords: Option<&Coordinates>,
-    spec: &ControllerSpec,
-    what: &str,
+    task: &Task,
+    p: &Params,
 ) -> Result<((Vec<f64>, Vec<f64>), (Vec<f64>, Vec<f64>), Vec<usize>)> {
-    let (n, m) = (chain.dof(), spec.task.dim());
-    let joints = posture_joints(n, coords, spec);
-    let posture = spec_posture_gains(n, &joints, spec)?;
-    if spec.stiffness.len() < m || spec.damping_ratio.len() < m {
-        return Err(OsmcError::dim(
-            what,
-            format!(">= m = {m}"),
-            spec.stiffness.len().min(spec.damping_ratio.len()),
-        ));
-    }
-    let task = (
-        spec.stiffness[..m].to_vec(),
-        spec.damping_ratio[..m].to_vec(),
-    );
-    Ok((task, posture, joints))
+    let (n, m) = (chain.dof(), task.dim());
+    let joints = posture_joints(n, coords, p)?;
+    let (k, z) = (p.numbers(&STIFFNESS)?, p.numbers(&DAMPING_RATIO)?);
+    let posture = match given_joint_impedance(p)? {
+        Some(j) => (j.stiffness().to_vec(), j.damping().to_vec()),
+        None => posture_gains(n, m, &joints, k, z)?,
+    };
+    Ok(((k[..m].to_vec(), z[..m].to_vec()), posture, joints))
 }
 
-/// (K₀, D₀) from the spec: explicit joint gains, else [`posture_gains`].
-pub(crate) fn spec_posture_gains(
-    n: usize,
-    joints: &[usize],
-    spec: &ControllerSpec,
-) -> Result<(Vec<f64>, Vec<f64>)> {
-    match &spec.joint_gains {
-        Some(JointGains::Impedance(j)) => Ok((j.stiffness().to_vec(), j.damping().to_vec())),
-        _ => posture_gains(
-            n,
-            spec.task.dim(),
-            joints,
-            &spec.stiffness,
-            &spec.damping_ratio,
-        ),
-    }
-}
+/// The parameters of the practitioners' controllers.
+pub(crate) const POSTURE_CONTROLLER_PARAMS: &[Param] = &[
+    STIFFNESS,
+    DAMPING_RATIO,
+    SINGULAR_THRESHOLD,
+    JOINTS,
+    JOINT_STIFFNESS,
+    JOINT_DAMPING,
+    COMPENSATE_VELOCITY,
+];
 
 fn build<R: RobotModel>(
     chain: &R,
     coords: Option<&Coordinates>,
-    spec: &ControllerSpec,
+    task: &Task,
+    p: &Params,
 ) -> Result<Box<dyn Controller>> {
-    let (task_gains, posture, joints) =
-        posture_controller_spec(chain, coords, spec, "Cartesian impedance task gains")?;
+    let (task_gains, posture, joints) = posture_controller_spec(chain, coords, task, p)?;
     Ok(Box::new(CartesianImpedance::new(
         chain,
-        spec.task,
+        *task,
         (&task_gains.0, &task_gains.1),
         posture,
         joints,
-        spec.compensate_velocity,
-        spec.singular_threshold,
+        p.flag(&COMPENSATE_VELOCITY)?,
+        p.number(&SINGULAR_THRESHOLD)?,
     )?))
 }
 
@@ -308,12 +284,6 @@ pub(crate) const REGISTRATION: Registration = Registration {
     command: Command::Torque,
     coordinates: NeedsCoordinates::No,
     trajectory: false,
-    uses: Uses {
-        stiffness: true,
-        damping_ratio: true,
-        correction_gain: false,
-    },
-    options: &["compensate_velocity"],
-    gains: GainLayout::Joints,
+    params: POSTURE_CONTROLLER_PARAMS,
     build: build_fns!(build),
 };

@@ -27,7 +27,7 @@ use nalgebra::DMatrix;
 ///   term D_xξ ξ̇ that pushes the task whenever ξ moves — with a stiff task and a soft ξ, a
 ///   coupling far larger than the fit error's own J M⁻¹ Nᵀ η (measured on the Panda:
 ///   scripts/panda_decoupling.py).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DampingStructure {
     /// D_x on M_x and D_ξ on M_ξ (eq. 4.20–4.24).
     Independent,
@@ -35,13 +35,21 @@ pub enum DampingStructure {
     /// exact coordinates exist) the two measure alike — speed-matched OSMC/projector
     /// median 1.25 vs 1.06, worst 2.83 vs 4.14 over the same 12 trials, both set by the path
     /// (scripts/decoupling.py) — so the thesis's controller as the experiments ran it stays.
-    #[default]
     Augmented,
 }
 
+impl Default for DampingStructure {
+    fn default() -> Self {
+        Self::DEFAULT
+    }
+}
+
 impl DampingStructure {
+    /// The default design (see [`DampingStructure::Augmented`] for why).
+    pub const DEFAULT: Self = DampingStructure::Augmented;
+
     /// The scenario / Python spelling.
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             DampingStructure::Independent => "independent",
             DampingStructure::Augmented => "augmented",

@@ -25,9 +25,10 @@ use crate::control::controller::{
 };
 use crate::control::damping::DampingDesign;
 use crate::control::gains::{Gains, check_gain_dim};
-use crate::control::registry::{
-    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, build_fns, required,
+use crate::control::params::{
+    self, Bounds, DAMPING_RATIO, Param, Params, SINGULAR_THRESHOLD, STIFFNESS, Shape,
 };
+use crate::control::registry::{NeedsCoordinates, Registration, build_fns, required};
 use crate::coords::Coordinates;
 use crate::coords::SelfMotionCoordinates;
 use crate::error::{OsmcError, Result, check_vec};
@@ -395,17 +396,31 @@ where
 fn build<R: RobotModel>(
     chain: &R,
     coords: Option<&Coordinates>,
-    spec: &ControllerSpec,
+    task: &Task,
+    p: &Params,
 ) -> Result<Box<dyn Controller>> {
     let coords = required(coords, REGISTRATION.name)?.clone();
-    let mut config =
-        FeedforwardConfig::new(spec.task, Gains::new(&spec.stiffness, &spec.damping_ratio)?);
-    config.singular_threshold = spec.singular_threshold;
-    config.velocity = spec.feedforward_velocity;
+    let gains = Gains::new(p.numbers(&STIFFNESS)?, p.numbers(&DAMPING_RATIO)?)?;
+    let mut config = FeedforwardConfig::new(*task, gains);
+    config.singular_threshold = p.number(&SINGULAR_THRESHOLD)?;
+    config.velocity = match p.choice(&FEEDFORWARD_VELOCITY)? {
+        "desired" => FeedforwardVelocity::Desired,
+        _ => FeedforwardVelocity::Measured,
+    };
     Ok(Box::new(FeedforwardStepper::new(
         FeedforwardController::new(chain, coords, config)?,
     )))
 }
+
+/// The velocity of the J̇_a and C terms ([`FeedforwardVelocity`]).
+pub const FEEDFORWARD_VELOCITY: Param = Param {
+    name: "feedforward_velocity",
+    shape: Shape::Choice(&["measured", "desired"]),
+    unit: "",
+    default: params::Default::Choice("measured"),
+    bounds: Bounds::ANY,
+    doc: "J̇_a q̇_d and C q̇_d with the measured q̇ (eq. 6.12 as written) or with q̇_d (one Ṅq̇ evaluation)",
+};
 
 /// The registry row of the feed-forward + feedback controller (eq. 6.12).
 pub(crate) const REGISTRATION: Registration = Registration {
@@ -415,12 +430,11 @@ pub(crate) const REGISTRATION: Registration = Registration {
     command: Command::Torque,
     coordinates: NeedsCoordinates::Required,
     trajectory: true,
-    uses: Uses {
-        stiffness: true,
-        damping_ratio: true,
-        correction_gain: false,
-    },
-    options: &[],
-    gains: GainLayout::Joints,
+    params: &[
+        STIFFNESS,
+        DAMPING_RATIO,
+        SINGULAR_THRESHOLD,
+        FEEDFORWARD_VELOCITY,
+    ],
     build: build_fns!(build),
 };

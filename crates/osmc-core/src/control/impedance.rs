@@ -13,9 +13,10 @@ use crate::control::controller::{
 };
 use crate::control::damping::DampingDesign;
 use crate::control::gains::{Gains, check_gain_dim};
-use crate::control::registry::{
-    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, build_fns,
+use crate::control::params::{
+    COMPENSATE_VELOCITY, Params, SINGULAR_THRESHOLD, TASK_DAMPING_RATIO, TASK_STIFFNESS,
 };
+use crate::control::registry::{NeedsCoordinates, Registration, build_fns};
 use crate::coords::Coordinates;
 use crate::error::{OsmcError, Result, check_vec};
 use crate::kinematics::select_task_rows;
@@ -382,17 +383,14 @@ impl<R: RobotModel> Controller for TaskImpedanceStepper<R> {
 fn build<R: RobotModel>(
     chain: &R,
     _coords: Option<&Coordinates>,
-    spec: &ControllerSpec,
+    task: &Task,
+    p: &Params,
 ) -> Result<Box<dyn Controller>> {
-    // The task gains: the first m entries (a spec laid out for m + r coordinates carries
-    // the self-motion gains after them, which a task-only law does not use).
-    let m = spec.task.dim();
-    let (k, z) = (&spec.stiffness, &spec.damping_ratio);
-    let gains = Gains::new(&k[..m.min(k.len())], &z[..m.min(z.len())])?;
-    let mut config = TaskImpedanceConfig::new(spec.task, gains);
-    config.singular_threshold = spec.singular_threshold;
+    let gains = Gains::new(p.numbers(&TASK_STIFFNESS)?, p.numbers(&TASK_DAMPING_RATIO)?)?;
+    let mut config = TaskImpedanceConfig::new(*task, gains);
+    config.singular_threshold = p.number(&SINGULAR_THRESHOLD)?;
     let stepper = TaskImpedanceStepper::new(TaskImpedance::new(chain, config)?);
-    Ok(Box::new(if spec.compensate_velocity {
+    Ok(Box::new(if p.flag(&COMPENSATE_VELOCITY)? {
         stepper.with_velocity_compensation()
     } else {
         stepper
@@ -407,12 +405,11 @@ pub(crate) const REGISTRATION: Registration = Registration {
     command: Command::Torque,
     coordinates: NeedsCoordinates::No,
     trajectory: false,
-    uses: Uses {
-        stiffness: true,
-        damping_ratio: true,
-        correction_gain: false,
-    },
-    options: &["compensate_velocity"],
-    gains: GainLayout::Task,
+    params: &[
+        TASK_STIFFNESS,
+        TASK_DAMPING_RATIO,
+        SINGULAR_THRESHOLD,
+        COMPENSATE_VELOCITY,
+    ],
     build: build_fns!(build),
 };

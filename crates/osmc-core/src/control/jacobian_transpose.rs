@@ -9,9 +9,8 @@ use crate::control::controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
 };
 use crate::control::gains::Gains;
-use crate::control::registry::{
-    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, build_fns,
-};
+use crate::control::params::{COMPENSATE_VELOCITY, Params, TASK_DAMPING_RATIO, TASK_STIFFNESS};
+use crate::control::registry::{NeedsCoordinates, Registration, build_fns};
 use crate::coords::Coordinates;
 use crate::error::Result;
 use crate::robot::{RobotData, RobotModel, TaskRows};
@@ -111,22 +110,22 @@ impl<R: RobotModel> Controller for JacobianTransposePd<R> {
 fn build<R: RobotModel>(
     chain: &R,
     _coords: Option<&Coordinates>,
-    spec: &ControllerSpec,
+    task: &Task,
+    p: &Params,
 ) -> Result<Box<dyn Controller>> {
-    let m = spec.task.dim();
-    let (k, z) = (&spec.stiffness, &spec.damping_ratio);
-    let gains = Gains::new(&k[..m.min(k.len())], &z[..m.min(z.len())])?;
+    let m = task.dim();
+    let gains = Gains::new(p.numbers(&TASK_STIFFNESS)?, p.numbers(&TASK_DAMPING_RATIO)?)?;
     crate::control::gains::check_gain_dim("Jacobian-transpose gains", gains.dim(), m)?;
     Ok(Box::new(JacobianTransposePd {
         chain: chain.clone(),
         ws: chain.workspace(),
-        task: spec.task,
-        rows: chain.task_rows(&spec.task)?,
+        task: *task,
+        rows: chain.task_rows(task)?,
         gains,
         x: vec![0.0; m],
         f: vec![0.0; m],
         tau: vec![0.0; chain.dof()],
-        velocity: spec.compensate_velocity.then(|| {
+        velocity: p.flag(&COMPENSATE_VELOCITY)?.then(|| {
             (
                 crate::control::task_dynamics::VelocityCompensation::new(chain.dof(), m),
                 nalgebra::DMatrix::zeros(m, chain.dof()),
@@ -143,12 +142,6 @@ pub(crate) const REGISTRATION: Registration = Registration {
     command: Command::Torque,
     coordinates: NeedsCoordinates::No,
     trajectory: false,
-    uses: Uses {
-        stiffness: true,
-        damping_ratio: true,
-        correction_gain: false,
-    },
-    options: &["compensate_velocity"],
-    gains: GainLayout::Task,
+    params: &[TASK_STIFFNESS, TASK_DAMPING_RATIO, COMPENSATE_VELOCITY],
     build: build_fns!(build),
 };

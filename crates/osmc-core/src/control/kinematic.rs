@@ -14,9 +14,8 @@ use crate::control::controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
 };
 use crate::control::gains::{Stiffness, check_gain_dim};
-use crate::control::registry::{
-    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, build_fns, required,
-};
+use crate::control::params::{self, Bounds, Param, Params, Shape};
+use crate::control::registry::{NeedsCoordinates, Registration, build_fns, required};
 use crate::coords::Coordinates;
 use crate::coords::SelfMotionCoordinates;
 use crate::error::{Result, check_vec};
@@ -267,17 +266,28 @@ where
 fn build<R: RobotModel>(
     chain: &R,
     coords: Option<&Coordinates>,
-    spec: &ControllerSpec,
+    task: &Task,
+    p: &Params,
 ) -> Result<Box<dyn Controller>> {
     let coords = required(coords, REGISTRATION.name)?.clone();
     let config = KinematicConfig {
-        task: spec.task,
-        stiffness: Stiffness::new(&spec.stiffness)?,
+        task: *task,
+        stiffness: Stiffness::new(p.numbers(&STIFFNESS)?)?,
     };
     Ok(Box::new(KinematicStepper::new(KinematicController::new(
         chain, coords, config,
     )?)))
 }
+
+/// K_a of the kinematic loop: a rate per coordinate, not a spring.
+pub const STIFFNESS: Param = Param {
+    name: "stiffness",
+    shape: Shape::Coordinates,
+    unit: "1/s",
+    default: params::Default::Required,
+    bounds: Bounds::NON_NEGATIVE,
+    doc: "gain K_a of q̇ = J_aᵀ K_a (x_a,d − f_a(q)) (eq. 6.2)",
+};
 
 /// The registry row of the first-order kinematic controller (eq. 6.2).
 pub(crate) const REGISTRATION: Registration = Registration {
@@ -287,12 +297,6 @@ pub(crate) const REGISTRATION: Registration = Registration {
     command: Command::Velocity,
     coordinates: NeedsCoordinates::Required,
     trajectory: false,
-    uses: Uses {
-        stiffness: true,
-        damping_ratio: false,
-        correction_gain: false,
-    },
-    options: &[],
-    gains: GainLayout::Joints,
+    params: &[STIFFNESS],
     build: build_fns!(build),
 };

@@ -16,6 +16,8 @@
 //!   dynamically consistent projector (eq. 4.22, 7.5), for tasks of m ≥ 2.
 //! * [`cartesian_impedance`], [`operational_space`] — the practitioners' 7-DoF controllers
 //!   (franka_ros's Cartesian impedance example, robosuite's OSC), for comparison.
+//! * [`params`] — the declared controller parameters and their checks, one
+//!   [`ControllerSpec`] for every front end.
 //! * [`resolve`] — position-level resolvers for square tracing (7.3, 7.4) and numerical IK.
 //!
 //! Controllers that invert J, J_a or their masses refuse a (near-)singular matrix — the
@@ -55,6 +57,7 @@ pub mod jacobian_transpose;
 pub mod kinematic;
 pub mod nullspace;
 pub mod operational_space;
+pub mod params;
 pub mod passive;
 pub mod prefilter;
 pub mod projected;
@@ -69,11 +72,14 @@ pub use controller::{
 };
 pub use diagnostics::{AccelerationDecomposition, augmented_sigma_min};
 pub use operational_space::OperationalSpace;
+pub use params::{
+    ControllerSpec, DEFAULT_DAMPING_RATIO, Param, ParamError, Params, RawValue, Shape, resolve,
+};
 pub use projected::ProjectedOsmc;
 pub use registry::{
-    ControllerSpec, DEFAULT_CORRECTION_GAIN, DEFAULT_DAMPING_RATIO, GainLayout, JointGains,
-    NeedsCoordinates, Projection, REGISTRY, Registration, Uses, build, check_option,
+    NeedsCoordinates, Projection, REGISTRY, Registration, build, build_resolved, registration,
 };
+pub use resolved_rate::DEFAULT_CORRECTION_GAIN;
 pub use resolved_rate::ResolvedRate;
 
 pub use crate::linalg::symmetric_eigen::{self, JACOBI_MAX_SWEEPS, SymmetricEigen};

@@ -15,9 +15,11 @@ use crate::control::gains::{Gains, JointImpedance, check_gain_dim};
 use crate::control::impedance::{
     TaskImpedanceConfig, TaskImpedanceOutput, TaskImpedanceWorkspace, task_impedance_step,
 };
-use crate::control::registry::{
-    ControllerSpec, GainLayout, JointGains, NeedsCoordinates, Registration, Uses, build_fns,
+use crate::control::params::{
+    self, Bounds, COMPENSATE_VELOCITY, DAMPING_RATIO, Param, Params, SINGULAR_THRESHOLD, STIFFNESS,
+    Shape,
 };
+use crate::control::registry::{NeedsCoordinates, Registration, build_fns};
 use crate::coords::Coordinates;
 use crate::error::{Result, check_vec};
 use crate::robot::RobotModel;
@@ -346,51 +348,112 @@ impl<R: RobotModel> Controller for NullspaceStepper<R> {
     }
 }
 
+/// The joints a posture or joint impedance acts on (default: the joint-subset coordinates'
+/// joints, else every joint).
+pub const JOINTS: Param = Param {
+    name: "joints",
+    shape: Shape::JointList,
+    unit: "",
+    default: params::Default::Absent,
+    bounds: Bounds::ANY,
+    doc: "the joints the set points after the task part drive (default: the joint-subset coordinates' joints, else all)",
+};
+
+/// K₀ per joint, given directly (with [`JOINT_DAMPING`]).
+pub const JOINT_STIFFNESS: Param = Param {
+    name: "joint_stiffness",
+    shape: Shape::Joints,
+    unit: "N·m/rad",
+    default: params::Default::Absent,
+    bounds: Bounds::NON_NEGATIVE,
+    doc: "joint stiffness K₀ (with joint_damping; replaces the design from stiffness and damping_ratio)",
+};
+
+/// D₀ per joint, given directly (with [`JOINT_STIFFNESS`]).
+pub const JOINT_DAMPING: Param = Param {
+    name: "joint_damping",
+    shape: Shape::Joints,
+    unit: "N·m·s/rad",
+    default: params::Default::Absent,
+    bounds: Bounds::NON_NEGATIVE,
+    doc: "joint damping D₀ (with joint_stiffness)",
+};
+
+/// q₀ of the joint-impedance design D₀ᵢ = 2 ζ √(K₀ᵢ Mᵢᵢ(q₀)).
+pub const JOINT_GAINS_AT: Param = Param {
+    name: "joint_gains_at",
+    shape: Shape::Joints,
+    unit: "rad",
+    default: params::Default::InitialConfiguration,
+    bounds: Bounds::ANY,
+    doc: "q₀ at which the ξ stiffness and damping ratios become D₀ᵢ = 2 ζ √(K₀ᵢ Mᵢᵢ(q₀))",
+};
+
+/// The joints of a posture: the parameter, else the coordinates' joint subset, else all.
+pub(crate) fn posture_joints(
+    n: usize,
+    coords: Option<&Coordinates>,
+    p: &Params,
+) -> Result<Vec<usize>> {
+    Ok(
+        match (
+            p.joints(&JOINTS)?,
+            coords.and_then(Coordinates::joint_subset),
+        ) {
+            (Some(j), _) => j.to_vec(),
+            (None, Some(j)) => j.to_vec(),
+            (None, None) => (0..n).collect(),
+        },
+    )
+}
+
+/// K₀, D₀ given directly, if they are (both or neither).
+pub(crate) fn given_joint_impedance(p: &Params) -> Result<Option<JointImpedance>> {
+    match (
+        p.numbers_opt(&JOINT_STIFFNESS)?,
+        p.numbers_opt(&JOINT_DAMPING)?,
+    ) {
+        (Some(k), Some(d)) => Ok(Some(JointImpedance::new(k, d)?)),
+        (None, None) => Ok(None),
+        (Some(_), None) => Err(crate::error::OsmcError::Missing {
+            what: "joint_damping".into(),
+            reason: "give it with joint_stiffness".into(),
+        }),
+        (None, Some(_)) => Err(crate::error::OsmcError::Missing {
+            what: "joint_stiffness".into(),
+            reason: "give it with joint_damping".into(),
+        }),
+    }
+}
+
 fn build<R: RobotModel>(
     chain: &R,
     coords: Option<&Coordinates>,
-    spec: &ControllerSpec,
+    task: &Task,
+    p: &Params,
 ) -> Result<Box<dyn Controller>> {
     let n = chain.dof();
-    let m = spec.task.dim();
-    let joints: Vec<usize> = match (&spec.joints, coords.and_then(Coordinates::joint_subset)) {
-        (Some(j), _) => j.clone(),
-        (None, Some(j)) => j.to_vec(),
-        (None, None) => (0..n).collect(),
-    };
-    let (ks, zs) = (&spec.stiffness, &spec.damping_ratio);
-    let split = |v: &[f64], what: &str| -> Result<()> {
-        if v.len() < m {
-            return Err(crate::error::OsmcError::dim(
-                what,
-                format!(">= m = {m}"),
-                v.len(),
-            ));
-        }
-        Ok(())
-    };
-    split(ks, "null-space stiffness")?;
-    split(zs, "null-space damping ratios")?;
-    let joint = match &spec.joint_gains {
-        Some(JointGains::Impedance(j)) => j.clone(),
-        Some(JointGains::RatiosAt { q0 }) => {
-            joint_impedance_from_ratios(chain, q0, &joints, &ks[m..], &zs[m..])?
-        }
-        None => {
+    let m = task.dim();
+    let joints = posture_joints(n, coords, p)?;
+    let (ks, zs) = (p.numbers(&STIFFNESS)?, p.numbers(&DAMPING_RATIO)?);
+    let joint = match (given_joint_impedance(p)?, p.numbers_opt(&JOINT_GAINS_AT)?) {
+        (Some(j), _) => j,
+        (None, Some(q0)) => joint_impedance_from_ratios(chain, q0, &joints, &ks[m..], &zs[m..])?,
+        (None, None) => {
             return Err(crate::error::OsmcError::Missing {
                 what: "null-space joint impedance".into(),
-                reason: "give the joint stiffness and damping".into(),
+                reason: "give joint_stiffness and joint_damping, or joint_gains_at".into(),
             });
         }
     };
     let config = NullspaceImpedanceConfig {
         task: TaskImpedanceConfig {
-            task: spec.task,
+            task: *task,
             gains: Gains::new(&ks[..m], &zs[..m])?,
-            singular_threshold: spec.singular_threshold,
+            singular_threshold: p.number(&SINGULAR_THRESHOLD)?,
         },
         joint,
-        compensate_velocity: spec.compensate_velocity,
+        compensate_velocity: p.flag(&COMPENSATE_VELOCITY)?,
     };
     Ok(Box::new(NullspaceStepper::new(
         NullspaceImpedance::new(chain, config)?,
@@ -406,12 +469,15 @@ pub(crate) const REGISTRATION: Registration = Registration {
     command: Command::Torque,
     coordinates: NeedsCoordinates::No,
     trajectory: false,
-    uses: Uses {
-        stiffness: true,
-        damping_ratio: true,
-        correction_gain: false,
-    },
-    options: &["compensate_velocity"],
-    gains: GainLayout::Joints,
+    params: &[
+        STIFFNESS,
+        DAMPING_RATIO,
+        SINGULAR_THRESHOLD,
+        JOINTS,
+        JOINT_STIFFNESS,
+        JOINT_DAMPING,
+        JOINT_GAINS_AT,
+        COMPENSATE_VELOCITY,
+    ],
     build: build_fns!(build),
 };

@@ -19,13 +19,12 @@
 //! * q_d: the set point's posture joints, the others at the first step's configuration
 //!   (robosuite's `initial_joint`).
 
-use crate::control::cartesian_impedance::posture_controller_spec;
+use crate::control::cartesian_impedance::{POSTURE_CONTROLLER_PARAMS, posture_controller_spec};
 use crate::control::controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
 };
-use crate::control::registry::{
-    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, build_fns,
-};
+use crate::control::params::{COMPENSATE_VELOCITY, Params, SINGULAR_THRESHOLD};
+use crate::control::registry::{NeedsCoordinates, Registration, build_fns};
 use crate::control::task_dynamics::{Posture, TaskDynamics, rescale_rotation_error, rotation_rows};
 use crate::coords::Coordinates;
 use crate::error::{OsmcError, Result};
@@ -239,18 +238,18 @@ impl<R: RobotModel> Controller for OperationalSpace<R> {
 fn build<R: RobotModel>(
     chain: &R,
     coords: Option<&Coordinates>,
-    spec: &ControllerSpec,
+    task: &Task,
+    p: &Params,
 ) -> Result<Box<dyn Controller>> {
-    let (task_gains, posture, joints) =
-        posture_controller_spec(chain, coords, spec, "operational-space task gains")?;
+    let (task_gains, posture, joints) = posture_controller_spec(chain, coords, task, p)?;
     Ok(Box::new(OperationalSpace::new(
         chain,
-        spec.task,
+        *task,
         (&task_gains.0, &task_gains.1),
         posture,
         joints,
-        spec.compensate_velocity,
-        spec.singular_threshold,
+        p.flag(&COMPENSATE_VELOCITY)?,
+        p.number(&SINGULAR_THRESHOLD)?,
     )?))
 }
 
@@ -262,12 +261,6 @@ pub(crate) const REGISTRATION: Registration = Registration {
     command: Command::Torque,
     coordinates: NeedsCoordinates::No,
     trajectory: false,
-    uses: Uses {
-        stiffness: true,
-        damping_ratio: true,
-        correction_gain: false,
-    },
-    options: &["compensate_velocity"],
-    gains: GainLayout::Joints,
+    params: POSTURE_CONTROLLER_PARAMS,
     build: build_fns!(build),
 };

@@ -2,9 +2,8 @@
 //! integrator (the log's energy is conserved up to the integration error).
 
 use crate::control::controller::{Command, Controller, Diagnostic, Setpoint, State, StepView};
-use crate::control::registry::{
-    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, build_fns,
-};
+use crate::control::params::Params;
+use crate::control::registry::{NeedsCoordinates, Registration, build_fns};
 use crate::coords::Coordinates;
 use crate::error::{Result, check_vec};
 use crate::robot::RobotModel;
@@ -64,9 +63,10 @@ impl Controller for Passive {
 fn build<R: RobotModel>(
     chain: &R,
     _coords: Option<&Coordinates>,
-    spec: &ControllerSpec,
+    task: &Task,
+    _params: &Params,
 ) -> Result<Box<dyn Controller>> {
-    Ok(Box::new(Passive::new(chain, spec.task, spec.task.dim())))
+    Ok(Box::new(Passive::new(chain, *task, task.dim())))
 }
 
 /// The registry row of the passive chain.
@@ -77,12 +77,6 @@ pub(crate) const REGISTRATION: Registration = Registration {
     command: Command::Torque,
     coordinates: NeedsCoordinates::No,
     trajectory: false,
-    uses: Uses {
-        stiffness: false,
-        damping_ratio: false,
-        correction_gain: false,
-    },
-    options: &[],
-    gains: GainLayout::Task,
+    params: &[],
     build: build_fns!(build),
 };

@@ -28,10 +28,11 @@ use crate::control::controller::{
 };
 use crate::control::damping::DampingDesign;
 use crate::control::gains::{Gains, check_gain_dim};
-use crate::control::registry::{
-    ControllerSpec, GainLayout, NeedsCoordinates, Projection, Registration, Uses, build_fns,
-    required,
+use crate::control::params::{
+    self, Bounds, COMPENSATE_VELOCITY, DAMPING_RATIO, Param, Params, SINGULAR_THRESHOLD, STIFFNESS,
+    Shape,
 };
+use crate::control::registry::{NeedsCoordinates, Projection, Registration, build_fns, required};
 use crate::coords::{Coordinates, CoordinatesWorkspace};
 use crate::error::Result;
 use crate::linalg::dense::{mat_vec, tr_mat_vec};
@@ -329,20 +330,31 @@ impl<R: RobotModel> Controller for ProjectedOsmc<R> {
 fn build<R: RobotModel>(
     chain: &R,
     coords: Option<&Coordinates>,
-    spec: &ControllerSpec,
+    task: &Task,
+    p: &Params,
 ) -> Result<Box<dyn Controller>> {
     let coords = required(coords, REGISTRATION.name)?.clone();
-    let gains = Gains::new(&spec.stiffness, &spec.damping_ratio)?;
+    let gains = Gains::new(p.numbers(&STIFFNESS)?, p.numbers(&DAMPING_RATIO)?)?;
     Ok(Box::new(ProjectedOsmc::new(
         chain,
         coords,
-        spec.task,
+        *task,
         &gains,
-        spec.projection,
-        spec.compensate_velocity,
-        spec.singular_threshold,
+        Projection::parse(p.choice(&PROJECTION)?)?,
+        p.flag(&COMPENSATE_VELOCITY)?,
+        p.number(&SINGULAR_THRESHOLD)?,
     )?))
 }
+
+/// Whether the ξ torque goes through the projector ([`Projection`]).
+pub const PROJECTION: Param = Param {
+    name: "projection",
+    shape: Shape::Choice(&["auto", "on", "off"]),
+    unit: "",
+    default: params::Default::Choice("auto"),
+    bounds: Bounds::ANY,
+    doc: "the ξ torque through the dynamically consistent projector: auto = on for m ≥ 2",
+};
 
 /// The registry row of projected OSMC.
 pub(crate) const REGISTRATION: Registration = Registration {
@@ -352,12 +364,12 @@ pub(crate) const REGISTRATION: Registration = Registration {
     command: Command::Torque,
     coordinates: NeedsCoordinates::Required,
     trajectory: false,
-    uses: Uses {
-        stiffness: true,
-        damping_ratio: true,
-        correction_gain: false,
-    },
-    options: &["projection", "compensate_velocity"],
-    gains: GainLayout::Joints,
+    params: &[
+        STIFFNESS,
+        DAMPING_RATIO,
+        SINGULAR_THRESHOLD,
+        PROJECTION,
+        COMPENSATE_VELOCITY,
+    ],
     build: build_fns!(build),
 };

@@ -11,9 +11,10 @@ use crate::chain::PlanarChain;
 use crate::control::controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
 };
-use crate::control::registry::{
-    ControllerSpec, GainLayout, NeedsCoordinates, Registration, Uses, build_fns, required,
+use crate::control::params::{
+    self, Bounds, ControllerSpec, Param, ParamError, Params, SINGULAR_THRESHOLD, Shape,
 };
+use crate::control::registry::{NeedsCoordinates, Registration, build_fns, required};
 use crate::control::resolve::{
     AugmentedResolver, AugmentedResolverConfig, AugmentedResolverWorkspace, PseudoInverseResolver,
     PseudoInverseWorkspace, ResolverOutput,
@@ -47,51 +48,101 @@ pub struct ResolvedRate<R: RobotModel = PlanarChain> {
     sigma: f64,
 }
 
-fn check_gain(k: f64) -> Result<f64> {
-    if !(k.is_finite() && k > 0.0) {
-        return Err(OsmcError::InvalidParameter {
-            what: "correction_gain".into(),
-            index: 0,
-            value: k,
-            reason: "must be finite and > 0".into(),
-        });
-    }
-    Ok(k)
+/// Default gain of the resolved-rate correction q̇ = J⁺(ẋ_d + k (x_d − f)) (1/s).
+pub const DEFAULT_CORRECTION_GAIN: f64 = 10.0;
+
+/// k of the correction (Klein & Huang eq. 20).
+pub const CORRECTION_GAIN: Param = Param {
+    name: "correction_gain",
+    shape: Shape::Scalar,
+    unit: "1/s",
+    default: params::Default::Number(DEFAULT_CORRECTION_GAIN),
+    bounds: Bounds::POSITIVE,
+    doc: "gain k of the correctional velocity k (x_d − f(q))",
+};
+
+/// k_ξ of the augmented resolver's closed-loop Δξ = k_ξ (ξ_ref − φ(q)).
+pub const XI_GAIN: Param = Param {
+    name: "xi_gain",
+    shape: Shape::Scalar,
+    unit: "",
+    default: params::Default::Number(0.0),
+    bounds: Bounds::NON_NEGATIVE,
+    doc: "gain of Δξ = k_ξ (ξ_ref − φ(q)); 0 holds ξ open loop as in eq. 7.4",
+};
+
+fn resolved(reg: &Registration, n: usize, spec: &ControllerSpec) -> Result<Params> {
+    params::resolve(reg, n, spec, params::Context::default()).map_err(ParamError::into_error)
 }
 
 impl<R: RobotModel> ResolvedRate<R> {
     /// q̇ = k J⁺ (x_d + ẋ_d / k − f) (eq. 7.3 with the correction).
+    /// `spec` takes the parameters of [`PSEUDOINVERSE_REGISTRATION`].
     pub fn pseudoinverse(chain: &R, spec: &ControllerSpec) -> Result<Self> {
-        let res = PseudoInverseResolver::new(chain, spec.task, spec.singular_threshold)?;
+        let p = resolved(&PSEUDOINVERSE_REGISTRATION, chain.dof(), spec)?;
+        Self::pseudoinverse_with(chain, &spec.task, &p)
+    }
+
+    fn pseudoinverse_with(chain: &R, task: &Task, p: &Params) -> Result<Self> {
+        let res = PseudoInverseResolver::new(chain, *task, p.number(&SINGULAR_THRESHOLD)?)?;
         let ws = res.workspace();
-        Self::with(Resolver::Pseudo(res, ws), chain, spec)
+        Self::with(
+            Resolver::Pseudo(res, ws),
+            chain,
+            task,
+            p.number(&CORRECTION_GAIN)?,
+        )
     }
 
     /// q̇ = k J_a⁻¹ [x_d + ẋ_d / k − f; k_ξ (ξ_d − φ)] (eq. 7.4 with the correction;
-    /// `spec.xi_gain` = 0 holds ξ open loop as in the thesis).
+    /// `xi_gain` = 0 holds ξ open loop as in the thesis); `spec` takes the parameters of
+    /// [`AUGMENTED_INVERSE_REGISTRATION`].
     pub fn augmented_inverse(
         chain: &R,
         coords: Coordinates,
         spec: &ControllerSpec,
     ) -> Result<Self> {
+        let p = resolved(&AUGMENTED_INVERSE_REGISTRATION, chain.dof(), spec)?;
+        Self::augmented_inverse_with(chain, coords, &spec.task, &p)
+    }
+
+    fn augmented_inverse_with(
+        chain: &R,
+        coords: Coordinates,
+        task: &Task,
+        p: &Params,
+    ) -> Result<Self> {
         let config = AugmentedResolverConfig {
-            task: spec.task,
-            xi_gain: spec.xi_gain,
-            singular_threshold: spec.singular_threshold,
+            task: *task,
+            xi_gain: p.number(&XI_GAIN)?,
+            singular_threshold: p.number(&SINGULAR_THRESHOLD)?,
         };
         let res = AugmentedResolver::new(chain, coords, config)?;
         let ws = res.workspace();
-        Self::with(Resolver::Augmented(res, ws), chain, spec)
+        Self::with(
+            Resolver::Augmented(res, ws),
+            chain,
+            task,
+            p.number(&CORRECTION_GAIN)?,
+        )
     }
 
-    fn with(resolver: Resolver<R>, chain: &R, spec: &ControllerSpec) -> Result<Self> {
+    fn with(resolver: Resolver<R>, chain: &R, task: &Task, gain: f64) -> Result<Self> {
         let n = chain.dof();
+        if !(gain.is_finite() && gain > 0.0) {
+            return Err(OsmcError::InvalidParameter {
+                what: "correction_gain".into(),
+                index: 0,
+                value: gain,
+                reason: "must be finite and > 0".into(),
+            });
+        }
         Ok(ResolvedRate {
             resolver,
-            task: spec.task,
+            task: *task,
             n,
-            gain: check_gain(spec.correction_gain)?,
-            target: vec![0.0; spec.task.dim()],
+            gain,
+            target: vec![0.0; task.dim()],
             qd: vec![0.0; n],
             sigma: 0.0,
         })
@@ -200,52 +251,44 @@ impl<R: RobotModel> Controller for ResolvedRate<R> {
 fn build_pseudoinverse<R: RobotModel>(
     chain: &R,
     _coords: Option<&Coordinates>,
-    spec: &ControllerSpec,
+    task: &Task,
+    p: &Params,
 ) -> Result<Box<dyn Controller>> {
-    Ok(Box::new(ResolvedRate::pseudoinverse(chain, spec)?))
+    Ok(Box::new(ResolvedRate::pseudoinverse_with(chain, task, p)?))
 }
 
 fn build_augmented_inverse<R: RobotModel>(
     chain: &R,
     coords: Option<&Coordinates>,
-    spec: &ControllerSpec,
+    task: &Task,
+    p: &Params,
 ) -> Result<Box<dyn Controller>> {
     let coords = required(coords, AUGMENTED_INVERSE_REGISTRATION.name)?.clone();
-    Ok(Box::new(ResolvedRate::augmented_inverse(
-        chain, coords, spec,
+    Ok(Box::new(ResolvedRate::augmented_inverse_with(
+        chain, coords, task, p,
     )?))
 }
 
-const RESOLVER_USES: Uses = Uses {
-    stiffness: false,
-    damping_ratio: false,
-    correction_gain: true,
-};
-
 /// The registry row of the pseudo-inverse resolved-rate loop (eq. 7.3).
-pub(crate) const PSEUDOINVERSE_REGISTRATION: Registration = Registration {
+pub const PSEUDOINVERSE_REGISTRATION: Registration = Registration {
     name: "resolved_rate_pseudoinverse",
     aliases: &["pseudoinverse_resolver"],
     summary: "resolved rate with the pseudo-inverse, q̇ = J⁺(ẋ_d + k (x_d − f)) (eq. 7.3)",
     command: Command::Velocity,
     coordinates: NeedsCoordinates::No,
     trajectory: false,
-    uses: RESOLVER_USES,
-    options: &[],
-    gains: GainLayout::Task,
+    params: &[CORRECTION_GAIN, SINGULAR_THRESHOLD],
     build: build_fns!(build_pseudoinverse),
 };
 
 /// The registry row of the augmented-inverse resolved-rate loop (eq. 7.4).
-pub(crate) const AUGMENTED_INVERSE_REGISTRATION: Registration = Registration {
+pub const AUGMENTED_INVERSE_REGISTRATION: Registration = Registration {
     name: "resolved_rate_augmented_inverse",
     aliases: &["augmented_resolver"],
     summary: "resolved rate with J_a⁻¹, ξ open loop (eq. 7.4)",
     command: Command::Velocity,
     coordinates: NeedsCoordinates::Required,
     trajectory: false,
-    uses: RESOLVER_USES,
-    options: &[],
-    gains: GainLayout::Task,
+    params: &[CORRECTION_GAIN, XI_GAIN, SINGULAR_THRESHOLD],
     build: build_fns!(build_augmented_inverse),
 };

@@ -1,6 +1,7 @@
 """Type stubs of the compiled module ``osmc._osmc`` (checked by ``python -m mypy.stubtest``)."""
 
 from os import PathLike
+from collections.abc import Sequence
 from typing import Any, TypeAlias, final
 
 import numpy as np
@@ -182,18 +183,26 @@ class Controller:
         name: str,
         chain: PlanarChain | SpatialChain,
         coords: Coordinates | None = None,
-        stiffness: _Gain | None = None,
-        damping_ratio: _Gain | None = None,
         task: str | None = None,
-        singular_threshold: float = 1e-06,
-        correction_gain: float = 10.0,
-        xi_gain: float = 0.0,
+        *,
+        # <parameters> generated from the declarations (osmc.controller_parameters());
+        # regenerate: OSMC_BLESS=1 cargo test -p osmc-core --test control_params
+        stiffness: _Gain | None = None,
+        stiffness_x: _Gain | None = None,
+        stiffness_xi: _Gain | None = None,
+        damping_ratio: _Gain | None = None,
+        singular_threshold: float | None = None,
+        compensate_velocity: bool | None = None,
+        damping_design: str | None = None,
+        feedforward_velocity: str | None = None,
+        joints: Sequence[int] | None = None,
         joint_stiffness: _Gain | None = None,
         joint_damping: _Gain | None = None,
-        joint_gains_at: ArrayLike | None = None,
-        damping_design: str | None = None,
+        joint_gains_at: _Gain | None = None,
+        correction_gain: float | None = None,
+        xi_gain: float | None = None,
         projection: str | None = None,
-        compensate_velocity: bool | None = None,
+        # </parameters>
     ) -> Controller: ...
     @property
     def name(self) -> str: ...
@@ -206,6 +215,7 @@ class Controller:
     ) -> _Log: ...
 
 def controllers() -> list[str]: ...
+def controller_parameters(name: str | None = None) -> list[dict[str, Any]]: ...
 def task_accelerations(
     chain: PlanarChain, q: ArrayLike, qd: ArrayLike, u_self: ArrayLike, task: str = "xy", kinematic: bool = False
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]: ...

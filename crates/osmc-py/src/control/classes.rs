@@ -1,18 +1,15 @@
 //! The dedicated controller classes: each turns its keyword arguments into a
 //! `ControllerSpec` and its arrays into one registry-built [`Stepper`] step.
 
-use super::{
-    Log, Stepper, augmented_spec, check_dof, concat, damping, lock, per_coordinate, task_of,
-};
+use super::{Log, Stepper, augmented_spec, check_dof, concat, gains, lock, params, task_of};
 use crate::chain::PyPlanarChain;
-use crate::convert::{finite, out_matrix, vector};
+use crate::convert::{out_matrix, vector};
 use crate::coords::PyCoordinates;
-use crate::errors::{IntoPyResult, value_error};
+use crate::errors::IntoPyResult;
 use numpy::PyArrayDyn;
 use osmc_core::Task;
 use osmc_core::control::{
-    ControllerSpec, DampingStructure, JointGains, JointImpedance, KinematicConfig,
-    KinematicController, KinematicStepper, Stiffness,
+    ControllerSpec, KinematicConfig, KinematicController, KinematicStepper, RawValue, Stiffness,
 };
 use osmc_core::coords::Coordinates;
 use pyo3::prelude::*;
@@ -54,8 +51,7 @@ impl PyAugmentedImpedance {
             task,
             singular_threshold,
         )?;
-        spec.damping = DampingStructure::parse(damping_design)
-            .map_err(|e| value_error(format!("damping_design: {e}")))?;
+        spec.set("damping_design", damping_design);
         let inner = Stepper::build("augmented_impedance", &chain, Some(&coords), &spec)?;
         Ok(PyAugmentedImpedance { inner })
     }
@@ -166,12 +162,20 @@ impl PyKinematic {
         check_dof(&chain, &coords)?;
         let n = chain.chain.dof();
         let mut spec = ControllerSpec::new(task_of(task, Some(&coords))?);
-        spec.stiffness = per_coordinate(stiffness, "stiffness", n)?;
+        spec.set(
+            "stiffness",
+            params::raw_value(stiffness, "stiffness", None)?,
+        );
         let inner = Stepper::build("kinematic", &chain, Some(&coords), &spec)?;
         // The linearisation (eq. 6.3) is not a control step: the concrete controller.
+        let k = match spec.get("stiffness") {
+            Some(RawValue::Number(k)) => vec![*k; n],
+            Some(RawValue::Numbers(k)) => k.clone(),
+            _ => unreachable!("set above and accepted by the build"),
+        };
         let config = KinematicConfig {
             task: spec.task,
-            stiffness: Stiffness::new(&spec.stiffness).py_err()?,
+            stiffness: Stiffness::new(&k).py_err()?,
         };
         let ctl = KinematicController::new(&chain.chain, coords.coords.clone(), config).py_err()?;
         Ok(PyKinematic {
@@ -233,10 +237,8 @@ fn task_spec(
     singular_threshold: f64,
 ) -> PyResult<ControllerSpec> {
     let mut spec = ControllerSpec::new(Task::parse(task).py_err()?);
-    let m = spec.task.dim();
-    spec.stiffness = per_coordinate(stiffness, "stiffness", m)?;
-    spec.damping_ratio = damping(damping_ratio, m)?;
-    spec.singular_threshold = finite(singular_threshold, "singular_threshold")?;
+    gains(&mut spec, stiffness, damping_ratio)?;
+    spec.set("singular_threshold", singular_threshold);
     Ok(spec)
 }
 
@@ -297,15 +299,26 @@ impl PyNullspaceImpedance {
         singular_threshold: f64,
     ) -> PyResult<Self> {
         let n = chain.chain.dof();
-        let mut spec = task_spec(task, stiffness, damping_ratio, singular_threshold)?;
-        spec.joint_gains = Some(JointGains::Impedance(
-            JointImpedance::new(
-                &per_coordinate(joint_stiffness, "joint_stiffness", n)?,
-                &per_coordinate(joint_damping, "joint_damping", n)?,
-            )
-            .py_err()?,
-        ));
-        spec.joints = Some((0..n).collect());
+        // The task gains are m entries; the controller's ξ part of them is not used with a
+        // joint impedance given (0 here).
+        let mut spec = ControllerSpec::new(Task::parse(task).py_err()?);
+        spec.set(
+            "stiffness_x",
+            params::raw_value(stiffness, "stiffness", None)?,
+        );
+        spec.set("stiffness_xi", 0.0);
+        if let Some(z) = damping_ratio {
+            spec.set(
+                "damping_ratio_x",
+                params::raw_value(z, "damping_ratio", None)?,
+            );
+        }
+        spec.set("singular_threshold", singular_threshold);
+        let js = params::raw_value(joint_stiffness, "joint_stiffness", None)?;
+        spec.set("joint_stiffness", js);
+        let jd = params::raw_value(joint_damping, "joint_damping", None)?;
+        spec.set("joint_damping", jd);
+        spec.set("joints", (0..n).collect::<Vec<usize>>());
         let inner = Stepper::build("nullspace", &chain, None, &spec)?;
         Ok(PyNullspaceImpedance { inner })
     }

@@ -2,10 +2,11 @@
 //! (`osmc_core::control::build`) and stepped through its one `Controller::step`. A class
 //! only converts: its constructor turns keyword arguments into a `ControllerSpec`, its
 //! methods turn arrays into a `State` and a `Setpoint` and the diagnostics into a dict.
-//! [`PyController`] (`osmc.Controller`) reaches every registered controller by name.
+//! [`PyController`] (`osmc.Controller`) reaches every registered controller by name, its
+//! keyword arguments being the parameters the controller declares.
 
 use crate::chain::PyPlanarChain;
-use crate::convert::{finite, out1, vector};
+use crate::convert::{out1, vector};
 use crate::coords::PyCoordinates;
 use crate::errors::{IntoPyResult, value_error};
 use crate::spatial::PySpatialChain;
@@ -13,7 +14,7 @@ use numpy::PyArray1;
 use osmc_core::Task;
 use osmc_core::control::{
     self, Controller, ControllerSpec, DEFAULT_DAMPING_RATIO, DEFAULT_SINGULAR_THRESHOLD,
-    DampingStructure, Diagnostic, GainLayout, JointGains, JointImpedance, Setpoint, State,
+    Diagnostic, Setpoint, State,
 };
 use osmc_core::coords::Coordinates;
 use pyo3::prelude::*;
@@ -21,11 +22,13 @@ use pyo3::types::PyDict;
 use std::sync::{Mutex, MutexGuard};
 
 mod classes;
+pub(crate) mod params;
 mod resolvers;
 
 pub use classes::{
     PyAugmentedImpedance, PyFeedforward, PyKinematic, PyNullspaceImpedance, PyTaskImpedance,
 };
+pub use params::controller_parameters;
 pub use resolvers::{PyAugmentedResolver, PyPseudoInverseResolver};
 
 // Python signatures need literal defaults (a constant would show as `...` in the
@@ -38,22 +41,6 @@ pub(super) type Log<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyDict>);
 
 pub(super) fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|p| p.into_inner())
-}
-
-/// A scalar (the same for every coordinate) or a vector of `dim` entries.
-pub(super) fn per_coordinate(obj: &Bound<'_, PyAny>, what: &str, dim: usize) -> PyResult<Vec<f64>> {
-    if let Ok(v) = obj.extract::<f64>() {
-        return Ok(vec![finite(v, what)?; dim]);
-    }
-    vector(obj, what, dim)
-}
-
-/// Damping ratios ζ: `None` = [`DEFAULT_DAMPING_RATIO`] for every coordinate.
-pub(super) fn damping(obj: Option<&Bound<'_, PyAny>>, dim: usize) -> PyResult<Vec<f64>> {
-    match obj {
-        Some(o) => per_coordinate(o, "damping_ratio", dim),
-        None => Ok(vec![DEFAULT_DAMPING_RATIO; dim]),
-    }
 }
 
 /// The task: `task` if given (it must agree with the one the coordinates record), else the
@@ -185,7 +172,8 @@ pub(super) fn concat(a: Vec<f64>, b: Vec<f64>) -> Vec<f64> {
     v
 }
 
-/// A spec for the augmented controllers: n gains (task first, then ξ).
+/// A spec for the augmented controllers: stiffness and damping ratios (n entries or a
+/// scalar, task first, then ξ) and the singular threshold.
 pub(super) fn augmented_spec(
     chain: &PyPlanarChain,
     coords: &PyCoordinates,
@@ -195,28 +183,45 @@ pub(super) fn augmented_spec(
     singular_threshold: f64,
 ) -> PyResult<ControllerSpec> {
     check_dof(chain, coords)?;
-    let n = chain.chain.dof();
     let mut spec = ControllerSpec::new(task_of(task, Some(coords))?);
-    spec.stiffness = per_coordinate(stiffness, "stiffness", n)?;
-    spec.damping_ratio = damping(damping_ratio, n)?;
-    spec.singular_threshold = finite(singular_threshold, "singular_threshold")?;
+    gains(&mut spec, stiffness, damping_ratio)?;
+    spec.set("singular_threshold", singular_threshold);
     Ok(spec)
+}
+
+/// Sets `stiffness` and (if given) `damping_ratio`, each a scalar or a vector.
+pub(super) fn gains(
+    spec: &mut ControllerSpec,
+    stiffness: &Bound<'_, PyAny>,
+    damping_ratio: Option<&Bound<'_, PyAny>>,
+) -> PyResult<()> {
+    spec.set(
+        "stiffness",
+        params::raw_value(stiffness, "stiffness", None)?,
+    );
+    if let Some(z) = damping_ratio {
+        spec.set(
+            "damping_ratio",
+            params::raw_value(z, "damping_ratio", None)?,
+        );
+    }
+    Ok(())
 }
 
 /// Any registered controller by name (``osmc.controllers()`` lists them), on learned or
 /// analytic coordinates, for a ``PlanarChain`` or a ``SpatialChain``.
 /// ``step(q, qd, pos, vel=None, acc=None)`` returns ``(command, log)``: torques or joint
 /// velocities (``command_kind``) and the controller's named diagnostics. The set points
-/// have ``setpoint_dim`` entries, task first. Gains are scalars or vectors (n entries with
-/// coordinates, else m). The null-space baseline's joint impedance is either
-/// ``joint_stiffness`` and ``joint_damping`` or, with ``joint_gains_at=q0``, the
-/// coordinate stiffness and damping ratios turned into D₀ᵢ = 2 ζ √(K₀ᵢ Mᵢᵢ(q₀)) at q₀
-/// (what a scenario does). ``damping_design`` (augmented impedance), ``projection``
-/// (``"auto"``, ``"on"``, ``"off"``: projected OSMC) and ``compensate_velocity`` (the
-/// operational-space μ, for the controllers listing it) are refused by controllers that do
-/// not take them. For 7-DoF arms: ``"projected_osmc"`` (learned or ``"swivel"`` coordinates),
-/// ``"nullspace"``, and the practitioners' ``"cartesian_impedance"`` (franka_ros) and
-/// ``"operational_space"`` (robosuite); docs/nullspace.md compares them.
+/// have ``setpoint_dim`` entries, task first. The keyword arguments are the parameters the
+/// controller declares — ``osmc.controller_parameters(name)`` lists them with shape, unit,
+/// default, bounds and meaning (docs/controllers.md has the same table); a keyword the
+/// controller does not declare is refused, naming the controllers that take it. Numeric
+/// parameters take a scalar (broadcast) or a vector; ``stiffness`` / ``damping_ratio`` of
+/// n = m + r entries may also be given as their parts ``stiffness_x`` (m) and
+/// ``stiffness_xi`` (r). A ``None`` value means "not given". For 7-DoF arms:
+/// ``"projected_osmc"`` (learned or ``"swivel"`` coordinates), ``"nullspace"``, and the
+/// practitioners' ``"cartesian_impedance"`` (franka_ros) and ``"operational_space"``
+/// (robosuite); docs/nullspace.md compares them.
 #[derive(Debug)]
 #[pyclass(name = "Controller", module = "osmc", frozen)]
 pub struct PyController {
@@ -228,37 +233,22 @@ pub struct PyController {
 #[pymethods]
 impl PyController {
     #[new]
-    #[pyo3(signature = (name, chain, coords=None, stiffness=None, damping_ratio=None, task=None, singular_threshold=1e-6, correction_gain=10.0, xi_gain=0.0, joint_stiffness=None, joint_damping=None, joint_gains_at=None, damping_design=None, projection=None, compensate_velocity=None))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (name, chain, coords=None, task=None, **params))]
     fn new(
         name: &str,
         chain: &Bound<'_, PyAny>,
         coords: Option<PyRef<'_, PyCoordinates>>,
-        stiffness: Option<&Bound<'_, PyAny>>,
-        damping_ratio: Option<&Bound<'_, PyAny>>,
         task: Option<&str>,
-        singular_threshold: f64,
-        correction_gain: f64,
-        xi_gain: f64,
-        joint_stiffness: Option<&Bound<'_, PyAny>>,
-        joint_damping: Option<&Bound<'_, PyAny>>,
-        joint_gains_at: Option<&Bound<'_, PyAny>>,
-        damping_design: Option<&str>,
-        projection: Option<&str>,
-        compensate_velocity: Option<bool>,
+        params: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let planar = chain.cast::<PyPlanarChain>().ok().map(|c| c.borrow());
         let spatial = chain.cast::<PySpatialChain>().ok().map(|c| c.borrow());
-        let n = match (&planar, &spatial) {
-            (Some(p), _) => p.chain.dof(),
-            (None, Some(s)) => s.chain.dof(),
-            (None, None) => {
-                return Err(value_error(format!(
-                    "chain: expected a PlanarChain or a SpatialChain, got {}",
-                    chain.get_type().name()?
-                )));
-            }
-        };
+        if planar.is_none() && spatial.is_none() {
+            return Err(value_error(format!(
+                "chain: expected a PlanarChain or a SpatialChain, got {}",
+                chain.get_type().name()?
+            )));
+        }
         let reg = control::registry::lookup(name).ok_or_else(|| {
             value_error(format!(
                 "name: unknown controller {name:?}; known: {}",
@@ -266,57 +256,8 @@ impl PyController {
             ))
         })?;
         let coords = coords.as_deref();
-        let task = task_of(task, coords)?;
-        let dim = match reg.gains {
-            GainLayout::Joints => n,
-            GainLayout::Task => task.dim(),
-        };
-        let mut spec = ControllerSpec::new(task);
-        if let Some(k) = stiffness {
-            spec.stiffness = per_coordinate(k, "stiffness", dim)?;
-        } else if reg.uses.stiffness {
-            return Err(value_error(format!("stiffness: {} needs it", reg.name)));
-        }
-        spec.damping_ratio = damping(damping_ratio, dim)?;
-        spec.singular_threshold = finite(singular_threshold, "singular_threshold")?;
-        spec.correction_gain = finite(correction_gain, "correction_gain")?;
-        spec.xi_gain = finite(xi_gain, "xi_gain")?;
-        let option = |name: &str| {
-            control::check_option(reg, name).map_err(|e| value_error(format!("{name}: {e}")))
-        };
-        if let Some(d) = damping_design {
-            option("damping_design")?;
-            spec.damping = DampingStructure::parse(d)
-                .map_err(|e| value_error(format!("damping_design: {e}")))?;
-        }
-        if let Some(p) = projection {
-            option("projection")?;
-            spec.projection = control::Projection::parse(p)
-                .map_err(|e| value_error(format!("projection: {e}")))?;
-        }
-        if let Some(v) = compensate_velocity {
-            option("compensate_velocity")?;
-            spec.compensate_velocity = v;
-        }
-        if let (Some(k), Some(d)) = (joint_stiffness, joint_damping) {
-            spec.joint_gains = Some(JointGains::Impedance(
-                JointImpedance::new(
-                    &per_coordinate(k, "joint_stiffness", n)?,
-                    &per_coordinate(d, "joint_damping", n)?,
-                )
-                .py_err()?,
-            ));
-        }
-        if let Some(q0) = joint_gains_at {
-            if spec.joint_gains.is_some() {
-                return Err(value_error(
-                    "joint_gains_at: give either it or joint_stiffness and joint_damping",
-                ));
-            }
-            spec.joint_gains = Some(JointGains::RatiosAt {
-                q0: vector(q0, "joint_gains_at", n)?,
-            });
-        }
+        let mut spec = ControllerSpec::new(task_of(task, coords)?);
+        params::set_kwargs(reg, &mut spec, params)?;
         let inner = match (&planar, &spatial) {
             (Some(p), _) => Stepper::build_for(reg.name, &p.chain, coords, &spec)?,
             (None, Some(s)) => Stepper::build_for(reg.name, &s.chain, coords, &spec)?,

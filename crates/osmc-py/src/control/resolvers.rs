@@ -2,7 +2,7 @@
 
 use super::{Log, check_dof, lock, task_of};
 use crate::chain::PyPlanarChain;
-use crate::convert::{finite, out1, vector};
+use crate::convert::{out1, vector};
 use crate::coords::PyCoordinates;
 use crate::errors::IntoPyResult;
 use osmc_core::Task;
@@ -67,7 +67,7 @@ impl PyPseudoInverseResolver {
     #[pyo3(signature = (chain, task="xy", singular_threshold=1e-6))]
     fn new(chain: PyRef<'_, PyPlanarChain>, task: &str, singular_threshold: f64) -> PyResult<Self> {
         let mut spec = ControllerSpec::new(Task::parse(task).py_err()?);
-        spec.singular_threshold = finite(singular_threshold, "singular_threshold")?;
+        spec.set("singular_threshold", singular_threshold);
         let res = ResolvedRate::pseudoinverse(&chain.chain, &spec).py_err()?;
         Ok(PyPseudoInverseResolver {
             inner: Resolver {
@@ -122,8 +122,8 @@ impl PyAugmentedResolver {
     ) -> PyResult<Self> {
         check_dof(&chain, &coords)?;
         let mut spec = ControllerSpec::new(task_of(task, Some(&coords))?);
-        spec.xi_gain = finite(xi_gain, "xi_gain")?;
-        spec.singular_threshold = finite(singular_threshold, "singular_threshold")?;
+        spec.set("xi_gain", xi_gain);
+        spec.set("singular_threshold", singular_threshold);
         let res =
             ResolvedRate::augmented_inverse(&chain.chain, coords.coords.clone(), &spec).py_err()?;
         let (n, m) = (chain.chain.dof(), spec.task.dim());

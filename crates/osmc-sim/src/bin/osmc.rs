@@ -99,6 +99,15 @@ enum Command {
         #[arg(long)]
         dir: Option<PathBuf>,
     },
+    /// List the controllers and the parameters each declares (the keys of a scenario's
+    /// `[controller]` table and the keyword arguments of Python's `osmc.Controller`).
+    Controllers {
+        /// Only this controller.
+        name: Option<String>,
+        /// Print the Markdown tables of docs/controllers.md.
+        #[arg(long)]
+        markdown: bool,
+    },
     /// Print a coordinate model's metadata.
     Inspect {
         /// The model (.safetensors).
@@ -386,6 +395,25 @@ fn main() -> ExitCode {
             }
             ExitCode::SUCCESS
         }
+        Command::Controllers { name, markdown } => {
+            let text = match controllers_text(name.as_deref(), markdown) {
+                Ok(t) => t,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            };
+            // A closed pipe (`| head`) ends the listing quietly.
+            let mut out = std::io::stdout().lock();
+            match std::io::Write::write_all(&mut out, text.as_bytes()) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: stdout: {e}");
+                    ExitCode::from(1)
+                }
+            }
+        }
         Command::Inspect { model } => match osmc_sim::model_support::describe(&model) {
             Ok(text) => {
                 print!("{text}");
@@ -417,4 +445,40 @@ fn main() -> ExitCode {
             integrability(&opts, json.as_deref())
         }
     }
+}
+
+/// The controllers' listing: one block per controller with its declared parameters.
+fn controllers_text(name: Option<&str>, markdown: bool) -> Result<String, String> {
+    use osmc_core::control::{REGISTRY, params, registry};
+    if markdown {
+        return Ok(params::markdown_table());
+    }
+    let regs: Vec<&registry::Registration> = match name {
+        Some(n) => vec![registry::registration(n).map_err(|e| e.to_string())?],
+        None => REGISTRY.iter().collect(),
+    };
+    let mut s = String::new();
+    for r in regs {
+        s.push_str(&format!(
+            "{}  ({})\n  {}\n",
+            r.name,
+            r.command.name(),
+            r.summary
+        ));
+        for p in r.params {
+            let unit = if p.unit.is_empty() {
+                String::new()
+            } else {
+                format!(" [{}]", p.unit)
+            };
+            s.push_str(&format!(
+                "    {:<22} {}{unit}, default {}: {}\n",
+                p.name,
+                p.shape.describe(),
+                p.default.describe(),
+                p.doc
+            ));
+        }
+    }
+    Ok(s)
 }

@@ -166,10 +166,19 @@ impl Scenario {
         .iter()
         .filter(|&&b| b)
         .count();
+        let field = if s.controller.resolver.is_some() && s.controller.kind != "resolved_rate" {
+            "controller.resolver"
+        } else {
+            "controller.kind"
+        };
         let reg = s
             .controller
             .registration()
-            .map_err(|e| self.bad("controller.kind", e))?;
+            .map_err(|e| self.bad(field, e))?;
+        for key in s.controller.params.keys() {
+            osmc_core::control::params::check_name(reg, key)
+                .map_err(|e| self.bad(&format!("controller.{key}"), e))?;
+        }
         let optional = reg.coordinates == NeedsCoordinates::No;
         if csources > 1 || (csources == 0 && !optional) {
             return Err(self.bad(
@@ -369,7 +378,7 @@ q0 = [0.1, 0.2, 0.3]
         match e {
             SimError::BadInput { field, reason, .. } => {
                 assert_eq!(field, "controller.zeta");
-                assert!(reason.contains("unknown field"), "{reason}");
+                assert!(reason.contains("unknown parameter"), "{reason}");
             }
             e => panic!("wrong error {e}"),
         }

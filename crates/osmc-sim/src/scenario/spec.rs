@@ -8,65 +8,6 @@ use super::{
 use osmc_core::control::registry::{Registration, lookup};
 use serde::Deserialize;
 
-/// A scalar or a list: `damping_ratio = 0.7` or `damping_ratio = [0.7, 1.0]`.
-#[derive(Debug, Clone, PartialEq)]
-pub enum OneOrMany {
-    /// One value for every coordinate.
-    One(f64),
-    /// One value per coordinate.
-    Many(Vec<f64>),
-}
-
-impl OneOrMany {
-    /// Expands to `len` values; a list must have exactly `len` entries.
-    pub fn expand(&self, len: usize) -> Result<Vec<f64>, String> {
-        match self {
-            OneOrMany::One(v) => Ok(vec![*v; len]),
-            OneOrMany::Many(v) if v.len() == len => Ok(v.clone()),
-            OneOrMany::Many(v) if len == 1 => Err(format!(
-                "expected one value (a number or a list of 1), got a list of {}",
-                v.len()
-            )),
-            OneOrMany::Many(v) => Err(format!(
-                "expected a number or a list of {len} values, got a list of {}",
-                v.len()
-            )),
-        }
-    }
-}
-
-impl<'de> Deserialize<'de> for OneOrMany {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> serde::de::Visitor<'de> for V {
-            type Value = OneOrMany;
-            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                f.write_str("a number or a list of numbers")
-            }
-            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<OneOrMany, E> {
-                Ok(OneOrMany::One(v))
-            }
-            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<OneOrMany, E> {
-                Ok(OneOrMany::One(v as f64))
-            }
-            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<OneOrMany, E> {
-                Ok(OneOrMany::One(v as f64))
-            }
-            fn visit_seq<A: serde::de::SeqAccess<'de>>(
-                self,
-                mut a: A,
-            ) -> Result<OneOrMany, A::Error> {
-                let mut v = Vec::new();
-                while let Some(x) = a.next_element::<f64>()? {
-                    v.push(x);
-                }
-                Ok(OneOrMany::Many(v))
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
-
 /// The whole scenario file.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -85,8 +26,8 @@ pub struct ScenarioFile {
     pub robot: RobotSpec,
     /// The self-motion coordinates ξ = φ(q).
     pub coordinates: CoordSpec,
-    /// The controller and its gains.
-    pub controller: ControllerSpec,
+    /// The controller and its parameters.
+    pub controller: ControllerSection,
     /// Optional second-order prefilter of the set points (eq. 6.13).
     pub prefilter: Option<PrefilterSpec>,
     /// Initial state.
@@ -212,37 +153,23 @@ pub enum ControlRate {
     Zoh,
 }
 
-/// Controller and gains.
+/// The `[controller]` table: the controller and its declared parameters.
 #[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct ControllerSpec {
+pub struct ControllerSection {
     /// The controller: a name of osmc-core's registry (`osmc scenarios --controllers`
     /// lists them), e.g. "passive", "kinematic", "augmented_impedance",
     /// "augmented_feedforward", "nullspace", or "resolved_rate" with `resolver`.
     pub kind: String,
-    /// Task stiffness K_x, one value or one per task coordinate (N/m, or 1/s in the
-    /// kinematic loop).
-    pub stiffness_x: Option<OneOrMany>,
-    /// Self-motion stiffness K_ξ, one value or one per coordinate.
-    pub stiffness_xi: Option<OneOrMany>,
-    /// Damping ratio ζ of the damping design (eq. 3.29), one value or m + r values.
-    pub damping_ratio: Option<OneOrMany>,
     /// Continuous (default) or zero-order-hold evaluation.
     #[serde(default)]
     pub rate: ControlRate,
-    /// Resolver of the resolved-rate loop.
+    /// Resolver of `kind = "resolved_rate"`.
     pub resolver: Option<Resolver>,
-    /// Gain of the correctional velocity of the resolved-rate loop (1/s).
-    pub correction_gain: Option<f64>,
-    /// The augmented impedance's damping design: "independent" (eq. 4.20–4.24: D_x on
-    /// M_x, D_ξ on M_ξ; the default) or "augmented" (eq. 4.27–4.28: D_a on the full M_a).
-    pub damping_design: Option<String>,
-    /// Projected OSMC: "auto" (the default: on for tasks of m ≥ 2), "on" or "off" — whether
-    /// the ξ torque goes through the dynamically consistent null-space projector.
-    pub projection: Option<String>,
-    /// Controllers with a task part that list it (`osmc scenarios --controllers`): add the
-    /// operational-space velocity compensation μ = M_x (J M⁻¹ C q̇ − J̇ q̇) (default false).
-    pub compensate_velocity: Option<bool>,
+    /// Every other key: a parameter the controller declares (docs/controllers.md lists
+    /// them per controller, generated from the declarations), checked against the
+    /// declaration when the run is built; a key the controller does not declare is refused.
+    #[serde(flatten)]
+    pub params: std::collections::BTreeMap<String, toml::Value>,
 }
 
 /// Second-order prefilter G(s) = ω₀² / (s² + 2ζ_p ω₀ s + ω₀²) applied per coordinate.
@@ -343,7 +270,7 @@ pub struct LogSpec {
     pub scene: bool,
 }
 
-impl ControllerSpec {
+impl ControllerSection {
     /// The registry row this spec selects: `kind`, where "resolved_rate" with `resolver`
     /// stands for "resolved_rate_pseudoinverse" / "resolved_rate_augmented_inverse".
     pub fn registration(&self) -> Result<&'static Registration, String> {
@@ -358,7 +285,12 @@ impl ControllerSpec {
                         .into(),
                 );
             }
-            (k, _) => k,
+            (k, Some(_)) => {
+                return Err(format!(
+                    "resolver applies to kind = \"resolved_rate\" only, not {k:?}"
+                ));
+            }
+            (k, None) => k,
         };
         lookup(name).ok_or_else(|| {
             format!(
