@@ -411,7 +411,7 @@ pub fn task_sigma_min<R: RobotModel>(
     let rows = robot.task_rows(task)?;
     let mut j = DMatrix::zeros(task.dim(), robot.dof());
     robot.task_jacobian(ws, q, &rows, &mut j)?;
-    crate::control::augmented_sigma_min(&j)
+    crate::linalg::singular::matrix_sigma_min(&j)
 }
 
 #[cfg(test)]

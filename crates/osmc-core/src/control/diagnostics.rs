@@ -12,8 +12,6 @@ use crate::chain::PlanarChain;
 use crate::control::controller::TaskAccelerations;
 use crate::error::{OsmcError, Result, check_vec};
 use crate::linalg::dense::mat_vec;
-use crate::linalg::singular::sigma_min as gram_sigma_min;
-use crate::linalg::symmetric_eigen::SymmetricEigen;
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
 use crate::robot::{RobotModel, TaskRows, TaskSpace};
 use nalgebra::DMatrix;
@@ -119,20 +117,10 @@ impl<R: RobotModel, T: TaskSpace> AccelerationDecomposition<R, T> {
     }
 }
 
-/// σ_min of an m × n matrix with m ≤ n (e.g. J_a = [J; N]) as √λ_min(A Aᵀ), the same route
-/// the controllers use. Allocates its m × m buffers (a logging-rate call).
+/// σ_min of an m × n matrix with m ≤ n (e.g. J_a = [J; N]) as √λ_min(A Aᵀ): the linear
+/// algebra's [`crate::linalg::singular::matrix_sigma_min`], under the name the logs use.
 pub fn augmented_sigma_min(a: &DMatrix<f64>) -> Result<f64> {
-    let m = a.nrows();
-    if m == 0 || m > a.ncols() {
-        return Err(OsmcError::dim(
-            "matrix rows for sigma_min",
-            format!("1..={}", a.ncols()),
-            m,
-        ));
-    }
-    let mut gram = DMatrix::zeros(m, m);
-    let mut eig = SymmetricEigen::new(m);
-    gram_sigma_min(a, &mut gram, &mut eig)
+    crate::linalg::singular::matrix_sigma_min(a)
 }
 
 #[cfg(test)]

@@ -38,6 +38,22 @@ pub(crate) fn sigma_min(
     Ok(gram_min_eigenvalue(gram, eig)?.max(0.0).sqrt())
 }
 
+/// σ_min of an m × n matrix with m ≤ n (e.g. J_a = [J; N]) as √λ_min(A Aᵀ), the same route
+/// the controllers take. Allocates its m × m buffers (a logging-rate call).
+pub fn matrix_sigma_min(a: &DMatrix<f64>) -> Result<f64> {
+    let m = a.nrows();
+    if m == 0 || m > a.ncols() {
+        return Err(OsmcError::dim(
+            "matrix rows for sigma_min",
+            format!("1..={}", a.ncols()),
+            m,
+        ));
+    }
+    let mut gram = DMatrix::zeros(m, m);
+    let mut eig = SymmetricEigen::new(m);
+    sigma_min(a, &mut gram, &mut eig)
+}
+
 /// λ_min of a symmetric positive semi-definite m × m matrix: the closed forms for m ≤ 3
 /// (see the module docs), the Jacobi solver `eig` beyond.
 pub(crate) fn gram_min_eigenvalue(gram: &DMatrix<f64>, eig: &mut SymmetricEigen) -> Result<f64> {
@@ -108,7 +124,7 @@ pub fn pose_rows_min_singular_value(
         return Ok(gram_rows_min_singular_value(full, &rows[..m]));
     }
     let j = DMatrix::from_fn(m, full.ncols(), |i, c| full[(task.pose_row(i), c)]);
-    crate::control::augmented_sigma_min(&j)
+    matrix_sigma_min(&j)
 }
 
 fn gram_rows_min_singular_value(full: &DMatrix<f64>, rows: &[usize]) -> f64 {
