@@ -8,6 +8,8 @@ names the key, the expected type and the value that was given.
 from __future__ import annotations
 
 import dataclasses
+import functools
+import json
 import math
 import os
 import tomllib
@@ -33,6 +35,11 @@ TASK_LETTERS = ("x", "y", "phi")
 #: of x, y, z, rx, ry, rz, "pose" = all six).
 ROBOTS = ("planar", "spatial")
 SPATIAL_AXES = ("x", "y", "z", "rx", "ry", "rz")
+
+
+#: Largest seed (torch's manual_seed takes 64-bit seeds) and thread count accepted.
+MAX_SEED = 2**63 - 1
+MAX_THREADS = 1024
 
 
 class ConfigError(ValueError):
@@ -152,6 +159,10 @@ class TrainConfig:
             raise ConfigError(f"config file '{path}' cannot be read: {e}") from e
         except tomllib.TOMLDecodeError as e:
             raise ConfigError(f"config file '{path}' is not valid TOML: {e}") from e
+        except RecursionError as e:
+            raise ConfigError(f"config file '{path}' is nested too deeply to be read") from e
+        except ValueError as e:  # e.g. a NUL byte in the path
+            raise ConfigError(f"config file '{path}' cannot be read: {e}") from e
         for item in overrides or []:
             key, value = parse_override(item)
             data[key] = value
@@ -170,6 +181,9 @@ class TrainConfig:
         def bad(key: str, why: str) -> ConfigError:
             return ConfigError(f"{source}: key '{key}' {why} (got {getattr(self, key)!r})")
 
+        name_problem = plain_name_problem(self.name)
+        if name_problem is not None:
+            raise bad("name", f"must be a plain name (it names the output folder out/<name>): {name_problem}")
         if self.metric not in METRICS:
             raise bad("metric", f"must be one of {METRICS}")
         if self.robot not in ROBOTS:
@@ -182,8 +196,10 @@ class TrainConfig:
         for key in ("epochs", "steps_per_epoch", "samples_per_epoch", "val_samples", "threads", "eval_samples"):
             if getattr(self, key) < 1:
                 raise bad(key, "must be >= 1")
-        if self.seed < 0:
-            raise bad("seed", "must be >= 0")
+        if not 0 <= self.seed <= MAX_SEED:
+            raise bad("seed", f"must be in [0, {MAX_SEED}]")
+        if self.threads > MAX_THREADS:
+            raise bad("threads", f"must be <= {MAX_THREADS}")
         for key in ("lr", "gravity", "threshold"):
             if not math.isfinite(getattr(self, key)):
                 raise bad(key, "must be finite")
@@ -262,7 +278,9 @@ class TrainConfig:
         return "\n".join(lines) + "\n"
 
     def save(self, path: str | Path) -> None:
-        Path(path).write_text(self.to_toml())
+        from .files import write_text
+
+        write_text(path, self.to_toml())
 
 
 # ---------------------------------------------------------------------- helpers
@@ -287,6 +305,26 @@ def physical_cores(cpus: set[int] | None = None, sysfs: Path = SYSFS_CPU) -> int
         except OSError:
             cores.add(str(cpu))
     return max(1, len(cores))
+
+
+#: Longest model name (bytes of UTF-8): a file name on common file systems, with room for suffixes.
+MAX_NAME_BYTES = 200
+
+
+def plain_name_problem(name: str) -> str | None:
+    """None if ``name`` can be a folder name of its own — letters, digits, ``_ - . +`` and spaces, not
+    empty, not starting with ``.`` (so never ``.``/``..``, a path or an absolute path) — else why not."""
+    if not name:
+        return "it is empty"
+    if name.startswith("."):
+        return "it starts with '.'"
+    if len(name.encode("utf-8", "surrogatepass")) > MAX_NAME_BYTES:
+        return f"it is longer than {MAX_NAME_BYTES} bytes"
+    bad = next((c for c in name if not (c.isalnum() or c in "_-.+ ")), None)
+    if bad is not None:
+        what = "a path separator" if bad in "/\\" else f"the character {bad!r}"
+        return f"it contains {what} (allowed: letters, digits, '_', '-', '.', '+', spaces; give the folder with --out)"
+    return None
 
 
 def task_letters(task: str, robot: str = "planar") -> list[str]:
@@ -319,8 +357,9 @@ def _task_ok(task: str, robot: str = "planar") -> bool:
 
 def parse_override(item: str) -> tuple[str, Any]:
     """``key=value`` with the value parsed as TOML (``lr=3e-4``, ``hidden=[64, 32]``,
-    ``normalise=false``); a value that is not TOML is taken as a bare string (``task=xy``);
-    ``none`` / ``null`` clears an optional key."""
+    ``normalise=false``); ``none`` / ``null`` clears an optional key. A value that is not TOML is
+    taken as a bare string (``task=xy``) for a key of type string only; for any other key it is
+    refused (``epochs=[1,`` is a typo, not the string "[1,")."""
     if "=" not in item:
         raise ConfigError(f"override '{item}' is not of the form key=value")
     key, raw = item.split("=", 1)
@@ -329,18 +368,46 @@ def parse_override(item: str) -> tuple[str, Any]:
         raise ConfigError(f"override '{item}' has an empty key")
     if raw.lower() in ("none", "null"):
         return key, None
+    if "\n" in raw or "\r" in raw:
+        raise ConfigError(f"override '{item}': the value spans several lines; give one TOML value")
     try:
         return key, tomllib.loads(f"v = {raw}")["v"]
-    except tomllib.TOMLDecodeError:
+    except tomllib.TOMLDecodeError as e:
+        known = {f.name for f in dataclasses.fields(TrainConfig)}
+        if key in known and not _takes_string(_field_type(TrainConfig, key)):
+            raise ConfigError(
+                f"override '{item}': '{raw}' is not a valid TOML value for key '{key}' "
+                f"(of type {_type_name(_field_type(TrainConfig, key))}): {e}"
+            ) from None
         return key, raw
+    except RecursionError:
+        raise ConfigError(f"override '{item}': the value is nested too deeply") from None
+
+
+def _takes_string(tp: Any) -> bool:
+    """Whether a field of type ``tp`` accepts a string (str, or str | None)."""
+    if tp is str:
+        return True
+    return typing.get_origin(tp) in (typing.Union, types.UnionType) and str in typing.get_args(tp)
+
+
+@functools.cache
+def _type_hints(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)  # evaluates every annotation string: once per class, not per key
 
 
 def _field_type(cls: type, name: str) -> Any:
-    return typing.get_type_hints(cls)[name]
+    return _type_hints(cls)[name]
 
 
 def _type_name(tp: Any) -> str:
     return getattr(tp, "__name__", None) or str(tp).replace("typing.", "")
+
+
+def _short(value: Any, limit: int = 80) -> str:
+    """repr(value), cut to ``limit`` characters for a message."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 4] + " ..."
 
 
 def _check_type(key: str, value: Any, tp: Any, source: str) -> Any:
@@ -348,7 +415,7 @@ def _check_type(key: str, value: Any, tp: Any, source: str) -> Any:
 
     def fail() -> ConfigError:
         return ConfigError(
-            f"{source}: key '{key}' must be of type {_type_name(tp)}, got {type(value).__name__} {value!r}"
+            f"{source}: key '{key}' must be of type {_type_name(tp)}, got {type(value).__name__} {_short(value)}"
         )
 
     origin = typing.get_origin(tp)
@@ -368,10 +435,17 @@ def _check_type(key: str, value: Any, tp: Any, source: str) -> Any:
         (inner,) = typing.get_args(tp)
         if not isinstance(value, list):
             raise fail()
-        try:
-            return [_check_type(key, v, inner, source) for v in value]
-        except ConfigError:
-            raise fail() from None
+        out = []
+        for i, v in enumerate(value):
+            try:
+                out.append(_check_type(key, v, inner, source))
+            except ConfigError:
+                why = ("is too large for a float" if inner is float and isinstance(v, int) and not isinstance(v, bool)
+                       else f"is {type(v).__name__} {_short(v)}, not {_type_name(inner)}")
+                raise ConfigError(
+                    f"{source}: key '{key}' must be a list of {_type_name(inner)}, but element {i} {why} (in {_short(value)})"
+                ) from None
+        return out
     if tp is bool:
         if not isinstance(value, bool):
             raise fail()
@@ -383,7 +457,10 @@ def _check_type(key: str, value: Any, tp: Any, source: str) -> Any:
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise fail()
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:  # an integer beyond the float range
+            raise ConfigError(f"{source}: key '{key}': {_short(value)} is too large for a float") from None
     if tp is str:
         if not isinstance(value, str):
             raise fail()
@@ -399,8 +476,8 @@ def _toml_value(value: Any) -> str:
     if isinstance(value, float):
         return repr(value)
     if isinstance(value, str):
-        escaped = value.replace("\\", "\\\\").replace('"', '\\"')
-        return f'"{escaped}"'
+        # JSON's string escapes (\\ \" \n \t \uXXXX ...) are TOML's; TOML also forbids a raw DEL.
+        return json.dumps(value, ensure_ascii=False).replace("\x7f", "\\u007f")
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     raise ConfigError(f"cannot write {value!r} as TOML")
