@@ -8,4 +8,4 @@ for cfg in m1_2dof_x_identity m2_3dof_xy_identity m3_3dof_x_identity m4_4dof_xy_
     python -m osmc_trainer train "trainer/configs/$cfg.toml" --out "models/$cfg" "$@"
 done
 python -m osmc_trainer train trainer/configs/speed_4dof_xy_hyper.toml --out trainer/results/speed_4dof_xy_hyper --no-eval "$@"
-rm -f trainer/results/speed_4dof_xy_hyper/model.safetensors
+rm -f trainer/results/speed_4dof_xy_hyper/model.safetensors  # the folder stays a training output (manifest.json)

@@ -93,10 +93,11 @@ def test_evaluate_on_a_nan_model_exits_2(tmp_path):
 def test_a_completed_run_replaces_the_old_folder_whole(tmp_path):
     out = tmp_path / "o"
     out.mkdir()
-    (out / "stale.txt").write_text("from an older run")
+    (out / "evaluation.json").write_text("from an older run")  # a previous output, with its manifest
+    (out / "manifest.json").write_text('{"written_by": "osmc_trainer train", "files": ["evaluation.json"]}')
     res = _cli("train", str(_config(tmp_path)), "--out", str(out), "--quiet", "--no-eval")
     assert res.returncode == 0, res.stderr
-    assert not (out / "stale.txt").exists()
+    assert not (out / "evaluation.json").exists()
     assert {"config.toml", "log.csv", "model.safetensors"} <= {p.name for p in out.iterdir()}
     assert not (out / "INCOMPLETE.txt").exists()
     mask = os.umask(0)
@@ -110,6 +111,7 @@ def test_an_interrupted_run_leaves_out_as_it_was_and_marks_the_rest_incomplete(t
     out.mkdir()
     (out / "model.safetensors").write_text("the old model")
     (out / "config.toml").write_text("the old config")
+    (out / "manifest.json").write_text('{"written_by": "osmc_trainer train", "files": ["config.toml", "model.safetensors"]}')
     env = dict(os.environ, PYTHONPATH=str(ROOT / "trainer" / "src"))
     p = subprocess.Popen([sys.executable, "-m", "osmc_trainer", "train", str(_config(tmp_path, epochs=100000)), "--out", str(out), "--quiet"],
                          cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

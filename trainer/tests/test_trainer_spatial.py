@@ -68,7 +68,7 @@ def test_spatial_task_axes_and_refusals():
 def trained(request, tmp_path_factory):
     out = tmp_path_factory.mktemp(f"panda_{request.param}")
     res = train(panda(task=request.param), out, progress=False)
-    evaluate(out / "model.safetensors", figures=False)  # what `train` on the command line does next
+    evaluate(out / "model.safetensors", out=out / "evaluation.json", figures=False, update_model=True)  # what `train` does next
     return request.param, out, res
 
 
@@ -143,5 +143,5 @@ def test_evaluation_in_the_inverse_mass_metric(trained):
 
 def test_evaluate_reloads_a_spatial_model(trained, tmp_path):
     _, out, _ = trained
-    res = evaluate(out / "model.safetensors", tmp_path, samples=200, figures=False, update_model=False)
+    res = evaluate(out / "model.safetensors", out=tmp_path / "evaluation.json", samples=200, figures=False)
     assert res["sets"]["all"]["task_vs_self_motion"]["pairs"] > 0

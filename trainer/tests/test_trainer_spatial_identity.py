@@ -19,7 +19,7 @@ ANGLE_TOL = 1e-6
 def test_pose_task_in_the_identity_metric(tmp_path):
     cfg = panda(metric="identity")
     res = train(cfg, tmp_path, progress=False)
-    evaluate(tmp_path / "model.safetensors", figures=False)
+    evaluate(tmp_path / "model.safetensors", out=tmp_path / "evaluation.json", figures=False)
     assert res.rows[-1]["val_loss"] < res.rows[0]["val_loss"]
     coords = osmc.Coordinates.load(str(tmp_path / "model.safetensors"))
     assert coords.metric == "identity" and coords.dim == 1

@@ -90,7 +90,7 @@ def test_evaluation_statistics(tmp_path):
     from osmc_trainer.evaluate import evaluate
 
     train(tiny(), tmp_path, progress=False)
-    ev = evaluate(tmp_path / "model.safetensors", figures=False)
+    ev = evaluate(tmp_path / "model.safetensors", out=tmp_path / "evaluation.json", figures=False, update_model=True)
     saved = json.loads((tmp_path / "evaluation.json").read_text())
     assert saved["sets"].keys() == {"all", "training"}
     for s in saved["sets"].values():
@@ -136,14 +136,14 @@ def test_degenerate_model_is_reported_not_perfect(tmp_path):
     """A network whose N vanishes scores 'cosine 0' under the loss's epsilon; the evaluation must
     call it degenerate and count its angles 90° off, not 0° off."""
     from osmc_trainer.evaluate import evaluate
-    from osmc_trainer.export import load_model, update_training_metadata
+    from osmc_trainer.export import load_model, read_metadata, save_model
 
     train(tiny(epochs=1), tmp_path, progress=False)
     path = tmp_path / "model.safetensors"
     model, _ = load_model(path)
     with torch.no_grad():
         model.layers[-1].weight.zero_()
-    update_training_metadata(path, model, {}, "float32")
+    save_model(path, model, read_metadata(path))
     ev = evaluate(path, figures=False, update_model=False)
     assert ev["degenerate"] is True
     t = ev["sets"]["training"]

@@ -1,10 +1,12 @@
-"""Command line: ``python -m osmc_trainer train CONFIG [--set key=value ...] [--out DIR]`` and
-``python -m osmc_trainer evaluate MODEL_DIR_OR_FILE``. Exit 0 ok, 2 bad input, 1 run failed,
-130 interrupted (Ctrl-C).
+"""Command line: ``python -m osmc_trainer train CONFIG [--set key=value ...] [--out DIR] [--force]``
+and ``python -m osmc_trainer evaluate MODEL_DIR_OR_FILE [--out FILE]``. Exit 0 ok, 2 bad input, 1 run
+failed, 128 + the signal when interrupted (130 SIGINT/Ctrl-C, 143 SIGTERM, 129 SIGHUP).
 
 ``train`` writes into a staging folder and replaces ``--out`` only once training and evaluation
-are complete (see :mod:`osmc_trainer.outdir`); an interrupted or failed run leaves ``--out`` as
-it was and its partial outputs in ``<out>.incomplete/``."""
+are complete (see :mod:`osmc_trainer.outdir`), and only if ``--out`` is absent, empty or a previous
+training output (``--force``: anything but an input of the run); an interrupted or failed run leaves
+``--out`` as it was and its partial outputs in ``<out>.incomplete/``. ``evaluate`` only reads the
+model; it writes its evaluation where ``--out`` says."""
 
 from __future__ import annotations
 
@@ -13,7 +15,18 @@ import json
 import sys
 from pathlib import Path
 
+from . import signals
 from .config import ConfigError, TrainConfig
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive number of samples (got {value})")
+    return value
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -24,10 +37,15 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key (value parsed as TOML)")
     t.add_argument("--out", default=None, help="output directory (default: out/<name> under the repository root)")
     t.add_argument("--no-eval", action="store_true", help="skip the evaluation after training")
-    t.add_argument("--quiet", action="store_true", help="no progress bar")
-    e = sub.add_parser("evaluate", help="evaluate a trained model (directory or .safetensors file)")
+    t.add_argument("--quiet", action="store_true", help="no progress bar and no diagnostics, only the result")
+    t.add_argument("--force", action="store_true",
+                   help="replace --out even if it is not a previous training output (never an input of the run)")
+    e = sub.add_parser("evaluate", help="evaluate a trained model (directory or .safetensors file); the model is only read")
     e.add_argument("model")
-    e.add_argument("--samples", type=int, default=None, help="samples per set (default: the config's eval_samples)")
+    e.add_argument("--samples", type=_positive_int, default=None, help="samples per set (default: the config's eval_samples)")
+    e.add_argument("--out", default=None, metavar="FILE",
+                   help="write the evaluation (JSON) to FILE and its figures beside it (default: print only, write nothing)")
+    e.add_argument("--force", action="store_true", help="with --out: replace FILE even if it is not an evaluation or used more samples")
     e.add_argument("--no-figures", action="store_true")
     s = sub.add_parser("summary", help="markdown table of trained models (directories with model.safetensors)")
     s.add_argument("dirs", nargs="+")
@@ -64,36 +82,46 @@ def _check_model(path: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
+    signals.install()  # SIGTERM and SIGHUP end a run like Ctrl-C (an inherited SIG_IGN is kept)
+    staging = None
+    out: Path | None = None
+    command = None
     try:
+        args = _parser().parse_args(argv)
+        command = args.command
         if args.command == "train":
             cfg = TrainConfig.load(args.config, args.overrides)  # refuse bad configs before importing osmc/torch
-            from .data import repo_root
+            from .data import repo_root, resolve_path
             from .outdir import Staging, check_target
 
             out = Path(args.out) if args.out else repo_root() / "out" / cfg.name
-            check_target(out)  # also before importing torch
+            inputs = [Path(args.config), resolve_path(cfg.urdf)]
+            check_target(out, inputs, args.force)  # also before importing torch
             from .train import train
 
-            with Staging(out) as tmp:
+            staging = Staging(out, inputs, args.force)
+            with staging as tmp:
                 res = train(cfg, tmp, progress=not args.quiet)
                 ev = None
                 if not args.no_eval:
                     from .evaluate import evaluate
 
-                    ev = evaluate(tmp / "model.safetensors")
+                    ev = evaluate(tmp / "model.safetensors", out=tmp / "evaluation.json", update_model=True)
             print(f"trained {cfg.name}: final train loss {res.final_train_loss:.4e}, val loss {res.final_val_loss:.4e}, "
                   f"{res.wall_time_s:.1f} s, {res.steps_per_s:.1f} steps/s -> {out}")
             if ev is not None:
-                _print_eval(ev)
+                _print_eval(ev, verbose=not args.quiet)
         elif args.command == "summary":
             print(summary_table([Path(d) for d in args.dirs]))
         else:
-            from .evaluate import evaluate
+            from .evaluate import check_evaluation_target, evaluate
 
             model = _model_file(args.model)
             _check_model(model)
-            _print_eval(evaluate(model, samples=args.samples, figures=not args.no_figures))
+            target = None if args.out is None else Path(args.out)
+            if target is not None:
+                check_evaluation_target(target, model, args.samples, args.force)
+            _print_eval(evaluate(model, out=target, samples=args.samples, figures=not args.no_figures, force=args.force))
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
@@ -103,19 +131,24 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         print(f"error: {type(e).__name__}: {e}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        if args.command == "train":
-            print("interrupted: --out was left as it was; partial outputs are in <out>.incomplete/", file=sys.stderr)
+    except KeyboardInterrupt as e:
+        signals.hold_all()  # a second signal while reporting must not end in a traceback
+        name = getattr(e, "signal_name", "SIGINT")
+        if command == "train" and staging is not None and staging.committed:
+            print(f"interrupted ({name}) after the run completed: '{out}' holds its results", file=sys.stderr)
+        elif command == "train" and staging is not None:
+            left = f"its partial outputs are in '{staging.left}'" if staging.left is not None else "it had written nothing"
+            print(f"interrupted ({name}): '{out}' was left as it was; {left}", file=sys.stderr)
         else:
-            print("interrupted", file=sys.stderr)
-        return 130
+            print(f"interrupted ({name}) before anything was written", file=sys.stderr)
+        return signals.exit_code(e)
     except Exception as e:  # noqa: BLE001 - report, exit 1
         print(f"error: {type(e).__name__}: {e}", file=sys.stderr)
         return 1
     return 0
 
 
-def _print_eval(ev: dict) -> None:
+def _print_eval(ev: dict, verbose: bool = True) -> None:
     if ev.get("degenerate"):
         print("  DEGENERATE: a row of N vanishes in the model's domain (a constant coordinate); its angles count as 90 deg off")
     for key, s in ev["sets"].items():
@@ -126,7 +159,8 @@ def _print_eval(ev: dict) -> None:
             sm = s["self_motion_vs_self_motion"]
             line += f"; xi-vs-xi median {sm['median_abs_dev_deg']:.3f}, 95% {sm['p95_abs_dev_deg']:.3f}"
         print(line + f"; eq. 5.10 loss {s['loss']:.3e}")
-    print(json.dumps({"n_source": ev["n_source"]}))
+    if verbose:
+        print(f"  ({ev['samples']} samples per set; N from {ev['n_source']})")
 
 
 def summary_table(dirs: list[Path]) -> str:

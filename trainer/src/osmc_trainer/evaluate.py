@@ -26,8 +26,9 @@ import torch
 import osmc
 
 from . import export, plots
-from .config import TrainConfig, task_letters
+from .config import ConfigError, TrainConfig, plain_name_problem, task_letters
 from .data import STREAM_EVAL, Sampler, derive_seed, resolve_path
+from .files import write_text
 from .loss import angles_deg, per_sample_loss, self_cosines, task_cosines
 
 #: A row of N at a sample is vanishing when its A-norm is below this fraction of the row's median
@@ -51,7 +52,10 @@ class Evaluator:
         self.path = Path(model_path)
         self.model, self.meta = export.load_model(self.path)
         self.model = self.model.double()
-        self.cfg = TrainConfig.from_dict(self.meta["training"]["config"], source=f"{self.path} metadata")
+        recorded = dict(self.meta["training"]["config"])
+        if isinstance(recorded.get("name"), str) and plain_name_problem(recorded["name"]) is not None:
+            recorded["name"] = "model"  # trained before names had to be plain; the name only labels figures here
+        self.cfg = TrainConfig.from_dict(recorded, source=f"{self.path} metadata")
         self.chain = chain_from_metadata(self.meta["robot"])
         self.sampler = Sampler(self.cfg, self.chain, dtype=torch.float64)
         self.runtime = osmc.Coordinates.load(str(self.path)) if hasattr(osmc, "Coordinates") else None
@@ -108,12 +112,69 @@ def deviation_stats(angles: np.ndarray) -> dict[str, float]:
     }
 
 
-def evaluate(model_path: str | Path, out_dir: str | Path | None = None, samples: int | None = None, figures: bool = True, update_model: bool = True) -> dict[str, Any]:
-    """Evaluate, write evaluation.json + figures beside the model, and merge the numbers into its metadata."""
+def figure_names(out: Path, count: int) -> list[Path]:
+    """Where the figures of an evaluation written to ``out`` go: beside it, ``angles.png`` and
+    ``isolines.png`` (2 joints) or ``selfmotion.png`` (3 joints) for ``evaluation.json`` — the layout
+    of a training output —, ``<stem>.angles.png`` etc. for any other name."""
+    names = ["angles.png"] + (["isolines.png"] if count == 2 else ["selfmotion.png"] if count == 3 else [])
+    prefix = "" if out.name == "evaluation.json" else f"{out.stem}."
+    return [out.with_name(prefix + n) for n in names]
+
+
+def _evaluation_samples(path: Path) -> int | None:
+    """The ``samples`` of an evaluation file the trainer wrote, or None if ``path`` is not one."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or not isinstance(data.get("sets"), dict):
+        return None
+    samples = data.get("samples")
+    return samples if isinstance(samples, int) and not isinstance(samples, bool) else None
+
+
+def check_evaluation_target(out: Path, model: Path, samples: int | None = None, force: bool = False) -> None:
+    """Refuse (ConfigError) writing an evaluation to ``out`` when it would replace the model or its
+    URDF (never allowed), something that is not a regular file, or — without ``force`` — a file that
+    is not an evaluation or an evaluation made with more samples than this one."""
+    meta = export.read_metadata(model)
+    count = samples or int(meta["training"]["config"].get("eval_samples", 10000))
+    inputs = [model]
+    if meta.get("robot", {}).get("kind") == "spatial":
+        inputs.append(resolve_path(meta["robot"]["urdf"]))
+    dof = len(meta["domain"]["q_min"]) if isinstance(meta.get("domain"), dict) else 0
+    for target in [out, *figure_names(out, dof)]:
+        if any(target.resolve() == Path(i).resolve() for i in inputs):
+            raise ConfigError(f"--out '{out}': '{target}' is an input of this evaluation (the model or its URDF); choose another file")
+        if target.is_symlink() or (target.exists() and not target.is_file()):
+            raise ConfigError(f"--out '{out}': '{target}' exists and is not a regular file")
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        raise ConfigError(f"--out '{out}': the folder '{parent}' does not exist")
+    if force or not out.exists():
+        return
+    previous = _evaluation_samples(out)
+    if previous is None:
+        raise ConfigError(f"--out '{out}' exists and is not an evaluation written by the trainer; choose another file or pass --force")
+    if previous > count:
+        raise ConfigError(f"--out '{out}' holds an evaluation on {previous} samples per set; this one would use only {count} "
+                          f"(--samples {previous} to redo it, another --out, or --force to replace it)")
+
+
+def evaluate(model_path: str | Path, out: str | Path | None = None, samples: int | None = None, figures: bool = True,
+             update_model: bool = False, force: bool = False) -> dict[str, Any]:
+    """Evaluate the model at ``model_path`` and return the numbers. The model is only read, and nothing is
+    written unless ``out`` is given: then the evaluation goes to that JSON file and its figures beside it
+    (:func:`figure_names`), each file replaced atomically, after :func:`check_evaluation_target` (which
+    ``force`` relaxes). ``update_model`` (the trainer, on its own fresh output) also merges the numbers
+    into the model's metadata, rewriting the file atomically with its tensors unchanged."""
     ev = Evaluator(model_path)
-    out = Path(out_dir) if out_dir is not None else ev.path.parent
-    out.mkdir(parents=True, exist_ok=True)
+    out_path = None if out is None else Path(out)
+    if out_path is not None:
+        check_evaluation_target(out_path, ev.path, samples, force)
     cfg, count = ev.cfg, samples or ev.cfg.eval_samples
+    if count <= 0:
+        raise ConfigError(f"samples must be positive (got {count})")
     q_all = ev.sampler.configurations(count, derive_seed(cfg.seed, STREAM_EVAL, 0), threshold=0.0, use_region=False)
     q_train = ev.sampler.configurations(count, derive_seed(cfg.seed, STREAM_EVAL, 1))
     sets = {"all": ev.angles(q_all), "training": ev.angles(q_train)}
@@ -141,32 +202,32 @@ def evaluate(model_path: str | Path, out_dir: str | Path | None = None, samples:
         entry["degenerate"] = bool(res["vanishing"].any())
     # The model's domain is the training distribution: a vanishing row there makes it degenerate.
     result["degenerate"] = result["sets"]["training"]["degenerate"]
-    if figures:
-        result["figures"] = make_figures(ev, sets, out)
-    (out / "evaluation.json").write_text(json.dumps(result, indent=2) + "\n")
+    if out_path is not None:
+        if figures:
+            result["figures"] = [p.name for p in make_figures(ev, sets, out_path)]
+        write_text(out_path, json.dumps(result, indent=2) + "\n")
     if update_model:
         keep = ("task_vs_self_motion", "task_vs_self_motion_thesis", "self_motion_vs_self_motion", "self_motion_vs_self_motion_thesis", "loss", "degenerate")
         summary = {k: {f: v[f] for f in keep if f in v} for k, v in result["sets"].items()}
         summary["degenerate"] = result["degenerate"]
-        export.update_training_metadata(ev.path, export.load_model(ev.path)[0], {"evaluation": summary}, cfg.export_dtype)
+        export.update_training_metadata(ev.path, {"evaluation": summary})
     return result
 
 
-def make_figures(ev: Evaluator, sets: dict[str, dict[str, np.ndarray]], out: Path) -> list[str]:
+def make_figures(ev: Evaluator, sets: dict[str, dict[str, np.ndarray]], out: Path) -> list[Path]:
+    """The figures of an evaluation written to ``out`` (:func:`figure_names`); returns their paths."""
     cfg, n = ev.cfg, ev.chain.dof
     name = f"{cfg.name}: {n}-DoF, task {cfg.task}, metric {cfg.metric}"
-    files = ["angles.png"]
+    files = figure_names(out, n)
     plots.angle_histogram(
         {"all samples (threshold 0)": sets["all"]["task"], "training region": sets["training"]["task"]},
-        out / "angles.png",
+        files[0],
         f"{name}\nangles between rows of J and N",
     )
     if n == 2:
-        files.append("isolines.png")
-        isolines(ev, out / "isolines.png", name)
+        isolines(ev, files[1], name)
     elif n == 3:
-        files.append("selfmotion.png")
-        self_motion_picture(ev, out / "selfmotion.png", name)
+        self_motion_picture(ev, files[1], name)
     return files
 
 

@@ -14,8 +14,9 @@ from typing import Any
 import numpy as np
 import torch
 from safetensors import safe_open
-from safetensors.numpy import save_file
+from safetensors.numpy import load_file, save_file
 
+from .files import atomic_write
 from .model import CoordinateMLP
 
 FORMAT_VERSION = 1
@@ -92,7 +93,7 @@ def save_model(path: str | Path, model: CoordinateMLP, metadata: dict[str, Any],
     for i, layer in enumerate(model.layers):
         tensors[f"layers.{i}.weight"] = layer.weight.detach().cpu().numpy().astype(np_dtype)
         tensors[f"layers.{i}.bias"] = layer.bias.detach().cpu().numpy().astype(np_dtype)
-    save_file(tensors, str(path), metadata={"osmc": json.dumps(metadata, allow_nan=False)})
+    atomic_write(path, lambda tmp: save_file(tensors, str(tmp), metadata={"osmc": json.dumps(metadata, allow_nan=False)}))
 
 
 def read_metadata(path: str | Path) -> dict[str, Any]:
@@ -133,8 +134,10 @@ def load_model(path: str | Path) -> tuple[CoordinateMLP, dict[str, Any]]:
     return model, meta
 
 
-def update_training_metadata(path: str | Path, model: CoordinateMLP, extra: dict[str, Any], dtype: str) -> None:
-    """Re-export with ``extra`` merged into the training record (e.g. the evaluation numbers)."""
+def update_training_metadata(path: str | Path, extra: dict[str, Any]) -> None:
+    """Merge ``extra`` into the training record (e.g. the evaluation numbers), rewriting the file
+    atomically with its tensors as they are (dtype and values unchanged)."""
     meta = read_metadata(path)
     meta["training"].update(extra)
-    save_model(path, model, meta, dtype)
+    tensors = load_file(str(path))
+    atomic_write(path, lambda tmp: save_file(tensors, str(tmp), metadata={"osmc": json.dumps(meta, allow_nan=False)}))

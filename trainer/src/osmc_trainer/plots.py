@@ -12,6 +12,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .files import atomic_write  # noqa: E402
+
+
+def _save(fig: Any, path: str | Path) -> None:
+    """PNG, written atomically (a reader sees the old figure or the new one)."""
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+
 
 def loss_curves(rows: list[dict[str, Any]], path: str | Path, title: str) -> None:
     steps = [r["step"] for r in rows]
@@ -24,7 +31,7 @@ def loss_curves(rows: list[dict[str, Any]], path: str | Path, title: str) -> Non
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    _save(fig, path)
     plt.close(fig)
 
 
@@ -42,7 +49,7 @@ def angle_histogram(sets: dict[str, np.ndarray], path: str | Path, title: str) -
     ax.set_title(title)
     ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    _save(fig, path)
     plt.close(fig)
 
 
@@ -61,7 +68,7 @@ def isolines_2dof(grid: np.ndarray, x: np.ndarray, xi: np.ndarray, deviation: np
     ax.legend(loc="upper right", fontsize=8, framealpha=0.9)
     ax.set_aspect("equal")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    _save(fig, path)
     plt.close(fig)
 
 
@@ -76,5 +83,5 @@ def scatter_3d(points: np.ndarray, colour: np.ndarray, path: str | Path, title: 
     ax.set_zlabel("q₃ [rad]")
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    _save(fig, path)
     plt.close(fig)
