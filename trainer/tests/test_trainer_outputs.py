@@ -19,9 +19,9 @@ from pathlib import Path
 import pytest
 
 from osmc_trainer.config import ConfigError, TrainConfig
-from osmc_trainer.outdir import MANIFEST, check_target, output_problem
 
 ROOT = Path(__file__).resolve().parents[2]
+MANIFEST = "manifest.json"  # outdir.MANIFEST, the mark of a training output
 M1 = ROOT / "trainer" / "configs" / "m1_2dof_x_identity.toml"
 TINY = ["--set", "epochs=1", "--set", "steps_per_epoch=2", "--set", "samples_per_epoch=50", "--set", "val_samples=20",
         "--set", "threads=1", "--set", "compile=off", "--quiet"]
@@ -117,6 +117,8 @@ def test_a_config_name_must_be_a_plain_name(tmp_path, name):
 
 
 def test_previous_outputs_are_recognised_exactly(tmp_path):
+    from osmc_trainer.outdir import check_target, output_problem
+
     # an output of today's trainer: the manifest and only the names the trainer writes
     good = tmp_path / "good"
     good.mkdir()
@@ -233,10 +235,14 @@ def test_evaluate_out_refuses_the_model_itself_and_foreign_files(f64_model, tmp_
 
 
 @pytest.mark.parametrize("samples", ["0", "-5", "ten"])
-def test_evaluate_refuses_a_sample_count_that_is_not_positive(samples):
-    res = _cli("evaluate", ROOT / "models" / "m1_2dof_x_identity", "--samples", samples, "--no-figures")
+def test_evaluate_refuses_a_sample_count_that_is_not_positive(tmp_path, samples):
+    m = tmp_path / "m1"
+    shutil.copytree(ROOT / "models" / "m1_2dof_x_identity", m)  # a copy: an evaluate that writes must not reach the repo
+    before = _digest(m)
+    res = _cli("evaluate", m, "--samples", samples, "--no-figures")
     assert res.returncode == 2, res.stderr
     assert "--samples" in res.stderr
+    assert _digest(m) == before
 
 
 # -------------------------------------------------------------------------------------------- signals

@@ -91,8 +91,8 @@ def main(argv: list[str] | None = None) -> int:
         command = args.command
         if args.command == "train":
             cfg = TrainConfig.load(args.config, args.overrides)  # refuse bad configs before importing osmc/torch
-            from .data import repo_root, resolve_path
             from .outdir import Staging, check_target
+            from .paths import repo_root, resolve_path
 
             out = Path(args.out) if args.out else repo_root() / "out" / cfg.name
             inputs = [Path(args.config), resolve_path(cfg.urdf)]
@@ -114,13 +114,15 @@ def main(argv: list[str] | None = None) -> int:
         elif args.command == "summary":
             print(summary_table([Path(d) for d in args.dirs]))
         else:
-            from .evaluate import check_evaluation_target, evaluate
+            from .outdir import check_evaluation_target
 
             model = _model_file(args.model)
             _check_model(model)
             target = None if args.out is None else Path(args.out)
             if target is not None:
-                check_evaluation_target(target, model, args.samples, args.force)
+                check_evaluation_target(target, model, args.samples, args.force)  # before importing torch
+            from .evaluate import evaluate
+
             _print_eval(evaluate(model, out=target, samples=args.samples, figures=not args.no_figures, force=args.force))
     except ConfigError as e:
         print(f"error: {e}", file=sys.stderr)

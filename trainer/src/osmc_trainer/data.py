@@ -16,21 +16,10 @@ import torch
 import osmc
 
 from .config import ConfigError, TrainConfig
+from .paths import repo_root, resolve_path  # noqa: F401 - re-exported
 
 #: Streams of the per-epoch sampler seeds, so training, validation and evaluation never share draws.
 STREAM_TRAIN, STREAM_VAL, STREAM_EVAL = 0, 1, 2
-
-
-def repo_root() -> Path:
-    """The repository root (trainer/src/osmc_trainer/data.py → three levels up from trainer/)."""
-    return Path(__file__).resolve().parents[3]
-
-
-def resolve_path(path: str) -> Path:
-    p = Path(path)
-    if p.is_absolute() or p.exists():
-        return p
-    return repo_root() / p
 
 
 def load_chain(cfg: TrainConfig) -> osmc.PlanarChain | osmc.SpatialChain:

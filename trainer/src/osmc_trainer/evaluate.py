@@ -29,6 +29,7 @@ from . import export, plots
 from .config import ConfigError, TrainConfig, plain_name_problem, task_letters
 from .data import STREAM_EVAL, Sampler, derive_seed, resolve_path
 from .files import write_text
+from .outdir import check_evaluation_target, figure_names
 from .loss import angles_deg, per_sample_loss, self_cosines, task_cosines
 
 #: A row of N at a sample is vanishing when its A-norm is below this fraction of the row's median
@@ -110,55 +111,6 @@ def deviation_stats(angles: np.ndarray) -> dict[str, float]:
         "fraction_within_5deg": float((dev <= 5.0).mean()),
         "pairs": int(dev.size),
     }
-
-
-def figure_names(out: Path, count: int) -> list[Path]:
-    """Where the figures of an evaluation written to ``out`` go: beside it, ``angles.png`` and
-    ``isolines.png`` (2 joints) or ``selfmotion.png`` (3 joints) for ``evaluation.json`` — the layout
-    of a training output —, ``<stem>.angles.png`` etc. for any other name."""
-    names = ["angles.png"] + (["isolines.png"] if count == 2 else ["selfmotion.png"] if count == 3 else [])
-    prefix = "" if out.name == "evaluation.json" else f"{out.stem}."
-    return [out.with_name(prefix + n) for n in names]
-
-
-def _evaluation_samples(path: Path) -> int | None:
-    """The ``samples`` of an evaluation file the trainer wrote, or None if ``path`` is not one."""
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    if not isinstance(data, dict) or not isinstance(data.get("sets"), dict):
-        return None
-    samples = data.get("samples")
-    return samples if isinstance(samples, int) and not isinstance(samples, bool) else None
-
-
-def check_evaluation_target(out: Path, model: Path, samples: int | None = None, force: bool = False) -> None:
-    """Refuse (ConfigError) writing an evaluation to ``out`` when it would replace the model or its
-    URDF (never allowed), something that is not a regular file, or — without ``force`` — a file that
-    is not an evaluation or an evaluation made with more samples than this one."""
-    meta = export.read_metadata(model)
-    count = samples or int(meta["training"]["config"].get("eval_samples", 10000))
-    inputs = [model]
-    if meta.get("robot", {}).get("kind") == "spatial":
-        inputs.append(resolve_path(meta["robot"]["urdf"]))
-    dof = len(meta["domain"]["q_min"]) if isinstance(meta.get("domain"), dict) else 0
-    for target in [out, *figure_names(out, dof)]:
-        if any(target.resolve() == Path(i).resolve() for i in inputs):
-            raise ConfigError(f"--out '{out}': '{target}' is an input of this evaluation (the model or its URDF); choose another file")
-        if target.is_symlink() or (target.exists() and not target.is_file()):
-            raise ConfigError(f"--out '{out}': '{target}' exists and is not a regular file")
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise ConfigError(f"--out '{out}': the folder '{parent}' does not exist")
-    if force or not out.exists():
-        return
-    previous = _evaluation_samples(out)
-    if previous is None:
-        raise ConfigError(f"--out '{out}' exists and is not an evaluation written by the trainer; choose another file or pass --force")
-    if previous > count:
-        raise ConfigError(f"--out '{out}' holds an evaluation on {previous} samples per set; this one would use only {count} "
-                          f"(--samples {previous} to redo it, another --out, or --force to replace it)")
 
 
 def evaluate(model_path: str | Path, out: str | Path | None = None, samples: int | None = None, figures: bool = True,

@@ -32,6 +32,7 @@ from pathlib import Path
 
 from . import signals
 from .config import ConfigError
+from .paths import resolve_path
 from .files import dir_mode, write_text
 
 INCOMPLETE_SUFFIX = ".incomplete"
@@ -66,19 +67,25 @@ def _entries(d: Path) -> list[Path]:
         raise ConfigError(f"'{d}' cannot be listed: {e.strerror}") from e
 
 
-def _has_training_record(model: Path) -> bool:
-    """Whether a safetensors file's header metadata holds the trainer's ``osmc`` training record
-    (read from the header only: 8 bytes of length, then JSON)."""
+def model_metadata(model: Path) -> dict | None:
+    """The ``osmc`` metadata of a safetensors file, read from its header only (8 bytes of length, then
+    JSON; no torch needed), or None if it has none or is no safetensors file."""
     try:
         with model.open("rb") as f:
             (size,) = struct.unpack("<Q", f.read(8))
             if size > 100_000_000:
-                return False
+                return None
             header = json.loads(f.read(size))
         meta = json.loads(header["__metadata__"]["osmc"])
-        return isinstance(meta, dict) and isinstance(meta.get("training"), dict)
     except (OSError, ValueError, KeyError, TypeError, struct.error):
-        return False
+        return None
+    return meta if isinstance(meta, dict) else None
+
+
+def _has_training_record(model: Path) -> bool:
+    """Whether a safetensors file's metadata holds the trainer's training record."""
+    meta = model_metadata(model)
+    return meta is not None and isinstance(meta.get("training"), dict)
 
 
 def output_problem(d: Path, names: Iterable[str] = OUTPUT_NAMES, marker: str | None = None) -> str | None:
@@ -225,3 +232,57 @@ class Staging:
             self.left = self.incomplete
         except OSError:
             self.left = self.tmp if self.tmp.exists() else None
+
+
+# ------------------------------------------------------------------ evaluations (evaluate --out)
+
+
+def figure_names(out: Path, count: int) -> list[Path]:
+    """Where the figures of an evaluation written to ``out`` go: beside it, ``angles.png`` and
+    ``isolines.png`` (2 joints) or ``selfmotion.png`` (3 joints) for ``evaluation.json`` — the layout
+    of a training output —, ``<stem>.angles.png`` etc. for any other name."""
+    names = ["angles.png"] + (["isolines.png"] if count == 2 else ["selfmotion.png"] if count == 3 else [])
+    prefix = "" if out.name == "evaluation.json" else f"{out.stem}."
+    return [out.with_name(prefix + n) for n in names]
+
+
+def _evaluation_samples(path: Path) -> int | None:
+    """The ``samples`` of an evaluation file the trainer wrote, or None if ``path`` is not one."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or not isinstance(data.get("sets"), dict):
+        return None
+    samples = data.get("samples")
+    return samples if isinstance(samples, int) and not isinstance(samples, bool) else None
+
+
+def check_evaluation_target(out: Path, model: Path, samples: int | None = None, force: bool = False) -> None:
+    """Refuse (ConfigError) writing an evaluation to ``out`` when it would replace the model or its
+    URDF (never allowed), something that is not a regular file, or — without ``force`` — a file that
+    is not an evaluation or an evaluation made with more samples than this one."""
+    meta = model_metadata(model)
+    if meta is None:
+        raise ConfigError(f"model '{model}' has no readable osmc metadata")
+    count = samples or int(meta["training"]["config"].get("eval_samples", 10000))
+    inputs = [model]
+    if meta.get("robot", {}).get("kind") == "spatial":
+        inputs.append(resolve_path(meta["robot"]["urdf"]))
+    dof = len(meta["domain"]["q_min"]) if isinstance(meta.get("domain"), dict) else 0
+    for target in [out, *figure_names(out, dof)]:
+        if any(target.resolve() == Path(i).resolve() for i in inputs):
+            raise ConfigError(f"--out '{out}': '{target}' is an input of this evaluation (the model or its URDF); choose another file")
+        if target.is_symlink() or (target.exists() and not target.is_file()):
+            raise ConfigError(f"--out '{out}': '{target}' exists and is not a regular file")
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        raise ConfigError(f"--out '{out}': the folder '{parent}' does not exist")
+    if force or not out.exists():
+        return
+    previous = _evaluation_samples(out)
+    if previous is None:
+        raise ConfigError(f"--out '{out}' exists and is not an evaluation written by the trainer; choose another file or pass --force")
+    if previous > count:
+        raise ConfigError(f"--out '{out}' holds an evaluation on {previous} samples per set; this one would use only {count} "
+                          f"(--samples {previous} to redo it, another --out, or --force to replace it)")
