@@ -343,3 +343,17 @@ def test_bare_words_still_set_string_keys(tmp_path):
     assert (cfg.task, cfg.residual, cfg.tip) == ("phi", "l2", "link2")
     with pytest.raises(ConfigError, match="several lines"):
         TrainConfig.load(_config(tmp_path), ["epochs=1\nlr = 5"])
+
+
+def test_out_is_never_the_working_directory_or_the_root(tmp_path, monkeypatch):
+    from osmc_trainer.outdir import check_target
+
+    work = tmp_path / "w" / "sub"
+    work.mkdir(parents=True)
+    monkeypatch.chdir(work)
+    for out in (".", "..", str(tmp_path / "w"), str(work)):
+        with pytest.raises(ConfigError, match="working directory"):
+            check_target(Path(out), force=True)
+    with pytest.raises(ConfigError, match="names no folder"):
+        check_target(Path("/"), force=True)
+    check_target(Path("../other"))  # a sibling is fine

@@ -56,6 +56,11 @@ def _real(p: Path) -> Path:
     return Path(os.path.realpath(p.parent)) / p.name
 
 
+def _named(out: Path) -> Path:
+    """``out`` itself, or its absolute form where it ends in ``.`` or ``..`` (which have no name of their own)."""
+    return Path(os.path.abspath(out)) if out.name in ("", ".", "..") else out
+
+
 def _contains(outer: Path, inner: Path) -> bool:
     return inner == outer or outer in inner.parents
 
@@ -120,6 +125,8 @@ def check_target(out: Path, inputs: Iterable[Path] = (), force: bool = False) ->
     """Refuse (ConfigError) an output that would replace an input of the run, or — without ``force``
     — anything but an absent path, an empty directory or a previous trainer output; also a target
     that is not a directory or whose parent is a file."""
+    if not Path(os.path.abspath(out)).name:
+        raise ConfigError(f"--out '{out}' names no folder (the root of the file system)")
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out '{out}' exists and is not a directory")
     for parent in out.absolute().parents:
@@ -127,9 +134,13 @@ def check_target(out: Path, inputs: Iterable[Path] = (), force: bool = False) ->
             if not parent.is_dir():
                 raise ConfigError(f"--out '{out}': '{parent}' exists and is not a directory")
             break
+    out = _named(out)
     incomplete = out.with_name(out.name + INCOMPLETE_SUFFIX)
     for target in (out, incomplete):
         real = _real(target)
+        if _contains(real, Path(os.path.realpath(os.getcwd()))):
+            raise ConfigError(f"--out '{out}': '{target}' is or contains the working directory; a run never replaces it "
+                              f"(choose another --out)")
         for inp in inputs:
             if _contains(real, Path(os.path.realpath(inp))):
                 what = "is" if real == Path(os.path.realpath(inp)) else "contains"
@@ -167,6 +178,7 @@ class Staging:
     """``with Staging(out) as tmp:`` write into ``tmp``; on success it replaces ``out``."""
 
     def __init__(self, out: Path, inputs: Iterable[Path] = (), force: bool = False) -> None:
+        out = _named(out)
         check_target(out, inputs, force)
         self.out, self.inputs, self.force = out, list(inputs), force
         self.incomplete = out.with_name(out.name + INCOMPLETE_SUFFIX)
