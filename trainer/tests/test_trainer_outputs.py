@@ -357,3 +357,13 @@ def test_out_is_never_the_working_directory_or_the_root(tmp_path, monkeypatch):
     with pytest.raises(ConfigError, match="names no folder"):
         check_target(Path("/"), force=True)
     check_target(Path("../other"))  # a sibling is fine
+
+
+def test_main_in_process_gives_the_callers_signal_handlers_back(tmp_path, capsys):
+    from osmc_trainer.cli import main
+
+    handled = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+    before = {s: signal.getsignal(s) for s in handled}
+    assert main(["train", str(tmp_path / "missing.toml")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert {s: signal.getsignal(s) for s in handled} == before

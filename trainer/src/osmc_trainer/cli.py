@@ -82,7 +82,14 @@ def _check_model(path: Path) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    signals.install()  # SIGTERM and SIGHUP end a run like Ctrl-C (an inherited SIG_IGN is kept)
+    replaced = signals.install()  # SIGTERM and SIGHUP end a run like Ctrl-C (an inherited SIG_IGN is kept)
+    try:
+        return _main(argv)
+    finally:
+        signals.restore(replaced)  # only where main() installed them (not under python -m, see __main__)
+
+
+def _main(argv: list[str] | None) -> int:
     staging = None
     out: Path | None = None
     command = None

@@ -41,15 +41,34 @@ def _handler(signum: int, frame: object) -> None:
     raise Interrupted(signum)
 
 
-def install() -> None:
-    """Handle SIGINT, SIGTERM and SIGHUP as :class:`Interrupted`, except those inherited as ignored."""
+def install() -> dict[int, object]:
+    """Handle SIGINT, SIGTERM and SIGHUP as :class:`Interrupted`, except those inherited as ignored and
+    those already handled so; returns the handlers replaced, for :func:`restore`."""
+    replaced: dict[int, object] = {}
     for sig in HANDLED:
         try:
-            if signal.getsignal(sig) == signal.SIG_IGN:
+            current = signal.getsignal(sig)
+            if current == signal.SIG_IGN or current is _handler:
                 continue
             signal.signal(sig, _handler)
+            replaced[sig] = current
         except (ValueError, OSError):  # not the main thread, or a platform without the signal
             pass
+    return replaced
+
+
+def restore(replaced: dict[int, object]) -> None:
+    """Put back the handlers :func:`install` replaced (a caller of ``cli.main`` in its own process gets
+    its signals back, and no longer held)."""
+    global _deferring, _pending
+    if not replaced:
+        return
+    for sig, handler in replaced.items():
+        try:
+            signal.signal(sig, handler)
+        except (ValueError, OSError, TypeError):
+            pass
+    _deferring, _pending = False, None
 
 
 def exit_code(exc: KeyboardInterrupt) -> int:
