@@ -98,7 +98,7 @@ def test_independent_damping_design(setup):
         f = -k * e - D @ (Ja @ qd)
         np.testing.assert_allclose(tau, Ja.T @ f + arm.gravity_torques(q), atol=LAW_TOL, rtol=0)
         np.testing.assert_array_equal(generic.step(q, qd, np.concatenate([x_d, xi_d]))[0], tau)
-    with pytest.raises(osmc.OsmcValueError, match=r"damping_design: unknown damping design \"block\""):
+    with pytest.raises(osmc.OsmcValueError, match=r"damping_design: unknown damping_design \"block\"; known: augmented, independent"):
         osmc.AugmentedImpedance(arm, xi, 1.0, damping_design="block")
     with pytest.raises(osmc.OsmcValueError, match="does not take damping_design.*augmented_impedance"):
         osmc.Controller("augmented_feedforward", arm, coords=xi, stiffness=1.0, damping_design="independent")
@@ -229,7 +229,7 @@ def test_a_python_loop_drives_a_controller(setup):
 
 def test_controller_errors(setup, tmp_path):
     arm, xi, _ = setup
-    with pytest.raises(osmc.OsmcValueError, match=r"stiffness: expected shape \(3,\), got \(2,\)"):
+    with pytest.raises(osmc.OsmcValueError, match=r"stiffness: expected 3, got 2"):
         osmc.AugmentedImpedance(arm, xi, [1.0, 2.0])
     with pytest.raises(osmc.OsmcValueError, match=r"stiffness\[1\]"):
         osmc.AugmentedImpedance(arm, xi, [1.0, -2.0, 1.0])

@@ -530,12 +530,12 @@ def test_bad_arguments_are_refused_by_name(panda):
     subset = osmc.Coordinates.analytic("joint_subset", panda, joints=[2], task="pose")
     with pytest.raises(ValueError, match=r'projection: unknown projection "sideways"'):
         osmc.Controller("projected_osmc", panda, coords=swivel, stiffness=100.0, projection="sideways")
-    with pytest.raises(ValueError, match=r"projection: nullspace: does not take projection.*projected_osmc"):
+    with pytest.raises(ValueError, match=r"projection: nullspace does not take projection.*projected_osmc"):
         osmc.Controller(
             "nullspace", panda, coords=subset, stiffness=100.0, joint_stiffness=10.0,
             joint_damping=2.0, projection="on",
         )
-    with pytest.raises(ValueError, match=r"compensate_velocity: augmented_feedforward: does not take compensate_velocity"):
+    with pytest.raises(ValueError, match=r"compensate_velocity: augmented_feedforward does not take compensate_velocity"):
         osmc.Controller(
             "augmented_feedforward", panda, coords=swivel, stiffness=100.0, compensate_velocity=True
         )

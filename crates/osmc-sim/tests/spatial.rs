@@ -388,16 +388,19 @@ fn a_pose_initial_state_is_reached_by_inverse_kinematics() {
 /// controllers that take it; a bad value naming the accepted ones.
 #[test]
 fn controller_options_are_checked_against_the_registration() {
+    // A key the controller does not declare is refused when the file is read, a bad value
+    // when the run is built.
     let err = |controller: &str| -> String {
-        let sc = Scenario::from_str_in(
+        match Scenario::from_str_in(
             &panda_text(TIP, controller, Q0, ""),
             "test.toml",
             &scenarios(),
-        )
-        .expect("parses");
-        run_scenario(&sc, &RunOptions::default())
-            .expect_err("refused")
-            .to_string()
+        ) {
+            Err(e) => e.to_string(),
+            Ok(sc) => run_scenario(&sc, &RunOptions::default())
+                .expect_err("refused")
+                .to_string(),
+        }
     };
     let e = err(&format!("{NULLSPACE}\nprojection = \"on\""));
     assert!(

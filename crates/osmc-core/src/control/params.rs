@@ -650,7 +650,7 @@ fn unknown(reg: &Registration, key: &str) -> OsmcError {
         )
     } else {
         format!(
-            "{} does not take it (the controllers that do: {}; {} takes {takes})",
+            "{} does not take {key} (the controllers that do: {}; {} takes {takes})",
             reg.name,
             takers.join(", "),
             reg.name
