@@ -1,10 +1,10 @@
 //! Spatial-chain kinematics and dynamics on the shipped 7-DoF arms (Franka Panda, xArm7):
 //! frame pose, frame Jacobian, mass matrix (CRBA, and the body-Jacobian route it replaced as
 //! the baseline), Coriolis matrix, gravity, RNEA
-//! and forward dynamics (issue goals: M ≤ 0.5 µs, RNEA ≤ 0.3 µs). Pinocchio's figures for
+//! and forward dynamics (goals: M ≤ 0.5 µs, RNEA ≤ 0.3 µs). Pinocchio's figures for
 //! the same arms come from `benches/python/bench_spatial.py`, run beside this one. Also the
 //! full augmented impedance step on the Panda with the shipped pose model
-//! (`models/panda_pose_inverse_mass`, 6-D pose task, r = 1; issue goal ≤ 20 µs), with the
+//! (`models/panda_pose_inverse_mass`, 6-D pose task, r = 1; goal ≤ 20 µs), with the
 //! network in f64 and in f32, beside the bare φ + N of the same network.
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};

@@ -2,7 +2,7 @@
 """One N(q) of the shipped 3-DoF model 5 (3→512→256→2) through Python: osmc in f64 and in
 f32 (``Coordinates.load(..., precision="f32")``) against a NumPy transcription of the same
 network (φ and N by the chain rule) in float32 and float64, in the same process. The ratio
-NumPy float32 / osmc is the real-time issue's figure (goal ≥ 5×).
+NumPy float32 / osmc is the figure with a real-time goal (≥ 5×).
 
 Each figure is the median over ``--repeats`` rounds of ``--calls`` calls (µs per call).
 

@@ -1,4 +1,4 @@
-"""Issue 11 in the trainer: an interrupted training leaves --out as it was and its partial
+"""Reliability of the trainer: an interrupted training leaves --out as it was and its partial
 outputs visibly incomplete; bad input (a file as --out, a non-UTF-8 config, lr_final > lr,
 a NaN model to evaluate) exits 2 with a clear message."""
 

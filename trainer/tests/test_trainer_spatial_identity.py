@@ -1,5 +1,5 @@
-"""The trainer on a spatial chain with the kinematic metric A = I (issue 13, item 5: metric I and
-M⁻¹): the Panda's pose task trains, the model records metric "identity", and the evaluation's
+"""The trainer on a spatial chain with the kinematic metric A = I (both metrics, I and M⁻¹, are
+trained for spatial arms): the Panda's pose task trains, the model records metric "identity", and the evaluation's
 headline angle is the one in the metric I, recomputed here from osmc's J and N."""
 
 import json

@@ -1,6 +1,6 @@
 //! Many runs of one scenario from different initial configurations: `osmc sweep` and
 //! `osmc.simulate_many`. This is how the decoupling is measured across a model's domain
-//! instead of on one schedule (issue 14, item 4).
+//! instead of on one schedule.
 //!
 //! Each run is the scenario as written with `initial.q0` replaced, integrated by the same
 //! loop as `osmc simulate` with no log and no kept samples (memory per run is the metrics).

@@ -1,6 +1,6 @@
 //! `coordinates.precision = "mixed"` and `"f32"`: the demo (experiment (d) on model 5,
 //! feed-forward with prefilter, continuous RK4 at 1 kHz for 30 s) with the network's
-//! derivatives in f32 and φ in f64 ("mixed") stays within the real-time issue's 1e-6 rad of
+//! derivatives in f32 and φ in f64 ("mixed") stays within the real-time goal's 1e-6 rad of
 //! the f64 trajectory; all in f32 ("f32") it does not, by the measured cause below;
 //! analytic coordinates refuse both.
 //!
@@ -11,7 +11,7 @@
 use osmc_sim::{RunOptions, Scenario, run_scenario};
 use std::path::Path;
 
-/// The real-time issue's bound on the demo trajectory with f32 derivatives (measured
+/// The real-time goal's bound on the demo trajectory with f32 derivatives (measured
 /// 3.0e-7 rad with φ in f64).
 const MIXED_TRAJECTORY_TOL: f64 = 1e-6;
 /// Regression guard for the all-f32 mode: 3× its measured 1.6e-5 rad (not the target).

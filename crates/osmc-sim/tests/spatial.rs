@@ -17,7 +17,7 @@ use osmc_sim::{RunOptions, RunResult, Scenario, run_scenario};
 /// The Panda scenario shipped for the null-space baseline.
 const PANDA: &str = "g_panda_nullspace_elbow.toml";
 /// Peak end-effector position deviation (m) per radian of joint reconfiguration accepted
-/// while the projector moves ξ = q₃ (the planar baseline of issue 8 reaches ~1e-2 m/rad).
+/// while the projector moves ξ = q₃ (the planar null-space baseline reaches ~1e-2 m/rad).
 const MAX_DEVIATION_PER_RAD: f64 = 0.02;
 /// The fraction of each ξ jump the projector must have covered by the next one (its
 /// projected joint spring converges slowly: the null-space inertia of q₃ is large).

@@ -13,7 +13,7 @@ const OSMC: &str = "g_panda_osmc_elbow.toml";
 /// Peak end-effector position deviation (m) per radian of joint reconfiguration accepted in
 /// the first ξ jump of the OSMC impedance run (full run measured 6.5e-3 m/rad: the fit error
 /// of the learned ξ, median 0.9° in the M⁻¹ metric, leaks into the task; the projector's run
-/// reaches 2.5e-5 m/rad — issue 13's target of "within 2×" is not met by the impedance).
+/// reaches 2.5e-5 m/rad — the target of "within 2×" of the projector is not met by the impedance).
 const MAX_DEVIATION_PER_RAD: f64 = 0.02;
 /// The same for augmented feed-forward with the prefilter (measured 2.7e-12 m/rad: the
 /// feed-forward along the smooth ξ trajectory cancels the coupling the fit leaves).
