@@ -1,7 +1,7 @@
 //! The MLP coordinate runtime (thesis eq. 5.5) at the thesis's network sizes: φ, φ + N,
 //! Ṅq̇, φ + N + Ṅ(q, q̇) in one sweep (`phi_n_rate`), and in the same run a roofline — the
 //! bare layer products each evaluation performs (same shapes, buffers and kernels: the panel
-//! kernel of `coords/mlp/panel.rs` for forward sweeps, faer for the reverse sweep's products),
+//! kernel of `coords/mlp/panel/` for forward sweeps, faer for the reverse sweep's products),
 //! without tanh, bias, derivative factors or bookkeeping. The ratio evaluation / roofline is
 //! the runtime's overhead (goal ≤ 1.5). `faer_…` is the same forward products through faer's
 //! matrix product, what the sweeps used before the panel kernel. For the 3-512-256-2 network

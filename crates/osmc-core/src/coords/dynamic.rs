@@ -39,7 +39,7 @@ pub enum Coordinates {
     MlpF32(Arc<Mlp>),
     /// [`Coordinates::MlpF32`] with φ in f64 ([`Coordinates::in_mixed`]): N and the
     /// derivatives from the f32 sweeps, φ from the same f32 weights widened exactly, in the
-    /// same pass over W (`mlp/panel.rs`), as the f64 network computes it. Why: an f32 φ moves
+    /// same pass over W (`mlp/panel/mixed.rs`), as the f64 network computes it. Why: an f32 φ moves
     /// the equilibrium φ(q) = ξ_d by its rounding over σ_min(N) — 1.6·10⁻⁵ rad on the demo —
     /// while derivatives rounded to f32 only perturb the torque (3·10⁻⁷ rad). The widening
     /// costs ≈ 8 µs per evaluation of the 512 × 256 layer (benches/BASELINES.md).

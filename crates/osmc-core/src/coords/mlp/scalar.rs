@@ -76,7 +76,7 @@ pub struct Params<T> {
     /// W_lᵀ, shape in_l × out_l, column-major (i.e. W_l row-major): the same numbers in the
     /// other layout, see [`Params::op`].
     pub(super) transposed: Vec<Mat<T>>,
-    /// W_l packed in panels for the skinny products of the sweeps (`panel.rs`).
+    /// W_l packed in panels for the skinny products of the sweeps (`panel/`).
     pub(super) packed: Vec<PackedLayer<T>>,
     /// b_l, length out_l.
     pub(super) biases: Vec<Vec<T>>,
