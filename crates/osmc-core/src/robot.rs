@@ -261,7 +261,7 @@ impl RobotData for Workspace {
     }
 }
 
-/// A task resolved against the planar pose layout (x, y, φ), for the planar-only helpers.
+/// A task resolved against the planar pose layout (x, y, φ), for the planar-only functions.
 pub(crate) fn planar_task_rows(task: &Task) -> Result<TaskRows> {
     let mut rows = [0; MAX_TASK_DIM];
     for (i, &axis) in task.axes().iter().enumerate() {

@@ -154,7 +154,7 @@ fn closed_forms_stay_orthogonal_on_a_placed_chain() {
     }
 }
 
-/// N(q) of any coordinates as a fresh matrix (test helper).
+/// N(q) of any coordinates as a fresh matrix (for the tests).
 trait CloneJacobian {
     fn clone_jacobian(&self, q: &[f64]) -> DMatrix<f64>;
 }

@@ -1,4 +1,4 @@
-//! Closed-loop diagnostics and design helpers of osmc-core for Python: the eq. 6.5
+//! Closed-loop diagnostics and design functions of osmc-core for Python: the eq. 6.5
 //! task-acceleration decomposition, σ_min of a (augmented) Jacobian, and the null-space
 //! baseline's joint impedance from damping ratios — the same functions the simulator logs
 //! with.

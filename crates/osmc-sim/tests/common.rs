@@ -1,4 +1,4 @@
-//! Helpers shared by the integration tests.
+//! Shared fixtures of the integration tests.
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};

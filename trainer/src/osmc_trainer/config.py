@@ -265,7 +265,7 @@ class TrainConfig:
         Path(path).write_text(self.to_toml())
 
 
-# ---------------------------------------------------------------------- helpers
+# ---------------------------------------------------------------------- utilities
 #: Linux's CPU topology; a parameter of physical_cores() so that tests can give a fake one.
 SYSFS_CPU = Path("/sys/devices/system/cpu")
 

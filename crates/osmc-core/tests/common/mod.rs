@@ -1,4 +1,4 @@
-//! Shared helpers of the osmc-core integration tests: seeded random chains and states,
+//! Shared fixtures of the osmc-core integration tests: seeded random chains and states,
 //! and central finite differences.
 #![allow(dead_code)]
 

@@ -1,4 +1,4 @@
-//! Shared helpers of the control_* integration tests: seeded random states, a
+//! Shared fixtures of the control_* integration tests: seeded random states, a
 //! finite-difference check of any `SelfMotionCoordinates`, and a small RK4 for the
 //! closed loop plant + controller.
 #![allow(dead_code)]
