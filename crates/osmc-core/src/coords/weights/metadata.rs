@@ -1,12 +1,12 @@
 //! The JSON document under the metadata key `"osmc"`: parsing and validating it (known
 //! version, activation and metric; a valid robot and task with m < n).
 
-use super::super::domain::Domain;
-use super::super::mlp::Normalisation;
-use super::super::tensors::weights_err;
 use super::robot::{Metric, RobotParams, RobotRecord, SpatialRobot};
 use super::{FORMAT_VERSION, METADATA_KEY};
 use crate::chain::PlanarChain;
+use crate::coords::domain::Domain;
+use crate::coords::mlp::Normalisation;
+use crate::coords::tensors::weights_err;
 use crate::error::Result;
 use crate::task::Task;
 use serde::{Deserialize, Serialize};

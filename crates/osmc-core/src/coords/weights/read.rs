@@ -1,10 +1,10 @@
 //! Reading a weight file: the safetensors container, its tensor names, dtypes and shapes,
 //! checked against the metadata, into an [`Mlp`].
 
-use super::super::mlp::Mlp;
-use super::super::tensors::{RawLayer, Values, shape_str, weights_err};
 use super::METADATA_KEY;
 use super::metadata::ModelMetadata;
+use crate::coords::mlp::Mlp;
+use crate::coords::tensors::{RawLayer, Values, shape_str, weights_err};
 use crate::error::{OsmcError, Result};
 use safetensors::{Dtype, SafeTensorError, SafeTensors, tensor::TensorView};
 use std::collections::BTreeSet;

@@ -1,8 +1,8 @@
 //! The robot a model belongs to, as its weight file records it: the orthogonality metric,
 //! a planar chain by its parameters or a spatial chain by its URDF record.
 
-use super::super::tensors::weights_err;
 use crate::chain::{Link, PlanarChain};
+use crate::coords::tensors::weights_err;
 use crate::error::Result;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;

@@ -1,11 +1,11 @@
 //! Writing a weight file: the network's layers as F64 tensors and the metadata as JSON,
 //! checked by reading the result back.
 
-use super::super::mlp::Mlp;
-use super::super::tensors::weights_err;
 use super::METADATA_KEY;
 use super::metadata::ModelMetadata;
 use super::read::load_weights_from_bytes;
+use crate::coords::mlp::Mlp;
+use crate::coords::tensors::weights_err;
 use crate::error::{OsmcError, Result};
 use safetensors::{Dtype, tensor::TensorView};
 use std::collections::HashMap;
