@@ -1,13 +1,19 @@
 #!/usr/bin/env bash
 # Runs every test of osmc from a fresh clone: sets up what is needed (scripts/setup.sh),
-# then clippy with warnings denied, the Rust tests (cargo test) and the Python suites (pytest: bindings against NumPy
-# references and Pinocchio, stubs, the trainer, end-to-end).
+# then the formatting check, clippy and rustdoc with warnings denied, the Rust tests (cargo test)
+# and the Python suites (pytest: bindings against NumPy references and Pinocchio, stubs, the
+# trainer, end-to-end).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
+echo "== cargo fmt --check ==" >&2
+cargo fmt --all --check
 # Warnings are errors (missing docs included, #![warn(missing_docs)] on the library crates).
 echo "== cargo clippy ==" >&2
 PYO3_PYTHON="$(pwd)/.venv/bin/python" cargo clippy --workspace --all-targets -- -D warnings
+# Doc comments too: broken intra-doc links and malformed docs fail (own crates only, no deps' docs).
+echo "== cargo doc ==" >&2
+PYO3_PYTHON="$(pwd)/.venv/bin/python" RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps
 echo "== cargo test ==" >&2
 cargo test --workspace --exclude osmc-py
 export OSMC_WHEEL=$(cat .venv/.osmc-wheel)
