@@ -24,11 +24,13 @@
 
 pub mod batch;
 pub mod chain;
+// `control::registry::BuildFns`'s doc links the crate-private `build_fns!` macro; the
+// module is being reworked elsewhere, so the link is tolerated here until it is fixed there.
+#[allow(rustdoc::private_intra_doc_links)]
 pub mod control;
 pub mod coords;
 pub mod dynamics;
 pub mod error;
-/// Where exact orthogonal self-motion coordinates exist: the twist of span(A Jᵀ) (Frobenius).
 pub mod integrability;
 pub mod kinematics;
 pub(crate) mod linalg;

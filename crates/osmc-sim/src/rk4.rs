@@ -1,5 +1,5 @@
 //! Classical fixed-step fourth-order Runge–Kutta (thesis §6.2 uses "an explicit fourth-order
-//! Runge-Kutta method [26]"), allocation-free after construction.
+//! Runge-Kutta method \[26\]"), allocation-free after construction.
 //!
 //! One step of ẏ = F(t, y) with step h:
 //! k₁ = F(t, y), k₂ = F(t + h/2, y + h/2 k₁), k₃ = F(t + h/2, y + h/2 k₂), k₄ = F(t + h, y + h k₃),

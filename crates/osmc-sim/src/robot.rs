@@ -1,5 +1,5 @@
 //! The robots a scenario can simulate: what the loop needs beyond osmc-core's
-//! [`RobotModel`] (forward dynamics, energies, the points the 3-D scene draws, analytic
+//! [`RobotModel`](osmc_core::RobotModel) (forward dynamics, energies, the points the 3-D scene draws, analytic
 //! coordinates and trained models), delegated to osmc-core for [`PlanarChain`] and
 //! [`SpatialChain`]. The loop ([`crate::closed_loop::ClosedLoop`]) and the build step are
 //! written once against [`SimRobot`]; `run.rs` picks the type once, from `robot.kind`.

@@ -2,7 +2,7 @@
 //! Jacobian J (the quantity that decides whether a configuration is (near) singular, thesis
 //! ch. 5.2, eq. 5.12) or the augmented J_a = [J; N] of the controllers. Every caller (the
 //! controllers, the sampler, the domain check, the batch and Python calls) ends in
-//! [`gram_min_eigenvalue`].
+//! `gram_min_eigenvalue`.
 //!
 //! Only σ_min is needed, not U or V, so instead of a full SVD we use the m × m Gram matrix
 //! G = A Aᵀ, whose eigenvalues are the squared singular values: σ_min = √λ_min(A Aᵀ). Note
@@ -85,7 +85,7 @@ pub fn task_min_singular_value(full: &DMatrix<f64>, task: &Task) -> Result<f64> 
 }
 
 /// σ_min of the rows `task` selects from any robot's pose Jacobian (`pose_dim` × n),
-/// without allocating for m ≤ 3 ([`sigma_min`] on a selected copy beyond).
+/// without allocating for m ≤ 3 (`sigma_min` on a selected copy beyond).
 pub fn pose_rows_min_singular_value(
     full: &DMatrix<f64>,
     task: &impl crate::robot::TaskSpace,

@@ -6,7 +6,7 @@
 //! * from the body Jacobians at the centres of mass (Jv,ᵢ, Jω,ᵢ, world frame; Siciliano et
 //!   al., *Robotics*, §7.2): M = Σ mᵢ Jv,ᵢᵀ Jv,ᵢ + Jω,ᵢᵀ Iᵢ Jω,ᵢ,
 //!   C = Σ mᵢ Jv,ᵢᵀ J̇v,ᵢ + Jω,ᵢᵀ (Iᵢ J̇ω,ᵢ + Bᵢ Jω,ᵢ) with
-//!   Bᵢ = ½([ωᵢ]× Iᵢ − Iᵢ [ωᵢ]× − [Iᵢ ωᵢ]×), g = −Σ mᵢ Jv,ᵢᵀ g₀. This C is the one of the
+//!   Bᵢ = ½(\[ωᵢ\]× Iᵢ − Iᵢ \[ωᵢ\]× − \[Iᵢ ωᵢ\]×), g = −Σ mᵢ Jv,ᵢᵀ g₀. This C is the one of the
 //!   Christoffel symbols of M, Cᵢⱼ = Σₖ ½(∂ₖMᵢⱼ + ∂ⱼMᵢₖ − ∂ᵢMⱼₖ) q̇ₖ (Echeandia & Wensing,
 //!   2021; the planar chain's and Pinocchio's convention), so Ṁ = C + Cᵀ exactly;
 //!   (M this way, O(n³), is the CRBA's second route: [`mass_matrix_body_jacobians`]);

@@ -1,7 +1,7 @@
 //! Kinematics of a spatial serial chain, all in the world frame.
 //!
 //! Body frames: Tᵢ = Tᵢ₋₁ · originᵢ · motionᵢ(qᵢ), motion a rotation
-//! R = 1 + sin q [a]× + (1 − cos q) [a]×² (Rodrigues) or a translation q a. With zᵢ the
+//! R = 1 + sin q \[a\]× + (1 − cos q) \[a\]×² (Rodrigues) or a translation q a. With zᵢ the
 //! world axis and oᵢ the frame origin, column j of the Jacobian of a point p carried by
 //! body i ≥ j is
 //!

@@ -11,7 +11,7 @@
 //! tensor (URDF's R = Rz(yaw) Ry(pitch) Rx(roll)). Joint limits where given (not for
 //! `continuous`). Gravity is (0, 0, −[`STANDARD_GRAVITY`]) in the root frame.
 //!
-//! Refused with an [`OsmcError::Urdf`] naming the element: `floating` or `planar` joints
+//! Refused with an [`OsmcError::Urdf`](crate::OsmcError::Urdf) naming the element: `floating` or `planar` joints
 //! on the path, a zero axis, non-finite numbers, a negative mass, no moving joint, a tip
 //! that is not a link, several leaves and no tip given, loops, duplicate names.
 

@@ -52,6 +52,9 @@ enum Command {
         #[arg(long)]
         model: Option<PathBuf>,
         /// Write the MCAP log here (default: <scenario name>.mcap in the current directory).
+        // The doc comment is also clap's help text, printed as written: rustdoc must not read
+        // `<scenario name>` as an HTML tag.
+        #[allow(rustdoc::invalid_html_tags)]
         #[arg(long)]
         out: Option<PathBuf>,
         /// Do not write a log.
