@@ -24,9 +24,6 @@
 
 pub mod batch;
 pub mod chain;
-// `control::registry::BuildFns`'s doc links the crate-private `build_fns!` macro; the
-// module is being reworked elsewhere, so the link is tolerated here until it is fixed there.
-#[allow(rustdoc::private_intra_doc_links)]
 pub mod control;
 pub mod coords;
 pub mod dynamics;

@@ -436,7 +436,14 @@ fn build<R: RobotModel>(
     let m = task.dim();
     let joints = posture_joints(n, coords, p)?;
     let (ks, zs) = (p.numbers(&STIFFNESS)?, p.numbers(&DAMPING_RATIO)?);
-    let joint = match (given_joint_impedance(p)?, p.numbers_opt(&JOINT_GAINS_AT)?) {
+    let given = given_joint_impedance(p)?;
+    if given.is_some() && p.given(&JOINT_GAINS_AT) {
+        return Err(crate::error::OsmcError::Missing {
+            what: "joint_gains_at".into(),
+            reason: "give either it or joint_stiffness and joint_damping".into(),
+        });
+    }
+    let joint = match (given, p.numbers_opt(&JOINT_GAINS_AT)?) {
         (Some(j), _) => j,
         (None, Some(q0)) => joint_impedance_from_ratios(chain, q0, &joints, &ks[m..], &zs[m..])?,
         (None, None) => {

@@ -319,6 +319,7 @@ pub struct Context<'a> {
 pub struct Params {
     controller: &'static str,
     values: Vec<(&'static str, Option<Value>)>,
+    given: Vec<&'static str>,
 }
 
 impl Params {
@@ -331,6 +332,11 @@ impl Params {
                 what: format!("{} parameter {}", self.controller, p.name),
                 reason: "read but not declared in the controller's registration".into(),
             })
+    }
+
+    /// Whether the front end gave `p` (or a part of it), rather than its default.
+    pub fn given(&self, p: &Param) -> bool {
+        self.given.contains(&p.name)
     }
 
     /// The numbers of a numeric parameter (its declared shape's length), `None` if absent.
@@ -508,9 +514,12 @@ pub fn resolve(
         };
         values.push((p.name, value));
     }
+    let mut names: Vec<&'static str> = given.iter().map(|g| g.0.name).collect();
+    names.dedup();
     Ok(Params {
         controller: reg.name,
         values,
+        given: names,
     })
 }
 
@@ -551,7 +560,14 @@ fn default_value(
 fn convert(p: &Param, key: &str, v: &RawValue, len: usize, n: usize) -> Result<Value> {
     let wrong = |got: &str| OsmcError::Missing {
         what: key.into(),
-        reason: format!("expected {}, got {got}", p.shape.describe()),
+        reason: if p.shape.is_numeric() {
+            format!(
+                "expected a number or a list of numbers ({}), got {got}",
+                p.shape.describe()
+            )
+        } else {
+            format!("expected {}, got {got}", p.shape.describe())
+        },
     };
     match (p.shape, v) {
         (s, RawValue::Number(x)) if s.is_numeric() => {

@@ -75,7 +75,7 @@ pub type BuildFn<R> = fn(&R, Option<&Coordinates>, &Task, &Params) -> Result<Box
 
 /// A controller's constructor for every robot-model type the registry serves: one field
 /// per [`RegistryRobot`] implementation, all filled from the controller's one generic
-/// `build::<R>` by [`build_fns!`]. Adding a robot model adds a field here, a line in the
+/// `build::<R>` by the crate-private `build_fns!` macro. Adding a robot model adds a field here, a line in the
 /// macro and its `RegistryRobot` implementation; no controller file changes.
 #[derive(Debug, Clone, Copy)]
 pub struct BuildFns {

@@ -30,6 +30,7 @@ __all__ = [
     "PlanarChain",
     "LOG_FIELDS",
     "__version__",
+    "controller_parameters",
     "controllers",
     "integrability",
     "nullspace_joint_impedance",
