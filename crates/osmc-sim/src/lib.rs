@@ -23,6 +23,7 @@
 
 pub mod build;
 pub mod closed_loop;
+pub mod coupling;
 mod domain_watch;
 pub mod error;
 pub mod fields;

@@ -1,6 +1,6 @@
 //! Many runs of one scenario from different initial configurations: `osmc sweep` and
 //! `osmc.simulate_many`. This is how the decoupling is measured across a model's domain
-//! instead of on one schedule (issue 14, item 4).
+//! instead of on one schedule.
 //!
 //! Each run is the scenario as written with `initial.q0` replaced, integrated by the same
 //! loop as `osmc simulate` with no log and no kept samples (memory per run is the metrics).
@@ -22,9 +22,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
 
-/// Joint travel (rad) below which a ξ-only phase is no reconfiguration, so it gives no
-/// per-radian coupling (the ratio would be noise over nothing).
-pub const MIN_TRAVEL_RAD: f64 = 0.05;
+pub use crate::coupling::MIN_TRAVEL_RAD;
 
 /// Options of a sweep.
 #[derive(Debug, Clone, Default)]
@@ -58,7 +56,7 @@ pub struct SweepRow {
     pub q0: Vec<f64>,
     /// Why the run stopped early (None: it ran to the end).
     pub failure: Option<String>,
-    /// max over ξ-only phases of peak ‖x − x_set‖ / joint travel (m or rad per rad);
+    /// The run's [`coupling_per_rad`](crate::coupling::coupling_per_rad) (m or rad per rad);
     /// NaN when no ξ-only phase moved the joints by [`MIN_TRAVEL_RAD`].
     pub coupling_per_rad: f64,
     /// max peak ‖x − x_set‖ over the ξ-only phases.
@@ -76,17 +74,11 @@ pub struct SweepRow {
 
 impl SweepRow {
     fn from_metrics(q0: Vec<f64>, m: &Metrics, failure: Option<&SimError>) -> Self {
-        let mut per_rad = f64::NAN;
+        let per_rad = crate::coupling::coupling_per_rad(&m.phases).unwrap_or(f64::NAN);
         let (mut dev_x, mut dev_xi, mut settle) = (0.0_f64, 0.0_f64, 0.0_f64);
         for p in &m.phases {
             match p.kind {
-                PhaseKind::SelfOnly => {
-                    dev_x = dev_x.max(p.peak_task_deviation);
-                    if p.joint_travel > MIN_TRAVEL_RAD {
-                        let v = p.peak_task_deviation / p.joint_travel;
-                        per_rad = if per_rad.is_nan() { v } else { per_rad.max(v) };
-                    }
-                }
+                PhaseKind::SelfOnly => dev_x = dev_x.max(p.peak_task_deviation),
                 PhaseKind::TaskOnly => dev_xi = dev_xi.max(p.peak_self_deviation),
                 _ => {}
             }

@@ -13,6 +13,8 @@ Example:
 """
 
 from osmc._osmc import (
+    COUPLING_MIN_TRAVEL_RAD,
+    LOG_FIELDS,
     AugmentedImpedance,
     AugmentedResolver,
     Controller,
@@ -30,9 +32,9 @@ from osmc._osmc import (
     PseudoInverseResolver,
     SpatialChain,
     TaskImpedance,
-    LOG_FIELDS,
     __version__,
     controllers,
+    coupling_per_rad,
     integrability,
     nullspace_joint_impedance,
     sigma_min,
@@ -59,9 +61,11 @@ __all__ = [
     "PseudoInverseResolver",
     "SpatialChain",
     "TaskImpedance",
+    "COUPLING_MIN_TRAVEL_RAD",
     "LOG_FIELDS",
     "__version__",
     "controllers",
+    "coupling_per_rad",
     "integrability",
     "nullspace_joint_impedance",
     "sigma_min",

@@ -1,5 +1,6 @@
 """Type stubs of the compiled module ``osmc._osmc`` (checked by ``python -m mypy.stubtest``)."""
 
+from collections.abc import Mapping, Sequence
 from os import PathLike
 from typing import Any, TypeAlias, final
 
@@ -27,9 +28,11 @@ __all__ = [
     "OsmcSamplingError",
     "OsmcValueError",
     "PlanarChain",
+    "COUPLING_MIN_TRAVEL_RAD",
     "LOG_FIELDS",
     "__version__",
     "controllers",
+    "coupling_per_rad",
     "integrability",
     "nullspace_joint_impedance",
     "sigma_min",
@@ -40,6 +43,8 @@ __all__ = [
 
 __version__: str
 LOG_FIELDS: list[str]
+#: Joint travel (rad) a ξ-only phase must exceed to count in ``coupling_per_rad``.
+COUPLING_MIN_TRAVEL_RAD: float
 
 class OsmcError(Exception):
     """Base class of every error raised by osmc."""
@@ -326,6 +331,9 @@ def simulate(
     out: str | PathLike[str] | None = None,
     duration: float | None = None,
 ) -> dict[str, Any]: ...
+def coupling_per_rad(metrics: Mapping[str, Any] | Sequence[Mapping[str, Any]]) -> float | None:
+    """Max over the ``self_only`` phases of ``peak_task_deviation / joint_travel`` (phases whose
+    joints travelled at most ``COUPLING_MIN_TRAVEL_RAD`` skipped); None when no phase counts."""
 def simulate_many(
     scenario: str | PathLike[str],
     q0: ArrayLike | None = None,
