@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -20,7 +19,7 @@ ROOT = Path(__file__).resolve().parent.parent
 SCRIPT = ROOT / "scripts" / "reproduce.py"
 SECTIONS = ("Training", "Kinematic decoupling", "Dynamic decoupling", "Feed-forward", "null-space projection", "Square tracing", "Performance",
             "Thesis figures of chapters 5 and 6")
-#: Figures of scripts/report_figures.py: each has a row and a caption carrying its thesis number.
+#: Figures of scripts/report/figures.py: each has a row and a caption carrying its thesis number.
 THESIS_FIGURES = ("Fig. 5.4", "Fig. 6.3(b)", "Fig. 6.5", "Fig. 6.6", "Fig. 6.7", "Fig. A.4", "Table 6.2", "Fig. 6.12", "Fig. A.7")
 #: A hang guard only: the run takes ~10 s of CPU, but the shared 2-core VM is often loaded 6-fold.
 TIMEOUT_S = 300
@@ -69,7 +68,7 @@ def test_fast_report_on_tiny_inputs(tmp_path: Path) -> None:
     assert re.search(r"ζ=0\.7: ([0-9.]+|[0-9.]+·10\^-?\d+) m", row), row
     # The energy row of the passive run carries a finite number.
     assert re.search(r"max abs\(E − E\(0\)\) over the run \| .* \| [0-9.·^\-]+ J", report), report
-    # The thesis figures of report_figures.py: a row and a captioned figure each, no failed part.
+    # The thesis figures of report/figures.py: a row and a captioned figure each, no failed part.
     for label in THESIS_FIGURES:
         assert re.search(rf"(?m)^\| {re.escape(label)}", report), f"no row for {label}"
         assert re.search(rf"(?m)^\*{re.escape(label)}", report), f"no figure caption for {label}"
