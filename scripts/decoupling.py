@@ -12,8 +12,9 @@ threshold and task region, stored in the model file), and an interleaved schedul
   configurations* the OSMC run reached at the end of each ξ phase — both controllers make the same
   reconfiguration.
 
-The measure is the peak task deviation per radian of joint reconfiguration in the ξ-only phases
-(max over phases of peak ‖x − x_set‖ / ‖q(end) − q(start)‖), and the ratio OSMC / projector.
+The measure is the coupling per radian (`osmc.coupling_per_rad`: max over the ξ-only phases of
+peak ‖x − x_set‖ / ‖q(end) − q(start)‖, phases moving at most `osmc.COUPLING_MIN_TRAVEL_RAD`
+skipped), and the ratio OSMC / projector.
 
 Per radian the coupling still grows with the joint speed (J̇q̇ and C q̇ are quadratic in q̇), and at
 equal nominal stiffness (K = 5 on ξ and on the joints) the OSMC run moves several times faster: the
@@ -25,12 +26,11 @@ speed in the ξ phases (the headline: the same reconfiguration at the same speed
 A third, control run separates the two sources of the OSMC coupling: the fit error (J M⁻¹ Nᵀη ≠ 0
 because the learned N is not exactly orthogonal) and the path (J̇q̇ − J M⁻¹ C q̇ along the joint
 motion the ξ controller makes, which no controller of the form Jᵀf + τ_self + g removes). It
-repeats the speed-matched OSMC run with **exact orthogonality**: the same controller's torque with
-the part of Nᵀη that reaches the task removed, τ − Jᵀ Λ J M⁻¹ Nᵀη (Λ = (J M⁻¹ Jᵀ)⁻¹), so that
-J M⁻¹ τ_self = 0 exactly while the self-motion command is otherwise the learned one. It is
-integrated here (RK4 at the scenario's step, the controller evaluated at every stage, as the
-simulator does) because that torque is a diagnostic, not a controller the simulator offers. If
-its ratio is close to the OSMC one, the coupling left is the path's, not the coordinates'.
+repeats the speed-matched OSMC schedule with **exact orthogonality**: the library's projected
+OSMC (`projected_osmc` with `projection = "on"`, eq. 7.5), whose ξ torque is the learned Nᵀη with
+the part that reaches the task removed, P Nᵀη = Nᵀη − Jᵀ Λ J M⁻¹ Nᵀη (Λ = (J M⁻¹ Jᵀ)⁻¹), so that
+J M⁻¹ τ_self = 0 exactly (its D_ξ is designed on the ξ inertia after projection). If its ratio
+is close to the OSMC one, the coupling left is the path's, not the coordinates'.
 
     python scripts/decoupling.py models/m5_3dof_x_inverse_mass/model.safetensors --trials 20 --seed 1
 
@@ -54,8 +54,6 @@ ROOT = Path(__file__).resolve().parent.parent
 #: The gains and timing of `b_interleaved_3dof_zeta07` / `e_nullspace_interleaved_3dof`.
 STIFFNESS_X, STIFFNESS_XI, ZETA = 50.0, 5.0, 0.7
 PHASE_S = 3.0
-#: Joint motion (rad) below which a phase is not a reconfiguration (the ratio is undefined).
-MIN_MOTION_RAD = 0.05
 
 
 @dataclass
@@ -88,8 +86,11 @@ class Trial:
 DAMPING_DESIGN = ["augmented"]
 
 
-def scenario_text(name: str, urdf: Path, task: str, coordinates: str, controller: str, q0, schedule: list[str], stiffness_xi: float = STIFFNESS_XI) -> str:
+def scenario_text(name: str, urdf: Path, task: str, coordinates: str, controller: str, q0, schedule: list[str],
+                  stiffness_xi: float = STIFFNESS_XI) -> str:
     design = [f'damping_design = "{DAMPING_DESIGN[0]}"'] if controller == "augmented_impedance" else []
+    if controller == "projected_osmc":
+        design = ['projection = "on"']
     return "\n".join([
         f'name = "{name}"', 'description = "decoupling check"', f"duration = {5 * PHASE_S + 1.0}", "step = 0.001",
         "[robot]", f'urdf = "{urdf}"', f'task = "{task}"',
@@ -102,18 +103,8 @@ def scenario_text(name: str, urdf: Path, task: str, coordinates: str, controller
 
 
 def per_rad(run: dict) -> float | None:
-    """max over ξ-only phases of peak task deviation / joint distance travelled in the phase."""
-    t, q = run["arrays"]["t"][:, 0], run["arrays"]["q"]
-    best = None
-    for p in run["metrics"]["phases"]:
-        if p["kind"] != "self_only":
-            continue
-        i0, i1 = int(np.searchsorted(t, p["start"])), min(int(np.searchsorted(t, p["end"])) - 1, len(t) - 1)
-        d = float(np.linalg.norm(q[i1] - q[i0]))
-        if d > MIN_MOTION_RAD:
-            v = p["peak_task_deviation"] / d
-            best = v if best is None else max(best, v)
-    return best
+    """The run's coupling per radian (`osmc.coupling_per_rad` of its metrics)."""
+    return osmc.coupling_per_rad(run["metrics"])
 
 
 def peak_speed(run: dict) -> float:
@@ -132,83 +123,8 @@ def q_at(run: dict, time: float) -> np.ndarray:
     return run["arrays"]["q"][min(int(np.searchsorted(t, time)), len(t) - 1)]
 
 
-def task_axes(task: str) -> list[int]:
-    """Indices into forward_kinematics's (x, y, φ) of a task string such as "x", "yx" or "xyphi"."""
-    out, rest = [], task
-    while rest:
-        for name, i in (("phi", 2), ("x", 0), ("y", 1)):
-            if rest.startswith(name):
-                out.append(i)
-                rest = rest[len(name):]
-                break
-        else:
-            raise ValueError(f"task {task!r}: expected an ordered subset of x, y, phi")
-    return out
-
-
-def exact_orthogonality_per_rad(coords: osmc.Coordinates, chain: osmc.PlanarChain, q0: np.ndarray, dx: float, dxi: np.ndarray, stiffness_xi: float, step: float = 0.001) -> float | None:
-    """Peak task deviation per rad of the OSMC schedule with the fit error projected out of Nᵀη.
-
-    τ = τ_OSMC − Jᵀ Λ J M⁻¹ Nᵀη with η the ξ part of the controller's F_a: J M⁻¹ (τ − g − Jᵀf) = 0.
-    Classic RK4 at `step`, the controller evaluated at every stage (the simulator's continuous mode)."""
-    n, r, task = coords.dof, coords.dim, coords.task
-    ctl = osmc.AugmentedImpedance(chain, coords, [STIFFNESS_X] * (n - r) + [stiffness_xi] * r, ZETA, task=task,
-                                  damping_design=DAMPING_DESIGN[0])
-    axes = task_axes(task)
-    x0, xi0 = np.asarray(chain.forward_kinematics(q0))[axes], coords.phi(q0)
-    t1, t2, t3, t4 = 1.0, 1.0 + PHASE_S, 1.0 + 2 * PHASE_S, 1.0 + 3 * PHASE_S
-    end = t4 + PHASE_S
-
-    def rhs(t: float, y: np.ndarray) -> np.ndarray:
-        q, qd = y[:n], y[n:]
-        x_set = x0 + (dx if t1 <= t < t3 else 0.0)
-        xi_set = xi0 + (dxi if t2 <= t < t4 else 0.0)
-        tau, log = ctl.torque(q, qd, x_set, xi_set)
-        jac, minv = chain.jacobian(q, task), np.linalg.inv(chain.mass_matrix(q))
-        tau_self = coords.jacobian(q).T @ log["f_a"][n - r:]
-        a = jac @ minv
-        tau = tau - jac.T @ np.linalg.solve(a @ jac.T, a @ tau_self)
-        return np.concatenate([qd, chain.forward_dynamics(q, qd, tau)])
-
-    y = np.concatenate([np.asarray(q0, float), np.zeros(n)])
-    steps = int(round(end / step))
-    phases = {(t2, t3, dx): [], (t4, end, 0.0): []}
-    for k in range(steps + 1):
-        t = k * step
-        for (a, b, off), rows in phases.items():
-            if a <= t < b:
-                rows.append((float(np.linalg.norm(np.asarray(chain.forward_kinematics(y[:n]))[axes] - x0 - off)), y[:n].copy()))
-        if k == steps:
-            break
-        y = rk4_step(rhs, t + 0.5 * step * 1e-6, y, step)  # the set point of the step that starts at t
-        if not np.all(np.isfinite(y)):
-            return None
-    return peak_per_rad(phases.values())
-
-
-def rk4_step(rhs, arg, y: np.ndarray, h: float) -> np.ndarray:
-    """One classic RK4 step of y' = rhs(arg, y), the controller evaluated at every stage with the
-    same `arg` (the step's set point): the simulator's continuous mode."""
-    k1 = rhs(arg, y)
-    k2 = rhs(arg, y + 0.5 * h * k1)
-    k3 = rhs(arg, y + 0.5 * h * k2)
-    k4 = rhs(arg, y + h * k3)
-    return y + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-
-
-def peak_per_rad(phases) -> float | None:
-    """max over phases (each a list of (task deviation, q) samples) of the peak deviation over the
-    phase's joint travel; phases that moved less than MIN_MOTION_RAD are skipped."""
-    best = None
-    for rows in phases:
-        d = float(np.linalg.norm(rows[-1][1] - rows[0][1]))
-        if d > MIN_MOTION_RAD:
-            v = max(e for e, _ in rows) / d
-            best = v if best is None else max(best, v)
-    return best
-
-
-def trial(model: Path, coords: osmc.Coordinates, chain: osmc.PlanarChain, q0: np.ndarray, dx: float, dxi: np.ndarray, work: Path, k: int, exact: bool = True) -> Trial | None:
+def trial(model: Path, coords: osmc.Coordinates, chain: osmc.PlanarChain, q0: np.ndarray, dx: float, dxi: np.ndarray, work: Path, k: int,
+          exact: bool = True) -> Trial | None:
     meta = coords.metadata
     urdf_path = ROOT / meta["training"]["config"]["urdf"]
     task = coords.task
@@ -250,8 +166,14 @@ def trial(model: Path, coords: osmc.Coordinates, chain: osmc.PlanarChain, q0: np
     if pa is None or pb is None or pc is None:
         return None
     left = any(not (r["metrics"].get("domain") or {}).get("stayed_inside", True) for r in (a, c))
-    exact = exact_orthogonality_per_rad(coords, chain, q0, dx, dxi, k_match) if exact else None
-    return Trial([float(v) for v in q0], dx, [float(v) for v in dxi], pc, pb, left, pa, k_match, exact)
+    exact_per_rad = None
+    if exact:
+        # The control run: the speed-matched schedule under projected OSMC (exact orthogonality).
+        p = work / f"osmc_exact_{k}.toml"
+        p.write_text(scenario_text(f"osmc_exact_{k}", urdf_path, task, f'model = "{model}"', "projected_osmc", q0, sched, k_match))
+        e = osmc.simulate(str(p))
+        exact_per_rad = None if e["failure"] is not None else per_rad(e)
+    return Trial([float(v) for v in q0], dx, [float(v) for v in dxi], pc, pb, left, pa, k_match, exact_per_rad)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -262,7 +184,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--dx", type=float, default=0.1, help="task jump size (m); the sign is drawn")
     ap.add_argument("--dxi", type=float, default=0.4, help="norm of the ξ jump (ξ units ≈ rad for unit-scaled models)")
     ap.add_argument("--json", type=Path, default=None)
-    ap.add_argument("--no-exact", action="store_true", help="skip the exact-orthogonality control run (≈ 3 s per trial)")
+    ap.add_argument("--no-exact", action="store_true", help="skip the exact-orthogonality control run (projected OSMC)")
     ap.add_argument("--damping-design", choices=["augmented", "independent"], default="augmented",
                     help="the OSMC controller's damping design (eq. 4.28 or 4.20-4.24)")
     args = ap.parse_args(argv)
@@ -281,7 +203,8 @@ def main(argv: list[str] | None = None) -> int:
     lo, hi = np.array(dom["q_min"]), np.array(dom["q_max"])
     inner = list(zip(lo + 0.25 * (hi - lo), hi - 0.25 * (hi - lo)))
     inner_region = None if region is None else [(a + 0.3 * (b - a), b - 0.3 * (b - a)) for a, b in region]
-    starts = np.asarray(chain.sample_configurations(4 * args.trials, coords.task, threshold=max(dom["min_sigma"], 0.2), bounds=inner, region=inner_region, seed=args.seed))
+    starts = np.asarray(chain.sample_configurations(4 * args.trials, coords.task, threshold=max(dom["min_sigma"], 0.2), bounds=inner,
+                                                    region=inner_region, seed=args.seed))
     trials: list[Trial] = []
     with tempfile.TemporaryDirectory(prefix="osmc-decoupling-") as tmp:
         for k, q0 in enumerate(starts):

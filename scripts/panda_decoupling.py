@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """OSMC against the null-space projector on the Panda: the end effector holds its pose while ξ
-moves the elbow (issue 13; the 7-DoF counterpart of scripts/decoupling.py).
+moves the elbow (the 7-DoF counterpart of scripts/decoupling.py).
 
 Each trial starts at a configuration q₀ (the shipped scenario's, then random draws from the middle
 of the pose model's joint box), holds the pose for 1 s, jumps ξ by ±Δξ, and jumps it back after
@@ -12,11 +12,13 @@ of the pose model's joint box), holds the pose for 1 s, jumps ξ by ±Δξ, and 
   held, that is the same configuration;
 * **OSMC, speed-matched**: K_ξ scaled by (v_projector / v_OSMC)² so that both reach the same peak
   joint speed (the coupling of the velocity terms grows with q̇²);
-* **exact orthogonality** (control run): the speed-matched OSMC torque with the part of Nᵀη that
-  reaches the task removed, τ − Jᵀ Λ J M⁻¹ Nᵀη, integrated here with the simulator's continuous RK4.
+* **exact orthogonality** (control run): the speed-matched schedule under the library's projected
+  OSMC (`projected_osmc`, `projection = "on"`, no velocity compensation): the learned Nᵀη with the
+  part that reaches the task removed, Nᵀη − Jᵀ Λ J M⁻¹ Nᵀη.
 
-Measure: peak pose deviation (‖Δp‖ in m and ‖Δθ‖ in rad together, as the simulator's metrics) per
-radian of joint reconfiguration in the ξ phases; the ratio OSMC / projector. Beside it, the eq. 6.5
+Measure: the coupling per radian (`osmc.coupling_per_rad`: peak pose deviation, ‖Δp‖ in m and ‖Δθ‖
+in rad together as the simulator's metrics, per radian of joint reconfiguration in the ξ phases);
+the ratio OSMC / projector. Beside it, the eq. 6.5
 terms of the speed-matched run (peak J M⁻¹ Nᵀη — the fit error — against J̇q̇ and J M⁻¹ C q̇) and
 the twist of span(M⁻¹ Jᵀ) at q₀ (`osmc.integrability`): where that distribution is not
 involutive, exact coordinates do not exist and the fit error has a floor.
@@ -36,8 +38,7 @@ import numpy as np
 
 import osmc
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from decoupling import MIN_MOTION_RAD, peak_per_rad, peak_speed, per_rad, q_at, rk4_step  # noqa: E402
+from decoupling import peak_speed, per_rad, q_at
 
 ROOT = Path(__file__).resolve().parent.parent
 MODEL = ROOT / "models" / "panda_pose_inverse_mass" / "model.safetensors"
@@ -57,6 +58,8 @@ DAMPING_DESIGN = ["independent"]
 
 def scenario(name: str, coords: str, controller: str, q0, schedule: list[str], stiffness_xi: float) -> str:
     design = [f'damping_design = "{DAMPING_DESIGN[0]}"'] if controller == "augmented_impedance" else []
+    if controller == "projected_osmc":
+        design = ['projection = "on"']
     return "\n".join([
         f'name = "{name}"', 'description = "Panda decoupling check"', f"duration = {HOLD_S + 2 * PHASE_S}", f"step = {STEP}",
         "[robot]", 'kind = "spatial"', f'urdf = "{URDF}"', f'tip = "{TIP}"', f'task = "{TASK}"',
@@ -84,46 +87,6 @@ def term_peaks(r: dict) -> dict[str, float]:
     return {f: float(np.linalg.norm(a[f][k], axis=1).max()) for f in ("xdd_err", "xdd_curv", "xdd_cc")}
 
 
-def exact_per_rad(arm, coords, r: dict, q0, stiffness_xi: float) -> float | None:
-    """The OSMC run `r` repeated with τ − Jᵀ Λ J M⁻¹ Nᵀη (its set points), RK4 at every stage."""
-    n = arm.dof
-    ctl = osmc.Controller("augmented_impedance", arm, coords=coords, stiffness=STIFFNESS_X + [stiffness_xi],
-                          damping_ratio=ZETA, task=TASK, damping_design=DAMPING_DESIGN[0])
-    a = r["arrays"]
-    t_log, x_set, xi_set = a["t"][:, 0], a["x_set"], a["xi_set"]
-
-    def rhs(sp: np.ndarray, y: np.ndarray) -> np.ndarray:
-        q, qd = y[:n], y[n:]
-        tau, log = ctl.step(q, qd, sp)
-        jac, mass = np.asarray(arm.jacobian(q, TASK)), np.asarray(arm.mass_matrix(q))
-        tau_self = np.asarray(coords.jacobian(q)).T @ log["f_a"][6:]
-        jm = np.linalg.solve(mass, jac.T).T
-        tau = tau - jac.T @ np.linalg.solve(jm @ jac.T, jm @ tau_self)
-        return np.concatenate([qd, arm.forward_dynamics(q, qd, tau)])
-
-    y = np.concatenate([np.asarray(q0, float), np.zeros(n)])
-    steps = int(round(t_log[-1] / STEP))
-    x0 = np.asarray(arm.frame_pose(q0))
-    phases: dict[int, list[tuple[float, np.ndarray]]] = {0: [], 1: []}
-    sample = 0
-    for k in range(steps + 1):
-        t = k * STEP
-        while sample + 1 < len(t_log) and t_log[sample + 1] <= t + 0.5 * STEP:
-            sample += 1
-        if t >= HOLD_S:
-            pose = np.asarray(arm.frame_pose(y[:n]))
-            dp = np.linalg.norm(pose[:3, 3] - x0[:3, 3])
-            rot = pose[:3, :3] @ x0[:3, :3].T
-            dth = np.arccos(np.clip((np.trace(rot) - 1) / 2, -1, 1))
-            phases[0 if t < HOLD_S + PHASE_S else 1].append((float(np.hypot(dp, dth)), y[:n].copy()))
-        if k == steps:
-            break
-        y = rk4_step(rhs, np.concatenate([x_set[sample], xi_set[sample]]), y, STEP)
-        if not np.all(np.isfinite(y)):
-            return None
-    return peak_per_rad(phases.values())
-
-
 def trial(arm, coords, work: Path, k: int, q0, dxi: float, exact: bool) -> dict:
     model = f'model = "{MODEL}"'
     sched = [f"[[schedule]]\nt = {HOLD_S}\ndxi = [{dxi}]", f"[[schedule]]\nt = {HOLD_S + PHASE_S}\ndxi = [0.0]"]
@@ -131,18 +94,20 @@ def trial(arm, coords, work: Path, k: int, q0, dxi: float, exact: bool) -> dict:
     qa, qb = q_at(a, HOLD_S + PHASE_S - 0.01), q_at(a, HOLD_S + 2 * PHASE_S - 0.01)
     j = PROJECTOR_JOINT - 1
     sched_ns = [f"[[schedule]]\nt = {HOLD_S}\nxi_d = [{float(qa[j])}]", f"[[schedule]]\nt = {HOLD_S + PHASE_S}\nxi_d = [{float(qb[j])}]"]
-    b = run(work, f"projector_{k}", scenario(f"projector_{k}", f'analytic = "joint_subset"\njoints = [{PROJECTOR_JOINT}]', "nullspace", q0, sched_ns, STIFFNESS_XI))
+    joint = f'analytic = "joint_subset"\njoints = [{PROJECTOR_JOINT}]'
+    b = run(work, f"projector_{k}", scenario(f"projector_{k}", joint, "nullspace", q0, sched_ns, STIFFNESS_XI))
     k_match = STIFFNESS_XI * (peak_speed(b) / max(peak_speed(a), 1e-9)) ** 2
     c = run(work, f"matched_{k}", scenario(f"matched_{k}", model, "augmented_impedance", q0, sched, k_match))
     pa, pb, pc = per_rad(a), per_rad(b), per_rad(c)
     if pa is None or pb is None or pc is None:
-        raise RuntimeError(f"trial {k}: a ξ phase moved the joints less than {MIN_MOTION_RAD} rad")
+        raise RuntimeError(f"trial {k}: a ξ phase moved the joints less than {osmc.COUPLING_MIN_TRAVEL_RAD} rad")
     out = {"q0": [float(v) for v in q0], "dxi": dxi, "osmc_per_rad": pa, "projector_per_rad": pb,
            "matched_per_rad": pc, "stiffness_xi_matched": k_match, "ratio_matched": pc / pb, "ratio_equal_gains": pa / pb,
            "terms_matched": term_peaks(c), "twist_q0": osmc.integrability(arm, TASK, configurations=[q0])["max"]}
     if exact:
-        e = exact_per_rad(arm, coords, c, q0, k_match)
-        out |= {"exact_per_rad": e, "ratio_exact": None if e is None else e / pb}
+        e = run(work, f"exact_{k}", scenario(f"exact_{k}", model, "projected_osmc", q0, sched, k_match))
+        pe = per_rad(e)
+        out |= {"exact_per_rad": pe, "ratio_exact": None if pe is None else pe / pb}
     return out
 
 
@@ -151,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--trials", type=int, default=4)
     ap.add_argument("--seed", type=int, default=3)
     ap.add_argument("--dxi", type=float, default=0.5, help="ξ jump (≈ rad of elbow swing; the sign alternates)")
-    ap.add_argument("--no-exact", action="store_true", help="skip the exact-orthogonality control run (≈ 10 s per trial)")
+    ap.add_argument("--no-exact", action="store_true", help="skip the exact-orthogonality control run (projected OSMC)")
     ap.add_argument("--damping-design", choices=["independent", "augmented"], default="independent",
                     help="the OSMC controller's damping design (eq. 4.20-4.24 or 4.27-4.28)")
     ap.add_argument("--json", type=Path, default=None)
@@ -193,7 +158,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{len(rows)} trials: OSMC/projector speed-matched median {summary['ratio_matched']:.1f}, worst {summary['worst_ratio_matched']:.1f}; "
           f"equal gains median {summary['ratio_equal_gains']:.1f}" + (f"; exact orthogonality median {summary['ratio_exact']:.2f}" if ex else ""))
     if args.json:
-        args.json.write_text(json.dumps({"model": str(MODEL.relative_to(ROOT)), "damping_design": args.damping_design, "trials": rows} | summary, indent=2) + "\n")
+        record = {"model": str(MODEL.relative_to(ROOT)), "damping_design": args.damping_design, "trials": rows} | summary
+        args.json.write_text(json.dumps(record, indent=2) + "\n")
     return 0
 
 
