@@ -46,6 +46,8 @@ from typing import Any
 import numpy as np
 
 import osmc
+from osmc import nullspace_tables
+from osmc.nullspace_tables import SUMMARY_KEYS  # noqa: F401 (part of this module's interface)
 
 
 def _find_root() -> Path:
@@ -62,8 +64,6 @@ ROOT = _find_root()
 #: The joint the posture controllers' set point drives (0-based: the elbow joint q₃), as in the
 #: shipped scenario g_panda_nullspace_elbow.
 POSTURE_JOINT = 2
-#: Joint motion (rad) below which a swing is no reconfiguration (the per-radian ratio is undefined).
-MIN_MOTION_RAD = 0.05
 #: Speed and motion matching of the swing: relative tolerance and at most this many reruns.
 MATCH_TOL, MATCH_ITERATIONS = 0.03, 4
 #: Self-motion jump of the swing and goal experiments (rad of the chart: q₃, ψ or the learned ξ).
@@ -264,7 +264,7 @@ def run_sim(robot: Robot, case: ControllerCase, q0: np.ndarray, experiment: str,
         "[coordinates]", scenario_coordinates(robot, case),
         "[controller]", f'kind = "{case.name}"', f"stiffness_x = {k[:6]}", f"stiffness_xi = {k[6]}",
         f"damping_ratio = {zeta}", *opts,
-        *([f"[prefilter]", f"omega = {prefilter_omega(k_xi)}", f"zeta = {PREFILTER_ZETA}"] if case.style == "feedforward" else []),
+        *(["[prefilter]", f"omega = {prefilter_omega(k_xi)}", f"zeta = {PREFILTER_ZETA}"] if case.style == "feedforward" else []),
         "[initial]", f"q0 = {[float(v) for v in q0]}",
         # Every step (as the MuJoCo loop records): peaks of 1-ms events need it.
         "[log]", f"every = {STEP}", "scene = false",
@@ -358,22 +358,21 @@ def task_deviation(arm: osmc.SpatialChain, q: np.ndarray, q_ref: np.ndarray) -> 
 
 
 def swing_metrics(arm: osmc.SpatialChain, r: Run) -> dict[str, float | None]:
-    """Peak task deviation per radian of joint motion over the two swing phases; peak |q̇|; the
-    joint motion of the first phase."""
-    best, speed, first = None, 0.0, None
+    """The coupling per radian over the two swing phases (``osmc.coupling_per_rad``: peak task
+    deviation over joint motion, phases that barely moved skipped); peak |q̇|; the joint motion of
+    the first phase."""
+    phases, speed, first = [], 0.0, None
     for a, b in ((HOLD, HOLD + PHASE), (HOLD + PHASE, HOLD + 2 * PHASE)):
         k = (r.t >= a) & (r.t < b)
         if not k.any():
             continue
         idx = np.flatnonzero(k)
-        qs = r.q[idx]
         motion = float(np.linalg.norm(r.q[idx[-1]] - r.q[idx[0]]))
         first = motion if first is None else first
         speed = max(speed, float(np.abs(r.qd[idx]).max()))
-        if motion > MIN_MOTION_RAD:
-            v = float(task_deviation(arm, qs, r.q[idx[0]]).max()) / motion
-            best = v if best is None else max(best, v)
-    return {"per_rad": best, "peak_speed": speed, "motion": first}
+        dev = float(task_deviation(arm, r.q[idx], r.q[idx[0]]).max())
+        phases.append({"kind": "self_only", "peak_task_deviation": dev, "joint_travel": motion})
+    return {"per_rad": osmc.coupling_per_rad(phases), "peak_speed": speed, "motion": first}
 
 
 def cycles_metrics(r: Run, q0: np.ndarray) -> dict[str, float | None]:
@@ -556,44 +555,14 @@ def benchmark(robot: str = "panda", plants: Sequence[str] = ("sim", "mujoco"), e
     return rows
 
 
-SUMMARY_KEYS = {"swing": ["per_rad", "peak_speed", "motion"], "cycles": ["xi_drift", "posture_drift"],
-                "goal": ["residual", "energy", "overshoot", "designed_overshoot", "settling"],
-                "contact": ["force", "force_expected", "xi_motion_in_contact"]}
-
-
 def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Median over starts of every metric, per (plant, experiment, controller)."""
-    out = []
-    order = [c.label for c in CONTROLLERS]
-    keys = sorted({(r["plant"], r["experiment"], r["controller"]) for r in rows},
-                  key=lambda k: (EXPERIMENTS.index(k[1]), PLANTS.index(k[0]), order.index(k[2]) if k[2] in order else len(order)))
-    for plant, exp, ctl in keys:
-        sel = [r for r in rows if (r["plant"], r["experiment"], r["controller"]) == (plant, exp, ctl)]
-        s: dict[str, Any] = {"plant": plant, "experiment": exp, "controller": ctl, "runs": len(sel),
-                             "failed": sum(r["failure"] is not None for r in sel)}
-        for k in SUMMARY_KEYS[exp]:
-            v = [r[k] for r in sel if r.get(k) is not None]
-            s[k] = float(np.median(v)) if v else None
-            if k in ("per_rad", "residual", "xi_drift") and v:
-                s[k + "_max"] = float(np.max(v))
-        out.append(s)
-    return out
+    return nullspace_tables.summarise(rows, EXPERIMENTS, PLANTS, [c.label for c in CONTROLLERS])
 
 
 def table(summary: list[dict[str, Any]]) -> str:
     """A Markdown table per experiment."""
-    lines = []
-    for exp in EXPERIMENTS:
-        sel = [s for s in summary if s["experiment"] == exp]
-        if not sel:
-            continue
-        keys = SUMMARY_KEYS[exp]
-        lines += [f"\n**{exp}** (median over starts)\n", "| plant | controller | " + " | ".join(keys) + " | failed |",
-                  "|---" * (len(keys) + 3) + "|"]
-        for s in sel:
-            cells = ["—" if s[k] is None else f"{s[k]:.3g}" for k in keys]
-            lines.append(f"| {s['plant']} | {s['controller']} | " + " | ".join(cells) + f" | {s['failed']}/{s['runs']} |")
-    return "\n".join(lines) + "\n"
+    return nullspace_tables.table(summary, EXPERIMENTS)
 
 
 def main(argv: list[str] | None = None) -> int:
