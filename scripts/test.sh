@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # Runs every test of osmc from a fresh clone: sets up what is needed (scripts/setup.sh),
-# then clippy with warnings denied, the Rust tests (cargo test) and the Python suites (pytest: bindings against NumPy
+# then ruff on the Python code, clippy with warnings denied, the Rust tests (cargo test) and the Python suites (pytest: bindings against NumPy
 # references and Pinocchio, stubs, the trainer, end-to-end).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
+# Lint every Python file (ruff.toml: pyflakes, pycodestyle, sorted imports); seconds.
+echo "== ruff ==" >&2
+.venv/bin/ruff check .
 # Warnings are errors (missing docs included, #![warn(missing_docs)] on the library crates).
 echo "== cargo clippy ==" >&2
 PYO3_PYTHON="$(pwd)/.venv/bin/python" cargo clippy --workspace --all-targets -- -D warnings

@@ -48,8 +48,8 @@ ROOT = Path(__file__).resolve().parents[2]
 if not os.environ.get("PYTHONPATH"):  # an explicit PYTHONPATH chooses the trainer under test
     sys.path.insert(0, str(ROOT / "trainer" / "src"))
 
-from osmc_trainer.loss import orthogonality_loss  # noqa: E402
 from osmc_trainer.data import Batch  # noqa: E402
+from osmc_trainer.loss import orthogonality_loss  # noqa: E402
 from osmc_trainer.model import CoordinateMLP  # noqa: E402
 from osmc_trainer.train import TrainingStep  # noqa: E402
 

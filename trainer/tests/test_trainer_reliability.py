@@ -4,7 +4,6 @@ a NaN model to evaluate) exits 2 with a clear message."""
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import signal
@@ -73,8 +72,8 @@ def test_non_utf8_config_exits_2(tmp_path):
 
 
 def test_evaluate_on_a_nan_model_exits_2(tmp_path):
-    from safetensors.numpy import load_file, save_file
     from safetensors import safe_open
+    from safetensors.numpy import load_file, save_file
 
     src = ROOT / "models" / "m2_3dof_xy_identity" / "model.safetensors"
     with safe_open(str(src), framework="numpy") as f:

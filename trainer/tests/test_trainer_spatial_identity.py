@@ -10,6 +10,7 @@ import osmc
 from osmc_trainer.data import load_chain
 from osmc_trainer.evaluate import evaluate
 from osmc_trainer.train import train
+
 from test_trainer_spatial import panda
 
 #: The evaluation's angles against this file's NumPy recomputation (degrees).

@@ -7,8 +7,8 @@ import json
 import pytest
 import torch
 
-from osmc_trainer.config import ConfigError, TrainConfig
 from osmc_trainer import train as train_module
+from osmc_trainer.config import ConfigError, TrainConfig
 from osmc_trainer.train import COMPILE_MIN_STEPS, compiles, train
 
 

@@ -11,6 +11,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 
 import osmc  # noqa: E402
+
 import osmc_reference as ref  # noqa: E402
 
 #: Seeds of the random chains every cross-check runs on.

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import osmc
+
 import osmc_reference as ref
 
 #: Batched and single calls run the same Rust code: equal to round-off.

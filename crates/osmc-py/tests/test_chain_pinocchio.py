@@ -7,6 +7,7 @@ import pinocchio as pin
 import pytest
 
 import osmc
+
 import osmc_reference as ref
 from conftest import to_osmc
 

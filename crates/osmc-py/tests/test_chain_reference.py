@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import osmc
+
 import osmc_reference as ref
 
 #: Analytic vs analytic (different formulas): round-off only.

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import osmc
+
 import osmc_reference as ref
 
 #: Same formulas, different linear algebra (eigh square roots vs Jacobi, solve vs LU).

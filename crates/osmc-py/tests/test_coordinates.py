@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import osmc
+
 import osmc_reference as ref
 
 #: Same network, two implementations (faer matmuls vs NumPy): round-off only.

@@ -11,7 +11,6 @@ import sys
 import textwrap
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 import osmc
@@ -88,8 +87,9 @@ def test_ctrl_c_interrupts_simulate_and_finishes_its_log(tmp_path):
     out = tmp_path / "s.mcap"
     lag = interrupted_after(f"osmc.simulate({str(sc)!r}, out={str(out)!r})", delay=1.0)
     assert lag < 1.0
-    from mcap.reader import make_reader
     import json
+
+    from mcap.reader import make_reader
 
     with out.open("rb") as f:
         status = [json.loads(m.data) for _, c, m in make_reader(f).iter_messages() if c.topic == "/status"]

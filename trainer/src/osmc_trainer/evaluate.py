@@ -108,7 +108,9 @@ def deviation_stats(angles: np.ndarray) -> dict[str, float]:
     }
 
 
-def evaluate(model_path: str | Path, out_dir: str | Path | None = None, samples: int | None = None, figures: bool = True, update_model: bool = True) -> dict[str, Any]:
+def evaluate(
+    model_path: str | Path, out_dir: str | Path | None = None, samples: int | None = None, figures: bool = True, update_model: bool = True
+) -> dict[str, Any]:
     """Evaluate, write evaluation.json + figures beside the model, and merge the numbers into its metadata."""
     ev = Evaluator(model_path)
     out = Path(out_dir) if out_dir is not None else ev.path.parent
@@ -206,7 +208,9 @@ def self_motion_picture(ev: Evaluator, path: Path, title: str) -> None:
         for per in (1500, 300) if dims == 1 else (300, 100):
             try:
                 q = np.asarray(
-                    ev.chain.sample_configurations(per, cfg.task, threshold=cfg.threshold, bounds=ev.sampler.bounds, region=slab, seed=derive_seed(cfg.seed, STREAM_EVAL, 10 + k))
+                    ev.chain.sample_configurations(
+                        per, cfg.task, threshold=cfg.threshold, bounds=ev.sampler.bounds, region=slab, seed=derive_seed(cfg.seed, STREAM_EVAL, 10 + k)
+                    )
                 )
                 break
             except osmc.OsmcError:  # the sampler's draw budget ran out for this thin window: try fewer points
@@ -218,4 +222,6 @@ def self_motion_picture(ev: Evaluator, path: Path, title: str) -> None:
         cols.append(phi[:, 0])
     if not pts:
         return
-    plots.scatter_3d(np.concatenate(pts), np.concatenate(cols), path, title + f"\nself-motion manifolds at {cfg.task} = {np.round(targets, 2).tolist()}", "ξ₁ = φ₁(q)")
+    plots.scatter_3d(
+        np.concatenate(pts), np.concatenate(cols), path, title + f"\nself-motion manifolds at {cfg.task} = {np.round(targets, 2).tolist()}", "ξ₁ = φ₁(q)"
+    )

@@ -34,8 +34,6 @@ from __future__ import annotations
 import math
 import re
 import xml.etree.ElementTree as ET
-from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass
 from os import PathLike, fspath
 from pathlib import Path
 from typing import Any
@@ -43,7 +41,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from osmc.mujoco_options import Contact, INTEGRATORS, MIN_NORMAL_NORM, PlantOptions, _fail  # noqa: F401 (re-exported)
+from osmc.mujoco_options import INTEGRATORS, MIN_NORMAL_NORM, Contact, PlantOptions, _fail  # noqa: F401 (re-exported)
 
 __all__ = [
     "Contact",
