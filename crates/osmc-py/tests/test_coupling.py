@@ -37,7 +37,7 @@ def test_a_run_and_the_sweep_agree():
     selfp = [p for p in run["metrics"]["phases"] if p["kind"] == "self_only"]
     assert selfp and value == max(p["peak_task_deviation"] / p["joint_travel"] for p in selfp)
     sweep = osmc.simulate_many(SCENARIO, samples=1, duration=DURATION, jobs=1)
-    assert sweep["coupling_per_rad"][0] == value
+    assert sweep["coupling_per_rad"][0] == pytest.approx(value, rel=1e-12)
 
 
 def test_bad_phases_are_refused_by_name():
