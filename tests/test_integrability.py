@@ -1,5 +1,5 @@
 """`osmc.integrability` (osmc-core's Frobenius check of span(A Jᵀ)), against cases whose answer is
-known and against the pure-NumPy reference route of scripts/integrability.py (`twist`):
+known and against the pure-NumPy reference route of tests/integrability_reference.py (`twist`):
 
 * m = 2 in three joints, A = I: the twist equals |n · (∇ × n)| of the unit self-motion direction
   n = (∇x × ∇y)/|·| — the classical integrability condition for a field of planes, computed here
@@ -22,6 +22,8 @@ import numpy as np
 import pytest
 
 import osmc
+
+import integrability_reference
 
 ROOT = Path(__file__).resolve().parent.parent
 spec = importlib.util.spec_from_file_location("integrability", ROOT / "scripts" / "integrability.py")
@@ -119,11 +121,11 @@ def test_library_agrees_with_the_numpy_route(robot, task, inverse_mass):
         arm = osmc.PlanarChain([0.25] * 4)
     qs = np.asarray(arm.sample_configurations(4, task, threshold=0.05, seed=7))
     for q in qs:
-        want = integrability.twist(arm, task, q, inverse_mass)
+        want = integrability_reference.twist(arm, task, q, inverse_mass)
         got = twist_at(arm, task, q, inverse_mass)
         assert got == pytest.approx(want, rel=1e-5, abs=1e-7), q
     res = osmc.integrability(arm, task, metric(inverse_mass), configurations=qs)
-    ref = np.array([integrability.twist(arm, task, q, inverse_mass) for q in qs])
+    ref = np.array([integrability_reference.twist(arm, task, q, inverse_mass) for q in qs])
     assert res["samples"] == 4 and res["task"] == task and res["metric"] == metric(inverse_mass)
     for key, value in [("median", np.median(ref)), ("p95", np.percentile(ref, 95)), ("max", ref.max())]:
         assert res[key] == pytest.approx(value, rel=1e-5), key
