@@ -73,7 +73,8 @@ def section_domain_decoupling(rep: Report, models_dir: Path, fast: bool) -> None
             "null-space projector (eq. 3.33) commanded to the *same joint configurations* the OSMC run reached, same gains "
             "(K_x = 50, K = 5), ζ = 0.7. Measure: peak task deviation per radian of joint reconfiguration in the ξ-only phases. "
             "The headline is speed-matched (K_ξ of the OSMC run scaled so that both reach the same peak joint speed); a control run "
-            "repeats it with the fit error removed from the torque (τ − Jᵀ Λ J M⁻¹ Nᵀη), i.e. with exactly orthogonal coordinates.",
+            "repeats it under projected OSMC (`projected_osmc`, the ξ torque through the dynamically consistent projector, eq. 7.5: "
+            "τ_self = Nᵀη − Jᵀ Λ J M⁻¹ Nᵀη), i.e. with the fit error's task part removed, as with exactly orthogonal coordinates.",
         )
     )
     model = models_dir / "m5_3dof_x_inverse_mass" / "model.safetensors"

@@ -115,7 +115,7 @@ def part_panda(s: Any, fast: bool) -> None:
           f"independent damping (eq. 4.20–4.24, the Panda scenario's): median {b['ratio_matched']:.1f}×, worst {b['worst_ratio_matched']:.1f}×",
           "no")
     if "ratio_exact" in b:
-        s.row("control run: the same with exact orthogonality (J M⁻¹ Nᵀη projected out, independent damping)",
+        s.row("control run: the same with exact orthogonality (J M⁻¹ Nᵀη projected out: projected OSMC without μ)",
               "what is left when the coordinates are perfect",
               f"median {b['ratio_exact']:.2f}× the projector: with perfect coordinates OSMC would match it; the rest is the "
               "learned N's fit error, which has a floor here because exact coordinates do not exist for the pose task (above)",
