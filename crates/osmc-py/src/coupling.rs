@@ -32,9 +32,9 @@ fn number(phase: &Bound<'_, PyAny>, index: usize, key: &str) -> PyResult<f64> {
 #[pyfunction]
 pub fn coupling_per_rad(metrics: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
     let phases = match metrics.cast::<PyDict>() {
-        Ok(d) => d
-            .get_item("phases")?
-            .ok_or_else(|| value_error("metrics: no \"phases\" (pass osmc.simulate(...)[\"metrics\"])"))?,
+        Ok(d) => d.get_item("phases")?.ok_or_else(|| {
+            value_error("metrics: no \"phases\" (pass osmc.simulate(...)[\"metrics\"])")
+        })?,
         Err(_) => metrics.clone(),
     };
     let mut pairs = Vec::new();
@@ -46,7 +46,10 @@ pub fn coupling_per_rad(metrics: &Bound<'_, PyAny>) -> PyResult<Option<f64>> {
         if kind.extract::<String>().ok().as_deref() != Some("self_only") {
             continue;
         }
-        pairs.push((number(&p, i, "peak_task_deviation")?, number(&p, i, "joint_travel")?));
+        pairs.push((
+            number(&p, i, "peak_task_deviation")?,
+            number(&p, i, "joint_travel")?,
+        ));
     }
     Ok(max_per_rad(pairs))
 }

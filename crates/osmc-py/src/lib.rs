@@ -41,7 +41,10 @@ fn _osmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(integrability::integrability, m)?)?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(coupling::coupling_per_rad, m)?)?;
-    m.add("COUPLING_MIN_TRAVEL_RAD", osmc_sim::coupling::MIN_TRAVEL_RAD)?;
+    m.add(
+        "COUPLING_MIN_TRAVEL_RAD",
+        osmc_sim::coupling::MIN_TRAVEL_RAD,
+    )?;
     m.add_function(wrap_pyfunction!(sim::simulate_many, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("LOG_FIELDS", osmc_sim::fields::FIELDS.to_vec())?;

@@ -21,8 +21,12 @@ pub const MIN_TRAVEL_RAD: f64 = 0.05;
 /// The task deviation per radian of one phase: `peak_task_deviation / joint_travel`, or None
 /// when the joints travelled at most [`MIN_TRAVEL_RAD`] (or a value is not finite).
 pub fn phase_per_rad(peak_task_deviation: f64, joint_travel: f64) -> Option<f64> {
-    (joint_travel.is_finite() && peak_task_deviation.is_finite() && joint_travel > MIN_TRAVEL_RAD)
-        .then(|| peak_task_deviation / joint_travel)
+    if joint_travel.is_finite() && peak_task_deviation.is_finite() && joint_travel > MIN_TRAVEL_RAD
+    {
+        Some(peak_task_deviation / joint_travel)
+    } else {
+        None
+    }
 }
 
 /// The largest [`phase_per_rad`] over (peak task deviation, joint travel) pairs of ξ-only
@@ -82,7 +86,10 @@ mod tests {
         assert_eq!(coupling_per_rad(&still), None);
         assert_eq!(phase_per_rad(0.1, f64::NAN), None);
         assert_eq!(phase_per_rad(f64::NAN, 1.0), None);
-        assert_eq!(phase_per_rad(0.1, MIN_TRAVEL_RAD * 1.0001), Some(0.1 / (MIN_TRAVEL_RAD * 1.0001)));
+        assert_eq!(
+            phase_per_rad(0.1, MIN_TRAVEL_RAD * 1.0001),
+            Some(0.1 / (MIN_TRAVEL_RAD * 1.0001))
+        );
         assert_eq!(max_per_rad([(0.1, 1.0), (0.3, 2.0)]), Some(0.15));
     }
 }
