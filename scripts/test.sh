@@ -1,11 +1,14 @@
 #!/usr/bin/env bash
 # Runs every test of osmc from a fresh clone: sets up what is needed (scripts/setup.sh),
-# then the formatting check, clippy and rustdoc with warnings denied, the Rust tests (cargo test)
-# and the Python suites (pytest: bindings against NumPy references and Pinocchio, stubs, the
-# trainer, end-to-end).
+# then ruff on the Python code, the formatting check, clippy and rustdoc with warnings denied,
+# the Rust tests (cargo test) and the Python suites (pytest: bindings against NumPy references
+# and Pinocchio, stubs, the trainer, end-to-end).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
+# Lint every Python file (ruff.toml: pyflakes, pycodestyle, sorted imports); seconds.
+echo "== ruff ==" >&2
+.venv/bin/ruff check .
 echo "== cargo fmt --check ==" >&2
 cargo fmt --all --check
 # Warnings are errors (missing docs included, #![warn(missing_docs)] on the library crates).

@@ -24,6 +24,7 @@
 pub mod build;
 pub mod closed_loop;
 pub mod controller_params;
+pub mod coupling;
 mod domain_watch;
 pub mod error;
 pub mod fields;

@@ -219,7 +219,9 @@ def self_motion_picture(ev: Evaluator, path: Path, title: str) -> None:
         for per in (1500, 300) if dims == 1 else (300, 100):
             try:
                 q = np.asarray(
-                    ev.chain.sample_configurations(per, cfg.task, threshold=cfg.threshold, bounds=ev.sampler.bounds, region=slab, seed=derive_seed(cfg.seed, STREAM_EVAL, 10 + k))
+                    ev.chain.sample_configurations(
+                        per, cfg.task, threshold=cfg.threshold, bounds=ev.sampler.bounds, region=slab, seed=derive_seed(cfg.seed, STREAM_EVAL, 10 + k)
+                    )
                 )
                 break
             except osmc.OsmcError:  # the sampler's draw budget ran out for this thin window: try fewer points
@@ -231,4 +233,6 @@ def self_motion_picture(ev: Evaluator, path: Path, title: str) -> None:
         cols.append(phi[:, 0])
     if not pts:
         return
-    plots.scatter_3d(np.concatenate(pts), np.concatenate(cols), path, title + f"\nself-motion manifolds at {cfg.task} = {np.round(targets, 2).tolist()}", "ξ₁ = φ₁(q)")
+    plots.scatter_3d(
+        np.concatenate(pts), np.concatenate(cols), path, title + f"\nself-motion manifolds at {cfg.task} = {np.round(targets, 2).tolist()}", "ξ₁ = φ₁(q)"
+    )

@@ -1,4 +1,4 @@
-"""Report sections for the spatial arms and for sweeps (called by scripts/reproduce.py).
+"""Report sections for the spatial arms and for sweeps.
 
 * **Which coordinates can exist** (scripts/integrability.py): the twist of span(A Jᵀ) for every
   shipped model's robot, task and metric — zero exactly where exact orthogonal coordinates exist;
@@ -9,8 +9,8 @@
 * **a sweep** (`osmc sweep`): experiment (b) from many starts around its own, the coupling
   statistics and the throughput on both cores.
 
-The helpers of reproduce.py (Section, fmt, plt, guarded) come from the module that defines the
-report, as in report_control.py.
+The two scripts it runs (scripts/integrability.py, scripts/panda_decoupling.py) stay command-line
+tools beside the package; integrability's survey is imported from scripts/ (the entry point's directory).
 """
 
 from __future__ import annotations
@@ -25,21 +25,16 @@ from typing import Any
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "scripts"))
+from .base import ROOT, Section, fmt, guarded
 
 #: The sweep of the report: experiment (b) from starts within ±SWEEP_SPREAD rad of its own.
 SWEEP_SCENARIO, SWEEP_SPREAD = "b_interleaved_3dof_zeta07.toml", 0.2
 
 
-def _r(rep: Any):
-    return sys.modules[type(rep).__module__]
-
 
 def section_spatial(rep: Any, models_dir: Path, osmc_bin: Path | None, fast: bool) -> None:
-    R = _r(rep)
-    s = rep.add(R.Section(
-        "Spatial arms, which coordinates can exist, and sweeps (issues 13, 14)",
+    s = rep.add(Section(
+        "Spatial arms, which coordinates can exist, and sweeps",
         "Frobenius' theorem decides whether exact orthogonal coordinates exist at all: their level sets must be "
         "integral manifolds of span(A Jᵀ), which must therefore be involutive (scripts/integrability.py). With one task "
         "coordinate (m = 1) it always is; with m ≥ 2 generically not — the thesis's existence argument (sec. 4.2.1, "
@@ -47,17 +42,19 @@ def section_spatial(rep: Any, models_dir: Path, osmc_bin: Path | None, fast: boo
         "Then the Panda: OSMC against the projector on the hold-pose/move-elbow schedule (scripts/panda_decoupling.py), "
         "the MuJoCo cross-check, and a sweep of experiment (b) over starts around its own (`osmc sweep`).",
     ))
-    R.guarded("integrability", s, lambda: part_integrability(R, s, models_dir, fast))
-    R.guarded("Panda decoupling", s, lambda: part_panda(R, s, fast))
-    R.guarded("MuJoCo", s, lambda: part_mujoco(R, s))
-    R.guarded("sweep", s, lambda: part_sweep(R, rep, s, osmc_bin, fast))
+    guarded("integrability", s, lambda: part_integrability(s, models_dir, fast))
+    guarded("Panda decoupling", s, lambda: part_panda(s, fast))
+    guarded("MuJoCo", s, lambda: part_mujoco(s))
+    guarded("sweep", s, lambda: part_sweep(rep, s, osmc_bin, fast))
 
 
-def part_integrability(R: Any, s: Any, models_dir: Path, fast: bool) -> None:
+def part_integrability(s: Any, models_dir: Path, fast: bool) -> None:
     import osmc
+
     from integrability import load_chain, survey
 
-    tab = ["| model | robot, task | metric A | m | twist of span(A Jᵀ): median / p95 / max | exact coordinates | model's \\|angle − 90°\\| over its domain (median / p95) |",
+    tab = ["| model | robot, task | metric A | m | twist of span(A Jᵀ): median / p95 / max | exact coordinates | model's \\|angle − 90°\\| over its "
+           "domain (median / p95) |",
            "|---|---|---|---|---|---|---|"]
     exist, absent = [], []
     for path in sorted(models_dir.glob("*/model.safetensors")):
@@ -79,7 +76,7 @@ def part_integrability(R: Any, s: Any, models_dir: Path, fast: bool) -> None:
         m = int(np.asarray(chain.jacobian(qs[0], coords.task)).shape[0])
         (exist if res["involutive"] else absent).append(path.parent.name)
         tab.append(f"| {path.parent.name} | {robot.get('urdf', 'planar').split('/')[-1]}, {coords.task} | "
-                   f"{'M⁻¹' if coords.metric == 'inverse_mass' else 'I'} | {m} | {R.fmt(res['median'])} / {R.fmt(res['p95'])} / {R.fmt(res['max'])} | "
+                   f"{'M⁻¹' if coords.metric == 'inverse_mass' else 'I'} | {m} | {fmt(res['median'])} / {fmt(res['p95'])} / {fmt(res['max'])} | "
                    f"{'exist (involutive)' if res['involutive'] else '**do not exist**'} | {angle} |")
     s.tables.append("\n".join(tab))
     s.row("existence of orthogonal self-motion coordinates (Frobenius on span(A Jᵀ))",
@@ -89,7 +86,7 @@ def part_integrability(R: Any, s: Any, models_dir: Path, fast: bool) -> None:
           "only for m = 1")
 
 
-def part_panda(R: Any, s: Any, fast: bool) -> None:
+def part_panda(s: Any, fast: bool) -> None:
     out: dict[str, dict] = {}
     for design in ("augmented", "independent"):
         with tempfile.TemporaryDirectory() as tmp:
@@ -101,30 +98,31 @@ def part_panda(R: Any, s: Any, fast: bool) -> None:
                 s.missing(f"Panda OSMC vs projector ({design})", "within 2×", f"panda_decoupling.py failed: {p.stderr.strip()[-300:]}")
                 return
             out[design] = json.loads(js.read_text())
-    tab = ["| trial | q₀ | Δξ | projector (per rad) | OSMC, augmented damping | OSMC, independent damping | exact orthogonality (independent) | peak J M⁻¹Nᵀη / J̇q̇ / J M⁻¹Cq̇ |",
+    tab = ["| trial | q₀ | Δξ | projector (per rad) | OSMC, augmented damping | OSMC, independent damping | exact orthogonality (independent) | peak "
+           "J M⁻¹Nᵀη / J̇q̇ / J M⁻¹Cq̇ |",
            "|---|---|---|---|---|---|---|---|"]
     for i, (a, b) in enumerate(zip(out["augmented"]["trials"], out["independent"]["trials"]), 1):
-        ex = "—" if b.get("exact_per_rad") is None else f"{R.fmt(b['exact_per_rad'])} ({b['ratio_exact']:.2f}×)"
+        ex = "—" if b.get("exact_per_rad") is None else f"{fmt(b['exact_per_rad'])} ({b['ratio_exact']:.2f}×)"
         t = b["terms_matched"]
-        tab.append(f"| {i} | {[round(v, 2) for v in a['q0']]} | {a['dxi']:+.1f} | {R.fmt(a['projector_per_rad'])} | "
-                   f"{R.fmt(a['matched_per_rad'])} ({a['ratio_matched']:.1f}×) | {R.fmt(b['matched_per_rad'])} ({b['ratio_matched']:.1f}×) | {ex} | "
-                   f"{R.fmt(t['xdd_err'])} / {R.fmt(t['xdd_curv'])} / {R.fmt(t['xdd_cc'])} |")
+        tab.append(f"| {i} | {[round(v, 2) for v in a['q0']]} | {a['dxi']:+.1f} | {fmt(a['projector_per_rad'])} | "
+                   f"{fmt(a['matched_per_rad'])} ({a['ratio_matched']:.1f}×) | {fmt(b['matched_per_rad'])} ({b['ratio_matched']:.1f}×) | {ex} | "
+                   f"{fmt(t['xdd_err'])} / {fmt(t['xdd_curv'])} / {fmt(t['xdd_cc'])} |")
     s.tables.append("\n".join(tab))
     a, b = out["augmented"], out["independent"]
     s.row("Panda, pose held while ξ swings the elbow: OSMC / projector per rad, speed-matched",
-          "goal (issue 13): within 2× of the projector",
+          "goal: within 2× of the projector",
           f"augmented damping (eq. 4.28): median {a['ratio_matched']:.1f}×, worst {a['worst_ratio_matched']:.1f}×; "
           f"independent damping (eq. 4.20–4.24, the Panda scenario's): median {b['ratio_matched']:.1f}×, worst {b['worst_ratio_matched']:.1f}×",
           "no")
     if "ratio_exact" in b:
-        s.row("control run: the same with exact orthogonality (J M⁻¹ Nᵀη projected out, independent damping)",
+        s.row("control run: the same with exact orthogonality (J M⁻¹ Nᵀη projected out: projected OSMC without μ)",
               "what is left when the coordinates are perfect",
               f"median {b['ratio_exact']:.2f}× the projector: with perfect coordinates OSMC would match it; the rest is the "
               "learned N's fit error, which has a floor here because exact coordinates do not exist for the pose task (above)",
               "the cause")
 
 
-def part_mujoco(R: Any, s: Any) -> None:
+def part_mujoco(s: Any) -> None:
     test = ROOT / "crates" / "osmc-py" / "tests" / "test_spatial_mujoco.py"
     p = subprocess.run([sys.executable, "-m", "pytest", "-q", "-s", "-p", "no:cacheprovider", str(test)], capture_output=True, text=True, cwd=ROOT)
     text = p.stdout
@@ -134,12 +132,12 @@ def part_mujoco(R: Any, s: Any) -> None:
         s.missing("MuJoCo cross-check", "—", f"pytest {test.name} failed or printed nothing: {(p.stdout + p.stderr).strip()[-300:]}")
         return
     s.row("M and C q̇ + g against MuJoCo (mj_fullM, qfrc_bias), 20 random states",
-          "(independent physics engine, issue 13)", "; ".join(f"{f}: max abs ΔM ≤ {m}, max abs Δbias ≤ {b}" for f, m, b in mm), "yes")
+          "(an independent physics engine)", "; ".join(f"{f}: max abs ΔM ≤ {m}, max abs Δbias ≤ {b}" for f, m, b in mm), "yes")
     s.row("osmc's controller around MuJoCo's RK4 (g_panda_nullspace_elbow, 1 kHz, 5 s) against osmc-sim",
           "within 1e-3 rad", f"max abs Δq = {dq.group(1)} rad", "yes" if float(dq.group(1)) <= 1e-3 else "no")
 
 
-def part_sweep(R: Any, rep: Any, s: Any, osmc_bin: Path | None, fast: bool) -> None:
+def part_sweep(rep: Any, s: Any, osmc_bin: Path | None, fast: bool) -> None:
     if osmc_bin is None:
         s.missing("sweep of experiment (b)", "—", "the osmc binary was not found")
         return
@@ -162,8 +160,8 @@ def part_sweep(R: Any, rep: Any, s: Any, osmc_bin: Path | None, fast: bool) -> N
     thr = re.search(r"([\d.]+) s wall on (\d+) threads: ([\d.]+) runs/s", p.stdout)
     s.row(f"experiment (b) from {samples} starts within ±{SWEEP_SPREAD} rad of its own (`osmc sweep`)",
           "the coupling across the domain, not on one schedule",
-          f"task deviation per rad in the ξ-only phases: median {R.fmt(float(np.median(c)))}, p95 {R.fmt(float(np.percentile(c, 95)))}, "
-          f"max {R.fmt(float(c.max()))}; {left} runs left the model's domain"
+          f"task deviation per rad in the ξ-only phases: median {fmt(float(np.median(c)))}, p95 {fmt(float(np.percentile(c, 95)))}, "
+          f"max {fmt(float(c.max()))}; {left} runs left the model's domain"
           + (f"; {thr.group(1)} s wall on {thr.group(2)} threads ({thr.group(3)} runs/s)" if thr else ""),
           "—")
     s.figures.append((fig, f"Sweep of {SWEEP_SCENARIO}: the coupling per radian of reconfiguration across {samples} starts (orange: left model 5's domain)"))

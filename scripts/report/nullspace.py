@@ -1,4 +1,4 @@
-"""Report section: null-space control on 7-DoF arms (called by scripts/reproduce.py).
+"""Report section: null-space control on 7-DoF arms.
 
 Runs `osmc.nullspace_benchmark` (the library's entry point; `python -m osmc.nullspace_benchmark`)
 on the Panda and the xArm7 — every controller of the comparison, the four experiments, the library's
@@ -10,23 +10,16 @@ Rust bench (`benches/BASELINES.md`, group `spatial/panda_nullspace_step`).
 from __future__ import annotations
 
 import json
-import sys
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-
-
-def _r(rep: Any):
-    return sys.modules[type(rep).__module__]
+from .base import ROOT, Section, guarded, plt, say
 
 
 def section_nullspace(rep: Any, fast: bool, results: dict[str, list[dict[str, Any]]] | None = None) -> None:
     """The section; `results` (robot → benchmark rows) skips running the benchmark."""
-    R = _r(rep)
-    s = rep.add(R.Section(
+    s = rep.add(Section(
         "Null-space control on 7-DoF arms",
         "Projected OSMC (the ξ torque through the dynamically consistent projector, D_ξ on the projected ξ inertia, "
         "optionally the operational-space velocity compensation μ) against the controllers 7-DoF users run today: "
@@ -49,7 +42,7 @@ def section_nullspace(rep: Any, fast: bool, results: dict[str, list[dict[str, An
         if results is not None and robot in results:
             rows = results[robot]
         else:
-            R.say(f"null-space benchmark: {robot}, {starts} starts")
+            say(f"null-space benchmark: {robot}, {starts} starts")
             rows = nb.benchmark(robot, plants, experiments, starts, controllers=controllers, quiet=True)
         summary = nb.summarise(rows)
         criteria(s, robot, rows, summary)
@@ -57,7 +50,7 @@ def section_nullspace(rep: Any, fast: bool, results: dict[str, list[dict[str, An
         (rep.out_dir / "report").mkdir(exist_ok=True)
         (rep.fig_dir / f"nullspace_{robot}.json").write_text(json.dumps({"rows": rows, "summary": summary}, indent=1) + "\n")
         s.tables.append(f"### {robot}\n" + nb.table(summary))
-        R.guarded(f"{robot} figure", s, lambda: figure(R, rep, s, robot, summary))
+        guarded(f"{robot} figure", s, lambda: figure(rep, s, robot, summary))
     s.tables.append(bench_rows())
 
 
@@ -142,9 +135,9 @@ def best_table(robot: str, summary: list[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def figure(R: Any, rep: Any, s: Any, robot: str, summary: list[dict[str, Any]]) -> None:
-    plt = R.plt()
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+def figure(rep: Any, s: Any, robot: str, summary: list[dict[str, Any]]) -> None:
+    pyplot = plt()
+    fig, axes = pyplot.subplots(1, 2, figsize=(11, 4.2))
     plants = ["sim", "mujoco", "mujoco_10", "mujoco_20"]
     for ax, (exp, key, label) in zip(axes, [("swing", "per_rad", "task deviation per rad of self-motion"),
                                             ("goal", "residual", "self-motion residual at rest")]):
@@ -164,7 +157,7 @@ def figure(R: Any, rep: Any, s: Any, robot: str, summary: list[dict[str, Any]]) 
     fig.tight_layout()
     name = f"nullspace_{robot}.png"
     fig.savefig(rep.fig_dir / name, dpi=110)
-    plt.close(fig)
+    pyplot.close(fig)
     s.figures.append((name, f"{robot}: median per-radian task deviation in the swing (left) and residual ξ (or posture joint) "
                             "error at rest after the goal step (right), per controller and plant (log scale)."))
 

@@ -1,4 +1,4 @@
-"""Closed-loop parts of the report beyond the main chapter-6 figures (called by scripts/reproduce.py).
+"""Closed-loop parts of the report beyond the main chapter-6 figures.
 
 * which disturbing acceleration of eq. 6.5 dominates, phase by phase (the thesis reads Fig. 6.10/6.13
   as "dominated by J̇q̇");
@@ -8,20 +8,19 @@
 * Fig. 7.3: the joint-space spring under the projector against the geodetic spring of OSMC;
 * animations of the arm (GIF) for the demo and for square tracing.
 
-Every number comes from the simulator's logs and metrics of this run. The helpers of reproduce.py
-(Section, fmt, plt, guarded, plot_module) are taken from the module that defines the report, so this
-file never imports reproduce.py back.
+Every number comes from the simulator's logs and metrics of this run.
 """
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
+from .base import ROOT, Section, fmt, guarded, plt
+from .runs import coupling_per_rad, fig_panels, not_run, peak, plot_module
+
 #: The three terms of eq. 6.5 as logged (docs/logs.md), with their names in the report.
 TERMS = (("xdd_curv", "ẍ_curv = J̇q̇"), ("xdd_cc", "ẍ_CC = J M⁻¹ C q̇"), ("xdd_err", "ẍ_err = J M⁻¹ τ_self"))
 #: A loop "returns" when ‖q(end) − q₀‖ is below this (rad), as in the square-tracing section.
@@ -29,9 +28,6 @@ RETURN_TOL = 1e-3
 #: GIF settings: small frames, so that the animations stay a few hundred kB in the repository.
 GIF_FPS, GIF_SPEED, GIF_DPI = 10, 2.0, 55
 
-
-def _r(rep: Any):
-    return sys.modules[type(rep).__module__]
 
 
 def phase_terms(run: Any) -> list[dict[str, Any]]:
@@ -73,8 +69,7 @@ def dominance_summary(rows: list[dict[str, Any]]) -> str:
 
 
 def section_control(rep: Any, runs: dict[str, Any], fast: bool) -> None:
-    R = _r(rep)
-    s = rep.add(R.Section(
+    s = rep.add(Section(
         "Coupling terms per phase, the long runs at ζ = 1.0 / 0.3, feed-forward control, the loop, springs, animations "
         "(Fig. 6.10/6.13 reading, Fig. A.5, A.6, 7.1, 7.3, eq. 7.5)",
         "Per-phase peaks of the three disturbing task accelerations of eq. 6.5 in the feedback-only runs; the long run "
@@ -82,15 +77,15 @@ def section_control(rep: Any, runs: dict[str, Any], fast: bool) -> None:
         "controller (eq. 6.12) with the naive ξ = (q₂, q₃) (`d_feedforward_joint_subset_3dof`) beside the learned ξ; "
         "the loop of Fig. 7.1; the joint-space spring of the projector against the geodetic spring; GIFs of the arm.",
     ))
-    R.guarded("eq. 6.5 terms per phase", s, lambda: part_terms(R, s, runs))
-    R.guarded("Fig. A.5 / A.6", s, lambda: part_long_zetas(R, rep, s, runs))
-    R.guarded("feed-forward control experiment", s, lambda: part_ff_joint_subset(R, s, runs))
-    R.guarded("Fig. 7.1", s, lambda: part_loop(R, rep, s, runs))
-    R.guarded("Fig. 7.3", s, lambda: part_springs(R, rep, s))
-    R.guarded("animations", s, lambda: part_gifs(R, rep, s, runs, fast))
+    guarded("eq. 6.5 terms per phase", s, lambda: part_terms(s, runs))
+    guarded("Fig. A.5 / A.6", s, lambda: part_long_zetas(rep, s, runs))
+    guarded("feed-forward control experiment", s, lambda: part_ff_joint_subset(s, runs))
+    guarded("Fig. 7.1", s, lambda: part_loop(rep, s, runs))
+    guarded("Fig. 7.3", s, lambda: part_springs(rep, s))
+    guarded("animations", s, lambda: part_gifs(rep, s, runs, fast))
 
 
-def part_terms(R: Any, s: Any, runs: dict[str, Any]) -> None:
+def part_terms(s: Any, runs: dict[str, Any]) -> None:
     names = [n for n in ("b_interleaved_3dof_zeta07", "c_long_3dof", "c_long_3dof_zeta10", "c_long_3dof_zeta03") if n in runs and runs[n].ok]
     if not names:
         s.missing("eq. 6.5 terms per phase", "J̇q̇ dominates", "none of the feedback-only runs is available")
@@ -101,7 +96,7 @@ def part_terms(R: Any, s: Any, runs: dict[str, Any]) -> None:
         rows = phase_terms(runs[n])
         every += rows
         for r in rows:
-            cells = " | ".join(f"{R.fmt(r[k])} ({r[k + '_t']:.2f})" for k, _ in TERMS)
+            cells = " | ".join(f"{fmt(r[k])} ({r[k + '_t']:.2f})" for k, _ in TERMS)
             tab.append(f"| {n} | {r['start']:.1f}–{r['end']:.1f} s | {r['kind'].replace('_', '-')} | {cells} | {dict(TERMS)[r['dominant']].split(' =')[0]} |")
     s.tables.append("Peak disturbing task accelerations (m/s²) per phase, and how long after the jump each peaks:\n\n" + "\n".join(tab))
     selfp = [r for r in every if r["kind"] == "self_only"]
@@ -121,7 +116,7 @@ def part_terms(R: Any, s: Any, runs: dict[str, Any]) -> None:
           dominance_summary(every) + f" (over {', '.join(names)})", holds)
 
 
-def part_long_zetas(R: Any, rep: Any, s: Any, runs: dict[str, Any]) -> None:
+def part_long_zetas(rep: Any, s: Any, runs: dict[str, Any]) -> None:
     trio = [("c_long_3dof_zeta10", 1.0, "Fig. A.5"), ("c_long_3dof", 0.7, "Fig. 6.13"), ("c_long_3dof_zeta03", 0.3, "Fig. A.6")]
     ok = [(n, z, f) for n, z, f in trio if n in runs and runs[n].ok]
     for n, z, f in trio:
@@ -129,12 +124,12 @@ def part_long_zetas(R: Any, rep: Any, s: Any, runs: dict[str, Any]) -> None:
             s.missing(f"{f}: long run at ζ = {z}", "—", runs[n].why if n in runs else "scenario file missing")
     if not ok:
         return
-    pk = {z: R.peak(runs[n], "self_only", "peak_task_deviation") for n, z, _ in ok}
+    pk = {z: peak(runs[n], "self_only", "peak_task_deviation") for n, z, _ in ok}
     speed = {}
     for n, z, _ in ok:
         lg = runs[n].log
         speed[z] = float(np.abs(lg["qd"]).max()) if lg is not None else None
-    ours = ", ".join(f"ζ = {z}: {R.fmt(pk[z])} m (peak |q̇| {R.fmt(speed[z])} rad/s)" for _, z, _ in ok)
+    ours = ", ".join(f"ζ = {z}: {fmt(pk[z])} m (peak |q̇| {fmt(speed[z])} rad/s)" for _, z, _ in ok)
     trend = None
     if all(pk.get(z) is not None for z in (1.0, 0.7, 0.3)):
         trend = pk[1.0] <= pk[0.7] <= pk[0.3]
@@ -143,34 +138,36 @@ def part_long_zetas(R: Any, rep: Any, s: Any, runs: dict[str, Any]) -> None:
     for n, z, f in ok:
         if f == "Fig. 6.13":
             continue
-        R.guarded(f"{f} figure", s, lambda n=n, z=z, f=f: R.fig_panels(rep, s, runs[n], f"long_3dof_zeta{int(round(10 * z)):02d}_panels.png",
+        guarded(f"{f} figure", s, lambda n=n, z=z, f=f: fig_panels(rep, s, runs[n], f"long_3dof_zeta{int(round(10 * z)):02d}_panels.png",
                                                                           f"{f}: feedback only, all coordinates, ζ = {z}"))
 
 
-def part_ff_joint_subset(R: Any, s: Any, runs: dict[str, Any]) -> None:
+def part_ff_joint_subset(s: Any, runs: dict[str, Any]) -> None:
     pairs = [("d_feedforward_interleaved_3dof", "learned ξ (model 5)", "b_interleaved_3dof_zeta07"),
              ("d_feedforward_joint_subset_3dof", "naive ξ = (q₂, q₃)", "e_naive_joint_subset_3dof")]
     got = {}
     for ff, lab, fb in pairs:
-        if R.not_run(s, runs, [ff, fb], f"feed-forward with {lab}", "—"):
+        if not_run(s, runs, [ff, fb], f"feed-forward with {lab}", "—"):
             continue
-        got[lab] = (R.coupling_per_rad(runs[ff], "self_only"), R.coupling_per_rad(runs[fb], "self_only"),
-                    R.peak(runs[ff], "task_only", "peak_self_deviation"), R.peak(runs[fb], "task_only", "peak_self_deviation"))
+        got[lab] = (coupling_per_rad(runs[ff]), coupling_per_rad(runs[fb]),
+                    peak(runs[ff], "task_only", "peak_self_deviation"), peak(runs[fb], "task_only", "peak_self_deviation"))
     if len(got) < 2:
         return
-    (lff, lfb, lxff, lxfb), (nff, nfb, nxff, nxfb) = got["learned ξ (model 5)"], got["naive ξ = (q₂, q₃)"]
+    (lff, lfb, _, lxfb), (nff, nfb, _, nxfb) = got["learned ξ (model 5)"], got["naive ξ = (q₂, q₃)"]
     s.row("feed-forward (6.12): task coupling of ξ jumps per rad, learned vs naive ξ",
           "\"almost perfect decoupling\" with feed-forward (Fig. 6.16)",
-          f"learned {R.fmt(lff)} m/rad, naive {R.fmt(nff)} m/rad (feedback only: learned {R.fmt(lfb)}, naive {R.fmt(nfb)})",
+          f"learned {fmt(lff)} m/rad, naive {fmt(nff)} m/rad (feedback only: learned {fmt(lfb)}, naive {fmt(nfb)})",
           "the feed-forward decouples any full-rank coordinates with an exact model: "
           + ("the naive ξ decouple at least as well under it" if (nff or 0) <= (lff or 0) else "here the learned ξ decouple better even under it"))
     s.row("what the learned coordinates add", "orthogonal coordinates decouple without a projector (ch. 7)",
-          f"without feed-forward: learned/naive coupling {R.fmt((lfb or 0) / nfb if nfb else None)}; ξ disturbed by x jumps: learned {R.fmt(lxfb)}, naive {R.fmt(nxfb)} (feedback only)",
+          f"without feed-forward: learned/naive coupling {fmt((lfb or 0) / nfb if nfb else None)}; ξ disturbed by x jumps: learned {fmt(lxfb)}, "
+          f"naive {fmt(nxfb)} (feedback only)",
           "decoupling from feedback alone (J, N and g; no M, C or Ṅq̇ in the loop) and a potential on the self-motion "
-          "manifolds; under feed-forward their fit error is the only coupling left" if lff and nff is not None and lff > (nff or 0) else "decoupling from feedback alone")
+          "manifolds; under feed-forward their fit error is the only coupling left" if lff and nff is not None and lff > (nff or 0) else "decoupling "
+                                                                                                                                         "from feedback alone")
 
 
-def part_loop(R: Any, rep: Any, s: Any, runs: dict[str, Any]) -> None:
+def part_loop(rep: Any, s: Any, runs: dict[str, Any]) -> None:
     """Fig. 7.1b: the configurations at the ends of the four phases of (d) and the return to q₀."""
     import osmc
 
@@ -184,7 +181,7 @@ def part_loop(R: Any, rep: Any, s: Any, runs: dict[str, Any]) -> None:
         ends = [p["start"] for p in runs[n].metrics["phases"][1:]] + [float(lg.t[-1])]
         qs = [lg["q"][min(int(np.searchsorted(lg.t, t - 1e-9)), len(lg.t) - 1)] for t in ends]
         d = float(np.linalg.norm(lg["q"][-1] - lg["q"][0]))
-        tab.append(f"| {n} | {R.fmt(d)} | {'yes' if d < RETURN_TOL else 'no'} |")
+        tab.append(f"| {n} | {fmt(d)} | {'yes' if d < RETURN_TOL else 'no'} |")
         if best is None:
             best = (n, qs, d)
     if best is None:
@@ -193,8 +190,8 @@ def part_loop(R: Any, rep: Any, s: Any, runs: dict[str, Any]) -> None:
     s.tables.append("The loop of Fig. 7.1 (x jump, ξ₁ jump, x back, ξ₁ back):\n\n" + "\n".join(tab))
     n, qs, d = best
     s.row("Fig. 7.1: after the loop q₀ → q₁ → q₂ → q₃ → q₀ the start configuration is reached again", "yes (ξ is a potential)",
-          f"{n}: ‖q(end) − q₀‖ = {R.fmt(d)} rad", "yes" if d < RETURN_TOL else f"no: {R.fmt(d)} rad off")
-    p = R.plt()
+          f"{n}: ‖q(end) − q₀‖ = {fmt(d)} rad", "yes" if d < RETURN_TOL else f"no: {fmt(d)} rad off")
+    p = plt()
     fig, ax = p.subplots(1, 2, figsize=(11, 5), gridspec_kw={"width_ratios": [1, 1.5]})
     labels = ["q₀", "q₁ (after x jump)", "q₂ (after ξ₁ jump)", "q₃ (x back)", "end (ξ₁ back)"]
     colors = ["k", "tab:blue", "tab:orange", "tab:green", "tab:red"]
@@ -210,7 +207,7 @@ def part_loop(R: Any, rep: Any, s: Any, runs: dict[str, Any]) -> None:
         ax[1].plot(q[1], q[2], "o", color=c, ms=7, label=lab)
     ax[1].set_xlabel("q₂ (rad)")
     ax[1].set_ylabel("q₃ (rad)")
-    ax[1].set_title(f"{n}: joint path; ‖q(end) − q₀‖ = {R.fmt(d)} rad", fontsize=10)
+    ax[1].set_title(f"{n}: joint path; ‖q(end) − q₀‖ = {fmt(d)} rad", fontsize=10)
     ax[1].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(rep.fig_dir / "loop_fig71.png")
@@ -218,9 +215,9 @@ def part_loop(R: Any, rep: Any, s: Any, runs: dict[str, Any]) -> None:
     s.figures.append(("loop_fig71.png", "Fig. 7.1b: the configurations after each phase of the interleaved loop and the return to q₀"))
 
 
-def part_gifs(R: Any, rep: Any, s: Any, runs: dict[str, Any], fast: bool) -> None:
+def part_gifs(rep: Any, s: Any, runs: dict[str, Any], fast: bool) -> None:
     """GIFs of the demo (d_feedforward_long_3dof) and of square tracing, from the /arm scene messages."""
-    mod = R.plot_module()
+    mod = plot_module()
     for n, what in (("d_feedforward_long_3dof", "the demo (`osmc demo`: feed-forward + prefilter, model 5, all coordinates)"),
                     ("f_square_augmented_inverse", "square tracing with the augmented inverse (eq. 7.4, model 4)")):
         if n not in runs or not runs[n].ok or runs[n].log is None:
@@ -250,7 +247,7 @@ def _spring_scenario(name: str, coords: str, kind: str, schedule: str) -> str:
     ]) + "\n"
 
 
-def part_springs(R: Any, rep: Any, s: Any) -> None:
+def part_springs(rep: Any, s: Any) -> None:
     """Fig. 7.3: a joint spring projected into the null space can stay stretched with no torque left;
     the geodetic spring η = K_ξ(ξ_d − ξ) of OSMC relaxes at the same configuration.
 
@@ -298,18 +295,18 @@ def part_springs(R: Any, rep: Any, s: Any) -> None:
     tau_geo = np.einsum("krn,kr->kn", n_jac, eta)
     stretch = float(np.linalg.norm(e[-1]))
     s.row("Fig. 7.3: joint-space spring under the null-space projection", "stays in a stable equilibrium, no torque τ_N, the spring stays stretched",
-          f"at rest (|q̇| ≤ {R.fmt(float(np.abs(a['arrays']['qd'][-1]).max()))} rad/s): stretch ‖q_d − q‖ = {R.fmt(stretch)} rad, "
-          f"‖τ₀‖ = {R.fmt(float(np.linalg.norm(tau0[-1])))} N·m but ‖τ_N‖ = {R.fmt(float(np.linalg.norm(tau_n[-1])))} N·m; "
-          f"stored ½K‖e‖² = {R.fmt(0.5 * SPRING_K * stretch ** 2)} J; q₁ + q₂ + q₃ = {float(qf.sum()):.4f} (π: last link along x)",
+          f"at rest (|q̇| ≤ {fmt(float(np.abs(a['arrays']['qd'][-1]).max()))} rad/s): stretch ‖q_d − q‖ = {fmt(stretch)} rad, "
+          f"‖τ₀‖ = {fmt(float(np.linalg.norm(tau0[-1])))} N·m but ‖τ_N‖ = {fmt(float(np.linalg.norm(tau_n[-1])))} N·m; "
+          f"stored ½K‖e‖² = {fmt(0.5 * SPRING_K * stretch ** 2)} J; q₁ + q₂ + q₃ = {float(qf.sum()):.4f} (π: last link along x)",
           "yes" if stretch > 0.05 and np.linalg.norm(tau_n[-1]) < 1e-3 * max(np.linalg.norm(tau0[-1]), 1e-12) else "no")
     s.row("Fig. 7.3: geodetic spring (OSMC, ξ_d = φ of that configuration)", "generates a joint torque and relaxes",
-          f"‖ξ_d − ξ‖ = {R.fmt(float(np.linalg.norm(eta[-1])) / SPRING_K)}, ‖Nᵀη‖ = {R.fmt(float(np.linalg.norm(tau_geo[-1])))} N·m at the end; "
-          f"‖q − q_f‖ = {R.fmt(float(np.linalg.norm(qb[-1] - qf)))} rad from the projector's resting configuration",
+          f"‖ξ_d − ξ‖ = {fmt(float(np.linalg.norm(eta[-1])) / SPRING_K)}, ‖Nᵀη‖ = {fmt(float(np.linalg.norm(tau_geo[-1])))} N·m at the end; "
+          f"‖q − q_f‖ = {fmt(float(np.linalg.norm(qb[-1] - qf)))} rad from the projector's resting configuration",
           "yes" if np.linalg.norm(eta[-1]) < 1e-6 else "no")
     s.row("eq. 7.5: OSMC's Nᵀη projected into the null space", "\"definitely results in a torque not interfering with the task\"",
           "the control run \"exact orthogonality\" of the across-domain section is eq. 7.5 (dynamically consistent projector)",
           "see that section: the coupling left is the path's, not the fit's")
-    p = R.plt()
+    p = plt()
     fig, ax = p.subplots(1, 2, figsize=(11, 4.6))
     for q, lab, c in ((qa[0], "start q₀", "0.6"), (qf, "rest (both)", "tab:blue")):
         pts = np.asarray(chain.joint_positions(q))
@@ -330,4 +327,5 @@ def part_springs(R: Any, rep: Any, s: Any) -> None:
     fig.tight_layout()
     fig.savefig(rep.fig_dir / "springs_fig73.png")
     p.close(fig)
-    s.figures.append(("springs_fig73.png", "Fig. 7.3: joint-space spring under the null-space projection vs the geodetic spring of OSMC at the same resting configuration"))
+    s.figures.append(("springs_fig73.png", "Fig. 7.3: joint-space spring under the null-space projection vs the geodetic spring of OSMC at the same "
+                                           "resting configuration"))
