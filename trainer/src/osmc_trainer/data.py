@@ -8,7 +8,6 @@ config's bounds, singularity threshold and task region, the task Jacobians J(q) 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import torch

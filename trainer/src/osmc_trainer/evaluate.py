@@ -29,8 +29,8 @@ from . import export, plots
 from .config import ConfigError, TrainConfig, plain_name_problem, task_letters
 from .data import STREAM_EVAL, Sampler, derive_seed, resolve_path
 from .files import write_text
-from .outdir import check_evaluation_target, figure_names
 from .loss import angles_deg, per_sample_loss, self_cosines, task_cosines
+from .outdir import check_evaluation_target, figure_names
 
 #: A row of N at a sample is vanishing when its A-norm is below this fraction of the row's median
 #: A-norm over the set (or exactly zero): a smooth network's rows vary by a few orders at most.

@@ -32,8 +32,8 @@ from pathlib import Path
 
 from . import signals
 from .config import ConfigError
-from .paths import resolve_path
 from .files import dir_mode, write_text
+from .paths import resolve_path
 
 INCOMPLETE_SUFFIX = ".incomplete"
 MARKER = "INCOMPLETE.txt"

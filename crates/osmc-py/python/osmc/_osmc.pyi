@@ -2,7 +2,6 @@
 
 from collections.abc import Mapping, Sequence
 from os import PathLike
-from collections.abc import Sequence
 from typing import Any, TypeAlias, final
 
 import numpy as np
