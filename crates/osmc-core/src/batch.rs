@@ -26,7 +26,7 @@ pub fn check_configurations(chain: &impl RobotModel, what: &str, qs: &[f64]) -> 
 
 /// Checks that `qs` is K × n and finite; returns K.
 pub fn check_rows(n: usize, what: &str, qs: &[f64]) -> Result<usize> {
-    if qs.len() % n != 0 {
+    if !qs.len().is_multiple_of(n) {
         return Err(OsmcError::dim(
             what,
             format!("(K, {n})"),

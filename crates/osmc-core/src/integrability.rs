@@ -407,7 +407,7 @@ pub fn survey<R: RobotModel>(
 ) -> Result<IntegrabilityReport> {
     let rows = robot.task_rows(task)?;
     let n = robot.dof();
-    if configurations.is_empty() || configurations.len() % n != 0 {
+    if configurations.is_empty() || !configurations.len().is_multiple_of(n) {
         return Err(OsmcError::dim(
             "configurations",
             format!("(k, {n}) with k >= 1, row-major"),

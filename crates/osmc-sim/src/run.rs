@@ -258,7 +258,7 @@ fn simulate<R: SimRobot>(
         }
         lp.begin_step();
         let last = k >= steps;
-        if k % log_every == 0 || last {
+        if k.is_multiple_of(log_every) || last {
             if let Err(e) = lp.evaluate(t, &y, &mut scratch) {
                 failure = Some(SimError::failed(t, e));
                 break;
@@ -429,7 +429,7 @@ fn simulate<R: SimRobot>(
                 bar = Some(b);
             }
             if let Some(b) = &bar
-                && k % 100 == 0
+                && k.is_multiple_of(100)
             {
                 b.set_position(k as u64);
             }

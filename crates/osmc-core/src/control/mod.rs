@@ -18,7 +18,7 @@
 //!   (franka_ros's Cartesian impedance example, robosuite's OSC), for comparison.
 //! * [`params`] — the declared controller parameters and their checks, one
 //!   [`ControllerSpec`] for every front end.
-//! * [`resolve`] — position-level resolvers for square tracing (7.3, 7.4) and numerical IK.
+//! * [`resolve`](mod@resolve) — position-level resolvers for square tracing (7.3, 7.4) and numerical IK.
 //!
 //! Controllers that invert J, J_a or their masses refuse a (near-)singular matrix — the
 //! edge of a coordinate chart — with `OsmcError::Singular { what, sigma_min, threshold }`
