@@ -230,7 +230,7 @@ def test_a_python_loop_drives_a_controller(setup):
 
 def test_controller_errors(setup, tmp_path):
     arm, xi, _ = setup
-    with pytest.raises(osmc.OsmcValueError, match=r"stiffness: expected 3, got 2"):
+    with pytest.raises(osmc.OsmcValueError, match=r"stiffness: expected 3 values \(or one number\), got a list of 2"):
         osmc.AugmentedImpedance(arm, xi, [1.0, 2.0])
     with pytest.raises(osmc.OsmcValueError, match=r"stiffness\[1\]"):
         osmc.AugmentedImpedance(arm, xi, [1.0, -2.0, 1.0])

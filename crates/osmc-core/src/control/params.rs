@@ -577,7 +577,16 @@ fn convert(p: &Param, key: &str, v: &RawValue, len: usize, n: usize) -> Result<V
         (Shape::Scalar, RawValue::Numbers(_)) => Err(wrong("a list")),
         (s, RawValue::Numbers(x)) if s.is_numeric() => {
             if x.len() != len {
-                return Err(OsmcError::dim(key, len, x.len()));
+                let expected = if len == 1 {
+                    "one value (a number or a list of 1)".to_string()
+                } else {
+                    format!("{len} values (or one number)")
+                };
+                return Err(OsmcError::dim(
+                    key,
+                    expected,
+                    format!("a list of {}", x.len()),
+                ));
             }
             check_bounds(p, key, x)?;
             Ok(Value::Numbers(x.clone()))
