@@ -92,12 +92,14 @@ fn controllers(c: &mut Criterion) {
     for (suffix, coords) in [
         (
             "f32",
-            Coordinates::from(mlp.clone()).in_f32().expect("a network"),
+            Coordinates::from(mlp.clone())
+                .with_precision(osmc_core::coords::Precision::F32)
+                .expect("a network"),
         ),
         (
             "mixed",
             Coordinates::from(mlp.clone())
-                .in_mixed()
+                .with_precision(osmc_core::coords::Precision::Mixed)
                 .expect("a network"),
         ),
     ] {

@@ -5,7 +5,7 @@
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use nalgebra::DMatrix;
-use osmc_core::{PlanarChain, Workspace, dynamics as dyn_, kinematics as kin};
+use osmc_core::{PlanarChain, Workspace, planar::dynamics as dyn_, planar::kinematics as kin};
 use std::hint::black_box;
 
 const DOFS: [usize; 4] = [2, 3, 4, 7];

@@ -90,7 +90,10 @@ fn bench_panda_nullspace_controllers(c: &mut Criterion) {
         .with("joint_gains_at", &q[..]);
     let mu = spec.clone().with("compensate_velocity", true);
     let independent = spec.clone().with("damping_design", "independent");
-    let learned_f32 = learned.clone().in_f32().expect("network");
+    let learned_f32 = learned
+        .clone()
+        .with_precision(osmc_core::coords::Precision::F32)
+        .expect("network");
     let cases: [(&str, &str, &Coordinates, &ControllerSpec); 12] = [
         (
             "cartesian_impedance",
@@ -186,7 +189,9 @@ fn bench_panda_controller(c: &mut Criterion) {
         ("augmented_step", Coordinates::from(mlp.clone())),
         (
             "augmented_step_f32",
-            Coordinates::from(mlp.clone()).in_f32().expect("network"),
+            Coordinates::from(mlp.clone())
+                .with_precision(osmc_core::coords::Precision::F32)
+                .expect("network"),
         ),
     ] {
         let aug = AugmentedImpedance::new(

@@ -2,8 +2,8 @@
 //!
 //! `cargo run -p osmc-core --example inspect_robot -- models/urdf/planar3.urdf [q1 q2 ...]`
 
-use osmc_core::urdf::load_urdf;
-use osmc_core::{OsmcError, Workspace, dynamics as dyn_, kinematics as kin};
+use osmc_core::planar::urdf::load_urdf;
+use osmc_core::{OsmcError, Workspace, planar::dynamics as dyn_, planar::kinematics as kin};
 use std::path::PathBuf;
 use std::process::ExitCode;
 

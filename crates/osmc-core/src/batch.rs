@@ -215,10 +215,10 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::chain::{Link, PlanarChain, Workspace};
-    use crate::dynamics::crba;
-    use crate::kinematics::task_jacobian;
     use crate::linalg::singular::min_singular_value;
+    use crate::planar::chain::{Link, PlanarChain, Workspace};
+    use crate::planar::dynamics::crba;
+    use crate::planar::kinematics::task_jacobian;
     use crate::task::Task;
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;

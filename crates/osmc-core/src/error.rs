@@ -102,6 +102,12 @@ pub enum OsmcError {
         /// What is wrong with it.
         reason: String,
     },
+    /// A model file's robot record does not describe the robot it is used with.
+    #[error("{reason}")]
+    ModelMismatch {
+        /// What differs, with both numbers.
+        reason: String,
+    },
     /// An iterative solver (inverse kinematics) stopped at its iteration cap.
     #[error(
         "{what} did not converge: residual {residual:.3e} above {tolerance:.3e} after {iterations} iterations"

@@ -8,7 +8,8 @@
 //! preallocated [`Workspace`]; nothing allocates once the workspace exists.
 //!
 //! ```
-//! use osmc_core::{PlanarChain, Workspace, Task, kinematics, dynamics};
+//! use osmc_core::planar::{dynamics, kinematics};
+//! use osmc_core::{PlanarChain, Task, Workspace};
 //! let chain = PlanarChain::thesis(3)?;           // three links of 1/3 m, 1/3 kg each
 //! let mut ws = Workspace::new(&chain);
 //! let q = [0.3, -0.2, 0.5];
@@ -23,28 +24,27 @@
 #![warn(missing_docs)]
 
 pub mod batch;
-pub mod chain;
 pub mod control;
 pub mod coords;
-pub mod dynamics;
 pub mod error;
 pub mod integrability;
-pub mod kinematics;
 pub(crate) mod linalg;
+pub mod planar;
 pub mod robot;
+pub mod robots;
 pub mod sampling;
 pub mod spatial;
 pub mod task;
-pub mod urdf;
 
 /// The README's examples, compiled and run as doc tests.
 #[cfg(doctest)]
 #[doc = include_str!("../../../README.md")]
 pub struct ReadmeDoctests;
 
-pub use chain::{Link, MAX_DOF, Placement, PlanarChain, STANDARD_GRAVITY, Workspace};
 pub use error::{OsmcError, Result, fmt_num};
 pub use integrability::{IntegrabilityReport, IntegrabilityWorkspace};
 pub use linalg::singular;
-pub use robot::{RobotModel, TaskSpace};
+pub use planar::chain::{Link, Placement, PlanarChain, Workspace};
+pub use robot::{MAX_DOF, RobotModel, STANDARD_GRAVITY, TaskSpace};
+pub use robots::{AnyRobot, RobotVisitor};
 pub use task::{Task, TaskAxis};

@@ -1,5 +1,6 @@
 //! The robot-model seam: what the algorithms need from a robot, as a trait that
-//! [`PlanarChain`] implements and a spatial chain can implement (Pinocchio's
+//! [`PlanarChain`](crate::PlanarChain) and [`SpatialChain`](crate::spatial::SpatialChain)
+//! implement (Pinocchio's
 //! `ModelTpl`/`DataTpl` split, Featherstone's algorithms per file). A model has a pose of
 //! `pose_dim` coordinates (planar: x, y, φ; spatial: position and orientation), and a
 //! [`TaskSpace`] selects the rows of that pose that a task controls, so task spaces are
@@ -8,11 +9,30 @@
 //! Everything is Model/Data: the model is immutable, results land in its workspace and no
 //! call allocates once the workspace exists.
 
-use crate::chain::{PlanarChain, Workspace};
+use crate::coords::Coordinates;
+use crate::coords::weights::RobotRecord;
 use crate::error::{OsmcError, Result};
 use crate::task::{MAX_TASK_DIM, Task, TaskAxis};
-use crate::{dynamics, kinematics};
 use nalgebra::{DMatrix, DVector};
+
+/// The largest number of joints a robot model may have (the in-place linear algebra is
+/// sized for it).
+pub const MAX_DOF: usize = 16;
+
+/// Standard gravity (m/s²), the default of every constructor.
+pub const STANDARD_GRAVITY: f64 = 9.81;
+
+/// Relative tolerance when a model file's robot record is compared with a robot
+/// ([`RobotModel::check_record`]): the record's numbers went through JSON and f64.
+pub const RECORD_MATCH_RTOL: f64 = 1e-6;
+
+/// Absolute tolerance (m) on a recorded tip position ([`RobotModel::check_record`]).
+pub const RECORD_MATCH_ATOL_M: f64 = 1e-6;
+
+/// `a` and `b` agree to [`RECORD_MATCH_RTOL`] (relative, floored at 1e-12).
+pub(crate) fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() <= RECORD_MATCH_RTOL * a.abs().max(b.abs()).max(1e-12)
+}
 
 /// A task space: an ordered selection of the rows of a robot's pose.
 pub trait TaskSpace: Send + Sync {
@@ -203,6 +223,48 @@ pub trait RobotModel: Clone + Send + Sync + std::fmt::Debug + 'static {
         qd: &[f64],
         qdd: &[f64],
     ) -> Result<&'w DVector<f64>>;
+    /// q̈ = M⁻¹ (τ − C q̇ − g) (checked; the result in the workspace).
+    fn forward_dynamics<'w>(
+        &self,
+        ws: &'w mut Self::Workspace,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+    ) -> Result<&'w DVector<f64>>;
+    /// Kinetic energy T = ½ q̇ᵀ M(q) q̇ (J).
+    fn kinetic_energy(&self, ws: &mut Self::Workspace, q: &[f64], qd: &[f64]) -> Result<f64>;
+    /// Potential energy V(q) in the model's gravity (J).
+    fn potential_energy(&self, ws: &mut Self::Workspace, q: &[f64]) -> Result<f64>;
+    /// The points a 3-D view draws, base → joint origins → tip, in the base frame (m; a
+    /// planar chain's lie in z = 0). `out` is cleared and refilled (allocates only to grow).
+    fn skeleton(&self, ws: &mut Self::Workspace, q: &[f64], out: &mut Vec<[f64; 3]>) -> Result<()>;
+
+    /// `"planar"`, `"spatial"`, …: the model's kind as scenario files, logs and errors
+    /// spell it.
+    fn kind(&self) -> &'static str;
+    /// Checks that a weight file's robot record describes this robot (joints, kinematics,
+    /// inertia, gravity), so that coordinates trained for one robot are not run on
+    /// another; the error says what differs.
+    fn check_record(&self, record: &RobotRecord) -> Result<()>;
+    /// The analytic self-motion coordinates only this model has, by name (see
+    /// [`Coordinates::analytic`], which adds the joint-space ones every model has); `None`
+    /// when `name` is not one of [`RobotModel::own_analytic_names`].
+    fn own_analytic_coordinates(
+        &self,
+        _name: &str,
+        _joints: Option<&[usize]>,
+    ) -> Option<Result<Coordinates>> {
+        None
+    }
+    /// The joint box a survey draws from when none is given: the model's position limits,
+    /// [−π, π] for a joint without (the default for every joint).
+    fn sampling_box(&self) -> Vec<[f64; 2]> {
+        vec![[-std::f64::consts::PI, std::f64::consts::PI]; self.dof()]
+    }
+    /// The names [`RobotModel::own_analytic_coordinates`] knows.
+    fn own_analytic_names(&self) -> &'static [&'static str] {
+        &[]
+    }
 
     /// The tip pose into `pose` and the pose Jacobian, in one pass where the model can
     /// (the sampler's inner loop).
@@ -243,163 +305,6 @@ pub trait RobotModel: Clone + Send + Sync + std::fmt::Debug + 'static {
     }
 }
 
-impl RobotData for Workspace {
-    fn jacobian(&self) -> &DMatrix<f64> {
-        &self.jacobian
-    }
-    fn jacobian_dot(&self) -> &DMatrix<f64> {
-        &self.jacobian_dot
-    }
-    fn mass(&self) -> &DMatrix<f64> {
-        &self.mass
-    }
-    fn coriolis(&self) -> &DMatrix<f64> {
-        &self.coriolis
-    }
-    fn gravity(&self) -> &DVector<f64> {
-        &self.gravity
-    }
-}
-
-/// A task resolved against the planar pose layout (x, y, φ), for the planar-only functions.
-pub(crate) fn planar_task_rows(task: &Task) -> Result<TaskRows> {
-    let mut rows = [0; MAX_TASK_DIM];
-    for (i, &axis) in task.axes().iter().enumerate() {
-        rows[i] = planar_pose_row(axis).ok_or_else(|| OsmcError::InvalidTask {
-            task: task.to_string(),
-            reason: format!(
-                "a planar chain has no {:?} axis (its tip pose is x, y, phi)",
-                axis.name()
-            ),
-        })?;
-    }
-    Ok(TaskRows {
-        rows,
-        len: task.dim(),
-    })
-}
-
-fn planar_pose_row(axis: TaskAxis) -> Option<usize> {
-    match axis {
-        TaskAxis::X => Some(0),
-        TaskAxis::Y => Some(1),
-        TaskAxis::Phi => Some(2),
-        _ => None,
-    }
-}
-
-impl RobotModel for PlanarChain {
-    type Workspace = Workspace;
-
-    fn check_workspace(&self, ws: &Workspace) -> Result<()> {
-        ws.check(self)
-    }
-    #[inline]
-    fn stage_positions(&self, ws: &mut Workspace, q: &[f64]) {
-        kinematics::update_positions(self, ws, q);
-        kinematics::fill_jacobian(self, ws);
-    }
-    #[inline]
-    fn staged_task_pose(&self, ws: &Workspace, task: &impl TaskSpace, out: &mut [f64]) {
-        let pose = kinematics::tip_pose(self, ws);
-        for (i, o) in out.iter_mut().enumerate().take(task.dim()) {
-            *o = pose[task.pose_row(i)];
-        }
-    }
-    #[inline]
-    fn stage_velocities(&self, ws: &mut Workspace, qd: &[f64]) {
-        kinematics::update_velocities(self, ws, qd);
-        kinematics::fill_jacobian_dot(self, ws);
-    }
-    #[inline]
-    fn stage_mass(&self, ws: &mut Workspace) {
-        dynamics::crba::fill_mass(self, ws);
-    }
-    #[inline]
-    fn stage_coriolis(&self, ws: &mut Workspace) {
-        dynamics::coriolis::fill_coriolis(self, ws);
-    }
-    #[inline]
-    fn stage_gravity(&self, ws: &mut Workspace) {
-        dynamics::gravity::fill_gravity(self, ws);
-    }
-
-    fn dof(&self) -> usize {
-        PlanarChain::dof(self)
-    }
-    fn pose_dim(&self) -> usize {
-        3
-    }
-    fn pose_row(&self, axis: TaskAxis) -> Option<usize> {
-        planar_pose_row(axis)
-    }
-    fn workspace(&self) -> Workspace {
-        Workspace::new(self)
-    }
-    fn tip_pose(&self, ws: &mut Workspace, q: &[f64], pose: &mut [f64]) -> Result<()> {
-        if pose.len() != 3 {
-            return Err(OsmcError::dim("pose", 3, pose.len()));
-        }
-        pose.copy_from_slice(&kinematics::forward_kinematics(self, ws, q)?);
-        Ok(())
-    }
-    fn pose_jacobian<'w>(&self, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DMatrix<f64>> {
-        kinematics::jacobian(self, ws, q)
-    }
-    fn pose_and_jacobian<'w>(
-        &self,
-        ws: &'w mut Workspace,
-        q: &[f64],
-        pose: &mut [f64],
-    ) -> Result<&'w DMatrix<f64>> {
-        ws.check(self)?;
-        crate::error::check_vec("q", q, self.dof())?;
-        if pose.len() != 3 {
-            return Err(OsmcError::dim("pose", 3, pose.len()));
-        }
-        kinematics::update_positions(self, ws, q);
-        kinematics::fill_jacobian(self, ws);
-        pose.copy_from_slice(&kinematics::tip_pose(self, ws));
-        Ok(&ws.jacobian)
-    }
-    fn pose_jacobian_dot_times(
-        &self,
-        ws: &mut Workspace,
-        q: &[f64],
-        qd: &[f64],
-        out: &mut [f64],
-    ) -> Result<()> {
-        if out.len() != 3 {
-            return Err(OsmcError::dim("J̇q̇ output", 3, out.len()));
-        }
-        out.copy_from_slice(&kinematics::jacobian_dot_times_qdot(self, ws, q, qd)?);
-        Ok(())
-    }
-    fn mass_matrix<'w>(&self, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DMatrix<f64>> {
-        dynamics::crba(self, ws, q)
-    }
-    fn coriolis_matrix<'w>(
-        &self,
-        ws: &'w mut Workspace,
-        q: &[f64],
-        qd: &[f64],
-    ) -> Result<&'w DMatrix<f64>> {
-        dynamics::coriolis_matrix(self, ws, q, qd)
-    }
-    fn gravity_torques<'w>(&self, ws: &'w mut Workspace, q: &[f64]) -> Result<&'w DVector<f64>> {
-        dynamics::gravity_torques(self, ws, q)
-    }
-    fn inverse_dynamics<'w>(
-        &self,
-        ws: &'w mut Workspace,
-        q: &[f64],
-        qd: &[f64],
-        qdd: &[f64],
-    ) -> Result<&'w DVector<f64>> {
-        dynamics::rnea(self, ws, q, qd, qdd)
-    }
-}
-
 /// σ_min of the task Jacobian of any robot model at q (allocates its buffers: a set-up or
 /// logging-rate call), by the route the controllers use.
 pub fn task_sigma_min<R: RobotModel>(
@@ -417,6 +322,8 @@ pub fn task_sigma_min<R: RobotModel>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::planar::kinematics;
+    use crate::{PlanarChain, Workspace};
 
     /// The trait routes are the planar algorithms themselves.
     #[test]

@@ -278,9 +278,9 @@ fn unit_interval(rng: &mut ChaCha8Rng) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::chain::{PlanarChain, Workspace};
-    use crate::kinematics::{forward_kinematics, task_jacobian};
     use crate::linalg::singular::min_singular_value;
+    use crate::planar::chain::{PlanarChain, Workspace};
+    use crate::planar::kinematics::{forward_kinematics, task_jacobian};
     use crate::task::Task;
     use nalgebra::DMatrix;
 

@@ -2,7 +2,9 @@
 //! energies allocate nothing, for planar and spatial chains (a counting global allocator
 //! proves it).
 
-use osmc_core::{PlanarChain, Task, Workspace, dynamics as dyn_, kinematics as kin};
+use osmc_core::{
+    PlanarChain, Task, Workspace, planar::dynamics as dyn_, planar::kinematics as kin,
+};
 
 mod counting_alloc;
 use counting_alloc::allocations_in as allocations;

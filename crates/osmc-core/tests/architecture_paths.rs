@@ -22,6 +22,8 @@ const BASES: &[&str] = &[
     "crates/osmc-core/src",
     "crates/osmc-core/src/coords",
     "crates/osmc-core/src/coords/mlp",
+    "crates/osmc-core/src/planar",
+    "crates/osmc-core/src/spatial",
     "crates/osmc-sim",
     "crates/osmc-sim/src",
     "crates/osmc-py",
@@ -176,4 +178,76 @@ fn the_path_filter_keeps_paths_and_drops_code() {
     .map(String::from)
     .into();
     assert_eq!(found, want);
+}
+
+/// The non-test source of every `.rs` file under `dir`: each file's text up to its
+/// `#[cfg(test)]` module (unit tests may build any robot).
+fn sources(dir: &Path, out: &mut Vec<(PathBuf, String)>) {
+    let mut entries: Vec<_> = std::fs::read_dir(dir)
+        .expect("a source directory")
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    entries.sort();
+    for path in entries {
+        if path.is_dir() {
+            sources(&path, out);
+        } else if path.extension().is_some_and(|x| x == "rs") {
+            let text = std::fs::read_to_string(&path).expect("readable source");
+            let code = match text.find("#[cfg(test)]") {
+                Some(i) => text[..i].to_string(),
+                None => text,
+            };
+            out.push((path, code));
+        }
+    }
+}
+
+#[test]
+fn the_layers_import_downwards_only() {
+    // In osmc-core, coords/, linalg/, the robot models and task import nothing from
+    // control/; coords/ names no concrete robot type (its robot-specific parts live with
+    // the robot: planar/analytic.rs, spatial/record.rs, found through `RobotModel`).
+    let src = root().join("crates/osmc-core/src");
+    let mut files = Vec::new();
+    for dir in ["coords", "linalg", "planar", "spatial"] {
+        sources(&src.join(dir), &mut files);
+    }
+    for file in ["robot.rs", "task.rs"] {
+        let path = src.join(file);
+        files.push((
+            path.clone(),
+            std::fs::read_to_string(&path).expect("readable"),
+        ));
+    }
+    assert!(files.len() > 40, "only {} files found", files.len());
+    let mut offences = Vec::new();
+    for (path, code) in &files {
+        let rel = path
+            .strip_prefix(&src)
+            .expect("under src")
+            .display()
+            .to_string();
+        for line in code.lines().filter(|l| !l.trim_start().starts_with("//")) {
+            if line.contains("crate::control") {
+                offences.push(format!("{rel}: {}", line.trim()));
+            }
+            if rel.starts_with("coords")
+                && [
+                    "PlanarChain",
+                    "SpatialChain",
+                    "crate::planar",
+                    "crate::spatial::SpatialChain",
+                ]
+                .iter()
+                .any(|t| line.contains(t))
+            {
+                offences.push(format!("{rel}: {}", line.trim()));
+            }
+        }
+    }
+    assert!(
+        offences.is_empty(),
+        "imports against the layering: {offences:#?}"
+    );
 }

@@ -7,11 +7,14 @@ mod control_support;
 
 use control_support::{FD_TOL, fd_check_coords, rng, uniform};
 use nalgebra::DMatrix;
-use osmc_core::chain::Placement;
 use osmc_core::coords::{
     JointDifferences, JointSubset, SelfMotionCoordinates, TwoLinkInverseMassPhi,
 };
-use osmc_core::{Link, OsmcError, PlanarChain, Task, Workspace, dynamics, kinematics};
+use osmc_core::planar::chain::Placement;
+use osmc_core::{
+    Link, OsmcError, PlanarChain, Task, Workspace,
+    planar::{dynamics, kinematics},
+};
 
 /// J M⁻¹ Nᵀ relative to |J| |M⁻¹| |N|: rounding level.
 const ORTHOGONALITY_TOL: f64 = 1e-13;

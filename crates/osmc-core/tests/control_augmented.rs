@@ -8,7 +8,10 @@ use control_support::{closed_loop_jacobian, modal_ratios, rk4_step, rng, uniform
 use nalgebra::DMatrix;
 use osmc_core::control::{AugmentedImpedance, AugmentedImpedanceConfig, DampingStructure, Gains};
 use osmc_core::coords::{JointSubset, SelfMotionCoordinates, TwoLinkInverseMassPhi};
-use osmc_core::{OsmcError, PlanarChain, Task, Workspace, dynamics, kinematics};
+use osmc_core::{
+    OsmcError, PlanarChain, Task, Workspace,
+    planar::{dynamics, kinematics},
+};
 
 /// Rounding-level coupling J M⁻¹ Nᵀ η relative to the self-motion acceleration.
 const DECOUPLING_TOL: f64 = 1e-12;

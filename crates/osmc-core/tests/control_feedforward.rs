@@ -13,7 +13,10 @@ use osmc_core::control::{
     FeedforwardVelocity, Gains, Prefilter,
 };
 use osmc_core::coords::{JointSubset, Mlp, SelfMotionCoordinates, TwoLinkInverseMassPhi};
-use osmc_core::{OsmcError, PlanarChain, RobotModel, Task, Workspace, dynamics, kinematics};
+use osmc_core::{
+    OsmcError, PlanarChain, RobotModel, Task, Workspace,
+    planar::{dynamics, kinematics},
+};
 
 /// ẍ_a = ẍ_d on the trajectory, to rounding.
 const TRACKING_IDENTITY_TOL: f64 = 1e-9;

@@ -8,7 +8,7 @@ use control_support::{rng, uniform};
 use nalgebra::DMatrix;
 use osmc_core::control::{KinematicConfig, KinematicController, Stiffness};
 use osmc_core::coords::{JointDifferences, JointSubset, SelfMotionCoordinates};
-use osmc_core::{OsmcError, PlanarChain, Task, Workspace, kinematics};
+use osmc_core::{OsmcError, PlanarChain, Task, Workspace, planar::kinematics};
 
 /// Finite-difference step and tolerance for the Jacobian of q̇(q) at equilibrium.
 const LIN_STEP: f64 = 1e-6;

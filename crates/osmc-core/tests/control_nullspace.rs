@@ -10,7 +10,10 @@ use osmc_core::control::{
     Gains, JointImpedance, NullspaceImpedance, NullspaceImpedanceConfig, TaskImpedance,
     TaskImpedanceConfig,
 };
-use osmc_core::{OsmcError, PlanarChain, Task, Workspace, dynamics, kinematics};
+use osmc_core::{
+    OsmcError, PlanarChain, Task, Workspace,
+    planar::{dynamics, kinematics},
+};
 
 /// Consistency products relative to the size of their factors: rounding level.
 const CONSISTENCY_TOL: f64 = 1e-11;

@@ -11,7 +11,7 @@ use osmc_core::control::{
     solve_augmented_ik, solve_task_ik,
 };
 use osmc_core::coords::{JointSubset, SelfMotionCoordinates};
-use osmc_core::{OsmcError, PlanarChain, Task, Workspace, kinematics};
+use osmc_core::{OsmcError, PlanarChain, Task, Workspace, planar::kinematics};
 
 const STEPS_PER_SIDE: usize = 100;
 const CYCLES: usize = 10;

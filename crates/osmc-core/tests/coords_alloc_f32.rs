@@ -78,8 +78,11 @@ fn f32_evaluations_allocate_nothing_after_the_workspace_exists() {
 fn widened_f32_coordinates_allocate_nothing_and_agree_with_f64() {
     let mlp = Mlp::random(&[3, 64, 32, 2], 5).expect("mlp");
     let c64 = Coordinates::from(mlp);
-    let c32 = c64.clone().in_f32().expect("a network");
-    assert_eq!(c32.precision(), "f32");
+    let c32 = c64
+        .clone()
+        .with_precision(osmc_core::coords::Precision::F32)
+        .expect("a network");
+    assert_eq!(c32.precision(), osmc_core::coords::Precision::F32);
     let (mut w64, mut w32) = (
         SelfMotionCoordinates::<f64>::workspace(&c64),
         SelfMotionCoordinates::<f64>::workspace(&c32),
@@ -120,5 +123,10 @@ fn widened_f32_coordinates_allocate_nothing_and_agree_with_f64() {
     assert!(rel(&d32, &d64) < 1e-5);
     assert!(p32 != p64, "the f32 path must actually run in f32");
     let subset = Coordinates::from(osmc_core::coords::JointSubset::new(3, &[1]).expect("subset"));
-    assert!(subset.in_f32().is_err(), "analytic coordinates stay f64");
+    assert!(
+        subset
+            .with_precision(osmc_core::coords::Precision::F32)
+            .is_err(),
+        "analytic coordinates stay f64"
+    );
 }

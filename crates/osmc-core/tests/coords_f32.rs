@@ -8,7 +8,7 @@ use osmc_core::coords::{
     Accumulation, Coordinates, Domain, JointDifferences, JointSubset, Mlp, MlpWorkspace,
     ModelMetadata, Normalisation, SelfMotionCoordinates, TwoLinkInverseMassPhi, load_weights,
 };
-use osmc_core::{PlanarChain, Task, Workspace};
+use osmc_core::{PlanarChain, Task};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
@@ -94,18 +94,13 @@ fn domain_configs(meta: &ModelMetadata, count: usize, seed: u64) -> Vec<Vec<f32>
     let domain: &Domain = meta.domain.as_ref().expect("shipped models have a domain");
     let task: Task = meta.task_space().expect("task");
     // A planar model checks its domain on its chain; a spatial one (the Panda models) on the
-    // URDF its record names, through the core's DomainProbe.
+    // URDF its record names; both through the core's DomainProbe.
     let mut inside: InsideCheck = match meta.robot.spatial() {
         None => {
             let chain: PlanarChain = meta.chain().expect("chain");
-            let mut ws = Workspace::new(&chain);
+            let mut probe = osmc_core::coords::DomainProbe::new(&chain, &task).expect("probe");
             let domain = domain.clone();
-            Box::new(move |q| {
-                domain
-                    .check(&chain, &mut ws, &task, q)
-                    .expect("check")
-                    .is_none()
-            })
+            Box::new(move |q| probe.check(&domain, q).expect("check").is_none())
         }
         Some(rec) => {
             let urdf = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -487,8 +482,14 @@ fn the_mixed_mode_computes_phi_in_f64_and_the_derivatives_in_f32() {
     for path in models() {
         let (mlp, meta) = load_weights(&path).expect("load");
         let c64 = Coordinates::from(mlp.clone());
-        let c32 = c64.clone().in_mixed().expect("network");
-        let pure = c64.clone().in_f32().expect("network");
+        let c32 = c64
+            .clone()
+            .with_precision(osmc_core::coords::Precision::Mixed)
+            .expect("network");
+        let pure = c64
+            .clone()
+            .with_precision(osmc_core::coords::Precision::F32)
+            .expect("network");
         let mut wp = pure.workspace();
         let mut worst_pure = 0.0f64;
         let (n, r) = (c64.input_dim(), c64.output_dim());

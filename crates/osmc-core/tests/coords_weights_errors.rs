@@ -144,11 +144,21 @@ fn bad_robot_task_and_normalisation_are_named() {
     j["robot"]["masses"] = json!([1.0, 1.0]);
     let (tensor, _) = weights_error(load(&t, &j));
     assert_eq!(tensor, "metadata.robot.masses");
+    // The file holds a record; the physics of the robot it describes is checked where the
+    // robot is built from it (the record's chain, or `RobotModel::check_record`).
     let (_, t, mut j) = valid_parts();
     j["robot"]["lengths"] = json!([0.3, -0.3, 0.3]);
-    let (tensor, reason) = weights_error(load(&t, &j));
+    let (_, meta) = load(&t, &j).expect("the record itself is consistent");
+    let (tensor, reason) = match meta.chain() {
+        Err(OsmcError::Weights { tensor, reason }) => (tensor, reason),
+        other => panic!("expected a Weights error building the chain, got {other:?}"),
+    };
     assert_eq!(tensor, "metadata.robot");
     assert!(reason.contains("lengths"), "{reason}");
+    let chain = osmc_core::PlanarChain::thesis(3).expect("chain");
+    let err = osmc_core::RobotModel::check_record(&chain, &meta.robot)
+        .expect_err("a record with a negative length is no robot");
+    assert!(err.to_string().contains("lengths"), "{err}");
     let (_, t, mut j) = valid_parts();
     j["task"] = json!("xyz");
     let (tensor, _) = weights_error(load(&t, &j));

@@ -6,7 +6,7 @@
 mod common;
 use common::*;
 use nalgebra::{DMatrix, DVector};
-use osmc_core::{Link, OsmcError, PlanarChain, Workspace, dynamics as dyn_};
+use osmc_core::{Link, OsmcError, PlanarChain, Workspace, planar::dynamics as dyn_};
 
 /// Agreement of two analytic routes (rounding only).
 const EXACT_TOL: f64 = 1e-11;

@@ -4,7 +4,7 @@
 
 mod common;
 use common::*;
-use osmc_core::{PlanarChain, Workspace, dynamics as dyn_};
+use osmc_core::{PlanarChain, Workspace, planar::dynamics as dyn_};
 
 /// Largest relative drift of T + V over the run (the bound the tests were specified with).
 const DRIFT_TOL: f64 = 1e-8;

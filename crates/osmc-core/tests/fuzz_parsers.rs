@@ -6,7 +6,7 @@
 //! fragments, numbers replaced by extreme values) plus arbitrary text and deep nesting.
 
 use osmc_core::coords::{Metric, Mlp, ModelMetadata, load_weights_from_bytes, weights_to_bytes};
-use osmc_core::urdf::{MAX_URDF_DEPTH, parse_urdf};
+use osmc_core::planar::urdf::{MAX_URDF_DEPTH, parse_urdf};
 use osmc_core::{OsmcError, PlanarChain, Task};
 use proptest::prelude::*;
 use proptest::test_runner::Config;

@@ -3,7 +3,7 @@
 mod common;
 use common::*;
 use nalgebra::{DMatrix, DVector};
-use osmc_core::{OsmcError, Task, Workspace, kinematics as kin};
+use osmc_core::{OsmcError, Task, Workspace, planar::kinematics as kin};
 
 /// Finite-difference agreement of analytic Jacobians (FD error ≈ h² ≈ 1e-10).
 const FD_TOL: f64 = 1e-8;

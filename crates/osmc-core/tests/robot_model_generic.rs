@@ -11,10 +11,10 @@ use osmc_core::control::{
     JointImpedance, NullspaceImpedance, NullspaceImpedanceConfig, PseudoInverseResolver,
     TaskImpedanceConfig, solve_task_ik,
 };
-use osmc_core::coords::JointSubset;
+use osmc_core::coords::{JointSubset, RobotRecord};
 use osmc_core::robot::RobotData;
 use osmc_core::{
-    PlanarChain, Result, RobotModel, Task, TaskAxis, TaskSpace, Workspace, batch, dynamics,
+    PlanarChain, Result, RobotModel, Task, TaskAxis, TaskSpace, Workspace, batch, planar::dynamics,
 };
 
 /// Two routes to M and g agree to rounding; the commands built on them too.
@@ -154,6 +154,30 @@ impl RobotModel for RneaArm {
         qdd: &[f64],
     ) -> Result<&'w DVector<f64>> {
         self.0.inverse_dynamics(&mut ws.inner, q, qd, qdd)
+    }
+    fn forward_dynamics<'w>(
+        &self,
+        ws: &'w mut RneaData,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+    ) -> Result<&'w DVector<f64>> {
+        self.0.forward_dynamics(&mut ws.inner, q, qd, tau)
+    }
+    fn kinetic_energy(&self, ws: &mut RneaData, q: &[f64], qd: &[f64]) -> Result<f64> {
+        self.0.kinetic_energy(&mut ws.inner, q, qd)
+    }
+    fn potential_energy(&self, ws: &mut RneaData, q: &[f64]) -> Result<f64> {
+        self.0.potential_energy(&mut ws.inner, q)
+    }
+    fn skeleton(&self, ws: &mut RneaData, q: &[f64], out: &mut Vec<[f64; 3]>) -> Result<()> {
+        self.0.skeleton(&mut ws.inner, q, out)
+    }
+    fn kind(&self) -> &'static str {
+        "planar (M and g by RNEA)"
+    }
+    fn check_record(&self, record: &RobotRecord) -> Result<()> {
+        self.0.check_record(record)
     }
 }
 

@@ -4,8 +4,10 @@
 mod common;
 use common::*;
 use nalgebra::DMatrix;
-use osmc_core::urdf::{load_urdf, parse_urdf};
-use osmc_core::{OsmcError, PlanarChain, Workspace, dynamics as dyn_, kinematics as kin};
+use osmc_core::planar::urdf::{load_urdf, parse_urdf};
+use osmc_core::{
+    OsmcError, PlanarChain, Workspace, planar::dynamics as dyn_, planar::kinematics as kin,
+};
 use std::path::PathBuf;
 
 /// Parameters parsed from decimal text agree with computed ones to rounding.

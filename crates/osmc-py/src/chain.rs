@@ -6,7 +6,10 @@ use crate::convert::{
 use crate::errors::{IntoPyResult, SignalCheck, value_error, zeros};
 use numpy::{PyArray1, PyArrayDyn};
 use osmc_core::sampling::{SamplingOptions, sample_configurations_until};
-use osmc_core::{Link, PlanarChain, Task, Workspace, batch, dynamics, kinematics};
+use osmc_core::{
+    Link, PlanarChain, Task, Workspace, batch,
+    planar::{dynamics, kinematics},
+};
 use pyo3::prelude::*;
 use std::sync::{Mutex, MutexGuard};
 
@@ -165,7 +168,7 @@ impl PyPlanarChain {
     #[pyo3(signature = (path, tip=None, gravity=9.81))]
     fn from_urdf(path: std::path::PathBuf, tip: Option<&str>, gravity: f64) -> PyResult<Self> {
         let gravity = finite(gravity, "gravity")?;
-        let chain = osmc_core::urdf::load_urdf(&path, tip).py_err()?;
+        let chain = osmc_core::planar::urdf::load_urdf(&path, tip).py_err()?;
         Ok(Self::wrap(chain.with_gravity(gravity).py_err()?))
     }
 
@@ -313,8 +316,9 @@ impl PyPlanarChain {
         let t = Self::task(task)?;
         let q = self.q(q, "q")?;
         let mut ws = self.ws();
+        let rows = osmc_core::RobotModel::task_rows(&self.chain, &t).py_err()?;
         let j = kinematics::jacobian(&self.chain, &mut ws, &q).py_err()?;
-        osmc_core::singular::task_min_singular_value(j, &t).py_err()
+        osmc_core::singular::pose_rows_min_singular_value(j, &rows).py_err()
     }
 
     /// Mass matrix M(q), shape (n, n), symmetric positive definite (CRBA).

@@ -6,8 +6,10 @@ use crate::convert::{out_matrix, out_nd, out1, rows, vector};
 use crate::errors::{IntoPyResult, to_py, value_error, zeros};
 use numpy::{PyArray1, PyArrayDyn};
 use osmc_core::OsmcError;
+use osmc_core::RobotVisitor;
 use osmc_core::Task;
 use osmc_core::batch;
+use osmc_core::control::registry::RegistryRobot;
 use osmc_core::coords::{
     Coordinates, CoordinatesWorkspace, ModelMetadata, SelfMotionCoordinates, load_weights,
 };
@@ -82,16 +84,12 @@ impl PyCoordinates {
             e => to_py(e),
         })?;
         let task = Some(meta.task_space().py_err()?);
-        let coords = match precision {
-            "f64" => Coordinates::from(mlp),
-            "f32" => Coordinates::from(mlp).in_f32().py_err()?,
-            "mixed" => Coordinates::from(mlp).in_mixed().py_err()?,
-            other => {
-                return Err(value_error(format!(
-                    "precision: expected \"f64\", \"f32\" or \"mixed\", got {other:?}"
-                )));
-            }
-        };
+        let chosen = osmc_core::coords::Precision::parse(precision).map_err(|_| {
+            value_error(format!(
+                "precision: expected \"f64\", \"f32\" or \"mixed\", got {precision:?}"
+            ))
+        })?;
+        let coords = Coordinates::from(mlp).with_precision(chosen).py_err()?;
         let ws = Mutex::new(coords.workspace());
         Ok(PyCoordinates {
             coords,
@@ -126,21 +124,16 @@ impl PyCoordinates {
         joints: Option<Vec<usize>>,
         task: Option<&str>,
     ) -> PyResult<Self> {
-        let coords = if let Ok(c) = chain.cast::<PyPlanarChain>() {
-            Coordinates::analytic(name, &c.borrow().chain, joints.as_deref()).py_err()?
-        } else if let Ok(c) = chain.cast::<crate::spatial::PySpatialChain>() {
-            osmc_sim::robot::SimRobot::analytic_coordinates(
-                &c.borrow().chain,
-                name,
-                joints.as_deref(),
-            )
-            .py_err()?
-        } else {
-            return Err(value_error(format!(
-                "chain: expected a PlanarChain or a SpatialChain, got {}",
-                chain.get_type().name()?
-            )));
-        };
+        struct Analytic<'a>(&'a str, Option<&'a [usize]>);
+        impl RobotVisitor for Analytic<'_> {
+            type Output = osmc_core::Result<Coordinates>;
+            fn visit<R: RegistryRobot>(self, robot: &R) -> Self::Output {
+                Coordinates::analytic(self.0, robot, self.1)
+            }
+        }
+        let coords = crate::robot::robot_of(chain)?
+            .visit(Analytic(name, joints.as_deref()))
+            .py_err()?;
         let task = match task {
             Some(t) => {
                 let t = Task::parse(t).py_err()?;
@@ -181,7 +174,7 @@ impl PyCoordinates {
     /// else ``"f64"``.
     #[getter]
     fn precision(&self) -> &'static str {
-        self.coords.precision()
+        self.coords.precision().name()
     }
 
     /// n, the number of joints (input size).

@@ -1,23 +1,15 @@
 //! `osmc.integrability`: osmc-core's Frobenius check of span(A Jᵀ) (the twist) over sampled
 //! configurations of a planar or spatial chain, with the GIL released.
 
-use crate::chain::PyPlanarChain;
 use crate::convert::{boxes, finite, non_negative, rows};
 use crate::errors::{SignalCheck, to_py, value_error};
-use crate::spatial::PySpatialChain;
+use osmc_core::control::registry::RegistryRobot;
 use osmc_core::coords::Metric;
 use osmc_core::integrability::{IntegrabilityReport, survey};
 use osmc_core::sampling::{SamplingOptions, sample_configurations_until};
-use osmc_core::{OsmcError, RobotModel, Task};
+use osmc_core::{OsmcError, RobotModel, RobotVisitor, Task};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-
-/// The chain of a survey, borrowed out of its Python object.
-#[derive(Clone, Copy)]
-enum Robot<'a> {
-    Planar(&'a osmc_core::PlanarChain),
-    Spatial(&'a osmc_core::spatial::SpatialChain),
-}
 
 /// Where the configurations of a survey come from.
 enum Source {
@@ -34,7 +26,11 @@ fn run<R: RobotModel>(
 ) -> osmc_core::Result<IntegrabilityReport> {
     let qs = match source {
         Source::Given(q) => q,
-        Source::Sampled(opts) => {
+        Source::Sampled(mut opts) => {
+            // The joint box: the caller's, else the robot's limits ([−π, π] where none).
+            if opts.bounds.is_none() {
+                opts.bounds = Some(robot.sampling_box());
+            }
             let stop = || check.stop();
             sample_configurations_until(robot, task, &opts, &stop)?
         }
@@ -93,22 +89,8 @@ pub fn integrability<'py>(
     threshold: f64,
     configurations: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let planar = chain.cast::<PyPlanarChain>().ok().map(|c| c.borrow());
-    let spatial = chain.cast::<PySpatialChain>().ok().map(|c| c.borrow());
-    let robot = match (&planar, &spatial) {
-        (Some(p), _) => Robot::Planar(&p.chain),
-        (None, Some(s)) => Robot::Spatial(&s.chain),
-        (None, None) => {
-            return Err(value_error(format!(
-                "chain: expected a PlanarChain or a SpatialChain, got {}",
-                chain.get_type().name()?
-            )));
-        }
-    };
-    let n = match robot {
-        Robot::Planar(c) => c.dof(),
-        Robot::Spatial(c) => c.dof(),
-    };
+    let robot = crate::robot::robot_of(chain)?;
+    let n = robot.dof();
     let metric = match metric {
         "inverse_mass" => Metric::InverseMass,
         "identity" => Metric::Identity,
@@ -131,7 +113,7 @@ pub fn integrability<'py>(
             threshold: finite(threshold, "threshold")?,
             bounds: match bounds {
                 Some(b) => Some(boxes(b, "bounds", n, false)?),
-                None => spatial.as_ref().map(|s| s.sampling_box()),
+                None => None,
             },
             region: None,
             seed: non_negative(seed, "seed")? as u64,
@@ -139,10 +121,25 @@ pub fn integrability<'py>(
         }),
     };
     let check = SignalCheck::default();
-    let res = py.detach(|| match robot {
-        Robot::Planar(c) => run(c, &t, metric, source, &check),
-        Robot::Spatial(c) => run(c, &t, metric, source, &check),
-    });
+    struct Survey<'a> {
+        task: &'a Task,
+        metric: Metric,
+        source: Source,
+        check: &'a SignalCheck,
+    }
+    impl RobotVisitor for Survey<'_> {
+        type Output = osmc_core::Result<IntegrabilityReport>;
+        fn visit<R: RegistryRobot>(self, robot: &R) -> Self::Output {
+            run(robot, self.task, self.metric, self.source, self.check)
+        }
+    }
+    let survey = Survey {
+        task: &t,
+        metric,
+        source,
+        check: &check,
+    };
+    let res = py.detach(|| robot.visit(survey));
     let report = match res {
         Ok(r) => r,
         Err(OsmcError::Interrupted { .. }) => return Err(check.error()),

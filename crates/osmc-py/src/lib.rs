@@ -14,6 +14,7 @@ mod diagnostics;
 mod errors;
 mod integrability;
 mod prefilter;
+mod robot;
 mod sim;
 mod spatial;
 

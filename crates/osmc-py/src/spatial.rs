@@ -4,7 +4,7 @@ use crate::chain::blocked_by;
 use crate::convert::{boxes, finite, non_negative, out_matrix, out_nd, out1, rows, vector};
 use crate::errors::{IntoPyResult, SignalCheck, zeros};
 use numpy::{PyArray1, PyArrayDyn};
-use osmc_core::kinematics::select_task_rows;
+use osmc_core::planar::kinematics::select_task_rows;
 use osmc_core::robot::{RobotModel, TaskRows, TaskSpace};
 use osmc_core::sampling::{SamplingOptions, sample_configurations_until};
 use osmc_core::spatial::{SpatialChain, SpatialWorkspace, dynamics, kinematics, urdf};
@@ -48,15 +48,7 @@ impl PySpatialChain {
 
     /// The default joint box of the sampler: the URDF's limits, [−π, π] where it gives none.
     pub(crate) fn sampling_box(&self) -> Vec<[f64; 2]> {
-        self.chain
-            .limits()
-            .iter()
-            .map(|l| {
-                l.map_or([-std::f64::consts::PI, std::f64::consts::PI], |(a, b)| {
-                    [a, b]
-                })
-            })
-            .collect()
+        osmc_core::RobotModel::sampling_box(&self.chain)
     }
 
     fn rows(&self, task: &str) -> PyResult<(Task, TaskRows)> {

@@ -10,12 +10,13 @@ use crate::run::RunOptions;
 use crate::scenario::RobotKind;
 use crate::scenario::{ControlRate, Scenario, finite_list};
 use crate::square::SquarePath;
+use osmc_core::control::registry::RegistryRobot;
 use osmc_core::control::{
     self, Command, IkConfig, NeedsCoordinates, Prefilter, solve_augmented_ik, solve_task_ik,
 };
 use osmc_core::coords::{Coordinates, Domain};
 use osmc_core::spatial::SpatialChain;
-use osmc_core::{PlanarChain, STANDARD_GRAVITY, Task};
+use osmc_core::{AnyRobot, PlanarChain, RobotVisitor, STANDARD_GRAVITY, Task};
 use std::path::Path;
 
 /// The largest IK residual accepted for the initial state.
@@ -25,7 +26,7 @@ pub const IK_ACCEPT: f64 = 1e-8;
 #[derive(Debug)]
 pub struct Prepared<R: SimRobot> {
     pub(crate) lp: ClosedLoop<R>,
-    pub(crate) watch: Option<DomainWatch>,
+    pub(crate) watch: Option<DomainWatch<R>>,
     pub(crate) q0: Vec<f64>,
     pub(crate) qd0: Vec<f64>,
     pub(crate) xa0: Vec<f64>,
@@ -34,22 +35,43 @@ pub struct Prepared<R: SimRobot> {
     pub(crate) passive: bool,
 }
 
-/// The robot of a scenario, of the model its `robot.kind` names.
-#[derive(Debug, Clone)]
-pub enum Robot {
-    /// `robot.kind = "planar"` (the default).
-    Planar(PlanarChain),
-    /// `robot.kind = "spatial"`.
-    Spatial(SpatialChain),
-}
-
 /// Builds the robot of a scenario: a planar chain, or for `robot.kind = "spatial"` a
 /// spatial chain read from the URDF (`robot.tip` names the tip link).
-pub fn build_robot(sc: &Scenario) -> SimResult<Robot> {
+pub fn build_robot(sc: &Scenario) -> SimResult<AnyRobot> {
     match sc.spec.robot.kind {
-        RobotKind::Planar => build_chain(sc).map(Robot::Planar),
-        RobotKind::Spatial => build_spatial(sc).map(Robot::Spatial),
+        RobotKind::Planar => build_chain(sc).map(AnyRobot::from),
+        RobotKind::Spatial => build_spatial(sc).map(AnyRobot::from),
     }
+}
+
+/// What to do with a prepared run, whatever its robot model ([`with_prepared`]).
+pub(crate) trait OnPrepared {
+    /// What it gives.
+    type Output;
+    /// Runs on the prepared run.
+    fn on<R: SimRobot>(self, sc: &Scenario, prepared: Prepared<R>) -> SimResult<Self::Output>;
+}
+
+/// Builds the scenario's robot, prepares the run on it and hands it to `then`: the one
+/// place where the simulator, the sweep and the checks meet the robot model.
+pub(crate) fn with_prepared<T: OnPrepared>(
+    sc: &Scenario,
+    opts: &RunOptions,
+    then: T,
+) -> SimResult<T::Output> {
+    struct Visit<'a, T> {
+        sc: &'a Scenario,
+        opts: &'a RunOptions,
+        then: T,
+    }
+    impl<T: OnPrepared> RobotVisitor for Visit<'_, T> {
+        type Output = SimResult<T::Output>;
+        fn visit<R: RegistryRobot>(self, robot: &R) -> Self::Output {
+            let prepared = prepare(self.sc, self.opts, robot.clone())?;
+            self.then.on(self.sc, prepared)
+        }
+    }
+    build_robot(sc)?.visit(Visit { sc, opts, then })
 }
 
 /// Builds the spatial arm of a `robot.kind = "spatial"` scenario.
@@ -133,17 +155,11 @@ pub fn load_coordinates<R: SimRobot>(
         .map(Path::to_path_buf)
         .or_else(|| c.model.as_deref().map(|m| sc.resolve(m)))
     {
-        let (coords, domain) = chain.load_model(&p, task)?;
+        let (coords, domain) = crate::model_support::load(&p, chain, task)?;
         check_dims(sc, &coords, n, r)?;
-        let coords = match c.precision {
-            crate::scenario::Precision::F64 => coords,
-            crate::scenario::Precision::F32 => coords
-                .in_f32()
-                .map_err(|e| sc.bad("coordinates.precision", e))?,
-            crate::scenario::Precision::Mixed => coords
-                .in_mixed()
-                .map_err(|e| sc.bad("coordinates.precision", e))?,
-        };
+        let coords = coords
+            .with_precision(c.precision)
+            .map_err(|e| sc.bad("coordinates.precision", e))?;
         return Ok(Some((coords, domain)));
     } else if let Some(kind) = &c.analytic {
         match kind.as_str() {
@@ -178,24 +194,13 @@ pub fn load_coordinates<R: SimRobot>(
                     }
                 }
                 let idx: Vec<usize> = joints.iter().map(|j| j - 1).collect();
-                chain
-                    .analytic_coordinates("joint_subset", Some(&idx))
+                Coordinates::analytic("joint_subset", chain, Some(&idx))
                     .map_err(|e| sc.bad("coordinates.joints", e))?
             }
-            "joint_differences" => {
-                no_joints(sc)?;
-                chain
-                    .analytic_coordinates("joint_differences", None)
-                    .map_err(|e| sc.bad("coordinates.analytic", e))?
-            }
-            "two_link_inverse_mass_phi" => {
-                no_joints(sc)?;
-                chain
-                    .analytic_coordinates("two_link_inverse_mass_phi", None)
-                    .map_err(|e| sc.bad("coordinates.analytic", e))?
-            }
-            "swivel" => {
-                // Optional: shoulder, elbow, wrist joints (1-based), default 2, 4, 6.
+            other => {
+                // Every other analytic coordinate takes joints only if it says so (the
+                // swivel's shoulder, elbow and wrist, 1-based here as everywhere in a
+                // scenario); the robot refuses a name it does not know, with those it does.
                 let idx = match &c.joints {
                     None => None,
                     Some(j) => {
@@ -208,22 +213,19 @@ pub fn load_coordinates<R: SimRobot>(
                         Some(j.iter().map(|k| k - 1).collect::<Vec<_>>())
                     }
                 };
-                chain
-                    .analytic_coordinates("swivel", idx.as_deref())
-                    .map_err(|e| sc.bad("coordinates.analytic", e))?
-            }
-            other => {
-                return Err(sc.bad(
-                    "coordinates.analytic",
-                    format!("unknown analytic coordinate {other:?}; known: \"joint_subset\", \"joint_differences\", \"two_link_inverse_mass_phi\", \"swivel\" (spatial)"),
-                ));
+                let field = if idx.is_some() && other != osmc_core::coords::SWIVEL_NAME {
+                    "coordinates.joints"
+                } else {
+                    "coordinates.analytic"
+                };
+                Coordinates::analytic(other, chain, idx.as_deref()).map_err(|e| sc.bad(field, e))?
             }
         }
     } else {
         return Ok(None);
     };
     check_dims(sc, &coords, n, r)?;
-    if c.precision != crate::scenario::Precision::F64 {
+    if c.precision != osmc_core::coords::Precision::F64 {
         return Err(sc.bad(
             "coordinates.precision",
             "\"f32\" and \"mixed\" apply to a model file; analytic coordinates are evaluated in f64",
@@ -242,13 +244,6 @@ fn check_dims(sc: &Scenario, coords: &Coordinates, n: usize, r: usize) -> SimRes
                 coords.output_dim()
             ),
         ));
-    }
-    Ok(())
-}
-
-fn no_joints(sc: &Scenario) -> SimResult<()> {
-    if sc.spec.coordinates.joints.is_some() {
-        return Err(sc.bad("coordinates.joints", "only joint_subset takes joints"));
     }
     Ok(())
 }
@@ -287,13 +282,11 @@ pub fn prepare<R: SimRobot>(sc: &Scenario, opts: &RunOptions, chain: R) -> SimRe
         Some((c, d)) => (Some(c), d),
         None => (None, None),
     };
-    let watch = match (domain, chain.as_planar(), chain.as_spatial()) {
-        (Some(d), Some(planar), _) => Some(DomainWatch::new(d, planar, &task)),
-        (Some(d), None, Some(spatial)) => Some(
-            DomainWatch::new_spatial(d, spatial, &task)
-                .map_err(|e| sc.bad("coordinates.model", e))?,
-        ),
-        _ => None,
+    let watch = match domain {
+        Some(d) => {
+            Some(DomainWatch::new(d, &chain, &task).map_err(|e| sc.bad("coordinates.model", e))?)
+        }
+        None => None,
     };
     if coords.is_none() && reg.coordinates == NeedsCoordinates::Required {
         return Err(sc.bad(

@@ -109,7 +109,7 @@ pub struct ClosedLoop<R: SimRobot> {
 impl<R: SimRobot> std::fmt::Debug for ClosedLoop<R> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("ClosedLoop")
-            .field("robot", &R::KIND)
+            .field("robot", &self.chain.kind())
             .field("n", &self.chain.dof())
             .field("task", &self.task.to_string())
             .field("controller", &self.ctl.name())
@@ -119,6 +119,11 @@ impl<R: SimRobot> std::fmt::Debug for ClosedLoop<R> {
 }
 
 impl<R: SimRobot> ClosedLoop<R> {
+    /// The robot the loop runs.
+    pub(crate) fn robot(&self) -> &R {
+        &self.chain
+    }
+
     /// Assembles a loop around a controller (its [`Command`] decides the plant: torque →
     /// M q̈ + C q̇ + g = τ, velocity → q̇ = u). `coords` are logged as ξ when present.
     pub fn new(
@@ -343,7 +348,7 @@ impl<R: SimRobot> ClosedLoop<R> {
         };
         let kinetic = self.chain.kinetic_energy(&mut self.ws, q, qd)?;
         let potential = self.chain.potential_energy(&mut self.ws, q)?;
-        self.chain.scene_points(&mut self.ws, q, &mut self.points)?;
+        self.chain.skeleton(&mut self.ws, q, &mut self.points)?;
         let points = self.points.clone();
         Ok(Diagnostics {
             xdd_err,

@@ -5,8 +5,7 @@
 //! the scenario sets `limits.stop_outside_domain`, the end of the run.
 
 use osmc_core::coords::{Domain, DomainProbe, DomainViolation};
-use osmc_core::spatial::SpatialChain;
-use osmc_core::{PlanarChain, Result, Task, Workspace};
+use osmc_core::{Result, RobotModel, Task};
 use serde::Serialize;
 
 /// What the metrics report about the domain (absent when the coordinates have none).
@@ -23,56 +22,23 @@ pub struct DomainReport {
     pub time_outside: f64,
 }
 
-/// Checks states against a [`Domain`] and accumulates a [`DomainReport`].
+/// Checks states against a [`Domain`] on the run's robot (the core's [`DomainProbe`]: the
+/// joint box, σ_min of the task rows, the task region) and accumulates a [`DomainReport`].
 #[derive(Debug)]
-pub(crate) struct DomainWatch {
+pub(crate) struct DomainWatch<R: RobotModel> {
     domain: Domain,
-    robot: Probe,
+    probe: Box<DomainProbe<R>>,
     report: DomainReport,
     /// Whether the last observed state was inside.
     pub inside: bool,
 }
 
-/// What evaluates the bounds: the planar chain through [`Domain::check`] (as always), a
-/// spatial chain through the core's [`DomainProbe`].
-#[derive(Debug)]
-enum Probe {
-    Planar(Box<PlanarProbe>),
-    Spatial(Box<DomainProbe<SpatialChain>>),
-}
-
-#[derive(Debug)]
-struct PlanarProbe {
-    chain: PlanarChain,
-    task: Task,
-    ws: Workspace,
-}
-
-impl DomainWatch {
-    pub(crate) fn new(domain: Domain, chain: &PlanarChain, task: &Task) -> Self {
-        Self::with_probe(
+impl<R: RobotModel> DomainWatch<R> {
+    /// A watch of `domain` for `task` on `robot` (refuses an axis the robot lacks).
+    pub(crate) fn new(domain: Domain, robot: &R, task: &Task) -> Result<Self> {
+        Ok(DomainWatch {
             domain,
-            Probe::Planar(Box::new(PlanarProbe {
-                ws: Workspace::new(chain),
-                chain: chain.clone(),
-                task: *task,
-            })),
-        )
-    }
-
-    /// A watch on a spatial chain (the domain's joint box, σ_min of the task rows and the
-    /// task region, as on a planar chain).
-    pub(crate) fn new_spatial(domain: Domain, chain: &SpatialChain, task: &Task) -> Result<Self> {
-        Ok(Self::with_probe(
-            domain,
-            Probe::Spatial(Box::new(DomainProbe::new(chain, task)?)),
-        ))
-    }
-
-    fn with_probe(domain: Domain, robot: Probe) -> Self {
-        DomainWatch {
-            domain,
-            robot,
+            probe: Box::new(DomainProbe::new(robot, task)?),
             report: DomainReport {
                 stayed_inside: true,
                 first_exit: None,
@@ -80,7 +46,7 @@ impl DomainWatch {
                 time_outside: 0.0,
             },
             inside: true,
-        }
+        })
     }
 
     /// Observes the state at time `t`, held for `dt` seconds; returns the violation if
@@ -91,13 +57,7 @@ impl DomainWatch {
         dt: f64,
         q: &[f64],
     ) -> Result<Option<DomainViolation>> {
-        let v = match &mut self.robot {
-            Probe::Planar(p) => {
-                let PlanarProbe { chain, task, ws } = p.as_mut();
-                self.domain.check(chain, ws, task, q)?
-            }
-            Probe::Spatial(p) => p.check(&self.domain, q)?,
-        };
+        let v = self.probe.check(&self.domain, q)?;
         self.inside = v.is_none();
         if let Some(v) = &v {
             self.report.time_outside += dt;

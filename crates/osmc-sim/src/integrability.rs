@@ -4,11 +4,11 @@
 //! twist of span(A Jᵀ) from `osmc_core::integrability` (Frobenius; the math is there).
 
 use crate::error::{SimError, SimResult};
+use osmc_core::control::registry::RegistryRobot;
 use osmc_core::coords::{Metric, load_weights};
 use osmc_core::integrability::{IntegrabilityReport, survey};
 use osmc_core::sampling::{SamplingOptions, sample_configurations};
-use osmc_core::spatial::SpatialChain;
-use osmc_core::{PlanarChain, RobotModel, Task};
+use osmc_core::{AnyRobot, RobotModel, RobotVisitor, Task};
 use std::path::{Path, PathBuf};
 
 /// σ_min(J) below which sampled configurations are rejected when the source records none
@@ -99,29 +99,23 @@ pub fn fmt_g3(v: f64) -> String {
     }
 }
 
-/// The robot of a survey.
-enum Robot {
-    Planar(PlanarChain),
-    Spatial(SpatialChain),
-}
-
 /// A URDF as a spatial chain with `tip` given, else as a planar chain if it is one, else
 /// as a spatial chain.
-fn load_urdf(path: &Path, tip: Option<&str>) -> SimResult<Robot> {
+fn load_urdf(path: &Path, tip: Option<&str>) -> SimResult<AnyRobot> {
     let file = path.display().to_string();
     if !path.exists() {
         return Err(SimError::bad(&file, "file", "file not found"));
     }
     let spatial = |tip| {
         osmc_core::spatial::urdf::load_spatial_urdf(path, tip)
-            .map(Robot::Spatial)
+            .map(AnyRobot::from)
             .map_err(|e| SimError::bad(&file, "URDF", e))
     };
     if tip.is_some() {
         return spatial(tip);
     }
-    match osmc_core::urdf::load_urdf(path, None) {
-        Ok(chain) => Ok(Robot::Planar(chain)),
+    match osmc_core::planar::urdf::load_urdf(path, None) {
+        Ok(chain) => Ok(chain.into()),
         Err(planar) => spatial(None).map_err(|e| match e {
             SimError::BadInput {
                 file,
@@ -147,17 +141,6 @@ fn model_urdf(recorded: &str) -> PathBuf {
         return p;
     }
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(p)
-}
-
-/// The joint box of the survey: the model's domain, a spatial URDF's joint limits ([−π, π]
-/// where it gives none), else the sampler's default [−π, π]ⁿ.
-fn spatial_limits(chain: &SpatialChain) -> Vec<[f64; 2]> {
-    use std::f64::consts::PI;
-    chain
-        .limits()
-        .iter()
-        .map(|l| l.map_or([-PI, PI], |(a, b)| [a, b]))
-        .collect()
 }
 
 /// Runs the survey `opts` asks for. Bad input (a missing or malformed file, a bad task, no
@@ -187,7 +170,10 @@ pub fn integrability(opts: &IntegrabilityOptions) -> SimResult<IntegrabilityRun>
                 }
                 load_urdf(&urdf, Some(&s.tip))?
             }
-            None => Robot::Planar(meta.chain().map_err(|e| SimError::bad(&file, "model", e))?),
+            None => meta
+                .chain()
+                .map_err(|e| SimError::bad(&file, "model", e))?
+                .into(),
         };
         let task = opts.task.clone().unwrap_or_else(|| meta.task.clone());
         let (bounds, threshold) = match &meta.domain {
@@ -241,13 +227,29 @@ pub fn integrability(opts: &IntegrabilityOptions) -> SimResult<IntegrabilityRun>
         seed: opts.seed,
         max_draws: None,
     };
-    let report = match &robot {
-        Robot::Planar(chain) => run(chain, &parsed, metric, &sampling(bounds), &file)?,
-        Robot::Spatial(chain) => {
-            let bounds = bounds.or_else(|| Some(spatial_limits(chain)));
-            run(chain, &parsed, metric, &sampling(bounds), &file)?
+    struct Survey<'a> {
+        task: &'a Task,
+        metric: Metric,
+        sampling: SamplingOptions,
+        file: &'a str,
+    }
+    impl RobotVisitor for Survey<'_> {
+        type Output = SimResult<IntegrabilityReport>;
+        fn visit<R: RegistryRobot>(mut self, robot: &R) -> Self::Output {
+            // The joint box: the model's domain, else the robot's limits ([−π, π] where
+            // it has none).
+            if self.sampling.bounds.is_none() {
+                self.sampling.bounds = Some(robot.sampling_box());
+            }
+            run(robot, self.task, self.metric, &self.sampling, self.file)
         }
-    };
+    }
+    let report = robot.visit(Survey {
+        task: &parsed,
+        metric,
+        sampling: sampling(bounds),
+        file: &file,
+    })?;
     Ok(IntegrabilityRun {
         source: file,
         name,

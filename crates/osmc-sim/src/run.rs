@@ -6,7 +6,7 @@
 //! [`run_scenario`]; both return a [`RunResult`] with the logged samples and the metrics —
 //! also for a run that failed (then `failure` is set and the log holds what was simulated).
 
-use crate::build::{Prepared, Robot, build_robot, prepare};
+use crate::build::{OnPrepared, Prepared, with_prepared};
 use crate::domain_watch::DomainWatch;
 use crate::error::{SimError, SimResult};
 use crate::interrupt::{Interrupt, Poller};
@@ -85,11 +85,15 @@ pub fn run_scenario_file(path: &Path, opts: &RunOptions) -> SimResult<RunResult>
 
 /// Runs a parsed scenario.
 pub fn run_scenario(sc: &Scenario, opts: &RunOptions) -> SimResult<RunResult> {
-    // The one dispatch on the robot model: the loop below is generic.
-    match build_robot(sc)? {
-        Robot::Planar(chain) => simulate(sc, prepare(sc, opts, chain)?, opts),
-        Robot::Spatial(chain) => simulate(sc, prepare(sc, opts, chain)?, opts),
+    // The loop below is generic; `with_prepared` picks the robot model.
+    struct Simulate<'a>(&'a RunOptions);
+    impl OnPrepared for Simulate<'_> {
+        type Output = RunResult;
+        fn on<R: SimRobot>(self, sc: &Scenario, prepared: Prepared<R>) -> SimResult<RunResult> {
+            simulate(sc, prepared, self.0)
+        }
     }
+    with_prepared(sc, opts, Simulate(opts))
 }
 
 /// Where a run's duration comes from, for its errors: the `--duration` override or the
@@ -122,10 +126,14 @@ pub(crate) fn run_length(sc: &Scenario, opts: &RunOptions) -> SimResult<(f64, us
 /// error a run would stop with before its first step.
 pub(crate) fn check_run(sc: &Scenario, opts: &RunOptions) -> SimResult<()> {
     run_length(sc, opts)?;
-    match build_robot(sc)? {
-        Robot::Planar(chain) => prepare(sc, opts, chain).map(drop),
-        Robot::Spatial(chain) => prepare(sc, opts, chain).map(drop),
+    struct Built;
+    impl OnPrepared for Built {
+        type Output = ();
+        fn on<R: SimRobot>(self, _: &Scenario, _: Prepared<R>) -> SimResult<()> {
+            Ok(())
+        }
     }
+    with_prepared(sc, opts, Built)
 }
 
 fn simulate<R: SimRobot>(
@@ -205,7 +213,7 @@ fn simulate<R: SimRobot>(
             let command = if kinematic { "velocity" } else { "torque" };
             meta.insert("command".to_string(), command.to_string());
             meta.insert("task".to_string(), lp.task().to_string());
-            meta.insert("robot".to_string(), R::KIND.to_string());
+            meta.insert("robot".to_string(), lp.robot().kind().to_string());
             meta.insert("dof".to_string(), n.to_string());
             meta.insert("step".to_string(), h.to_string());
             meta.insert("duration".to_string(), duration.to_string());

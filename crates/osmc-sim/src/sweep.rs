@@ -8,11 +8,12 @@
 //! coordinates and controller, so nothing is shared but the scenario text. The table
 //! holds one row per run, in the order of the configurations whatever the threads did.
 
-use crate::build::{Robot, build_robot, prepare};
+use crate::build::{OnPrepared, Prepared, with_prepared};
 use crate::error::{SimError, SimResult};
 use crate::interrupt::Interrupt;
 use crate::metrics::{Metrics, PhaseKind};
 use crate::output_file::{OutputFile, check_target, io_reason};
+use crate::robot::SimRobot;
 use crate::run::{RunOptions, run_scenario};
 use crate::scenario::Scenario;
 use std::fmt::Write as _;
@@ -232,10 +233,14 @@ pub fn initial_configuration(sc: &Scenario) -> SimResult<Vec<f64>> {
         discard_samples: true,
         ..RunOptions::default()
     };
-    Ok(match build_robot(sc)? {
-        Robot::Planar(chain) => prepare(sc, &opts, chain)?.q0,
-        Robot::Spatial(chain) => prepare(sc, &opts, chain)?.q0,
-    })
+    struct Start;
+    impl OnPrepared for Start {
+        type Output = Vec<f64>;
+        fn on<R: SimRobot>(self, _: &Scenario, prepared: Prepared<R>) -> SimResult<Vec<f64>> {
+            Ok(prepared.q0)
+        }
+    }
+    with_prepared(sc, &opts, Start)
 }
 
 /// `count` initial configurations: the scenario's start ([`initial_configuration`]) plus a

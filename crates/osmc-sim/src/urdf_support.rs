@@ -3,7 +3,7 @@
 use osmc_core::PlanarChain;
 use std::path::Path;
 
-/// Loads a planar chain from a URDF file (`osmc_core::urdf::load_urdf`).
+/// Loads a planar chain from a URDF file (`osmc_core::planar::urdf::load_urdf`).
 pub fn load(path: &Path, tip: Option<&str>) -> Result<PlanarChain, String> {
-    osmc_core::urdf::load_urdf(path, tip).map_err(|e| e.to_string())
+    osmc_core::planar::urdf::load_urdf(path, tip).map_err(|e| e.to_string())
 }

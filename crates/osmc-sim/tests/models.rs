@@ -6,7 +6,7 @@ mod common;
 
 use common::{read_mcap, repo, scenarios, temp_dir};
 use osmc_core::coords::{Domain, Metric, Mlp, ModelMetadata, save_weights};
-use osmc_core::{Task, urdf::load_urdf};
+use osmc_core::{Task, planar::urdf::load_urdf};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

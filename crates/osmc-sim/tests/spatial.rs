@@ -9,9 +9,10 @@ mod common;
 mod counting_alloc;
 
 use common::{repo, scenarios};
+use osmc_core::AnyRobot;
 use osmc_core::RobotModel;
 use osmc_core::spatial::urdf::load_spatial_urdf;
-use osmc_sim::build::{Robot, build_robot, prepare};
+use osmc_sim::build::{build_robot, prepare};
 use osmc_sim::{RunOptions, RunResult, Scenario, run_scenario};
 
 /// The Panda scenario shipped for the null-space baseline.
@@ -317,7 +318,7 @@ fn bad_spatial_scenarios_are_refused_naming_the_field() {
 #[test]
 fn a_spatial_closed_loop_step_allocates_nothing() {
     let sc = Scenario::from_file(&scenarios().join(PANDA)).expect("scenario");
-    let Robot::Spatial(arm) = build_robot(&sc).expect("robot") else {
+    let AnyRobot::Spatial(arm) = build_robot(&sc).expect("robot") else {
         panic!("a spatial robot");
     };
     let mut p = prepare(&sc, &RunOptions::default(), arm).expect("prepared");
@@ -339,11 +340,14 @@ fn a_spatial_closed_loop_step_allocates_nothing() {
 fn planar_scenarios_stay_planar() {
     let sc = Scenario::from_file(&scenarios().join("e_nullspace_interleaved_3dof.toml"))
         .expect("scenario");
-    assert!(matches!(build_robot(&sc).expect("robot"), Robot::Planar(_)));
+    assert!(matches!(
+        build_robot(&sc).expect("robot"),
+        AnyRobot::Planar(_)
+    ));
     let sc = Scenario::from_file(&scenarios().join(PANDA)).expect("scenario");
     assert!(matches!(
         build_robot(&sc).expect("robot"),
-        Robot::Spatial(_)
+        AnyRobot::Spatial(_)
     ));
 }
 

@@ -15,7 +15,6 @@
 //! with f_a = [f; η]. ẍ_err is the block (1, 2) of Λ_a = J_a M⁻¹ J_aᵀ times η: zero for
 //! exactly orthogonal coordinates (eq. 4.14).
 
-use crate::chain::PlanarChain;
 use crate::control::augmented_state::{
     AugmentedState, DEFAULT_SINGULAR_THRESHOLD, check_coords, check_threshold,
 };
@@ -34,6 +33,7 @@ use crate::coords::Coordinates;
 use crate::coords::SelfMotionCoordinates;
 use crate::error::{Result, check_vec};
 use crate::linalg::dense::{mat_vec, tr_mat_vec};
+use crate::planar::chain::PlanarChain;
 use crate::robot::{RobotData, RobotModel};
 use crate::task::Task;
 

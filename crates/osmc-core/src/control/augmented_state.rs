@@ -5,11 +5,11 @@
 
 use crate::coords::SelfMotionCoordinates;
 use crate::error::{OsmcError, Result};
-use crate::kinematics::select_task_rows;
 use crate::linalg::dense::{mul, symmetrize};
 use crate::linalg::singular::sigma_min;
 use crate::linalg::symmetric_eigen::SymmetricEigen;
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::planar::kinematics::select_task_rows;
 use crate::robot::{RobotData, RobotModel, TaskRows, TaskSpace};
 use crate::task::Task;
 use nalgebra::DMatrix;

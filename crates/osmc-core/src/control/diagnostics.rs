@@ -8,11 +8,11 @@
 //! * first-order loop (u = q̇): ẍ_err = J q̇_self (the task velocity the self-motion
 //!   command causes), ẍ_curv = ẍ_CC = 0.
 
-use crate::chain::PlanarChain;
 use crate::control::controller::TaskAccelerations;
 use crate::error::{OsmcError, Result, check_vec};
 use crate::linalg::dense::mat_vec;
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::planar::chain::PlanarChain;
 use crate::robot::{RobotModel, TaskRows, TaskSpace};
 use nalgebra::DMatrix;
 
@@ -126,8 +126,8 @@ pub fn augmented_sigma_min(a: &DMatrix<f64>) -> Result<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::chain::Workspace;
-    use crate::dynamics;
+    use crate::planar::chain::Workspace;
+    use crate::planar::dynamics;
 
     /// Agreement with the dense route through the public algorithms.
     const TOL: f64 = 1e-12;
@@ -151,8 +151,9 @@ mod tests {
             .expect("C")
             .clone();
         let mut j = DMatrix::zeros(2, 3);
-        crate::kinematics::task_jacobian(&chain, &mut ws, &q, &task, &mut j).expect("J");
-        let jdq = crate::kinematics::jacobian_dot_times_qdot(&chain, &mut ws, &q, &qd).expect("J̇q̇");
+        crate::planar::kinematics::task_jacobian(&chain, &mut ws, &q, &task, &mut j).expect("J");
+        let jdq = crate::planar::kinematics::jacobian_dot_times_qdot(&chain, &mut ws, &q, &qd)
+            .expect("J̇q̇");
         let qdv = nalgebra::DVector::from_column_slice(&qd);
         let want_err = &j * &minv * nalgebra::DVector::from_column_slice(&tau);
         let want_cc = &j * &minv * (&c * &qdv);

@@ -15,7 +15,6 @@
 //!
 //! J_a⁻¹ is applied by an in-place LU with partial pivoting after the σ_min(J_a) check.
 
-use crate::chain::PlanarChain;
 use crate::control::augmented_state::{
     AugmentedState, DEFAULT_SINGULAR_THRESHOLD, check_coords, check_threshold,
 };
@@ -34,6 +33,7 @@ use crate::coords::SelfMotionCoordinates;
 use crate::error::{OsmcError, Result, check_vec};
 use crate::linalg::cholesky_solve_in_place;
 use crate::linalg::dense::{Lu, mat_vec, tr_mat_vec};
+use crate::planar::chain::PlanarChain;
 use crate::robot::{RobotData, RobotModel};
 use crate::task::Task;
 

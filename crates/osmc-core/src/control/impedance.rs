@@ -6,7 +6,6 @@
 //! The self-motion is left uncontrolled (§3.4.3); [`crate::control::nullspace`] adds
 //! the projected joint impedance of the state-of-the-art baseline.
 
-use crate::chain::PlanarChain;
 use crate::control::augmented_state::{DEFAULT_SINGULAR_THRESHOLD, check_threshold};
 use crate::control::controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
@@ -19,11 +18,12 @@ use crate::control::params::{
 use crate::control::registry::{NeedsCoordinates, Registration, build_fns};
 use crate::coords::Coordinates;
 use crate::error::{OsmcError, Result, check_vec};
-use crate::kinematics::select_task_rows;
 use crate::linalg::dense::{mat_vec, mul, symmetrize, tr_mat_vec};
 use crate::linalg::singular::sigma_min;
 use crate::linalg::symmetric_eigen::SymmetricEigen;
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::planar::chain::PlanarChain;
+use crate::planar::kinematics::select_task_rows;
 use crate::robot::{RobotData, RobotModel};
 use crate::task::Task;
 use nalgebra::DMatrix;

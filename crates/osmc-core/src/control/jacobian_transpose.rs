@@ -4,7 +4,6 @@
 //! worked example of docs/ARCHITECTURE.md ("adding a controller": this file plus one line
 //! in the registry).
 
-use crate::chain::PlanarChain;
 use crate::control::controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
 };
@@ -13,6 +12,7 @@ use crate::control::params::{COMPENSATE_VELOCITY, Params, TASK_DAMPING_RATIO, TA
 use crate::control::registry::{NeedsCoordinates, Registration, build_fns};
 use crate::coords::Coordinates;
 use crate::error::Result;
+use crate::planar::chain::PlanarChain;
 use crate::robot::{RobotData, RobotModel, TaskRows};
 use crate::task::Task;
 
@@ -84,7 +84,7 @@ impl<R: RobotModel> Controller for JacobianTransposePd<R> {
             self.tau[c] += g[c];
         }
         if let Some((v, jt)) = &mut self.velocity {
-            crate::kinematics::select_task_rows(&self.rows, self.ws.jacobian(), jt)?;
+            crate::planar::kinematics::select_task_rows(&self.rows, self.ws.jacobian(), jt)?;
             v.update(&self.chain, &mut self.ws, &self.rows, jt, s.qd)?;
             for (t, c) in self.tau.iter_mut().zip(&v.torque) {
                 *t += c;

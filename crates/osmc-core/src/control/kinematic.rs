@@ -8,7 +8,6 @@
 //! rank; [`KinematicController::linearisation`] returns it. Nothing is inverted, so a
 //! singular J_a is not an error here: σ_min(J_a) is reported for the log.
 
-use crate::chain::PlanarChain;
 use crate::control::augmented_state::{AugmentedState, check_coords};
 use crate::control::controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
@@ -20,6 +19,7 @@ use crate::coords::Coordinates;
 use crate::coords::SelfMotionCoordinates;
 use crate::error::{Result, check_vec};
 use crate::linalg::dense::tr_mat_vec;
+use crate::planar::chain::PlanarChain;
 use crate::robot::RobotModel;
 use crate::task::Task;
 use nalgebra::DMatrix;

@@ -7,7 +7,6 @@
 //! P is statically consistent, J^{M#ᵀ} P = 0 (3.21), and dynamically consistent,
 //! J M⁻¹ P = 0 (3.22): the projected torque produces no task acceleration.
 
-use crate::chain::PlanarChain;
 use crate::control::controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
 };
@@ -22,6 +21,7 @@ use crate::control::params::{
 use crate::control::registry::{NeedsCoordinates, Registration, build_fns};
 use crate::coords::Coordinates;
 use crate::error::{Result, check_vec};
+use crate::planar::chain::PlanarChain;
 use crate::robot::RobotModel;
 use crate::task::Task;
 use nalgebra::DMatrix;

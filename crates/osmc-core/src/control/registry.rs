@@ -3,13 +3,11 @@
 //! its file (the law, a [`Controller`] implementation and a [`Registration`] with its
 //! declared parameters) plus one line in [`REGISTRY`].
 
-use crate::chain::PlanarChain;
 use crate::control::controller::{Command, Controller};
 use crate::control::params::{Context, ControllerSpec, Param, ParamError, Params, resolve};
 use crate::coords::Coordinates;
 use crate::error::{OsmcError, Result};
 use crate::robot::RobotModel;
-use crate::spatial::SpatialChain;
 use crate::task::Task;
 
 /// Whether a controller passes its self-motion torque through the dynamically consistent
@@ -73,43 +71,55 @@ pub enum NeedsCoordinates {
 /// checked parameters.
 pub type BuildFn<R> = fn(&R, Option<&Coordinates>, &Task, &Params) -> Result<Box<dyn Controller>>;
 
-/// A controller's constructor for every robot-model type the registry serves: one field
-/// per [`RegistryRobot`] implementation, all filled from the controller's one generic
-/// `build::<R>` by the crate-private `build_fns!` macro. Adding a robot model adds a field here, a line in the
-/// macro and its `RegistryRobot` implementation; no controller file changes.
-#[derive(Debug, Clone, Copy)]
-pub struct BuildFns {
-    /// For [`PlanarChain`].
-    pub planar: BuildFn<PlanarChain>,
-    /// For [`SpatialChain`].
-    pub spatial: BuildFn<SpatialChain>,
+#[doc(hidden)]
+#[macro_export]
+macro_rules! define_build_fns {
+    (() $($variant:ident $field:ident $ty:path),* $(,)?) => {
+        /// A controller's constructor for every robot-model type the registry serves: one
+        /// field per model of [`for_each_robot_model!`](crate::robots::for_each_robot_model),
+        /// all filled from the controller's one generic `build::<R>` by the crate-private
+        /// `build_fns!` macro. Adding a robot model adds nothing here.
+        #[derive(Debug, Clone, Copy)]
+        pub struct BuildFns {
+            $(
+                #[doc = concat!("For [`", stringify!($ty), "`].")]
+                pub $field: BuildFn<$ty>,
+            )*
+        }
+
+        $(
+            impl RegistryRobot for $ty {
+                fn constructor(fns: &BuildFns) -> BuildFn<Self> {
+                    fns.$field
+                }
+            }
+        )*
+    };
 }
 
-/// A robot model the registry can build every controller for.
+crate::for_each_robot_model!(define_build_fns!());
+
+/// A robot model the registry can build every controller for (implemented for every
+/// model of [`for_each_robot_model!`](crate::robots::for_each_robot_model)).
 pub trait RegistryRobot: RobotModel {
     /// This model's constructor out of a registration's [`BuildFns`].
     fn constructor(fns: &BuildFns) -> BuildFn<Self>;
 }
 
-impl RegistryRobot for PlanarChain {
-    fn constructor(fns: &BuildFns) -> BuildFn<Self> {
-        fns.planar
-    }
-}
-
-impl RegistryRobot for SpatialChain {
-    fn constructor(fns: &BuildFns) -> BuildFn<Self> {
-        fns.spatial
-    }
+#[doc(hidden)]
+#[macro_export]
+macro_rules! build_fns_of {
+    (($build:ident) $($variant:ident $field:ident $ty:path),* $(,)?) => {
+        $crate::control::registry::BuildFns {
+            $( $field: $build::<$ty>, )*
+        }
+    };
 }
 
 /// [`BuildFns`] from a controller's generic `fn build<R: RobotModel>(…)`.
 macro_rules! build_fns {
     ($build:ident) => {
-        $crate::control::registry::BuildFns {
-            planar: $build::<$crate::chain::PlanarChain>,
-            spatial: $build::<$crate::spatial::SpatialChain>,
-        }
+        $crate::for_each_robot_model!(build_fns_of!($build))
     };
 }
 pub(crate) use build_fns;
@@ -217,6 +227,7 @@ pub(crate) fn required<'c>(coords: Option<&'c Coordinates>, name: &str) -> Resul
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::PlanarChain;
 
     #[test]
     fn names_are_unique_and_found() {

@@ -15,17 +15,17 @@
 //!   Δq = Eᵀ (E Eᵀ + λ² I)⁻¹ e with a step limit and an iteration cap; these allocate
 //!   (set-up, not a control step).
 
-use crate::chain::PlanarChain;
 use crate::control::augmented_state::{
     AugmentedState, DEFAULT_SINGULAR_THRESHOLD, check_coords, check_threshold,
 };
 use crate::coords::SelfMotionCoordinates;
 use crate::error::{OsmcError, Result, check_vec};
-use crate::kinematics::select_task_rows;
 use crate::linalg::dense::{Lu, tr_mat_vec};
 use crate::linalg::singular::sigma_min;
 use crate::linalg::symmetric_eigen::SymmetricEigen;
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::planar::chain::PlanarChain;
+use crate::planar::kinematics::select_task_rows;
 use crate::robot::{RobotData, RobotModel};
 use crate::task::Task;
 use nalgebra::{DMatrix, DVector};

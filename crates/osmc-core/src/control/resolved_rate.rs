@@ -7,7 +7,6 @@
 //! with R = J⁺ ([`PseudoInverseResolver`]) or the task columns of J_a⁻¹ with ξ open loop
 //! ([`AugmentedResolver`]). The second form lets one `toward` call of the resolver do it.
 
-use crate::chain::PlanarChain;
 use crate::control::controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
 };
@@ -21,6 +20,7 @@ use crate::control::resolve::{
 };
 use crate::coords::{Coordinates, CoordinatesWorkspace};
 use crate::error::{OsmcError, Result};
+use crate::planar::chain::PlanarChain;
 use crate::robot::RobotModel;
 use crate::task::Task;
 

@@ -7,11 +7,11 @@
 
 use crate::control::controller::Setpoint;
 use crate::error::{OsmcError, Result};
-use crate::kinematics::select_task_rows;
 use crate::linalg::dense::{mat_vec, mul, symmetrize, tr_mat_vec};
 use crate::linalg::singular::sigma_min;
 use crate::linalg::symmetric_eigen::SymmetricEigen;
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::planar::kinematics::select_task_rows;
 use crate::robot::{RobotData, RobotModel, TaskRows};
 use nalgebra::DMatrix;
 

@@ -9,7 +9,6 @@
 //!   that is exactly orthogonal under the inverse-mass metric, J M⁻¹ Nᵀ = 0 (eq. 4.14),
 //!   in closed form (derivation on the type).
 
-use crate::chain::PlanarChain;
 use crate::coords::{Real, SelfMotionCoordinates};
 use crate::error::{OsmcError, Result, check_vec};
 use nalgebra::DMatrix;
@@ -45,10 +44,10 @@ impl JointSubset {
     /// Selects the joints `indices` (0-based, distinct, each < n, at least one) of an
     /// n-joint chain.
     pub fn new(n: usize, indices: &[usize]) -> Result<Self> {
-        if n == 0 || n > crate::chain::MAX_DOF {
+        if n == 0 || n > crate::robot::MAX_DOF {
             return Err(OsmcError::DofOutOfRange {
                 got: n,
-                max: crate::chain::MAX_DOF,
+                max: crate::robot::MAX_DOF,
             });
         }
         if indices.is_empty() || indices.len() > n {
@@ -189,12 +188,12 @@ pub struct JointDifferences {
 impl JointDifferences {
     /// Coordinates for an n-joint chain with all axis signs +1, 2 ≤ n ≤ 16.
     pub fn new(n: usize) -> Result<Self> {
-        if !(2..=crate::chain::MAX_DOF).contains(&n) {
+        if !(2..=crate::robot::MAX_DOF).contains(&n) {
             return Err(OsmcError::InvalidParameter {
                 what: "joint differences n".into(),
                 index: 0,
                 value: n as f64,
-                reason: format!("needs 2..={} joints", crate::chain::MAX_DOF),
+                reason: format!("needs 2..={} joints", crate::robot::MAX_DOF),
             });
         }
         Ok(JointDifferences {
@@ -202,10 +201,11 @@ impl JointDifferences {
         })
     }
 
-    /// Coordinates for `chain`, using its axis signs (URDF placement).
-    pub fn for_chain(chain: &PlanarChain) -> Result<Self> {
-        let mut c = Self::new(chain.dof())?;
-        c.signs.copy_from_slice(&chain.placement().signs);
+    /// Coordinates for a chain whose joint axes have the signs `signs` (±1 each; a URDF
+    /// placement's −z axes), 2 ≤ n ≤ 16.
+    pub fn with_signs(signs: &[f64]) -> Result<Self> {
+        let mut c = Self::new(signs.len())?;
+        c.signs.copy_from_slice(signs);
         Ok(c)
     }
 }
@@ -330,23 +330,16 @@ pub struct TwoLinkInverseMassPhi {
 }
 
 impl TwoLinkInverseMassPhi {
-    /// Builds the coordinate from the chain's inertial parameters.
-    pub fn new(chain: &PlanarChain) -> Result<Self> {
-        if chain.dof() != 2 {
-            return Err(OsmcError::InvalidParameter {
-                what: "two-link inverse-mass coordinate: chain dof".into(),
-                index: 0,
-                value: chain.dof() as f64,
-                reason: "the closed form exists for 2-link chains with the task \"phi\" only"
-                    .into(),
-            });
-        }
-        let [l1, l2] = [chain.links()[0], chain.links()[1]];
-        let r1sq = l1.com[0] * l1.com[0] + l1.com[1] * l1.com[1];
-        let r2 = (l2.com[0] * l2.com[0] + l2.com[1] * l2.com[1]).sqrt();
-        let alpha = l1.inertia + l1.mass * r1sq + l2.mass * l1.length * l1.length;
-        let beta = l2.mass * l1.length * r2;
-        let delta = l2.com[1].atan2(l2.com[0]);
+    /// The coordinate from the derivation's parameters (α, β, δ) and the placement's axis
+    /// signs and angle offsets of the two joints; refuses α ≤ β, where α + β cos u can
+    /// vanish. A planar chain's own parameters: [`TwoLinkInverseMassPhi::new`].
+    pub fn from_parameters(
+        alpha: f64,
+        beta: f64,
+        delta: f64,
+        signs: [f64; 2],
+        offsets: [f64; 2],
+    ) -> Result<Self> {
         if alpha.is_nan() || alpha <= beta {
             return Err(OsmcError::InvalidParameter {
                 what: "two-link inverse-mass coordinate: alpha".into(),
@@ -357,13 +350,12 @@ impl TwoLinkInverseMassPhi {
                 ),
             });
         }
-        let pl = chain.placement();
         Ok(TwoLinkInverseMassPhi {
             alpha,
             beta,
             delta,
-            signs: [pl.signs[0], pl.signs[1]],
-            offsets: [pl.offsets[0], pl.offsets[1]],
+            signs,
+            offsets,
         })
     }
 

@@ -9,14 +9,11 @@
 //! * a threshold on the task Jacobian's smallest singular value σ_min(J) ≥ min_sigma (line 6),
 //! * optionally an axis-aligned task-space region task_min ≤ f(q) ≤ task_max (line 8),
 //!
-//! stored under `domain` in the weight file's metadata (docs/weights.md). [`Domain::check`]
+//! stored under `domain` in the weight file's metadata (docs/weights.md). [`DomainProbe::check`]
 //! tells whether a configuration lies inside and, if not, which bound it violates; the simulator
 //! uses it to flag states that leave the model's domain.
 
-use crate::chain::{PlanarChain, Workspace};
 use crate::error::{OsmcError, Result};
-use crate::kinematics::{forward_kinematics, jacobian};
-use crate::linalg::singular::task_min_singular_value;
 use crate::linalg::symmetric_eigen::SymmetricEigen;
 use crate::robot::{RobotData, RobotModel, TaskRows};
 use crate::task::Task;
@@ -149,58 +146,10 @@ impl Domain {
             )),
         }
     }
-
-    /// `None` when `q` lies in the domain, else the first violated bound (joint box, then
-    /// σ_min, then the task region). Evaluates f and J into `ws`; allocation-free.
-    pub fn check(
-        &self,
-        chain: &PlanarChain,
-        ws: &mut Workspace,
-        task: &Task,
-        q: &[f64],
-    ) -> Result<Option<DomainViolation>> {
-        if q.len() != self.q_min.len() {
-            return Err(OsmcError::dim("q", self.q_min.len(), q.len()));
-        }
-        for (joint, ((&value, &lo), &hi)) in q.iter().zip(&self.q_min).zip(&self.q_max).enumerate()
-        {
-            if value.is_nan() || value < lo || value > hi {
-                return Ok(Some(DomainViolation::Joint {
-                    joint,
-                    value,
-                    lo,
-                    hi,
-                }));
-            }
-        }
-        let pose = forward_kinematics(chain, ws, q)?;
-        let sigma = task_min_singular_value(jacobian(chain, ws, q)?, task)?;
-        let rows = chain.task_rows(task)?;
-        if sigma.is_nan() || sigma < self.min_sigma {
-            return Ok(Some(DomainViolation::Singular {
-                sigma,
-                min_sigma: self.min_sigma,
-            }));
-        }
-        if let (Some(lo), Some(hi)) = (&self.task_min, &self.task_max) {
-            for (((axis, &row), &lo), &hi) in task.axes().iter().zip(rows.rows()).zip(lo).zip(hi) {
-                let value = pose[row];
-                if value.is_nan() || value < lo || value > hi {
-                    return Ok(Some(DomainViolation::Task {
-                        axis: axis.name(),
-                        value,
-                        lo,
-                        hi,
-                    }));
-                }
-            }
-        }
-        Ok(None)
-    }
 }
 
 /// Checks configurations of any robot against a [`Domain`] with preallocated buffers: the
-/// same bounds in the same order as [`Domain::check`] (joint box, σ_min of the task rows of
+/// same bounds in the same order as [`DomainProbe::check`] (joint box, σ_min of the task rows of
 /// the pose Jacobian, task region), for a spatial chain as for a planar one. σ_min is
 /// √λ_min(J Jᵀ) by the in-place Jacobi solver, so no task size allocates.
 #[derive(Debug, Clone)]
@@ -292,6 +241,7 @@ impl<R: RobotModel> DomainProbe<R> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::PlanarChain;
 
     fn domain3() -> Domain {
         Domain {
@@ -306,29 +256,19 @@ mod tests {
     #[test]
     fn inside_and_each_kind_of_violation() {
         let chain = PlanarChain::thesis(3).expect("thesis robot");
-        let mut ws = Workspace::new(&chain);
         let task = Task::parse("x").expect("task");
+        let mut probe = DomainProbe::new(&chain, &task).expect("probe");
         let d = domain3();
         // q = (1.2, 0.6, 0.4): x = −0.15, σ_min = |J| ≈ 1.6, inside.
-        assert_eq!(
-            d.check(&chain, &mut ws, &task, &[1.2, 0.6, 0.4])
-                .expect("check"),
-            None
-        );
-        match d
-            .check(&chain, &mut ws, &task, &[1.2, 2.6, 0.4])
-            .expect("check")
-        {
+        assert_eq!(probe.check(&d, &[1.2, 0.6, 0.4]).expect("check"), None);
+        match probe.check(&d, &[1.2, 2.6, 0.4]).expect("check") {
             Some(DomainViolation::Joint {
                 joint: 1, value, ..
             }) => assert_eq!(value, 2.6),
             other => panic!("expected joint 2 out of its box, got {other:?}"),
         }
         // Nearly stretched along +x: x ≈ 0.93 lies beyond the task region (σ_min ≈ 0.3 is fine).
-        match d
-            .check(&chain, &mut ws, &task, &[-0.6, 0.3, 0.3])
-            .expect("check")
-        {
+        match probe.check(&d, &[-0.6, 0.3, 0.3]).expect("check") {
             Some(DomainViolation::Task {
                 axis: "x", value, ..
             }) => assert!(value > 0.75),
@@ -339,10 +279,7 @@ mod tests {
             min_sigma: 0.5,
             ..d.clone()
         };
-        match strict
-            .check(&chain, &mut ws, &task, &[0.0, 0.11, 0.11])
-            .expect("check")
-        {
+        match probe.check(&strict, &[0.0, 0.11, 0.11]).expect("check") {
             Some(DomainViolation::Singular { sigma, min_sigma }) => {
                 assert!(sigma < min_sigma && min_sigma == 0.5)
             }
@@ -350,51 +287,49 @@ mod tests {
         }
         // NaN never counts as inside.
         assert!(matches!(
-            d.check(&chain, &mut ws, &task, &[f64::NAN, 0.6, 0.4])
-                .expect("check"),
+            probe.check(&d, &[f64::NAN, 0.6, 0.4]).expect("check"),
             Some(DomainViolation::Joint { joint: 0, .. })
         ));
     }
 
     #[test]
-    fn probe_agrees_with_the_planar_check() {
+    fn probe_sigma_is_the_controllers_sigma() {
+        // Second route: σ_min of the task Jacobian by the controllers' solver
+        // (`task_sigma_min`), against the probe's Gram-matrix Jacobi, on seeded draws; a
+        // threshold between the two values is crossed by both alike.
         let chain = PlanarChain::thesis(3).expect("thesis robot");
-        let mut ws = Workspace::new(&chain);
-        let task = Task::parse("x").expect("task");
-        let mut probe = DomainProbe::new(&chain, &task).expect("probe");
-        let d = domain3();
-        let strict = Domain {
-            min_sigma: 0.5,
-            ..d.clone()
-        };
-        let qs: [[f64; 3]; 5] = [
-            [1.2, 0.6, 0.4],
-            [1.2, 2.6, 0.4],
-            [-0.6, 0.3, 0.3],
-            [0.0, 0.11, 0.11],
-            [f64::NAN, 0.6, 0.4],
-        ];
-        for dom in [&d, &strict] {
-            for q in &qs {
-                let a = dom.check(&chain, &mut ws, &task, q).expect("check");
-                let b = probe.check(dom, q).expect("probe");
-                assert_eq!(
-                    std::mem::discriminant(&a),
-                    std::mem::discriminant(&b),
-                    "{q:?}"
-                );
-                match (a, b) {
-                    (
-                        Some(DomainViolation::Singular { sigma: s1, .. }),
-                        Some(DomainViolation::Singular { sigma: s2, .. }),
-                    ) => assert!((s1 - s2).abs() < 1e-12, "{s1} vs {s2}"),
-                    (a, b) => {
-                        assert_eq!(a.map(|v| v.to_string()), b.map(|v| v.to_string()), "{q:?}")
+        let mut ws = chain.workspace();
+        for spec in ["x", "xy"] {
+            let task = Task::parse(spec).expect("task");
+            let mut probe = DomainProbe::new(&chain, &task).expect("probe");
+            let mut state = 7u64;
+            let mut draw = || {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                ((state >> 11) as f64 / (1u64 << 53) as f64) * 6.0 - 3.0
+            };
+            for _ in 0..50 {
+                let q = [draw(), draw(), draw()];
+                let reference =
+                    crate::robot::task_sigma_min(&chain, &mut ws, &q, &task).expect("sigma");
+                let open = Domain {
+                    q_min: vec![-4.0; 3],
+                    q_max: vec![4.0; 3],
+                    min_sigma: f64::INFINITY,
+                    task_min: None,
+                    task_max: None,
+                };
+                match probe.check(&open, &q).expect("probe") {
+                    Some(DomainViolation::Singular { sigma, .. }) => {
+                        assert!((sigma - reference).abs() < 1e-12, "{sigma} vs {reference}")
                     }
+                    other => panic!("expected the σ_min bound at {q:?}, got {other:?}"),
                 }
             }
         }
-        assert!(probe.check(&d, &[0.0; 2]).is_err());
+        let mut probe = DomainProbe::new(&chain, &Task::parse("x").expect("task")).expect("probe");
+        assert!(probe.check(&domain3(), &[0.0; 2]).is_err());
     }
 
     #[test]

@@ -5,13 +5,14 @@
 //! through its f32 evaluation (the weights as trained), the analytic coordinates through
 //! their f32 implementations.
 
-use crate::chain::PlanarChain;
 use crate::coords::SelfMotionCoordinates;
 use crate::coords::analytic::{JointDifferences, JointSubset, TwoLinkInverseMassPhi};
 use crate::coords::mlp::{Mlp, MlpScalar, MlpWorkspace};
 use crate::error::{OsmcError, Result};
+use crate::robot::RobotModel;
 use crate::spatial::swivel::{SwivelAngle, SwivelWorkspace};
 use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// Names of the analytic coordinates, as scenario files and Python spell them.
@@ -24,33 +25,74 @@ pub const ANALYTIC_NAMES: [&str; 3] = [
 /// Self-motion coordinates chosen at run time. Cheap to clone (a network is shared).
 #[derive(Debug, Clone)]
 pub enum Coordinates {
-    /// A trained network (eq. 5.5).
-    Mlp(Arc<Mlp>),
+    /// A trained network (eq. 5.5), evaluated in the [`Precision`] it carries
+    /// ([`Coordinates::with_precision`]).
+    Mlp(Arc<Mlp>, Precision),
     /// ξ = (q_k)_k, the naive augmentation of §7.4.
     JointSubset(JointSubset),
     /// ξ_k = q_k − q_{k+1}: exactly orthogonal to the task "phi" under the identity metric.
     JointDifferences(JointDifferences),
     /// The closed-form coordinate orthogonal to "phi" under M⁻¹ on a 2-link chain.
     TwoLinkInverseMassPhi(TwoLinkInverseMassPhi),
-    /// A trained network evaluated in f32 — its weights as trained — inside the f64 robot
-    /// math ([`Coordinates::in_f32`]): q (and q̇) rounded to f32 on the way in, φ, N and
-    /// the derivatives widened on the way out. The fastest evaluation; φ carries f32's
-    /// rounding (|φ| reaches tens on the shipped models, where one ulp is ≈ 4·10⁻⁶).
-    MlpF32(Arc<Mlp>),
-    /// [`Coordinates::MlpF32`] with φ in f64 ([`Coordinates::in_mixed`]): N and the
-    /// derivatives from the f32 sweeps, φ from the same f32 weights widened exactly, in the
-    /// same pass over W (`mlp/panel/mixed.rs`), as the f64 network computes it. Why: an f32 φ moves
-    /// the equilibrium φ(q) = ξ_d by its rounding over σ_min(N) — 1.6·10⁻⁵ rad on the demo —
-    /// while derivatives rounded to f32 only perturb the torque (3·10⁻⁷ rad). The widening
-    /// costs ≈ 8 µs per evaluation of the 512 × 256 layer (benches/BASELINES.md).
-    MlpMixed(Arc<Mlp>),
     /// The elbow swivel angle of a 7-DoF spatial arm, with its exact Jacobian
     /// ([`SwivelAngle`]; r = 1).
     Swivel(Arc<SwivelAngle>),
 }
 
+/// The scalar a trained network is evaluated in, inside the f64 robot math — the one
+/// statement of precision: scenario files (`coordinates.precision`) and Python
+/// (`Coordinates.load(path, precision=…)`) read it by [`Precision::parse`]'s names.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Precision {
+    /// Double precision (the default).
+    #[default]
+    F64,
+    /// The network in f32 — its weights as trained: q (and q̇) rounded to f32 on the way
+    /// in, φ, N and the derivatives widened on the way out. The fastest evaluation; φ
+    /// carries f32's rounding (|φ| reaches tens on the shipped models, where one ulp is
+    /// ≈ 4·10⁻⁶).
+    F32,
+    /// [`Precision::F32`] with φ in f64: N and the derivatives from the f32 sweeps, φ from
+    /// the same f32 weights widened exactly, in the same pass over W
+    /// (`mlp/panel/mixed.rs`), as the f64 network computes it. Why: an f32 φ moves the
+    /// equilibrium φ(q) = ξ_d by its rounding over σ_min(N) — 1.6·10⁻⁵ rad on the demo —
+    /// while derivatives rounded to f32 only perturb the torque (3·10⁻⁷ rad). The widening
+    /// costs ≈ 8 µs per evaluation of the 512 × 256 layer (benches/BASELINES.md).
+    Mixed,
+}
+
+impl Precision {
+    /// Every precision, in the order of [`Precision::name`]'s documentation.
+    pub const ALL: [Precision; 3] = [Precision::F64, Precision::F32, Precision::Mixed];
+
+    /// `"f64"`, `"f32"` or `"mixed"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F64 => "f64",
+            Precision::F32 => "f32",
+            Precision::Mixed => "mixed",
+        }
+    }
+
+    /// The precision named `name`; `UnknownName` lists the three.
+    pub fn parse(name: &str) -> Result<Self> {
+        Precision::ALL
+            .into_iter()
+            .find(|p| p.name() == name)
+            .ok_or_else(|| OsmcError::UnknownName {
+                what: "precision".into(),
+                got: name.to_string(),
+                known: "f64, f32, mixed".into(),
+            })
+    }
+}
+
 /// The kind name of [`Coordinates::Swivel`], as scenario files and Python spell it.
 pub const SWIVEL_NAME: &str = "swivel";
+
+/// The analytic coordinates every robot has (they need only n).
+const JOINT_SPACE_NAMES: [&str; 2] = [ANALYTIC_NAMES[0], ANALYTIC_NAMES[1]];
 
 /// The workspace of [`Coordinates`] evaluated in `T`.
 #[derive(Debug)]
@@ -65,7 +107,7 @@ pub enum CoordinatesWorkspace<T = f64> {
     Swivel(Box<SwivelWorkspace>),
 }
 
-/// The scratch of [`Coordinates::MlpF32`] and [`Coordinates::MlpMixed`]: the f32 network workspace and f32 buffers for q,
+/// The scratch of a network in [`Precision::F32`] and [`Precision::Mixed`]: the f32 network workspace and f32 buffers for q,
 /// q̇, φ, N and Ṅq̇, so that the rounding in and the widening out allocate nothing.
 #[derive(Debug)]
 pub struct WidenedWorkspace {
@@ -81,7 +123,7 @@ pub struct WidenedWorkspace {
 }
 
 impl WidenedWorkspace {
-    /// With `value64`, φ comes from the f64 value column ([`Coordinates::MlpMixed`]).
+    /// With `value64`, φ comes from the f64 value column ([`Precision::Mixed`]).
     fn new(mlp: &Mlp, value64: bool) -> Self {
         let (n, r) = (mlp.input_dim(), mlp.output_dim());
         WidenedWorkspace {
@@ -234,7 +276,7 @@ impl WidenedWorkspace {
 
 impl From<Mlp> for Coordinates {
     fn from(m: Mlp) -> Self {
-        Coordinates::Mlp(Arc::new(m))
+        Coordinates::Mlp(Arc::new(m), Precision::F64)
     }
 }
 
@@ -263,14 +305,24 @@ impl From<TwoLinkInverseMassPhi> for Coordinates {
 }
 
 impl Coordinates {
-    /// An analytic coordinate by name ([`ANALYTIC_NAMES`]) for `chain`; `joints` (0-based)
-    /// is required by `"joint_subset"` and refused by the others.
-    pub fn analytic(name: &str, chain: &PlanarChain, joints: Option<&[usize]>) -> Result<Self> {
+    /// Analytic coordinates by name for `robot`: the joint-space ones every robot has
+    /// (`"joint_subset"`, which needs `joints`, 0-based, and `"joint_differences"`) and the
+    /// ones the model itself offers ([`RobotModel::own_analytic_coordinates`]: a planar
+    /// chain's `"two_link_inverse_mass_phi"`, a spatial arm's `"swivel"`). An unknown name is
+    /// refused with the names this robot knows.
+    pub fn analytic<R: RobotModel>(
+        name: &str,
+        robot: &R,
+        joints: Option<&[usize]>,
+    ) -> Result<Self> {
+        if let Some(own) = robot.own_analytic_coordinates(name, joints) {
+            return own;
+        }
         let refuse_joints = || -> Result<()> {
             match joints {
                 Some(_) => Err(OsmcError::Missing {
                     what: format!("joints of the {name} coordinates"),
-                    reason: "only joint_subset takes joints".into(),
+                    reason: "only joint_subset and swivel take joints".into(),
                 }),
                 None => Ok(()),
             }
@@ -280,59 +332,56 @@ impl Coordinates {
                 let j = joints.ok_or_else(|| {
                     OsmcError::dim("joint_subset joints", "a list of joints", "none")
                 })?;
-                Ok(JointSubset::new(chain.dof(), j)?.into())
+                Ok(JointSubset::new(robot.dof(), j)?.into())
             }
             "joint_differences" => {
                 refuse_joints()?;
-                Ok(JointDifferences::new(chain.dof())?.into())
+                Ok(JointDifferences::new(robot.dof())?.into())
             }
-            "two_link_inverse_mass_phi" => {
-                refuse_joints()?;
-                Ok(TwoLinkInverseMassPhi::new(chain)?.into())
+            other => {
+                let known: Vec<&str> = JOINT_SPACE_NAMES
+                    .iter()
+                    .chain(robot.own_analytic_names())
+                    .copied()
+                    .collect();
+                let elsewhere = match other {
+                    SWIVEL_NAME => " (swivel needs a 7-DoF spatial arm)",
+                    n if ANALYTIC_NAMES.contains(&n) => " (it needs a 2-link planar chain)",
+                    _ => "",
+                };
+                Err(OsmcError::UnknownName {
+                    what: format!(
+                        "analytic coordinate for a {} robot{elsewhere}",
+                        robot.kind()
+                    ),
+                    got: other.to_string(),
+                    known: known.join(", "),
+                })
             }
-            other => Err(OsmcError::UnknownName {
-                what: if other == SWIVEL_NAME {
-                    "analytic coordinate for a planar chain (swivel needs a 7-DoF spatial arm)"
-                        .into()
-                } else {
-                    "analytic coordinate".into()
-                },
-                got: other.to_string(),
-                known: ANALYTIC_NAMES.join(", "),
-            }),
         }
     }
 
     /// The kind, as scenario files spell it (`"mlp"` for a network).
     pub fn kind(&self) -> &'static str {
         match self {
-            Coordinates::Mlp(_) => "mlp",
+            Coordinates::Mlp(..) => "mlp",
             Coordinates::JointSubset(_) => ANALYTIC_NAMES[0],
             Coordinates::JointDifferences(_) => ANALYTIC_NAMES[1],
             Coordinates::TwoLinkInverseMassPhi(_) => ANALYTIC_NAMES[2],
             Coordinates::Swivel(_) => SWIVEL_NAME,
-            Coordinates::MlpF32(_) | Coordinates::MlpMixed(_) => "mlp",
         }
     }
 
-    /// The same network evaluated in f32 (its weights as trained; see
-    /// [`Coordinates::MlpF32`]). Analytic coordinates are refused: they are exact in f64.
-    pub fn in_f32(self) -> Result<Self> {
-        self.network_in("f32", Coordinates::MlpF32)
-    }
-
-    /// The same network with its derivatives in f32 and φ in f64 (see
-    /// [`Coordinates::MlpMixed`]). Analytic coordinates are refused.
-    pub fn in_mixed(self) -> Result<Self> {
-        self.network_in("mixed", Coordinates::MlpMixed)
-    }
-
-    fn network_in(self, precision: &str, wrap: fn(Arc<Mlp>) -> Self) -> Result<Self> {
+    /// The same coordinates evaluated in `precision` (a network's weights as trained for
+    /// f32; see [`Precision`]). Analytic coordinates are exact in f64 and refuse any other.
+    pub fn with_precision(self, precision: Precision) -> Result<Self> {
         match self {
-            Coordinates::Mlp(m) | Coordinates::MlpF32(m) | Coordinates::MlpMixed(m) => Ok(wrap(m)),
+            Coordinates::Mlp(m, _) => Ok(Coordinates::Mlp(m, precision)),
+            other if precision == Precision::F64 => Ok(other),
             other => Err(OsmcError::InvalidParameter {
                 what: format!(
-                    "precision {precision:?} of the {} coordinates",
+                    "precision {:?} of the {} coordinates",
+                    precision.name(),
                     other.kind()
                 ),
                 index: 0,
@@ -344,12 +393,11 @@ impl Coordinates {
         }
     }
 
-    /// `"f32"` for a network evaluated in f32, `"mixed"` with φ in f64, else `"f64"`.
-    pub fn precision(&self) -> &'static str {
+    /// The precision of the evaluation ([`Precision::F64`] for analytic coordinates).
+    pub fn precision(&self) -> Precision {
         match self {
-            Coordinates::MlpF32(_) => "f32",
-            Coordinates::MlpMixed(_) => "mixed",
-            _ => "f64",
+            Coordinates::Mlp(_, p) => *p,
+            _ => Precision::F64,
         }
     }
 
@@ -364,11 +412,10 @@ impl Coordinates {
     /// n, the number of joints (the same in every scalar).
     pub fn input_dim(&self) -> usize {
         match self {
-            Coordinates::Mlp(c) => c.input_dim(),
+            Coordinates::Mlp(c, _) => c.input_dim(),
             Coordinates::JointSubset(c) => c.input_dim(),
             Coordinates::JointDifferences(c) => c.input_dim(),
             Coordinates::TwoLinkInverseMassPhi(c) => c.input_dim(),
-            Coordinates::MlpF32(c) | Coordinates::MlpMixed(c) => c.input_dim(),
             Coordinates::Swivel(c) => SelfMotionCoordinates::<f64>::input_dim(&**c),
         }
     }
@@ -376,11 +423,10 @@ impl Coordinates {
     /// r, the number of coordinates (the same in every scalar).
     pub fn output_dim(&self) -> usize {
         match self {
-            Coordinates::Mlp(c) => c.output_dim(),
+            Coordinates::Mlp(c, _) => c.output_dim(),
             Coordinates::JointSubset(c) => c.output_dim(),
             Coordinates::JointDifferences(c) => c.output_dim(),
             Coordinates::TwoLinkInverseMassPhi(c) => c.output_dim(),
-            Coordinates::MlpF32(c) | Coordinates::MlpMixed(c) => c.output_dim(),
             Coordinates::Swivel(c) => SelfMotionCoordinates::<f64>::output_dim(&**c),
         }
     }
@@ -393,11 +439,11 @@ impl Coordinates {
     /// The workspace of an evaluation in `T`.
     pub fn workspace_in<T: MlpScalar>(&self) -> CoordinatesWorkspace<T> {
         match self {
-            Coordinates::Mlp(c) => CoordinatesWorkspace::Mlp(c.workspace_in::<T>()),
-            Coordinates::MlpF32(c) => {
+            Coordinates::Mlp(c, Precision::F64) => CoordinatesWorkspace::Mlp(c.workspace_in::<T>()),
+            Coordinates::Mlp(c, Precision::F32) => {
                 CoordinatesWorkspace::Widened(Box::new(WidenedWorkspace::new(c, false)))
             }
-            Coordinates::MlpMixed(c) => {
+            Coordinates::Mlp(c, Precision::Mixed) => {
                 CoordinatesWorkspace::Widened(Box::new(WidenedWorkspace::new(c, true)))
             }
             Coordinates::Swivel(c) => CoordinatesWorkspace::Swivel(Box::new(
@@ -410,7 +456,7 @@ impl Coordinates {
     /// The network, when these are learned coordinates.
     pub fn mlp(&self) -> Option<&Mlp> {
         match self {
-            Coordinates::Mlp(m) | Coordinates::MlpF32(m) | Coordinates::MlpMixed(m) => Some(m),
+            Coordinates::Mlp(m, _) => Some(m),
             _ => None,
         }
     }
@@ -419,7 +465,7 @@ impl Coordinates {
 macro_rules! dispatch {
     ($self:ident, $ws:ident, $c:ident, $w:ident => $body:expr) => {
         match ($self, $ws) {
-            (Coordinates::Mlp($c), CoordinatesWorkspace::Mlp($w)) => $body,
+            (Coordinates::Mlp($c, _), CoordinatesWorkspace::Mlp($w)) => $body,
             (Coordinates::JointSubset($c), CoordinatesWorkspace::None) => {
                 let $w = &mut ();
                 $body
@@ -469,7 +515,7 @@ macro_rules! coordinates_in {
                 q: &[$t],
                 phi: &mut [$t],
             ) -> Result<()> {
-                if let (Coordinates::MlpF32(c) | Coordinates::MlpMixed(c), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
+                if let (Coordinates::Mlp(c, Precision::F32 | Precision::Mixed), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
                     return w.value(c, q, phi);
                 }
                 dispatch!(self, ws, c, w => c.value(w, q, phi))
@@ -482,7 +528,7 @@ macro_rules! coordinates_in {
                 phi: &mut [$t],
                 jac: &mut DMatrix<$t>,
             ) -> Result<()> {
-                if let (Coordinates::MlpF32(c) | Coordinates::MlpMixed(c), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
+                if let (Coordinates::Mlp(c, Precision::F32 | Precision::Mixed), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
                     return w.value_and_jacobian(c, q, phi, jac);
                 }
                 dispatch!(self, ws, c, w => c.value_and_jacobian(w, q, phi, jac))
@@ -495,7 +541,7 @@ macro_rules! coordinates_in {
                 qd: &[$t],
                 out: &mut [$t],
             ) -> Result<()> {
-                if let (Coordinates::MlpF32(c) | Coordinates::MlpMixed(c), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
+                if let (Coordinates::Mlp(c, Precision::F32 | Precision::Mixed), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
                     return w.jacobian_dot_times(c, q, qd, out);
                 }
                 dispatch!(self, ws, c, w => c.jacobian_dot_times(w, q, qd, out))
@@ -510,7 +556,7 @@ macro_rules! coordinates_in {
                 jac: &mut DMatrix<$t>,
                 jac_dot: &mut DMatrix<$t>,
             ) -> Result<()> {
-                if let (Coordinates::MlpF32(c) | Coordinates::MlpMixed(c), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
+                if let (Coordinates::Mlp(c, Precision::F32 | Precision::Mixed), CoordinatesWorkspace::Widened(w)) = (self, &mut *ws) {
                     return w.value_jacobian_and_rate(c, (q, qd), phi, jac, jac_dot);
                 }
                 dispatch!(self, ws, c, w => c.value_jacobian_and_rate(w, q, qd, phi, jac, jac_dot))
@@ -525,6 +571,7 @@ coordinates_in!(f32);
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::PlanarChain;
 
     #[test]
     fn dispatch_matches_the_concrete_coordinates() {

@@ -12,7 +12,7 @@ pub(crate) mod tensors;
 pub mod weights;
 
 pub use domain::{Domain, DomainProbe, DomainViolation};
-pub use dynamic::{ANALYTIC_NAMES, Coordinates, CoordinatesWorkspace, SWIVEL_NAME};
+pub use dynamic::{ANALYTIC_NAMES, Coordinates, CoordinatesWorkspace, Precision, SWIVEL_NAME};
 pub use mlp::{Accumulation, Mlp, MlpScalar, MlpWorkspace, Normalisation};
 pub use weights::{
     MAX_WEIGHTS_BYTES, Metric, ModelMetadata, RobotParams, RobotRecord, RobotReference,

@@ -23,7 +23,6 @@
 
 use crate::error::{OsmcError, Result};
 use crate::linalg::symmetric_eigen::SymmetricEigen;
-use crate::task::Task;
 use nalgebra::DMatrix;
 
 /// σ_min of `a` (m × n, m ≤ n) into the preallocated m × m `gram`, with `eig` (made for m)
@@ -90,14 +89,6 @@ pub fn min_singular_value(j: &DMatrix<f64>) -> Result<f64> {
         }
     }
     Ok(min_eigenvalue_gram(&g, m).max(0.0).sqrt())
-}
-
-/// σ_min of the task rows of a planar chain's full 3 × n pose Jacobian (rows x, y, φ) —
-/// the task Jacobian J(q) of `task` — without forming or allocating J. `InvalidTask` for
-/// an axis a planar chain lacks.
-pub fn task_min_singular_value(full: &DMatrix<f64>, task: &Task) -> Result<f64> {
-    let rows = crate::robot::planar_task_rows(task)?;
-    pose_rows_min_singular_value(full, &rows)
 }
 
 /// σ_min of the rows `task` selects from any robot's pose Jacobian (`pose_dim` × n),

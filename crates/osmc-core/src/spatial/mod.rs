@@ -28,6 +28,7 @@ mod crba;
 pub mod dynamics;
 pub mod kinematics;
 pub mod model;
+mod record;
 mod rnea;
 mod simd;
 mod sincos;
@@ -220,5 +221,56 @@ impl RobotModel for SpatialChain {
     ) -> Result<&'w DVector<f64>> {
         check_vec("qd", qd, self.dof())?;
         dynamics::rnea(self, ws, q, qd, qdd)
+    }
+    fn forward_dynamics<'w>(
+        &self,
+        ws: &'w mut SpatialWorkspace,
+        q: &[f64],
+        qd: &[f64],
+        tau: &[f64],
+    ) -> Result<&'w DVector<f64>> {
+        dynamics::forward_dynamics(self, ws, q, qd, tau)
+    }
+    fn kinetic_energy(&self, ws: &mut SpatialWorkspace, q: &[f64], qd: &[f64]) -> Result<f64> {
+        dynamics::kinetic_energy(self, ws, q, qd)
+    }
+    fn potential_energy(&self, ws: &mut SpatialWorkspace, q: &[f64]) -> Result<f64> {
+        dynamics::potential_energy(self, ws, q)
+    }
+    fn skeleton(
+        &self,
+        ws: &mut SpatialWorkspace,
+        q: &[f64],
+        out: &mut Vec<[f64; 3]>,
+    ) -> Result<()> {
+        kinematics::frame_pose(self, ws, q)?;
+        out.clear();
+        // The base (the URDF root frame), the joint origins, the tip.
+        out.push([0.0; 3]);
+        out.extend(ws.joint_origins().map(|p| [p.x, p.y, p.z]));
+        Ok(())
+    }
+    fn kind(&self) -> &'static str {
+        "spatial"
+    }
+    fn check_record(&self, record: &crate::coords::weights::RobotRecord) -> Result<()> {
+        record::check_record(self, record)
+    }
+    fn own_analytic_coordinates(
+        &self,
+        name: &str,
+        joints: Option<&[usize]>,
+    ) -> Option<Result<crate::coords::Coordinates>> {
+        record::own_analytic_coordinates(self, name, joints)
+    }
+    fn own_analytic_names(&self) -> &'static [&'static str] {
+        record::OWN_ANALYTIC_NAMES
+    }
+    fn sampling_box(&self) -> Vec<[f64; 2]> {
+        use std::f64::consts::PI;
+        self.limits()
+            .iter()
+            .map(|l| l.map_or([-PI, PI], |(a, b)| [a, b]))
+            .collect()
     }
 }

@@ -15,10 +15,10 @@
 //! on the path, a zero axis, non-finite numbers, a negative mass, no moving joint, a tip
 //! that is not a link, several leaves and no tip given, loops, duplicate names.
 
-use crate::chain::STANDARD_GRAVITY;
 use crate::error::Result;
+use crate::planar::urdf::{check_size_and_depth, finite, joint_el, link_el, urdf_err};
+use crate::robot::STANDARD_GRAVITY;
 use crate::spatial::model::{BodyInertia, JointKind, SpatialChain, SpatialJoint};
-use crate::urdf::{check_size_and_depth, finite, joint_el, link_el, urdf_err};
 use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use std::collections::HashMap;
 use std::path::Path;
@@ -77,7 +77,7 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<BodyInertia> {
 
 /// Reads a URDF file; see the module documentation.
 pub fn load_spatial_urdf(path: &Path, tip: Option<&str>) -> Result<SpatialChain> {
-    crate::urdf::load_with(path, |xml| parse_spatial_urdf(xml, tip))
+    crate::planar::urdf::load_with(path, |xml| parse_spatial_urdf(xml, tip))
 }
 
 /// Parses URDF text; see the module documentation.
@@ -87,7 +87,7 @@ pub fn parse_spatial_urdf(xml: &str, tip: Option<&str>) -> Result<SpatialChain> 
         .map_err(|e| urdf_err("file", format!("XML does not parse: {e}")))?;
     let robot = urdf_rs::read_from_string(xml)
         .map_err(|e| urdf_err("file", format!("not a valid URDF: {e}")))?;
-    let links = crate::urdf::index_links(&robot)?;
+    let links = crate::planar::urdf::index_links(&robot)?;
     // The joint that has each link as its child, and each link's child joints.
     let mut parent_joint: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
     let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();

@@ -8,7 +8,7 @@ pub type Torque<'a> = dyn FnMut(&[f64], &[f64]) -> Vec<f64> + 'a;
 
 use nalgebra::DMatrix;
 use osmc_core::coords::SelfMotionCoordinates;
-use osmc_core::{PlanarChain, Workspace, dynamics};
+use osmc_core::{PlanarChain, Workspace, planar::dynamics};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

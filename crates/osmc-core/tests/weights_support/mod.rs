@@ -165,7 +165,12 @@ pub fn spatial_parts(task: &str) -> (Mlp, Vec<RawTensor>, Value) {
         }),
         ..SpatialRobot::new("models/urdf/panda.urdf", &chain)
     };
-    let meta = ModelMetadata::new_spatial(robot, &t, Metric::InverseMass, json!({}));
+    let meta = ModelMetadata::for_record(
+        osmc_core::coords::RobotRecord::Spatial(robot),
+        &t,
+        Metric::InverseMass,
+        json!({}),
+    );
     let tensors = tensors_of(&mlp, f64_tensor);
     let json = json_of(&mlp, &meta);
     (mlp, tensors, json)

@@ -9,14 +9,13 @@ use crate::chain::PyPlanarChain;
 use crate::convert::{out1, vector};
 use crate::coords::PyCoordinates;
 use crate::errors::{IntoPyResult, value_error};
-use crate::spatial::PySpatialChain;
 use numpy::PyArray1;
-use osmc_core::Task;
 use osmc_core::control::{
     self, Controller, ControllerSpec, DEFAULT_DAMPING_RATIO, DEFAULT_SINGULAR_THRESHOLD,
     Diagnostic, Setpoint, State,
 };
 use osmc_core::coords::Coordinates;
+use osmc_core::{RobotVisitor, Task};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::sync::{Mutex, MutexGuard};
@@ -241,14 +240,7 @@ impl PyController {
         task: Option<&str>,
         params: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let planar = chain.cast::<PyPlanarChain>().ok().map(|c| c.borrow());
-        let spatial = chain.cast::<PySpatialChain>().ok().map(|c| c.borrow());
-        if planar.is_none() && spatial.is_none() {
-            return Err(value_error(format!(
-                "chain: expected a PlanarChain or a SpatialChain, got {}",
-                chain.get_type().name()?
-            )));
-        }
+        let robot = crate::robot::robot_of(chain)?;
         let reg = control::registry::lookup(name).ok_or_else(|| {
             value_error(format!(
                 "name: unknown controller {name:?}; known: {}",
@@ -258,11 +250,22 @@ impl PyController {
         let coords = coords.as_deref();
         let mut spec = ControllerSpec::new(task_of(task, coords)?);
         params::set_kwargs(reg, &mut spec, params)?;
-        let inner = match (&planar, &spatial) {
-            (Some(p), _) => Stepper::build_for(reg.name, &p.chain, coords, &spec)?,
-            (None, Some(s)) => Stepper::build_for(reg.name, &s.chain, coords, &spec)?,
-            (None, None) => unreachable!("checked above"),
-        };
+        struct Build<'a> {
+            name: &'static str,
+            coords: Option<&'a PyCoordinates>,
+            spec: &'a ControllerSpec,
+        }
+        impl RobotVisitor for Build<'_> {
+            type Output = PyResult<Stepper>;
+            fn visit<R: control::registry::RegistryRobot>(self, robot: &R) -> Self::Output {
+                Stepper::build_for(self.name, robot, self.coords, self.spec)
+            }
+        }
+        let inner = robot.visit(Build {
+            name: reg.name,
+            coords,
+            spec: &spec,
+        })?;
         Ok(PyController {
             inner,
             name: reg.name,

@@ -117,18 +117,8 @@ pub enum RobotKind {
     Spatial,
 }
 
-/// The scalar of a network's evaluation.
-#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum Precision {
-    /// Double precision (the default).
-    #[default]
-    F64,
-    /// Single precision, the weights as trained.
-    F32,
-    /// Single-precision derivatives, φ in f64 from the same weights.
-    Mixed,
-}
+/// The scalar of a network's evaluation (osmc-core's one statement of it).
+pub use osmc_core::coords::Precision;
 
 /// The resolver of the resolved-rate loop.
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]

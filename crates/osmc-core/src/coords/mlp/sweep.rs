@@ -53,7 +53,7 @@ impl Mlp {
     /// evaluation into it computes φ as the f64 network does — the f32 weights widened
     /// exactly, in the same pass over W — beside the f32 derivative columns. Set the f64
     /// input with [`Self::load_value_input`] before each evaluation and read φ with
-    /// [`Self::mixed_value`]. (Crate-internal: `Coordinates::in_mixed` is the public face.)
+    /// [`Self::mixed_value`]. (Crate-internal: `Coordinates::with_precision(Precision::Mixed)` is the public face.)
     pub(crate) fn workspace_mixed(&self) -> MlpWorkspace<f32> {
         let mut ws = self.workspace_in::<f32>();
         ws.mixed = Some(MixedValue {

@@ -1,9 +1,8 @@
 //! The JSON document under the metadata key `"osmc"`: parsing and validating it (known
 //! version, activation and metric; a valid robot and task with m < n).
 
-use super::robot::{Metric, RobotParams, RobotRecord, SpatialRobot};
+use super::robot::{Metric, RobotRecord};
 use super::{FORMAT_VERSION, METADATA_KEY};
-use crate::chain::PlanarChain;
 use crate::coords::domain::Domain;
 use crate::coords::mlp::Normalisation;
 use crate::coords::tensors::weights_err;
@@ -36,49 +35,19 @@ pub struct ModelMetadata {
 }
 
 impl ModelMetadata {
-    /// Metadata for coordinates of `chain` and `task` (version [`FORMAT_VERSION`], tanh, no
-    /// normalisation; [`save_weights`](super::save_weights) writes the network's own normalisation anyway).
-    pub fn new(chain: &PlanarChain, task: &Task, metric: Metric, training: Value) -> Self {
+    /// Metadata for coordinates of the robot `robot` records (version [`FORMAT_VERSION`],
+    /// tanh, no normalisation; [`save_weights`](super::save_weights) writes the network's own
+    /// normalisation anyway).
+    pub fn for_record(robot: RobotRecord, task: &Task, metric: Metric, training: Value) -> Self {
         ModelMetadata {
             format_version: FORMAT_VERSION,
-            robot: RobotRecord::Planar(RobotParams::from_chain(chain)),
+            robot,
             task: task.to_string(),
             metric,
             activation: "tanh".to_string(),
             normalisation: None,
             training,
             domain: None,
-        }
-    }
-
-    /// Metadata for coordinates of a spatial robot (`robot` as recorded by the caller).
-    pub fn new_spatial(robot: SpatialRobot, task: &Task, metric: Metric, training: Value) -> Self {
-        ModelMetadata {
-            format_version: FORMAT_VERSION,
-            robot: RobotRecord::Spatial(robot),
-            task: task.to_string(),
-            metric,
-            activation: "tanh".to_string(),
-            normalisation: None,
-            training,
-            domain: None,
-        }
-    }
-
-    /// The planar chain the model was trained for; a spatial model has none (its chain
-    /// comes from its URDF, [`ModelMetadata::robot`]'s [`SpatialRobot`]).
-    pub fn chain(&self) -> Result<PlanarChain> {
-        match &self.robot {
-            RobotRecord::Planar(p) => p.chain(),
-            RobotRecord::Spatial(s) => Err(weights_err(
-                "metadata.robot",
-                format!(
-                    "the model is for a spatial robot (URDF {:?}, tip {:?}, {} joints), not a planar chain; load the chain from its URDF",
-                    s.urdf,
-                    s.tip,
-                    s.joint_names.len()
-                ),
-            )),
         }
     }
 
@@ -175,10 +144,7 @@ impl ModelMetadata {
                 ),
             },
         };
-        let n = match &meta.robot {
-            RobotRecord::Planar(_) => meta.chain()?.dof(),
-            RobotRecord::Spatial(s) => s.joint_names.len(),
-        };
+        let n = meta.robot.dof();
         let task = meta.task_space()?;
         let m = task.dim();
         if m >= n {

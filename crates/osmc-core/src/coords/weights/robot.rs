@@ -1,7 +1,6 @@
 //! The robot a model belongs to, as its weight file records it: the orthogonality metric,
 //! a planar chain by its parameters or a spatial chain by its URDF record.
 
-use crate::chain::{Link, PlanarChain};
 use crate::coords::tensors::weights_err;
 use crate::error::Result;
 use serde::{Deserialize, Serialize};
@@ -45,21 +44,15 @@ pub struct RobotParams {
 }
 
 impl RobotParams {
-    /// The parameters of an existing chain.
-    pub fn from_chain(chain: &PlanarChain) -> Self {
-        let links = chain.links();
-        RobotParams {
-            lengths: links.iter().map(|l| l.length).collect(),
-            masses: links.iter().map(|l| l.mass).collect(),
-            com: links.iter().map(|l| l.com).collect(),
-            inertia: links.iter().map(|l| l.inertia).collect(),
-            gravity: chain.gravity(),
-        }
+    /// n, the number of links the record describes.
+    pub fn dof(&self) -> usize {
+        self.lengths.len()
     }
 
-    /// The chain these parameters describe (validated by [`PlanarChain::new`]; problems are
-    /// reported as [`OsmcError::Weights`](crate::error::OsmcError::Weights) on `metadata.robot…`).
-    pub fn chain(&self) -> Result<PlanarChain> {
+    /// Checks the record on its own, without building a chain: one entry per link in every
+    /// list. (The physics — positive lengths and masses, finite numbers — is checked by the
+    /// planar chain built from it, [`RobotParams::chain`].)
+    pub fn validate(&self) -> Result<()> {
         let n = self.lengths.len();
         for (key, len) in [
             ("masses", self.masses.len()),
@@ -73,16 +66,7 @@ impl RobotParams {
                 ));
             }
         }
-        let links = (0..n)
-            .map(|i| Link {
-                length: self.lengths[i],
-                mass: self.masses[i],
-                com: self.com[i],
-                inertia: self.inertia[i],
-            })
-            .collect();
-        PlanarChain::new(links, self.gravity)
-            .map_err(|e| weights_err("metadata.robot", e.to_string()))
+        Ok(())
     }
 }
 
@@ -137,7 +121,7 @@ impl RobotRecord {
     /// Number of joints n.
     pub fn dof(&self) -> usize {
         match self {
-            RobotRecord::Planar(p) => p.lengths.len(),
+            RobotRecord::Planar(p) => p.dof(),
             RobotRecord::Spatial(s) => s.joint_names.len(),
         }
     }
@@ -205,6 +189,7 @@ impl RobotRecord {
                 planar.remove("kind");
                 let p: RobotParams = serde_json::from_value(Value::Object(planar))
                     .map_err(|e| weights_err("metadata.robot", e.to_string()))?;
+                p.validate()?;
                 Ok(RobotRecord::Planar(p))
             }
             Some(_) => Err(weights_err(
@@ -219,19 +204,6 @@ impl RobotRecord {
 }
 
 impl SpatialRobot {
-    /// A record for the URDF `urdf` (as the caller names it) of `chain`; no reference
-    /// numbers (fill in [`SpatialRobot::reference`] for those).
-    pub fn new(urdf: impl Into<String>, chain: &crate::spatial::SpatialChain) -> Self {
-        SpatialRobot {
-            kind: "spatial".to_string(),
-            urdf: urdf.into(),
-            tip: chain.tip_name().to_string(),
-            gravity: chain.gravity().norm(),
-            joint_names: chain.joint_names().to_vec(),
-            reference: None,
-        }
-    }
-
     /// Checks the record on its own: kind, at least one joint, finite gravity ≥ 0, a
     /// reference of n entries with finite numbers.
     pub fn validate(&self) -> Result<()> {

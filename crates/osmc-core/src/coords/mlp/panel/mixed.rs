@@ -7,7 +7,7 @@ use pulp::{Simd, WithSimd};
 /// The f32 product with one more column in f64: `dst64` (out) = W · `v64` with the f32
 /// weights widened exactly to f64 as they are loaded — the network's value computed as the
 /// f64 network computes it, in the same stream over W as the f32 derivative columns
-/// ([`crate::coords::Coordinates::in_mixed`]). AVX-512 and AVX2 widen 8 or 4 lanes at a
+/// ([`Coordinates::with_precision`](crate::coords::Coordinates::with_precision) with [`Precision::Mixed`](crate::coords::Precision::Mixed)). AVX-512 and AVX2 widen 8 or 4 lanes at a
 /// time; elsewhere the value column is a plain f64 loop after the f32 product.
 pub(crate) fn product_with_f64_value(
     w: &PackedLayer<f32>,

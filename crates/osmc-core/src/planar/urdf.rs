@@ -18,8 +18,9 @@
 //! joints between revolute joints, mass beyond the last joint, zero-length links, a
 //! missing file, XML that does not parse.
 
-use crate::chain::{Link, Placement, PlanarChain, STANDARD_GRAVITY};
 use crate::error::{OsmcError, Result};
+use crate::planar::chain::{Link, Placement, PlanarChain};
+use crate::robot::STANDARD_GRAVITY;
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
@@ -43,7 +44,7 @@ pub(crate) fn check_size_and_depth(xml: &str) -> Result<()> {
         return Err(urdf_err(
             "file",
             format!(
-                "{} bytes, more than the limit of {MAX_URDF_BYTES} (osmc_core::urdf::MAX_URDF_BYTES)",
+                "{} bytes, more than the limit of {MAX_URDF_BYTES} (osmc_core::planar::urdf::MAX_URDF_BYTES)",
                 xml.len()
             ),
         ));
@@ -94,7 +95,7 @@ pub(crate) fn check_size_and_depth(xml: &str) -> Result<()> {
                     return Err(urdf_err(
                         "file",
                         format!(
-                            "elements nested more than {MAX_URDF_DEPTH} deep (osmc_core::urdf::MAX_URDF_DEPTH); a URDF needs about 5"
+                            "elements nested more than {MAX_URDF_DEPTH} deep (osmc_core::planar::urdf::MAX_URDF_DEPTH); a URDF needs about 5"
                         ),
                     ));
                 }

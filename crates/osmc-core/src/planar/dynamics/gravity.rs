@@ -4,9 +4,9 @@
 //! the composite mass Mᶜ_i and first moment hᶜ_i of bodies i..n. This closed form is
 //! independent of RNEA, which computes the same vector as a second route.
 
-use crate::chain::{PlanarChain, Workspace};
 use crate::error::{Result, check_vec};
-use crate::kinematics::update_positions;
+use crate::planar::chain::{PlanarChain, Workspace};
+use crate::planar::kinematics::update_positions;
 use nalgebra::DVector;
 
 /// g(q), stored in `ws.gravity`.

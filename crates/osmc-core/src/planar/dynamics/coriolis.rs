@@ -14,9 +14,9 @@
 //! C_ij = xᶜ − p_{i−1}·vᶜ − ṗ_{j−1}·hᶜ + Mᶜ p_{i−1}·ṗ_{j−1} (times s_i s_j for axis signs).
 //! Cost O(n²).
 
-use crate::chain::{PlanarChain, Workspace};
 use crate::error::{Result, check_vec};
-use crate::kinematics::{update_positions, update_velocities};
+use crate::planar::chain::{PlanarChain, Workspace};
+use crate::planar::kinematics::{update_positions, update_velocities};
 use nalgebra::DMatrix;
 
 /// C(q, q̇), n × n, stored in `ws.coriolis`.

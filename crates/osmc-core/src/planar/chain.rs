@@ -10,11 +10,7 @@
 use crate::error::{OsmcError, Result, check_finite};
 use nalgebra::{DMatrix, DVector};
 
-/// The largest number of joints a chain may have.
-pub const MAX_DOF: usize = 16;
-
-/// Standard gravity (m/s²), the default of every constructor.
-pub const STANDARD_GRAVITY: f64 = 9.81;
+pub use crate::robot::{MAX_DOF, STANDARD_GRAVITY};
 
 /// Inertial and geometric parameters of one link.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -3,15 +3,15 @@
 //!
 //! Everything is analytic. With θᵢ = Σ_{k≤i} q_k and dᵢ = pᵢ − p_{i−1} = lᵢ(cos θᵢ, sin θᵢ):
 //!
-//! * tip p_n = p₀ + Σ dᵢ, φ = θ_n (+ the placement's constant offsets, see [`crate::chain::Placement`]);
+//! * tip p_n = p₀ + Σ dᵢ, φ = θ_n (+ the placement's constant offsets, see [`crate::planar::chain::Placement`]);
 //! * with axis signs s_j = ±1 every column j below is multiplied by s_j;
 //! * column j of J: ∂p_n/∂q_j = ẑ × (p_n − p_{j−1}) = (−(y_n − y_{j−1}), x_n − x_{j−1}),
 //!   ∂φ/∂q_j = 1;
 //! * column j of J̇: ẑ × (ṗ_n − ṗ_{j−1}), with ṗ_k = Σ_{i≤k} ωᵢ ẑ × dᵢ, ωᵢ = θ̇ᵢ; the φ row is 0;
 //! * J̇q̇ of the tip = −Σ ωᵢ² dᵢ (the centripetal acceleration at q̈ = 0), 0 for φ.
 
-use crate::chain::{PlanarChain, Workspace};
 use crate::error::{OsmcError, Result, check_vec};
+use crate::planar::chain::{PlanarChain, Workspace};
 use crate::robot::{RobotModel, TaskSpace};
 use crate::task::Task;
 use nalgebra::DMatrix;

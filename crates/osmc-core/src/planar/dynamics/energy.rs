@@ -3,9 +3,9 @@
 //! T = Σ ½ m_k |ċ_k|² + ½ I_k ω_k² is computed from the link velocities, not from M, so that
 //! T = ½ q̇ᵀ M q̇ is a check of the mass matrix. V = Σ m_k g y_{c_k} (zero at the base height).
 
-use crate::chain::{PlanarChain, Workspace};
 use crate::error::{Result, check_vec};
-use crate::kinematics::{update_positions, update_velocities};
+use crate::planar::chain::{PlanarChain, Workspace};
+use crate::planar::kinematics::{update_positions, update_velocities};
 
 /// Kinetic energy T(q, q̇) (J).
 pub fn kinetic_energy(

@@ -11,9 +11,9 @@
 //! (times s_i s_j for axis signs s = ±1), which is the rotational inertia of bodies j..n about the pair of points — the planar
 //! form of M_ij = S_iᵀ Iᶜ_j S_j. Cost: O(n) composites plus O(n²) entries.
 
-use crate::chain::{PlanarChain, Workspace};
 use crate::error::{Result, check_vec};
-use crate::kinematics::update_positions;
+use crate::planar::chain::{PlanarChain, Workspace};
+use crate::planar::kinematics::update_positions;
 use nalgebra::DMatrix;
 
 /// M(q), n × n, symmetric positive definite, stored in `ws.mass`.

@@ -1,13 +1,13 @@
 //! Forward dynamics q̈ = M⁻¹(q) [τ − C(q, q̇) q̇ − g(q)] (thesis eq. 3.17), by CRBA for M,
 //! RNEA at q̈ = 0 for the bias C q̇ + g, and a Cholesky factorisation M = L Lᵀ.
 
-use crate::chain::MAX_DOF;
-use crate::chain::{PlanarChain, Workspace};
-use crate::dynamics::crba::fill_mass;
-use crate::dynamics::rnea::fill_rnea;
 use crate::error::{OsmcError, Result, check_vec};
-use crate::kinematics::update_positions;
 use crate::linalg::{cholesky_in_place, cholesky_solve_in_place};
+use crate::planar::chain::{PlanarChain, Workspace};
+use crate::planar::dynamics::crba::fill_mass;
+use crate::planar::dynamics::rnea::fill_rnea;
+use crate::planar::kinematics::update_positions;
+use crate::robot::MAX_DOF;
 use nalgebra::DVector;
 
 const ZERO: [f64; MAX_DOF] = [0.0; MAX_DOF];

@@ -8,9 +8,9 @@
 //! nᵢ = Iᵢ αᵢ + rᵢ × mᵢ a_{cᵢ} + dᵢ × f_{i+1} + n_{i+1}, and τᵢ = sᵢ nᵢ (axis sign sᵢ = ±1).
 //! An independent second route to M (column by column), C q̇ and g.
 
-use crate::chain::{PlanarChain, Workspace};
 use crate::error::{Result, check_vec};
-use crate::kinematics::update_positions;
+use crate::planar::chain::{PlanarChain, Workspace};
+use crate::planar::kinematics::update_positions;
 use nalgebra::DVector;
 
 /// τ = M q̈ + C q̇ + g, stored in `ws.tau`.
