@@ -6,8 +6,7 @@ use osmc_core::{
     PlanarChain, Task, Workspace, planar::dynamics as dyn_, planar::kinematics as kin,
 };
 
-mod counting_alloc;
-use counting_alloc::allocations_in as allocations;
+use crate::counting_alloc::allocations_in as allocations;
 
 #[test]
 fn chain_algorithms_do_not_allocate() {

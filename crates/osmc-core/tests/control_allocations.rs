@@ -10,8 +10,7 @@ use osmc_core::control::{
 use osmc_core::coords::{JointSubset, Mlp, TwoLinkInverseMassPhi};
 use osmc_core::{PlanarChain, Task};
 
-mod counting_alloc;
-use counting_alloc::allocations_in;
+use crate::counting_alloc::allocations_in;
 
 const STEPS: usize = 100;
 

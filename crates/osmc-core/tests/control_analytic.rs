@@ -3,9 +3,7 @@
 
 #![allow(clippy::let_unit_value)] // analytic coordinates have `()` workspaces
 
-mod control_support;
-
-use control_support::{FD_TOL, fd_check_coords, rng, uniform};
+use crate::control_support::{FD_TOL, fd_check_coords, rng, uniform};
 use nalgebra::DMatrix;
 use osmc_core::coords::{
     JointDifferences, JointSubset, SelfMotionCoordinates, TwoLinkInverseMassPhi,

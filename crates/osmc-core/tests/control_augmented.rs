@@ -2,9 +2,7 @@
 //! closed-form orthogonal coordinate, the designed damping at rest, the acceleration
 //! decomposition, and the typed errors.
 
-mod control_support;
-
-use control_support::{closed_loop_jacobian, modal_ratios, rk4_step, rng, uniform};
+use crate::control_support::{closed_loop_jacobian, modal_ratios, rk4_step, rng, uniform};
 use nalgebra::DMatrix;
 use osmc_core::control::{AugmentedImpedance, AugmentedImpedanceConfig, DampingStructure, Gains};
 use osmc_core::coords::{JointSubset, SelfMotionCoordinates, TwoLinkInverseMassPhi};

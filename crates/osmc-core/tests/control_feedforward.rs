@@ -4,9 +4,7 @@
 
 #![allow(clippy::let_unit_value)] // analytic coordinates have `()` workspaces
 
-mod control_support;
-
-use control_support::{FD_STEP, plant, rng, uniform};
+use crate::control_support::{FD_STEP, plant, rng, uniform};
 use nalgebra::DMatrix;
 use osmc_core::control::{
     AugmentedImpedance, AugmentedImpedanceConfig, FeedforwardConfig, FeedforwardController,

@@ -2,9 +2,7 @@
 
 #![allow(clippy::let_unit_value)] // analytic coordinates have `()` workspaces
 
-mod control_support;
-
-use control_support::{rng, uniform};
+use crate::control_support::{rng, uniform};
 use nalgebra::DMatrix;
 use osmc_core::control::{KinematicConfig, KinematicController, Stiffness};
 use osmc_core::coords::{JointDifferences, JointSubset, SelfMotionCoordinates};

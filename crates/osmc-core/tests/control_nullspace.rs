@@ -2,9 +2,7 @@
 //! (3.21, 3.22), no task acceleration from the projected torque, designed damping, and
 //! the typed errors.
 
-mod control_support;
-
-use control_support::{closed_loop_jacobian, modal_ratios, rng, uniform};
+use crate::control_support::{closed_loop_jacobian, modal_ratios, rng, uniform};
 use nalgebra::{DMatrix, DVector};
 use osmc_core::control::{
     Gains, JointImpedance, NullspaceImpedance, NullspaceImpedanceConfig, TaskImpedance,

@@ -179,7 +179,7 @@ fn generated_section(path: &str, begin: &str, end: &str, generated: &str) {
         }
         panic!(
             "{path} is not what the declarations generate; run \
-             OSMC_BLESS=1 cargo test -p osmc-core --test control_params"
+             OSMC_BLESS=1 cargo test -p osmc-core --test suite control_params"
         );
     }
 }

@@ -3,10 +3,9 @@
 //! the closed loop comes to rest at ξ = ξ_d exactly, with coordinates that are not
 //! orthogonal at all; with the velocity compensation the task does not move while ξ does.
 
-mod common;
-mod counting_alloc;
+use crate::counting_alloc;
 
-use common::{FD_STEP, rng};
+use crate::common::{FD_STEP, rng};
 use nalgebra::DMatrix;
 use osmc_core::control::{self, Controller, ControllerSpec, Projection, Setpoint, State};
 use osmc_core::coords::{Coordinates, SelfMotionCoordinates};

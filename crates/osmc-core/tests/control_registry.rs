@@ -9,8 +9,7 @@ use osmc_core::control::{
 use osmc_core::coords::{Coordinates, Mlp};
 use osmc_core::{PlanarChain, Task};
 
-mod counting_alloc;
-use counting_alloc::allocations_in;
+use crate::counting_alloc::allocations_in;
 
 const STEPS: usize = 50;
 

@@ -3,7 +3,7 @@
 
 #![allow(clippy::let_unit_value)] // analytic coordinates have `()` workspaces
 
-mod control_support;
+use crate::control_support;
 
 use nalgebra::DMatrix;
 use osmc_core::control::{

@@ -5,8 +5,7 @@
 use nalgebra::DMatrix;
 use osmc_core::coords::{Accumulation, Mlp, Normalisation, SelfMotionCoordinates};
 
-mod counting_alloc;
-use counting_alloc::allocations;
+use crate::counting_alloc::allocations;
 
 #[test]
 fn the_counter_sees_allocations() {

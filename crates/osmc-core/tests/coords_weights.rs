@@ -2,15 +2,13 @@
 //! read back, spatial records and the shipped models. The named errors of malformed files
 //! are in coords_weights_errors.rs.
 
-mod weights_support;
-
+use crate::weights_support::*;
 use osmc_core::coords::{
     Metric, Mlp, ModelMetadata, load_weights, load_weights_from_bytes, save_weights,
     weights_to_bytes,
 };
 use osmc_core::{PlanarChain, Task};
 use serde_json::{Value, json};
-use weights_support::*;
 
 #[test]
 fn f64_round_trip_through_a_file_is_exact() {

@@ -1,13 +1,11 @@
 //! Weight files (docs/weights.md): one named error per malformed case (tensor shapes,
 //! dtypes and names, metadata keys, robot records, domains, truncated or foreign files).
 
-mod weights_support;
-
+use crate::weights_support::*;
 use osmc_core::coords::{load_weights, load_weights_from_bytes};
 use osmc_core::{OsmcError, PlanarChain};
 use safetensors::Dtype;
 use serde_json::{Value, json};
-use weights_support::*;
 
 #[test]
 fn broken_shape_chain_is_named() {

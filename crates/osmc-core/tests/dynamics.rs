@@ -3,8 +3,7 @@
 //! M, g against RNEA and the potential's gradient, a textbook closed form, and forward
 //! dynamics against inverse dynamics.
 
-mod common;
-use common::*;
+use crate::common::*;
 use nalgebra::{DMatrix, DVector};
 use osmc_core::{Link, OsmcError, PlanarChain, Workspace, planar::dynamics as dyn_};
 

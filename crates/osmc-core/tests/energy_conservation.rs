@@ -2,8 +2,7 @@
 //! Drift is measured against the energy scale m_total g L of the swing (the potential's
 //! zero is arbitrary, so |E − E₀|/|E₀| would not be meaningful).
 
-mod common;
-use common::*;
+use crate::common::*;
 use osmc_core::{PlanarChain, Workspace, planar::dynamics as dyn_};
 
 /// Largest relative drift of T + V over the run (the bound the tests were specified with).

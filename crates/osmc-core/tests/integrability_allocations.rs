@@ -5,8 +5,7 @@ use osmc_core::coords::Metric;
 use osmc_core::integrability::{IntegrabilityWorkspace, twist};
 use osmc_core::{PlanarChain, RobotModel, Task};
 
-mod counting_alloc;
-use counting_alloc::allocations_in as allocations;
+use crate::counting_alloc::allocations_in as allocations;
 
 fn assert_no_allocation<R: RobotModel>(robot: &R, task: &str, q: &[f64]) {
     let task = Task::parse(task).expect("task");

@@ -1,7 +1,6 @@
 //! Kinematics against finite differences and against their own definitions.
 
-mod common;
-use common::*;
+use crate::common::*;
 use nalgebra::{DMatrix, DVector};
 use osmc_core::{OsmcError, Task, Workspace, planar::kinematics as kin};
 

@@ -4,9 +4,7 @@
 //! seeded random chains with revolute and prismatic joints. Pinocchio's figures are the
 //! third route (crates/osmc-py/tests/test_spatial_pinocchio.py).
 
-mod common;
-
-use common::{FD_STEP, rng};
+use crate::common::{FD_STEP, rng};
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Vector3};
 use osmc_core::spatial::{
     BodyInertia, JointKind, SpatialChain, SpatialJoint, SpatialWorkspace, dynamics as sd,

@@ -1,8 +1,7 @@
 //! URDF import: the shipped robots, equivalence with parameters, placements, and every
 //! refused case with a message that names the culprit.
 
-mod common;
-use common::*;
+use crate::common::*;
 use nalgebra::DMatrix;
 use osmc_core::planar::urdf::{load_urdf, parse_urdf};
 use osmc_core::{

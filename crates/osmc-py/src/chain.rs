@@ -1,15 +1,10 @@
 //! `osmc.PlanarChain`: the planar chain model of osmc-core with NumPy in and out.
 
-use crate::convert::{
-    any_vector, boxes, finite, non_negative, out_matrix, out_nd, out1, rows, vector,
-};
-use crate::errors::{IntoPyResult, SignalCheck, value_error, zeros};
+use crate::convert::{any_vector, boxes, finite, out_matrix, out_nd, out1, rows, vector};
+use crate::errors::{IntoPyResult, value_error, zeros};
 use numpy::{PyArray1, PyArrayDyn};
-use osmc_core::sampling::{SamplingOptions, sample_configurations_until};
-use osmc_core::{
-    Link, PlanarChain, Task, Workspace, batch,
-    planar::{dynamics, kinematics},
-};
+use osmc_core::planar::kinematics;
+use osmc_core::{Link, PlanarChain, Task, Workspace, batch};
 use pyo3::prelude::*;
 use std::sync::{Mutex, MutexGuard};
 
@@ -59,7 +54,7 @@ impl PyPlanarChain {
 
 /// Rows per block of the batched robot calls: between two blocks the GIL is taken to check
 /// for signals, so Ctrl-C lands within a fraction of a second however large the batch.
-const SIGNAL_BLOCK: usize = 8192;
+pub(crate) const SIGNAL_BLOCK: usize = 8192;
 
 /// Runs `f` on blocks of [`SIGNAL_BLOCK`] rows of `qs` (K × n) and `out` (K × per) with the
 /// GIL released, checking for signals between blocks.
@@ -332,9 +327,11 @@ impl PyPlanarChain {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let q = self.q(q, "q")?;
-        let mut ws = self.ws();
-        out_matrix(py, dynamics::crba(&self.chain, &mut ws, &q).py_err()?)
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .mass_matrix(py, q)
     }
 
     /// Coriolis matrix C(q, q̇), shape (n, n), from the Christoffel symbols of M, so that
@@ -345,12 +342,11 @@ impl PyPlanarChain {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let (q, qd) = (self.q(q, "q")?, self.q(qd, "qd")?);
-        let mut ws = self.ws();
-        out_matrix(
-            py,
-            dynamics::coriolis_matrix(&self.chain, &mut ws, &q, &qd).py_err()?,
-        )
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .coriolis_matrix(py, q, qd)
     }
 
     /// Gravity torques g(q) = ∂V/∂q, shape (n,).
@@ -359,14 +355,11 @@ impl PyPlanarChain {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let q = self.q(q, "q")?;
-        let mut ws = self.ws();
-        Ok(out1(
-            py,
-            dynamics::gravity_torques(&self.chain, &mut ws, &q)
-                .py_err()?
-                .as_slice(),
-        ))
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .gravity_torques(py, q)
     }
 
     /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + g(q), shape (n,) (RNEA).
@@ -377,14 +370,11 @@ impl PyPlanarChain {
         qd: &Bound<'py, PyAny>,
         qdd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (q, qd, qdd) = (self.q(q, "q")?, self.q(qd, "qd")?, self.q(qdd, "qdd")?);
-        let mut ws = self.ws();
-        Ok(out1(
-            py,
-            dynamics::rnea(&self.chain, &mut ws, &q, &qd, &qdd)
-                .py_err()?
-                .as_slice(),
-        ))
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .inverse_dynamics(py, q, qd, qdd)
     }
 
     /// Forward dynamics q̈ = M⁻¹ (τ − C q̇ − g), shape (n,) (thesis eq. 3.17).
@@ -395,26 +385,29 @@ impl PyPlanarChain {
         qd: &Bound<'py, PyAny>,
         tau: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (q, qd, tau) = (self.q(q, "q")?, self.q(qd, "qd")?, self.q(tau, "tau")?);
-        let mut ws = self.ws();
-        Ok(out1(
-            py,
-            dynamics::forward_dynamics(&self.chain, &mut ws, &q, &qd, &tau)
-                .py_err()?
-                .as_slice(),
-        ))
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .forward_dynamics(py, q, qd, tau)
     }
 
     /// Kinetic energy T = ½ q̇ᵀ M(q) q̇ in J (computed from the link velocities).
     fn kinetic_energy(&self, q: &Bound<'_, PyAny>, qd: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let (q, qd) = (self.q(q, "q")?, self.q(qd, "qd")?);
-        dynamics::kinetic_energy(&self.chain, &mut self.ws(), &q, &qd).py_err()
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .kinetic_energy(q, qd)
     }
 
     /// Potential energy V(q) = Σ m_k g y_{c,k} in J (zero at the base height).
     fn potential_energy(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let q = self.q(q, "q")?;
-        dynamics::potential_energy(&self.chain, &mut self.ws(), &q).py_err()
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .potential_energy(q)
     }
 
     /// Task Jacobians of K configurations Q (K, n), shape (K, m, n). Runs in parallel
@@ -432,14 +425,12 @@ impl PyPlanarChain {
         Q: &Bound<'py, PyAny>,
         task: &str,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let t = Self::task(task)?;
-        let n = self.chain.dof();
-        let (k, qs) = rows(Q, "Q", n)?;
-        let mut out = zeros(k.saturating_mul(t.dim() * n), "jacobians")?;
-        blocked(py, n, t.dim() * n, &qs, &mut out, |q, o| {
-            batch::jacobians(&self.chain, &t, q, o)
-        })?;
-        out_nd(py, out, &[k, t.dim(), n])
+        let t = Task::parse(task).py_err()?;
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .jacobians(py, Q, &t)
     }
 
     /// Mass matrices of K configurations Q (K, n), shape (K, n, n); parallel, GIL released.
@@ -449,13 +440,11 @@ impl PyPlanarChain {
         py: Python<'py>,
         Q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let n = self.chain.dof();
-        let (k, qs) = rows(Q, "Q", n)?;
-        let mut out = zeros(k.saturating_mul(n * n), "mass_matrices")?;
-        blocked(py, n, n * n, &qs, &mut out, |q, o| {
-            batch::mass_matrices(&self.chain, q, o)
-        })?;
-        out_nd(py, out, &[k, n, n])
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .mass_matrices(py, Q, false)
     }
 
     /// Inverse mass matrices M⁻¹ of K configurations Q (K, n), shape (K, n, n), by Cholesky;
@@ -466,13 +455,11 @@ impl PyPlanarChain {
         py: Python<'py>,
         Q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let n = self.chain.dof();
-        let (k, qs) = rows(Q, "Q", n)?;
-        let mut out = zeros(k.saturating_mul(n * n), "inverse_mass_matrices")?;
-        blocked(py, n, n * n, &qs, &mut out, |q, o| {
-            batch::inverse_mass_matrices(&self.chain, q, o)
-        })?;
-        out_nd(py, out, &[k, n, n])
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .mass_matrices(py, Q, true)
     }
 
     /// σ_min of the task Jacobian for K configurations Q (K, n), shape (K,); see
@@ -526,27 +513,11 @@ impl PyPlanarChain {
         seed: i64,
         max_draws: Option<i64>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let t = Self::task(task)?;
-        let n = self.chain.dof();
-        let opts = SamplingOptions {
-            count: non_negative(count, "count")?,
-            threshold: finite(threshold, "threshold")?,
-            bounds: bounds.map(|b| boxes(b, "bounds", n, false)).transpose()?,
-            region: region
-                .map(|r| boxes(r, "region", t.dim(), true))
-                .transpose()?,
-            seed: non_negative(seed, "seed")? as u64,
-            max_draws: max_draws
-                .map(|d| non_negative(d, "max_draws"))
-                .transpose()?,
-        };
-        let check = SignalCheck::default();
-        let stop = || check.stop();
-        let out = match py.detach(|| sample_configurations_until(&self.chain, &t, &opts, &stop)) {
-            Ok(out) => out,
-            Err(osmc_core::OsmcError::Interrupted { .. }) => return Err(check.error()),
-            Err(e) => return Err(crate::errors::to_py(e)),
-        };
-        out_nd(py, out, &[opts.count, n])
+        let t = Task::parse(task).py_err()?;
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .sample_configurations(py, count, &t, threshold, bounds, region, seed, max_draws)
     }
 }

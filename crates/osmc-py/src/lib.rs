@@ -15,6 +15,7 @@ mod errors;
 mod integrability;
 mod prefilter;
 mod robot;
+mod robot_calls;
 mod sim;
 mod spatial;
 

@@ -1,19 +1,14 @@
 //! `osmc.SpatialChain`: osmc-core's spatial serial chain with NumPy in and out.
 
-use crate::chain::blocked_by;
-use crate::convert::{boxes, finite, non_negative, out_matrix, out_nd, out1, rows, vector};
-use crate::errors::{IntoPyResult, SignalCheck, zeros};
+use crate::convert::{finite, out_matrix, out_nd, vector};
+use crate::errors::IntoPyResult;
 use numpy::{PyArray1, PyArrayDyn};
+use osmc_core::Task;
 use osmc_core::planar::kinematics::select_task_rows;
 use osmc_core::robot::{RobotModel, TaskRows, TaskSpace};
-use osmc_core::sampling::{SamplingOptions, sample_configurations_until};
-use osmc_core::spatial::{SpatialChain, SpatialWorkspace, dynamics, kinematics, urdf};
-use osmc_core::{Task, batch};
+use osmc_core::spatial::{SpatialChain, SpatialWorkspace, kinematics, urdf};
 use pyo3::prelude::*;
 use std::sync::{Mutex, MutexGuard};
-
-/// Rows per block of the batched calls between two checks for Ctrl-C.
-const SIGNAL_BLOCK: usize = 4096;
 
 /// A spatial serial chain of revolute and prismatic joints read from a URDF (a Franka
 /// Panda, an xArm7), with fixed joints merged into their parent body.
@@ -44,11 +39,6 @@ impl PySpatialChain {
 
     fn q(&self, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
         vector(obj, what, self.chain.dof())
-    }
-
-    /// The default joint box of the sampler: the URDF's limits, [−π, π] where it gives none.
-    pub(crate) fn sampling_box(&self) -> Vec<[f64; 2]> {
-        osmc_core::RobotModel::sampling_box(&self.chain)
     }
 
     fn rows(&self, task: &str) -> PyResult<(Task, TaskRows)> {
@@ -185,11 +175,11 @@ impl PySpatialChain {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let q = self.q(q, "q")?;
-        out_matrix(
-            py,
-            dynamics::mass_matrix(&self.chain, &mut self.ws(), &q).py_err()?,
-        )
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .mass_matrix(py, q)
     }
 
     /// Coriolis matrix C(q, q̇) with Ṁ = C + Cᵀ, shape (n, n).
@@ -199,12 +189,11 @@ impl PySpatialChain {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let (q, qd) = (self.q(q, "q")?, self.q(qd, "qd")?);
-        let mut ws = self.ws();
-        out_matrix(
-            py,
-            dynamics::coriolis_matrix(&self.chain, &mut ws, &q, &qd).py_err()?,
-        )
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .coriolis_matrix(py, q, qd)
     }
 
     /// Gravity torques g(q), shape (n,).
@@ -213,14 +202,11 @@ impl PySpatialChain {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let q = self.q(q, "q")?;
-        let mut ws = self.ws();
-        Ok(out1(
-            py,
-            dynamics::gravity_torques(&self.chain, &mut ws, &q)
-                .py_err()?
-                .as_slice(),
-        ))
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .gravity_torques(py, q)
     }
 
     /// Inverse dynamics τ = M q̈ + C q̇ + g (recursive Newton–Euler), shape (n,).
@@ -231,10 +217,11 @@ impl PySpatialChain {
         qd: &Bound<'py, PyAny>,
         qdd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (q, qd, qdd) = (self.q(q, "q")?, self.q(qd, "qd")?, self.q(qdd, "qdd")?);
-        let mut ws = self.ws();
-        let tau = dynamics::rnea(&self.chain, &mut ws, &q, &qd, &qdd).py_err()?;
-        Ok(out1(py, tau.as_slice()))
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .inverse_dynamics(py, q, qd, qdd)
     }
 
     /// Forward dynamics q̈ = M⁻¹ (τ − C q̇ − g), shape (n,).
@@ -245,22 +232,29 @@ impl PySpatialChain {
         qd: &Bound<'py, PyAny>,
         tau: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (q, qd, tau) = (self.q(q, "q")?, self.q(qd, "qd")?, self.q(tau, "tau")?);
-        let mut ws = self.ws();
-        let qdd = dynamics::forward_dynamics(&self.chain, &mut ws, &q, &qd, &tau).py_err()?;
-        Ok(out1(py, qdd.as_slice()))
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .forward_dynamics(py, q, qd, tau)
     }
 
     /// Kinetic energy T = ½ q̇ᵀ M q̇ in J (from the body velocities).
     fn kinetic_energy(&self, q: &Bound<'_, PyAny>, qd: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let (q, qd) = (self.q(q, "q")?, self.q(qd, "qd")?);
-        dynamics::kinetic_energy(&self.chain, &mut self.ws(), &q, &qd).py_err()
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .kinetic_energy(q, qd)
     }
 
     /// Potential energy V(q) = −Σ mᵢ g₀ · cᵢ in J.
     fn potential_energy(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let q = self.q(q, "q")?;
-        dynamics::potential_energy(&self.chain, &mut self.ws(), &q).py_err()
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .potential_energy(q)
     }
 
     /// Task Jacobians of K configurations Q (K, n), shape (K, m, n); parallel, GIL released.
@@ -272,14 +266,12 @@ impl PySpatialChain {
         Q: &Bound<'py, PyAny>,
         task: &str,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let (t, _) = self.rows(task)?;
-        let n = self.chain.dof();
-        let (k, qs) = rows(Q, "Q", n)?;
-        let mut out = zeros(k.saturating_mul(t.dim() * n), "jacobians")?;
-        blocked_by(py, SIGNAL_BLOCK, n, t.dim() * n, &qs, &mut out, |q, o| {
-            batch::jacobians(&self.chain, &t, q, o)
-        })?;
-        out_nd(py, out, &[k, t.dim(), n])
+        let t = Task::parse(task).py_err()?;
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .jacobians(py, Q, &t)
     }
 
     /// Mass matrices of K configurations, shape (K, n, n); parallel, GIL released.
@@ -289,13 +281,11 @@ impl PySpatialChain {
         py: Python<'py>,
         Q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let n = self.chain.dof();
-        let (k, qs) = rows(Q, "Q", n)?;
-        let mut out = zeros(k.saturating_mul(n * n), "mass_matrices")?;
-        blocked_by(py, SIGNAL_BLOCK, n, n * n, &qs, &mut out, |q, o| {
-            batch::mass_matrices(&self.chain, q, o)
-        })?;
-        out_nd(py, out, &[k, n, n])
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .mass_matrices(py, Q, false)
     }
 
     /// Inverse mass matrices of K configurations, shape (K, n, n); parallel, GIL released.
@@ -305,13 +295,11 @@ impl PySpatialChain {
         py: Python<'py>,
         Q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let n = self.chain.dof();
-        let (k, qs) = rows(Q, "Q", n)?;
-        let mut out = zeros(k.saturating_mul(n * n), "inverse_mass_matrices")?;
-        blocked_by(py, SIGNAL_BLOCK, n, n * n, &qs, &mut out, |q, o| {
-            batch::inverse_mass_matrices(&self.chain, q, o)
-        })?;
-        out_nd(py, out, &[k, n, n])
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .mass_matrices(py, Q, true)
     }
 
     /// ``count`` configurations (count, n) whose task Jacobian has σ_min ≥ ``threshold``
@@ -331,31 +319,11 @@ impl PySpatialChain {
         seed: i64,
         max_draws: Option<i64>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let (t, _) = self.rows(task)?;
-        let n = self.chain.dof();
-        let limits = self.sampling_box();
-        let opts = SamplingOptions {
-            count: non_negative(count, "count")?,
-            threshold: finite(threshold, "threshold")?,
-            bounds: Some(match bounds {
-                Some(b) => boxes(b, "bounds", n, false)?,
-                None => limits,
-            }),
-            region: region
-                .map(|r| boxes(r, "region", t.dim(), true))
-                .transpose()?,
-            seed: non_negative(seed, "seed")? as u64,
-            max_draws: max_draws
-                .map(|d| non_negative(d, "max_draws"))
-                .transpose()?,
-        };
-        let check = SignalCheck::default();
-        let stop = || check.stop();
-        let out = match py.detach(|| sample_configurations_until(&self.chain, &t, &opts, &stop)) {
-            Ok(out) => out,
-            Err(osmc_core::OsmcError::Interrupted { .. }) => return Err(check.error()),
-            Err(e) => return Err(crate::errors::to_py(e)),
-        };
-        out_nd(py, out, &[opts.count, n])
+        let t = Task::parse(task).py_err()?;
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+        .sample_configurations(py, count, &t, threshold, bounds, region, seed, max_draws)
     }
 }

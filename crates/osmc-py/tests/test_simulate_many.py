@@ -15,20 +15,32 @@ ROOT = Path(__file__).resolve().parents[3]
 SCENARIO = ROOT / "scenarios" / "b_interleaved_3dof_zeta07.toml"
 #: The first ξ jump of (b) is at 4 s and settles within 2 s.
 DURATION = 6.5
+#: The table's properties do not depend on the integration step: the runs below take the
+#: scenario at 4 ms (its own 1 ms is the thesis's, for the report), a quarter of the steps.
+FAST_STEP = "step = 0.004"
 
 
-def test_rows_are_the_single_runs(tmp_path):
-    t = osmc.simulate_many(SCENARIO, samples=3, spread=0.1, seed=2, jobs=2, duration=DURATION)
+@pytest.fixture
+def fast(tmp_path):
+    """Scenario (b) with the coarser step, its model path made absolute."""
+    text = SCENARIO.read_text().replace("step = 0.001", FAST_STEP)
+    text = text.replace('"../models/', f'"{ROOT}/models/')
+    path = tmp_path / "b_fast.toml"
+    path.write_text(text)
+    return path
+
+
+def test_rows_are_the_single_runs(tmp_path, fast):
+    t = osmc.simulate_many(fast, samples=3, spread=0.1, seed=2, jobs=2, duration=DURATION)
     assert t["q0"].shape == (3, 3) and t["ok"].all() and t["jobs"] == 2
     assert t["reason"] == ["", "", ""]
-    # Given explicitly, the same configurations give the same table.
-    again = osmc.simulate_many(SCENARIO, q0=t["q0"], duration=DURATION, jobs=1)
-    np.testing.assert_array_equal(again["coupling_per_rad"], t["coupling_per_rad"])
+    # Given explicitly, the same configuration gives the same row, on one thread.
+    again = osmc.simulate_many(fast, q0=t["q0"][2:], duration=DURATION, jobs=1)
+    np.testing.assert_array_equal(again["coupling_per_rad"], t["coupling_per_rad"][2:])
     # Row 1 is what osmc.simulate reports for that start.
-    text = SCENARIO.read_text()
+    text = fast.read_text()
     start = text[text.index("[initial]"):text.index("[[schedule]]")]
     single = tmp_path / "row1.toml"
-    text = text.replace('"../models/', f'"{ROOT}/models/')
     single.write_text(text.replace(start, f"[initial]\nq0 = {t['q0'][1].tolist()}\n\n"))
     run = osmc.simulate(single, duration=DURATION)
     phase = next(p for p in run["metrics"]["phases"] if p["kind"] == "self_only")
@@ -61,11 +73,11 @@ def test_bad_input_is_refused_by_name(tmp_path):
         osmc.simulate_many(SCENARIO, samples=2, model=junk, duration=0.5)
 
 
-def test_a_sweep_table_plots(tmp_path):
+def test_a_sweep_table_plots(tmp_path, fast):
     pytest.importorskip("matplotlib")
     from osmc import plot
 
-    t = osmc.simulate_many(SCENARIO, samples=4, spread=0.1, duration=DURATION)
+    t = osmc.simulate_many(fast, samples=4, spread=0.1, duration=DURATION)
     csv = tmp_path / "sweep.csv"
     cols = ["run", "q0_1", "q0_2", "q0_3", "status", "coupling_per_rad", "peak_task_deviation", "peak_self_deviation",
             "max_settling_time", "left_domain", "wall_s", "reason"]

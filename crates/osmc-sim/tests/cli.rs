@@ -1,8 +1,8 @@
 //! The `osmc` binary end to end: exit codes, messages, logs.
 
-mod common;
+use crate::common;
 
-use common::{
+use crate::common::{
     GOOD_CONTROLLER, files_in, osmc, read_mcap, scenario_text, scenarios, stderr, temp_dir,
 };
 use std::process::Output;

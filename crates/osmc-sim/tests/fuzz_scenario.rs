@@ -5,7 +5,7 @@
 //!
 //! Inputs are the shipped scenarios with lines deleted, duplicated or given extreme values.
 
-mod common;
+use crate::common;
 
 use osmc_sim::{RunOptions, Scenario, SimError, run_scenario};
 use proptest::prelude::*;

@@ -2,9 +2,7 @@
 //! `save_weights` (so the tests do not depend on the trained files), and the refusal of a
 //! model for another robot or task.
 
-mod common;
-
-use common::{read_mcap, repo, scenarios, temp_dir};
+use crate::common::{read_mcap, repo, scenarios, temp_dir};
 use osmc_core::coords::{Domain, Metric, Mlp, ModelMetadata, save_weights};
 use osmc_core::{Task, planar::urdf::load_urdf};
 use std::path::{Path, PathBuf};

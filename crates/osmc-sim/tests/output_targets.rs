@@ -2,9 +2,7 @@
 //! (FIFOs, devices, directories, planted symlinks), what is replaced by a whole log, and
 //! concurrent runs writing the same log.
 
-mod common;
-
-use common::{
+use crate::common::{
     GOOD_CONTROLLER as CONTROLLER, files_in, is_root, osmc, scenario_text, status_of, stderr,
     temp_dir, write_scenario,
 };

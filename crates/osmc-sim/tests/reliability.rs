@@ -2,9 +2,7 @@
 //! overwrote, end to end through the `osmc` binary: signals, size limits, full disks, and
 //! the messages of bad input (output targets and concurrent runs: output_targets.rs).
 
-mod common;
-
-use common::{
+use crate::common::{
     GOOD_CONTROLLER as CONTROLLER, files_in, osmc, scenario_text, status_of, stderr, temp_dir,
     write_scenario,
 };

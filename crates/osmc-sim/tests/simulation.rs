@@ -1,8 +1,6 @@
 //! Properties of the simulator through the library entry points.
 
-mod common;
-
-use common::{scenario_text, scenarios, temp_dir};
+use crate::common::{scenario_text, scenarios, temp_dir};
 use osmc_sim::{RunOptions, Scenario, run_scenario};
 use std::path::Path;
 

@@ -4,11 +4,9 @@
 //! augmented controllers run on any 7-joint coordinates; bad input is refused with the field
 //! named; one closed-loop step on the Panda allocates nothing.
 
-mod common;
-#[path = "../../osmc-core/tests/counting_alloc/mod.rs"]
-mod counting_alloc;
+use crate::counting_alloc;
 
-use common::{repo, scenarios};
+use crate::common::{repo, scenarios};
 use osmc_core::AnyRobot;
 use osmc_core::RobotModel;
 use osmc_core::spatial::urdf::load_spatial_urdf;

@@ -4,9 +4,7 @@
 //! URDF) is refused naming the culprit with its numbers; the model's domain is watched on the
 //! spatial chain.
 
-mod common;
-
-use common::scenarios;
+use crate::common::scenarios;
 use osmc_sim::{RunOptions, Scenario, run_scenario};
 
 const OSMC: &str = "g_panda_osmc_elbow.toml";

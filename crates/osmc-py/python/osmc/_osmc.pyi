@@ -191,7 +191,7 @@ class Controller:
         task: str | None = None,
         *,
         # <parameters> generated from the declarations (osmc.controller_parameters());
-        # regenerate: OSMC_BLESS=1 cargo test -p osmc-core --test control_params
+        # regenerate: OSMC_BLESS=1 cargo test -p osmc-core --test suite control_params
         stiffness: _Gain | None = None,
         stiffness_x: _Gain | None = None,
         stiffness_xi: _Gain | None = None,
