@@ -8,13 +8,27 @@ use crate::control::controller::{
     Command, Controller, Diagnostic, Setpoint, State, StepView, check_step, visit_all,
 };
 use crate::control::gains::Gains;
-use crate::control::params::{COMPENSATE_VELOCITY, Params, TASK_DAMPING_RATIO, TASK_STIFFNESS};
+use crate::control::params::{
+    self, Bounds, COMPENSATE_VELOCITY, Param, Params, Shape, TASK_DAMPING_RATIO, TASK_STIFFNESS,
+};
 use crate::control::registry::{NeedsCoordinates, Registration, build_fns};
 use crate::coords::Coordinates;
 use crate::error::Result;
 use crate::planar::chain::PlanarChain;
 use crate::robot::{RobotData, RobotModel, TaskRows};
 use crate::task::Task;
+
+/// Joint viscous damping D₀ (diagonal): τ −= D₀ q̇. On a redundant arm this law leaves
+/// the self-motion free and undamped; D₀ damps it (and adds Jᵀ-invisible damping only:
+/// the task damping D is still set by ζ). Default 0, the law of Craig §10.7.
+pub const JOINT_DAMPING: Param = Param {
+    name: "joint_damping",
+    shape: Shape::Joints,
+    unit: "N·m·s/rad",
+    default: params::Default::Number(0.0),
+    bounds: Bounds::NON_NEGATIVE,
+    doc: "joint viscous damping D₀, τ −= D₀ q̇ (damps the self-motion the law leaves free)",
+};
 
 /// The controller; the set points are x_d, ẋ_d (m each).
 #[derive(Debug)]
@@ -25,6 +39,8 @@ pub struct JacobianTransposePd<R: RobotModel = PlanarChain> {
     /// The task's rows in this robot's pose.
     rows: TaskRows,
     gains: Gains,
+    /// D₀, one per joint.
+    joint_damping: Vec<f64>,
     x: Vec<f64>,
     f: Vec<f64>,
     tau: Vec<f64>,
@@ -81,7 +97,7 @@ impl<R: RobotModel> Controller for JacobianTransposePd<R> {
         }
         let g = self.ws.gravity();
         for c in 0..n {
-            self.tau[c] += g[c];
+            self.tau[c] += g[c] - self.joint_damping[c] * s.qd[c];
         }
         if let Some((v, jt)) = &mut self.velocity {
             crate::planar::kinematics::select_task_rows(&self.rows, self.ws.jacobian(), jt)?;
@@ -122,6 +138,7 @@ fn build<R: RobotModel>(
         task: *task,
         rows: chain.task_rows(task)?,
         gains,
+        joint_damping: p.numbers(&JOINT_DAMPING)?.to_vec(),
         x: vec![0.0; m],
         f: vec![0.0; m],
         tau: vec![0.0; chain.dof()],
@@ -142,6 +159,67 @@ pub(crate) const REGISTRATION: Registration = Registration {
     command: Command::Torque,
     coordinates: NeedsCoordinates::No,
     trajectory: false,
-    params: &[TASK_STIFFNESS, TASK_DAMPING_RATIO, COMPENSATE_VELOCITY],
+    params: &[
+        TASK_STIFFNESS,
+        TASK_DAMPING_RATIO,
+        COMPENSATE_VELOCITY,
+        JOINT_DAMPING,
+    ],
     build: build_fns!(build),
 };
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::params::ControllerSpec;
+    use crate::control::registry;
+
+    /// The damping term is exactly −D₀ q̇ on top of the undamped law (rounding aside).
+    const TERM_TOL: f64 = 1e-12;
+
+    fn torque(spec: &ControllerSpec, q: &[f64], qd: &[f64], xd: &[f64]) -> Vec<f64> {
+        let chain = crate::PlanarChain::thesis(3).expect("chain");
+        let mut ctl = registry::build("jacobian_transpose", &chain, None, spec).expect("builds");
+        ctl.step(
+            State { q, qd },
+            Setpoint {
+                pos: xd,
+                vel: &[0.0, 0.0],
+                acc: &[0.0, 0.0],
+            },
+        )
+        .expect("steps");
+        ctl.output().command.to_vec()
+    }
+
+    #[test]
+    fn joint_damping_adds_minus_d0_qd() {
+        let task = Task::parse("xy").expect("task");
+        let plain = ControllerSpec::new(task).with("stiffness", 80.0);
+        let (q, qd, xd) = ([0.4, 0.9, -0.3], [0.7, -1.1, 0.5], [0.5, 0.3]);
+        let base = torque(&plain, &q, &qd, &xd);
+        // The default 0 is the law without the term.
+        let zero = torque(&plain.clone().with("joint_damping", 0.0), &q, &qd, &xd);
+        assert_eq!(base, zero);
+        let d0 = [2.0, 0.5, 1.5];
+        let damped = torque(
+            &plain.clone().with("joint_damping", d0.to_vec()),
+            &q,
+            &qd,
+            &xd,
+        );
+        for i in 0..3 {
+            let term = damped[i] - base[i];
+            assert!(
+                (term + d0[i] * qd[i]).abs() < TERM_TOL,
+                "joint {i}: {term} vs {}",
+                -d0[i] * qd[i]
+            );
+        }
+        // Negative damping would inject energy: refused by name.
+        let chain = crate::PlanarChain::thesis(3).expect("chain");
+        let bad = plain.with("joint_damping", -1.0);
+        let e = registry::build("jacobian_transpose", &chain, None, &bad).expect_err("refused");
+        assert!(e.to_string().contains("joint_damping"), "{e}");
+    }
+}
