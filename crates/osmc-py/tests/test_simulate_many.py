@@ -16,8 +16,8 @@ SCENARIO = ROOT / "scenarios" / "b_interleaved_3dof_zeta07.toml"
 #: The first ξ jump of (b) is at 4 s and settles within 2 s.
 DURATION = 6.5
 #: The table's properties do not depend on the integration step: the runs below take the
-#: scenario at 4 ms (its own 1 ms is the thesis's, for the report), a quarter of the steps.
-FAST_STEP = "step = 0.004"
+#: scenario at 5 ms (its own 1 ms is the thesis's, for the report), a fifth of the steps.
+FAST_STEP = "step = 0.005"
 
 
 @pytest.fixture
