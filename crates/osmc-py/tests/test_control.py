@@ -373,6 +373,43 @@ def test_registry_controllers_take_a_spatial_chain():
         osmc.Coordinates.analytic("joint_subset", 3, joints=[0])
 
 
+
+def test_dedicated_classes_take_a_spatial_chain():
+    """AugmentedImpedance, FeedforwardController, TaskImpedance and NullspaceImpedance build on
+    a SpatialChain through the same registry path as osmc.Controller: equal commands."""
+    arm = osmc.SpatialChain.from_urdf(PANDA_URDF, tip="panda_hand_tcp")
+    coords = osmc.Coordinates.analytic("swivel", arm, task="pose")
+    rng = np.random.default_rng(3)
+    q = np.array([0.1, -0.4, 0.2, -2.1, 0.1, 1.9, 0.7]) + 0.05 * rng.standard_normal(7)
+    qd = 0.2 * rng.standard_normal(7)
+    T = arm.frame_pose(q)
+    x_d = np.concatenate([T[:3, 3] + [0.02, -0.01, 0.0], [0.0, 0.0, 0.0]])
+    xi_d = coords.phi(q) + 0.1
+
+    aug = osmc.AugmentedImpedance(arm, coords, stiffness=100.0)
+    ref = osmc.Controller("augmented_impedance", arm, coords=coords, stiffness=100.0)
+    np.testing.assert_allclose(aug.torque(q, qd, x_d, xi_d)[0], ref.step(q, qd, np.r_[x_d, xi_d])[0], atol=LAW_TOL)
+
+    ff = osmc.FeedforwardController(arm, coords, stiffness=100.0)
+    ref = osmc.Controller("augmented_feedforward", arm, coords=coords, stiffness=100.0)
+    xa, zero = np.r_[x_d, xi_d], np.zeros(7)
+    np.testing.assert_allclose(
+        ff.torque(q, qd, xa, zero, zero)[0], ref.step(q, qd, xa, zero, zero)[0], atol=LAW_TOL
+    )
+
+    task = osmc.TaskImpedance(arm, "xyz", stiffness=200.0)
+    ref = osmc.Controller("task_impedance", arm, task="xyz", stiffness=200.0)
+    np.testing.assert_allclose(
+        task.torque(q, qd, x_d[:3], np.zeros(3))[0], ref.step(q, qd, x_d[:3], np.zeros(3))[0], atol=LAW_TOL
+    )
+
+    ns = osmc.NullspaceImpedance(arm, "pose", stiffness=300.0, joint_stiffness=5.0, joint_damping=1.0)
+    tau, _ = ns.torque(q, qd, x_d, np.zeros(6), q)
+    assert tau.shape == (7,) and np.isfinite(tau).all()
+    with pytest.raises(ValueError, match="PlanarChain or a SpatialChain"):
+        osmc.TaskImpedance("not a chain", "xyz", stiffness=1.0)
+
+
 # --- declared parameters -------------------------------------------------------------------
 
 

@@ -243,7 +243,7 @@ def nullspace_joint_impedance(
 class AugmentedImpedance:
     def __new__(
         cls,
-        chain: PlanarChain,
+        chain: PlanarChain | SpatialChain,
         coords: Coordinates,
         stiffness: _Gain,
         damping_ratio: _Gain | None = None,
@@ -258,7 +258,7 @@ class AugmentedImpedance:
 class FeedforwardController:
     def __new__(
         cls,
-        chain: PlanarChain,
+        chain: PlanarChain | SpatialChain,
         coords: Coordinates,
         stiffness: _Gain,
         damping_ratio: _Gain | None = None,
@@ -294,7 +294,7 @@ class KinematicController:
 class TaskImpedance:
     def __new__(
         cls,
-        chain: PlanarChain,
+        chain: PlanarChain | SpatialChain,
         task: str,
         stiffness: _Gain,
         damping_ratio: _Gain | None = None,
@@ -306,7 +306,7 @@ class TaskImpedance:
 class NullspaceImpedance:
     def __new__(
         cls,
-        chain: PlanarChain,
+        chain: PlanarChain | SpatialChain,
         task: str,
         stiffness: _Gain,
         joint_stiffness: _Gain,

@@ -6,6 +6,11 @@ use crate::chain::PyPlanarChain;
 use crate::convert::{out_matrix, vector};
 use crate::coords::PyCoordinates;
 use crate::errors::IntoPyResult;
+
+/// n of a Python chain object (a `PlanarChain` or a `SpatialChain`).
+fn dof_of(chain: &Bound<'_, PyAny>) -> PyResult<usize> {
+    Ok(crate::robot::robot_of(chain)?.dof())
+}
 use numpy::PyArrayDyn;
 use osmc_core::Task;
 use osmc_core::control::{
@@ -35,7 +40,7 @@ impl PyAugmentedImpedance {
     #[new]
     #[pyo3(signature = (chain, coords, stiffness, damping_ratio=None, task=None, singular_threshold=1e-6, damping_design="augmented"))]
     fn new(
-        chain: PyRef<'_, PyPlanarChain>,
+        chain: &Bound<'_, PyAny>,
         coords: PyRef<'_, PyCoordinates>,
         stiffness: &Bound<'_, PyAny>,
         damping_ratio: Option<&Bound<'_, PyAny>>,
@@ -44,7 +49,7 @@ impl PyAugmentedImpedance {
         damping_design: &str,
     ) -> PyResult<Self> {
         let mut spec = augmented_spec(
-            &chain,
+            dof_of(chain)?,
             &coords,
             stiffness,
             damping_ratio,
@@ -52,7 +57,7 @@ impl PyAugmentedImpedance {
             singular_threshold,
         )?;
         spec.set("damping_design", damping_design);
-        let inner = Stepper::build("augmented_impedance", &chain, Some(&coords), &spec)?;
+        let inner = Stepper::build("augmented_impedance", chain, Some(&coords), &spec)?;
         Ok(PyAugmentedImpedance { inner })
     }
 
@@ -100,7 +105,7 @@ impl PyFeedforward {
     #[new]
     #[pyo3(signature = (chain, coords, stiffness, damping_ratio=None, task=None, singular_threshold=1e-6))]
     fn new(
-        chain: PyRef<'_, PyPlanarChain>,
+        chain: &Bound<'_, PyAny>,
         coords: PyRef<'_, PyCoordinates>,
         stiffness: &Bound<'_, PyAny>,
         damping_ratio: Option<&Bound<'_, PyAny>>,
@@ -108,14 +113,14 @@ impl PyFeedforward {
         singular_threshold: f64,
     ) -> PyResult<Self> {
         let spec = augmented_spec(
-            &chain,
+            dof_of(chain)?,
             &coords,
             stiffness,
             damping_ratio,
             task,
             singular_threshold,
         )?;
-        let inner = Stepper::build("augmented_feedforward", &chain, Some(&coords), &spec)?;
+        let inner = Stepper::build("augmented_feedforward", chain, Some(&coords), &spec)?;
         Ok(PyFeedforward { inner })
     }
 
@@ -159,14 +164,14 @@ impl PyKinematic {
         stiffness: &Bound<'_, PyAny>,
         task: Option<&str>,
     ) -> PyResult<Self> {
-        check_dof(&chain, &coords)?;
         let n = chain.chain.dof();
+        check_dof(n, &coords)?;
         let mut spec = ControllerSpec::new(task_of(task, Some(&coords))?);
         spec.set(
             "stiffness",
             params::raw_value(stiffness, "stiffness", None)?,
         );
-        let inner = Stepper::build("kinematic", &chain, Some(&coords), &spec)?;
+        let inner = Stepper::build_for("kinematic", &chain.chain, Some(&coords), &spec)?;
         // The linearisation (eq. 6.3) is not a control step: the concrete controller.
         let k = match spec.get("stiffness") {
             Some(RawValue::Number(k)) => vec![*k; n],
@@ -247,14 +252,14 @@ impl PyTaskImpedance {
     #[new]
     #[pyo3(signature = (chain, task, stiffness, damping_ratio=None, singular_threshold=1e-6))]
     fn new(
-        chain: PyRef<'_, PyPlanarChain>,
+        chain: &Bound<'_, PyAny>,
         task: &str,
         stiffness: &Bound<'_, PyAny>,
         damping_ratio: Option<&Bound<'_, PyAny>>,
         singular_threshold: f64,
     ) -> PyResult<Self> {
         let spec = task_spec(task, stiffness, damping_ratio, singular_threshold)?;
-        let inner = Stepper::build("task_impedance", &chain, None, &spec)?;
+        let inner = Stepper::build("task_impedance", chain, None, &spec)?;
         Ok(PyTaskImpedance { inner })
     }
 
@@ -290,7 +295,7 @@ impl PyNullspaceImpedance {
     #[pyo3(signature = (chain, task, stiffness, joint_stiffness, joint_damping, damping_ratio=None, singular_threshold=1e-6))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        chain: PyRef<'_, PyPlanarChain>,
+        chain: &Bound<'_, PyAny>,
         task: &str,
         stiffness: &Bound<'_, PyAny>,
         joint_stiffness: &Bound<'_, PyAny>,
@@ -298,7 +303,7 @@ impl PyNullspaceImpedance {
         damping_ratio: Option<&Bound<'_, PyAny>>,
         singular_threshold: f64,
     ) -> PyResult<Self> {
-        let n = chain.chain.dof();
+        let n = dof_of(chain)?;
         // The task gains are m entries; the controller's ξ part of them is not used with a
         // joint impedance given (0 here).
         let mut spec = ControllerSpec::new(Task::parse(task).py_err()?);
@@ -319,7 +324,7 @@ impl PyNullspaceImpedance {
         let jd = params::raw_value(joint_damping, "joint_damping", None)?;
         spec.set("joint_damping", jd);
         spec.set("joints", (0..n).collect::<Vec<usize>>());
-        let inner = Stepper::build("nullspace", &chain, None, &spec)?;
+        let inner = Stepper::build("nullspace", chain, None, &spec)?;
         Ok(PyNullspaceImpedance { inner })
     }
 

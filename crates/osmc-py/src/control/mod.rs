@@ -5,7 +5,6 @@
 //! [`PyController`] (`osmc.Controller`) reaches every registered controller by name, its
 //! keyword arguments being the parameters the controller declares.
 
-use crate::chain::PyPlanarChain;
 use crate::convert::{out1, vector};
 use crate::coords::PyCoordinates;
 use crate::errors::{IntoPyResult, value_error};
@@ -66,11 +65,10 @@ pub(super) fn task_of(task: Option<&str>, coords: Option<&PyCoordinates>) -> PyR
     }
 }
 
-pub(super) fn check_dof(chain: &PyPlanarChain, coords: &PyCoordinates) -> PyResult<()> {
-    if chain.chain.dof() != coords.input_dim() {
+pub(super) fn check_dof(n: usize, coords: &PyCoordinates) -> PyResult<()> {
+    if n != coords.input_dim() {
         return Err(value_error(format!(
-            "coords: expected coordinates for {} joints (the chain's), got {}",
-            chain.chain.dof(),
+            "coords: expected coordinates for {n} joints (the chain's), got {}",
             coords.input_dim()
         )));
     }
@@ -87,13 +85,26 @@ pub(super) struct Stepper {
 }
 
 impl Stepper {
+    /// The controller `name` for the Python chain object `chain` (a `PlanarChain` or a
+    /// `SpatialChain`).
     pub(super) fn build(
         name: &str,
-        chain: &PyPlanarChain,
+        chain: &Bound<'_, PyAny>,
         coords: Option<&PyCoordinates>,
         spec: &ControllerSpec,
     ) -> PyResult<Self> {
-        Self::build_for(name, &chain.chain, coords, spec)
+        struct Build<'a> {
+            name: &'a str,
+            coords: Option<&'a PyCoordinates>,
+            spec: &'a ControllerSpec,
+        }
+        impl RobotVisitor for Build<'_> {
+            type Output = PyResult<Stepper>;
+            fn visit<R: control::registry::RegistryRobot>(self, robot: &R) -> Self::Output {
+                Stepper::build_for(self.name, robot, self.coords, self.spec)
+            }
+        }
+        crate::robot::robot_of(chain)?.visit(Build { name, coords, spec })
     }
 
     /// The same for any robot model the registry serves.
@@ -174,14 +185,14 @@ pub(super) fn concat(a: Vec<f64>, b: Vec<f64>) -> Vec<f64> {
 /// A spec for the augmented controllers: stiffness and damping ratios (n entries or a
 /// scalar, task first, then ξ) and the singular threshold.
 pub(super) fn augmented_spec(
-    chain: &PyPlanarChain,
+    n: usize,
     coords: &PyCoordinates,
     stiffness: &Bound<'_, PyAny>,
     damping_ratio: Option<&Bound<'_, PyAny>>,
     task: Option<&str>,
     singular_threshold: f64,
 ) -> PyResult<ControllerSpec> {
-    check_dof(chain, coords)?;
+    check_dof(n, coords)?;
     let mut spec = ControllerSpec::new(task_of(task, Some(coords))?);
     gains(&mut spec, stiffness, damping_ratio)?;
     spec.set("singular_threshold", singular_threshold);
@@ -240,7 +251,8 @@ impl PyController {
         task: Option<&str>,
         params: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let robot = crate::robot::robot_of(chain)?;
+        // Refused before the keyword arguments are read: the chain comes first.
+        crate::robot::robot_of(chain)?;
         let reg = control::registry::lookup(name).ok_or_else(|| {
             value_error(format!(
                 "name: unknown controller {name:?}; known: {}",
@@ -250,22 +262,7 @@ impl PyController {
         let coords = coords.as_deref();
         let mut spec = ControllerSpec::new(task_of(task, coords)?);
         params::set_kwargs(reg, &mut spec, params)?;
-        struct Build<'a> {
-            name: &'static str,
-            coords: Option<&'a PyCoordinates>,
-            spec: &'a ControllerSpec,
-        }
-        impl RobotVisitor for Build<'_> {
-            type Output = PyResult<Stepper>;
-            fn visit<R: control::registry::RegistryRobot>(self, robot: &R) -> Self::Output {
-                Stepper::build_for(self.name, robot, self.coords, self.spec)
-            }
-        }
-        let inner = robot.visit(Build {
-            name: reg.name,
-            coords,
-            spec: &spec,
-        })?;
+        let inner = Stepper::build(reg.name, chain, coords, &spec)?;
         Ok(PyController {
             inner,
             name: reg.name,

@@ -120,7 +120,7 @@ impl PyAugmentedResolver {
         task: Option<&str>,
         singular_threshold: f64,
     ) -> PyResult<Self> {
-        check_dof(&chain, &coords)?;
+        check_dof(chain.chain.dof(), &coords)?;
         let mut spec = ControllerSpec::new(task_of(task, Some(&coords))?);
         spec.set("xi_gain", xi_gain);
         spec.set("singular_threshold", singular_threshold);
