@@ -28,6 +28,7 @@ pub mod control;
 pub mod coords;
 pub mod dynamics;
 pub mod error;
+pub mod files;
 pub mod integrability;
 pub mod kinematics;
 pub(crate) mod linalg;

@@ -111,21 +111,18 @@ pub fn load_urdf(path: &Path, tip: Option<&str>) -> Result<PlanarChain> {
     load_with(path, |xml| parse_urdf(xml, tip))
 }
 
-/// Reads the file at `path` (at most [`MAX_URDF_BYTES`] + 1 bytes, so that /dev/zero or a
-/// huge file is refused by the size check instead of filling the memory) and parses it
+/// Reads the regular file at `path` ([`crate::files::read_regular`]: a FIFO, a device or a
+/// file over [`MAX_URDF_BYTES`] is refused before it is read) and parses it
 /// with `parse`; URDF errors get the path in front of the element.
 pub(crate) fn load_with<T>(path: &Path, parse: impl FnOnce(&str) -> Result<T>) -> Result<T> {
     let io = |e: std::io::Error| OsmcError::Io {
         path: path.display().to_string(),
         reason: e.to_string(),
     };
-    let mut xml = String::new();
-    std::io::Read::read_to_string(
-        &mut std::io::Read::take(
-            std::fs::File::open(path).map_err(io)?,
-            MAX_URDF_BYTES as u64 + 1,
-        ),
-        &mut xml,
+    let xml = crate::files::read_regular_text(
+        path,
+        MAX_URDF_BYTES as u64,
+        "osmc_core::urdf::MAX_URDF_BYTES",
     )
     .map_err(io)?;
     parse(&xml).map_err(|e| match e {

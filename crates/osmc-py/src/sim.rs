@@ -19,13 +19,19 @@ fn check_run_args(scenario: &std::path::Path, duration: Option<f64>) -> PyResult
             "duration: must be a positive number of seconds, got {d}"
         )));
     }
-    if !scenario.is_file() {
-        return Err(file_error(format!(
+    match std::fs::metadata(scenario) {
+        Ok(md) if md.is_file() => Ok(()),
+        Ok(md) => Err(file_error(format!(
+            "{}: not a regular file (a {}); refusing to read it",
+            scenario.display(),
+            osmc_core::files::file_kind(&md)
+        ))),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(file_error(format!(
             "{}: scenario file not found",
             scenario.display()
-        )));
+        ))),
+        Err(e) => Err(file_error(format!("{}: {e}", scenario.display()))),
     }
-    Ok(())
 }
 
 /// Runs the scenario file `scenario` (TOML, see docs/logs.md) and returns a dict with

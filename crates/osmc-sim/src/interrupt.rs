@@ -74,9 +74,24 @@ pub fn signal_name(sig: i32) -> String {
     }
 }
 
+/// Whether `sig`'s current disposition is SIG_IGN (asked with `sigaction` without changing
+/// it).
+#[cfg(unix)]
+#[allow(unsafe_code)] // sigaction has no safe wrapper in the dependencies; it only reads.
+pub fn inherited_ignored(sig: i32) -> bool {
+    // SAFETY: sigaction with a null new action only reads the disposition into `old`, a
+    // zeroed, properly sized struct.
+    unsafe {
+        let mut old: libc::sigaction = std::mem::zeroed();
+        libc::sigaction(sig, std::ptr::null(), &mut old) == 0 && old.sa_sigaction == libc::SIG_IGN
+    }
+}
+
 /// Handlers for SIGINT, SIGTERM and SIGHUP that record the signal instead of killing the
 /// process (the CLI installs them). A second SIGINT or SIGTERM while the first is being
 /// handled ends the process at once (exit 128 + signal), as users expect of a second Ctrl-C.
+/// A signal the process inherited as ignored (SIGHUP under `nohup`, SIGINT of a background
+/// job) keeps being ignored: whoever started the run asked for that.
 #[derive(Debug, Clone)]
 pub struct Signals {
     received: Arc<AtomicUsize>,
@@ -90,6 +105,9 @@ impl Signals {
         let received = Arc::new(AtomicUsize::new(0));
         let twice = Arc::new(AtomicBool::new(false));
         for sig in [SIGINT, SIGTERM, SIGHUP] {
+            if inherited_ignored(sig) {
+                continue;
+            }
             // Order matters: the shutdown only fires when `twice` was set by an earlier signal.
             signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, Arc::clone(&twice))?;
             signal_hook::flag::register(sig, Arc::clone(&twice))?;

@@ -35,7 +35,7 @@ pub mod limits;
 pub mod log;
 pub mod metrics;
 pub mod model_support;
-mod output_file;
+pub mod output_file;
 pub mod rk4;
 pub mod robot;
 pub mod run;

@@ -233,8 +233,13 @@ fn mcap_err(path: &Path, e: mcap::McapError) -> SimError {
 impl RunLog {
     /// Creates the exclusive temporary for `out` and registers the channels; `meta` goes
     /// into a metadata record.
-    pub fn create(out: &Path, scene: bool, meta: &BTreeMap<String, String>) -> SimResult<Self> {
-        let output = OutputFile::create(out)?;
+    pub fn create(
+        out: &Path,
+        inputs: &[std::path::PathBuf],
+        scene: bool,
+        meta: &BTreeMap<String, String>,
+    ) -> SimResult<Self> {
+        let output = OutputFile::create(out, inputs)?;
         let file = output.writer()?;
         let mut w = mcap::WriteOptions::new()
             .compression(None)

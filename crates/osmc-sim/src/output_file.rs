@@ -1,13 +1,15 @@
 //! Output files that appear whole or not at all.
 //!
 //! A log is written to a uniquely named temporary in the target's directory
-//! (`.<name>.<random>.partial`, created with `O_CREAT | O_EXCL` by `tempfile`, so it is never
-//! opened through a planted symlink and two runs never share one), and renamed onto the
-//! target when it is finished. The target must be absent or a regular file: a directory, a
-//! FIFO, a device (`/dev/null`) or a symlink to one of them is refused before anything is
-//! simulated, since the rename would replace the node itself.
+//! (`.<name>.<random>.partial`, osmc-core's `files::AtomicFile`: `O_EXCL`, never opened
+//! through a planted symlink, two runs never share one), and renamed onto the target when
+//! it is finished. The target must be absent or a regular, writable file that is none of
+//! the run's inputs: a directory, a FIFO, a device (`/dev/null`) or a symlink to one of
+//! them, a read-only file, the scenario, its URDF or its model are refused before anything
+//! is simulated, since the rename would replace the node itself.
 
 use crate::error::{SimError, SimResult};
+use osmc_core::files::{AtomicFile, directory_of};
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -41,157 +43,73 @@ fn refuse(out: &Path, reason: impl crate::error::Reason) -> SimError {
     SimError::bad(&out.display().to_string(), "--out", reason)
 }
 
-/// The directory a target lives in ("." for a bare file name).
-fn directory_of(out: &Path) -> PathBuf {
-    match out.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    }
-}
-
-/// Checks that `out` may be written: it has a file name, no ancestor that exists is
-/// anything but a directory, and the target is absent or a regular file.
-/// Bad targets are [`SimError::BadInput`] (exit 2).
-pub fn check_target(out: &Path) -> SimResult<()> {
-    if out.as_os_str().is_empty() {
-        return Err(refuse(out, "empty path"));
-    }
-    if out.file_name().is_none() || out.as_os_str().to_string_lossy().ends_with('/') {
-        return Err(refuse(out, "names a directory, not a file"));
-    }
-    // The nearest existing ancestor must be a directory ("afile/x.mcap" with a regular
-    // "afile" would otherwise end in "File exists").
-    let mut dir = directory_of(out);
-    loop {
-        match std::fs::metadata(&dir) {
-            Ok(md) if md.is_dir() => break,
-            Ok(_) => {
-                return Err(refuse(
-                    out,
-                    format!("{} exists and is not a directory", dir.display()),
-                ));
-            }
-            Err(_) => match dir.parent() {
-                Some(p) if !p.as_os_str().is_empty() => dir = p.to_path_buf(),
-                _ => break,
-            },
-        }
-    }
-    match std::fs::metadata(out) {
-        Ok(md) if md.is_file() => Ok(()),
-        Ok(md) => Err(refuse(
-            out,
-            format!(
-                "exists and is a {}, not a regular file; refusing to replace it",
-                kind_of(&md)
-            ),
-        )),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            // A dangling symlink would be replaced by the rename: harmless, allowed.
-            Ok(())
-        }
-        Err(e) => Err(refuse(out, format!("cannot inspect: {}", io_reason(&e)))),
-    }
-}
-
-fn kind_of(md: &std::fs::Metadata) -> &'static str {
-    let ft = md.file_type();
-    if ft.is_dir() {
-        return "directory";
-    }
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        if ft.is_fifo() {
-            return "FIFO";
-        }
-        if ft.is_char_device() {
-            return "character device";
-        }
-        if ft.is_block_device() {
-            return "block device";
-        }
-        if ft.is_socket() {
-            return "socket";
-        }
-    }
-    "special file"
+/// Checks that `out` may be written ([`osmc_core::files::check_target`]): it has a file
+/// name, no ancestor that exists is anything but a directory, and the target is absent or
+/// a regular, writable file that is none of `inputs` (the files the run reads: scenario,
+/// URDF, model). Bad targets are [`SimError::BadInput`] (exit 2).
+pub fn check_target(out: &Path, inputs: &[PathBuf]) -> SimResult<()> {
+    osmc_core::files::check_target(out, inputs).map_err(|r| refuse(out, r))
 }
 
 /// A file being written: an exclusive temporary that [`OutputFile::commit`] renames onto
-/// the target. Dropped without a commit (an error path), the temporary is removed.
+/// the target ([`osmc_core::files::AtomicFile`]: 0666 less the umask for a new file, the
+/// old mode for a replaced one). Dropped without a commit (an error path), the temporary
+/// is removed.
 #[derive(Debug)]
 pub struct OutputFile {
-    tmp: tempfile::NamedTempFile,
-    out: PathBuf,
+    file: AtomicFile,
+    inputs: Vec<PathBuf>,
 }
 
 impl OutputFile {
-    /// Checks the target ([`check_target`]), creates its directory if needed and an
-    /// exclusive temporary beside it.
-    pub fn create(out: &Path) -> SimResult<Self> {
-        check_target(out)?;
-        let dir = directory_of(out);
-        std::fs::create_dir_all(&dir)
-            .map_err(|e| SimError::output(&dir, format!("cannot create: {}", io_reason(&e))))?;
-        let name = out
-            .file_name()
-            .map(|n| n.to_string_lossy().to_string())
-            .unwrap_or_default();
-        let tmp = tempfile::Builder::new()
-            .prefix(&format!(".{name}."))
-            .suffix(PARTIAL_SUFFIX)
-            .tempfile_in(&dir)
-            .map_err(|e| {
-                SimError::output(
-                    &dir,
-                    format!("cannot create a temporary file: {}", io_reason(&e)),
-                )
-            })?;
+    /// Checks the target ([`check_target`] against the run's `inputs`), creates its
+    /// directory if needed and an exclusive temporary beside it.
+    pub fn create(out: &Path, inputs: &[PathBuf]) -> SimResult<Self> {
+        check_target(out, inputs)?;
+        let file = AtomicFile::create(out, PARTIAL_SUFFIX).map_err(|e| {
+            SimError::output(
+                &directory_of(out),
+                format!("cannot create a temporary file: {}", io_reason(&e)),
+            )
+        })?;
         Ok(OutputFile {
-            tmp,
-            out: out.to_path_buf(),
+            file,
+            inputs: inputs.to_vec(),
         })
     }
 
     /// The temporary's path (for messages).
     #[cfg(test)]
     pub fn temp_path(&self) -> &Path {
-        self.tmp.path()
+        self.file.temp_path()
     }
 
     /// A second handle on the temporary (a duplicated descriptor, not a reopen by path), to
     /// write through.
     pub fn writer(&self) -> SimResult<File> {
-        self.tmp
-            .as_file()
-            .try_clone()
-            .map_err(|e| SimError::output(self.tmp.path(), io_reason(&e)))
+        self.file
+            .writer()
+            .map_err(|e| SimError::output(self.file.temp_path(), io_reason(&e)))
     }
 
     /// Flushes the data to disk and renames the temporary onto the target (atomic within
     /// one file system). The target is checked again, so a node created meanwhile is not
     /// replaced either.
     pub fn commit(self) -> SimResult<PathBuf> {
-        let tmp_path = self.tmp.path().to_path_buf();
-        self.tmp
-            .as_file()
-            .sync_all()
-            .map_err(|e| SimError::output(&tmp_path, io_reason(&e)))?;
-        check_target(&self.out)?;
-        self.tmp
-            .persist(&self.out)
-            .map_err(|e| SimError::output(&self.out, io_reason(&e.error)))?;
-        Ok(self.out)
+        let out = self.file.target().to_path_buf();
+        check_target(&out, &self.inputs)?;
+        self.file
+            .commit()
+            .map_err(|e| SimError::output(&out, io_reason(&e)))
     }
 }
 
 impl Write for OutputFile {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.tmp.write(buf)
+        self.file.write(buf)
     }
     fn flush(&mut self) -> std::io::Result<()> {
-        self.tmp.flush()
+        self.file.flush()
     }
 }
 
@@ -203,15 +121,15 @@ mod tests {
     fn two_temporaries_for_one_target_differ() {
         let dir = tempfile::tempdir().expect("tempdir");
         let out = dir.path().join("x.mcap");
-        let a = OutputFile::create(&out).expect("a");
-        let b = OutputFile::create(&out).expect("b");
+        let a = OutputFile::create(&out, &[]).expect("a");
+        let b = OutputFile::create(&out, &[]).expect("b");
         assert_ne!(a.temp_path(), b.temp_path());
     }
 
     #[test]
     fn a_directory_target_is_refused() {
         let dir = tempfile::tempdir().expect("tempdir");
-        let e = check_target(dir.path()).expect_err("directory");
+        let e = check_target(dir.path(), &[]).expect_err("directory");
         assert_eq!(e.exit_code(), 2, "{e}");
     }
 
@@ -220,7 +138,7 @@ mod tests {
         let dir = tempfile::tempdir().expect("tempdir");
         let f = dir.path().join("afile");
         std::fs::write(&f, b"x").expect("write");
-        let e = check_target(&f.join("x.mcap")).expect_err("parent is a file");
+        let e = check_target(&f.join("x.mcap"), &[]).expect_err("parent is a file");
         assert!(e.to_string().contains("is not a directory"), "{e}");
         assert_eq!(e.exit_code(), 2);
     }
@@ -230,11 +148,11 @@ mod tests {
         let dir = tempfile::tempdir().expect("tempdir");
         let out = dir.path().join("x.mcap");
         std::fs::write(&out, b"old").expect("write");
-        let mut f = OutputFile::create(&out).expect("create");
+        let mut f = OutputFile::create(&out, &[]).expect("create");
         f.write_all(b"new").expect("write");
         f.commit().expect("commit");
         assert_eq!(std::fs::read(&out).expect("read"), b"new");
-        let g = OutputFile::create(&out).expect("create");
+        let g = OutputFile::create(&out, &[]).expect("create");
         let tmp = g.temp_path().to_path_buf();
         drop(g);
         assert!(!tmp.exists());

@@ -209,7 +209,8 @@ fn simulate<R: SimRobot>(
             meta.insert("dof".to_string(), n.to_string());
             meta.insert("step".to_string(), h.to_string());
             meta.insert("duration".to_string(), duration.to_string());
-            Some(RunLog::create(out, spec.log.scene, &meta)?)
+            let inputs = sc.input_paths(opts.model.as_deref());
+            Some(RunLog::create(out, &inputs, spec.log.scene, &meta)?)
         }
         None => None,
     };

@@ -152,8 +152,10 @@ impl SweepResult {
     /// Writes [`Self::csv`] to `out`, whole or not at all (a temporary renamed onto it; the
     /// target must be absent or a regular file — check it with [`check_table_target`]
     /// before the sweep, so that a bad path does not cost the runs).
-    pub fn write_csv(&self, out: &Path) -> SimResult<PathBuf> {
-        let mut f = OutputFile::create(out)?;
+    /// `inputs`: the files the sweep read ([`crate::Scenario::input_paths`]), none of
+    /// which it may replace.
+    pub fn write_csv(&self, out: &Path, inputs: &[PathBuf]) -> SimResult<PathBuf> {
+        let mut f = OutputFile::create(out, inputs)?;
         f.write_all(self.csv().as_bytes())
             .map_err(|e| SimError::output(out, io_reason(&e)))?;
         f.commit()
@@ -212,9 +214,9 @@ impl SweepResult {
 }
 
 /// Refuses a table path that cannot be written (a directory, a FIFO, a device, a missing
-/// file name) before anything is simulated.
-pub fn check_table_target(out: &Path) -> SimResult<()> {
-    check_target(out)
+/// file name, a read-only file, one of `inputs`) before anything is simulated.
+pub fn check_table_target(out: &Path, inputs: &[PathBuf]) -> SimResult<()> {
+    check_target(out, inputs)
 }
 
 /// The scenario with `initial.q0 = q` (and no `x0`).

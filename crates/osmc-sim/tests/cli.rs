@@ -304,3 +304,113 @@ fn integrability_reports_the_verdict_and_refuses_bad_input() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("no/such.urdf"), "{}", stderr(&o));
 }
+
+/// Runs `osmc` with `args` in `cwd`, killed after 20 s: a hang is a failure, not a stuck
+/// suite.
+#[cfg(unix)]
+fn osmc_bounded(args: &[&str], cwd: &std::path::Path) -> Output {
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_osmc"))
+        .args(args)
+        .current_dir(cwd)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let id = child.id();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(child.wait_with_output());
+    });
+    match rx.recv_timeout(std::time::Duration::from_secs(20)) {
+        Ok(o) => o.expect("output"),
+        Err(_) => {
+            let _ = std::process::Command::new("kill")
+                .args(["-KILL", &id.to_string()])
+                .status();
+            panic!("osmc {args:?} did not finish within 20 s");
+        }
+    }
+}
+
+/// A FIFO given as scenario, URDF or model (or lying in a scenario directory) is refused
+/// up front as not a regular file; opening it would block for ever.
+#[cfg(unix)]
+#[test]
+fn fifo_inputs_are_refused_without_blocking() {
+    let dir = temp_dir("cli-fifo-in");
+    for name in ["f.toml", "f.urdf", "f.safetensors"] {
+        let made = std::process::Command::new("mkfifo")
+            .arg(dir.join(name))
+            .status()
+            .expect("mkfifo");
+        assert!(made.success());
+    }
+    let planar = scenario_text(GOOD_CONTROLLER, "").replace("links = 3", "urdf = \"f.urdf\"");
+    std::fs::write(dir.join("urdf.toml"), planar).expect("write");
+    let good = dir.join("good.toml");
+    std::fs::write(&good, scenario_text(GOOD_CONTROLLER, "")).expect("write");
+    let good_s = good.display().to_string();
+    let cases: [(&[&str], &str); 4] = [
+        (&["simulate", "f.toml", "--no-log"], "f.toml"),
+        (&["simulate", "urdf.toml", "--no-log"], "f.urdf"),
+        (
+            &["simulate", &good_s, "--model", "f.safetensors", "--no-log"],
+            "f.safetensors",
+        ),
+        (&["inspect", "f.safetensors"], "f.safetensors"),
+    ];
+    for (args, culprit) in cases {
+        let o = osmc_bounded(args, &dir);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("not a regular file (a FIFO)") && err.contains(culprit),
+            "{args:?}: {err}"
+        );
+    }
+    let o = osmc_bounded(&["scenarios", "--dir", "."], &dir);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let listing = String::from_utf8_lossy(&o.stdout);
+    assert!(listing.contains("not a regular file"), "{listing}");
+}
+
+/// A failed write to stdout is an error message and exit 1 (a full disk), or a quiet end
+/// (a closed pipe), never a panic.
+#[cfg(unix)]
+#[test]
+fn stdout_failures_do_not_panic() {
+    let dir = temp_dir("cli-stdout");
+    let model = common::repo().join("models/m5_3dof_x_inverse_mass/model.safetensors");
+    let model_s = model.display().to_string();
+    for args in [vec!["inspect", model_s.as_str()], vec!["scenarios"]] {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .expect("/dev/full");
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_osmc"))
+            .args(&args)
+            .current_dir(common::repo())
+            .stdout(full)
+            .output()
+            .expect("run");
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains("stdout") && err.contains("No space left") && !err.contains("panicked"),
+            "{args:?}: {err}"
+        );
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_osmc"))
+            .args(&args)
+            .current_dir(common::repo())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("spawn");
+        drop(child.stdout.take());
+        let o = child.wait_with_output().expect("wait");
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    let _ = dir;
+}

@@ -194,3 +194,158 @@ fn two_runs_to_the_same_log_each_write_a_whole_file() {
         vec!["scenario.toml".to_string(), "test.mcap".to_string()]
     );
 }
+
+// ---------------------------------------------------------------- inputs, modes, read-only
+
+/// `--out` naming an input of the run — the model, the scenario, the URDF, directly or
+/// through a symlink — is refused with exit 2 and the input is left as it was.
+#[test]
+fn an_input_of_the_run_is_never_replaced_by_its_output() {
+    let dir = temp_dir("out-input");
+    let repo = common::repo();
+    let model = dir.join("m.safetensors");
+    std::fs::copy(
+        repo.join("models/m5_3dof_x_inverse_mass/model.safetensors"),
+        &model,
+    )
+    .expect("copy model");
+    let urdf = dir.join("planar3.urdf");
+    std::fs::copy(repo.join("models/urdf/planar3.urdf"), &urdf).expect("copy urdf");
+    let text = scenario_text(CONTROLLER, "").replace("links = 3", "urdf = \"planar3.urdf\"");
+    let sc = write_scenario(&dir, &text);
+    let link = dir.join("link.mcap");
+    std::os::unix::fs::symlink(&model, &link).expect("symlink");
+    let shipped = repo.join("scenarios/b_interleaved_3dof_zeta07.toml");
+    let (m, s, u, l, b) = (
+        model.display().to_string(),
+        sc.display().to_string(),
+        urdf.display().to_string(),
+        link.display().to_string(),
+        shipped.display().to_string(),
+    );
+    let before: Vec<Vec<u8>> = [&model, &sc, &urdf]
+        .iter()
+        .map(|p| std::fs::read(p).expect("read"))
+        .collect();
+    let runs: [&[&str]; 7] = [
+        &[
+            "simulate",
+            &b,
+            "--model",
+            &m,
+            "--duration",
+            "0.05",
+            "--out",
+            &m,
+        ],
+        &[
+            "simulate",
+            &b,
+            "--model",
+            &m,
+            "--duration",
+            "0.05",
+            "--out",
+            &l,
+        ],
+        &["simulate", &s, "--duration", "0.05", "--out", &s],
+        &["simulate", &s, "--duration", "0.05", "--out", &u],
+        &[
+            "sweep",
+            &s,
+            "--samples",
+            "2",
+            "--duration",
+            "0.05",
+            "--out",
+            &s,
+        ],
+        &[
+            "sweep",
+            &b,
+            "--model",
+            &m,
+            "--samples",
+            "2",
+            "--duration",
+            "0.05",
+            "--out",
+            &l,
+        ],
+        &["demo", "--model", &m, "--duration", "0.05", "--out", &m],
+    ];
+    for args in runs {
+        let o = osmc(args, &repo);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("an input of this run"), "{args:?}: {err}");
+    }
+    let after: Vec<Vec<u8>> = [&model, &sc, &urdf]
+        .iter()
+        .map(|p| std::fs::read(p).expect("read"))
+        .collect();
+    assert!(before == after, "an input was changed");
+    assert!(std::fs::symlink_metadata(&link).is_ok_and(|m| m.file_type().is_symlink()));
+}
+
+/// Runs `osmc args` in `dir` under `umask`.
+#[cfg(unix)]
+fn osmc_with_umask(umask: &str, args: &[&str], dir: &std::path::Path) -> std::process::Output {
+    Command::new("sh")
+        .arg("-c")
+        .arg(format!("umask {umask}; exec \"$0\" \"$@\""))
+        .arg(env!("CARGO_BIN_EXE_osmc"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run")
+}
+
+#[cfg(unix)]
+fn mode_of(p: &std::path::Path) -> u32 {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::metadata(p).expect("metadata").permissions().mode() & 0o777
+}
+
+/// New logs and tables get 0666 less the umask; a replaced file keeps its mode; a
+/// read-only one is refused and left alone.
+#[cfg(unix)]
+#[test]
+fn outputs_get_the_umask_mode_keep_a_replaced_mode_and_refuse_read_only_files() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = temp_dir("out-modes");
+    let sc = write_scenario(&dir, &scenario_text(CONTROLLER, ""));
+    let s = sc.display().to_string();
+    for (out, sweep) in [("new.mcap", false), ("new.csv", true)] {
+        let args: Vec<&str> = if sweep {
+            vec![
+                "sweep",
+                &s,
+                "--samples",
+                "1",
+                "--duration",
+                "0.05",
+                "--out",
+                out,
+            ]
+        } else {
+            vec!["simulate", &s, "--duration", "0.05", "--out", out]
+        };
+        let o = osmc_with_umask("027", &args, &dir);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        assert_eq!(mode_of(&dir.join(out)), 0o640, "{out}");
+        std::fs::set_permissions(dir.join(out), std::fs::Permissions::from_mode(0o604))
+            .expect("chmod");
+        let o = osmc_with_umask("077", &args, &dir);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        assert_eq!(mode_of(&dir.join(out)), 0o604, "{out}: the mode was reset");
+        std::fs::set_permissions(dir.join(out), std::fs::Permissions::from_mode(0o444))
+            .expect("chmod");
+        let before = std::fs::read(dir.join(out)).expect("read");
+        let o = osmc_with_umask("022", &args, &dir);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{out}: {err}");
+        assert!(err.contains("read-only (mode 0444)"), "{err}");
+        assert_eq!(std::fs::read(dir.join(out)).expect("read"), before);
+    }
+}

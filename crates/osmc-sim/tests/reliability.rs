@@ -14,21 +14,34 @@ use std::time::{Duration, Instant};
 
 // ---------------------------------------------------------------- 5. signals
 
-/// Starts a long run, waits until it is simulating, sends `signal`, and returns the exit
-/// code and the log.
+/// Starts a long run (through `sh` with SIGHUP ignored, as `nohup` does, when
+/// `ignore_hup`) and waits until it is simulating.
 #[cfg(unix)]
-fn interrupt_run(tag: &str, signal: &str) -> (Option<i32>, String, PathBuf) {
+fn start_long_run(tag: &str, ignore_hup: bool) -> (std::process::Child, PathBuf) {
     let dir = temp_dir(tag);
     let text = scenario_text(CONTROLLER, "").replace("duration = 0.5", "duration = 5000.0");
     let sc = write_scenario(&dir, &text);
     let out = dir.join("long.mcap");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_osmc"))
-        .args([
-            "simulate",
-            &sc.display().to_string(),
-            "--out",
-            &out.display().to_string(),
-        ])
+    let args = [
+        "simulate".to_string(),
+        sc.display().to_string(),
+        "--out".to_string(),
+        out.display().to_string(),
+    ];
+    let mut cmd = if ignore_hup {
+        // `trap '' HUP` sets SIG_IGN, which exec passes on, exactly like nohup.
+        let mut c = Command::new("sh");
+        c.args([
+            "-c",
+            "trap '' HUP; exec \"$0\" \"$@\"",
+            env!("CARGO_BIN_EXE_osmc"),
+        ]);
+        c
+    } else {
+        Command::new(env!("CARGO_BIN_EXE_osmc"))
+    };
+    let child = cmd
+        .args(args)
         .current_dir(&dir)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -46,27 +59,62 @@ fn interrupt_run(tag: &str, signal: &str) -> (Option<i32>, String, PathBuf) {
         }
         std::thread::sleep(Duration::from_millis(50));
     }
+    (child, out)
+}
+
+#[cfg(unix)]
+fn send(child: &std::process::Child, signal: &str) {
     let killed = Command::new("kill")
         .args([signal, &child.id().to_string()])
         .status()
         .expect("kill");
     assert!(killed.success());
+}
+
+/// Waits for the end of `child` (at most 30 s): its exit code and stderr.
+#[cfg(unix)]
+fn wait_for(mut child: std::process::Child, what: &str) -> (Option<i32>, String) {
     let deadline = Instant::now() + Duration::from_secs(30);
     let status = loop {
         if let Some(s) = child.try_wait().expect("wait") {
             break s;
         }
-        assert!(
-            Instant::now() < deadline,
-            "{tag}: the run did not stop after {signal}"
-        );
+        assert!(Instant::now() < deadline, "{what}: the run did not stop");
         std::thread::sleep(Duration::from_millis(20));
     };
     let mut err = String::new();
     if let Some(mut e) = child.stderr.take() {
         let _ = std::io::Read::read_to_string(&mut e, &mut err);
     }
-    (status.code(), err, out)
+    (status.code(), err)
+}
+
+/// Starts a long run, waits until it is simulating, sends `signal`, and returns the exit
+/// code and the log.
+#[cfg(unix)]
+fn interrupt_run(tag: &str, signal: &str) -> (Option<i32>, String, PathBuf) {
+    let (child, out) = start_long_run(tag, false);
+    send(&child, signal);
+    let (code, err) = wait_for(child, signal);
+    (code, err, out)
+}
+
+/// Under `nohup` (SIGHUP inherited as ignored) a hang-up does not end the run; SIGTERM
+/// still does.
+#[cfg(unix)]
+#[test]
+fn an_inherited_ignored_sighup_stays_ignored() {
+    let (mut child, out) = start_long_run("rel-nohup", true);
+    send(&child, "-HUP");
+    std::thread::sleep(Duration::from_millis(400));
+    assert!(
+        child.try_wait().expect("wait").is_none(),
+        "SIGHUP ended a run that inherited SIGHUP as ignored"
+    );
+    send(&child, "-TERM");
+    let (code, err) = wait_for(child, "SIGTERM");
+    assert_eq!(code, Some(143), "{err}");
+    assert_eq!(status_of(&out)["status"], "interrupted");
 }
 
 #[cfg(unix)]
@@ -382,7 +430,10 @@ fn endless_input_files_are_refused_not_read_for_ever() {
     let o = osmc(&["simulate", "/dev/zero", "--no-log"], &dir);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("limit"), "{err}");
+    assert!(
+        err.contains("not a regular file (a character device)"),
+        "{err}"
+    );
     let sc = write_scenario(&dir, &scenario_text(CONTROLLER, ""));
     let o = osmc(
         &[
@@ -396,5 +447,12 @@ fn endless_input_files_are_refused_not_read_for_ever() {
     );
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("limit"), "{err}");
+    assert!(
+        err.contains("not a regular file (a character device)"),
+        "{err}"
+    );
+    let o = osmc(&["inspect", "/dev/zero"], &dir);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("not a regular file"), "{err}");
 }

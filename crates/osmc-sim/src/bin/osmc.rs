@@ -161,15 +161,40 @@ fn integrability(
         Ok(r) => r,
         Err(e) => return fail(&e),
     };
-    println!("{}", res.line());
     if let Some(path) = json {
         let text = serde_json::to_string_pretty(&res.json()).unwrap_or_default() + "\n";
-        if let Err(e) = std::fs::write(path, text) {
-            eprintln!("error: {}: {e}", path.display());
-            return ExitCode::from(1);
+        let written =
+            osmc_sim::output_file::OutputFile::create(path, std::slice::from_ref(&opts.source))
+                .and_then(|mut f| {
+                    std::io::Write::write_all(&mut f, text.as_bytes()).map_err(|e| {
+                        osmc_sim::SimError::Output {
+                            path: path.display().to_string(),
+                            reason: e.to_string(),
+                        }
+                    })?;
+                    f.commit()
+                });
+        if let Err(e) = written {
+            return fail(&e);
         }
     }
-    ExitCode::SUCCESS
+    emit(&format!("{}\n", res.line())).unwrap_or_else(|c| c)
+}
+
+/// Writes `text` to stdout. A closed pipe (`osmc scenarios | head -1`) ends the output
+/// quietly, as other Unix tools do; any other failure (`> /dev/full`) is an error on stderr
+/// and exit code 1 (`Err`), never a panic of `println!`.
+fn emit(text: &str) -> Result<ExitCode, ExitCode> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Ok(()) => Ok(ExitCode::SUCCESS),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(ExitCode::SUCCESS),
+        Err(e) => {
+            eprintln!("error: stdout: {e}");
+            Err(ExitCode::from(1))
+        }
+    }
 }
 
 /// scenarios/ in the current directory (the repository root), else the one next to the
@@ -190,6 +215,7 @@ fn report(res: &RunResult, json: bool, signals: Option<&Signals>) -> ExitCode {
     } else {
         "ok"
     };
+    let mut text;
     if json {
         let v = serde_json::json!({
             "name": res.name,
@@ -198,14 +224,14 @@ fn report(res: &RunResult, json: bool, signals: Option<&Signals>) -> ExitCode {
             "log": res.log_path.as_ref().map(|p| p.display().to_string()),
             "metrics": res.metrics,
         });
-        println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+        text = serde_json::to_string_pretty(&v).unwrap_or_default() + "\n";
     } else {
-        println!("scenario {}", res.name);
-        print!("{}", res.metrics.table());
+        text = format!("scenario {}\n{}", res.name, res.metrics.table());
         if let Some(p) = &res.log_path {
-            println!("log: {}", p.display());
+            text.push_str(&format!("log: {}\n", p.display()));
         }
     }
+    let printed = emit(&text);
     match (&res.failure, &res.interrupted) {
         (Some(f), _) => {
             eprintln!("error: {f}");
@@ -218,7 +244,7 @@ fn report(res: &RunResult, json: bool, signals: Option<&Signals>) -> ExitCode {
             let sig = signals.and_then(Signals::received).unwrap_or(2);
             ExitCode::from((128 + sig).clamp(1, 255) as u8)
         }
-        (None, None) => ExitCode::SUCCESS,
+        (None, None) => printed.unwrap_or_else(|c| c),
     }
 }
 
@@ -255,8 +281,22 @@ fn run(
     };
     match run_scenario_file(path, &opts) {
         Ok(res) => report(&res, json, signals.as_ref()),
-        Err(e) => fail(&e),
+        Err(e) => match signals.as_ref().and_then(Signals::received) {
+            // A signal during start-up (reading a large model, say) ends the run like one
+            // during the loop: nothing was written, the exit code names the signal.
+            Some(sig) => interrupted_at_start(sig),
+            None => fail(&e),
+        },
     }
+}
+
+/// The exit of a run a signal stopped before its first step (nothing written).
+fn interrupted_at_start(sig: i32) -> ExitCode {
+    eprintln!(
+        "interrupted by {} during start-up; nothing was written",
+        osmc_sim::interrupt::signal_name(sig)
+    );
+    ExitCode::from((128 + sig).clamp(1, 255) as u8)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -274,13 +314,17 @@ fn sweep(
         eprintln!("error: --samples: must be at least 1");
         return ExitCode::from(2);
     }
-    if let Err(e) = osmc_sim::sweep::check_table_target(out) {
+    if let Err(e) = osmc_sim::sweep::check_table_target(out, &[path.to_path_buf()]) {
         return fail(&e);
     }
     let sc = match Scenario::from_file(path) {
         Ok(sc) => sc,
         Err(e) => return fail(&e),
     };
+    let inputs = sc.input_paths(model.as_deref());
+    if let Err(e) = osmc_sim::sweep::check_table_target(out, &inputs) {
+        return fail(&e);
+    }
     let q0s = match osmc_sim::perturbed_configurations(&sc, samples, spread, seed) {
         Ok(q) => q,
         Err(e) => return fail(&e),
@@ -311,17 +355,16 @@ fn sweep(
         }
     };
     bar.finish_and_clear();
-    if let Err(e) = res.write_csv(out) {
+    if let Err(e) = res.write_csv(out, &inputs) {
         return fail(&e);
     }
-    print!("{}", res.summary());
-    println!("table: {}", out.display());
+    let printed = emit(&format!("{}table: {}\n", res.summary(), out.display()));
     match &res.interrupted {
         Some(_) => {
             let sig = signals.as_ref().and_then(Signals::received).unwrap_or(2);
             ExitCode::from((128 + sig).clamp(1, 255) as u8)
         }
-        None => ExitCode::SUCCESS,
+        None => printed.unwrap_or_else(|c| c),
     }
 }
 
@@ -386,17 +429,18 @@ fn main() -> ExitCode {
                 }
             };
             files.sort();
+            let mut text = String::new();
             for f in files {
                 let fname = f
                     .file_name()
                     .map(|s| s.to_string_lossy().to_string())
                     .unwrap_or_default();
                 match Scenario::from_file(&f) {
-                    Ok(sc) => println!("{fname:<40} {}", sc.spec.description),
-                    Err(e) => println!("{fname:<40} (invalid: {e})"),
+                    Ok(sc) => text.push_str(&format!("{fname:<40} {}\n", sc.spec.description)),
+                    Err(e) => text.push_str(&format!("{fname:<40} (invalid: {e})\n")),
                 }
             }
-            ExitCode::SUCCESS
+            emit(&text).unwrap_or_else(|c| c)
         }
         Command::Controllers { name, markdown } => {
             let text = match controllers_text(name.as_deref(), markdown) {
@@ -406,22 +450,10 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             };
-            // A closed pipe (`| head`) ends the listing quietly.
-            let mut out = std::io::stdout().lock();
-            match std::io::Write::write_all(&mut out, text.as_bytes()) {
-                Ok(()) => ExitCode::SUCCESS,
-                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
-                Err(e) => {
-                    eprintln!("error: stdout: {e}");
-                    ExitCode::from(1)
-                }
-            }
+            emit(&text).unwrap_or_else(|c| c)
         }
         Command::Inspect { model } => match osmc_sim::model_support::describe(&model) {
-            Ok(text) => {
-                print!("{text}");
-                ExitCode::SUCCESS
-            }
+            Ok(text) => emit(&text).unwrap_or_else(|c| c),
             Err(e) => fail(&e),
         },
         Command::Integrability {

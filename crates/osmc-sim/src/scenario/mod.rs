@@ -45,23 +45,14 @@ impl Scenario {
     /// Reads and parses a scenario file.
     pub fn from_file(path: &Path) -> SimResult<Self> {
         let file = path.display().to_string();
-        // At most one byte past the limit: /dev/zero or a huge file is refused, not read for ever.
-        let mut text = String::new();
-        std::fs::File::open(path)
-            .and_then(|f| {
-                std::io::Read::read_to_string(
-                    &mut std::io::Read::take(f, MAX_SCENARIO_BYTES as u64 + 1),
-                    &mut text,
-                )
-            })
-            .map_err(|e| SimError::bad(&file, "file", format!("cannot read: {e}")))?;
-        if text.len() > MAX_SCENARIO_BYTES {
-            return Err(SimError::bad(
-                &file,
-                "file",
-                format!("larger than the limit of {MAX_SCENARIO_BYTES} bytes for a scenario"),
-            ));
-        }
+        // A FIFO, a device or a file over the limit is refused before it is opened
+        // (osmc_core::files): a FIFO would block the run before any signal check.
+        let text = osmc_core::files::read_regular_text(
+            path,
+            MAX_SCENARIO_BYTES as u64,
+            "osmc_sim::scenario::MAX_SCENARIO_BYTES",
+        )
+        .map_err(|e| SimError::bad(&file, "file", format!("cannot read: {e}")))?;
         let base = path
             .parent()
             .map(Path::to_path_buf)
@@ -85,6 +76,25 @@ impl Scenario {
         };
         sc.check_basic()?;
         Ok(sc)
+    }
+
+    /// The files a run of this scenario reads: the scenario itself, its URDF and its
+    /// coordinate model (`model` replaces the scenario's). No output may replace one of them.
+    pub fn input_paths(&self, model: Option<&Path>) -> Vec<PathBuf> {
+        let mut v = Vec::new();
+        let own = Path::new(&self.file);
+        if own.exists() {
+            v.push(own.to_path_buf());
+        }
+        if let Some(u) = &self.spec.robot.urdf {
+            v.push(self.resolve(u));
+        }
+        match (model, &self.spec.coordinates.model) {
+            (Some(m), _) => v.push(m.to_path_buf()),
+            (None, Some(m)) => v.push(self.resolve(m)),
+            (None, None) => {}
+        }
+        v
     }
 
     /// A path of the scenario, resolved against its directory.

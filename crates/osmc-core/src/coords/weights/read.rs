@@ -18,22 +18,13 @@ pub fn load_weights(path: impl AsRef<Path>) -> Result<(Mlp, ModelMetadata)> {
         path: path.display().to_string(),
         reason,
     };
-    // Read at most one byte past the limit: /dev/zero or a huge file is refused, not read
-    // for ever into memory.
-    let mut bytes = Vec::new();
-    std::io::Read::read_to_end(
-        &mut std::io::Read::take(
-            std::fs::File::open(path).map_err(|e| io(e.to_string()))?,
-            MAX_WEIGHTS_BYTES as u64 + 1,
-        ),
-        &mut bytes,
+    // A FIFO, a device or a file over the limit is refused before it is opened.
+    let bytes = crate::files::read_regular(
+        path,
+        MAX_WEIGHTS_BYTES as u64,
+        "osmc_core::coords::MAX_WEIGHTS_BYTES; a coordinate network is a few MB",
     )
     .map_err(|e| io(e.to_string()))?;
-    if bytes.len() > MAX_WEIGHTS_BYTES {
-        return Err(io(format!(
-            "larger than the limit of {MAX_WEIGHTS_BYTES} bytes (osmc_core::coords::MAX_WEIGHTS_BYTES); a coordinate network is a few MB"
-        )));
-    }
     load_weights_from_bytes(&bytes)
 }
 

@@ -51,11 +51,13 @@ pub fn weights_to_bytes(mlp: &Mlp, meta: &ModelMetadata) -> Result<Vec<u8>> {
     Ok(bytes)
 }
 
-/// Writes [`weights_to_bytes`] to `path` ([`OsmcError::Io`] when that fails).
+/// Writes [`weights_to_bytes`] to `path` whole or not at all ([`crate::files::write_atomic`]:
+/// a new file gets 0666 less the umask, a replaced one keeps its mode; [`OsmcError::Io`] when
+/// that fails).
 pub fn save_weights(path: impl AsRef<Path>, mlp: &Mlp, meta: &ModelMetadata) -> Result<()> {
     let bytes = weights_to_bytes(mlp, meta)?;
     let path = path.as_ref();
-    std::fs::write(path, bytes).map_err(|e| OsmcError::Io {
+    crate::files::write_atomic(path, &bytes).map_err(|e| OsmcError::Io {
         path: path.display().to_string(),
         reason: e.to_string(),
     })
