@@ -195,6 +195,32 @@ pub(crate) fn check_vec(what: &str, v: &[f64], n: usize) -> Result<()> {
 }
 
 /// Checks that every entry of `v` is finite.
+/// Checks that a result computed from finite arguments is finite: when it overflowed
+/// (q̇ = 1e300 squared), the error names the argument with the largest magnitude — the one
+/// that made it overflow — with its value, instead of handing NaN or inf back.
+pub(crate) fn check_result(result: &str, v: &[f64], args: &[(&str, &[f64])]) -> Result<()> {
+    let Some(bad) = v.iter().copied().find(|x| !x.is_finite()) else {
+        return Ok(());
+    };
+    let mut culprit = ("(none)", 0usize, 0.0f64);
+    for (name, a) in args {
+        for (i, &x) in a.iter().enumerate() {
+            if x.abs() >= culprit.2.abs() {
+                culprit = (name, i, x);
+            }
+        }
+    }
+    Err(OsmcError::InvalidParameter {
+        what: culprit.0.to_string(),
+        index: culprit.1,
+        value: culprit.2,
+        reason: format!(
+            "too large: {result} overflows to {} (the result must be finite)",
+            fmt_num(bad)
+        ),
+    })
+}
+
 pub(crate) fn check_finite(what: &str, v: &[f64]) -> Result<()> {
     match v.iter().position(|x| !x.is_finite()) {
         Some(index) => Err(OsmcError::NonFinite {

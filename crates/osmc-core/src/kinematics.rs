@@ -136,7 +136,9 @@ pub fn jacobian_dot_times_qdot(
 ) -> Result<[f64; 3]> {
     forward_kinematics(chain, ws, q)?;
     check_vec("qd", qd, chain.dof())?;
-    Ok(jdot_qd_unchecked(chain, ws, qd))
+    let a = jdot_qd_unchecked(chain, ws, qd);
+    crate::error::check_result("J̇(q, qd) qd", &a, &[("qd", qd)])?;
+    Ok(a)
 }
 
 /// −Σ ωᵢ² dᵢ after [`update_positions`].

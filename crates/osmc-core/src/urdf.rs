@@ -14,9 +14,12 @@
 //!
 //! Refused, each with an [`OsmcError::Urdf`] naming the joint or link and the reason:
 //! prismatic/floating/planar/spherical joints, branches, tilted axes, rolled or pitched
-//! origins, a missing `<inertial>` on a moving link, mass ≤ 0, non-finite numbers, fixed
-//! joints between revolute joints, mass beyond the last joint, zero-length links, a
-//! missing file, XML that does not parse.
+//! origins, a missing `<inertial>` on a moving link (the planar model has no massless
+//! links), mass ≤ 0, an inertia that is not positive semi-definite or violates the
+//! triangle inequality, non-finite numbers or numbers beyond [`MAX_URDF_MAGNITUDE`],
+//! `<mimic>` joints, limits with lower > upper, fixed joints between revolute joints, mass
+//! beyond the last joint, zero-length links, a root element other than `<robot>`, a
+//! missing file or one that is not a regular file, XML that does not parse.
 
 use crate::chain::{Link, Placement, PlanarChain, STANDARD_GRAVITY};
 use crate::error::{OsmcError, Result};
@@ -206,12 +209,107 @@ pub(crate) fn link_el(name: &str) -> String {
     format!("link '{name}'")
 }
 
+/// Largest magnitude of a length (m), angle (rad), mass (kg) or inertia (kg·m²) in a URDF.
+/// Far above any robot, far below what overflows: beyond it the mass matrix's products
+/// (m·l², squared in the kinetic energy) leave the f64 range or lose every digit, and the
+/// failure would surface later as an inf or NaN blamed on the controller.
+pub const MAX_URDF_MAGNITUDE: f64 = 1e6;
+
+/// Every number of `values` is finite and at most [`MAX_URDF_MAGNITUDE`] in magnitude.
 pub(crate) fn finite(element: &str, what: &str, values: &[f64]) -> Result<()> {
     if let Some(v) = values.iter().find(|v| !v.is_finite()) {
         return Err(urdf_err(
             element,
             format!("{what} holds a non-finite number ({v})"),
         ));
+    }
+    if let Some(v) = values.iter().find(|v| v.abs() > MAX_URDF_MAGNITUDE) {
+        return Err(urdf_err(
+            element,
+            format!(
+                "{what} holds {v:e}, beyond the bound of {MAX_URDF_MAGNITUDE:e} (osmc_core::urdf::MAX_URDF_MAGNITUDE)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The document's root element is `<robot>` (urdf-rs reads any root's children).
+pub(crate) fn check_root(doc: &roxmltree::Document) -> Result<()> {
+    let root = doc.root_element();
+    if root.tag_name().name() != "robot" {
+        return Err(urdf_err(
+            "file",
+            format!(
+                "the root element is <{}>, not <robot>: not a URDF",
+                root.tag_name().name()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Limits with lower > upper would mean no joint position at all: refused for every joint.
+pub(crate) fn check_limits(joint: &urdf_rs::Joint) -> Result<()> {
+    let (lo, hi) = (joint.limit.lower, joint.limit.upper);
+    if lo > hi {
+        return Err(urdf_err(
+            joint_el(&joint.name),
+            format!("limit lower = {lo} is above upper = {hi}"),
+        ));
+    }
+    Ok(())
+}
+
+/// A moving joint with `<mimic>` would be simulated as an independent joint, which it is
+/// not: refused (joints that are locked anyway, off the spatial chain's path, may mimic).
+pub(crate) fn check_not_mimic(joint: &urdf_rs::Joint) -> Result<()> {
+    if let Some(m) = &joint.mimic {
+        return Err(urdf_err(
+            joint_el(&joint.name),
+            format!(
+                "mimics joint '{}'; mimic joints are not supported (they would be simulated as independent)",
+                m.joint
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Relative tolerance of the inertia checks (rounding of the written digits).
+const INERTIA_TOLERANCE: f64 = 1e-9;
+
+/// A link's mass and rotational inertia are physical: mass ≥ 0, the inertia tensor
+/// positive semi-definite, and its principal moments satisfy the triangle inequality
+/// (I₁ + I₂ ≥ I₃: a real mass distribution), so a bad link is named here, not later as a
+/// singular mass matrix or a diverging controller.
+pub(crate) fn check_inertia(element: &str, mass: f64, i: &urdf_rs::Inertia) -> Result<()> {
+    if mass < 0.0 {
+        return Err(urdf_err(element, format!("mass {mass} is negative")));
+    }
+    let m = nalgebra::Matrix3::new(
+        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+    );
+    let e = m.symmetric_eigenvalues();
+    let scale = e.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let tol = INERTIA_TOLERANCE * scale;
+    let min = e.iter().copied().fold(f64::INFINITY, f64::min);
+    if min < -tol {
+        return Err(urdf_err(
+            element,
+            format!("inertia is not positive semi-definite (smallest principal moment {min:e})"),
+        ));
+    }
+    let (a, b, c) = (e[0], e[1], e[2]);
+    for (x, y, z) in [(a, b, c), (b, c, a), (c, a, b)] {
+        if x + y < z - tol {
+            return Err(urdf_err(
+                element,
+                format!(
+                    "inertia violates the triangle inequality: principal moments {x:e} + {y:e} < {z:e}"
+                ),
+            ));
+        }
     }
     Ok(())
 }
@@ -253,6 +351,7 @@ pub fn parse_urdf(xml: &str, tip: Option<&str>) -> Result<PlanarChain> {
     // (urdf-rs fills a missing one with zeros), and where XML breaks.
     let doc = roxmltree::Document::parse(xml)
         .map_err(|e| urdf_err("file", format!("XML does not parse: {e}")))?;
+    check_root(&doc)?;
     let with_inertial: HashSet<&str> = doc
         .descendants()
         .filter(|n| n.has_tag_name("link"))
@@ -266,6 +365,9 @@ pub fn parse_urdf(xml: &str, tip: Option<&str>) -> Result<PlanarChain> {
     let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
     let mut child_links = HashSet::new();
     for j in &robot.joints {
+        // Every joint of a planar chain is on its one path.
+        check_limits(j)?;
+        check_not_mimic(j)?;
         children.entry(j.parent.link.as_str()).or_default().push(j);
         child_links.insert(j.child.link.as_str());
     }
@@ -466,6 +568,7 @@ pub fn parse_urdf(xml: &str, tip: Option<&str>) -> Result<PlanarChain> {
             "inertia",
             &[ii.ixx, ii.ixy, ii.ixz, ii.iyy, ii.iyz, ii.izz],
         )?;
+        check_inertia(&lel, mass, ii)?;
         // zz entry of R I Rᵀ: only the third row of R = Rz Ry Rx matters.
         let (sr, cr) = rpy[0].sin_cos();
         let (sp, cp) = rpy[1].sin_cos();

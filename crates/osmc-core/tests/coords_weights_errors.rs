@@ -344,3 +344,36 @@ fn spatial_record_errors_are_named() {
     let (tensor, _) = weights_error(load(&tensors, &j));
     assert_eq!(tensor, "metadata.robot");
 }
+
+/// An f64 weight beyond the f32 range loads for f64 evaluation, but f32 or mixed precision
+/// (where it would become ±inf, φ and N NaN) is refused naming the tensor and element.
+#[test]
+fn weights_beyond_the_f32_range_are_refused_for_f32_and_mixed() {
+    let (_, mut t, j) = valid_parts();
+    let mut values = vec![0.1; 7 * 12];
+    values[13] = 1e300;
+    t[2] = f64_tensor("layers.1.weight", &[7, 12], &values);
+    let (mlp, _) = load(&t, &j).expect("an f64 evaluation is fine");
+    for f32_like in [true, false] {
+        let c = osmc_core::coords::Coordinates::from(mlp.clone());
+        let e = if f32_like { c.in_f32() } else { c.in_mixed() }.expect_err("f32 range");
+        let OsmcError::Weights { tensor, reason } = e else {
+            panic!("{e}")
+        };
+        assert_eq!(tensor, "layers.1.weight");
+        assert!(
+            reason.contains("row 1, column 1") && reason.contains("f32 range"),
+            "{reason}"
+        );
+    }
+}
+
+/// A normalisation scale of 0 would make the network ignore a joint: refused.
+#[test]
+fn a_zero_normalisation_scale_is_refused() {
+    let (_, t, mut j) = valid_parts();
+    j["normalisation"]["scale"] = json!([1.0, 0.0, 1.0]);
+    let (tensor, reason) = weights_error(load(&t, &j));
+    assert_eq!(tensor, "normalisation.scale");
+    assert!(reason.contains("index 1 is 0"), "{reason}");
+}

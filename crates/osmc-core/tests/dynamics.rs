@@ -283,3 +283,32 @@ fn dynamics_refuse_bad_input() {
     assert!(e.to_string().contains("tau: expected 3, got 4"), "{e}");
     assert!(dyn_::gravity_torques(&chain, &mut ws, &[]).is_err());
 }
+
+/// Finite but huge velocities or accelerations overflow T, τ and J̇q̇: an error naming the
+/// argument, never inf or NaN handed back.
+#[test]
+fn overflowing_results_name_the_argument() {
+    let chain = PlanarChain::thesis(3).expect("chain");
+    let mut ws = Workspace::new(&chain);
+    let q = [0.3, 0.2, 0.1];
+    let named = |r: Result<(), OsmcError>, arg: &str| match r {
+        Err(OsmcError::InvalidParameter { what, reason, .. }) => {
+            assert_eq!(what, arg, "{reason}");
+            assert!(reason.contains("overflows"), "{reason}");
+        }
+        other => panic!("{other:?}"),
+    };
+    let big = [1e300, 0.0, 0.0];
+    named(
+        dyn_::kinetic_energy(&chain, &mut ws, &q, &big).map(drop),
+        "qd",
+    );
+    named(
+        osmc_core::kinematics::jacobian_dot_times_qdot(&chain, &mut ws, &q, &big).map(drop),
+        "qd",
+    );
+    named(
+        dyn_::rnea(&chain, &mut ws, &q, &[0.0; 3], &[1e308, 1e308, 1e308]).map(drop),
+        "qdd",
+    );
+}

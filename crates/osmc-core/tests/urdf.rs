@@ -110,7 +110,7 @@ fn urdf_text(joints: &[JointSpec], tip: (f64, f64, f64)) -> String {
              <origin xyz=\"{x} {y} 0.1\" rpy=\"0 0 {yaw}\"/><axis xyz=\"0 0 {az}\"/>\
              <limit lower=\"-2\" upper=\"2.5\" effort=\"1\" velocity=\"1\"/></joint>\n\
              <link name=\"l{i}\"><inertial><origin xyz=\"{cx} {cy} 0\" rpy=\"0 0 0.3\"/><mass value=\"{m}\"/>\
-             <inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"{izz}\"/></inertial></link>\n"
+             <inertia ixx=\"{izz}\" ixy=\"0\" ixz=\"0\" iyy=\"{izz}\" iyz=\"0\" izz=\"{izz}\"/></inertial></link>\n"
         );
         parent = format!("l{i}");
     }
@@ -381,4 +381,103 @@ fn refuses_broken_files() {
     assert!(msg.contains("no revolute"), "{msg}");
     let msg = refused("<notarobot/>", None);
     assert!(msg.contains("file"), "{msg}");
+}
+
+/// What both readers once accepted although it means nothing or something else: another
+/// root element, a mimic joint, lower > upper limits, a non-physical inertia, an origin
+/// beyond the magnitude bound. Each is refused naming the element.
+#[test]
+fn refuses_what_would_be_misread() {
+    use osmc_core::spatial::urdf::{EXAMPLE_URDF, parse_spatial_urdf};
+    let spatial = |xml: &str| match parse_spatial_urdf(xml, None) {
+        Err(e @ OsmcError::Urdf { .. }) => e.to_string(),
+        other => panic!("expected a URDF error, got {other:?}"),
+    };
+    let cases: Vec<(String, &str, &str)> = vec![
+        (
+            base_xml()
+                .replace("<robot name", "<model name")
+                .replace("</robot>", "</model>"),
+            "file",
+            "not <robot>",
+        ),
+        (
+            base_xml().replacen(
+                "<limit lower=\"-2\" upper=\"2.5\" effort=\"1\" velocity=\"1\"/></joint>\n<link name=\"l1\"",
+                "<limit lower=\"-2\" upper=\"2.5\" effort=\"1\" velocity=\"1\"/><mimic joint=\"j0\"/></joint>\n<link name=\"l1\"",
+                1,
+            ),
+            "joint 'j1'",
+            "mimics joint 'j0'",
+        ),
+        (
+            base_xml().replacen("lower=\"-2\" upper=\"2.5\"", "lower=\"2\" upper=\"-2.5\"", 1),
+            "joint 'j0'",
+            "lower = 2 is above upper = -2.5",
+        ),
+        (
+            base_xml().replacen("iyy=\"0.01\"", "iyy=\"-0.01\"", 1),
+            "link 'l0'",
+            "not positive semi-definite",
+        ),
+        (
+            base_xml().replacen("izz=\"0.01\"", "izz=\"0.05\"", 1),
+            "link 'l0'",
+            "triangle inequality",
+        ),
+        (
+            base_xml().replacen("<origin xyz=\"0.4 0 0.1\"", "<origin xyz=\"1e300 0 0.1\"", 1),
+            "joint 'j1'",
+            "MAX_URDF_MAGNITUDE",
+        ),
+    ];
+    for (xml, culprit, what) in &cases {
+        let msg = refused(xml, None);
+        assert!(msg.contains(culprit) && msg.contains(what), "{what}: {msg}");
+    }
+    let spatial_cases = [
+        (
+            EXAMPLE_URDF.replacen(
+                "upper=\"1.7\" effort=\"50\" velocity=\"2\"/></joint>",
+                "upper=\"1.7\" effort=\"50\" velocity=\"2\"/><mimic joint=\"j1\"/></joint>",
+                1,
+            ),
+            "mimics joint 'j1'",
+        ),
+        (
+            EXAMPLE_URDF
+                .replace("<robot name", "<model name")
+                .replace("</robot>", "</model>"),
+            "not <robot>",
+        ),
+        (
+            EXAMPLE_URDF.replacen(
+                "lower=\"-2.8\" upper=\"2.8\"",
+                "lower=\"2.8\" upper=\"-2.8\"",
+                1,
+            ),
+            "above upper",
+        ),
+        (
+            EXAMPLE_URDF.replacen("<mass value=\"2.0\"/>", "<mass value=\"-2.0\"/>", 1),
+            "mass -2 is negative",
+        ),
+        (
+            EXAMPLE_URDF.replacen("izz=\"0.004\"", "izz=\"0.1\"", 1),
+            "triangle inequality",
+        ),
+        (
+            EXAMPLE_URDF.replacen(
+                "<origin xyz=\"0.4 0 0\"/>",
+                "<origin xyz=\"1e300 0 0\"/>",
+                1,
+            ),
+            "MAX_URDF_MAGNITUDE",
+        ),
+    ];
+    for (xml, what) in &spatial_cases {
+        assert_ne!(xml.as_str(), EXAMPLE_URDF, "{what}: the edit did not apply");
+        let msg = spatial(xml);
+        assert!(msg.contains(what), "{what}: {msg}");
+    }
 }

@@ -291,6 +291,13 @@ impl PyCoordinates {
         self.coords
             .jacobian_dot_times(&mut *self.ws(), &q, &qd, &mut out)
             .py_err()?;
+        // Finite arguments may still overflow (q̇ = 1e300 squared): name the argument
+        // rather than hand back inf or NaN.
+        if let Some(v) = out.iter().find(|v| !v.is_finite()) {
+            return Err(crate::errors::value_error(format!(
+                "qd: too large: Ṅ(q, qd) qd overflows to {v} (the result must be finite)"
+            )));
+        }
         Ok(out1(py, &out))
     }
 

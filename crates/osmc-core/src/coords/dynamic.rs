@@ -329,7 +329,10 @@ impl Coordinates {
 
     fn network_in(self, precision: &str, wrap: fn(Arc<Mlp>) -> Self) -> Result<Self> {
         match self {
-            Coordinates::Mlp(m) | Coordinates::MlpF32(m) | Coordinates::MlpMixed(m) => Ok(wrap(m)),
+            Coordinates::Mlp(m) | Coordinates::MlpF32(m) | Coordinates::MlpMixed(m) => {
+                m.check_f32_range()?;
+                Ok(wrap(m))
+            }
             other => Err(OsmcError::InvalidParameter {
                 what: format!(
                     "precision {precision:?} of the {} coordinates",

@@ -156,7 +156,8 @@ pub(crate) fn check_network(
     Ok(())
 }
 
-/// A normalisation for a network with n inputs: offset and scale of length n, finite.
+/// A normalisation for a network with n inputs: offset and scale of length n, finite, no
+/// scale 0.
 pub(crate) fn check_normalisation(n: usize, norm: &Normalisation) -> Result<()> {
     for (what, v) in [
         ("normalisation.offset", &norm.offset),
@@ -172,6 +173,17 @@ pub(crate) fn check_normalisation(n: usize, norm: &Normalisation) -> Result<()> 
             ));
         }
         check_finite(what, &Values::F64(v.clone()), &[n])?;
+    }
+    // A zero scale erases its joint from the input: φ would not depend on it and N's
+    // column would be 0, which no trained network means.
+    if let Some(i) = norm.scale.iter().position(|&s| s == 0.0) {
+        return Err(weights_err(
+            "normalisation.scale",
+            format!(
+                "element at index {i} is 0: the network would ignore joint {}; a scale must be non-zero",
+                i + 1
+            ),
+        ));
     }
     Ok(())
 }

@@ -4,7 +4,7 @@
 //! T = ½ q̇ᵀ M q̇ is a check of the mass matrix. V = Σ m_k g y_{c_k} (zero at the base height).
 
 use crate::chain::{PlanarChain, Workspace};
-use crate::error::{Result, check_vec};
+use crate::error::{Result, check_result, check_vec};
 use crate::kinematics::{update_positions, update_velocities};
 
 /// Kinetic energy T(q, q̇) (J).
@@ -19,7 +19,7 @@ pub fn kinetic_energy(
     check_vec("qd", qd, chain.dof())?;
     update_positions(chain, ws, q);
     update_velocities(chain, ws, qd);
-    Ok(chain
+    let t: f64 = chain
         .links()
         .iter()
         .enumerate()
@@ -27,7 +27,9 @@ pub fn kinetic_energy(
             let v = ws.cd[k];
             0.5 * l.mass * (v[0] * v[0] + v[1] * v[1]) + 0.5 * l.inertia * ws.omega[k] * ws.omega[k]
         })
-        .sum())
+        .sum();
+    check_result("the kinetic energy T(q, qd)", &[t], &[("qd", qd)])?;
+    Ok(t)
 }
 
 /// Potential energy V(q) in the gravity field (J).

@@ -9,7 +9,7 @@
 //! An independent second route to M (column by column), C q̇ and g.
 
 use crate::chain::{PlanarChain, Workspace};
-use crate::error::{Result, check_vec};
+use crate::error::{Result, check_result, check_vec};
 use crate::kinematics::update_positions;
 use nalgebra::DVector;
 
@@ -27,6 +27,11 @@ pub fn rnea<'w>(
     check_vec("qdd", qdd, chain.dof())?;
     update_positions(chain, ws, q);
     fill_rnea(chain, ws, qd, qdd, chain.gravity());
+    check_result(
+        "the inverse dynamics tau(q, qd, qdd)",
+        ws.tau.as_slice(),
+        &[("qd", qd), ("qdd", qdd)],
+    )?;
     Ok(&ws.tau)
 }
 

@@ -156,6 +156,11 @@ pub fn rnea<'w>(
     check_vec("qd", qd, chain.dof())?;
     check_vec("qdd", qdd, chain.dof())?;
     fill_rnea(chain, ws, qd, qdd);
+    crate::error::check_result(
+        "the inverse dynamics tau(q, qd, qdd)",
+        ws.tau.as_slice(),
+        &[("qd", qd), ("qdd", qdd)],
+    )?;
     Ok(&ws.tau)
 }
 
@@ -212,7 +217,7 @@ pub fn kinetic_energy(
     check_vec("qd", qd, chain.dof())?;
     update_velocities(chain, ws, qd);
     fill_world_inertias(chain, ws);
-    Ok(chain
+    let t: f64 = chain
         .joints
         .iter()
         .enumerate()
@@ -220,5 +225,7 @@ pub fn kinetic_energy(
             let w = ws.omega[i];
             0.5 * (j.body.mass * ws.com_dot[i].norm_squared() + w.dot(&(ws.inertia[i] * w)))
         })
-        .sum())
+        .sum();
+    crate::error::check_result("the kinetic energy T(q, qd)", &[t], &[("qd", qd)])?;
+    Ok(t)
 }

@@ -292,6 +292,7 @@ pub fn jacobian_dot_times_qdot(
     for (r, o) in out.iter_mut().enumerate() {
         *o = (0..qd.len()).map(|c| jd[(r, c)] * qd[c]).sum();
     }
+    crate::error::check_result("J̇(q, qd) qd", &out, &[("qd", qd)])?;
     Ok(out)
 }
 

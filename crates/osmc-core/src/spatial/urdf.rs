@@ -11,9 +11,15 @@
 //! tensor (URDF's R = Rz(yaw) Ry(pitch) Rx(roll)). Joint limits where given (not for
 //! `continuous`). Gravity is (0, 0, −[`STANDARD_GRAVITY`]) in the root frame.
 //!
-//! Refused with an [`OsmcError::Urdf`](crate::OsmcError::Urdf) naming the element: `floating` or `planar` joints
-//! on the path, a zero axis, non-finite numbers, a negative mass, no moving joint, a tip
-//! that is not a link, several leaves and no tip given, loops, duplicate names.
+//! Refused with an [`OsmcError::Urdf`](crate::OsmcError::Urdf) naming the element: a root
+//! element other than `<robot>`, `floating` or `planar` joints on the path, `<mimic>`
+//! joints, limits with lower > upper, a zero axis, non-finite numbers or numbers beyond
+//! [`MAX_URDF_MAGNITUDE`](crate::urdf::MAX_URDF_MAGNITUDE), a negative mass, an inertia
+//! that is not positive semi-definite or violates the triangle inequality, no moving joint,
+//! a tip that is not a link, several leaves and no tip given, loops, duplicate names.
+//! A link without `<inertial>` is massless (zero mass and inertia), as in Pinocchio's URDF
+//! parser; a chain whose moving bodies are all massless then has a singular mass matrix,
+//! which the dynamics refuse.
 
 use crate::chain::STANDARD_GRAVITY;
 use crate::error::Result;
@@ -59,11 +65,9 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<BodyInertia> {
     let el = link_el(&link.name);
     let i = &link.inertial;
     finite(&el, "mass", &[i.mass.value])?;
-    if i.mass.value < 0.0 {
-        return Err(urdf_err(el, format!("mass {} must be >= 0", i.mass.value)));
-    }
     let t = &i.inertia;
     finite(&el, "inertia", &[t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz])?;
+    crate::urdf::check_inertia(&el, i.mass.value, t)?;
     let frame = pose_of(&el, &i.origin)?;
     let body = BodyInertia {
         mass: i.mass.value,
@@ -83,8 +87,9 @@ pub fn load_spatial_urdf(path: &Path, tip: Option<&str>) -> Result<SpatialChain>
 /// Parses URDF text; see the module documentation.
 pub fn parse_spatial_urdf(xml: &str, tip: Option<&str>) -> Result<SpatialChain> {
     check_size_and_depth(xml)?;
-    roxmltree::Document::parse(xml)
+    let doc = roxmltree::Document::parse(xml)
         .map_err(|e| urdf_err("file", format!("XML does not parse: {e}")))?;
+    crate::urdf::check_root(&doc)?;
     let robot = urdf_rs::read_from_string(xml)
         .map_err(|e| urdf_err("file", format!("not a valid URDF: {e}")))?;
     let links = crate::urdf::index_links(&robot)?;
@@ -92,6 +97,7 @@ pub fn parse_spatial_urdf(xml: &str, tip: Option<&str>) -> Result<SpatialChain> 
     let mut parent_joint: HashMap<&str, &urdf_rs::Joint> = HashMap::new();
     let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
     for j in &robot.joints {
+        crate::urdf::check_limits(j)?;
         if parent_joint.insert(j.child.link.as_str(), j).is_some() {
             return Err(urdf_err(
                 link_el(&j.child.link),
@@ -204,6 +210,7 @@ pub fn parse_spatial_urdf(xml: &str, tip: Option<&str>) -> Result<SpatialChain> 
         match kind {
             None => acc *= origin,
             Some(kind) => {
+                crate::urdf::check_not_mimic(j)?;
                 let a = j.axis.xyz.0;
                 finite(&el, "axis", &a)?;
                 let axis = Vector3::new(a[0], a[1], a[2]);
@@ -214,7 +221,12 @@ pub fn parse_spatial_urdf(xml: &str, tip: Option<&str>) -> Result<SpatialChain> 
                     T::Continuous => None,
                     _ => {
                         let (lo, hi) = (j.limit.lower, j.limit.upper);
-                        finite(&el, "limit", &[lo, hi])?;
+                        if !(lo.is_finite() && hi.is_finite()) {
+                            return Err(urdf_err(
+                                el,
+                                format!("limit holds a non-finite number ({lo}, {hi})"),
+                            ));
+                        }
                         (lo < hi).then_some((lo, hi))
                     }
                 };

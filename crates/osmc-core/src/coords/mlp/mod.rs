@@ -279,6 +279,45 @@ impl Mlp {
         T::params(self).biases.get(l).map(|b| b.as_slice())
     }
 
+    /// Checks that every number survives the conversion to f32 (|x| ≤ f32::MAX): a weight
+    /// beyond the f32 range would turn into ±inf there and φ and N into NaN, so an f32 or
+    /// mixed evaluation of such a file is refused, naming the tensor and the element.
+    pub fn check_f32_range(&self) -> crate::Result<()> {
+        let out_of_range = |x: f64| !(x as f32).is_finite();
+        for l in 0..self.num_layers() {
+            let w = &self.p64.weights[l];
+            for j in 0..w.ncols() {
+                for i in 0..w.nrows() {
+                    if out_of_range(w[(i, j)]) {
+                        return Err(f32_err(
+                            &format!("layers.{l}.weight"),
+                            &format!("row {i}, column {j}"),
+                            w[(i, j)],
+                        ));
+                    }
+                }
+            }
+            if let Some(i) = self.p64.biases[l].iter().position(|&b| out_of_range(b)) {
+                return Err(f32_err(
+                    &format!("layers.{l}.bias"),
+                    &format!("index {i}"),
+                    self.p64.biases[l][i],
+                ));
+            }
+        }
+        if let Some(norm) = &self.normalisation {
+            for (what, v) in [
+                ("normalisation.offset", &norm.offset),
+                ("normalisation.scale", &norm.scale),
+            ] {
+                if let Some(i) = v.iter().position(|&x| out_of_range(x)) {
+                    return Err(f32_err(what, &format!("index {i}"), v[i]));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// The input normalisation, if any.
     pub fn normalisation(&self) -> Option<Normalisation> {
         self.normalisation.clone()
@@ -301,4 +340,14 @@ impl Mlp {
     fn r(&self) -> usize {
         self.p64.weights[self.p64.weights.len() - 1].nrows()
     }
+}
+
+fn f32_err(tensor: &str, at: &str, value: f64) -> crate::OsmcError {
+    crate::coords::tensors::weights_err(
+        tensor,
+        format!(
+            "element at {at} is {value:e}, beyond the f32 range (±{:e}): f32 or mixed precision would make it infinite; use precision \"f64\"",
+            f32::MAX
+        ),
+    )
 }
