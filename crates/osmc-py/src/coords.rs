@@ -123,9 +123,25 @@ impl PyCoordinates {
     fn analytic(
         name: &str,
         chain: &Bound<'_, PyAny>,
-        joints: Option<Vec<usize>>,
+        joints: Option<Vec<i64>>,
         task: Option<&str>,
     ) -> PyResult<Self> {
+        // Taken as signed integers so that a negative index is the library's value error
+        // naming `joints`, not pyo3's bare OverflowError.
+        let joints: Option<Vec<usize>> = joints
+            .map(|js| {
+                js.iter()
+                    .enumerate()
+                    .map(|(i, &j)| {
+                        usize::try_from(j).map_err(|_| {
+                            value_error(format!(
+                                "joints[{i}]: {j} is not a joint index (0-based, >= 0)"
+                            ))
+                        })
+                    })
+                    .collect::<PyResult<Vec<usize>>>()
+            })
+            .transpose()?;
         let coords = if let Ok(c) = chain.cast::<PyPlanarChain>() {
             Coordinates::analytic(name, &c.borrow().chain, joints.as_deref()).py_err()?
         } else if let Ok(c) = chain.cast::<crate::spatial::PySpatialChain>() {

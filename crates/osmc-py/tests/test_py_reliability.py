@@ -178,3 +178,55 @@ def test_simulate_refuses_runs_that_would_keep_too_many_samples(tmp_path):
     sc.write_text(SCENARIO.format(duration=50000.0))
     with pytest.raises(osmc.OsmcValueError, match="MAX_KEPT_SAMPLES"):
         osmc.simulate(sc)
+
+
+def test_simulate_on_a_fifo_says_it_is_not_a_regular_file(tmp_path):
+    fifo = tmp_path / "f.toml"
+    os.mkfifo(fifo)
+    with pytest.raises(osmc.OsmcFileError, match=r"not a regular file \(a FIFO\)"):
+        osmc.simulate(str(fifo))
+
+
+def test_simulate_never_replaces_its_model(tmp_path):
+    model = tmp_path / "m.safetensors"
+    model.write_bytes((ROOT / "models/m5_3dof_x_inverse_mass/model.safetensors").read_bytes())
+    before = model.read_bytes()
+    sc = ROOT / "scenarios/b_interleaved_3dof_zeta07.toml"
+    with pytest.raises(osmc.OsmcError, match="an input of this run"):
+        osmc.simulate(str(sc), model=str(model), out=str(model), duration=0.05)
+    assert model.read_bytes() == before
+
+
+def test_a_negative_joint_index_is_a_value_error_naming_joints():
+    arm = osmc.PlanarChain([1.0, 1.0, 1.0])
+    with pytest.raises(osmc.OsmcValueError, match=r"joints\[0\]: -1"):
+        osmc.Coordinates.analytic("joint_subset", arm, joints=[-1, 2])
+
+
+def test_a_prefilter_with_zeta_0_is_refused_as_in_scenarios():
+    with pytest.raises(osmc.OsmcValueError, match="zeta"):
+        osmc.Prefilter([0.0], zeta=0.0)
+
+
+def test_overflowing_results_name_the_argument():
+    arm = osmc.PlanarChain([1.0, 1.0, 1.0])
+    q = [0.3, 0.2, 0.1]
+    with pytest.raises(osmc.OsmcValueError, match="qd"):
+        arm.kinetic_energy(q, [1e300, 0.0, 0.0])
+    with pytest.raises(osmc.OsmcValueError, match="qdd"):
+        arm.inverse_dynamics(q, [0.0] * 3, [1e308] * 3)
+    coords = osmc.Coordinates.load(str(ROOT / "models/m5_3dof_x_inverse_mass/model.safetensors"))
+    assert all(abs(v) < 1e6 for v in coords.jacobian_dot_times(q, [1.0, 0.0, 0.0]))
+    with pytest.raises(osmc.OsmcValueError, match="qd"):
+        coords.jacobian_dot_times(q, [1e300, 0.0, 0.0])
+
+
+def test_plot_refuses_an_output_that_is_its_input_or_not_a_png(tmp_path):
+    log = tmp_path / "run.mcap"
+    log.write_bytes(b"not read")
+    for out, what in [(str(log), "must end in .png"), (str(tmp_path / "x.mcap"), "must end in .png")]:
+        r = subprocess.run([sys.executable, "-m", "osmc.plot", str(log), "-o", out],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2, r.stderr
+        assert what in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert log.read_bytes() == b"not read"

@@ -34,8 +34,24 @@ pub fn step_count(duration: f64, step: f64) -> Result<usize, String> {
             osmc_core::fmt_num(MAX_STEPS as f64)
         ));
     }
+    // A duration between two step multiples would run to the next one (0.2005 s at 1 ms
+    // ran 201 steps, to 0.201 s): refused, as `log.every` is, naming the nearest multiples.
+    if ((duration / step) - steps).abs() > STEP_MULTIPLE_TOLERANCE {
+        let lo = (duration / step).floor() * step;
+        return Err(format!(
+            "{} s is not a multiple of the step ({} s); the nearest are {} s and {} s",
+            osmc_core::fmt_num(duration),
+            osmc_core::fmt_num(step),
+            osmc_core::fmt_num(lo),
+            osmc_core::fmt_num(lo + step)
+        ));
+    }
     Ok(steps as usize)
 }
+
+/// How far from a whole number of steps (in steps) a duration may be and still count as a
+/// multiple of the step: decimal durations such as 0.05 s / 1 ms are 50.000000000000004.
+pub const STEP_MULTIPLE_TOLERANCE: f64 = 1e-6;
 
 #[cfg(test)]
 mod tests {
@@ -47,6 +63,12 @@ mod tests {
         assert!(e.contains("MAX_STEPS") && e.contains("e299 steps"), "{e}");
         assert!(step_count(1e15, 1e-3).is_err());
         assert!(step_count(0.0004, 1e-3).is_err());
+        let e = step_count(0.2005, 1e-3).expect_err("between two steps");
+        assert!(
+            e.contains("not a multiple") && e.contains("0.2 s and 0.201 s"),
+            "{e}"
+        );
+        assert_eq!(step_count(0.05, 1e-3), Ok(50));
         assert_eq!(step_count(1.0, 1e-3), Ok(1000));
     }
 }

@@ -283,6 +283,9 @@ impl MetricsAcc {
                 let changed =
                     !matches!(m.kind, PhaseKind::None) && (m.task_jump > 0.0 || m.self_jump > 0.0);
                 let horizon = m.end.min(self.t_end);
+                // A phase ends where the run ended if that is sooner (a --duration shorter
+                // than the schedule, a failure): never beyond t_end.
+                m.end = horizon;
                 m.settling_time = match p.last_out {
                     _ if !changed => None,
                     None => Some(0.0),

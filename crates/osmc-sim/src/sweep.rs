@@ -59,13 +59,16 @@ pub struct SweepRow {
     /// The run's [`coupling_per_rad`](crate::coupling::coupling_per_rad) (m or rad per rad);
     /// NaN when no ξ-only phase moved the joints by [`MIN_TRAVEL_RAD`].
     pub coupling_per_rad: f64,
-    /// max peak ‖x − x_set‖ over the ξ-only phases.
+    /// max peak ‖x − x_set‖ over the ξ-only phases; NaN for a failed run (a run cut short
+    /// must not enter an aggregate as a run without deviation).
     pub peak_task_deviation: f64,
-    /// max peak ‖ξ − ξ_set‖ over the task-only phases.
+    /// max peak ‖ξ − ξ_set‖ over the task-only phases; NaN for a failed run.
     pub peak_self_deviation: f64,
     /// The longest settling time of the phases that changed a set point (s); NaN when one
-    /// did not settle.
+    /// did not settle, and for a failed run.
     pub max_settling_time: f64,
+    /// Simulated time the run reached (s): the duration, or less when it failed.
+    pub simulated: f64,
     /// Whether q left the coordinates' domain (None: no domain).
     pub left_domain: Option<bool>,
     /// Wall time of the run (s).
@@ -89,15 +92,19 @@ impl SweepRow {
                 };
             }
         }
+        if failure.is_some() {
+            (dev_x, dev_xi, settle) = (f64::NAN, f64::NAN, f64::NAN);
+        }
         SweepRow {
             q0,
             failure: failure.map(|f| f.to_string()),
-            coupling_per_rad: per_rad,
+            coupling_per_rad: if failure.is_some() { f64::NAN } else { per_rad },
             peak_task_deviation: dev_x,
             peak_self_deviation: dev_xi,
             max_settling_time: settle,
             left_domain: m.domain.as_ref().map(|d| !d.stayed_inside),
             wall_time: m.wall_time,
+            simulated: m.t_end,
         }
     }
 }
@@ -161,7 +168,13 @@ impl SweepResult {
         f.commit()
     }
 
-    /// A few lines for the terminal: counts, the coupling distribution and the throughput.
+    /// Whether every run failed (the CLI then exits 1: the table holds no result).
+    pub fn all_failed(&self) -> bool {
+        !self.rows.is_empty() && self.rows.iter().all(|r| r.failure.is_some())
+    }
+
+    /// A few lines for the terminal: counts, the coupling distribution (over the runs that
+    /// did not fail) and the throughput (of the simulated seconds).
     pub fn summary(&self) -> String {
         let total = self.rows.len();
         let failed = self.rows.iter().filter(|r| r.failure.is_some()).count();
@@ -197,14 +210,16 @@ impl SweepResult {
             );
         }
         let cpu: f64 = self.rows.iter().map(|r| r.wall_time).sum();
+        // What was simulated, not runs × duration: a failed run stops early.
+        let simulated: f64 = self.rows.iter().map(|r| r.simulated).sum();
         let _ = writeln!(
             s,
             "{:.1} s wall on {} threads: {:.2} runs/s, {:.0} simulated s per wall s (each run {:.1}x real time on its thread)",
             self.wall_time,
             self.jobs,
             total as f64 / self.wall_time.max(1e-9),
-            total as f64 * self.duration / self.wall_time.max(1e-9),
-            total as f64 * self.duration / cpu.max(1e-9)
+            simulated / self.wall_time.max(1e-9),
+            simulated / cpu.max(1e-9)
         );
         if let Some(why) = &self.interrupted {
             let _ = writeln!(s, "interrupted by {why}: the table holds the finished runs");

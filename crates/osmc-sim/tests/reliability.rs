@@ -456,3 +456,48 @@ fn endless_input_files_are_refused_not_read_for_ever() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("not a regular file"), "{err}");
 }
+
+/// A sweep whose every run diverges exits 1, and its failed rows carry NaN (not 0, a
+/// perfect run) for the peaks and settling times.
+#[test]
+fn a_sweep_of_failed_runs_fails_and_reports_no_perfect_rows() {
+    let dir = temp_dir("rel-sweep-failed");
+    let text = scenario_text(
+        CONTROLLER,
+        "[[schedule]]\nt = 0.01\ndx = [0.2]\n[limits]\nmax_joint_velocity = 1e-6",
+    );
+    let sc = write_scenario(&dir, &text);
+    let out = dir.join("sweep.csv");
+    let o = osmc(
+        &[
+            "sweep",
+            &sc.display().to_string(),
+            "--samples",
+            "3",
+            "--jobs",
+            "1",
+            "--duration",
+            "0.05",
+            "--out",
+            &out.display().to_string(),
+        ],
+        &dir,
+    );
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("every one of the 3 runs failed"), "{err}");
+    let table = std::fs::read_to_string(&out).expect("table");
+    let header: Vec<&str> = table.lines().next().expect("header").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    for line in table.lines().skip(1) {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(cells[col("status")], "failed", "{line}");
+        for name in [
+            "peak_task_deviation",
+            "peak_self_deviation",
+            "max_settling_time",
+        ] {
+            assert_eq!(cells[col(name)], "NaN", "{name}: {line}");
+        }
+    }
+}

@@ -32,7 +32,8 @@ impl Prefilter {
         }
         for (what, v, ok, reason) in [
             ("prefilter omega0", omega0, omega0 > 0.0, "must be > 0"),
-            ("prefilter zeta", zeta, zeta >= 0.0, "must be >= 0"),
+            // ζ = 0 is an undamped oscillator: the filtered set point would never settle.
+            ("prefilter zeta", zeta, zeta > 0.0, "must be > 0"),
         ] {
             if !v.is_finite() {
                 return Err(OsmcError::NonFinite {

@@ -351,6 +351,20 @@ def plot_sweep(table: dict[str, np.ndarray], out: str | Path, title: str = "") -
     plt.close(fig)
 
 
+def _output_problem(log: str, out: str, suffix: str) -> str | None:
+    """Why ``out`` may not be written for ``log``: it is the input itself (also through a
+    symlink or another spelling), or its extension is not ``suffix`` (matplotlib picks the
+    format from it, so ``-o x.mcap`` would write a PNG named like a log)."""
+    if Path(out).suffix.lower() != suffix:
+        return f"{out}: must end in {suffix} (the format is taken from the extension)"
+    try:
+        if Path(out).exists() and Path(out).samefile(log):
+            return f"{out}: is the input {log}; refusing to replace it"
+    except OSError:
+        pass
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m osmc.plot", description=__doc__.splitlines()[0])
     p.add_argument("log", help="an osmc MCAP log, or a sweep table (.csv) of osmc sweep")
@@ -363,6 +377,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--fps", type=int, default=25, help="GIF frames per second")
     p.add_argument("--speed", type=float, default=1.0, help="simulated seconds per second of GIF")
     args = p.parse_args(argv)
+    outs = [(args.out, ".png")]
+    if args.gif:
+        outs.append((args.gif, ".gif"))
+    if args.arm3d:
+        outs.append((args.arm3d, ".png"))
+    for out, suffix in outs:
+        problem = out and _output_problem(args.log, out, suffix)
+        if problem:
+            print(f"error: {problem}", file=sys.stderr)
+            return 2
     if args.log.endswith(".csv"):
         out = args.out or str(Path(args.log).with_suffix(".png"))
         try:

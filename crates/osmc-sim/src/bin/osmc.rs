@@ -359,6 +359,13 @@ fn sweep(
         return fail(&e);
     }
     let printed = emit(&format!("{}table: {}\n", res.summary(), out.display()));
+    if res.interrupted.is_none() && res.all_failed() {
+        eprintln!(
+            "error: every one of the {} runs failed (reasons in the table's `reason` column)",
+            res.rows.len()
+        );
+        return ExitCode::from(1);
+    }
     match &res.interrupted {
         Some(_) => {
             let sig = signals.as_ref().and_then(Signals::received).unwrap_or(2);

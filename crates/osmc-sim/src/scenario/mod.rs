@@ -11,7 +11,7 @@ pub use spec::*;
 
 use crate::error::{SimError, SimResult};
 use osmc_core::control::registry::NeedsCoordinates;
-use osmc_core::fmt_num;
+use osmc_core::{OsmcError, fmt_num};
 use std::path::{Path, PathBuf};
 
 /// Largest scenario file read (bytes).
@@ -197,8 +197,20 @@ impl Scenario {
             ));
         }
         if let Some(p) = &s.prefilter {
-            positive(self, "prefilter.omega0", p.omega0)?;
-            positive(self, "prefilter.zeta", p.zeta)?;
+            // The core's check, so that a scenario and `osmc.Prefilter` accept the same
+            // filters.
+            osmc_core::control::Prefilter::new(1, p.omega0, p.zeta).map_err(|e| {
+                let field = match &e {
+                    OsmcError::NonFinite { what, .. }
+                    | OsmcError::InvalidParameter { what, .. }
+                        if what.ends_with("omega0") =>
+                    {
+                        "prefilter.omega0"
+                    }
+                    _ => "prefilter.zeta",
+                };
+                self.bad(field, e)
+            })?;
         }
         let mut last = f64::NEG_INFINITY;
         for (i, sp) in s.schedule.iter().enumerate() {
@@ -208,6 +220,18 @@ impl Scenario {
             }
             if sp.t < last {
                 return Err(self.bad(&f, format!("{} is before the previous entry {last}", sp.t)));
+            }
+            // Two entries at one time: only the last would act, and the phase between them
+            // (of length 0) would enter the metrics as a phase that settled at once.
+            if sp.t == last {
+                return Err(self.bad(
+                    &f,
+                    format!(
+                        "{} is the time of schedule[{}] too; merge the two entries",
+                        fmt_num(sp.t),
+                        i - 1
+                    ),
+                ));
             }
             if sp.t > s.duration {
                 return Err(self.bad(
@@ -228,12 +252,36 @@ impl Scenario {
             last = sp.t;
         }
         for (i, p) in s.torque_pulse.iter().enumerate() {
+            non_negative(self, &format!("torque_pulse[{i}].start"), p.start)?;
+            if p.start >= s.duration {
+                return Err(self.bad(
+                    &format!("torque_pulse[{i}].start"),
+                    format!(
+                        "{} is at or after the end of the run (duration = {}): the pulse would never act",
+                        fmt_num(p.start),
+                        fmt_num(s.duration)
+                    ),
+                ));
+            }
             positive(self, &format!("torque_pulse[{i}].duration"), p.duration)?;
             finite_list(self, &format!("torque_pulse[{i}].tau"), &p.tau)?;
         }
         if let Some(sq) = &s.square {
             positive(self, "square.side", sq.side)?;
             positive(self, "square.period", sq.period)?;
+            // Each side is traced in period / 4 on the step grid: shorter than a step, the
+            // path is sampled at most once per side and the metrics trace nothing.
+            if sq.period / 4.0 < s.step {
+                return Err(self.bad(
+                    "square.period",
+                    format!(
+                        "{} s gives each side {} s, shorter than the step = {} s; a period must be at least 4 steps",
+                        fmt_num(sq.period),
+                        fmt_num(sq.period / 4.0),
+                        fmt_num(s.step)
+                    ),
+                ));
+            }
             if sq.cycles == 0 {
                 return Err(self.bad("square.cycles", "must be >= 1"));
             }
