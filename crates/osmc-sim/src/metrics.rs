@@ -61,7 +61,16 @@ pub struct EnergyDrift {
     pub max_abs: f64,
     /// E(T) − E(0) (J).
     pub final_drift: f64,
+    /// max |E − E(0)| beyond [`MAX_PASSIVE_ENERGY_DRIFT`] of |E(0)|: the integration of the
+    /// passive chain is not trustworthy (the step is too large for the motion).
+    pub excessive: bool,
 }
+
+/// Largest relative energy drift max |E − E(0)| / |E(0)| a passive run may show before
+/// its metrics flag it (1 %; RK4 at 1 ms keeps the shipped passive run far below).
+pub const MAX_PASSIVE_ENERGY_DRIFT: f64 = 0.01;
+/// Energies below this (J) count as zero when the drift is made relative.
+pub const ENERGY_FLOOR: f64 = 1e-9;
 
 /// Square-tracing drift between cycles.
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -221,6 +230,7 @@ impl MetricsAcc {
             initial: f64::NAN,
             max_abs: 0.0,
             final_drift: 0.0,
+            excessive: false,
         });
     }
 
@@ -259,6 +269,7 @@ impl MetricsAcc {
             let d = energy - e.initial;
             e.max_abs = e.max_abs.max(d.abs());
             e.final_drift = d;
+            e.excessive = e.max_abs > MAX_PASSIVE_ENERGY_DRIFT * e.initial.abs().max(ENERGY_FLOOR);
         }
         if let Some(period) = self.cycle_period
             && t >= self.next_cycle as f64 * period - self.half_step
@@ -377,6 +388,14 @@ impl Metrics {
                 or_na(e.max_abs, |v| format!("{v:.3e}")),
                 or_na(e.final_drift, |v| format!("{v:.3e}"))
             );
+            if e.excessive {
+                let _ = writeln!(
+                    s,
+                    "warning: the energy drifted by {:.1} % of E(0), beyond {} % (osmc_sim::metrics::MAX_PASSIVE_ENERGY_DRIFT): reduce the step",
+                    100.0 * e.max_abs / e.initial.abs().max(ENERGY_FLOOR),
+                    100.0 * MAX_PASSIVE_ENERGY_DRIFT
+                );
+            }
         }
         if let Some(d) = &self.domain
             && let (Some(t), Some(why)) = (d.first_exit, &d.first_reason)

@@ -305,3 +305,23 @@ fn a_registered_controller_runs_from_a_scenario() {
     assert!(err < 0.01, "x = {:?}, set point {:?}", last.x, last.x_set);
     assert_eq!(last.tau.len(), 3);
 }
+
+/// A passive run whose energy drifts far (a step too large for the motion) is flagged by
+/// the named threshold, not reported as a clean run.
+#[test]
+fn an_excessive_energy_drift_is_flagged() {
+    let text = common::scenario_text("kind = \"passive\"", "[log]\nevery = 0.1")
+        .replace("duration = 0.5", "duration = 2.0\nstep = 0.1");
+    let sc = osmc_sim::Scenario::from_str_in(&text, "p.toml", std::path::Path::new("."))
+        .expect("scenario");
+    let res = osmc_sim::run_scenario(&sc, &osmc_sim::RunOptions::default()).expect("run");
+    let e = res.metrics.energy_drift.as_ref().expect("energy tracked");
+    assert!(e.excessive, "{e:?}");
+    assert!(res.metrics.table().contains("MAX_PASSIVE_ENERGY_DRIFT"));
+    let fine = text.replace("step = 0.1", "step = 0.001");
+    let fine = fine.replace("every = 0.1", "every = 0.01");
+    let sc = osmc_sim::Scenario::from_str_in(&fine, "p.toml", std::path::Path::new("."))
+        .expect("scenario");
+    let res = osmc_sim::run_scenario(&sc, &osmc_sim::RunOptions::default()).expect("run");
+    assert!(!res.metrics.energy_drift.expect("energy").excessive);
+}
