@@ -37,6 +37,7 @@ pub mod sampling;
 pub mod spatial;
 pub mod task;
 pub mod urdf;
+mod urdf_checks;
 
 /// The README's examples, compiled and run as doc tests.
 #[cfg(doctest)]
