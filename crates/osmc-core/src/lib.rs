@@ -27,6 +27,7 @@ pub mod batch;
 pub mod control;
 pub mod coords;
 pub mod error;
+pub mod files;
 pub mod integrability;
 pub(crate) mod linalg;
 pub mod planar;
@@ -35,6 +36,7 @@ pub mod robots;
 pub mod sampling;
 pub mod spatial;
 pub mod task;
+mod urdf_checks;
 
 /// The README's examples, compiled and run as doc tests.
 #[cfg(doctest)]

@@ -121,9 +121,25 @@ impl PyCoordinates {
     fn analytic(
         name: &str,
         chain: &Bound<'_, PyAny>,
-        joints: Option<Vec<usize>>,
+        joints: Option<Vec<i64>>,
         task: Option<&str>,
     ) -> PyResult<Self> {
+        // Taken as signed integers so that a negative index is the library's value error
+        // naming `joints`, not pyo3's bare OverflowError.
+        let joints: Option<Vec<usize>> = joints
+            .map(|js| {
+                js.iter()
+                    .enumerate()
+                    .map(|(i, &j)| {
+                        usize::try_from(j).map_err(|_| {
+                            value_error(format!(
+                                "joints[{i}]: {j} is not a joint index (0-based, >= 0)"
+                            ))
+                        })
+                    })
+                    .collect::<PyResult<Vec<usize>>>()
+            })
+            .transpose()?;
         struct Analytic<'a>(&'a str, Option<&'a [usize]>);
         impl RobotVisitor for Analytic<'_> {
             type Output = osmc_core::Result<Coordinates>;
@@ -284,6 +300,13 @@ impl PyCoordinates {
         self.coords
             .jacobian_dot_times(&mut *self.ws(), &q, &qd, &mut out)
             .py_err()?;
+        // Finite arguments may still overflow (q̇ = 1e300 squared): name the argument
+        // rather than hand back inf or NaN.
+        if let Some(v) = out.iter().find(|v| !v.is_finite()) {
+            return Err(crate::errors::value_error(format!(
+                "qd: too large: Ṅ(q, qd) qd overflows to {v} (the result must be finite)"
+            )));
+        }
         Ok(out1(py, &out))
     }
 

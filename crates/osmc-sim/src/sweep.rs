@@ -60,13 +60,16 @@ pub struct SweepRow {
     /// The run's [`coupling_per_rad`](crate::coupling::coupling_per_rad) (m or rad per rad);
     /// NaN when no ξ-only phase moved the joints by [`MIN_TRAVEL_RAD`].
     pub coupling_per_rad: f64,
-    /// max peak ‖x − x_set‖ over the ξ-only phases.
+    /// max peak ‖x − x_set‖ over the ξ-only phases; NaN for a failed run (a run cut short
+    /// must not enter an aggregate as a run without deviation).
     pub peak_task_deviation: f64,
-    /// max peak ‖ξ − ξ_set‖ over the task-only phases.
+    /// max peak ‖ξ − ξ_set‖ over the task-only phases; NaN for a failed run.
     pub peak_self_deviation: f64,
     /// The longest settling time of the phases that changed a set point (s); NaN when one
-    /// did not settle.
+    /// did not settle, and for a failed run.
     pub max_settling_time: f64,
+    /// Simulated time the run reached (s): the duration, or less when it failed.
+    pub simulated: f64,
     /// Whether q left the coordinates' domain (None: no domain).
     pub left_domain: Option<bool>,
     /// Wall time of the run (s).
@@ -90,15 +93,19 @@ impl SweepRow {
                 };
             }
         }
+        if failure.is_some() {
+            (dev_x, dev_xi, settle) = (f64::NAN, f64::NAN, f64::NAN);
+        }
         SweepRow {
             q0,
             failure: failure.map(|f| f.to_string()),
-            coupling_per_rad: per_rad,
+            coupling_per_rad: if failure.is_some() { f64::NAN } else { per_rad },
             peak_task_deviation: dev_x,
             peak_self_deviation: dev_xi,
             max_settling_time: settle,
             left_domain: m.domain.as_ref().map(|d| !d.stayed_inside),
             wall_time: m.wall_time,
+            simulated: m.t_end,
         }
     }
 }
@@ -153,14 +160,22 @@ impl SweepResult {
     /// Writes [`Self::csv`] to `out`, whole or not at all (a temporary renamed onto it; the
     /// target must be absent or a regular file — check it with [`check_table_target`]
     /// before the sweep, so that a bad path does not cost the runs).
-    pub fn write_csv(&self, out: &Path) -> SimResult<PathBuf> {
-        let mut f = OutputFile::create(out)?;
+    /// `inputs`: the files the sweep read ([`crate::Scenario::input_paths`]), none of
+    /// which it may replace.
+    pub fn write_csv(&self, out: &Path, inputs: &[PathBuf]) -> SimResult<PathBuf> {
+        let mut f = OutputFile::create(out, inputs)?;
         f.write_all(self.csv().as_bytes())
             .map_err(|e| SimError::output(out, io_reason(&e)))?;
         f.commit()
     }
 
-    /// A few lines for the terminal: counts, the coupling distribution and the throughput.
+    /// Whether every run failed (the CLI then exits 1: the table holds no result).
+    pub fn all_failed(&self) -> bool {
+        !self.rows.is_empty() && self.rows.iter().all(|r| r.failure.is_some())
+    }
+
+    /// A few lines for the terminal: counts, the coupling distribution (over the runs that
+    /// did not fail) and the throughput (of the simulated seconds).
     pub fn summary(&self) -> String {
         let total = self.rows.len();
         let failed = self.rows.iter().filter(|r| r.failure.is_some()).count();
@@ -196,14 +211,16 @@ impl SweepResult {
             );
         }
         let cpu: f64 = self.rows.iter().map(|r| r.wall_time).sum();
+        // What was simulated, not runs × duration: a failed run stops early.
+        let simulated: f64 = self.rows.iter().map(|r| r.simulated).sum();
         let _ = writeln!(
             s,
             "{:.1} s wall on {} threads: {:.2} runs/s, {:.0} simulated s per wall s (each run {:.1}x real time on its thread)",
             self.wall_time,
             self.jobs,
             total as f64 / self.wall_time.max(1e-9),
-            total as f64 * self.duration / self.wall_time.max(1e-9),
-            total as f64 * self.duration / cpu.max(1e-9)
+            simulated / self.wall_time.max(1e-9),
+            simulated / cpu.max(1e-9)
         );
         if let Some(why) = &self.interrupted {
             let _ = writeln!(s, "interrupted by {why}: the table holds the finished runs");
@@ -213,9 +230,9 @@ impl SweepResult {
 }
 
 /// Refuses a table path that cannot be written (a directory, a FIFO, a device, a missing
-/// file name) before anything is simulated.
-pub fn check_table_target(out: &Path) -> SimResult<()> {
-    check_target(out)
+/// file name, a read-only file, one of `inputs`) before anything is simulated.
+pub fn check_table_target(out: &Path, inputs: &[PathBuf]) -> SimResult<()> {
+    check_target(out, inputs)
 }
 
 /// The scenario with `initial.q0 = q` (and no `x0`).

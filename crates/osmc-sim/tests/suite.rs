@@ -9,6 +9,7 @@ mod counting_alloc;
 
 mod cli;
 mod fuzz_scenario;
+mod fuzz_schedule;
 mod models;
 mod output_targets;
 mod precision;

@@ -376,7 +376,12 @@ impl Coordinates {
     /// f32; see [`Precision`]). Analytic coordinates are exact in f64 and refuse any other.
     pub fn with_precision(self, precision: Precision) -> Result<Self> {
         match self {
-            Coordinates::Mlp(m, _) => Ok(Coordinates::Mlp(m, precision)),
+            Coordinates::Mlp(m, _) => {
+                if precision != Precision::F64 {
+                    m.check_f32_range()?;
+                }
+                Ok(Coordinates::Mlp(m, precision))
+            }
             other if precision == Precision::F64 => Ok(other),
             other => Err(OsmcError::InvalidParameter {
                 what: format!(

@@ -14,15 +14,23 @@
 //!
 //! Refused, each with an [`OsmcError::Urdf`] naming the joint or link and the reason:
 //! prismatic/floating/planar/spherical joints, branches, tilted axes, rolled or pitched
-//! origins, a missing `<inertial>` on a moving link, mass ≤ 0, non-finite numbers, fixed
-//! joints between revolute joints, mass beyond the last joint, zero-length links, a
-//! missing file, XML that does not parse.
+//! origins, a missing `<inertial>` on a moving link (the planar model has no massless
+//! links), mass ≤ 0, an inertia that is not positive semi-definite or violates the
+//! triangle inequality, non-finite numbers or numbers beyond [`MAX_URDF_MAGNITUDE`],
+//! `<mimic>` joints, limits with lower > upper, fixed joints between revolute joints, mass
+//! beyond the last joint, zero-length links, a root element other than `<robot>`, a
+//! missing file or one that is not a regular file, XML that does not parse.
 
 use crate::error::{OsmcError, Result};
 use crate::planar::chain::{Link, Placement, PlanarChain};
 use crate::robot::STANDARD_GRAVITY;
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
+
+pub use crate::urdf_checks::MAX_URDF_MAGNITUDE;
+pub(crate) use crate::urdf_checks::{
+    check_inertia, check_limits, check_not_mimic, check_root, finite,
+};
 
 /// Axes and angles closer to zero than this count as zero (URDF files carry rounded decimals).
 pub const PLANARITY_TOLERANCE: f64 = 1e-9;
@@ -112,21 +120,18 @@ pub fn load_urdf(path: &Path, tip: Option<&str>) -> Result<PlanarChain> {
     load_with(path, |xml| parse_urdf(xml, tip))
 }
 
-/// Reads the file at `path` (at most [`MAX_URDF_BYTES`] + 1 bytes, so that /dev/zero or a
-/// huge file is refused by the size check instead of filling the memory) and parses it
+/// Reads the regular file at `path` ([`crate::files::read_regular`]: a FIFO, a device or a
+/// file over [`MAX_URDF_BYTES`] is refused before it is read) and parses it
 /// with `parse`; URDF errors get the path in front of the element.
 pub(crate) fn load_with<T>(path: &Path, parse: impl FnOnce(&str) -> Result<T>) -> Result<T> {
     let io = |e: std::io::Error| OsmcError::Io {
         path: path.display().to_string(),
         reason: e.to_string(),
     };
-    let mut xml = String::new();
-    std::io::Read::read_to_string(
-        &mut std::io::Read::take(
-            std::fs::File::open(path).map_err(io)?,
-            MAX_URDF_BYTES as u64 + 1,
-        ),
-        &mut xml,
+    let xml = crate::files::read_regular_text(
+        path,
+        MAX_URDF_BYTES as u64,
+        "osmc_core::planar::urdf::MAX_URDF_BYTES",
     )
     .map_err(io)?;
     parse(&xml).map_err(|e| match e {
@@ -210,16 +215,6 @@ pub(crate) fn link_el(name: &str) -> String {
     format!("link '{name}'")
 }
 
-pub(crate) fn finite(element: &str, what: &str, values: &[f64]) -> Result<()> {
-    if let Some(v) = values.iter().find(|v| !v.is_finite()) {
-        return Err(urdf_err(
-            element,
-            format!("{what} holds a non-finite number ({v})"),
-        ));
-    }
-    Ok(())
-}
-
 /// The planar part of a joint origin, refusing roll and pitch.
 fn planar_origin(joint: &urdf_rs::Joint) -> Result<Pose2> {
     let el = joint_el(&joint.name);
@@ -257,6 +252,7 @@ pub fn parse_urdf(xml: &str, tip: Option<&str>) -> Result<PlanarChain> {
     // (urdf-rs fills a missing one with zeros), and where XML breaks.
     let doc = roxmltree::Document::parse(xml)
         .map_err(|e| urdf_err("file", format!("XML does not parse: {e}")))?;
+    check_root(&doc)?;
     let with_inertial: HashSet<&str> = doc
         .descendants()
         .filter(|n| n.has_tag_name("link"))
@@ -270,6 +266,9 @@ pub fn parse_urdf(xml: &str, tip: Option<&str>) -> Result<PlanarChain> {
     let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
     let mut child_links = HashSet::new();
     for j in &robot.joints {
+        // Every joint of a planar chain is on its one path.
+        check_limits(j)?;
+        check_not_mimic(j)?;
         children.entry(j.parent.link.as_str()).or_default().push(j);
         child_links.insert(j.child.link.as_str());
     }
@@ -470,6 +469,7 @@ pub fn parse_urdf(xml: &str, tip: Option<&str>) -> Result<PlanarChain> {
             "inertia",
             &[ii.ixx, ii.ixy, ii.ixz, ii.iyy, ii.iyz, ii.izz],
         )?;
+        check_inertia(&lel, mass, ii)?;
         // zz entry of R I Rᵀ: only the third row of R = Rz Ry Rx matters.
         let (sr, cr) = rpy[0].sin_cos();
         let (sp, cp) = rpy[1].sin_cos();

@@ -11,7 +11,7 @@ pub use spec::*;
 
 use crate::error::{SimError, SimResult};
 use osmc_core::control::registry::NeedsCoordinates;
-use osmc_core::fmt_num;
+use osmc_core::{OsmcError, fmt_num};
 use std::path::{Path, PathBuf};
 
 /// Largest scenario file read (bytes).
@@ -45,23 +45,14 @@ impl Scenario {
     /// Reads and parses a scenario file.
     pub fn from_file(path: &Path) -> SimResult<Self> {
         let file = path.display().to_string();
-        // At most one byte past the limit: /dev/zero or a huge file is refused, not read for ever.
-        let mut text = String::new();
-        std::fs::File::open(path)
-            .and_then(|f| {
-                std::io::Read::read_to_string(
-                    &mut std::io::Read::take(f, MAX_SCENARIO_BYTES as u64 + 1),
-                    &mut text,
-                )
-            })
-            .map_err(|e| SimError::bad(&file, "file", format!("cannot read: {e}")))?;
-        if text.len() > MAX_SCENARIO_BYTES {
-            return Err(SimError::bad(
-                &file,
-                "file",
-                format!("larger than the limit of {MAX_SCENARIO_BYTES} bytes for a scenario"),
-            ));
-        }
+        // A FIFO, a device or a file over the limit is refused before it is opened
+        // (osmc_core::files): a FIFO would block the run before any signal check.
+        let text = osmc_core::files::read_regular_text(
+            path,
+            MAX_SCENARIO_BYTES as u64,
+            "osmc_sim::scenario::MAX_SCENARIO_BYTES",
+        )
+        .map_err(|e| SimError::bad(&file, "file", format!("cannot read: {e}")))?;
         let base = path
             .parent()
             .map(Path::to_path_buf)
@@ -85,6 +76,25 @@ impl Scenario {
         };
         sc.check_basic()?;
         Ok(sc)
+    }
+
+    /// The files a run of this scenario reads: the scenario itself, its URDF and its
+    /// coordinate model (`model` replaces the scenario's). No output may replace one of them.
+    pub fn input_paths(&self, model: Option<&Path>) -> Vec<PathBuf> {
+        let mut v = Vec::new();
+        let own = Path::new(&self.file);
+        if own.exists() {
+            v.push(own.to_path_buf());
+        }
+        if let Some(u) = &self.spec.robot.urdf {
+            v.push(self.resolve(u));
+        }
+        match (model, &self.spec.coordinates.model) {
+            (Some(m), _) => v.push(m.to_path_buf()),
+            (None, Some(m)) => v.push(self.resolve(m)),
+            (None, None) => {}
+        }
+        v
     }
 
     /// A path of the scenario, resolved against its directory.
@@ -187,8 +197,20 @@ impl Scenario {
             ));
         }
         if let Some(p) = &s.prefilter {
-            positive(self, "prefilter.omega0", p.omega0)?;
-            positive(self, "prefilter.zeta", p.zeta)?;
+            // The core's check, so that a scenario and `osmc.Prefilter` accept the same
+            // filters.
+            osmc_core::control::Prefilter::new(1, p.omega0, p.zeta).map_err(|e| {
+                let field = match &e {
+                    OsmcError::NonFinite { what, .. }
+                    | OsmcError::InvalidParameter { what, .. }
+                        if what.ends_with("omega0") =>
+                    {
+                        "prefilter.omega0"
+                    }
+                    _ => "prefilter.zeta",
+                };
+                self.bad(field, e)
+            })?;
         }
         let mut last = f64::NEG_INFINITY;
         for (i, sp) in s.schedule.iter().enumerate() {
@@ -198,6 +220,18 @@ impl Scenario {
             }
             if sp.t < last {
                 return Err(self.bad(&f, format!("{} is before the previous entry {last}", sp.t)));
+            }
+            // Two entries at one time: only the last would act, and the phase between them
+            // (of length 0) would enter the metrics as a phase that settled at once.
+            if sp.t == last {
+                return Err(self.bad(
+                    &f,
+                    format!(
+                        "{} is the time of schedule[{}] too; merge the two entries",
+                        fmt_num(sp.t),
+                        i - 1
+                    ),
+                ));
             }
             if sp.t > s.duration {
                 return Err(self.bad(
@@ -218,12 +252,36 @@ impl Scenario {
             last = sp.t;
         }
         for (i, p) in s.torque_pulse.iter().enumerate() {
+            non_negative(self, &format!("torque_pulse[{i}].start"), p.start)?;
+            if p.start >= s.duration {
+                return Err(self.bad(
+                    &format!("torque_pulse[{i}].start"),
+                    format!(
+                        "{} is at or after the end of the run (duration = {}): the pulse would never act",
+                        fmt_num(p.start),
+                        fmt_num(s.duration)
+                    ),
+                ));
+            }
             positive(self, &format!("torque_pulse[{i}].duration"), p.duration)?;
             finite_list(self, &format!("torque_pulse[{i}].tau"), &p.tau)?;
         }
         if let Some(sq) = &s.square {
             positive(self, "square.side", sq.side)?;
             positive(self, "square.period", sq.period)?;
+            // Each side is traced in period / 4 on the step grid: shorter than a step, the
+            // path is sampled at most once per side and the metrics trace nothing.
+            if sq.period / 4.0 < s.step {
+                return Err(self.bad(
+                    "square.period",
+                    format!(
+                        "{} s gives each side {} s, shorter than the step = {} s; a period must be at least 4 steps",
+                        fmt_num(sq.period),
+                        fmt_num(sq.period / 4.0),
+                        fmt_num(s.step)
+                    ),
+                ));
+            }
             if sq.cycles == 0 {
                 return Err(self.bad("square.cycles", "must be >= 1"));
             }

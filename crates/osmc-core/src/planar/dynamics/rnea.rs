@@ -8,7 +8,7 @@
 //! nᵢ = Iᵢ αᵢ + rᵢ × mᵢ a_{cᵢ} + dᵢ × f_{i+1} + n_{i+1}, and τᵢ = sᵢ nᵢ (axis sign sᵢ = ±1).
 //! An independent second route to M (column by column), C q̇ and g.
 
-use crate::error::{Result, check_vec};
+use crate::error::{Result, check_result, check_vec};
 use crate::planar::chain::{PlanarChain, Workspace};
 use crate::planar::kinematics::update_positions;
 use nalgebra::DVector;
@@ -27,6 +27,11 @@ pub fn rnea<'w>(
     check_vec("qdd", qdd, chain.dof())?;
     update_positions(chain, ws, q);
     fill_rnea(chain, ws, qd, qdd, chain.gravity());
+    check_result(
+        "the inverse dynamics tau(q, qd, qdd)",
+        ws.tau.as_slice(),
+        &[("qd", qd), ("qdd", qdd)],
+    )?;
     Ok(&ws.tau)
 }
 
