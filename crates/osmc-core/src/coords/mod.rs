@@ -6,6 +6,7 @@ pub(crate) mod activation;
 pub mod domain;
 pub mod dynamic;
 pub mod mlp;
+pub mod precision;
 pub(crate) mod tanh;
 pub(crate) mod tanh_f32;
 pub(crate) mod tensors;
