@@ -53,6 +53,13 @@ pub fn step_count(duration: f64, step: f64) -> Result<usize, String> {
 /// multiple of the step: decimal durations such as 0.05 s / 1 ms are 50.000000000000004.
 pub const STEP_MULTIPLE_TOLERANCE: f64 = 1e-6;
 
+/// The largest joint speed (rad/s, or m/s for a prismatic joint) a kinematic run may
+/// command: far beyond any arm (a Panda's fastest joint is 2.6 rad/s), so a command above it
+/// means the first-order loop q̇ = u has diverged — its explicit step is stable only for
+/// h·K < 2 — and the run stops saying so, before the jump it would integrate makes J_a
+/// singular and takes the blame.
+pub const MAX_KINEMATIC_SPEED: f64 = 1e4;
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -15,7 +15,7 @@ impl<R: RegistryRobot> SimRobot for R {}
 
 /// The error of a URDF that the planar reader refuses: with a hint at `robot.kind`.
 pub(crate) fn planar_urdf_error(file: &str, e: String) -> SimError {
-    let hint = if e.contains("planar") || e.contains("axis") {
+    let hint = if e.contains("planar") || e.contains("axis") || e.contains("mimic") {
         " (a spatial arm needs robot.kind = \"spatial\")"
     } else {
         ""

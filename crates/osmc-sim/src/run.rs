@@ -325,6 +325,23 @@ fn simulate<R: SimRobot>(
                 l.write_state(&msg)?;
                 l.write_scene(t, &d.points)?;
             }
+            if lp.is_kinematic()
+                && let Some((i, v)) = msg
+                    .qd
+                    .iter()
+                    .enumerate()
+                    .find(|(_, v)| v.abs() > crate::limits::MAX_KINEMATIC_SPEED)
+            {
+                failure = Some(SimError::failed(
+                    t,
+                    format!(
+                        "the kinematic loop diverged: commanded qd[{i}] = {} beyond {} (the explicit step is stable for step * stiffness < 2; here step = {h}: a smaller step or stiffness helps)",
+                        osmc_core::fmt_num(*v),
+                        osmc_core::fmt_num(crate::limits::MAX_KINEMATIC_SPEED),
+                    ),
+                ));
+                break;
+            }
             let sig = msg.sigma_min;
             last_sigma = sig;
             if !opts.discard_samples {

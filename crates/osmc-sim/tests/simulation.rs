@@ -323,3 +323,25 @@ fn an_excessive_energy_drift_is_flagged() {
     let res = osmc_sim::run_scenario(&sc, &osmc_sim::RunOptions::default()).expect("run");
     assert!(!res.metrics.energy_drift.expect("energy").excessive);
 }
+
+/// A kinematic loop whose gain makes its explicit step unstable commands speeds no arm has:
+/// the run stops naming that, not the singular J_a its next jump would reach.
+#[test]
+fn a_diverging_kinematic_loop_is_named_as_such() {
+    let text = crate::common::scenario_text(
+        "kind = \"kinematic\"\nstiffness_x = 1e9\nstiffness_xi = 1.0",
+        "[[schedule]]\nt = 0.05\ndx = [0.1]",
+    );
+    let sc = osmc_sim::Scenario::from_str_in(&text, "k.toml", std::path::Path::new("."))
+        .expect("scenario");
+    let res = osmc_sim::run_scenario(&sc, &osmc_sim::RunOptions::default()).expect("run");
+    let reason = res.failure.expect("the run fails").to_string();
+    assert!(reason.contains("kinematic loop diverged"), "{reason}");
+    assert!(!reason.contains("singular"), "{reason}");
+    // The same loop with a stable gain runs to the end.
+    let stable = text.replace("stiffness_x = 1e9", "stiffness_x = 10.0");
+    let sc = osmc_sim::Scenario::from_str_in(&stable, "k.toml", std::path::Path::new("."))
+        .expect("scenario");
+    let res = osmc_sim::run_scenario(&sc, &osmc_sim::RunOptions::default()).expect("run");
+    assert!(res.failure.is_none(), "{:?}", res.failure);
+}

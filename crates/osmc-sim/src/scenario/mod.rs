@@ -63,11 +63,20 @@ impl Scenario {
     /// Parses scenario text; `file` names it in errors, `base_dir` anchors relative paths.
     pub fn from_str_in(text: &str, file: &str, base_dir: &Path) -> SimResult<Self> {
         let spec: ScenarioFile = toml::from_str(text).map_err(|e| {
-            let field = e
-                .span()
-                .map(|s| field_at(text, s.start))
-                .unwrap_or_else(|| "(document)".to_string());
-            SimError::bad(file, &field, e.message().trim())
+            let message = e.message().trim();
+            // A missing key's span is the table that lacks it: name the key in that table.
+            let missing = message
+                .strip_prefix("missing field `")
+                .and_then(|m| m.split('`').next());
+            let field = match (e.span(), missing) {
+                (Some(s), Some(key)) => match table_at(text, s.start) {
+                    Some(t) => format!("{t}.{key}"),
+                    None => key.to_string(),
+                },
+                (Some(s), None) => field_at(text, s.start),
+                (None, _) => "(document)".to_string(),
+            };
+            SimError::bad(file, &field, message)
         })?;
         let sc = Scenario {
             file: file.to_string(),
@@ -336,7 +345,9 @@ fn field_at(text: &str, pos: usize) -> String {
         .map(|i| pos + i)
         .unwrap_or(text.len());
     let line = text[line_start..line_end].trim();
-    let key = if line.starts_with('[') {
+    // A header names a table, a comment nothing (the span of the whole document starts
+    // on its first line, often a comment).
+    let key = if line.starts_with('[') || line.starts_with('#') {
         None
     } else {
         line.split('=')
@@ -360,6 +371,22 @@ fn field_at(text: &str, pos: usize) -> String {
         (None, Some(k)) if !k.is_empty() => k,
         _ => "(document)".to_string(),
     }
+}
+
+/// The table at `pos` (its header is on that line or the last one before it), `None` at
+/// the top level.
+fn table_at(text: &str, pos: usize) -> Option<String> {
+    let pos = pos.min(text.len());
+    let line_end = text[pos..]
+        .find('\n')
+        .map(|i| pos + i)
+        .unwrap_or(text.len());
+    text[..line_end]
+        .lines()
+        .rev()
+        .map(str::trim)
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string())
 }
 
 /// Characters a scenario name may hold: it names the default log `<name>.mcap` in the
@@ -411,6 +438,19 @@ q0 = [0.1, 0.2, 0.3]
 
     fn parse(text: &str) -> SimResult<Scenario> {
         Scenario::from_str_in(text, "test.toml", Path::new("."))
+    }
+
+    #[test]
+    fn a_missing_key_is_named_in_its_table() {
+        let no_name = format!(
+            "# a comment line first\n{}",
+            MINIMAL.replace("name = \"t\"\n", "")
+        );
+        let e = parse(&no_name).expect_err("no name").to_string();
+        assert!(e.contains("name: missing field `name`"), "{e}");
+        let no_kind = MINIMAL.replace("kind = \"augmented_impedance\"\n", "");
+        let e = parse(&no_kind).expect_err("no kind").to_string();
+        assert!(e.contains("controller.kind: missing field `kind`"), "{e}");
     }
 
     #[test]
