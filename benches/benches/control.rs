@@ -87,7 +87,7 @@ fn controllers(c: &mut Criterion) {
     });
 
     // The same two steps with the network in f32 (its weights as trained) inside the f64
-    // robot math: `Coordinates::in_f32` (all f32) and `in_mixed` (φ in f64), what
+    // robot math: `Coordinates::with_precision`: `Precision::F32` (all f32) and `Precision::Mixed` (φ in f64), what
     // `coordinates.precision = "f32"` / `"mixed"` select.
     for (suffix, coords) in [
         (

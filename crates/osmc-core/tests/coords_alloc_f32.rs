@@ -71,7 +71,7 @@ fn f32_evaluations_allocate_nothing_after_the_workspace_exists() {
     }
 }
 
-/// The f32 network inside the f64 pipeline (`Coordinates::in_f32`) rounds in and widens out
+/// The f32 network inside the f64 pipeline (`Precision::F32`) rounds in and widens out
 /// without allocating, and agrees with the f64 evaluation to the f32 network's accuracy.
 #[test]
 fn widened_f32_coordinates_allocate_nothing_and_agree_with_f64() {

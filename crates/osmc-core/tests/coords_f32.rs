@@ -475,7 +475,7 @@ const MIXED_PHI_TOL: f64 = 1e-12;
 
 #[test]
 fn the_mixed_mode_computes_phi_in_f64_and_the_derivatives_in_f32() {
-    // `Coordinates::in_mixed` on every shipped model: φ from the f64 value column of the f32
+    // `Precision::Mixed` on every shipped model: φ from the f64 value column of the f32
     // sweep agrees with the f64 network to f64 rounding; N and Ṅ(q, q̇) agree to the f32
     // tolerance and are not bit-equal to f64 (they are really computed in f32); the pure
     // f32 mode's φ is not at f64 accuracy.
