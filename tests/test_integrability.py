@@ -77,7 +77,7 @@ def gantry_urdf() -> str:
     for k, ax in enumerate(axes):
         links.append(
             f'<link name="l{k}"><inertial><origin xyz="0.1 0.05 0" rpy="0.3 0.2 0.1"/><mass value="{1.0 + k}"/>'
-            f'<inertia ixx="0.1" ixy="0.01" ixz="0" iyy="0.2" iyz="0.02" izz="0.3"/></inertial></link>'
+            f'<inertia ixx="0.2" ixy="0.01" ixz="0" iyy="0.25" iyz="0.02" izz="0.3"/></inertial></link>'
         )
         joints.append(
             f'<joint name="j{k}" type="prismatic"><parent link="{parent}"/><child link="l{k}"/>'

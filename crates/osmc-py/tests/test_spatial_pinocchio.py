@@ -86,10 +86,15 @@ def random_urdf(rng, n: int) -> str:
         return f'<origin xyz="{xyz}" rpy="{rpy}"/>'
 
     def inertial():
-        a = rng.uniform(-0.3, 0.3, (3, 3))
-        i = a @ a.T + 0.01 * np.eye(3)
+        # A physical body: a random box's principal moments (they obey the triangle
+        # inequality the URDF readers check), in a random orientation.
+        mass = rng.uniform(0.2, 3)
+        d = rng.uniform(0.05, 0.6, 3) ** 2
+        principal = mass / 12 * np.array([d[1] + d[2], d[0] + d[2], d[0] + d[1]])
+        rot, _ = np.linalg.qr(rng.standard_normal((3, 3)))
+        i = rot @ np.diag(principal) @ rot.T
         return (
-            f"<inertial>{origin()}<mass value=\"{rng.uniform(0.2, 3):.6f}\"/>"
+            f"<inertial>{origin()}<mass value=\"{mass:.6f}\"/>"
             f'<inertia ixx="{i[0, 0]:.8f}" ixy="{i[0, 1]:.8f}" ixz="{i[0, 2]:.8f}" '
             f'iyy="{i[1, 1]:.8f}" iyz="{i[1, 2]:.8f}" izz="{i[2, 2]:.8f}"/></inertial>'
         )
