@@ -14,7 +14,7 @@
 //! Refused with an [`OsmcError::Urdf`](crate::OsmcError::Urdf) naming the element: a root
 //! element other than `<robot>`, `floating` or `planar` joints on the path, `<mimic>`
 //! joints, limits with lower > upper, a zero axis, non-finite numbers or numbers beyond
-//! [`MAX_URDF_MAGNITUDE`](crate::urdf::MAX_URDF_MAGNITUDE), a negative mass, an inertia
+//! [`MAX_URDF_MAGNITUDE`](crate::planar::urdf::MAX_URDF_MAGNITUDE), a negative mass, an inertia
 //! that is not positive semi-definite or violates the triangle inequality, no moving joint,
 //! a tip that is not a link, several leaves and no tip given, loops, duplicate names.
 //! A link without `<inertial>` is massless (zero mass and inertia), as in Pinocchio's URDF
