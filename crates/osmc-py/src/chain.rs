@@ -32,6 +32,14 @@ pub struct PyPlanarChain {
 }
 
 impl PyPlanarChain {
+    /// The shared method bodies on this chain and its workspace.
+    fn calls(&self) -> crate::robot_calls::Calls<'_, PlanarChain> {
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+    }
+
     pub(crate) fn wrap(chain: PlanarChain) -> Self {
         let ws = Mutex::new(Workspace::new(&chain));
         PyPlanarChain { chain, ws }
@@ -327,11 +335,7 @@ impl PyPlanarChain {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .mass_matrix(py, q)
+        self.calls().mass_matrix(py, q)
     }
 
     /// Coriolis matrix C(q, q̇), shape (n, n), from the Christoffel symbols of M, so that
@@ -342,11 +346,7 @@ impl PyPlanarChain {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .coriolis_matrix(py, q, qd)
+        self.calls().coriolis_matrix(py, q, qd)
     }
 
     /// Gravity torques g(q) = ∂V/∂q, shape (n,).
@@ -355,11 +355,7 @@ impl PyPlanarChain {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .gravity_torques(py, q)
+        self.calls().gravity_torques(py, q)
     }
 
     /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + g(q), shape (n,) (RNEA).
@@ -370,11 +366,7 @@ impl PyPlanarChain {
         qd: &Bound<'py, PyAny>,
         qdd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .inverse_dynamics(py, q, qd, qdd)
+        self.calls().inverse_dynamics(py, q, qd, qdd)
     }
 
     /// Forward dynamics q̈ = M⁻¹ (τ − C q̇ − g), shape (n,) (thesis eq. 3.17).
@@ -385,29 +377,17 @@ impl PyPlanarChain {
         qd: &Bound<'py, PyAny>,
         tau: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .forward_dynamics(py, q, qd, tau)
+        self.calls().forward_dynamics(py, q, qd, tau)
     }
 
     /// Kinetic energy T = ½ q̇ᵀ M(q) q̇ in J (computed from the link velocities).
     fn kinetic_energy(&self, q: &Bound<'_, PyAny>, qd: &Bound<'_, PyAny>) -> PyResult<f64> {
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .kinetic_energy(q, qd)
+        self.calls().kinetic_energy(q, qd)
     }
 
     /// Potential energy V(q) = Σ m_k g y_{c,k} in J (zero at the base height).
     fn potential_energy(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .potential_energy(q)
+        self.calls().potential_energy(q)
     }
 
     /// Task Jacobians of K configurations Q (K, n), shape (K, m, n). Runs in parallel
@@ -426,11 +406,7 @@ impl PyPlanarChain {
         task: &str,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let t = Task::parse(task).py_err()?;
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .jacobians(py, Q, &t)
+        self.calls().jacobians(py, Q, &t)
     }
 
     /// Mass matrices of K configurations Q (K, n), shape (K, n, n); parallel, GIL released.
@@ -440,11 +416,7 @@ impl PyPlanarChain {
         py: Python<'py>,
         Q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .mass_matrices(py, Q, false)
+        self.calls().mass_matrices(py, Q, false)
     }
 
     /// Inverse mass matrices M⁻¹ of K configurations Q (K, n), shape (K, n, n), by Cholesky;
@@ -455,11 +427,7 @@ impl PyPlanarChain {
         py: Python<'py>,
         Q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .mass_matrices(py, Q, true)
+        self.calls().mass_matrices(py, Q, true)
     }
 
     /// σ_min of the task Jacobian for K configurations Q (K, n), shape (K,); see
@@ -514,10 +482,7 @@ impl PyPlanarChain {
         max_draws: Option<i64>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let t = Task::parse(task).py_err()?;
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .sample_configurations(py, count, &t, threshold, bounds, region, seed, max_draws)
+        self.calls()
+            .sample_configurations(py, count, &t, threshold, bounds, region, seed, max_draws)
     }
 }

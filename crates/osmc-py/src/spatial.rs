@@ -33,6 +33,14 @@ pub struct PySpatialChain {
 }
 
 impl PySpatialChain {
+    /// The shared method bodies on this chain and its workspace.
+    fn calls(&self) -> crate::robot_calls::Calls<'_, SpatialChain> {
+        crate::robot_calls::Calls {
+            robot: &self.chain,
+            ws: &self.ws,
+        }
+    }
+
     fn ws(&self) -> MutexGuard<'_, SpatialWorkspace> {
         self.ws.lock().unwrap_or_else(|p| p.into_inner())
     }
@@ -175,11 +183,7 @@ impl PySpatialChain {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .mass_matrix(py, q)
+        self.calls().mass_matrix(py, q)
     }
 
     /// Coriolis matrix C(q, q̇) with Ṁ = C + Cᵀ, shape (n, n).
@@ -189,11 +193,7 @@ impl PySpatialChain {
         q: &Bound<'py, PyAny>,
         qd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .coriolis_matrix(py, q, qd)
+        self.calls().coriolis_matrix(py, q, qd)
     }
 
     /// Gravity torques g(q), shape (n,).
@@ -202,11 +202,7 @@ impl PySpatialChain {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .gravity_torques(py, q)
+        self.calls().gravity_torques(py, q)
     }
 
     /// Inverse dynamics τ = M q̈ + C q̇ + g (recursive Newton–Euler), shape (n,).
@@ -217,11 +213,7 @@ impl PySpatialChain {
         qd: &Bound<'py, PyAny>,
         qdd: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .inverse_dynamics(py, q, qd, qdd)
+        self.calls().inverse_dynamics(py, q, qd, qdd)
     }
 
     /// Forward dynamics q̈ = M⁻¹ (τ − C q̇ − g), shape (n,).
@@ -232,29 +224,17 @@ impl PySpatialChain {
         qd: &Bound<'py, PyAny>,
         tau: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .forward_dynamics(py, q, qd, tau)
+        self.calls().forward_dynamics(py, q, qd, tau)
     }
 
     /// Kinetic energy T = ½ q̇ᵀ M q̇ in J (from the body velocities).
     fn kinetic_energy(&self, q: &Bound<'_, PyAny>, qd: &Bound<'_, PyAny>) -> PyResult<f64> {
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .kinetic_energy(q, qd)
+        self.calls().kinetic_energy(q, qd)
     }
 
     /// Potential energy V(q) = −Σ mᵢ g₀ · cᵢ in J.
     fn potential_energy(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .potential_energy(q)
+        self.calls().potential_energy(q)
     }
 
     /// Task Jacobians of K configurations Q (K, n), shape (K, m, n); parallel, GIL released.
@@ -267,11 +247,7 @@ impl PySpatialChain {
         task: &str,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let t = Task::parse(task).py_err()?;
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .jacobians(py, Q, &t)
+        self.calls().jacobians(py, Q, &t)
     }
 
     /// Mass matrices of K configurations, shape (K, n, n); parallel, GIL released.
@@ -281,11 +257,7 @@ impl PySpatialChain {
         py: Python<'py>,
         Q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .mass_matrices(py, Q, false)
+        self.calls().mass_matrices(py, Q, false)
     }
 
     /// Inverse mass matrices of K configurations, shape (K, n, n); parallel, GIL released.
@@ -295,11 +267,7 @@ impl PySpatialChain {
         py: Python<'py>,
         Q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .mass_matrices(py, Q, true)
+        self.calls().mass_matrices(py, Q, true)
     }
 
     /// ``count`` configurations (count, n) whose task Jacobian has σ_min ≥ ``threshold``
@@ -320,10 +288,7 @@ impl PySpatialChain {
         max_draws: Option<i64>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let t = Task::parse(task).py_err()?;
-        crate::robot_calls::Calls {
-            robot: &self.chain,
-            ws: &self.ws,
-        }
-        .sample_configurations(py, count, &t, threshold, bounds, region, seed, max_draws)
+        self.calls()
+            .sample_configurations(py, count, &t, threshold, bounds, region, seed, max_draws)
     }
 }
