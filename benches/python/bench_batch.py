@@ -21,6 +21,7 @@ import tempfile
 import time
 
 import numpy as np
+from release_wheel import require_release_wheel
 
 import osmc
 
@@ -51,6 +52,7 @@ def planar_urdf(lengths, masses) -> str:
 
 
 def main() -> None:
+    require_release_wheel()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=10_000)
     ap.add_argument("--dof", type=int, default=3)

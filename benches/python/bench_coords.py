@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from release_wheel import require_release_wheel
 from safetensors.numpy import load_file
 
 import osmc
@@ -61,6 +62,7 @@ def numpy_jacobian(dtype):
 
 
 def main() -> None:
+    require_release_wheel()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--calls", type=int, default=5000)
     ap.add_argument("--repeats", type=int, default=5)

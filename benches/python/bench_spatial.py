@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from release_wheel import require_release_wheel
 
 import osmc
 
@@ -50,6 +51,7 @@ def pinocchio_model(path: Path, tip: str):
 
 
 def main() -> None:
+    require_release_wheel()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--calls", type=int, default=20000)
     ap.add_argument("--repeats", type=int, default=5)

@@ -27,6 +27,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from release_wheel import require_release_wheel
 
 import osmc
 
@@ -40,6 +41,7 @@ def with_start(text: str, q0: np.ndarray) -> str:
 
 
 def main() -> int:
+    require_release_wheel()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", default=str(ROOT / "scenarios" / "b_interleaved_3dof_zeta07.toml"))
     ap.add_argument("--samples", type=int, default=1000)

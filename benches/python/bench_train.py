@@ -41,6 +41,7 @@ if WAIT_POLICY != "default":
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
+from release_wheel import require_release_wheel  # noqa: E402
 
 import osmc  # noqa: E402
 
@@ -129,6 +130,7 @@ def best_rate(step, steps: int, repeats: int) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
+    require_release_wheel()
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--steps", type=int, default=50)

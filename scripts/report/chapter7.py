@@ -81,7 +81,7 @@ def section_domain_decoupling(rep: Report, models_dir: Path, fast: bool) -> None
     if not model.is_file():
         s.missing("OSMC vs projector across the domain", "comparable", f"{model} missing")
         return
-    trials = 2 if fast else 12
+    trials = 1 if fast else 12
     with tempfile.TemporaryDirectory() as tmp:
         js = Path(tmp) / "decoupling.json"
         cmd = [sys.executable, str(ROOT / "scripts" / "decoupling.py"), str(model), "--trials", str(trials), "--seed", "7", "--json", str(js)]

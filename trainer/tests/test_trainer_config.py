@@ -1,13 +1,13 @@
 """Config: typed TOML + overrides; unknown keys and wrong types refused naming the key."""
 
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from osmc_trainer.config import ConfigError, TrainConfig, parse_override
+
+from conftest import run_cli
 
 GOOD = """
 name = "tiny"
@@ -95,17 +95,12 @@ def test_bounds_broadcast_and_checked():
         TrainConfig(q_min=[-1.0], q_max=[1.0, 2.0]).bounds(3)
 
 
-def _cli(*args):
-    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1] / "src"))
-    return subprocess.run([sys.executable, "-m", "osmc_trainer", *args], capture_output=True, text=True, env=env)
-
-
 def test_cli_bad_config_exit_code_2_names_key(tmp_path):
     p = _write(tmp_path, GOOD + "hiddne = [3]\n")
-    res = _cli("train", str(p), "--out", str(tmp_path / "o"))
+    res = run_cli("train", str(p), "--out", str(tmp_path / "o"))
     assert res.returncode == 2
     assert "hiddne" in res.stderr
-    res = _cli("train", str(_write(tmp_path, GOOD)), "--set", "epochs=abc", "--out", str(tmp_path / "o"))
+    res = run_cli("train", str(_write(tmp_path, GOOD)), "--set", "epochs=abc", "--out", str(tmp_path / "o"))
     assert res.returncode == 2
     assert "'epochs'" in res.stderr
 

@@ -20,6 +20,8 @@ import pytest
 
 from osmc_trainer.config import ConfigError, TrainConfig
 
+from conftest import run_cli
+
 ROOT = Path(__file__).resolve().parents[2]
 MANIFEST = "manifest.json"  # outdir.MANIFEST, the mark of a training output
 M1 = ROOT / "trainer" / "configs" / "m1_2dof_x_identity.toml"
@@ -46,12 +48,6 @@ def _env(umask: int | None = None) -> dict:
     return dict(os.environ, PYTHONPATH=str(ROOT / "trainer" / "src"))
 
 
-def _cli(*args, umask: int | None = None, **kw):
-    pre = (lambda: os.umask(umask)) if umask is not None else None
-    return subprocess.run([sys.executable, "-m", "osmc_trainer", *map(str, args)], capture_output=True, text=True,
-                          env=_env(), cwd=ROOT, preexec_fn=pre, **kw)
-
-
 def _config(d: Path, epochs: int = 1, name: str = "c.toml") -> Path:
     d.mkdir(parents=True, exist_ok=True)
     p = d / name
@@ -70,7 +66,7 @@ def test_out_holding_other_files_is_refused_and_left_alone(tmp_path):
     u = tmp_path / "u"
     u.mkdir()
     (u / "precious.txt").write_text("keep\n")
-    res = _cli("train", M1, *TINY, "--no-eval", "--out", u)
+    res = run_cli("train", M1, *TINY, "--no-eval", "--out", u)
     assert res.returncode == 2, res.stderr
     assert str(u) in res.stderr and "precious.txt" in res.stderr and "--force" in res.stderr
     assert (u / "precious.txt").read_text() == "keep\n"
@@ -81,7 +77,7 @@ def test_force_replaces_a_folder_that_is_not_an_output(tmp_path):
     u = tmp_path / "u"
     u.mkdir()
     (u / "precious.txt").write_text("keep\n")
-    res = _cli("train", _config(tmp_path / "cfg"), "--no-eval", "--quiet", "--force", "--out", u)
+    res = run_cli("train", _config(tmp_path / "cfg"), "--no-eval", "--quiet", "--force", "--out", u)
     assert res.returncode == 0, res.stderr
     assert not (u / "precious.txt").exists()
     manifest = json.loads((u / MANIFEST).read_text())
@@ -102,7 +98,7 @@ def test_out_never_replaces_an_input_even_with_force(tmp_path, where):
     else:
         out = cfgdir if where == "config_dir" else tmp_path
     before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
-    res = _cli("train", cfg, "--no-eval", "--quiet", "--force", "--out", out)
+    res = run_cli("train", cfg, "--no-eval", "--quiet", "--force", "--out", out)
     assert res.returncode == 2, res.stderr
     assert "an input of this run" in res.stderr and str(out) in res.stderr
     assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before
@@ -112,7 +108,7 @@ def test_out_never_replaces_an_input_even_with_force(tmp_path, where):
 def test_a_config_name_must_be_a_plain_name(tmp_path, name):
     with pytest.raises(ConfigError, match="'name' must be a plain name"):
         TrainConfig.load(_config(tmp_path), [f"name={json.dumps(name)}"])
-    res = _cli("train", _config(tmp_path), "--set", f"name={json.dumps(name)}", "--quiet")  # no --out: out/<name>
+    res = run_cli("train", _config(tmp_path), "--set", f"name={json.dumps(name)}", "--quiet")  # no --out: out/<name>
     assert res.returncode == 2 and "'name'" in res.stderr, res.stderr
 
 
@@ -150,7 +146,7 @@ def test_an_incomplete_folder_that_is_not_ours_is_refused(tmp_path):
     inc = tmp_path / "o.incomplete"
     inc.mkdir()
     (inc / "thesis.tex").write_text("mine")
-    res = _cli("train", _config(tmp_path / "cfg"), "--no-eval", "--quiet", "--out", tmp_path / "o")
+    res = run_cli("train", _config(tmp_path / "cfg"), "--no-eval", "--quiet", "--out", tmp_path / "o")
     assert res.returncode == 2, res.stderr
     assert "o.incomplete" in res.stderr and "thesis.tex" in res.stderr
     assert (inc / "thesis.tex").read_text() == "mine"
@@ -159,7 +155,7 @@ def test_an_incomplete_folder_that_is_not_ours_is_refused(tmp_path):
 def test_a_previous_output_is_replaced_whole_and_modes_follow_the_umask(tmp_path):
     cfg = _config(tmp_path / "cfg")
     out = tmp_path / "o"
-    res = _cli("train", cfg, "--quiet", "--out", out, umask=0o027)
+    res = run_cli("train", cfg, "--quiet", "--out", out, umask=0o027)
     assert res.returncode == 0, res.stderr
     assert "n_source" not in res.stdout and not [ln for ln in res.stdout.splitlines() if ln.startswith("{")], res.stdout
     assert {"evaluation.json", "angles.png", "isolines.png"} <= {p.name for p in out.iterdir()}
@@ -167,7 +163,7 @@ def test_a_previous_output_is_replaced_whole_and_modes_follow_the_umask(tmp_path
     for p in out.iterdir():
         assert p.stat().st_mode & 0o777 == 0o640, (p.name, oct(p.stat().st_mode))
     # the second run (no evaluation) replaces the first one's folder: its evaluation is gone
-    res = _cli("train", cfg, "--quiet", "--no-eval", "--out", out, umask=0o002)
+    res = run_cli("train", cfg, "--quiet", "--no-eval", "--out", out, umask=0o002)
     assert res.returncode == 0, res.stderr
     assert not (out / "evaluation.json").exists()
     for p in out.iterdir():
@@ -182,7 +178,7 @@ def test_a_previous_output_is_replaced_whole_and_modes_follow_the_umask(tmp_path
 def f64_model(tmp_path_factory):
     """A trained output with float64 weights and an evaluation on 50 samples."""
     d = tmp_path_factory.mktemp("f64")
-    res = _cli("train", _config(d / "cfg"), "--set", "export_dtype=float64", "--quiet", "--out", d / "m")
+    res = run_cli("train", _config(d / "cfg"), "--set", "export_dtype=float64", "--quiet", "--out", d / "m")
     assert res.returncode == 0, res.stderr
     return d / "m"
 
@@ -191,7 +187,7 @@ def test_evaluate_only_reads_the_model(f64_model, tmp_path):
     m = tmp_path / "m"
     shutil.copytree(f64_model, m)
     before = _digest(m)
-    res = _cli("evaluate", m, "--samples", 30)
+    res = run_cli("evaluate", m, "--samples", 30)
     assert res.returncode == 0, res.stderr
     assert "median" in res.stdout
     assert _digest(m) == before  # the f64 model, its evaluation and figures: byte for byte as they were
@@ -204,19 +200,19 @@ def test_evaluate_out_never_replaces_a_larger_evaluation_without_force(f64_model
     ev = m / "evaluation.json"
     assert json.loads(ev.read_text())["samples"] == 50
     old = ev.read_text()
-    res = _cli("evaluate", m, "--samples", 20, "--out", ev)
+    res = run_cli("evaluate", m, "--samples", 20, "--out", ev)
     assert res.returncode == 2, res.stderr
     assert "50 samples" in res.stderr and str(ev) in res.stderr
     assert ev.read_text() == old
-    res = _cli("evaluate", m, "--samples", 20, "--out", ev, "--force", umask=0o027)
+    res = run_cli("evaluate", m, "--samples", 20, "--out", ev, "--force", umask=0o027)
     assert res.returncode == 0, res.stderr
     assert json.loads(ev.read_text())["samples"] == 20
     assert ev.stat().st_mode & 0o777 == 0o640 and (m / "angles.png").stat().st_mode & 0o777 == 0o640
     assert (m / "model.safetensors").read_bytes() == model_bytes
     assert not [p for p in m.iterdir() if p.name.startswith(".")]  # no temporary left behind
     # more samples than before: no --force needed; another name: its own figures beside it
-    assert _cli("evaluate", m, "--samples", 25, "--out", ev, "--no-figures").returncode == 0
-    res = _cli("evaluate", m, "--samples", 20, "--out", tmp_path / "quick.json")
+    assert run_cli("evaluate", m, "--samples", 25, "--out", ev, "--no-figures").returncode == 0
+    res = run_cli("evaluate", m, "--samples", 20, "--out", tmp_path / "quick.json")
     assert res.returncode == 0, res.stderr
     assert (tmp_path / "quick.angles.png").exists() and (tmp_path / "quick.isolines.png").exists()
 
@@ -225,11 +221,11 @@ def test_evaluate_out_refuses_the_model_itself_and_foreign_files(f64_model, tmp_
     m = tmp_path / "m"
     shutil.copytree(f64_model, m)
     before = _digest(m)
-    res = _cli("evaluate", m, "--samples", 20, "--out", m / "model.safetensors", "--force")
+    res = run_cli("evaluate", m, "--samples", 20, "--out", m / "model.safetensors", "--force")
     assert res.returncode == 2 and "input" in res.stderr, res.stderr
     notes = tmp_path / "notes.json"
     notes.write_text('{"mine": 1}')
-    res = _cli("evaluate", m, "--samples", 20, "--out", notes, "--no-figures")
+    res = run_cli("evaluate", m, "--samples", 20, "--out", notes, "--no-figures")
     assert res.returncode == 2 and "not an evaluation" in res.stderr, res.stderr
     assert notes.read_text() == '{"mine": 1}' and _digest(m) == before
 
@@ -239,7 +235,7 @@ def test_evaluate_refuses_a_sample_count_that_is_not_positive(tmp_path, samples)
     m = tmp_path / "m1"
     shutil.copytree(ROOT / "models" / "m1_2dof_x_identity", m)  # a copy: an evaluate that writes must not reach the repo
     before = _digest(m)
-    res = _cli("evaluate", m, "--samples", samples, "--no-figures")
+    res = run_cli("evaluate", m, "--samples", samples, "--no-figures")
     assert res.returncode == 2, res.stderr
     assert "--samples" in res.stderr
     assert _digest(m) == before
@@ -334,7 +330,7 @@ def test_a_list_element_of_the_wrong_type_is_named(tmp_path):
 def test_a_malformed_set_value_is_refused_for_a_key_that_is_not_a_string(tmp_path, override, key):
     with pytest.raises(ConfigError, match=f"not a valid TOML value for key '{key}'"):
         TrainConfig.load(_config(tmp_path), [override])
-    res = _cli("train", _config(tmp_path), "--set", override, "--quiet", "--out", tmp_path / "o")
+    res = run_cli("train", _config(tmp_path), "--set", override, "--quiet", "--out", tmp_path / "o")
     assert res.returncode == 2 and f"'{key}'" in res.stderr and "Traceback" not in res.stderr, res.stderr
 
 

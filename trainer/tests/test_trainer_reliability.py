@@ -17,6 +17,8 @@ import pytest
 
 from osmc_trainer.config import ConfigError, TrainConfig
 
+from conftest import run_cli
+
 ROOT = Path(__file__).resolve().parents[2]
 
 CONFIG = """
@@ -37,11 +39,6 @@ compile = "off"
 """
 
 
-def _cli(*args, **kw):
-    env = dict(os.environ, PYTHONPATH=str(ROOT / "trainer" / "src"))
-    return subprocess.run([sys.executable, "-m", "osmc_trainer", *args], capture_output=True, text=True, env=env, cwd=ROOT, **kw)
-
-
 def _config(tmp_path: Path, epochs: int = 2) -> Path:
     p = tmp_path / "c.toml"
     p.write_text(CONFIG.format(epochs=epochs))
@@ -57,7 +54,7 @@ def test_lr_final_above_lr_is_refused(tmp_path):
 def test_out_pointing_at_a_file_exits_2(tmp_path):
     f = tmp_path / "afile"
     f.write_text("keep me")
-    res = _cli("train", str(_config(tmp_path)), "--out", str(f), "--quiet")
+    res = run_cli("train", str(_config(tmp_path)), "--out", str(f), "--quiet")
     assert res.returncode == 2, res.stderr
     assert "is not a directory" in res.stderr
     assert f.read_text() == "keep me"
@@ -66,7 +63,7 @@ def test_out_pointing_at_a_file_exits_2(tmp_path):
 def test_non_utf8_config_exits_2(tmp_path):
     p = tmp_path / "latin1.toml"
     p.write_bytes(CONFIG.format(epochs=1).encode() + b'# caf\xe9\n')
-    res = _cli("train", str(p), "--out", str(tmp_path / "o"), "--quiet")
+    res = run_cli("train", str(p), "--out", str(tmp_path / "o"), "--quiet")
     assert res.returncode == 2, res.stderr
     assert "not UTF-8" in res.stderr
 
@@ -83,7 +80,7 @@ def test_evaluate_on_a_nan_model_exits_2(tmp_path):
     tensors["layers.0.weight"][0, 0] = np.nan
     bad = tmp_path / "model.safetensors"
     save_file(tensors, str(bad), metadata=meta)
-    res = _cli("evaluate", str(bad), "--no-figures")
+    res = run_cli("evaluate", str(bad), "--no-figures")
     assert res.returncode == 2, res.stderr
     assert "layers.0.weight" in res.stderr and "not finite" in res.stderr
     assert not (tmp_path / "evaluation.json").exists()
@@ -94,7 +91,7 @@ def test_a_completed_run_replaces_the_old_folder_whole(tmp_path):
     out.mkdir()
     (out / "evaluation.json").write_text("from an older run")  # a previous output, with its manifest
     (out / "manifest.json").write_text('{"written_by": "osmc_trainer train", "files": ["evaluation.json"]}')
-    res = _cli("train", str(_config(tmp_path)), "--out", str(out), "--quiet", "--no-eval")
+    res = run_cli("train", str(_config(tmp_path)), "--out", str(out), "--quiet", "--no-eval")
     assert res.returncode == 0, res.stderr
     assert not (out / "evaluation.json").exists()
     assert {"config.toml", "log.csv", "model.safetensors"} <= {p.name for p in out.iterdir()}
@@ -141,7 +138,7 @@ def test_a_urdf_nested_20000_deep_exits_2_not_a_segfault(tmp_path):
     deep.write_text('<robot name="r">' + "<a>" * 20000 + "</a>" * 20000 + "</robot>")
     p = tmp_path / "c.toml"
     p.write_text(CONFIG.format(epochs=1).replace("models/urdf/planar3.urdf", str(deep)))
-    res = _cli("train", str(p), "--out", str(tmp_path / "o"), "--quiet")
+    res = run_cli("train", str(p), "--out", str(tmp_path / "o"), "--quiet")
     assert res.returncode == 2, res.stderr
     assert "nested more than" in res.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.toml", "deep.urdf"]  # nothing half-written

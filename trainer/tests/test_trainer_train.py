@@ -254,10 +254,10 @@ def test_freed_step_memory_is_kept_not_refaulted():
         out = subprocess.run([sys.executable, "-c", STEP_FAULTS, mode], env=env, capture_output=True, text=True, check=True)
         return float(out.stdout.split()[-1])
 
-    kept, default = faults("keep"), faults("default")
     # Kept: 0-26 faults per step over repeated runs (pages Python's own allocator or the libraries map
-    # and unmap), against 570-840 with glibc's defaults.
-    assert kept < 100, f"{kept} minor page faults per step with keep_freed_memory() (glibc's defaults: {default})"
+    # and unmap), against 570-840 with glibc's defaults (`faults("default")`, run only on failure).
+    kept = faults("keep")
+    assert kept < 100, f"{kept} minor page faults per step with keep_freed_memory() (glibc's defaults: {faults('default')})"
 
 
 def test_results_do_not_depend_on_the_speed_settings():

@@ -50,6 +50,9 @@ fn _osmc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add_function(wrap_pyfunction!(sim::simulate_many, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // Whether this build checks its debug assertions (the `test` profile, which the test suite
+    // installs to share its compiled dependencies): slower, so the benches refuse to time it.
+    m.add("DEBUG_ASSERTIONS", cfg!(debug_assertions))?;
     m.add("LOG_FIELDS", osmc_sim::fields::FIELDS.to_vec())?;
     Ok(())
 }

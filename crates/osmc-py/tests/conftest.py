@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import sys
 from pathlib import Path
 
@@ -9,6 +10,11 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
+
+# The tests interrupt child processes with SIGINT as Ctrl-C would. A shell that started this suite in
+# the background set SIGINT to ignored, which every child would inherit (and rightly keep, as
+# `nohup` users expect); a Python handler instead is reset to the default in each child.
+signal.signal(signal.SIGINT, signal.default_int_handler)
 
 import osmc  # noqa: E402
 

@@ -38,6 +38,21 @@ fn start_long_run(tag: &str, ignore_hup: bool) -> (std::process::Child, PathBuf)
     } else {
         Command::new(env!("CARGO_BIN_EXE_osmc"))
     };
+    // The test sends SIGINT as Ctrl-C would; a shell that started the suite in the background
+    // set it to ignored, which the run would inherit and keep (as under `nohup`). The child
+    // gets the default disposition back, between fork and exec.
+    #[cfg(unix)]
+    {
+        use std::os::unix::process::CommandExt;
+        // SAFETY: signal(2) is async-signal-safe, as code between fork and exec must be.
+        #[allow(unsafe_code)]
+        unsafe {
+            cmd.pre_exec(|| {
+                libc::signal(libc::SIGINT, libc::SIG_DFL);
+                Ok(())
+            });
+        }
+    }
     let child = cmd
         .args(args)
         .current_dir(&dir)
@@ -69,10 +84,12 @@ fn send(child: &std::process::Child, signal: &str) {
     assert!(killed.success());
 }
 
-/// Waits for the end of `child` (at most 30 s): its exit code and stderr.
+/// Waits for the end of `child` (at most 120 s, a guard against a hang: finishing the log
+/// syncs it to disk, which on a machine busy writing other files has taken over 30 s): its
+/// exit code and stderr.
 #[cfg(unix)]
 fn wait_for(mut child: std::process::Child, what: &str) -> (Option<i32>, String) {
-    let deadline = Instant::now() + Duration::from_secs(30);
+    let deadline = Instant::now() + Duration::from_secs(120);
     let status = loop {
         if let Some(s) = child.try_wait().expect("wait") {
             break s;

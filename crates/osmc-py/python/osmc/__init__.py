@@ -14,6 +14,7 @@ Example:
 
 from osmc._osmc import (
     COUPLING_MIN_TRAVEL_RAD,
+    DEBUG_ASSERTIONS,
     LOG_FIELDS,
     AugmentedImpedance,
     AugmentedResolver,
@@ -63,6 +64,7 @@ __all__ = [
     "SpatialChain",
     "TaskImpedance",
     "COUPLING_MIN_TRAVEL_RAD",
+    "DEBUG_ASSERTIONS",
     "LOG_FIELDS",
     "__version__",
     "controller_parameters",

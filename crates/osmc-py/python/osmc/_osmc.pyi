@@ -29,6 +29,7 @@ __all__ = [
     "OsmcValueError",
     "PlanarChain",
     "COUPLING_MIN_TRAVEL_RAD",
+    "DEBUG_ASSERTIONS",
     "LOG_FIELDS",
     "__version__",
     "controller_parameters",
@@ -43,6 +44,8 @@ __all__ = [
 ]
 
 __version__: str
+#: True for a wheel built with debug assertions (``OSMC_WHEEL_PROFILE=test``), which no bench should time.
+DEBUG_ASSERTIONS: bool
 LOG_FIELDS: list[str]
 #: Joint travel (rad) a ξ-only phase must exceed to count in ``coupling_per_rad``.
 COUPLING_MIN_TRAVEL_RAD: float
