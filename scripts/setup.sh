@@ -69,7 +69,7 @@ fi
 log "building the osmc wheel (maturin, $PROFILE profile)"
 WHEELS="$ROOT/target/wheels-$PROFILE"
 rm -rf "$WHEELS"
-"$VENV/bin/maturin" build --profile "$PROFILE" --quiet -m "$ROOT/crates/osmc-py/Cargo.toml" -o "$WHEELS" >&2
+"$VENV/bin/maturin" build --profile "$PROFILE" --quiet -i "$VPY" -m "$ROOT/crates/osmc-py/Cargo.toml" -o "$WHEELS" >&2
 WHEEL=$(ls "$WHEELS"/osmc-*.whl | head -n 1)
 # The wheel's digest (its contents; maturin writes reproducible archives) names what is installed.
 INSTALLED="$VENV/.osmc-wheel.sha"

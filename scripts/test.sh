@@ -21,18 +21,27 @@ bash scripts/setup.sh --python-deps >"$DEPS_LOG" 2>&1 &
 DEPS=$!
 trap 'kill $DEPS 2>/dev/null || true; rm -f "$DEPS_LOG"' EXIT
 
+# clippy and rustdoc see the bindings' pyo3 with the environment maturin builds it in (below), so
+# neither rebuilds pyo3 after the other: its build scripts rerun when any of these changes. The
+# configuration file is maturin's, there once a wheel was built.
+PYV=$(.venv/bin/python -c 'import sys; print("%d.%d" % sys.version_info[:2])')
+export PYO3_PYTHON="$(pwd)/.venv/bin/python" PYO3_ENVIRONMENT_SIGNATURE="cpython-$PYV-64bit" \
+  PYO3_BUILD_EXTENSION_MODULE=1
+PYO3_CFG=(target/maturin/pyo3-config-*.txt)
+if [ ${#PYO3_CFG[@]} -eq 1 ] && [ -f "${PYO3_CFG[0]}" ]; then
+  export PYO3_CONFIG_FILE="$(pwd)/${PYO3_CFG[0]}"
+fi
+
 step "cargo fmt --check"
 cargo fmt --all --check
 # Warnings are errors (missing docs included, #![warn(missing_docs)] on the library crates).
 step "cargo clippy"
-PYO3_PYTHON="$(pwd)/.venv/bin/python" cargo clippy --workspace --all-targets -- -D warnings
+cargo clippy --workspace --all-targets -- -D warnings
 # Doc comments too: broken intra-doc links and malformed docs fail (own crates only, no deps' docs).
 step "cargo doc"
-PYO3_PYTHON="$(pwd)/.venv/bin/python" RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps
 step "cargo test (build)"
 cargo test --workspace --exclude osmc-py --no-run
-# The tests time signals, subprocesses and file syncs: they run after the installation (gigabytes
-# written to disk) has finished.
 step "Python dependencies"
 if ! wait $DEPS; then
   cat "$DEPS_LOG" >&2
@@ -40,18 +49,41 @@ if ! wait $DEPS; then
   exit 1
 fi
 cat "$DEPS_LOG" >&2
-step "cargo test"
-cargo test --workspace --exclude osmc-py
+step "the wheel"
 OSMC_WHEEL_PROFILE=dev bash scripts/setup.sh --wheel
 # Lint every Python file (ruff.toml: pyflakes, pycodestyle, sorted imports); seconds.
 step "ruff"
 .venv/bin/ruff check .
 export OSMC_WHEEL=$(cat .venv/.osmc-wheel)
-# One pytest run per suite: each suite has its own conftest.py helpers.
-for d in crates/osmc-py/tests trainer/tests tests; do
-  if compgen -G "$d/test_*.py" >/dev/null; then
-    step "pytest $d"
-    .venv/bin/python -m pytest -q --durations=10 "$d"
+
+# The tests in two lanes, one per core: much of each suite waits on subprocesses, signals and
+# single-threaded Python, so two lanes finish in about half the time of one. Each lane's output
+# is printed whole when it ends; one pytest run per suite (each has its own conftest.py helpers).
+LANES=$(mktemp -d)
+trap 'kill $DEPS 2>/dev/null || true; rm -f "$DEPS_LOG"; rm -rf "$LANES"' EXIT
+pytest_suite() {
+  if compgen -G "$1/test_*.py" >/dev/null; then
+    echo "== pytest $1 =="
+    .venv/bin/python -m pytest -q --durations=10 "$1"
   fi
+}
+lane_rust_e2e() { echo "== cargo test =="; cargo test --workspace --exclude osmc-py && pytest_suite tests; }
+lane_python() { pytest_suite crates/osmc-py/tests && pytest_suite trainer/tests; }
+step "tests (two lanes)"
+failed=0
+declare -A PIDS
+for lane in lane_rust_e2e lane_python; do
+  ( start=$SECONDS; if "$lane"; then rc=0; else rc=$?; fi; echo "-- $lane: exit $rc after $((SECONDS - start)) s"; exit $rc ) \
+    >"$LANES/$lane.log" 2>&1 &
+  PIDS[$lane]=$!
 done
+for lane in lane_rust_e2e lane_python; do
+  if ! wait "${PIDS[$lane]}"; then failed=1; fi
+  step "$lane finished"
+  cat "$LANES/$lane.log" >&2
+done
+if [ $failed -ne 0 ]; then
+  echo "a test lane failed (its output is above)" >&2
+  exit 1
+fi
 step "all passed"

@@ -1,7 +1,7 @@
 """The check every Python bench makes first: the installed osmc wheel is the release build.
 
-scripts/test.sh installs a wheel of cargo's `test` profile (debug assertions, no LTO) to reuse the
-dependencies `cargo test` compiled; timing that one would record the wrong numbers.
+scripts/test.sh installs a wheel of cargo's `dev` profile (debug assertions, no LTO) to reuse what
+`cargo test` compiled; timing that one would record the wrong numbers.
 """
 
 import sys

@@ -84,12 +84,10 @@ fn send(child: &std::process::Child, signal: &str) {
     assert!(killed.success());
 }
 
-/// Waits for the end of `child` (at most 120 s, a guard against a hang: finishing the log
-/// syncs it to disk, which on a machine busy writing other files has taken over 30 s): its
-/// exit code and stderr.
+/// Waits for the end of `child` (at most 30 s): its exit code and stderr.
 #[cfg(unix)]
 fn wait_for(mut child: std::process::Child, what: &str) -> (Option<i32>, String) {
-    let deadline = Instant::now() + Duration::from_secs(120);
+    let deadline = Instant::now() + Duration::from_secs(30);
     let status = loop {
         if let Some(s) = child.try_wait().expect("wait") {
             break s;
