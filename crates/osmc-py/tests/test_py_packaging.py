@@ -45,12 +45,14 @@ def test_wheel_installs_into_fresh_venv(tmp_path):
         wheel_path = wheels[-1]
     assert wheel_path.is_file(), wheel_path
     env_dir = tmp_path / "venv"
-    venv.EnvBuilder(with_pip=True, system_site_packages=False).create(env_dir)
+    # No pip of its own (bootstrapping one takes seconds): this environment's pip installs into it.
+    venv.EnvBuilder(with_pip=False, system_site_packages=False).create(env_dir)
     py = env_dir / "bin" / "python"
     # numpy from the already-installed environment's wheels cache is not guaranteed; let pip
     # resolve it (PyPI is reachable), but never reinstall osmc from anywhere but the wheel.
     pip = subprocess.run(
-        [str(py), "-m", "pip", "install", "--quiet", "--disable-pip-version-check", str(wheel_path)],
+        [sys.executable, "-m", "pip", "--python", str(py), "install", "--quiet", "--disable-pip-version-check",
+         str(wheel_path)],
         capture_output=True,
         text=True,
     )
