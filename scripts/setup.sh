@@ -11,7 +11,7 @@
 #   --wheel         the wheel and the trainer into an existing venv
 # The wheel is built with cargo's `release` profile (thin LTO: what users and the benches run) or,
 # with OSMC_WHEEL_PROFILE=dev, with the `dev` profile, whose dependencies `cargo test` has already
-# compiled: scripts/test.sh does that, so a test run compiles the dependency tree once. A dev wheel
+# compiled (those osmc-py resolves with the same features): scripts/test.sh does that. A dev wheel
 # says so (`osmc.DEBUG_ASSERTIONS`) and the bench scripts refuse it.
 # A wheel identical to the installed one is not reinstalled.
 set -euo pipefail

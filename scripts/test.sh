@@ -7,8 +7,8 @@
 # Two things keep a fresh clone's run short on a small machine: the Python dependencies (torch is
 # several GB) download while the Rust code compiles, and the wheel the Python suites test is built
 # with cargo's `dev` profile (Cargo.toml: optimised, debug assertions on), which `cargo test`
-# builds with too, so it reuses what `cargo test` compiled instead of compiling the dependency tree
-# a second time with LTO (scripts/setup.sh, OSMC_WHEEL_PROFILE). Run again with nothing
+# builds with too, so it reuses the crates `cargo test` compiled with the same features instead of
+# compiling the dependency tree a second time with LTO (scripts/setup.sh, OSMC_WHEEL_PROFILE). Run again with nothing
 # changed, every step finds its outputs up to date.
 set -euo pipefail
 cd "$(dirname "$0")/.."
