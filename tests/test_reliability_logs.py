@@ -14,18 +14,11 @@ from pathlib import Path
 
 import pytest
 
+from osmc_paths import osmc_binary
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def osmc_binary() -> Path:
-    """As in test_sim_logs.py: $OSMC_BIN, else the newest release/debug build, else a debug build."""
-    if os.environ.get("OSMC_BIN"):
-        return Path(os.environ["OSMC_BIN"])
-    builds = [p for p in (ROOT / "target" / "release" / "osmc", ROOT / "target" / "debug" / "osmc") if p.exists()]
-    if builds:
-        return max(builds, key=lambda p: p.stat().st_mtime)
-    subprocess.run(["cargo", "build", "--quiet", "-p", "osmc-sim", "--bin", "osmc"], cwd=ROOT, check=True)
-    return ROOT / "target" / "debug" / "osmc"
 
 SCENARIO = """
 name = "rel"

@@ -15,6 +15,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from osmc_paths import osmc_binary
+
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPT = ROOT / "scripts" / "reproduce.py"
 SECTIONS = ("Training", "Kinematic decoupling", "Dynamic decoupling", "Feed-forward", "null-space projection", "Square tracing", "Performance",
@@ -25,13 +27,6 @@ THESIS_FIGURES = ("Fig. 5.4", "Fig. 6.3(b)", "Fig. 6.5", "Fig. 6.6", "Fig. 6.7",
 TIMEOUT_S = 300
 
 
-def osmc_binary() -> Path:
-    tgt = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
-    for c in (os.environ.get("OSMC_BIN"), tgt / "release/osmc", tgt / "debug/osmc"):
-        if c and Path(c).is_file():
-            return Path(c)
-    subprocess.run(["cargo", "build", "--quiet", "-p", "osmc-sim", "--bin", "osmc"], cwd=ROOT, check=True)
-    return tgt / "debug/osmc"
 
 
 def test_fast_report_on_tiny_inputs(tmp_path: Path) -> None:

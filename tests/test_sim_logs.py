@@ -8,11 +8,15 @@ from __future__ import annotations
 import importlib.util
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
+
+from osmc_paths import osmc_binary
 
 ROOT = Path(__file__).resolve().parents[1]
 PLOT_PY = ROOT / "crates" / "osmc-py" / "python" / "osmc" / "plot.py"
@@ -30,16 +34,6 @@ SCHEMAS = {
 }
 
 
-def osmc_binary() -> Path:
-    """The osmc binary: $OSMC_BIN, else the newest of the release build (scripts/setup.sh) and
-    the debug build; built (debug) if neither exists."""
-    if os.environ.get("OSMC_BIN"):
-        return Path(os.environ["OSMC_BIN"])
-    builds = [p for p in (ROOT / "target" / "release" / "osmc", ROOT / "target" / "debug" / "osmc") if p.exists()]
-    if builds:
-        return max(builds, key=lambda p: p.stat().st_mtime)
-    subprocess.run(["cargo", "build", "--quiet", "-p", "osmc-sim", "--bin", "osmc"], cwd=ROOT, check=True)
-    return ROOT / "target" / "debug" / "osmc"
 
 
 def load_plot():
@@ -199,3 +193,80 @@ def test_plot_draws_the_spatial_arm_in_3d(panda_log: Path, tmp_path: Path):
     rc = plot.main([str(panda_log), "-o", str(tmp_path / "panels.png"), "--arm3d", str(png), "--poses", "4"])
     assert rc == 0
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+
+
+def test_plot_writes_only_the_files_it_is_asked_for(panda_log: Path, tmp_path: Path, monkeypatch):
+    """`--arm3d poses.png` alone writes that file and nothing else (no panels beside the log)."""
+    plot = load_plot()
+    work = tmp_path / "work"
+    work.mkdir()
+    log = work / "panda.mcap"
+    log.write_bytes(panda_log.read_bytes())
+    monkeypatch.chdir(work)
+    assert plot.main(["panda.mcap", "--arm3d", "poses.png", "--poses", "2"]) == 0
+    assert sorted(p.name for p in work.iterdir()) == ["panda.mcap", "poses.png"]
+
+
+def test_the_sweep_prints_the_statistics_its_table_gives(tmp_path: Path):
+    """`osmc sweep`'s median, p95 and max are what NumPy (and the sweep plot's label) give
+    for the same table: one quantile definition (linear, NumPy's default)."""
+    plot = load_plot()
+    csv = tmp_path / "sweep.csv"
+    r = subprocess.run([str(osmc_binary()), "sweep", str(ROOT / "scenarios" / "b_interleaved_3dof_zeta07.toml"),
+                        "--samples", "4", "--spread", "0.1", "--duration", "3", "--jobs", "1", "--out", str(csv)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    printed = re.search(r"median ([\d.e+-]+), p95 ([\d.e+-]+), max ([\d.e+-]+)", r.stdout)
+    assert printed, r.stdout
+    stats = plot.sweep_statistics(plot.read_sweep(csv))
+    assert stats["runs"] == 4
+    for name, text in zip(("median", "p95", "max"), printed.groups()):
+        # Printed with four significant digits.
+        assert float(text) == pytest.approx(stats[name], rel=1e-3), name
+
+
+def test_a_log_records_the_version_the_gains_and_the_model_it_ran(tmp_path: Path):
+    """The `scenario` metadata record names what reproduces the run: the simulator's version,
+    every controller parameter at its value (given or default) and the model's SHA-256."""
+    import hashlib
+    import tomllib
+
+    from mcap.reader import make_reader
+
+    scenario = ROOT / "scenarios" / "b_interleaved_3dof_zeta07.toml"
+    out = tmp_path / "run.mcap"
+    r = subprocess.run([str(osmc_binary()), "simulate", str(scenario), "--out", str(out), "--duration", "0.05"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    with open(out, "rb") as f:
+        meta = {m.name: m.metadata for m in make_reader(f).iter_metadata()}["scenario"]
+    import osmc
+
+    assert meta["osmc_version"] == osmc.__version__
+    spec = tomllib.loads(scenario.read_text())
+    params = json.loads(meta["controller_parameters"])
+    declared = {p["name"] for p in osmc.controller_parameters(spec["controller"]["kind"])}
+    assert set(params) == declared
+    for key, value in spec["controller"].items():
+        if key in declared:
+            got = params[key]
+            assert got == value or got == [value] * len(got), (key, got, value)
+    model = (scenario.parent / spec["coordinates"]["model"]).resolve()
+    assert Path(meta["model"]).resolve() == model
+    assert meta["model_sha256"] == hashlib.sha256(model.read_bytes()).hexdigest()
+
+
+def test_the_xi_panel_is_drawn_relative_to_the_start(naive_log: Path):
+    """ξ at offsets of tens would hide a jump of 0.3 on a shared axis: panel (b) draws ξ − ξ(0)."""
+    plot = load_plot()
+    log = plot.read_log(naive_log)
+    fig = plot.plot_panels(log)
+    lines = fig.axes[1].get_lines()
+    r = log["xi"].shape[1]
+    for k in range(r):
+        y = lines[2 * k].get_ydata()
+        assert y[0] == 0.0
+        np.testing.assert_allclose(y, log["xi"][:, k] - log["xi"][0, k])
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)

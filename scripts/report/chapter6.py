@@ -56,10 +56,11 @@ def fig_kinematic(rep: Report, s: Section, runs: dict[str, Run], a: str, b: str)
     ax[0].plot(la.t, la["x_set"][:, 0], "k--", lw=0.8, label="set points")
     ax[0].plot(la.t, la["x_set"][:, 1], "k--", lw=0.8)
     ax[0].set_ylabel("task position (m)")
+    xi0 = la["xi"][0]
     for k in range(la["xi"].shape[1]):
-        ax[1].plot(la.t, la["xi"][:, k], label=f"ξ{k + 1}")
-        ax[1].plot(la.t, la["xi_set"][:, k], "k--", lw=0.8)
-    ax[1].set_ylabel("ξ (model 4, 1)")
+        ax[1].plot(la.t, la["xi"][:, k] - xi0[k], label=f"ξ{k + 1} (ξ{k + 1}(0) = {xi0[k]:.4g})")
+        ax[1].plot(la.t, la["xi_set"][:, k] - xi0[k], "k--", lw=0.8)
+    ax[1].set_ylabel("ξ − ξ(0) (model 4, 1)")
     for k in range(la["q"].shape[1]):
         ax[2].plot(la.t, la["q"][:, k], label=f"q{k + 1}")
     ax[2].set_ylabel("joint angles (rad)")

@@ -1,6 +1,8 @@
 """Config: typed TOML + overrides; unknown keys and wrong types refused naming the key."""
 
+import dataclasses
 import os
+import re
 from pathlib import Path
 
 import pytest
@@ -123,3 +125,13 @@ def test_threads_default_to_the_physical_cores(tmp_path):
     # The speed run measures the shipped default: its config sets no thread count.
     speed = Path(__file__).resolve().parents[1] / "configs" / "speed_4dof_xy_hyper.toml"
     assert TrainConfig.load(speed).threads == physical_cores()
+
+
+def test_the_readme_config_table_names_every_key():
+    """trainer/README.md's table of config keys names every field of TrainConfig, and nothing else."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    table = readme.split("| key | meaning |", 1)[1].split("\n\n", 1)[0]
+    named = {k for row in table.splitlines()[2:] for k in re.findall(r"`([a-z_0-9]+)`", row.split("|")[1])}
+    fields = {f.name for f in dataclasses.fields(TrainConfig)}
+    assert fields - named == set(), f"config keys missing from trainer/README.md: {sorted(fields - named)}"
+    assert named - fields == set(), f"README names keys TrainConfig does not have: {sorted(named - fields)}"

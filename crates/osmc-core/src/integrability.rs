@@ -354,8 +354,10 @@ impl IntegrabilityReport {
     }
 }
 
-/// The p-quantile of sorted values, linear between order statistics (NumPy's default).
-fn quantile(sorted: &[f64], p: f64) -> f64 {
+/// The p-quantile of sorted values, linear between order statistics (NumPy's default,
+/// Hyndman–Fan type 7): every median and p95 the library prints is this one, so a CLI's
+/// figure and the same statistic of its table in NumPy agree. `sorted` is not empty.
+pub fn quantile(sorted: &[f64], p: f64) -> f64 {
     let h = (sorted.len() - 1) as f64 * p;
     let lo = h.floor() as usize;
     let hi = (lo + 1).min(sorted.len() - 1);

@@ -98,4 +98,24 @@ impl AnyRobot {
     pub fn dof(&self) -> usize {
         self.visit(Dof)
     }
+
+    /// The robot a URDF file describes: a spatial chain ending at `tip` when a tip is given,
+    /// else a planar chain if the file is one (joints about parallel axes in one plane), else a
+    /// spatial chain. A file that is neither is refused with both readers' reasons.
+    pub fn from_urdf(path: &std::path::Path, tip: Option<&str>) -> crate::Result<Self> {
+        if tip.is_some() {
+            return crate::spatial::urdf::load_spatial_urdf(path, tip).map(Self::from);
+        }
+        match crate::planar::urdf::load_urdf(path, None) {
+            Ok(chain) => Ok(chain.into()),
+            Err(planar) => crate::spatial::urdf::load_spatial_urdf(path, None)
+                .map(Self::from)
+                .map_err(|spatial| crate::OsmcError::Urdf {
+                    element: "file".into(),
+                    reason: format!(
+                        "not a planar chain ({planar}), nor a spatial one ({spatial})"
+                    ),
+                }),
+        }
+    }
 }

@@ -33,6 +33,10 @@ pub struct Prepared<R: SimRobot> {
     /// Set-point changes (time, absolute [x_d; ξ_d]).
     pub(crate) changes: Vec<(f64, Vec<f64>)>,
     pub(crate) passive: bool,
+    /// Every declared controller parameter at the value it runs with ([`Params::to_json`]).
+    ///
+    /// [`Params::to_json`]: osmc_core::control::params::Params::to_json
+    pub(crate) controller_parameters: serde_json::Value,
 }
 
 /// Builds the robot of a scenario: a planar chain, or for `robot.kind = "spatial"` a
@@ -354,6 +358,7 @@ pub fn prepare<R: SimRobot>(sc: &Scenario, opts: &RunOptions, chain: R) -> SimRe
         None => None,
     };
     let (_, params) = crate::controller_params::controller_params(sc, reg, n, task, &q0)?;
+    let controller_parameters = params.to_json();
     let ctl = control::build_resolved(reg, &chain, coords.as_ref(), &task, &params)
         .map_err(|e| sc.bad("controller", e))?;
     let k = ctl.setpoint_dim();
@@ -433,6 +438,7 @@ pub fn prepare<R: SimRobot>(sc: &Scenario, opts: &RunOptions, chain: R) -> SimRe
         xa0,
         changes,
         passive,
+        controller_parameters,
     })
 }
 

@@ -99,38 +99,13 @@ pub fn fmt_g3(v: f64) -> String {
     }
 }
 
-/// A URDF as a spatial chain with `tip` given, else as a planar chain if it is one, else
-/// as a spatial chain.
+/// A URDF as the robot it describes ([`AnyRobot::from_urdf`]).
 fn load_urdf(path: &Path, tip: Option<&str>) -> SimResult<AnyRobot> {
     let file = path.display().to_string();
     if !path.exists() {
         return Err(SimError::bad(&file, "file", "file not found"));
     }
-    let spatial = |tip| {
-        osmc_core::spatial::urdf::load_spatial_urdf(path, tip)
-            .map(AnyRobot::from)
-            .map_err(|e| SimError::bad(&file, "URDF", e))
-    };
-    if tip.is_some() {
-        return spatial(tip);
-    }
-    match osmc_core::planar::urdf::load_urdf(path, None) {
-        Ok(chain) => Ok(chain.into()),
-        Err(planar) => spatial(None).map_err(|e| match e {
-            SimError::BadInput {
-                file,
-                field,
-                reason,
-                cause,
-            } => SimError::BadInput {
-                file,
-                field,
-                reason: format!("not a planar chain ({planar}), nor a spatial one: {reason}"),
-                cause,
-            },
-            other => other,
-        }),
-    }
+    AnyRobot::from_urdf(path, tip).map_err(|e| SimError::bad(&file, "URDF", e))
 }
 
 /// A model's URDF path: absolute, relative to the current directory, else to the

@@ -226,6 +226,22 @@ impl std::fmt::Debug for RunLog {
     }
 }
 
+/// The SHA-256 of a file as lowercase hex (what `sha256sum` prints): a log names the exact
+/// model it ran.
+pub fn sha256_of(path: &Path) -> SimResult<String> {
+    use sha2::Digest;
+    let bytes = osmc_core::files::read_regular(
+        path,
+        osmc_core::coords::MAX_WEIGHTS_BYTES as u64,
+        "osmc_core::coords::MAX_WEIGHTS_BYTES",
+    )
+    .map_err(|e| SimError::bad(&path.display().to_string(), "coordinates.model", e.to_string()))?;
+    Ok(sha2::Sha256::digest(&bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect())
+}
+
 fn mcap_err(path: &Path, e: mcap::McapError) -> SimError {
     SimError::output(path, format!("writing the MCAP log: {}", error_chain(&e)))
 }

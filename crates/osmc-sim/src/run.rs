@@ -149,6 +149,7 @@ fn simulate<R: SimRobot>(
         xa0,
         changes,
         passive,
+        controller_parameters,
     } = prepared;
     let (q0, qd0, xa0, changes) = (&q0[..], &qd0[..], &xa0[..], &changes[..]);
     let spec = &sc.spec;
@@ -217,6 +218,15 @@ fn simulate<R: SimRobot>(
             meta.insert("dof".to_string(), n.to_string());
             meta.insert("step".to_string(), h.to_string());
             meta.insert("duration".to_string(), duration.to_string());
+            meta.insert("osmc_version".to_string(), env!("CARGO_PKG_VERSION").to_string());
+            meta.insert(
+                "controller_parameters".to_string(),
+                controller_parameters.to_string(),
+            );
+            if let Some(model) = sc.model_path(opts.model.as_deref()) {
+                meta.insert("model".to_string(), model.display().to_string());
+                meta.insert("model_sha256".to_string(), crate::log::sha256_of(&model)?);
+            }
             let inputs = sc.input_paths(opts.model.as_deref());
             Some(RunLog::create(out, &inputs, spec.log.scene, &meta)?)
         }

@@ -192,7 +192,7 @@ impl SweepResult {
             .filter(|v| v.is_finite())
             .collect();
         c.sort_by(f64::total_cmp);
-        let q = |p: f64| c[((c.len() - 1) as f64 * p).round() as usize];
+        let q = |p: f64| osmc_core::integrability::quantile(&c, p);
         let mut s = format!(
             "sweep {}: {total} runs ({failed} failed, {left} left the coordinates' domain), {} simulated s each\n",
             self.name,

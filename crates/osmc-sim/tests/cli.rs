@@ -414,3 +414,43 @@ fn stdout_failures_do_not_panic() {
     }
     let _ = dir;
 }
+
+/// A model path is a weight file or a model directory (the trainer's `--out DIR`): `inspect`
+/// and `--model` read `DIR/model.safetensors`; a directory without one is refused by name.
+#[test]
+fn a_model_directory_names_its_weight_file() {
+    let repo = common::repo();
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_osmc"))
+            .args(args)
+            .current_dir(&repo)
+            .output()
+            .expect("run")
+    };
+    let dir = run(&["inspect", "models/m5_3dof_x_inverse_mass"]);
+    let file = run(&["inspect", "models/m5_3dof_x_inverse_mass/model.safetensors"]);
+    assert_eq!(dir.status.code(), Some(0), "{}", stderr(&dir));
+    let body = |o: &Output| {
+        String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .skip(1) // the first line names the path given
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    assert_eq!(body(&dir), body(&file));
+    let sim = run(&[
+        "simulate",
+        "scenarios/b_interleaved_3dof_zeta07.toml",
+        "--model",
+        "models/m5_3dof_x_inverse_mass",
+        "--duration",
+        "0.01",
+        "--no-log",
+    ]);
+    assert_eq!(sim.status.code(), Some(0), "{}", stderr(&sim));
+    let empty = temp_dir("cli-model-dir");
+    let o = run(&["inspect", &empty.display().to_string()]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("model.safetensors"), "{err}");
+}

@@ -14,6 +14,7 @@ mod models;
 mod output_targets;
 mod precision;
 mod reliability;
+mod scenario_schema_doc;
 mod simulation;
 mod spatial;
 mod spatial_osmc;

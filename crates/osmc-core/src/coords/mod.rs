@@ -16,8 +16,9 @@ pub use domain::{Domain, DomainProbe, DomainViolation};
 pub use dynamic::{ANALYTIC_NAMES, Coordinates, CoordinatesWorkspace, Precision, SWIVEL_NAME};
 pub use mlp::{Accumulation, Mlp, MlpScalar, MlpWorkspace, Normalisation};
 pub use weights::{
-    MAX_WEIGHTS_BYTES, Metric, ModelMetadata, RobotParams, RobotRecord, RobotReference,
-    SpatialRobot, load_weights, load_weights_from_bytes, save_weights, weights_to_bytes,
+    MAX_WEIGHTS_BYTES, MODEL_FILE_IN_DIRECTORY, Metric, ModelMetadata, RobotParams, RobotRecord,
+    RobotReference, SpatialRobot, load_weights, load_weights_from_bytes, model_file,
+    save_weights, weights_to_bytes,
 };
 
 use crate::error::Result;

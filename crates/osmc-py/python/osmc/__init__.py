@@ -1,4 +1,4 @@
-"""osmc: orthogonal self-motion coordinates for redundant planar arms.
+"""osmc: orthogonal self-motion coordinates for redundant robot arms (planar and spatial).
 
 The compiled Rust runtime lives in the private module ``osmc._osmc``; everything public is
 re-exported here.

@@ -158,12 +158,15 @@ def plot_panels(log: Log, out: str | Path | None = None, title: str | None = Non
     ax[0].set_ylabel(f"task coordinates ({', '.join(units)})")
     ax[0].set_title("(a) task coordinates x = f(q)")
 
+    # Relative to the start: a model's ξ can sit at offsets of tens, where a jump of 0.3 would
+    # be a flat line on a shared axis; the legend keeps each start value.
+    xi0 = log["xi"][0] if len(t) else np.zeros(log["xi"].shape[1])
     for k in range(log["xi"].shape[1]):
         c = colors[k % len(colors)]
-        ax[1].plot(t, log["xi"][:, k], color=c, label=f"ξ{k + 1}")
-        ax[1].plot(t, log["xi_set"][:, k], "--", color=c, lw=1, label=f"ξ{k + 1} desired")
-    ax[1].set_ylabel("self-motion coordinates (1)")
-    ax[1].set_title("(b) self-motion coordinates ξ = φ(q)")
+        ax[1].plot(t, log["xi"][:, k] - xi0[k], color=c, label=f"ξ{k + 1} (ξ{k + 1}(0) = {xi0[k]:.4g})")
+        ax[1].plot(t, log["xi_set"][:, k] - xi0[k], "--", color=c, lw=1, label=f"ξ{k + 1} desired")
+    ax[1].set_ylabel("ξ − ξ(0) (1)")
+    ax[1].set_title("(b) self-motion coordinates ξ = φ(q), relative to the start")
 
     if log.kinematic:
         for k, name in enumerate(names):
@@ -305,6 +308,18 @@ def read_sweep(path: str | Path) -> dict[str, np.ndarray]:
     return out
 
 
+def sweep_statistics(table: dict[str, np.ndarray]) -> dict[str, float | int]:
+    """The coupling statistics ``osmc sweep`` prints for its table: median, p95 and max of
+    ``coupling_per_rad`` over the runs that finished with a finite value (NumPy's linear
+    quantiles, the library's one definition), and their number."""
+    c = table["coupling_per_rad"]
+    c = c[table["ok"] & np.isfinite(c)]
+    if c.size == 0:
+        return {"runs": 0, "median": float("nan"), "p95": float("nan"), "max": float("nan")}
+    return {"runs": int(c.size), "median": float(np.quantile(c, 0.5)),
+            "p95": float(np.quantile(c, 0.95)), "max": float(c.max())}
+
+
 def plot_sweep(table: dict[str, np.ndarray], out: str | Path, title: str = "") -> None:
     """Three panels of a sweep: the distribution of the task deviation per radian of
     reconfiguration (log scale), the same against the start's distance from the first run's
@@ -327,8 +342,8 @@ def plot_sweep(table: dict[str, np.ndarray], out: str | Path, title: str = "") -
     ax[0].hist([c[good & ~left], c[good & left]], bins=bins, stacked=True, color=["tab:blue", "tab:orange"],
                label=["inside the domain", "left the domain"])
     ax[0].set_xscale("log")
-    med = float(np.median(c[good]))
-    ax[0].axvline(med, color="k", ls="--", lw=1, label=f"median {med:.2e}")
+    med = sweep_statistics(table)["median"]
+    ax[0].axvline(med, color="k", ls="--", lw=1, label=f"median {med:.3e}")
     ax[0].set_xlabel("peak task deviation per rad of reconfiguration")
     ax[0].set_ylabel("runs")
     ax[0].legend(fontsize=7)
@@ -368,7 +383,8 @@ def _output_problem(log: str, out: str, suffix: str) -> str | None:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m osmc.plot", description=__doc__.splitlines()[0])
     p.add_argument("log", help="an osmc MCAP log, or a sweep table (.csv) of osmc sweep")
-    p.add_argument("-o", "--out", help="PNG of the panels (default: <log>.png)")
+    p.add_argument("-o", "--out", help="PNG of the panels (default: <log>.png; with --gif or "
+                   "--arm3d the panels are drawn only when -o is given)")
     p.add_argument("--gif", nargs="?", const="", default=None,
                    help="also animate the arm into this GIF (default name: <log>.gif)")
     p.add_argument("--arm3d", nargs="?", const="", default=None,
@@ -401,9 +417,12 @@ def main(argv: list[str] | None = None) -> int:
     except (OSError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    out = args.out or str(Path(args.log).with_suffix(".png"))
-    plot_panels(log, out)
-    print(out)
+    # `--arm3d poses.png` alone draws the poses only: the panels too only when asked for (-o)
+    # or when nothing else was, so no file appears that the command did not name.
+    if args.out or (args.gif is None and args.arm3d is None):
+        out = args.out or str(Path(args.log).with_suffix(".png"))
+        plot_panels(log, out)
+        print(out)
     if args.gif is not None:
         gif = args.gif or str(Path(args.log).with_suffix(".gif"))
         try:

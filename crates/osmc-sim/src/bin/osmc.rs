@@ -113,7 +113,7 @@ enum Command {
     },
     /// Print a coordinate model's metadata.
     Inspect {
-        /// The model (.safetensors).
+        /// The model: a .safetensors file, or a model directory (its model.safetensors).
         model: PathBuf,
     },
     /// Do exact orthogonal self-motion coordinates exist? The twist of span(A Jᵀ) over

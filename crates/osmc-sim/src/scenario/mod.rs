@@ -98,12 +98,17 @@ impl Scenario {
         if let Some(u) = &self.spec.robot.urdf {
             v.push(self.resolve(u));
         }
-        match (model, &self.spec.coordinates.model) {
-            (Some(m), _) => v.push(m.to_path_buf()),
-            (None, Some(m)) => v.push(self.resolve(m)),
-            (None, None) => {}
-        }
+        v.extend(self.model_path(model));
         v
+    }
+
+    /// The weight file a run reads (`model` replaces the scenario's), if it reads one.
+    pub fn model_path(&self, model: Option<&Path>) -> Option<PathBuf> {
+        match (model, &self.spec.coordinates.model) {
+            (Some(m), _) => Some(osmc_core::coords::model_file(m)),
+            (None, Some(m)) => Some(osmc_core::coords::model_file(&self.resolve(m))),
+            (None, None) => None,
+        }
     }
 
     /// A path of the scenario, resolved against its directory.

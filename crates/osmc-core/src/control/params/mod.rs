@@ -385,6 +385,28 @@ impl Params {
         }
     }
 
+    /// Every declared parameter at the value the controller runs with (given or default), as
+    /// JSON: numbers as arrays, flags, names, joint lists as 1-based joint numbers (as a
+    /// scenario writes them); an absent optional parameter is `null`. Logs record it.
+    pub fn to_json(&self) -> serde_json::Value {
+        use serde_json::{Value as J, json};
+        let map = self
+            .values
+            .iter()
+            .map(|(name, v)| {
+                let value = match v {
+                    None => J::Null,
+                    Some(Value::Numbers(x)) => json!(x),
+                    Some(Value::Flag(b)) => json!(b),
+                    Some(Value::Choice(c)) => json!(c),
+                    Some(Value::Joints(j)) => json!(j.iter().map(|k| k + 1).collect::<Vec<_>>()),
+                };
+                ((*name).to_string(), value)
+            })
+            .collect();
+        J::Object(map)
+    }
+
     fn absent(&self, p: &Param) -> OsmcError {
         OsmcError::Missing {
             what: p.name.into(),

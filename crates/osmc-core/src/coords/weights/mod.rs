@@ -24,7 +24,9 @@ mod robot;
 mod write;
 
 pub use metadata::ModelMetadata;
-pub use read::{MAX_WEIGHTS_BYTES, load_weights, load_weights_from_bytes};
+pub use read::{
+    MAX_WEIGHTS_BYTES, MODEL_FILE_IN_DIRECTORY, load_weights, load_weights_from_bytes, model_file,
+};
 pub use robot::{Metric, RobotParams, RobotRecord, RobotReference, SpatialRobot};
 pub use write::{save_weights, weights_to_bytes};
 

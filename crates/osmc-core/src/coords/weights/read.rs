@@ -8,12 +8,27 @@ use crate::coords::tensors::{RawLayer, Values, shape_str, weights_err};
 use crate::error::{OsmcError, Result};
 use safetensors::{Dtype, SafeTensorError, SafeTensors, tensor::TensorView};
 use std::collections::BTreeSet;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// Reads `path` with [`load_weights_from_bytes`]; a file that cannot be read is
-/// [`OsmcError::Io`].
+/// The weight file inside a model directory (the trainer's `--out DIR`: `DIR/model.safetensors`
+/// beside its config, log and evaluation).
+pub const MODEL_FILE_IN_DIRECTORY: &str = "model.safetensors";
+
+/// The weight file a model path names: the path itself, or a directory's
+/// [`MODEL_FILE_IN_DIRECTORY`]. Every reader of models (scenarios, `--model`, `osmc inspect`,
+/// Python's `Coordinates.load`) accepts both, as the trainer's `evaluate` does.
+pub fn model_file(path: &Path) -> PathBuf {
+    if path.is_dir() {
+        path.join(MODEL_FILE_IN_DIRECTORY)
+    } else {
+        path.to_path_buf()
+    }
+}
+
+/// Reads `path` (a weight file, or a model directory: [`model_file`]) with
+/// [`load_weights_from_bytes`]; a file that cannot be read is [`OsmcError::Io`].
 pub fn load_weights(path: impl AsRef<Path>) -> Result<(Mlp, ModelMetadata)> {
-    let path = path.as_ref();
+    let path = &model_file(path.as_ref());
     let io = |reason: String| OsmcError::Io {
         path: path.display().to_string(),
         reason,
