@@ -67,8 +67,20 @@ pytest_suite() {
     .venv/bin/python -m pytest -q --durations=10 "$1"
   fi
 }
-lane_rust_e2e() { echo "== cargo test =="; cargo test --workspace --exclude osmc-py && pytest_suite tests; }
-lane_python() { pytest_suite crates/osmc-py/tests && pytest_suite trainer/tests; }
+# The end-to-end files that run every code block of the docs and recompute the README's
+# figures go to the Python lane, which is shorter without them.
+E2E_IN_PYTHON_LANE=(tests/test_docs_run.py tests/test_readme_figures.py)
+lane_rust_e2e() {
+  echo "== cargo test =="
+  cargo test --workspace --exclude osmc-py || return
+  echo "== pytest tests (but ${E2E_IN_PYTHON_LANE[*]}) =="
+  .venv/bin/python -m pytest -q --durations=10 tests "${E2E_IN_PYTHON_LANE[@]/#/--ignore=}"
+}
+lane_python() {
+  pytest_suite crates/osmc-py/tests && pytest_suite trainer/tests || return
+  echo "== pytest ${E2E_IN_PYTHON_LANE[*]} =="
+  .venv/bin/python -m pytest -q --durations=10 "${E2E_IN_PYTHON_LANE[@]}"
+}
 step "tests (two lanes)"
 failed=0
 declare -A PIDS

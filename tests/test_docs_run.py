@@ -31,7 +31,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
-
 from osmc_paths import ROOT, osmc_binary
 
 DOC_FILES = sorted({ROOT / "README.md", ROOT / "trainer" / "README.md", ROOT / "crates" / "osmc-py" / "README.md",

@@ -36,7 +36,7 @@ def hand_deviation_per_rad(name: str) -> list[float]:
     out = []
     for ph in run["metrics"]["phases"]:
         if ph["kind"] == "self_only":
-            inside = (t >= ph["start"]) & (t <= ph["end"])
+            inside = (t >= ph["start"]) & (t < ph["end"])  # at `end` the next set point applies
             out.append(float(dev[inside].max()) / ph["joint_travel"])
     assert len(out) == 2, f"{name}: expected the two elbow swings, got {len(out)} ξ-only phases"
     return out

@@ -6,18 +6,15 @@ after")."""
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import time
 from pathlib import Path
 
 import pytest
-
 from osmc_paths import osmc_binary
 
 ROOT = Path(__file__).resolve().parents[1]
-
 
 
 SCENARIO = """

@@ -9,7 +9,6 @@ for its own tests; target/release/osmc or $OSMC_BIN are preferred).
 
 from __future__ import annotations
 
-import os
 import re
 import subprocess
 import sys
@@ -25,8 +24,6 @@ SECTIONS = ("Training", "Kinematic decoupling", "Dynamic decoupling", "Feed-forw
 THESIS_FIGURES = ("Fig. 5.4", "Fig. 6.3(b)", "Fig. 6.5", "Fig. 6.6", "Fig. 6.7", "Fig. A.4", "Table 6.2", "Fig. 6.12", "Fig. A.7")
 #: A hang guard only: the run takes ~10 s of CPU, but the shared 2-core VM is often loaded 6-fold.
 TIMEOUT_S = 300
-
-
 
 
 def test_fast_report_on_tiny_inputs(tmp_path: Path) -> None:

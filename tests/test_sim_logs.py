@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import importlib.util
 import json
-import os
 import re
 import subprocess
 import sys
@@ -15,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from osmc_paths import osmc_binary
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -32,8 +30,6 @@ SCHEMAS = {
     "/tf": "foxglove.FrameTransforms",
     "/status": "osmc.Status",
 }
-
-
 
 
 def load_plot():
@@ -212,8 +208,8 @@ def test_the_sweep_prints_the_statistics_its_table_gives(tmp_path: Path):
     for the same table: one quantile definition (linear, NumPy's default)."""
     plot = load_plot()
     csv = tmp_path / "sweep.csv"
-    r = subprocess.run([str(osmc_binary()), "sweep", str(ROOT / "scenarios" / "b_interleaved_3dof_zeta07.toml"),
-                        "--samples", "4", "--spread", "0.1", "--duration", "3", "--jobs", "1", "--out", str(csv)],
+    r = subprocess.run([str(osmc_binary()), "sweep", str(ROOT / "scenarios" / "e_naive_joint_subset_3dof.toml"),
+                        "--samples", "4", "--spread", "0.1", "--duration", "5.5", "--jobs", "1", "--out", str(csv)],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     printed = re.search(r"median ([\d.e+-]+), p95 ([\d.e+-]+), max ([\d.e+-]+)", r.stdout)

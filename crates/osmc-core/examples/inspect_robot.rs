@@ -4,9 +4,9 @@
 //! `cargo run -p osmc-core --example inspect_robot -- models/urdf/planar3.urdf [q1 q2 ...]`
 //! `cargo run -p osmc-core --example inspect_robot -- models/urdf/panda.urdf --tip panda_hand_tcp`
 
+use osmc_core::OsmcError;
 use osmc_core::control::registry::RegistryRobot;
 use osmc_core::robots::{AnyRobot, RobotVisitor};
-use osmc_core::{OsmcError, RobotModel};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -36,7 +36,7 @@ impl RobotVisitor for Print {
                 .sampling_box()
                 .iter()
                 .enumerate()
-                .map(|(i, [lo, hi])| (if i == 0 { 0.4 } else { 0.5 }).clamp(*lo, *hi))
+                .map(|(i, [lo, hi])| (if i == 0 { 0.4_f64 } else { 0.5 }).clamp(*lo, *hi))
                 .collect()
         });
         if q.len() != n {

@@ -112,9 +112,7 @@ impl AnyRobot {
                 .map(Self::from)
                 .map_err(|spatial| crate::OsmcError::Urdf {
                     element: "file".into(),
-                    reason: format!(
-                        "not a planar chain ({planar}), nor a spatial one ({spatial})"
-                    ),
+                    reason: format!("not a planar chain ({planar}), nor a spatial one ({spatial})"),
                 }),
         }
     }

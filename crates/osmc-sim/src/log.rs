@@ -235,7 +235,13 @@ pub fn sha256_of(path: &Path) -> SimResult<String> {
         osmc_core::coords::MAX_WEIGHTS_BYTES as u64,
         "osmc_core::coords::MAX_WEIGHTS_BYTES",
     )
-    .map_err(|e| SimError::bad(&path.display().to_string(), "coordinates.model", e.to_string()))?;
+    .map_err(|e| {
+        SimError::bad(
+            &path.display().to_string(),
+            "coordinates.model",
+            e.to_string(),
+        )
+    })?;
     Ok(sha2::Sha256::digest(&bytes)
         .iter()
         .map(|b| format!("{b:02x}"))

@@ -218,7 +218,10 @@ fn simulate<R: SimRobot>(
             meta.insert("dof".to_string(), n.to_string());
             meta.insert("step".to_string(), h.to_string());
             meta.insert("duration".to_string(), duration.to_string());
-            meta.insert("osmc_version".to_string(), env!("CARGO_PKG_VERSION").to_string());
+            meta.insert(
+                "osmc_version".to_string(),
+                env!("CARGO_PKG_VERSION").to_string(),
+            );
             meta.insert(
                 "controller_parameters".to_string(),
                 controller_parameters.to_string(),

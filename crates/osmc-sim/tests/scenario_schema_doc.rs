@@ -8,8 +8,17 @@ use osmc_sim::scenario::ScenarioFile;
 /// The tables with a fixed set of keys. `[controller]`'s keys are the controllers' declared
 /// parameters, checked against docs/controllers.md by the declarations' own test.
 const TABLES: &[&str] = &[
-    "", "robot", "coordinates", "prefilter", "initial", "schedule", "torque_pulse", "square",
-    "log", "limits", "metrics",
+    "",
+    "robot",
+    "coordinates",
+    "prefilter",
+    "initial",
+    "schedule",
+    "torque_pulse",
+    "square",
+    "log",
+    "limits",
+    "metrics",
 ];
 
 /// A key no table has.
@@ -27,8 +36,10 @@ fn schema_sections() -> Vec<(String, String)> {
     assert!(!block.is_empty(), "docs/logs.md: no ```toml schema block");
     let mut sections = vec![(String::new(), String::new())];
     for line in block {
-        let head = line.trim_start();
-        if head.starts_with('[') {
+        // A table header may be commented out (an optional table that does not fit the
+        // example's robot).
+        let head = line.trim_start().trim_start_matches('#').trim_start();
+        if head.starts_with('[') && head.contains(']') {
             let name = head
                 .trim_start_matches('[')
                 .split(']')
@@ -49,12 +60,16 @@ fn accepted_keys(table: &str) -> Vec<String> {
     let base = include_str!("../../../scenarios/b_interleaved_3dof_zeta07.toml");
     let text = match table {
         "" => format!("{UNKNOWN} = 1\n{base}"),
-        t if base.contains(&format!("\n[{t}]\n")) => {
-            base.replacen(&format!("\n[{t}]\n"), &format!("\n[{t}]\n{UNKNOWN} = 1\n"), 1)
-        }
-        t if base.contains(&format!("\n[[{t}]]\n")) => {
-            base.replacen(&format!("\n[[{t}]]\n"), &format!("\n[[{t}]]\n{UNKNOWN} = 1\n"), 1)
-        }
+        t if base.contains(&format!("\n[{t}]\n")) => base.replacen(
+            &format!("\n[{t}]\n"),
+            &format!("\n[{t}]\n{UNKNOWN} = 1\n"),
+            1,
+        ),
+        t if base.contains(&format!("\n[[{t}]]\n")) => base.replacen(
+            &format!("\n[[{t}]]\n"),
+            &format!("\n[[{t}]]\n{UNKNOWN} = 1\n"),
+            1,
+        ),
         "schedule" | "torque_pulse" => format!("{base}\n[[{table}]]\n{UNKNOWN} = 1\n"),
         t => format!("{base}\n[{t}]\n{UNKNOWN} = 1\n"),
     };
@@ -85,8 +100,15 @@ fn the_docs_schema_names_every_key_of_every_table() {
             .filter(|(name, _)| name == table)
             .map(|(_, text)| text.as_str())
             .collect();
-        assert!(!doc.is_empty(), "docs/logs.md's schema has no [{table}] table");
+        assert!(
+            !doc.is_empty(),
+            "docs/logs.md's schema has no [{table}] table"
+        );
         for key in keys {
+            // A top-level key that is a table is named by its header.
+            if table.is_empty() && sections.iter().any(|(name, _)| *name == key) {
+                continue;
+            }
             let said = doc.lines().any(|l| {
                 l.trim_start_matches(|c: char| c == '#' || c.is_whitespace())
                     .split(';')

@@ -321,7 +321,8 @@ def sweep_statistics(table: dict[str, np.ndarray]) -> dict[str, float | int]:
 
 
 def plot_sweep(table: dict[str, np.ndarray], out: str | Path, title: str = "") -> None:
-    """Three panels of a sweep: the distribution of the task deviation per radian of
+    """Three panels of a sweep (a table of ``read_sweep`` or the result of ``osmc.simulate_many``,
+    which has the same columns): the distribution of the task deviation per radian of
     reconfiguration (log scale), the same against the start's distance from the first run's
     start, and the starts in the plane of the first two joints coloured by it; runs that
     left the coordinates' domain are marked, failed runs drawn as crosses."""
