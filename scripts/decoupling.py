@@ -126,7 +126,7 @@ def q_at(run: dict, time: float) -> np.ndarray:
 def trial(model: Path, coords: osmc.Coordinates, chain: osmc.PlanarChain, q0: np.ndarray, dx: float, dxi: np.ndarray, work: Path, k: int,
           exact: bool = True) -> Trial | None:
     meta = coords.metadata
-    urdf_path = ROOT / meta["training"]["config"]["urdf"]
+    urdf_path = (model if model.is_dir() else model.parent) / meta["training"]["config"]["urdf"]  # relative to the model
     task = coords.task
     n, r = coords.dof, coords.dim
     t1, t2, t3, t4 = 1.0, 1.0 + PHASE_S, 1.0 + 2 * PHASE_S, 1.0 + 3 * PHASE_S

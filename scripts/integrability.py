@@ -90,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
         coords = osmc.Coordinates.load(str(src))
         robot = coords.metadata.get("robot") or {}
         if robot.get("kind") == "spatial":
-            chain = osmc.SpatialChain.from_urdf(str(ROOT / robot["urdf"]), tip=robot.get("tip"))
+            chain = osmc.SpatialChain.from_urdf(str((src if src.is_dir() else src.parent) / robot["urdf"]), tip=robot.get("tip"))  # relative to the model
         else:
             chain = coords.chain()
         task = args.task or coords.task

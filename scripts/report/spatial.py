@@ -60,7 +60,7 @@ def part_integrability(s: Any, models_dir: Path, fast: bool) -> None:
     for path in sorted(models_dir.glob("*/model.safetensors")):
         coords = osmc.Coordinates.load(str(path))
         robot = coords.metadata.get("robot") or {}
-        chain = load_chain(ROOT / robot["urdf"], robot.get("tip")) if robot.get("kind") == "spatial" else coords.chain()
+        chain = load_chain(path.parent / robot["urdf"], robot.get("tip")) if robot.get("kind") == "spatial" else coords.chain()
         dom = coords.metadata.get("domain") or {}
         kw: dict[str, Any] = {"seed": 1, "threshold": float(dom.get("min_sigma", 1e-3))}
         if "q_min" in dom:

@@ -135,3 +135,14 @@ def test_the_readme_config_table_names_every_key():
     fields = {f.name for f in dataclasses.fields(TrainConfig)}
     assert fields - named == set(), f"config keys missing from trainer/README.md: {sorted(fields - named)}"
     assert named - fields == set(), f"README names keys TrainConfig does not have: {sorted(named - fields)}"
+
+
+def test_a_path_in_a_config_is_relative_to_the_config_and_one_given_with_set_to_the_working_directory(tmp_path):
+    (tmp_path / "robots").mkdir()
+    (tmp_path / "configs").mkdir()
+    p = tmp_path / "configs" / "c.toml"
+    p.write_text(GOOD.replace('"models/urdf/planar3.urdf"', '"../robots/r.urdf"'))
+    assert Path(TrainConfig.load(p).urdf) == tmp_path / "robots" / "r.urdf"
+    assert TrainConfig.load(p, ["urdf=models/urdf/planar2.urdf"]).urdf == "models/urdf/planar2.urdf"
+    shipped = TrainConfig.load(Path(__file__).resolve().parents[1] / "configs" / "m1_2dof_x_identity.toml")
+    assert Path(shipped.urdf).resolve() == (Path(__file__).resolve().parents[2] / "models" / "urdf" / "planar2.urdf")

@@ -42,6 +42,9 @@ eval_samples = 50
 threads = 1
 compile = "off"
 """
+# The config files are written outside the repository: their URDF path is absolute (a relative
+# path in a config resolves against the config file).
+CONFIG = CONFIG.replace('"models/urdf/', f'"{ROOT}/models/urdf/')
 
 
 def _env(umask: int | None = None) -> dict:
@@ -93,7 +96,7 @@ def test_out_never_replaces_an_input_even_with_force(tmp_path, where):
         urdf_dir = tmp_path / "robots"
         urdf_dir.mkdir()
         shutil.copy(ROOT / "models" / "urdf" / "planar2.urdf", urdf_dir / "r.urdf")
-        cfg.write_text(CONFIG.format(epochs=1).replace("models/urdf/planar2.urdf", str(urdf_dir / "r.urdf")))
+        cfg.write_text(CONFIG.format(epochs=1).replace(f"{ROOT}/models/urdf/planar2.urdf", str(urdf_dir / "r.urdf")))
         out = urdf_dir
     else:
         out = cfgdir if where == "config_dir" else tmp_path

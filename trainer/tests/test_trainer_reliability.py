@@ -37,6 +37,9 @@ threads = 1
 # compile its step first (compile = "auto"), a minute of nothing to interrupt on a cold cache.
 compile = "off"
 """
+# The config files are written outside the repository: their URDF path is absolute (a relative
+# path in a config resolves against the config file).
+CONFIG = CONFIG.replace('"models/urdf/', f'"{ROOT}/models/urdf/')
 
 
 def _config(tmp_path: Path, epochs: int = 2) -> Path:
@@ -137,7 +140,7 @@ def test_a_urdf_nested_20000_deep_exits_2_not_a_segfault(tmp_path):
     deep = tmp_path / "deep.urdf"
     deep.write_text('<robot name="r">' + "<a>" * 20000 + "</a>" * 20000 + "</robot>")
     p = tmp_path / "c.toml"
-    p.write_text(CONFIG.format(epochs=1).replace("models/urdf/planar3.urdf", str(deep)))
+    p.write_text(CONFIG.format(epochs=1).replace(f"{ROOT}/models/urdf/planar3.urdf", str(deep)))
     res = run_cli("train", str(p), "--out", str(tmp_path / "o"), "--quiet")
     assert res.returncode == 2, res.stderr
     assert "nested more than" in res.stderr

@@ -3,6 +3,7 @@ position task (r = 4) trains, exports a spatial robot record, loads in osmc.Coor
 agree with torch; the evaluation reports the metric angle in M⁻¹ as for planar models."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -89,7 +90,10 @@ def test_spatial_robot_record(trained):
     meta = read_metadata(out / "model.safetensors")
     robot = meta["robot"]
     chain = load_chain(panda())
-    assert robot["kind"] == "spatial" and robot["urdf"] == PANDA and robot["tip"] == TIP
+    assert robot["kind"] == "spatial" and robot["tip"] == TIP
+    # Recorded relative to the model's directory, so that the model directory can move with the URDF.
+    assert not Path(robot["urdf"]).is_absolute()
+    assert (out / robot["urdf"]).resolve() == Path(PANDA).resolve()
     assert robot["gravity"] == 9.81 and robot["joint_names"] == list(chain.joint_names)
     ref = robot["reference"]
     q = np.asarray(ref["q"])

@@ -3,6 +3,7 @@ the outputs are written, and the evaluation reports its statistics."""
 
 import csv
 import json
+from pathlib import Path
 
 import pytest
 import torch
@@ -59,7 +60,10 @@ def test_outputs_written(tmp_path):
     res = train(tiny(epochs=2), tmp_path, progress=False)
     for name in ("config.toml", "log.csv", "loss.png", "model.safetensors"):
         assert (tmp_path / name).stat().st_size > 0, name
-    assert TrainConfig.load(tmp_path / "config.toml") == tiny(epochs=2)
+    # The written config names the same URDF, relative to itself.
+    loaded, cfg = TrainConfig.load(tmp_path / "config.toml"), tiny(epochs=2)
+    assert Path(loaded.urdf).resolve() == Path(cfg.urdf).resolve()
+    assert loaded.replace(urdf=cfg.urdf) == cfg
     rows = list(csv.DictReader((tmp_path / "log.csv").open()))
     assert len(rows) == 3 and float(rows[-1]["val_loss"]) == pytest.approx(res.final_val_loss, rel=1e-5)
 

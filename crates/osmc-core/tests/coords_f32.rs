@@ -11,7 +11,7 @@ use osmc_core::coords::{
 use osmc_core::{PlanarChain, Task};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Largest accepted relative difference of f32 against f64 for φ, N and Ṅq̇:
 /// max_q ‖x_f32(q) − x_f64(q)‖ / max_q ‖x_f64(q)‖ over the sampled configurations, i.e.
@@ -90,7 +90,7 @@ type InsideCheck = Box<dyn FnMut(&[f64]) -> bool>;
 
 /// `count` configurations inside the model's domain (rejection sampling in its joint box),
 /// already rounded to f32 so both evaluations see the same point.
-fn domain_configs(meta: &ModelMetadata, count: usize, seed: u64) -> Vec<Vec<f32>> {
+fn domain_configs(path: &Path, meta: &ModelMetadata, count: usize, seed: u64) -> Vec<Vec<f32>> {
     let domain: &Domain = meta.domain.as_ref().expect("shipped models have a domain");
     let task: Task = meta.task_space().expect("task");
     // A planar model checks its domain on its chain; a spatial one (the Panda models) on the
@@ -103,9 +103,7 @@ fn domain_configs(meta: &ModelMetadata, count: usize, seed: u64) -> Vec<Vec<f32>
             Box::new(move |q| probe.check(&domain, q).expect("check").is_none())
         }
         Some(rec) => {
-            let urdf = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-                .join("../..")
-                .join(&rec.urdf);
+            let urdf = rec.urdf_path(path);
             let chain = osmc_core::spatial::urdf::load_spatial_urdf(&urdf, Some(&rec.tip))
                 .expect("the model's URDF");
             let mut probe = osmc_core::coords::DomainProbe::new(&chain, &task).expect("probe");
@@ -173,7 +171,7 @@ fn differences(mlp: &Mlp, qs: &[Vec<f32>], mode: Accumulation, seed: u64) -> [Ag
 fn shipped_models_agree_in_f32_and_f64_inside_their_domains() {
     for (i, path) in models().iter().enumerate() {
         let (mlp, meta) = load_weights(path).expect("shipped model loads");
-        let qs = domain_configs(&meta, CONFIGS, 100 + i as u64);
+        let qs = domain_configs(path, &meta, CONFIGS, 100 + i as u64);
         for mode in [
             Accumulation::Auto,
             Accumulation::Forward,
@@ -345,9 +343,10 @@ fn dynamic_coordinates_evaluate_in_f32() {
     let path = models()
         .into_iter()
         .find(|p| p.to_string_lossy().contains("m3_"));
-    let (mlp, meta) = load_weights(path.expect("m3 model")).expect("load");
+    let path = path.expect("m3 model");
+    let (mlp, meta) = load_weights(&path).expect("load");
     let c = Coordinates::from(mlp.clone());
-    let qs = domain_configs(&meta, 5, 1);
+    let qs = domain_configs(&path, &meta, 5, 1);
     let mut cws = SelfMotionCoordinates::<f32>::workspace(&c);
     let mut mws = mlp.workspace_in::<f32>();
     let (n, r) = (c.input_dim(), c.output_dim());
@@ -496,7 +495,7 @@ fn the_mixed_mode_computes_phi_in_f64_and_the_derivatives_in_f32() {
         let (mut w64, mut w32) = (c64.workspace(), c32.workspace());
         let (mut worst_phi, mut worst_n, mut scale_phi, mut scale_n) =
             (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-        for q in domain_configs(&meta, 64, 5) {
+        for q in domain_configs(&path, &meta, 64, 5) {
             let q = widen(&q);
             let qd: Vec<f64> = (0..n).map(|i| 0.4 - 0.3 * i as f64).collect();
             let (mut pa, mut pb) = (vec![0.0; r], vec![0.0; r]);

@@ -108,16 +108,6 @@ fn load_urdf(path: &Path, tip: Option<&str>) -> SimResult<AnyRobot> {
     AnyRobot::from_urdf(path, tip).map_err(|e| SimError::bad(&file, "URDF", e))
 }
 
-/// A model's URDF path: absolute, relative to the current directory, else to the
-/// repository this binary was built from (the trainer records it relative to the root).
-fn model_urdf(recorded: &str) -> PathBuf {
-    let p = PathBuf::from(recorded);
-    if p.is_absolute() || p.exists() {
-        return p;
-    }
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(p)
-}
-
 /// Runs the survey `opts` asks for. Bad input (a missing or malformed file, a bad task, no
 /// samples) is `SimError::BadInput` naming the argument; a singular J at a sampled
 /// configuration cannot happen above the threshold but would be reported the same way.
@@ -127,7 +117,10 @@ pub fn integrability(opts: &IntegrabilityOptions) -> SimResult<IntegrabilityRun>
     if opts.samples == 0 {
         return Err(SimError::bad(&file, "--samples", "must be at least 1"));
     }
-    let is_model = src.extension().is_some_and(|x| x == "safetensors");
+    // A weight file, or a model directory holding one.
+    let is_model = osmc_core::coords::model_file(src)
+        .extension()
+        .is_some_and(|x| x == "safetensors");
     let (robot, task, metric, bounds, threshold, name) = if is_model {
         if !src.exists() {
             return Err(SimError::bad(&file, "file", "file not found"));
@@ -135,7 +128,7 @@ pub fn integrability(opts: &IntegrabilityOptions) -> SimResult<IntegrabilityRun>
         let (_, meta) = load_weights(src).map_err(|e| SimError::bad(&file, "model", e))?;
         let robot = match meta.robot.spatial() {
             Some(s) => {
-                let urdf = model_urdf(&s.urdf);
+                let urdf = s.urdf_path(src);
                 if !urdf.exists() {
                     return Err(SimError::bad(
                         &file,

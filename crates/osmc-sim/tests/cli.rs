@@ -454,3 +454,36 @@ fn a_model_directory_names_its_weight_file() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("model.safetensors"), "{err}");
 }
+
+/// The URDF a model records is relative to the model's directory: a model directory moved
+/// together with its URDF (as `models/` is laid out) still finds it, from any working directory.
+#[test]
+fn a_model_finds_its_urdf_relative_to_itself() {
+    let repo = common::repo();
+    let dir = temp_dir("cli-model-urdf");
+    std::fs::create_dir_all(dir.join("robots/m")).expect("mkdir");
+    std::fs::create_dir_all(dir.join("robots/urdf")).expect("mkdir");
+    std::fs::copy(
+        repo.join("models/panda_pose_inverse_mass/model.safetensors"),
+        dir.join("robots/m/model.safetensors"),
+    )
+    .expect("copy model");
+    let run = || {
+        std::process::Command::new(env!("CARGO_BIN_EXE_osmc"))
+            .args(["integrability", "robots/m", "--samples", "2"])
+            .current_dir(&dir)
+            .output()
+            .expect("run")
+    };
+    let o = run();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("urdf/panda.urdf"), "{err}");
+    std::fs::copy(
+        repo.join("models/urdf/panda.urdf"),
+        dir.join("robots/urdf/panda.urdf"),
+    )
+    .expect("copy urdf");
+    let o = run();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}

@@ -99,10 +99,10 @@ def _main(argv: list[str] | None) -> int:
         if args.command == "train":
             cfg = TrainConfig.load(args.config, args.overrides)  # refuse bad configs before importing osmc/torch
             from .outdir import Staging, check_target
-            from .paths import repo_root, resolve_path
+            from .paths import repo_root
 
             out = Path(args.out) if args.out else repo_root() / "out" / cfg.name
-            inputs = [Path(args.config), resolve_path(cfg.urdf)]
+            inputs = [Path(args.config), Path(cfg.urdf)]
             check_target(out, inputs, args.force)  # also before importing torch
             from .train import train
 

@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .paths import repo_root, resolve_in
+
 METRICS = ("identity", "inverse_mass")
 LR_SCHEDULES = ("exponential", "cosine")
 # The loss's choices (loss.py); here so that a config is checked without importing torch.
@@ -54,8 +56,10 @@ class TrainConfig:
     name: str = "model"
     #: Robot model (ROBOTS): "planar" (osmc.PlanarChain.from_urdf) or "spatial" (osmc.SpatialChain).
     robot: str = "planar"
-    #: URDF of the robot, relative to the repository root (or absolute).
-    urdf: str = "models/urdf/planar2.urdf"
+    #: URDF of the robot: in a config file relative to that file, given on the command line or to
+    #: this class relative to the working directory (docs/logs.md, "Paths"); default the thesis's
+    #: 2-link arm shipped in models/urdf/.
+    urdf: str = field(default_factory=lambda: str(repo_root() / "models" / "urdf" / "planar2.urdf"))
     #: Tip link of the URDF chain (None = the last link).
     tip: str | None = None
     #: Gravity along -y of the base (planar) or -z (spatial); a URDF carries none. M⁻¹ does not depend
@@ -163,6 +167,9 @@ class TrainConfig:
             raise ConfigError(f"config file '{path}' is nested too deeply to be read") from e
         except ValueError as e:  # e.g. a NUL byte in the path
             raise ConfigError(f"config file '{path}' cannot be read: {e}") from e
+        # A path in the file is relative to the file; one given by --set, to the working directory.
+        if isinstance(data.get("urdf"), str):
+            data["urdf"] = str(resolve_in(path.parent, data["urdf"]))
         for item in overrides or []:
             key, value = parse_override(item)
             data[key] = value

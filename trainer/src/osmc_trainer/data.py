@@ -8,6 +8,7 @@ config's bounds, singularity threshold and task region, the task Jacobians J(q) 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -15,18 +16,19 @@ import torch
 import osmc
 
 from .config import ConfigError, TrainConfig
-from .paths import repo_root, resolve_path  # noqa: F401 - re-exported
+from .paths import repo_root  # noqa: F401 - re-exported
 
 #: Streams of the per-epoch sampler seeds, so training, validation and evaluation never share draws.
 STREAM_TRAIN, STREAM_VAL, STREAM_EVAL = 0, 1, 2
 
 
 def load_chain(cfg: TrainConfig) -> osmc.PlanarChain | osmc.SpatialChain:
-    """The robot from the config's URDF (path relative to the repository root): an osmc.PlanarChain,
-    or an osmc.SpatialChain for ``robot = "spatial"``."""
-    path = resolve_path(cfg.urdf)
+    """The robot from the config's URDF (``TrainConfig.load`` resolved a path of the file against
+    the file): an osmc.PlanarChain, or an osmc.SpatialChain for ``robot = "spatial"``."""
+    path = Path(cfg.urdf)
     if not path.exists():
-        raise ConfigError(f"key 'urdf': file '{cfg.urdf}' not found (looked at {path})")
+        raise ConfigError(f"key 'urdf': file '{cfg.urdf}' not found (looked at {path.absolute()}; a path in a "
+                          "config file is relative to that file, one given with --set to the working directory)")
     if cfg.robot == "spatial":
         return osmc.SpatialChain.from_urdf(str(path), tip=cfg.tip, gravity=cfg.gravity)
     return osmc.PlanarChain.from_urdf(str(path), tip=cfg.tip, gravity=cfg.gravity)

@@ -27,10 +27,11 @@ import osmc
 
 from . import export, plots
 from .config import ConfigError, TrainConfig, plain_name_problem, task_letters
-from .data import STREAM_EVAL, Sampler, derive_seed, resolve_path
+from .data import STREAM_EVAL, Sampler, derive_seed
 from .files import write_text
 from .loss import angles_deg, per_sample_loss, self_cosines, task_cosines
 from .outdir import check_evaluation_target, figure_names
+from .paths import recorded_urdf
 
 #: A row of N at a sample is vanishing when its A-norm is below this fraction of the row's median
 #: A-norm over the set (or exactly zero): a smooth network's rows vary by a few orders at most.
@@ -40,10 +41,11 @@ VANISHING_ROW_FRACTION = 1e-6
 SLAB_HALF_WIDTH = 0.004
 
 
-def chain_from_metadata(robot: dict[str, Any]) -> Any:
-    """The osmc chain a model's robot record describes (a spatial one from its URDF)."""
+def chain_from_metadata(robot: dict[str, Any], model: str | Path) -> Any:
+    """The osmc chain the robot record of the model file ``model`` describes (a spatial one from
+    its URDF, recorded relative to the model's directory)."""
     if robot.get("kind") == "spatial":
-        path = resolve_path(robot["urdf"])
+        path = recorded_urdf(model, robot["urdf"])
         return osmc.SpatialChain.from_urdf(str(path), tip=robot["tip"], gravity=robot["gravity"])
     return osmc.PlanarChain(robot["lengths"], masses=robot["masses"], com=robot["com"], inertia=robot["inertia"], gravity=robot["gravity"])
 
@@ -56,8 +58,10 @@ class Evaluator:
         recorded = dict(self.meta["training"]["config"])
         if isinstance(recorded.get("name"), str) and plain_name_problem(recorded["name"]) is not None:
             recorded["name"] = "model"  # trained before names had to be plain; the name only labels figures here
+        if isinstance(recorded.get("urdf"), str):
+            recorded["urdf"] = str(recorded_urdf(self.path, recorded["urdf"]))
         self.cfg = TrainConfig.from_dict(recorded, source=f"{self.path} metadata")
-        self.chain = chain_from_metadata(self.meta["robot"])
+        self.chain = chain_from_metadata(self.meta["robot"], self.path)
         self.sampler = Sampler(self.cfg, self.chain, dtype=torch.float64)
         self.runtime = osmc.Coordinates.load(str(self.path)) if hasattr(osmc, "Coordinates") else None
 

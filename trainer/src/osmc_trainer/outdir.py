@@ -33,7 +33,7 @@ from pathlib import Path
 from . import signals
 from .config import ConfigError
 from .files import dir_mode, write_text
-from .paths import resolve_path
+from .paths import recorded_urdf
 
 INCOMPLETE_SUFFIX = ".incomplete"
 MARKER = "INCOMPLETE.txt"
@@ -280,7 +280,7 @@ def check_evaluation_target(out: Path, model: Path, samples: int | None = None, 
     count = samples or int(meta["training"]["config"].get("eval_samples", 10000))
     inputs = [model]
     if meta.get("robot", {}).get("kind") == "spatial":
-        inputs.append(resolve_path(meta["robot"]["urdf"]))
+        inputs.append(recorded_urdf(model, meta["robot"]["urdf"]))
     dof = len(meta["domain"]["q_min"]) if isinstance(meta.get("domain"), dict) else 0
     for target in [out, *figure_names(out, dof)]:
         if any(target.resolve() == Path(i).resolve() for i in inputs):

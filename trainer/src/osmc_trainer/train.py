@@ -25,6 +25,7 @@ from .config import ConfigError, TrainConfig, task_letters
 from .data import STREAM_TRAIN, STREAM_VAL, Batch, Sampler, load_chain
 from .loss import orthogonality_loss
 from .model import CoordinateMLP
+from .paths import relative_to
 
 LOG_FIELDS = ["epoch", "step", "train_loss", "train_loss_mean", "val_loss", "lr", "elapsed_s"]
 
@@ -124,9 +125,13 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
 
     out = Path(out_dir) if out_dir is not None else None
     log = None
+    # What the outputs record: the config with its URDF relative to the output directory, where
+    # config.toml and model.safetensors are (docs/logs.md, "Paths").
+    written = cfg
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
-        cfg.save(out / "config.toml")
+        written = cfg.replace(urdf=relative_to(cfg.urdf, out))
+        written.save(out / "config.toml")
         log = CsvLog(out / "log.csv")
 
     # bf16 autocast runs the network's GEMMs on bfloat16 (AMX/AVX512-BF16) with float32 accumulation;
@@ -187,7 +192,7 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
     scale = unit_output_scale(model, sampler, cfg) if cfg.unit_scale else None
     result = TrainResult(model, rows, wall, total / wall, out)
     result.record = {
-        "config": cfg.to_dict(),
+        "config": written.to_dict(),
         "final_train_loss": result.final_train_loss,
         "final_val_loss": result.final_val_loss,
         "total_steps": total,
@@ -204,7 +209,7 @@ def train(cfg: TrainConfig, out_dir: str | Path | None = None, progress: bool = 
         log.close()
         plots.loss_curves(rows, out / "loss.png", f"{cfg.name}: {n}-DoF, task {cfg.task}, {cfg.metric}, {cfg.hidden}")
         domain = export.domain_metadata(sampler.bounds, cfg.threshold, sampler.region)
-        meta = export.build_metadata(model, export.robot_metadata(chain, cfg, sampler.bounds), cfg.task, cfg.metric, result.record, domain)
+        meta = export.build_metadata(model, export.robot_metadata(chain, written, sampler.bounds), cfg.task, cfg.metric, result.record, domain)
         export.save_model(out / "model.safetensors", model, meta, cfg.export_dtype)
     return result
 

@@ -79,8 +79,8 @@ impl RobotParams {
 pub struct SpatialRobot {
     /// Always `"spatial"` (the tag that tells a spatial record from a planar one).
     pub kind: String,
-    /// The URDF the model was trained on, as the trainer named it (relative to the
-    /// repository root, or absolute).
+    /// The URDF the model was trained on: relative to the directory of the model file (or
+    /// absolute; [`SpatialRobot::urdf_path`]).
     pub urdf: String,
     /// The tip link of the chain.
     pub tip: String,
@@ -204,6 +204,16 @@ impl RobotRecord {
 }
 
 impl SpatialRobot {
+    /// The recorded URDF as a path: relative to the directory of the model file `model` (a
+    /// weight file, or the model directory holding it), the rule for every path written in a
+    /// file (docs/logs.md, "Paths").
+    pub fn urdf_path(&self, model: &std::path::Path) -> std::path::PathBuf {
+        let file = crate::coords::model_file(model);
+        file.parent()
+            .unwrap_or(std::path::Path::new(""))
+            .join(&self.urdf)
+    }
+
     /// Checks the record on its own: kind, at least one joint, finite gravity ≥ 0, a
     /// reference of n entries with finite numbers.
     pub fn validate(&self) -> Result<()> {
