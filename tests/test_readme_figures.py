@@ -70,3 +70,28 @@ def test_the_panda_coupling_the_readme_quotes(name: str, pattern: str):
 def test_the_feed_forward_panda_run_holds_the_hand_to_round_off():
     assert "below 10⁻¹⁰ m/rad" in README
     assert max(hand_deviation_per_rad("g_panda_feedforward_elbow")) < ROUND_OFF_M_PER_RAD
+
+
+#: Figures at round-off level are quoted to one digit with ≈: they agree within this factor.
+ROUND_OFF_FACTOR = 3.0
+
+
+def hold_and_rest(name: str) -> tuple[float, float]:
+    """The peak hand position deviation during the elbow swings (t < 3 s, before the pose jump)
+    and |ξ − ξ_d| at the end of the run."""
+    run = osmc.simulate(ROOT / "scenarios" / f"{name}.toml")
+    assert run["failure"] is None, run["failure"]
+    a = run["arrays"]
+    swings = a["t"][:, 0] < 3.0
+    held = float(np.linalg.norm(a["x"][swings, :3] - a["x_set"][swings, :3], axis=1).max())
+    return held, float(np.abs(a["xi"][-1] - a["xi_set"][-1]).max())
+
+
+def test_projected_osmc_holds_the_hand_and_brings_xi_to_rest_as_quoted():
+    g = r"≈ ([\d.]+·10[⁻⁰¹²³⁴⁵⁶⁷⁸⁹]+)"
+    held = quoted(rf"hold the hand to {g} m \(learned ξ\) and {g} m\s+\(swivel angle\)")
+    rest = quoted(rf"ξ comes to rest at ξ_d: {g} and {g} from it")
+    for k, name in enumerate(("g_panda_projected_elbow", "g_panda_swivel_elbow")):
+        got = hold_and_rest(name)
+        for value, want in zip(got, (held[k], rest[k])):
+            assert want / ROUND_OFF_FACTOR <= value <= want * ROUND_OFF_FACTOR, (name, got, held, rest)
