@@ -12,6 +12,7 @@ A new robot needs a config like that one: its URDF, the tip link, the task and a
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 import numpy as np
@@ -38,10 +39,12 @@ def main(argv: list[str] | None = None) -> None:
     result = train(cfg, args.out, progress=False)
     print(f"trained {cfg.name}: {result.steps_per_s:.0f} steps/s, final validation loss {result.final_val_loss:.3e}")
     ev = evaluate(args.out / "model.safetensors", out=args.out / "evaluation.json", figures=False, update_model=True)
-    angle = ev["sets"]["domain"]["task_vs_self_motion"] if "domain" in ev["sets"] else \
-        next(iter(ev["sets"].values()))["task_vs_self_motion"]
+    angle = ev["sets"]["training"]["task_vs_self_motion"]  # fresh samples of the training domain
+    shipped = json.loads((ROOT / "models" / "xarm7_pose_inverse_mass" / "evaluation.json").read_text())
+    ref = shipped["sets"]["training"]["task_vs_self_motion"]
     print(f"|angle − 90°| between the task and ξ in the M⁻¹ metric: median {angle['median_abs_dev_deg']:.2f}°, "
-          f"95 % {angle['p95_abs_dev_deg']:.2f}° (the shipped model: 0.82° / 5.7°)")
+          f"95 % {angle['p95_abs_dev_deg']:.2f}° (the shipped model: {ref['median_abs_dev_deg']:.2f}° / "
+          f"{ref['p95_abs_dev_deg']:.1f}°)")
 
     # Use it: projected OSMC with the learned ξ holds the hand while ξ moves the elbow.
     arm = osmc.SpatialChain.from_urdf(ROOT / "models" / "urdf" / "xarm7.urdf", tip="link_eef")

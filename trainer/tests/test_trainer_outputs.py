@@ -366,3 +366,39 @@ def test_main_in_process_gives_the_callers_signal_handlers_back(tmp_path, capsys
     assert main(["train", str(tmp_path / "missing.toml")]) == 2
     assert "does not exist" in capsys.readouterr().err
     assert {s: signal.getsignal(s) for s in handled} == before
+
+
+def test_the_readme_table_of_the_shipped_models_is_what_summary_prints():
+    """trainer/README.md's table "All five shipped models" is the output of
+    `python -m osmc_trainer summary models/m*` on the shipped models, row for row."""
+    from osmc_trainer.cli import summary_table
+
+    printed = summary_table(sorted((ROOT / "models").glob("m[1-5]_*"))).splitlines()
+    readme = (ROOT / "trainer" / "README.md").read_text()
+    section = readme.split("### All five shipped models (`python -m osmc_trainer summary models/m*`)", 1)[1]
+    rows = [ln for ln in section.splitlines() if ln.startswith("|")]
+    table = rows[:len(printed)]
+    assert table == printed
+
+
+def test_the_readme_figures_of_the_spatial_models_are_their_evaluations():
+    """The rows of trainer/README.md's spatial-model table quote each shipped model's
+    evaluation.json (`training` set): |angle − 90°| median / p95, thesis normalisation, ξ vs ξ."""
+    import re
+
+    readme = (ROOT / "trainer" / "README.md").read_text()
+    checked = 0
+    for name in ("panda_pose_inverse_mass", "panda_xyz_inverse_mass", "xarm7_pose_inverse_mass"):
+        row = next(ln for ln in readme.splitlines() if ln.startswith(f"| {name}"))
+        pairs = re.findall(r"([\d.]+) / ([\d.]+)", row)
+        s = json.loads((ROOT / "models" / name / "evaluation.json").read_text())["sets"]["training"]
+        stats = [s["task_vs_self_motion"], s["task_vs_self_motion_thesis"]]
+        if "self_motion_vs_self_motion" in s:
+            stats.append(s["self_motion_vs_self_motion"])
+        assert len(pairs) == len(stats), (name, row)
+        for (median, p95), st in zip(pairs, stats):
+            for text, value in ((median, st["median_abs_dev_deg"]), (p95, st["p95_abs_dev_deg"])):
+                decimals = len(text.split(".")[1]) if "." in text else 0
+                assert float(text) == round(value, decimals), (name, text, value)
+                checked += 1
+    assert checked == 14
