@@ -29,6 +29,7 @@ pub mod coords;
 pub mod error;
 pub mod files;
 pub mod integrability;
+pub mod joint_numbers;
 pub(crate) mod linalg;
 pub mod planar;
 pub mod robot;

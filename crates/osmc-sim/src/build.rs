@@ -155,6 +155,12 @@ pub fn load_coordinates<R: SimRobot>(
     let n = chain.dof();
     let r = n - task.dim();
     let c = &sc.spec.coordinates;
+    // Joint numbers 1..=n, checked by the core as Python's `joints=` is.
+    let joint_indices = |numbers: &[usize]| {
+        let numbers: Vec<i64> = numbers.iter().map(|&j| j as i64).collect();
+        osmc_core::joint_numbers::joint_indices("coordinates.joints", &numbers, n)
+            .map_err(|e| sc.bad("coordinates.joints", e))
+    };
     let coords: Coordinates = if let Some(p) = model
         .map(Path::to_path_buf)
         .or_else(|| c.model.as_deref().map(|m| sc.resolve(m)))
@@ -181,23 +187,7 @@ pub fn load_coordinates<R: SimRobot>(
                         ),
                     ));
                 }
-                if let Some(i) = joints.iter().position(|&j| j == 0 || j > n) {
-                    return Err(sc.bad(
-                        &format!("coordinates.joints[{i}]"),
-                        format!("{} is not a joint number in 1..={n}", joints[i]),
-                    ));
-                }
-                // Duplicates are named here, 1-based as the field is (the core would
-                // report its 0-based indices).
-                for (i, j) in joints.iter().enumerate() {
-                    if let Some(p) = joints[..i].iter().position(|k| k == j) {
-                        return Err(sc.bad(
-                            &format!("coordinates.joints[{i}]"),
-                            format!("joint {j} is listed twice (also at coordinates.joints[{p}])"),
-                        ));
-                    }
-                }
-                let idx: Vec<usize> = joints.iter().map(|j| j - 1).collect();
+                let idx = joint_indices(&joints)?;
                 Coordinates::analytic("joint_subset", chain, Some(&idx))
                     .map_err(|e| sc.bad("coordinates.joints", e))?
             }
@@ -205,18 +195,7 @@ pub fn load_coordinates<R: SimRobot>(
                 // Every other analytic coordinate takes joints only if it says so (the
                 // swivel's shoulder, elbow and wrist, 1-based here as everywhere in a
                 // scenario); the robot refuses a name it does not know, with those it does.
-                let idx = match &c.joints {
-                    None => None,
-                    Some(j) => {
-                        if let Some(i) = j.iter().position(|&k| k == 0 || k > n) {
-                            return Err(sc.bad(
-                                &format!("coordinates.joints[{i}]"),
-                                format!("{} is not a joint number in 1..={n}", j[i]),
-                            ));
-                        }
-                        Some(j.iter().map(|k| k - 1).collect::<Vec<_>>())
-                    }
-                };
+                let idx = c.joints.as_deref().map(joint_indices).transpose()?;
                 let field = if idx.is_some() && other != osmc_core::coords::SWIVEL_NAME {
                     "coordinates.joints"
                 } else {

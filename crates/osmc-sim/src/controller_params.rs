@@ -23,7 +23,7 @@ pub fn controller_params(
     for (key, value) in &sc.spec.controller.params {
         let field = format!("controller.{key}");
         let shape = params::declaration(reg, key).map(|p| p.shape);
-        let raw = raw_value(value, shape, n).map_err(|e| sc.bad(&field, e))?;
+        let raw = raw_value(value, &field, shape, n).map_err(|e| sc.bad(&field, e))?;
         spec.set(key, raw);
     }
     let ctx = Context {
@@ -36,7 +36,12 @@ pub fn controller_params(
 
 /// One TOML value by its kind; a joint list (when the declaration says so) is written as
 /// joint numbers 1..=n, like `coordinates.joints`.
-fn raw_value(v: &toml::Value, shape: Option<Shape>, n: usize) -> Result<RawValue, String> {
+fn raw_value(
+    v: &toml::Value,
+    field: &str,
+    shape: Option<Shape>,
+    n: usize,
+) -> Result<RawValue, String> {
     use toml::Value as V;
     let number = |x: &V| match x {
         V::Float(f) => Some(*f),
@@ -50,15 +55,10 @@ fn raw_value(v: &toml::Value, shape: Option<Shape>, n: usize) -> Result<RawValue
         V::Boolean(b) => Ok(RawValue::Flag(*b)),
         V::String(s) => Ok(RawValue::Text(s.clone())),
         V::Array(a) if shape == Some(Shape::JointList) => {
-            let mut out = Vec::with_capacity(a.len());
+            let mut numbers = Vec::with_capacity(a.len());
             for (i, x) in a.iter().enumerate() {
                 match x {
-                    V::Integer(k) if *k >= 1 && (*k as u64) <= n as u64 => {
-                        out.push(*k as usize - 1)
-                    }
-                    V::Integer(k) => {
-                        return Err(format!("[{i}] = {k} is not a joint number in 1..={n}"));
-                    }
+                    V::Integer(k) => numbers.push(*k),
                     other => {
                         return Err(format!(
                             "[{i}]: expected a joint number, got {}",
@@ -67,7 +67,10 @@ fn raw_value(v: &toml::Value, shape: Option<Shape>, n: usize) -> Result<RawValue
                     }
                 }
             }
-            Ok(RawValue::Joints(out))
+            // The core's check, as for `coordinates.joints` and Python's `joints=`.
+            osmc_core::joint_numbers::joint_indices(field, &numbers, n)
+                .map(RawValue::Joints)
+                .map_err(|e| e.to_string())
         }
         V::Array(a) => {
             let mut out = Vec::with_capacity(a.len());

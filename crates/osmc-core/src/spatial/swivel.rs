@@ -74,9 +74,11 @@ impl SwivelAngle {
             return Err(OsmcError::InvalidParameter {
                 what: "swivel joints (shoulder, elbow, wrist)".into(),
                 index: 0,
-                value: joints[2] as f64,
+                value: (joints[2] + 1) as f64,
+                // Joint numbers 1..=n, as the front ends take them.
                 reason: format!(
-                    "must be strictly increasing joint indices < n = {n}, got {joints:?}"
+                    "must be strictly increasing joint numbers in 1..={n}, got {:?}",
+                    crate::joint_numbers::joint_numbers(&joints)
                 ),
             });
         }
