@@ -37,6 +37,7 @@ pub mod robots;
 pub mod sampling;
 pub mod spatial;
 pub mod task;
+pub mod task_error;
 mod urdf_checks;
 
 /// The README's examples, compiled and run as doc tests.

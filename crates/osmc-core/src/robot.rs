@@ -120,6 +120,21 @@ pub trait RobotModel: Clone + Send + Sync + std::fmt::Debug + 'static {
         }
     }
 
+    /// ∂(x(q) ⊖ x_d)/∂q, the Jacobian of [`RobotModel::task_error`] (m × n) into `out`,
+    /// from the error `error` = x(q) ⊖ x_d and the task rows `jacobian` of the pose Jacobian
+    /// (m × n): `jacobian` itself by default (e = x − x_d); a model with orientation rows
+    /// maps their angular velocity through the inverse left Jacobian of SO(3) there,
+    /// ė = J_l⁻¹(e) ω (the controllers take ė ≈ J q̇, exact as e → 0). Allocation-free.
+    fn task_error_jacobian(
+        &self,
+        _task: &TaskRows,
+        _error: &[f64],
+        jacobian: &DMatrix<f64>,
+        out: &mut DMatrix<f64>,
+    ) {
+        out.copy_from(jacobian);
+    }
+
     /// The task vector x₀ ⊕ δ displaced by an offset δ (m each) into `out`, the inverse of
     /// [`RobotModel::task_error`] (`task_error(x₀ ⊕ δ, x₀) = δ`): x₀ + δ by default; a model
     /// with orientation rows rotates there, R = exp(δ_rot) R₀ (δ_rot a world-frame rotation

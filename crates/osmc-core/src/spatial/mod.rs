@@ -32,6 +32,7 @@ mod record;
 mod rnea;
 mod simd;
 mod sincos;
+mod so3;
 pub mod swivel;
 pub mod urdf;
 pub mod workspace;
@@ -113,6 +114,36 @@ impl RobotModel for SpatialChain {
             let e = kinematics::rotation_log(&(rv(x) * rv(x_d).inverse()));
             for k in 0..3 {
                 out[at[k]] = e[k];
+            }
+        }
+    }
+    fn task_error_jacobian(
+        &self,
+        task: &TaskRows,
+        error: &[f64],
+        jacobian: &DMatrix<f64>,
+        out: &mut DMatrix<f64>,
+    ) {
+        out.copy_from(jacobian);
+        let mut at = [usize::MAX; 3];
+        for (i, &r) in task.rows().iter().enumerate() {
+            if r >= 3 {
+                at[r - 3] = i;
+            }
+        }
+        if at[0] != usize::MAX {
+            let e = nalgebra::Vector3::new(error[at[0]], error[at[1]], error[at[2]]);
+            let inv = so3::left_jacobian_inverse(&e);
+            for c in 0..jacobian.ncols() {
+                let w = nalgebra::Vector3::new(
+                    jacobian[(at[0], c)],
+                    jacobian[(at[1], c)],
+                    jacobian[(at[2], c)],
+                );
+                let d = inv * w;
+                for k in 0..3 {
+                    out[(at[k], c)] = d[k];
+                }
             }
         }
     }
