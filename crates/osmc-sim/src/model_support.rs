@@ -12,8 +12,9 @@ pub use osmc_core::robot::RECORD_MATCH_RTOL as ROBOT_MATCH_RTOL;
 /// Absolute tolerance (m) on a spatial model's reference tip position.
 pub use osmc_core::robot::RECORD_MATCH_ATOL_M as ROBOT_MATCH_ATOL_M;
 
-/// Loads a model and checks it is for this robot ([`RobotModel::check_record`]: the same
-/// links, joints, tip and gravity) and task; returns the coordinates and the domain stored
+/// Loads a model and checks it is for this robot and task (osmc-core's
+/// [`ModelMetadata::check_use`](osmc_core::coords::ModelMetadata::check_use): the same task,
+/// links, joints, tip and gravity, as Python's controllers check); returns the coordinates and the domain stored
 /// in the model (if any).
 pub fn load<R: RobotModel>(
     path: &Path,
@@ -21,22 +22,12 @@ pub fn load<R: RobotModel>(
     task: &Task,
 ) -> SimResult<(Coordinates, Option<Domain>)> {
     let file = path.display().to_string();
-    let bad = |e: &dyn std::fmt::Display| SimError::bad(&file, "coordinates.model", e.to_string());
     if !path.exists() {
         return Err(SimError::bad(&file, "coordinates.model", "file not found"));
     }
     let (mlp, meta) =
         load_weights(path).map_err(|e| SimError::bad(&file, "coordinates.model", e))?;
-    let mtask = meta.task_space().map_err(|e| bad(&e))?;
-    if mtask != *task {
-        return Err(bad(&format!(
-            "model is for task {:?}, the scenario's robot.task is {:?}",
-            mtask.to_string(),
-            task.to_string()
-        )));
-    }
-    robot
-        .check_record(&meta.robot)
+    meta.check_use(robot, task)
         .map_err(|e| SimError::bad(&file, "coordinates.model", e))?;
     if let Some(d) = &meta.domain {
         // A model's domain was validated against its own n on loading; n matches here.

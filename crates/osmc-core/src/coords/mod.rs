@@ -17,8 +17,8 @@ pub use dynamic::{ANALYTIC_NAMES, Coordinates, CoordinatesWorkspace, Precision, 
 pub use mlp::{Accumulation, Mlp, MlpScalar, MlpWorkspace, Normalisation};
 pub use weights::{
     MAX_WEIGHTS_BYTES, MODEL_FILE_IN_DIRECTORY, Metric, ModelMetadata, RobotParams, RobotRecord,
-    RobotReference, SpatialRobot, load_weights, load_weights_from_bytes, model_file, save_weights,
-    weights_to_bytes,
+    RobotReference, SpatialRobot, load_weights, load_weights_from_bytes, model_file,
+    read_weights_file, save_weights, weights_to_bytes,
 };
 
 use crate::error::Result;

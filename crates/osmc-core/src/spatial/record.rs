@@ -45,14 +45,7 @@ pub(crate) fn check_record(chain: &SpatialChain, record: &RobotRecord) -> Result
             robot.urdf
         ));
     }
-    if robot.tip != chain.tip_name() {
-        return mismatch(format!(
-            "model was trained with tip link {:?} (URDF {:?}), this robot's tip is {:?}",
-            robot.tip,
-            robot.urdf,
-            chain.tip_name()
-        ));
-    }
+    // The joint names first: they tell robots apart (a tip alone may be renamed).
     if let Some((i, (a, b))) = robot
         .joint_names
         .iter()
@@ -61,9 +54,21 @@ pub(crate) fn check_record(chain: &SpatialChain, record: &RobotRecord) -> Result
         .find(|(_, (a, b))| a != b)
     {
         return mismatch(format!(
-            "model is for another robot: joint {} is {a:?} in the model (URDF {:?}) but {b:?} in this robot",
+            "model is for another robot: it was trained for URDF {:?} (joints {}; tip {:?}), this robot's joints are {} (tip {:?}): joint {} is {a:?} in the model but {b:?} in this robot",
+            robot.urdf,
+            robot.joint_names.join(", "),
+            robot.tip,
+            chain.joint_names().join(", "),
+            chain.tip_name(),
             i + 1,
-            robot.urdf
+        ));
+    }
+    if robot.tip != chain.tip_name() {
+        return mismatch(format!(
+            "model was trained with tip link {:?} (URDF {:?}), this robot's tip is {:?}",
+            robot.tip,
+            robot.urdf,
+            chain.tip_name()
         ));
     }
     let g = chain.gravity().norm();

@@ -6,7 +6,8 @@ use super::{FORMAT_VERSION, METADATA_KEY};
 use crate::coords::domain::Domain;
 use crate::coords::mlp::Normalisation;
 use crate::coords::tensors::weights_err;
-use crate::error::Result;
+use crate::error::{OsmcError, Result};
+use crate::robot::RobotModel;
 use crate::task::Task;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -59,6 +60,24 @@ impl ModelMetadata {
     /// The task space the coordinates complete.
     pub fn task_space(&self) -> Result<Task> {
         Task::parse(&self.task).map_err(|e| weights_err("metadata.task", e.to_string()))
+    }
+
+    /// Checks that these coordinates may run on `robot` for `task`: the task they complete
+    /// (`task`'s axes in order) and the robot they were trained for
+    /// ([`RobotModel::check_record`]: joints, links, tip, gravity). The simulator's model
+    /// loading and Python's controllers refuse with this message.
+    pub fn check_use<R: RobotModel>(&self, robot: &R, task: &Task) -> Result<()> {
+        let own = self.task_space()?;
+        if own != *task {
+            return Err(OsmcError::ModelMismatch {
+                reason: format!(
+                    "model is for task {:?}, the controller's task is {:?}",
+                    own.to_string(),
+                    task.to_string()
+                ),
+            });
+        }
+        robot.check_record(&self.robot)
     }
 
     /// Parses and validates the JSON document (every key present, known version,

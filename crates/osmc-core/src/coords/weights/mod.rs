@@ -26,6 +26,7 @@ mod write;
 pub use metadata::ModelMetadata;
 pub use read::{
     MAX_WEIGHTS_BYTES, MODEL_FILE_IN_DIRECTORY, load_weights, load_weights_from_bytes, model_file,
+    read_weights_file,
 };
 pub use robot::{Metric, RobotParams, RobotRecord, RobotReference, SpatialRobot};
 pub use write::{save_weights, weights_to_bytes};

@@ -28,19 +28,24 @@ pub fn model_file(path: &Path) -> PathBuf {
 /// Reads `path` (a weight file, or a model directory: [`model_file`]) with
 /// [`load_weights_from_bytes`]; a file that cannot be read is [`OsmcError::Io`].
 pub fn load_weights(path: impl AsRef<Path>) -> Result<(Mlp, ModelMetadata)> {
+    load_weights_from_bytes(&read_weights_file(path)?)
+}
+
+/// The bytes of the weight file `path` names ([`model_file`]: a file, or a model directory's
+/// [`MODEL_FILE_IN_DIRECTORY`]; a regular file of at most [`MAX_WEIGHTS_BYTES`]), unparsed; a
+/// file that cannot be read is [`OsmcError::Io`].
+pub fn read_weights_file(path: impl AsRef<Path>) -> Result<Vec<u8>> {
     let path = &model_file(path.as_ref());
-    let io = |reason: String| OsmcError::Io {
-        path: path.display().to_string(),
-        reason,
-    };
     // A FIFO, a device or a file over the limit is refused before it is opened.
-    let bytes = crate::files::read_regular(
+    crate::files::read_regular(
         path,
         MAX_WEIGHTS_BYTES as u64,
         "osmc_core::coords::MAX_WEIGHTS_BYTES; a coordinate network is a few MB",
     )
-    .map_err(|e| io(e.to_string()))?;
-    load_weights_from_bytes(&bytes)
+    .map_err(|e| OsmcError::Io {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })
 }
 
 /// Largest weight file read (bytes): 1 GiB, far above any coordinate network.
