@@ -1,11 +1,13 @@
 //! `osmc.PlanarChain`: the planar chain model of osmc-core with NumPy in and out.
 
+use crate::blocks::blocked;
 use crate::convert::{any_vector, boxes, finite, out_matrix, out_nd, out1, rows, vector};
 use crate::errors::{IntoPyResult, value_error, zeros};
 use numpy::{PyArray1, PyArrayDyn};
 use osmc_core::planar::kinematics;
 use osmc_core::{Link, PlanarChain, Task, Workspace, batch};
 use pyo3::prelude::*;
+use pyo3::types::PyTuple;
 use std::sync::{Mutex, MutexGuard};
 
 /// A planar serial chain of revolute joints (thesis appendix B).
@@ -29,6 +31,8 @@ use std::sync::{Mutex, MutexGuard};
 pub struct PyPlanarChain {
     pub(crate) chain: PlanarChain,
     ws: Mutex<Workspace>,
+    /// The URDF text and tip it was read from (pickling; `None`: made from parameters).
+    urdf: Option<(String, Option<String>)>,
 }
 
 impl PyPlanarChain {
@@ -42,7 +46,11 @@ impl PyPlanarChain {
 
     pub(crate) fn wrap(chain: PlanarChain) -> Self {
         let ws = Mutex::new(Workspace::new(&chain));
-        PyPlanarChain { chain, ws }
+        PyPlanarChain {
+            chain,
+            ws,
+            urdf: None,
+        }
     }
 
     /// The shared workspace of the single-configuration calls (a poisoned lock is harmless:
@@ -58,51 +66,6 @@ impl PyPlanarChain {
     fn task(task: &str) -> PyResult<Task> {
         Task::parse(task).py_err()
     }
-}
-
-/// Rows per block of the batched robot calls: between two blocks the GIL is taken to check
-/// for signals, so Ctrl-C lands within a fraction of a second however large the batch.
-pub(crate) const SIGNAL_BLOCK: usize = 8192;
-
-/// Runs `f` on blocks of [`SIGNAL_BLOCK`] rows of `qs` (K × n) and `out` (K × per) with the
-/// GIL released, checking for signals between blocks.
-fn blocked<F>(
-    py: Python<'_>,
-    n: usize,
-    per: usize,
-    qs: &[f64],
-    out: &mut [f64],
-    f: F,
-) -> PyResult<()>
-where
-    F: Fn(&[f64], &mut [f64]) -> osmc_core::Result<()> + Sync,
-{
-    blocked_by(py, SIGNAL_BLOCK, n, per, qs, out, f)
-}
-
-/// [`blocked`] with `block` rows per block (fewer for costlier rows, e.g. the MLP). `qs` is
-/// checked as a whole first, so errors name the row of the whole batch.
-pub(crate) fn blocked_by<F>(
-    py: Python<'_>,
-    block: usize,
-    n: usize,
-    per: usize,
-    qs: &[f64],
-    out: &mut [f64],
-    f: F,
-) -> PyResult<()>
-where
-    F: Fn(&[f64], &mut [f64]) -> osmc_core::Result<()> + Sync,
-{
-    osmc_core::batch::check_rows(n, "Q", qs).py_err()?;
-    if per == 0 || qs.is_empty() {
-        return Ok(());
-    }
-    for (qb, ob) in qs.chunks(block * n).zip(out.chunks_mut(block * per)) {
-        py.detach(|| f(qb, ob)).py_err()?;
-        py.check_signals()?;
-    }
-    Ok(())
 }
 
 fn named_link(v: &[f64], n: usize, what: &str) -> PyResult<()> {
@@ -171,8 +134,50 @@ impl PyPlanarChain {
     #[pyo3(signature = (path, tip=None, gravity=9.81))]
     fn from_urdf(path: std::path::PathBuf, tip: Option<&str>, gravity: f64) -> PyResult<Self> {
         let gravity = finite(gravity, "gravity")?;
-        let chain = osmc_core::planar::urdf::load_urdf(&path, tip).py_err()?;
-        Ok(Self::wrap(chain.with_gravity(gravity).py_err()?))
+        let mut text = String::new();
+        let chain = osmc_core::planar::urdf::load_with(&path, |xml| {
+            text = xml.to_string();
+            osmc_core::planar::urdf::parse_urdf(xml, tip)
+        })
+        .py_err()?;
+        let mut c = Self::wrap(chain.with_gravity(gravity).py_err()?);
+        c.urdf = Some((text, tip.map(str::to_string)));
+        Ok(c)
+    }
+
+    /// The same from URDF text (what pickling stores for a chain read from a URDF).
+    #[staticmethod]
+    #[pyo3(signature = (text, tip=None, gravity=9.81))]
+    fn from_urdf_string(text: &str, tip: Option<&str>, gravity: f64) -> PyResult<Self> {
+        let gravity = finite(gravity, "gravity")?;
+        let chain = osmc_core::planar::urdf::parse_urdf(text, tip).py_err()?;
+        let mut c = Self::wrap(chain.with_gravity(gravity).py_err()?);
+        c.urdf = Some((text.to_string(), tip.map(str::to_string)));
+        Ok(c)
+    }
+
+    /// Pickling: the constructor and its arguments, or :meth:`from_urdf_string` with the
+    /// URDF text for a chain read from a URDF.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let this = slf.get();
+        let g = this.chain.gravity();
+        if let Some((text, tip)) = &this.urdf {
+            let args = (text.as_str(), tip.as_deref(), g).into_pyobject(py)?;
+            return Ok((slf.get_type().getattr("from_urdf_string")?, args));
+        }
+        let links = this.chain.links();
+        let args = (
+            links.iter().map(|l| l.length).collect::<Vec<_>>(),
+            links.iter().map(|l| l.mass).collect::<Vec<_>>(),
+            links.iter().map(|l| l.com.to_vec()).collect::<Vec<_>>(),
+            links.iter().map(|l| l.inertia).collect::<Vec<_>>(),
+            g,
+        )
+            .into_pyobject(py)?;
+        Ok((slf.get_type().into_any(), args))
     }
 
     /// Number of joints n.
@@ -224,18 +229,18 @@ impl PyPlanarChain {
     fn __repr__(&self) -> String {
         let fmt = |v: Vec<f64>| {
             v.iter()
-                .map(|x| format!("{x}"))
+                .map(|x| format!("{x:?}"))
                 .collect::<Vec<_>>()
                 .join(", ")
         };
         let links = self.chain.links();
         format!(
-            "PlanarChain(lengths=[{}], masses=[{}], com=[{}], inertia=[{}], gravity={})",
+            "PlanarChain(lengths=[{}], masses=[{}], com=[{}], inertia=[{}], gravity={:?})",
             fmt(links.iter().map(|l| l.length).collect()),
             fmt(links.iter().map(|l| l.mass).collect()),
             links
                 .iter()
-                .map(|l| format!("[{}, {}]", l.com[0], l.com[1]))
+                .map(|l| format!("[{:?}, {:?}]", l.com[0], l.com[1]))
                 .collect::<Vec<_>>()
                 .join(", "),
             fmt(links.iter().map(|l| l.inertia).collect()),
@@ -322,6 +327,51 @@ impl PyPlanarChain {
         let rows = osmc_core::RobotModel::task_rows(&self.chain, &t).py_err()?;
         let j = kinematics::jacobian(&self.chain, &mut ws, &q).py_err()?;
         osmc_core::singular::pose_rows_min_singular_value(j, &rows).py_err()
+    }
+
+    /// The task vector x(q) the controllers work in, shape (m,): the rows of the tip pose
+    /// ``task`` names (an ordered subset of (x, y, phi), e.g. ``"xy"``).
+    #[pyo3(signature = (q, task="xy"))]
+    fn task_vector<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        task: &str,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let t = Task::parse(task).py_err()?;
+        self.calls().task_vector(py, q, &t)
+    }
+
+    /// The task error x(q) ⊖ x_d the controllers feed back, shape (m,): x − x_d in position
+    /// rows (and φ), and for an orientation (``"pose"``: rows rx, ry, rz) log(R(q) R_dᵀ), the
+    /// world-frame rotation vector taking R_d = exp(x_d's rotation vector) to R(q) —
+    /// continuous where R and R_d are close, even across the half turn where rotation vectors
+    /// jump. Zero at ``x_d = task_vector(q, task)``.
+    #[pyo3(signature = (q, x_d, task="xy"))]
+    fn task_error<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        x_d: &Bound<'py, PyAny>,
+        task: &str,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let t = Task::parse(task).py_err()?;
+        self.calls().task_error(py, q, x_d, &t)
+    }
+
+    /// ∂(x(q) ⊖ x_d)/∂q, shape (m, n): the task Jacobian's rows, the orientation rows mapped
+    /// through the inverse left Jacobian of SO(3) at the error, J_l⁻¹(e) J_ω (exact; the
+    /// controllers use J itself, its limit as the error vanishes).
+    #[pyo3(signature = (q, x_d, task="xy"))]
+    fn task_error_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        x_d: &Bound<'py, PyAny>,
+        task: &str,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let t = Task::parse(task).py_err()?;
+        self.calls().task_error_jacobian(py, q, x_d, &t)
     }
 
     /// Mass matrix M(q), shape (n, n), symmetric positive definite (CRBA).

@@ -181,3 +181,8 @@ pub fn out_matrix<'py>(py: Python<'py>, m: &DMatrix<f64>) -> PyResult<Bound<'py,
     }
     out_nd(py, data, &[r, c])
 }
+
+/// `s` as a Python string literal (its `repr`), for a `__repr__` that shows Python syntax.
+pub fn py_literal(py: Python<'_>, s: &str) -> PyResult<String> {
+    Ok(pyo3::types::PyString::new(py, s).repr()?.to_string())
+}

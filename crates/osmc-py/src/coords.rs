@@ -2,7 +2,7 @@
 //! file, or analytic ones — as osmc-core's run-time [`Coordinates`].
 
 use crate::chain::PyPlanarChain;
-use crate::convert::{out_matrix, out_nd, out1, rows, vector};
+use crate::convert::{out_matrix, out_nd, out1, py_literal, rows, vector};
 use crate::errors::{IntoPyResult, to_py, value_error, zeros};
 use numpy::{PyArray1, PyArrayDyn};
 use osmc_core::OsmcError;
@@ -11,9 +11,11 @@ use osmc_core::Task;
 use osmc_core::batch;
 use osmc_core::control::registry::RegistryRobot;
 use osmc_core::coords::{
-    Coordinates, CoordinatesWorkspace, ModelMetadata, SelfMotionCoordinates, load_weights,
+    Coordinates, CoordinatesWorkspace, ModelMetadata, SelfMotionCoordinates,
+    load_weights_from_bytes, read_weights_file,
 };
 use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyTuple};
 use std::path::PathBuf;
 use std::sync::{Mutex, MutexGuard};
 
@@ -34,10 +36,28 @@ const MLP_BLOCK: usize = 2048;
 #[pyclass(name = "Coordinates", module = "osmc", frozen)]
 pub struct PyCoordinates {
     pub(crate) coords: Coordinates,
-    meta: Option<ModelMetadata>,
+    pub(crate) meta: Option<ModelMetadata>,
     task: Option<Task>,
-    source: String,
+    origin: Origin,
     ws: Mutex<CoordinatesWorkspace>,
+}
+
+/// What the coordinates were made from: enough to make them again (pickling) and to name
+/// them (the repr, the messages).
+#[derive(Debug)]
+enum Origin {
+    /// A weight file's bytes, the file they came from (if any) and the precision asked for.
+    Weights {
+        bytes: Vec<u8>,
+        path: Option<String>,
+        precision: String,
+    },
+    /// `Coordinates.analytic(name, chain, joints, task)` as called (joints 1-based).
+    Analytic {
+        name: String,
+        chain: Py<PyAny>,
+        joints: Option<Vec<i64>>,
+    },
 }
 
 impl PyCoordinates {
@@ -62,26 +82,24 @@ impl PyCoordinates {
     fn r(&self) -> usize {
         self.coords.output_dim()
     }
-}
 
-#[pymethods]
-impl PyCoordinates {
-    /// Reads and validates a weight file; raises :class:`OsmcFileError` (naming the file and
-    /// the tensor or metadata key) when it is missing, truncated or inconsistent.
-    /// ``precision="f32"`` evaluates the network in f32 — its weights as trained, about 2.5×
-    /// faster — with q rounded in and φ, N, Ṅq̇ widened out (the robot math and the
-    /// controllers built on it stay f64). ``precision="mixed"`` does the same with φ in f64
-    /// from the same weights (φ as the f64 evaluation gives it; the derivatives f32).
-    #[staticmethod]
-    #[pyo3(signature = (path, precision="f64"))]
-    fn load(path: PathBuf, precision: &str) -> PyResult<Self> {
-        let (mlp, meta) = load_weights(&path).map_err(|e| match e {
+    /// How messages name these coordinates: the model file, or the analytic name.
+    pub(crate) fn label(&self) -> String {
+        match &self.origin {
+            Origin::Weights { path: Some(p), .. } => p.clone(),
+            Origin::Weights { path: None, .. } => "a model from bytes".to_string(),
+            Origin::Analytic { name, .. } => format!("analytic {name}"),
+        }
+    }
+
+    fn from_weights(bytes: Vec<u8>, path: Option<String>, precision: &str) -> PyResult<Self> {
+        let (mlp, meta) = load_weights_from_bytes(&bytes).map_err(|e| match (e, &path) {
             // Format errors name the tensor; add the file so the message is complete.
-            OsmcError::Weights { tensor, reason } => to_py(OsmcError::Weights {
-                tensor: format!("{} {tensor}", path.display()),
+            (OsmcError::Weights { tensor, reason }, Some(p)) => to_py(OsmcError::Weights {
+                tensor: format!("{p} {tensor}"),
                 reason,
             }),
-            e => to_py(e),
+            (e, _) => to_py(e),
         })?;
         let task = Some(meta.task_space().py_err()?);
         let chosen = osmc_core::coords::Precision::parse(precision).map_err(|_| {
@@ -95,27 +113,55 @@ impl PyCoordinates {
             coords,
             meta: Some(meta),
             task,
-            source: if precision != "f64" {
-                format!(
-                    "path={:?}, precision={precision:?}",
-                    path.display().to_string()
-                )
-            } else {
-                format!("path={:?}", path.display().to_string())
+            origin: Origin::Weights {
+                bytes,
+                path,
+                precision: chosen.name().to_string(),
             },
             ws,
         })
     }
+}
 
-    /// Analytic coordinates by name for ``chain``: ``"joint_subset"`` (ξ = q_k for the
-    /// 0-based ``joints``, the naive augmentation of thesis §7.4), ``"joint_differences"``
+#[pymethods]
+impl PyCoordinates {
+    /// Reads and validates a weight file; raises :class:`OsmcFileError` (naming the file and
+    /// the tensor or metadata key) when it is missing, truncated or inconsistent.
+    /// ``precision="f32"`` evaluates the network in f32 — its weights as trained, about 2.5×
+    /// faster — with q rounded in and φ, N, Ṅq̇ widened out (the robot math and the
+    /// controllers built on it stay f64). ``precision="mixed"`` does the same with φ in f64
+    /// from the same weights (φ as the f64 evaluation gives it; the derivatives f32).
+    #[staticmethod]
+    #[pyo3(signature = (path, precision="f64"))]
+    fn load(path: PathBuf, precision: &str) -> PyResult<Self> {
+        let bytes = read_weights_file(&path).py_err()?;
+        Self::from_weights(bytes, Some(path.display().to_string()), precision)
+    }
+
+    /// The same from the bytes of a weight file held in memory (``path``, if given, names
+    /// the file they came from in the repr and in messages).
+    #[staticmethod]
+    #[pyo3(signature = (data, precision="f64", path=None))]
+    fn from_bytes(data: &[u8], precision: &str, path: Option<String>) -> PyResult<Self> {
+        Self::from_weights(data.to_vec(), path, precision)
+    }
+
+    /// Analytic coordinates by name for ``chain``: ``"joint_subset"`` (ξ = (q_j for j in
+    /// ``joints``), joint numbers 1..n as q₁…qₙ — ``joints=[3]`` is ξ = q₃, as a scenario's
+    /// ``joints = [3]`` — the naive augmentation of thesis §7.4), ``"joint_differences"``
     /// (ξ_k = q_k − q_{k+1}, exactly orthogonal to the task "phi" under the identity metric)
     /// or ``"two_link_inverse_mass_phi"`` (2 links, task "phi", orthogonal under M⁻¹).
     /// ``task`` (the task they complete, m = n − r) lets controllers default to it.
     /// ``chain`` is a ``PlanarChain`` or a ``SpatialChain`` (joint subsets and differences),
     /// and for a 7-DoF ``SpatialChain`` also ``"swivel"``: the elbow's swivel (arm) angle about
-    /// the shoulder–wrist axis with its exact Jacobian (r = 1; ``joints`` = the 0-based
-    /// shoulder, elbow and wrist joints whose origins define it, default ``[1, 3, 5]``).
+    /// the shoulder–wrist axis with its exact Jacobian (r = 1; ``joints`` = the shoulder,
+    /// elbow and wrist joint numbers whose origins define it, default ``[2, 4, 6]``). A joint
+    /// number outside 1..n, or one listed twice, is refused naming ``joints[k]``.
+    ///
+    /// Example:
+    ///     >>> arm = osmc.PlanarChain([0.4, 0.3, 0.2])
+    ///     >>> osmc.Coordinates.analytic("joint_subset", arm, joints=[3]).phi([0.1, 0.2, 0.3]).tolist()
+    ///     [0.3]
     #[staticmethod]
     #[pyo3(signature = (name, chain, joints=None, task=None))]
     fn analytic(
@@ -124,22 +170,13 @@ impl PyCoordinates {
         joints: Option<Vec<i64>>,
         task: Option<&str>,
     ) -> PyResult<Self> {
-        // Taken as signed integers so that a negative index is the library's value error
-        // naming `joints`, not pyo3's bare OverflowError.
-        let joints: Option<Vec<usize>> = joints
-            .map(|js| {
-                js.iter()
-                    .enumerate()
-                    .map(|(i, &j)| {
-                        usize::try_from(j).map_err(|_| {
-                            value_error(format!(
-                                "joints[{i}]: {j} is not a joint index (0-based, >= 0)"
-                            ))
-                        })
-                    })
-                    .collect::<PyResult<Vec<usize>>>()
-            })
-            .transpose()?;
+        let robot = crate::robot::robot_of(chain)?;
+        // Joint numbers 1..=n, checked by the core as a scenario's `coordinates.joints` is.
+        let indices = joints
+            .as_deref()
+            .map(|js| osmc_core::joint_numbers::joint_indices("joints", js, robot.dof()))
+            .transpose()
+            .py_err()?;
         struct Analytic<'a>(&'a str, Option<&'a [usize]>);
         impl RobotVisitor for Analytic<'_> {
             type Output = osmc_core::Result<Coordinates>;
@@ -147,9 +184,7 @@ impl PyCoordinates {
                 Coordinates::analytic(self.0, robot, self.1)
             }
         }
-        let coords = crate::robot::robot_of(chain)?
-            .visit(Analytic(name, joints.as_deref()))
-            .py_err()?;
+        let coords = robot.visit(Analytic(name, indices.as_deref())).py_err()?;
         let task = match task {
             Some(t) => {
                 let t = Task::parse(t).py_err()?;
@@ -167,17 +202,51 @@ impl PyCoordinates {
             None => None,
         };
         let ws = Mutex::new(coords.workspace());
-        let source = match joints {
-            Some(j) => format!("analytic={name:?}, joints={j:?}"),
-            None => format!("analytic={name:?}"),
-        };
         Ok(PyCoordinates {
             coords,
             meta: None,
             task,
-            source,
+            origin: Origin::Analytic {
+                name: name.to_string(),
+                chain: chain.clone().unbind(),
+                joints,
+            },
             ws,
         })
+    }
+
+    /// Pickling: a learned model is made again from its weight file's bytes (kept in the
+    /// pickle, so it does not depend on the file), analytic ones from their arguments.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let this = slf.get();
+        let cls = slf.get_type();
+        match &this.origin {
+            Origin::Weights {
+                bytes,
+                path,
+                precision,
+            } => Ok((
+                cls.getattr("from_bytes")?,
+                (PyBytes::new(py, bytes), precision, path).into_pyobject(py)?,
+            )),
+            Origin::Analytic {
+                name,
+                chain,
+                joints,
+            } => Ok((
+                cls.getattr("analytic")?,
+                (
+                    name,
+                    chain.bind(py),
+                    joints.clone(),
+                    this.task.map(|t| t.to_string()),
+                )
+                    .into_pyobject(py)?,
+            )),
+        }
     }
 
     /// ``"mlp"`` for a trained network, else the analytic name.
@@ -245,19 +314,43 @@ impl PyCoordinates {
         }
     }
 
-    fn __repr__(&self) -> String {
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let source = match &self.origin {
+            Origin::Weights {
+                path, precision, ..
+            } => {
+                let precision = if precision != "f64" {
+                    format!(", precision={}", py_literal(py, precision)?)
+                } else {
+                    String::new()
+                };
+                match path {
+                    Some(p) => format!("path={}{precision}", py_literal(py, p)?),
+                    None => format!("path=None{precision}"),
+                }
+            }
+            Origin::Analytic { name, joints, .. } => match joints {
+                Some(j) => format!("analytic={}, joints={j:?}", py_literal(py, name)?),
+                None => format!("analytic={}", py_literal(py, name)?),
+            },
+        };
         let layers = match self.coords.mlp() {
             Some(m) => format!(", layers={:?}", m.sizes()),
             None => String::new(),
         };
-        format!(
-            "Coordinates({}, dof={}, dim={}, task={:?}, metric={:?}{layers})",
-            self.source,
+        let task = match self.task {
+            Some(t) => py_literal(py, &t.to_string())?,
+            None => "None".to_string(),
+        };
+        let metric = match &self.meta {
+            Some(m) => py_literal(py, m.metric.name())?,
+            None => "None".to_string(),
+        };
+        Ok(format!(
+            "Coordinates({source}, dof={}, dim={}, task={task}, metric={metric}{layers})",
             self.n(),
             self.r(),
-            self.task.map(|t| t.to_string()),
-            self.meta.as_ref().map(|m| m.metric.name()),
-        )
+        ))
     }
 
     /// ξ = φ(q), shape (r,).
@@ -319,7 +412,7 @@ impl PyCoordinates {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (k, qs) = rows(Q, "Q", self.n())?;
         let mut out = zeros(k.saturating_mul(self.r()), "phis")?;
-        crate::chain::blocked_by(py, MLP_BLOCK, self.n(), self.r(), &qs, &mut out, |q, o| {
+        crate::blocks::blocked_by(py, MLP_BLOCK, self.n(), self.r(), &qs, &mut out, |q, o| {
             batch::coordinate_values(&self.coords, q, o)
         })?;
         out_nd(py, out, &[k, self.r()])
@@ -335,7 +428,7 @@ impl PyCoordinates {
         let (k, qs) = rows(Q, "Q", self.n())?;
         let mut out = zeros(k.saturating_mul(self.r() * self.n()), "jacobians")?;
         let per = self.r() * self.n();
-        crate::chain::blocked_by(py, MLP_BLOCK, self.n(), per, &qs, &mut out, |q, o| {
+        crate::blocks::blocked_by(py, MLP_BLOCK, self.n(), per, &qs, &mut out, |q, o| {
             batch::coordinate_jacobians(&self.coords, q, o)
         })?;
         out_nd(py, out, &[k, self.r(), self.n()])

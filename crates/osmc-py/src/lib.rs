@@ -5,10 +5,12 @@
 
 #![warn(missing_docs)]
 
+mod blocks;
 mod chain;
 mod control;
 mod convert;
 mod coords;
+mod coords_check;
 mod coupling;
 mod diagnostics;
 mod errors;

@@ -4,12 +4,12 @@
 //! differs — their docstrings, their default tasks and their own accessors — so a fix or a
 //! check made here holds for both (and for a model added later).
 
-use crate::chain::{SIGNAL_BLOCK, blocked_by};
+use crate::blocks::{SIGNAL_BLOCK, blocked_by};
 use crate::convert::{boxes, finite, non_negative, out_matrix, out_nd, out1, rows, vector};
 use crate::errors::{IntoPyResult, SignalCheck, to_py, zeros};
 use numpy::{PyArray1, PyArrayDyn};
 use osmc_core::sampling::{SamplingOptions, sample_configurations_until};
-use osmc_core::{OsmcError, RobotModel, Task, batch};
+use osmc_core::{OsmcError, RobotModel, Task, batch, task_error};
 use pyo3::prelude::*;
 use std::sync::{Mutex, MutexGuard};
 
@@ -112,6 +112,47 @@ impl<R: RobotModel> Calls<'_, R> {
     pub fn potential_energy(&self, q: &Bound<'_, PyAny>) -> PyResult<f64> {
         let q = self.q(q, "q")?;
         self.robot.potential_energy(&mut self.ws(), &q).py_err()
+    }
+
+    /// x(q) in the task's rows, (m,).
+    pub fn task_vector<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        task: &Task,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let q = self.q(q, "q")?;
+        let x = task_error::task_vector(self.robot, &mut self.ws(), &q, task).py_err()?;
+        Ok(out1(py, &x))
+    }
+
+    /// x(q) ⊖ x_d, (m,).
+    pub fn task_error<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        x_d: &Bound<'py, PyAny>,
+        task: &Task,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let q = self.q(q, "q")?;
+        let x_d = vector(x_d, "x_d", task.dim())?;
+        let e = task_error::task_error(self.robot, &mut self.ws(), &q, &x_d, task).py_err()?;
+        Ok(out1(py, &e))
+    }
+
+    /// ∂(x(q) ⊖ x_d)/∂q, (m, n).
+    pub fn task_error_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        x_d: &Bound<'py, PyAny>,
+        task: &Task,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let q = self.q(q, "q")?;
+        let x_d = vector(x_d, "x_d", task.dim())?;
+        let j =
+            task_error::task_error_jacobian(self.robot, &mut self.ws(), &q, &x_d, task).py_err()?;
+        out_matrix(py, &j)
     }
 
     /// The task Jacobians of K configurations, (K, m, n); parallel, GIL released.

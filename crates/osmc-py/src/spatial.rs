@@ -1,6 +1,6 @@
 //! `osmc.SpatialChain`: osmc-core's spatial serial chain with NumPy in and out.
 
-use crate::convert::{finite, out_matrix, out_nd, vector};
+use crate::convert::{finite, out_matrix, out_nd, py_literal, vector};
 use crate::errors::IntoPyResult;
 use numpy::{PyArray1, PyArrayDyn};
 use osmc_core::Task;
@@ -8,6 +8,7 @@ use osmc_core::planar::kinematics::select_task_rows;
 use osmc_core::robot::{RobotModel, TaskRows, TaskSpace};
 use osmc_core::spatial::{SpatialChain, SpatialWorkspace, kinematics, urdf};
 use pyo3::prelude::*;
+use pyo3::types::PyTuple;
 use std::sync::{Mutex, MutexGuard};
 
 /// A spatial serial chain of revolute and prismatic joints read from a URDF (a Franka
@@ -30,6 +31,10 @@ use std::sync::{Mutex, MutexGuard};
 pub struct PySpatialChain {
     pub(crate) chain: SpatialChain,
     ws: Mutex<SpatialWorkspace>,
+    /// The URDF text, the tip asked for and the gravity given (pickling).
+    urdf: String,
+    tip: Option<String>,
+    gravity: f64,
 }
 
 impl PySpatialChain {
@@ -49,6 +54,21 @@ impl PySpatialChain {
         vector(obj, what, self.chain.dof())
     }
 
+    fn with(chain: SpatialChain, urdf: String, tip: Option<&str>, gravity: f64) -> PyResult<Self> {
+        let gravity = finite(gravity, "gravity")?;
+        let chain = chain
+            .with_gravity(nalgebra::Vector3::new(0.0, 0.0, -gravity))
+            .py_err()?;
+        let ws = Mutex::new(SpatialWorkspace::new(&chain));
+        Ok(PySpatialChain {
+            chain,
+            ws,
+            urdf,
+            tip: tip.map(str::to_string),
+            gravity,
+        })
+    }
+
     fn rows(&self, task: &str) -> PyResult<(Task, TaskRows)> {
         let t = Task::parse(task).py_err()?;
         let r = self.chain.task_rows(&t).py_err()?;
@@ -64,13 +84,31 @@ impl PySpatialChain {
     #[staticmethod]
     #[pyo3(signature = (path, tip=None, gravity=9.81))]
     fn from_urdf(path: std::path::PathBuf, tip: Option<&str>, gravity: f64) -> PyResult<Self> {
-        let gravity = finite(gravity, "gravity")?;
-        let chain = urdf::load_spatial_urdf(&path, tip).py_err()?;
-        let chain = chain
-            .with_gravity(nalgebra::Vector3::new(0.0, 0.0, -gravity))
-            .py_err()?;
-        let ws = Mutex::new(SpatialWorkspace::new(&chain));
-        Ok(PySpatialChain { chain, ws })
+        let mut text = String::new();
+        let chain = osmc_core::planar::urdf::load_with(&path, |xml| {
+            text = xml.to_string();
+            urdf::parse_spatial_urdf(xml, tip)
+        })
+        .py_err()?;
+        Self::with(chain, text, tip, gravity)
+    }
+
+    /// The same from URDF text (what pickling stores).
+    #[staticmethod]
+    #[pyo3(signature = (text, tip=None, gravity=9.81))]
+    fn from_urdf_string(text: &str, tip: Option<&str>, gravity: f64) -> PyResult<Self> {
+        let chain = urdf::parse_spatial_urdf(text, tip).py_err()?;
+        Self::with(chain, text.to_string(), tip, gravity)
+    }
+
+    /// Pickling: :meth:`from_urdf_string` with the URDF text, the tip and the gravity.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let this = slf.get();
+        let args =
+            (this.urdf.as_str(), this.tip.as_deref(), this.gravity).into_pyobject(slf.py())?;
+        Ok((slf.get_type().getattr("from_urdf_string")?, args))
     }
 
     /// Number of moving joints n.
@@ -106,13 +144,20 @@ impl PySpatialChain {
         out_nd(py, data, &[self.chain.dof(), 2])
     }
 
-    fn __repr__(&self) -> String {
-        format!(
-            "SpatialChain(dof={}, tip={:?}, joints={:?})",
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let names = self
+            .chain
+            .joint_names()
+            .iter()
+            .map(|j| py_literal(py, j))
+            .collect::<PyResult<Vec<_>>>()?;
+        Ok(format!(
+            "SpatialChain(dof={}, tip={}, joints=[{}], gravity={:?})",
             self.chain.dof(),
-            self.chain.tip_name(),
-            self.chain.joint_names()
-        )
+            py_literal(py, self.chain.tip_name())?,
+            names.join(", "),
+            self.gravity
+        ))
     }
 
     /// The tip frame f(q) as a homogeneous 4 × 4 matrix.
@@ -175,6 +220,51 @@ impl PySpatialChain {
         let jd = kinematics::jacobian_dot(&self.chain, &mut ws, &q, &qd).py_err()?;
         select_task_rows(&r, jd, &mut out).py_err()?;
         out_matrix(py, &out)
+    }
+
+    /// The task vector x(q) the controllers work in, shape (m,): the rows of the tip pose
+    /// ``task`` names (``"pose"``: the tip position, then its rotation vector log(R), |angle| ≤ π; ``"xyz"``: the position).
+    #[pyo3(signature = (q, task="pose"))]
+    fn task_vector<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        task: &str,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let t = Task::parse(task).py_err()?;
+        self.calls().task_vector(py, q, &t)
+    }
+
+    /// The task error x(q) ⊖ x_d the controllers feed back, shape (m,): x − x_d in position
+    /// rows (and φ), and for an orientation (``"pose"``: rows rx, ry, rz) log(R(q) R_dᵀ), the
+    /// world-frame rotation vector taking R_d = exp(x_d's rotation vector) to R(q) —
+    /// continuous where R and R_d are close, even across the half turn where rotation vectors
+    /// jump. Zero at ``x_d = task_vector(q, task)``.
+    #[pyo3(signature = (q, x_d, task="pose"))]
+    fn task_error<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        x_d: &Bound<'py, PyAny>,
+        task: &str,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let t = Task::parse(task).py_err()?;
+        self.calls().task_error(py, q, x_d, &t)
+    }
+
+    /// ∂(x(q) ⊖ x_d)/∂q, shape (m, n): the task Jacobian's rows, the orientation rows mapped
+    /// through the inverse left Jacobian of SO(3) at the error, J_l⁻¹(e) J_ω (exact; the
+    /// controllers use J itself, its limit as the error vanishes).
+    #[pyo3(signature = (q, x_d, task="pose"))]
+    fn task_error_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        x_d: &Bound<'py, PyAny>,
+        task: &str,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let t = Task::parse(task).py_err()?;
+        self.calls().task_error_jacobian(py, q, x_d, &t)
     }
 
     /// Mass matrix M(q), shape (n, n).

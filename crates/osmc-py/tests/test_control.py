@@ -29,7 +29,7 @@ def setup(request, tmp_path_factory):
         path = tmp_path_factory.mktemp("coords") / "xi.safetensors"
         ref.write_weights(path, ref.random_mlp(rng, [3, 16, 16, 1]), ch, "xy")
         return arm, osmc.Coordinates.load(path), rng
-    return arm, osmc.Coordinates.analytic("joint_subset", arm, joints=[2], task="xy"), rng
+    return arm, osmc.Coordinates.analytic("joint_subset", arm, joints=[3], task="xy"), rng
 
 
 def sqrtm_spd(A):
@@ -234,9 +234,9 @@ def test_controller_errors(setup, tmp_path):
         osmc.AugmentedImpedance(arm, xi, [1.0, 2.0])
     with pytest.raises(osmc.OsmcValueError, match=r"stiffness\[1\]"):
         osmc.AugmentedImpedance(arm, xi, [1.0, -2.0, 1.0])
-    with pytest.raises(osmc.OsmcValueError, match="the coordinates complete task"):
+    with pytest.raises(osmc.OsmcValueError, match=r"coordinates: .*for task \"xy\", the controller's task is \"x\""):
         osmc.AugmentedImpedance(arm, xi, 1.0, task="x")
-    with pytest.raises(osmc.OsmcValueError, match="coordinates for 2 joints"):
+    with pytest.raises(osmc.OsmcValueError, match=r"coordinates: .*(for a 3-joint robot, this robot has 2|made for 3 joints, this chain has 2)"):
         osmc.KinematicController(osmc.PlanarChain([0.5, 0.5]), xi, 1.0)
     ctrl = osmc.AugmentedImpedance(arm, xi, 10.0)
     with pytest.raises(osmc.OsmcValueError, match=r"xi_d: expected shape \(1,\), got \(2,\)"):
@@ -328,7 +328,7 @@ def test_diagnostics_are_reachable(setup):
     np.testing.assert_array_equal(curv_k, 0.0)
     Ja = augmented(arm, xi, q)
     assert osmc.sigma_min(Ja) == pytest.approx(np.linalg.svd(Ja, compute_uv=False)[-1], abs=1e-9)
-    k0, d0 = osmc.nullspace_joint_impedance(arm, q, [2], [4.0], [0.5])
+    k0, d0 = osmc.nullspace_joint_impedance(arm, q, [3], [4.0], [0.5])
     assert k0[2] == 4.0 and d0[2] == pytest.approx(2 * 0.5 * np.sqrt(4.0 * M[2, 2]))
     np.testing.assert_allclose(k0[:2], 4.0)
 
@@ -342,7 +342,7 @@ def test_registry_controllers_take_a_spatial_chain():
     task at rest as τ = g (zero error, zero velocity), and bad combinations are refused."""
     arm = osmc.SpatialChain.from_urdf(PANDA_URDF, tip="panda_hand_tcp")
     q0 = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8])
-    coords = osmc.Coordinates.analytic("joint_subset", arm, joints=[2], task="pose")
+    coords = osmc.Coordinates.analytic("joint_subset", arm, joints=[3], task="pose")
     assert (coords.dof, coords.dim) == (7, 1)
     np.testing.assert_array_equal(coords.phi(q0), [q0[2]])
     ctl = osmc.Controller(
@@ -370,13 +370,14 @@ def test_registry_controllers_take_a_spatial_chain():
     with pytest.raises(ValueError, match="planar"):
         osmc.Coordinates.analytic("two_link_inverse_mass_phi", arm)
     with pytest.raises(ValueError, match="PlanarChain or a SpatialChain"):
-        osmc.Coordinates.analytic("joint_subset", 3, joints=[0])
+        osmc.Coordinates.analytic("joint_subset", 3, joints=[1])
 
 
 
 def test_dedicated_classes_take_a_spatial_chain():
-    """AugmentedImpedance, FeedforwardController, TaskImpedance and NullspaceImpedance build on
-    a SpatialChain through the same registry path as osmc.Controller: equal commands."""
+    """Every dedicated class — AugmentedImpedance, FeedforwardController, TaskImpedance,
+    NullspaceImpedance, KinematicController and the two resolvers — builds on a SpatialChain
+    and commands what osmc.Controller commands for the same law."""
     arm = osmc.SpatialChain.from_urdf(PANDA_URDF, tip="panda_hand_tcp")
     coords = osmc.Coordinates.analytic("swivel", arm, task="pose")
     rng = np.random.default_rng(3)
@@ -404,8 +405,32 @@ def test_dedicated_classes_take_a_spatial_chain():
     )
 
     ns = osmc.NullspaceImpedance(arm, "pose", stiffness=300.0, joint_stiffness=5.0, joint_damping=1.0)
-    tau, _ = ns.torque(q, qd, x_d, np.zeros(6), q)
-    assert tau.shape == (7,) and np.isfinite(tau).all()
+    q_d = q + 0.1
+    ref = osmc.Controller(
+        "nullspace", arm, task="pose", stiffness_x=300.0, stiffness_xi=0.0, joint_stiffness=5.0,
+        joint_damping=1.0, joints=list(range(1, 8)),
+    )
+    np.testing.assert_allclose(
+        ns.torque(q, qd, x_d, np.zeros(6), q_d)[0], ref.step(q, qd, np.r_[x_d, q_d], np.zeros(13))[0],
+        atol=LAW_TOL,
+    )
+
+    # The velocity-level ones: the kinematic loop and the resolved-rate loops, whose step is
+    # k·toward(q, x_d) (the correction gain k, ẋ_d = 0).
+    kin = osmc.KinematicController(arm, coords, stiffness=2.0)
+    ref = osmc.Controller("kinematic", arm, coords=coords, stiffness=2.0)
+    np.testing.assert_allclose(kin.velocity(q, x_d, xi_d)[0], ref.step(q, qd, np.r_[x_d, xi_d])[0], atol=LAW_TOL)
+    lin = kin.linearisation(q)
+    assert lin.shape == (7, 7) and np.allclose(lin, lin.T, atol=LAW_TOL)
+    k = 10.0
+    pinv = osmc.PseudoInverseResolver(arm, "pose")
+    ref = osmc.Controller("resolved_rate_pseudoinverse", arm, task="pose", correction_gain=k)
+    np.testing.assert_allclose(k * pinv.toward(q, x_d)[0], ref.step(q, qd, x_d)[0], atol=LAW_TOL)
+    aug_res = osmc.AugmentedResolver(arm, coords, xi_gain=0.5)
+    ref = osmc.Controller("resolved_rate_augmented_inverse", arm, coords=coords, xi_gain=0.5, correction_gain=k)
+    np.testing.assert_allclose(
+        k * aug_res.toward(q, x_d, xi_d)[0], ref.step(q, qd, np.r_[x_d, xi_d])[0], atol=LAW_TOL
+    )
     with pytest.raises(ValueError, match="PlanarChain or a SpatialChain"):
         osmc.TaskImpedance("not a chain", "xyz", stiffness=1.0)
 
@@ -446,7 +471,7 @@ def test_controller_refuses_an_undeclared_keyword():
     import osmc
 
     arm = osmc.PlanarChain([1 / 3, 1 / 3, 1 / 3])
-    xi = osmc.Coordinates.analytic("joint_subset", arm, joints=[1, 2])
+    xi = osmc.Coordinates.analytic("joint_subset", arm, joints=[2, 3])
     with pytest.raises(osmc.OsmcValueError, match=r"projection.*projected_osmc"):
         osmc.Controller("augmented_impedance", arm, xi, task="x", stiffness=10.0, projection="on")
     with pytest.raises(osmc.OsmcValueError, match=r"correction_gain"):

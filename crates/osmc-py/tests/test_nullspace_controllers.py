@@ -243,13 +243,13 @@ def franka_cartesian_impedance(arm, q, qd, x_d, xd_d, q_null, k, zeta, k0, d0, c
 
 @pytest.mark.parametrize("compensate", [False, True], ids=["plain", "compensated"])
 def test_cartesian_impedance_matches_franka_ros(panda, compensate):
-    """On joint-subset coordinates (posture joint 2, gains from the 7th stiffness/ratio,
+    """On joint-subset coordinates (posture joint 3, gains from the 7th stiffness/ratio,
     D₀ = 2ζ₀√K₀) the other joints are held at the first step's q; without coordinates
     every joint is driven with explicit K₀, D₀ (set point [x_d; q_d])."""
     rng = np.random.default_rng(11)
     k = np.array([900.0, 700.0, 800.0, 60.0, 40.0, 50.0, 12.0])
     zeta = np.array([1.0, 0.8, 0.9, 1.0, 0.7, 0.6, 0.9])
-    subset = osmc.Coordinates.analytic("joint_subset", panda, joints=[2], task="pose")
+    subset = osmc.Coordinates.analytic("joint_subset", panda, joints=[3], task="pose")
     k0_all, d0_all = rng.uniform(5.0, 20.0, 7), rng.uniform(1.0, 6.0, 7)
     states = random_states(panda, rng)
     worst = 0.0
@@ -343,20 +343,21 @@ def robosuite_osc(arm, q, qd, x_d, xd_d, q_init, kp, zeta, k0, d0, task, compens
 
 @pytest.mark.parametrize("compensate", [False, True], ids=["plain", "compensated"])
 def test_operational_space_matches_robosuite(panda, compensate):
-    """The pose task (uncoupled Λ̂, posture joint 2) and the position task "xyz" (full Λ,
-    posture joints 1, 3, 5, 6; the others get the smallest of their gains, as documented),
+    """The pose task (uncoupled Λ̂, posture joint 3) and the position task "xyz" (full Λ,
+    posture joints 2, 4, 6, 7; the others get the smallest of their gains, as documented),
     the undriven joints held at the first step's q (robosuite's initial_joint)."""
     rng = np.random.default_rng(12)
     cases = {
-        "pose": ([2], np.array([300.0, 200.0, 250.0, 40.0, 30.0, 50.0, 10.0]),
+        "pose": ([3], np.array([300.0, 200.0, 250.0, 40.0, 30.0, 50.0, 10.0]),
                  np.array([1.0, 0.9, 0.8, 1.0, 0.7, 1.1, 1.0])),
-        "xyz": ([1, 3, 5, 6], np.array([300.0, 200.0, 250.0, 10.0, 6.0, 14.0, 8.0]),
+        "xyz": ([2, 4, 6, 7], np.array([300.0, 200.0, 250.0, 10.0, 6.0, 14.0, 8.0]),
                 np.array([1.0, 0.9, 0.8, 1.0, 0.5, 1.2, 0.8])),
     }
     worst = 0.0
-    for task, (joints, k, zeta) in cases.items():
+    for task, (numbers, k, zeta) in cases.items():
         m = 6 if task == "pose" else 3
-        coords = osmc.Coordinates.analytic("joint_subset", panda, joints=joints, task=task)
+        coords = osmc.Coordinates.analytic("joint_subset", panda, joints=numbers, task=task)
+        joints = [j - 1 for j in numbers]  # numpy indices of the joint numbers
         k0, z0 = np.full(7, k[m:].min()), np.full(7, zeta[m:].min())
         k0[joints], z0[joints] = k[m:], zeta[m:]
         d0 = 2.0 * z0 * np.sqrt(k0)
@@ -460,7 +461,7 @@ def test_nullspace_velocity_compensation_adds_jt_mu(panda):
     """compensate_velocity=True adds exactly Jᵀ μ, μ = M_x (J M⁻¹ C q̇ − J̇ q̇), to the
     baseline's torque (and logs μ; zeros without it)."""
     rng = np.random.default_rng(14)
-    subset = osmc.Coordinates.analytic("joint_subset", panda, joints=[2], task="pose")
+    subset = osmc.Coordinates.analytic("joint_subset", panda, joints=[3], task="pose")
     kwargs = dict(
         coords=subset, stiffness=[700.0] * 3 + [50.0] * 3 + [10.0], damping_ratio=0.8,
         joint_stiffness=rng.uniform(5.0, 20.0, 7), joint_damping=rng.uniform(1.0, 6.0, 7),
@@ -502,7 +503,7 @@ def test_swivel_jacobian_and_geometry(urdf_tip):
     arm = load(urdf_tip)
     rng = np.random.default_rng(15)
     swivel = osmc.Coordinates.analytic("swivel", arm, task="pose")
-    same = osmc.Coordinates.analytic("swivel", arm, joints=[1, 3, 5], task="pose")
+    same = osmc.Coordinates.analytic("swivel", arm, joints=[2, 4, 6], task="pose")
     worst = 0.0
     for q, _ in random_states(arm, rng, coords=swivel):
         N = swivel.jacobian(q)
@@ -527,7 +528,7 @@ def test_swivel_jacobian_and_geometry(urdf_tip):
 
 def test_bad_arguments_are_refused_by_name(panda):
     swivel = osmc.Coordinates.analytic("swivel", panda, task="pose")
-    subset = osmc.Coordinates.analytic("joint_subset", panda, joints=[2], task="pose")
+    subset = osmc.Coordinates.analytic("joint_subset", panda, joints=[3], task="pose")
     with pytest.raises(ValueError, match=r'projection: unknown projection "sideways"'):
         osmc.Controller("projected_osmc", panda, coords=swivel, stiffness=100.0, projection="sideways")
     with pytest.raises(ValueError, match=r"projection: nullspace does not take projection.*projected_osmc"):
@@ -544,8 +545,8 @@ def test_bad_arguments_are_refused_by_name(panda):
     with pytest.raises(ValueError, match=r"pos: expected shape \(7,\), got \(6,\)"):
         ctl.step(q, np.zeros(7), np.zeros(6))
     with pytest.raises(ValueError, match=r"swivel joints \(shoulder, elbow, wrist\): expected 3, got 2"):
-        osmc.Coordinates.analytic("swivel", panda, joints=[1, 3])
-    with pytest.raises(ValueError, match=r"swivel joints.*strictly increasing"):
-        osmc.Coordinates.analytic("swivel", panda, joints=[3, 1, 5])
+        osmc.Coordinates.analytic("swivel", panda, joints=[2, 4])
+    with pytest.raises(ValueError, match=r"swivel joints.*strictly increasing joint numbers in 1..=7, got \[4, 2, 6\]"):
+        osmc.Coordinates.analytic("swivel", panda, joints=[4, 2, 6])
     with pytest.raises(ValueError, match=r"swivel needs a 7-DoF spatial arm"):
         osmc.Coordinates.analytic("swivel", osmc.PlanarChain([1.0, 1.0, 1.0]))

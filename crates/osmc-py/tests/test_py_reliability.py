@@ -199,7 +199,7 @@ def test_simulate_never_replaces_its_model(tmp_path):
 
 def test_a_negative_joint_index_is_a_value_error_naming_joints():
     arm = osmc.PlanarChain([1.0, 1.0, 1.0])
-    with pytest.raises(osmc.OsmcValueError, match=r"joints\[0\]: -1"):
+    with pytest.raises(osmc.OsmcValueError, match=r"joints\[0\] = -1 is invalid: not a joint number in 1..=3"):
         osmc.Coordinates.analytic("joint_subset", arm, joints=[-1, 2])
 
 

@@ -109,8 +109,7 @@ def test_panda_closed_loop_in_mujoco_follows_osmc_sim():
     arm = osmc.SpatialChain.from_urdf(
         (PANDA_SCENARIO.parent / spec["robot"]["urdf"]).resolve(), tip=spec["robot"]["tip"]
     )
-    joints = [j - 1 for j in spec["coordinates"]["joints"]]
-    coords = osmc.Coordinates.analytic("joint_subset", arm, joints=joints, task="pose")
+    coords = osmc.Coordinates.analytic("joint_subset", arm, joints=spec["coordinates"]["joints"], task="pose")
     q0 = np.array(spec["initial"]["q0"])
     controller = osmc.Controller(
         ctrl["kind"],

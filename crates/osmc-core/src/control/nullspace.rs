@@ -356,7 +356,7 @@ pub const JOINTS: Param = Param {
     unit: "",
     default: params::Default::Absent,
     bounds: Bounds::ANY,
-    doc: "the joints the set points after the task part drive (default: the joint-subset coordinates' joints, else all)",
+    doc: "the joints (numbers 1..=n) the set points after the task part drive (default: the joint-subset coordinates' joints, else all)",
 };
 
 /// K₀ per joint, given directly (with [`JOINT_DAMPING`]).

@@ -123,7 +123,7 @@ pub fn load_urdf(path: &Path, tip: Option<&str>) -> Result<PlanarChain> {
 /// Reads the regular file at `path` ([`crate::files::read_regular`]: a FIFO, a device or a
 /// file over [`MAX_URDF_BYTES`] is refused before it is read) and parses it
 /// with `parse`; URDF errors get the path in front of the element.
-pub(crate) fn load_with<T>(path: &Path, parse: impl FnOnce(&str) -> Result<T>) -> Result<T> {
+pub fn load_with<T>(path: &Path, parse: impl FnOnce(&str) -> Result<T>) -> Result<T> {
     let io = |e: std::io::Error| OsmcError::Io {
         path: path.display().to_string(),
         reason: e.to_string(),

@@ -61,9 +61,9 @@ def _find_root() -> Path:
 
 ROOT = _find_root()
 
-#: The joint the posture controllers' set point drives (0-based: the elbow joint q₃), as in the
-#: shipped scenario g_panda_nullspace_elbow.
-POSTURE_JOINT = 2
+#: The joint the posture controllers' set point drives (its number, 1-based as everywhere in osmc:
+#: the elbow joint q₃), as in the shipped scenario g_panda_nullspace_elbow.
+POSTURE_JOINT = 3
 #: Speed and motion matching of the swing: relative tolerance and at most this many reruns.
 MATCH_TOL, MATCH_ITERATIONS = 0.03, 4
 #: Self-motion jump of the swing and goal experiments (rad of the chart: q₃, ψ or the learned ξ).
@@ -232,7 +232,7 @@ def coordinates(robot: Robot, arm: osmc.SpatialChain, case: ControllerCase) -> o
 
 def scenario_coordinates(robot: Robot, case: ControllerCase) -> str:
     if case.coords == "posture":
-        return f'analytic = "joint_subset"\njoints = [{POSTURE_JOINT + 1}]'
+        return f'analytic = "joint_subset"\njoints = [{POSTURE_JOINT}]'
     if case.coords == "swivel":
         return 'analytic = "swivel"'
     return f'model = "{robot.model}"'
@@ -310,7 +310,7 @@ def run_mujoco(robot: Robot, arm: osmc.SpatialChain, case: ControllerCase, q0: n
     _, log = probe.step(q0, np.zeros(arm.dof), np.zeros(ctl.setpoint_dim))
     # The posture controllers' chart is the joint itself (their logs carry no "xi").
     x0 = np.asarray(log["x"])
-    xi0 = float(q0[POSTURE_JOINT]) if case.posture else float(np.asarray(log["xi"])[0])
+    xi0 = float(q0[POSTURE_JOINT - 1]) if case.posture else float(np.asarray(log["xi"])[0])
     tip0 = np.asarray(arm.frame_pose(q0))[:3, 3]
     plant_ = mp.Plant(robot.urdf, robot.tip, plant_options(robot, plant, seed, tip0 if experiment == "contact" else None))
     times = np.array([s[0] for s in sched])
@@ -330,7 +330,7 @@ def run_mujoco(robot: Robot, arm: osmc.SpatialChain, case: ControllerCase, q0: n
     t0 = time.perf_counter()
     out = mp.run(plant_, policy, q0, duration, record=() if case.posture else ("xi",))
     n = len(out["tau"])
-    xi = out["q"][:n, POSTURE_JOINT] if case.posture else np.asarray(out["xi"])[:, 0]
+    xi = out["q"][:n, POSTURE_JOINT - 1] if case.posture else np.asarray(out["xi"])[:, 0]
     goal = np.array([setpoints[int(np.searchsorted(times, t + 0.5 * STEP, side="right"))][-1] for t in out["t"][:n]])
     return Run(out["t"][:n], out["q"][:n], out["qd"][:n], xi, goal, out["contact_force"][:n],
                out["failure"], time.perf_counter() - t0)
@@ -390,7 +390,7 @@ def stored_energy(r: Run, case: ControllerCase, k_xi: float, q0: np.ndarray) -> 
         return None
     if case.style == "franka":
         q_d = np.array(q0, dtype=float)
-        q_d[POSTURE_JOINT] = r.xi_goal[-1]
+        q_d[POSTURE_JOINT - 1] = r.xi_goal[-1]
         return 0.5 * gains(case, k_xi)[0][6] * float(np.sum((r.q[-1] - q_d) ** 2))
     return 0.5 * k_xi * float(e) ** 2
 

@@ -1,24 +1,25 @@
 //! The dedicated controller classes: each turns its keyword arguments into a
 //! `ControllerSpec` and its arrays into one registry-built [`Stepper`] step.
 
-use super::{Log, Stepper, augmented_spec, check_dof, concat, gains, lock, params, task_of};
-use crate::chain::PyPlanarChain;
+use super::{Log, Stepper, augmented_spec, concat, gains, lock, params, task_of};
 use crate::convert::{out_matrix, vector};
 use crate::coords::PyCoordinates;
 use crate::errors::IntoPyResult;
-
-/// n of a Python chain object (a `PlanarChain` or a `SpatialChain`).
-fn dof_of(chain: &Bound<'_, PyAny>) -> PyResult<usize> {
-    Ok(crate::robot::robot_of(chain)?.dof())
-}
+use nalgebra::DMatrix;
 use numpy::PyArrayDyn;
-use osmc_core::Task;
+use osmc_core::control::registry::RegistryRobot;
 use osmc_core::control::{
     ControllerSpec, KinematicConfig, KinematicController, KinematicStepper, RawValue, Stiffness,
 };
 use osmc_core::coords::Coordinates;
+use osmc_core::{RobotModel, RobotVisitor, Task};
 use pyo3::prelude::*;
+use pyo3::types::{PyTuple, PyType};
 use std::sync::Mutex;
+
+/// What `__reduce__` of a dedicated class returns: the class and the arguments it was made
+/// with, so ``pickle`` makes an equal controller (the classes keep no state between steps).
+type Reduced<'py> = (Bound<'py, PyType>, Bound<'py, PyTuple>);
 
 /// Augmented impedance on J_a = [J; N] (thesis eq. 4.27–4.29): τ = J_aᵀ(−K_a e − D_a ẋ_a) + g
 /// with the damping design of eq. 3.29, plus the acceleration decomposition of eq. 6.5.
@@ -33,6 +34,7 @@ use std::sync::Mutex;
 #[pyclass(name = "AugmentedImpedance", module = "osmc", frozen)]
 pub struct PyAugmentedImpedance {
     inner: Stepper,
+    args: Py<PyTuple>,
 }
 
 #[pymethods]
@@ -41,24 +43,34 @@ impl PyAugmentedImpedance {
     #[pyo3(signature = (chain, coords, stiffness, damping_ratio=None, task=None, singular_threshold=1e-6, damping_design="augmented"))]
     fn new(
         chain: &Bound<'_, PyAny>,
-        coords: PyRef<'_, PyCoordinates>,
+        coords: &Bound<'_, PyCoordinates>,
         stiffness: &Bound<'_, PyAny>,
         damping_ratio: Option<&Bound<'_, PyAny>>,
         task: Option<&str>,
         singular_threshold: f64,
         damping_design: &str,
     ) -> PyResult<Self> {
-        let mut spec = augmented_spec(
-            dof_of(chain)?,
-            &coords,
+        let c = coords.get();
+        let mut spec = augmented_spec(c, stiffness, damping_ratio, task, singular_threshold)?;
+        spec.set("damping_design", damping_design);
+        let inner = Stepper::build("augmented_impedance", chain, Some(c), &spec)?;
+        let args = (
+            chain,
+            coords,
             stiffness,
             damping_ratio,
             task,
             singular_threshold,
-        )?;
-        spec.set("damping_design", damping_design);
-        let inner = Stepper::build("augmented_impedance", chain, Some(&coords), &spec)?;
-        Ok(PyAugmentedImpedance { inner })
+            damping_design,
+        );
+        Ok(PyAugmentedImpedance {
+            inner,
+            args: args.into_pyobject(chain.py())?.unbind(),
+        })
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
+        Ok((slf.get_type(), slf.get().args.bind(slf.py()).clone()))
     }
 
     /// One step: ``(tau, log)`` for the state (q, qd) and the set points x_d (m), xi_d (r).
@@ -98,6 +110,7 @@ impl PyAugmentedImpedance {
 #[pyclass(name = "FeedforwardController", module = "osmc", frozen)]
 pub struct PyFeedforward {
     inner: Stepper,
+    args: Py<PyTuple>,
 }
 
 #[pymethods]
@@ -106,22 +119,31 @@ impl PyFeedforward {
     #[pyo3(signature = (chain, coords, stiffness, damping_ratio=None, task=None, singular_threshold=1e-6))]
     fn new(
         chain: &Bound<'_, PyAny>,
-        coords: PyRef<'_, PyCoordinates>,
+        coords: &Bound<'_, PyCoordinates>,
         stiffness: &Bound<'_, PyAny>,
         damping_ratio: Option<&Bound<'_, PyAny>>,
         task: Option<&str>,
         singular_threshold: f64,
     ) -> PyResult<Self> {
-        let spec = augmented_spec(
-            dof_of(chain)?,
-            &coords,
+        let c = coords.get();
+        let spec = augmented_spec(c, stiffness, damping_ratio, task, singular_threshold)?;
+        let inner = Stepper::build("augmented_feedforward", chain, Some(c), &spec)?;
+        let args = (
+            chain,
+            coords,
             stiffness,
             damping_ratio,
             task,
             singular_threshold,
-        )?;
-        let inner = Stepper::build("augmented_feedforward", chain, Some(&coords), &spec)?;
-        Ok(PyFeedforward { inner })
+        );
+        Ok(PyFeedforward {
+            inner,
+            args: args.into_pyobject(chain.py())?.unbind(),
+        })
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
+        Ok((slf.get_type(), slf.get().args.bind(slf.py()).clone()))
     }
 
     /// One step: ``(tau, log)``; log: x, xi, xa_error, xa_dot_error, f_ff, f_fb, qd_d,
@@ -145,13 +167,27 @@ impl PyFeedforward {
     }
 }
 
+/// The linearisation of eq. 6.3 on any robot model (the concrete controller behind
+/// :class:`KinematicController`, whose step goes through the registry).
+trait Linearise: Send + std::fmt::Debug {
+    fn linearisation(&mut self, q: &[f64]) -> osmc_core::Result<&DMatrix<f64>>;
+}
+
+impl<R: RobotModel> Linearise for KinematicStepper<Coordinates, R> {
+    fn linearisation(&mut self, q: &[f64]) -> osmc_core::Result<&DMatrix<f64>> {
+        KinematicStepper::linearisation(self, q)
+    }
+}
+
 /// The first-order kinematic controller of thesis eq. 6.2, q̇ = J_aᵀ K_a (x_a,d − x_a),
-/// and its linearisation (eq. 6.3). ``velocity(q, x_d, xi_d)`` returns ``(qd, log)``.
+/// and its linearisation (eq. 6.3), on a ``PlanarChain`` or a ``SpatialChain``.
+/// ``velocity(q, x_d, xi_d)`` returns ``(qd, log)``.
 #[derive(Debug)]
 #[pyclass(name = "KinematicController", module = "osmc", frozen)]
 pub struct PyKinematic {
     inner: Stepper,
-    linear: Mutex<KinematicStepper<Coordinates>>,
+    linear: Mutex<Box<dyn Linearise>>,
+    args: Py<PyTuple>,
 }
 
 #[pymethods]
@@ -159,19 +195,17 @@ impl PyKinematic {
     #[new]
     #[pyo3(signature = (chain, coords, stiffness, task=None))]
     fn new(
-        chain: PyRef<'_, PyPlanarChain>,
-        coords: PyRef<'_, PyCoordinates>,
+        chain: &Bound<'_, PyAny>,
+        coords: &Bound<'_, PyCoordinates>,
         stiffness: &Bound<'_, PyAny>,
         task: Option<&str>,
     ) -> PyResult<Self> {
-        let n = chain.chain.dof();
-        check_dof(n, &coords)?;
-        let mut spec = ControllerSpec::new(task_of(task, Some(&coords))?);
-        spec.set(
-            "stiffness",
-            params::raw_value(stiffness, "stiffness", None)?,
-        );
-        let inner = Stepper::build_for("kinematic", &chain.chain, Some(&coords), &spec)?;
+        let c = coords.get();
+        let robot = crate::robot::robot_of(chain)?;
+        let n = robot.dof();
+        let mut spec = ControllerSpec::new(task_of(task, Some(c))?);
+        spec.set("stiffness", params::raw_value(stiffness, "stiffness")?);
+        let inner = Stepper::build("kinematic", chain, Some(c), &spec)?;
         // The linearisation (eq. 6.3) is not a control step: the concrete controller.
         let k = match spec.get("stiffness") {
             Some(RawValue::Number(k)) => vec![*k; n],
@@ -182,11 +216,26 @@ impl PyKinematic {
             task: spec.task,
             stiffness: Stiffness::new(&k).py_err()?,
         };
-        let ctl = KinematicController::new(&chain.chain, coords.coords.clone(), config).py_err()?;
+        struct Build(Coordinates, KinematicConfig);
+        impl RobotVisitor for Build {
+            type Output = osmc_core::Result<Box<dyn Linearise>>;
+            fn visit<R: RegistryRobot>(self, robot: &R) -> Self::Output {
+                let ctl = KinematicController::new(robot, self.0, self.1)?;
+                Ok(Box::new(KinematicStepper::new(ctl)))
+            }
+        }
+        let linear = robot.visit(Build(c.coords.clone(), config)).py_err()?;
         Ok(PyKinematic {
             inner,
-            linear: Mutex::new(KinematicStepper::new(ctl)),
+            linear: Mutex::new(linear),
+            args: (chain, coords, stiffness, task)
+                .into_pyobject(chain.py())?
+                .unbind(),
         })
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
+        Ok((slf.get_type(), slf.get().args.bind(slf.py()).clone()))
     }
 
     /// One step: ``(qd, log)``; log: x, xi, x_error, xi_error, sigma_min_ja.
@@ -233,6 +282,7 @@ impl PyKinematic {
 #[pyclass(name = "TaskImpedance", module = "osmc", frozen)]
 pub struct PyTaskImpedance {
     inner: Stepper,
+    args: Py<PyTuple>,
 }
 
 fn task_spec(
@@ -260,7 +310,15 @@ impl PyTaskImpedance {
     ) -> PyResult<Self> {
         let spec = task_spec(task, stiffness, damping_ratio, singular_threshold)?;
         let inner = Stepper::build("task_impedance", chain, None, &spec)?;
-        Ok(PyTaskImpedance { inner })
+        let args = (chain, task, stiffness, damping_ratio, singular_threshold);
+        Ok(PyTaskImpedance {
+            inner,
+            args: args.into_pyobject(chain.py())?.unbind(),
+        })
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
+        Ok((slf.get_type(), slf.get().args.bind(slf.py()).clone()))
     }
 
     /// One step: ``(tau, log)``; log: x, x_error, x_dot, f, sigma_min_j.
@@ -287,6 +345,7 @@ impl PyTaskImpedance {
 #[pyclass(name = "NullspaceImpedance", module = "osmc", frozen)]
 pub struct PyNullspaceImpedance {
     inner: Stepper,
+    args: Py<PyTuple>,
 }
 
 #[pymethods]
@@ -303,29 +362,39 @@ impl PyNullspaceImpedance {
         damping_ratio: Option<&Bound<'_, PyAny>>,
         singular_threshold: f64,
     ) -> PyResult<Self> {
-        let n = dof_of(chain)?;
+        let n = crate::robot::robot_of(chain)?.dof();
         // The task gains are m entries; the controller's ξ part of them is not used with a
         // joint impedance given (0 here).
         let mut spec = ControllerSpec::new(Task::parse(task).py_err()?);
-        spec.set(
-            "stiffness_x",
-            params::raw_value(stiffness, "stiffness", None)?,
-        );
+        spec.set("stiffness_x", params::raw_value(stiffness, "stiffness")?);
         spec.set("stiffness_xi", 0.0);
         if let Some(z) = damping_ratio {
-            spec.set(
-                "damping_ratio_x",
-                params::raw_value(z, "damping_ratio", None)?,
-            );
+            spec.set("damping_ratio_x", params::raw_value(z, "damping_ratio")?);
         }
         spec.set("singular_threshold", singular_threshold);
-        let js = params::raw_value(joint_stiffness, "joint_stiffness", None)?;
+        let js = params::raw_value(joint_stiffness, "joint_stiffness")?;
         spec.set("joint_stiffness", js);
-        let jd = params::raw_value(joint_damping, "joint_damping", None)?;
+        let jd = params::raw_value(joint_damping, "joint_damping")?;
         spec.set("joint_damping", jd);
         spec.set("joints", (0..n).collect::<Vec<usize>>());
         let inner = Stepper::build("nullspace", chain, None, &spec)?;
-        Ok(PyNullspaceImpedance { inner })
+        let args = (
+            chain,
+            task,
+            stiffness,
+            joint_stiffness,
+            joint_damping,
+            damping_ratio,
+            singular_threshold,
+        );
+        Ok(PyNullspaceImpedance {
+            inner,
+            args: args.into_pyobject(chain.py())?.unbind(),
+        })
+    }
+
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Reduced<'py>> {
+        Ok((slf.get_type(), slf.get().args.bind(slf.py()).clone()))
     }
 
     /// One step: ``(tau, log)``; log: x, x_error, x_dot, f, sigma_min_j (task part), tau_task,

@@ -16,7 +16,7 @@ use osmc_core::control::{
 use osmc_core::coords::Coordinates;
 use osmc_core::{RobotVisitor, Task};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 use std::sync::{Mutex, MutexGuard};
 
 mod classes;
@@ -41,38 +41,16 @@ pub(super) fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
-/// The task: `task` if given (it must agree with the one the coordinates record), else the
-/// coordinates' task.
+/// The task: `task` if given, else the one the coordinates complete (whether the two
+/// agree is [`PyCoordinates::check_for`]'s, when the controller is built).
 pub(super) fn task_of(task: Option<&str>, coords: Option<&PyCoordinates>) -> PyResult<Task> {
-    let known = coords.and_then(PyCoordinates::task_space);
-    match (task, known) {
-        (Some(t), Some(k)) => {
-            let t = Task::parse(t).py_err()?;
-            if t != k {
-                return Err(value_error(format!(
-                    "task: the coordinates complete task {:?}, got {:?}",
-                    k.to_string(),
-                    t.to_string()
-                )));
-            }
-            Ok(t)
-        }
-        (Some(t), None) => Task::parse(t).py_err(),
+    match (task, coords.and_then(PyCoordinates::task_space)) {
+        (Some(t), _) => Task::parse(t).py_err(),
         (None, Some(k)) => Ok(k),
         (None, None) => Err(value_error(
             "task: give task= (these coordinates record no task)",
         )),
     }
-}
-
-pub(super) fn check_dof(n: usize, coords: &PyCoordinates) -> PyResult<()> {
-    if n != coords.input_dim() {
-        return Err(value_error(format!(
-            "coords: expected coordinates for {n} joints (the chain's), got {}",
-            coords.input_dim()
-        )));
-    }
-    Ok(())
 }
 
 /// A registry-built controller behind a lock: converts, steps, converts back.
@@ -82,6 +60,7 @@ pub(super) struct Stepper {
     pub(super) n: usize,
     pub(super) m: usize,
     pub(super) dim: usize,
+    pub(super) task: Task,
 }
 
 impl Stepper {
@@ -114,14 +93,8 @@ impl Stepper {
         coords: Option<&PyCoordinates>,
         spec: &ControllerSpec,
     ) -> PyResult<Self> {
-        if let Some(c) = coords
-            && chain.dof() != c.input_dim()
-        {
-            return Err(value_error(format!(
-                "coords: expected coordinates for {} joints (the chain's), got {}",
-                chain.dof(),
-                c.input_dim()
-            )));
+        if let Some(c) = coords {
+            c.check_for(chain, &spec.task)?;
         }
         let c: Option<&Coordinates> = coords.map(|c| &c.coords);
         let ctl = control::build(name, chain, c, spec).py_err()?;
@@ -129,6 +102,7 @@ impl Stepper {
             n: ctl.dof(),
             m: ctl.task().dim(),
             dim: ctl.setpoint_dim(),
+            task: *ctl.task(),
             ctl: Mutex::new(ctl),
         })
     }
@@ -185,14 +159,12 @@ pub(super) fn concat(a: Vec<f64>, b: Vec<f64>) -> Vec<f64> {
 /// A spec for the augmented controllers: stiffness and damping ratios (n entries or a
 /// scalar, task first, then ξ) and the singular threshold.
 pub(super) fn augmented_spec(
-    n: usize,
     coords: &PyCoordinates,
     stiffness: &Bound<'_, PyAny>,
     damping_ratio: Option<&Bound<'_, PyAny>>,
     task: Option<&str>,
     singular_threshold: f64,
 ) -> PyResult<ControllerSpec> {
-    check_dof(n, coords)?;
     let mut spec = ControllerSpec::new(task_of(task, Some(coords))?);
     gains(&mut spec, stiffness, damping_ratio)?;
     spec.set("singular_threshold", singular_threshold);
@@ -205,15 +177,9 @@ pub(super) fn gains(
     stiffness: &Bound<'_, PyAny>,
     damping_ratio: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<()> {
-    spec.set(
-        "stiffness",
-        params::raw_value(stiffness, "stiffness", None)?,
-    );
+    spec.set("stiffness", params::raw_value(stiffness, "stiffness")?);
     if let Some(z) = damping_ratio {
-        spec.set(
-            "damping_ratio",
-            params::raw_value(z, "damping_ratio", None)?,
-        );
+        spec.set("damping_ratio", params::raw_value(z, "damping_ratio")?);
     }
     Ok(())
 }
@@ -228,16 +194,25 @@ pub(super) fn gains(
 /// controller does not declare is refused, naming the controllers that take it. Numeric
 /// parameters take a scalar (broadcast) or a vector; ``stiffness`` / ``damping_ratio`` of
 /// n = m + r entries may also be given as their parts ``stiffness_x`` (m) and
-/// ``stiffness_xi`` (r). A ``None`` value means "not given". For 7-DoF arms:
+/// ``stiffness_xi`` (r). A ``None`` value means "not given". ``joints`` are joint numbers
+/// 1..n (``joints=[3]`` drives q₃), as in a scenario. Coordinates must belong to the chain
+/// and the task (a trained model's robot record and task, as the simulator checks them;
+/// analytic ones their n and task). For 7-DoF arms:
 /// ``"projected_osmc"`` (learned or ``"swivel"`` coordinates), ``"nullspace"``, and the
 /// practitioners' ``"cartesian_impedance"`` (franka_ros) and ``"operational_space"``
 /// (robosuite); docs/nullspace.md compares them.
+///
+/// A controller pickles as the call that made it (``pickle.dumps(ctl)``: its name, chain,
+/// coordinates, task and keyword arguments); state a controller carries between steps is
+/// not kept.
 #[derive(Debug)]
 #[pyclass(name = "Controller", module = "osmc", frozen)]
 pub struct PyController {
     inner: Stepper,
     name: &'static str,
     command: &'static str,
+    args: Py<PyTuple>,
+    params: Option<Py<PyDict>>,
 }
 
 #[pymethods]
@@ -247,27 +222,55 @@ impl PyController {
     fn new(
         name: &str,
         chain: &Bound<'_, PyAny>,
-        coords: Option<PyRef<'_, PyCoordinates>>,
+        coords: Option<&Bound<'_, PyCoordinates>>,
         task: Option<&str>,
         params: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         // Refused before the keyword arguments are read: the chain comes first.
-        crate::robot::robot_of(chain)?;
+        let n = crate::robot::robot_of(chain)?.dof();
         let reg = control::registry::lookup(name).ok_or_else(|| {
             value_error(format!(
                 "name: unknown controller {name:?}; known: {}",
                 control::registry::names().join(", ")
             ))
         })?;
-        let coords = coords.as_deref();
-        let mut spec = ControllerSpec::new(task_of(task, coords)?);
-        params::set_kwargs(reg, &mut spec, params)?;
-        let inner = Stepper::build(reg.name, chain, coords, &spec)?;
+        let c = coords.map(|c| c.get());
+        let mut spec = ControllerSpec::new(task_of(task, c)?);
+        params::set_kwargs(reg, &mut spec, params, n)?;
+        let inner = Stepper::build(reg.name, chain, c, &spec)?;
+        let args = (name, chain, coords, task)
+            .into_pyobject(chain.py())?
+            .unbind();
         Ok(PyController {
             inner,
             name: reg.name,
             command: reg.command.name(),
+            args,
+            params: params.map(|p| p.copy()).transpose()?.map(Bound::unbind),
         })
+    }
+
+    /// Pickling: ``functools.partial(Controller, **params)(name, chain, coords, task)``.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let py = slf.py();
+        let this = slf.get();
+        let partial = py.import("functools")?.getattr("partial")?;
+        let kwargs = this.params.as_ref().map(|p| p.bind(py).clone());
+        let make = partial.call((slf.get_type(),), kwargs.as_ref())?;
+        Ok((make, this.args.bind(py).clone()))
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let task = self.inner.task.to_string();
+        Ok(format!(
+            "Controller({}, task={}, command_kind={}, setpoint_dim={})",
+            crate::convert::py_literal(py, self.name)?,
+            crate::convert::py_literal(py, &task)?,
+            crate::convert::py_literal(py, self.command)?,
+            self.inner.dim
+        ))
     }
 
     /// The registry name.

@@ -3,40 +3,19 @@
 //! controller declares. `osmc.controller_parameters()` shows the declarations.
 
 use crate::convert::any_vector;
-use crate::errors::value_error;
+use crate::errors::{IntoPyResult, value_error};
 use osmc_core::control::params::{self, ControllerSpec, Param, RawValue, Shape};
 use osmc_core::control::registry::{REGISTRY, Registration};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyString};
 
-/// One keyword value: bool, str, number, a joint list (by the declaration) or a vector.
-pub(crate) fn raw_value(
-    obj: &Bound<'_, PyAny>,
-    key: &str,
-    shape: Option<Shape>,
-) -> PyResult<RawValue> {
+/// One keyword value: bool, str, number or a vector (a joint list: [`joint_indices`]).
+pub(crate) fn raw_value(obj: &Bound<'_, PyAny>, key: &str) -> PyResult<RawValue> {
     if obj.is_instance_of::<PyBool>() {
         return Ok(RawValue::Flag(obj.extract::<bool>()?));
     }
     if let Ok(s) = obj.cast::<PyString>() {
         return Ok(RawValue::Text(s.to_str()?.to_string()));
-    }
-    if shape == Some(Shape::JointList) {
-        let items: Vec<Bound<'_, PyAny>> = obj
-            .try_iter()
-            .map_err(|_| value_error(format!("{key}: expected a list of joint indices")))?
-            .collect::<PyResult<_>>()?;
-        let mut out = Vec::with_capacity(items.len());
-        for (i, it) in items.iter().enumerate() {
-            let k: i64 = it
-                .extract()
-                .map_err(|_| value_error(format!("{key}[{i}]: expected a joint index (an int)")))?;
-            let k = usize::try_from(k).map_err(|_| {
-                value_error(format!("{key}[{i}] = {k}: a joint index is >= 0 (0-based)"))
-            })?;
-            out.push(k);
-        }
-        return Ok(RawValue::Joints(out));
     }
     if let Ok(v) = obj.extract::<f64>() {
         return Ok(RawValue::Number(v));
@@ -44,11 +23,36 @@ pub(crate) fn raw_value(
     Ok(RawValue::Numbers(any_vector(obj, key)?))
 }
 
-/// `spec` with the keyword arguments set (a `None` value means "not given").
+/// The 0-based indices of a list of joint numbers 1..=n (as q₁…qₙ), checked by the core as
+/// a scenario's are.
+pub(crate) fn joint_indices(obj: &Bound<'_, PyAny>, key: &str, n: usize) -> PyResult<Vec<usize>> {
+    let items: Vec<Bound<'_, PyAny>> = obj
+        .try_iter()
+        .map_err(|_| value_error(format!("{key}: expected a list of joint numbers (1..={n})")))?
+        .collect::<PyResult<_>>()?;
+    let mut numbers = Vec::with_capacity(items.len());
+    for (i, it) in items.iter().enumerate() {
+        if it.is_instance_of::<PyBool>() {
+            return Err(value_error(format!(
+                "{key}[{i}]: expected a joint number (an int in 1..={n}), got a bool"
+            )));
+        }
+        numbers.push(it.extract::<i64>().map_err(|_| {
+            value_error(format!(
+                "{key}[{i}]: expected a joint number (an int in 1..={n})"
+            ))
+        })?);
+    }
+    osmc_core::joint_numbers::joint_indices(key, &numbers, n).py_err()
+}
+
+/// `spec` with the keyword arguments set for a robot of `n` joints (a `None` value means
+/// "not given").
 pub(crate) fn set_kwargs(
     reg: &Registration,
     spec: &mut ControllerSpec,
     kwargs: Option<&Bound<'_, PyDict>>,
+    n: usize,
 ) -> PyResult<()> {
     let Some(kw) = kwargs else {
         return Ok(());
@@ -58,8 +62,11 @@ pub(crate) fn set_kwargs(
             continue;
         }
         let key: String = k.extract()?;
-        let shape = params::declaration(reg, &key).map(|p| p.shape);
-        spec.set(&key, raw_value(&v, &key, shape)?);
+        let raw = match params::declaration(reg, &key).map(|p| p.shape) {
+            Some(Shape::JointList) => RawValue::Joints(joint_indices(&v, &key, n)?),
+            _ => raw_value(&v, &key)?,
+        };
+        spec.set(&key, raw);
     }
     Ok(())
 }
