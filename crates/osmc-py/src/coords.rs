@@ -301,17 +301,32 @@ impl PyCoordinates {
         }
     }
 
-    /// The robot the coordinates were trained for, as a :class:`PlanarChain` (trained
-    /// planar models only; analytic coordinates and models of a spatial robot — whose chain
-    /// comes from the URDF named in ``metadata["robot"]`` — raise :class:`OsmcValueError`).
-    fn chain(&self) -> PyResult<PyPlanarChain> {
-        match &self.meta {
-            Some(m) => Ok(PyPlanarChain::wrap(m.chain().py_err()?)),
-            None => Err(value_error(format!(
+    /// The robot the coordinates were trained for: a :class:`PlanarChain` from a planar
+    /// model's record, or a :class:`SpatialChain` read from the URDF a spatial model records
+    /// (relative to the model's directory: docs/logs.md, "Paths"), with its tip and gravity.
+    /// Analytic coordinates, and a spatial model made from bytes without a path, record no
+    /// chain: :class:`OsmcValueError`; a recorded URDF that cannot be read:
+    /// :class:`OsmcFileError` naming it.
+    fn chain(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        let Some(m) = &self.meta else {
+            return Err(value_error(format!(
                 "chain: {} coordinates record no robot",
                 self.coords.kind()
-            ))),
-        }
+            )));
+        };
+        let Some(s) = m.robot.spatial() else {
+            return Ok(Py::new(py, PyPlanarChain::wrap(m.chain().py_err()?))?.into_any());
+        };
+        let Origin::Weights { path: Some(p), .. } = &self.origin else {
+            return Err(value_error(format!(
+                "chain: the model records its URDF {:?} relative to its file, and these \
+                 coordinates were made from bytes without a path",
+                s.urdf
+            )));
+        };
+        let urdf = s.urdf_path(std::path::Path::new(p));
+        let chain = crate::spatial::PySpatialChain::from_urdf(urdf, Some(&s.tip), s.gravity)?;
+        Ok(Py::new(py, chain)?.into_any())
     }
 
     fn __repr__(&self, py: Python<'_>) -> PyResult<String> {

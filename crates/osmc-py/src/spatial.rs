@@ -83,7 +83,11 @@ impl PySpatialChain {
     /// root frame with magnitude ``gravity``.
     #[staticmethod]
     #[pyo3(signature = (path, tip=None, gravity=9.81))]
-    fn from_urdf(path: std::path::PathBuf, tip: Option<&str>, gravity: f64) -> PyResult<Self> {
+    pub(crate) fn from_urdf(
+        path: std::path::PathBuf,
+        tip: Option<&str>,
+        gravity: f64,
+    ) -> PyResult<Self> {
         let mut text = String::new();
         let chain = osmc_core::planar::urdf::load_with(&path, |xml| {
             text = xml.to_string();

@@ -110,3 +110,25 @@ def test_f32_precision_evaluates_the_stored_weights_in_single_precision(tmp_path
     assert not np.array_equal(xm.jacobian(Q[0]), x64.jacobian(Q[0]))  # computed in f32
     with pytest.raises(ValueError, match="precision"):
         osmc.Coordinates.load(path, precision="f16")
+
+
+def test_a_spatial_model_gives_the_chain_of_the_urdf_it_records(tmp_path):
+    """chain() of the Panda model is the SpatialChain of the URDF it records, found relative to
+    the model file; a copy of the model without that URDF beside it is a file error naming it,
+    and the same bytes without a path record no chain (a value error)."""
+    import shutil
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[3]
+    model = root / "models" / "panda_pose_inverse_mass" / "model.safetensors"
+    arm = osmc.Coordinates.load(model).chain()
+    assert isinstance(arm, osmc.SpatialChain) and arm.dof == 7 and arm.tip == "panda_hand_tcp"
+    panda = osmc.SpatialChain.from_urdf(root / "models" / "urdf" / "panda.urdf", tip="panda_hand_tcp")
+    q = np.linspace(-0.5, 0.5, 7)
+    np.testing.assert_array_equal(arm.mass_matrix(q), panda.mass_matrix(q))
+    (tmp_path / "m").mkdir()
+    shutil.copy(model, tmp_path / "m" / "model.safetensors")
+    with pytest.raises(osmc.OsmcFileError, match="urdf/panda.urdf"):
+        osmc.Coordinates.load(tmp_path / "m").chain()
+    with pytest.raises(osmc.OsmcValueError, match="without a path"):
+        osmc.Coordinates.from_bytes(model.read_bytes()).chain()
