@@ -182,8 +182,13 @@ def mapped(command: str, work: Path) -> list[str]:
     elif argv[0] == "osmc":
         argv = [str(osmc_binary()), *argv[1:]]
         name = " ".join(["osmc", *argv[1:2]])
-    elif argv[:2] == ["cargo", "run"]:
-        argv = ["cargo", "run", "--quiet", *argv[2:]]
+    elif argv[:2] == ["cargo", "run"] and "--example" in argv and "--" in argv:
+        # `cargo test` built the example (target/debug/examples/); run that build, as cargo would.
+        example = argv[argv.index("--example") + 1]
+        target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+        built = target / "debug" / "examples" / example
+        rest = argv[argv.index("--") + 1:]
+        argv = [str(built), *rest] if built.is_file() else ["cargo", "run", "--quiet", *argv[2:]]
         name = "cargo run"
     else:
         raise AssertionError(f"no rule runs {command!r}: add one to this test, or run it in the suite "

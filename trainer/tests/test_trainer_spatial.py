@@ -107,8 +107,9 @@ def test_loads_in_osmc_and_matches_torch(trained):
     coords = osmc.Coordinates.load(str(out / "model.safetensors"))
     r = 7 - len(task_letters(task, "spatial"))
     assert coords.dof == 7 and coords.dim == r and coords.task == task and coords.metric == "inverse_mass"
-    with pytest.raises(osmc.OsmcError, match="spatial"):
-        coords.chain()
+    # The chain of the URDF the model records (relative to the model's directory).
+    arm = coords.chain()
+    assert isinstance(arm, osmc.SpatialChain) and arm.joint_names == load_chain(panda()).joint_names
     q = load_chain(panda()).sample_configurations(40, task, threshold=0.05, seed=9)
     with torch.no_grad():
         phi_t, n_t = (x.numpy() for x in res.model.double().phi_and_jacobian(torch.from_numpy(np.asarray(q))))
