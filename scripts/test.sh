@@ -67,9 +67,9 @@ pytest_suite() {
     .venv/bin/python -m pytest -q --durations=10 "$1"
   fi
 }
-# The end-to-end files that run every code block of the docs and recompute the README's
-# figures go to the Python lane, which is shorter without them.
-E2E_IN_PYTHON_LANE=(tests/test_docs_run.py tests/test_readme_figures.py)
+# The end-to-end file that runs every code block of the docs goes to the Python lane, which
+# is shorter without it.
+E2E_IN_PYTHON_LANE=(tests/test_docs_run.py)
 lane_rust_e2e() {
   echo "== cargo test =="
   cargo test --workspace --exclude osmc-py || return
