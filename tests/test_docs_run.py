@@ -12,7 +12,7 @@ the repository's, so relative paths resolve and outputs stay out of the checkout
   the tables of the shipped scenario named in ``FRAGMENT_BASES``;
 - ``json``: parsed (a fragment ``"key": {...}`` as the object it belongs in);
 - ``rust``: the file is compiled and run as a doctest of osmc-core (``cargo test --doc``);
-  a ``rust,ignore`` block sketches real code and every item it declares must exist in the crates;
+  a ``rust ignore`` block sketches real code and every item it declares must exist in the crates;
 - ``text`` and unlabelled blocks are diagrams, formulas and outputs, not code.
 
 A command the suite itself is (the test script, the set-up, packaging) is not run inside the
@@ -259,7 +259,7 @@ def test_rust_blocks_are_doctests_or_sketches_of_real_code():
         if "ignore" not in re.split(r"[ ,]", b.info):
             lib = doctested.get(rel)
             assert lib is not None and f'include_str!("../../../{rel}")' in lib.read_text(), \
-                f"{b.id}: a rust block of a file no crate runs as a doctest (mark a sketch rust,ignore)"
+                f"{b.id}: a rust block of a file no crate runs as a doctest (mark a sketch `rust ignore`)"
             continue
         decls = re.findall(r"\b(?:fn|struct|const|macro_rules!|trait)\s+([A-Za-z_][A-Za-z0-9_]*)", b.text)
         impls = re.findall(r"\bimpl\s+([A-Za-z_]+)\s+for\s+([A-Za-z_]+)", b.text)
