@@ -145,6 +145,36 @@ pub trait RobotModel: Clone + Send + Sync + std::fmt::Debug + 'static {
         }
     }
 
+    /// A task set point x in the coordinates the prefilter (eq. 6.13) shapes it in, around
+    /// the initial set point x₀ (m each, into `out`): x itself by default and on position
+    /// rows; a model with orientation rows writes s = log(R R₀ᵀ) there, the rotation from R₀ —
+    /// continuous across the half turn where rotation vectors jump, and a vector space in
+    /// which a second-order filter means something. [`Self::trajectory_from_chart`] inverts it.
+    fn trajectory_chart(&self, task: &TaskRows, x0: &[f64], x: &[f64], out: &mut [f64]) {
+        let _ = x0;
+        out[..task.dim()].copy_from_slice(&x[..task.dim()]);
+    }
+
+    /// The desired pose, velocity and acceleration (`out`: x_d, ẋ_d, ẍ_d, m each) of a
+    /// filtered chart trajectory s, ṡ, s̈ ([`Self::trajectory_chart`]): copies by default and
+    /// on position rows; orientation rows R_d = exp(s) R₀ written as log(R_d), the angular
+    /// velocity ω_d = J_l(s) ṡ and acceleration ω̇_d = J_l(s) s̈ + (d/dt J_l(s)) ṡ — what the
+    /// controllers compare with J q̇ and use as J q̈.
+    fn trajectory_from_chart(
+        &self,
+        task: &TaskRows,
+        x0: &[f64],
+        s: &[f64],
+        sd: &[f64],
+        sdd: &[f64],
+        out: (&mut [f64], &mut [f64], &mut [f64]),
+    ) {
+        let (m, _) = (task.dim(), x0);
+        out.0[..m].copy_from_slice(&s[..m]);
+        out.1[..m].copy_from_slice(&sd[..m]);
+        out.2[..m].copy_from_slice(&sdd[..m]);
+    }
+
     /// Resolves `task` against this model's pose; `InvalidTask` names an axis it lacks.
     fn task_rows(&self, task: &Task) -> Result<TaskRows> {
         let mut rows = [0; MAX_TASK_DIM];

@@ -433,7 +433,9 @@ impl<R: SimRobot> Prepared<R> {
         }
         let off = self.lp.prefilter_offset();
         if self.lp.has_prefilter() {
-            y[off..off + n].copy_from_slice(&self.xa0);
+            // At rest at the initial set point, in the prefilter's chart around it.
+            let start = self.lp.start_chart(&self.xa0);
+            y[off..off + n].copy_from_slice(start);
         }
         self.lp.setpoint.copy_from_slice(&self.xa0);
         y

@@ -100,6 +100,13 @@ pub struct ClosedLoop<R: SimRobot> {
     tau_total: Vec<f64>,
     path_pos: Vec<f64>,
     path_vel: Vec<f64>,
+    /// The initial task set point x₀ (m): the base of the prefilter's chart
+    /// ([`RobotModel::trajectory_chart`]; orientation rows filter log(R R₀ᵀ)).
+    chart_base: Vec<f64>,
+    /// The set point in the chart (n: task rows charted, ξ rows as they are): the prefilter's input.
+    chart_input: Vec<f64>,
+    /// The prefilter's chart trajectory s, ṡ, s̈ (n each) before it is mapped back.
+    chart_traj: [Vec<f64>; 3],
     /// The tip pose (`pose_dim`).
     pose: Vec<f64>,
     /// The scene's points (base, joints, tip).
@@ -166,7 +173,38 @@ impl<R: SimRobot> ClosedLoop<R> {
             tau_total: vec![0.0; n],
             path_pos: vec![0.0; m],
             path_vel: vec![0.0; m],
+            chart_base: vec![0.0; m],
+            chart_input: vec![0.0; n],
+            chart_traj: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
         })
+    }
+
+    /// Sets the base x₀ (m) of the prefilter's chart and returns x in that chart (n) — the
+    /// prefilter's initial state for a start at rest at x = [x₀; ξ₀].
+    pub(crate) fn start_chart(&mut self, x: &[f64]) -> &[f64] {
+        let m = self.task.dim();
+        self.chart_base.copy_from_slice(&x[..m]);
+        self.chart_input.copy_from_slice(x);
+        self.chain.trajectory_chart(
+            &self.rows,
+            &self.chart_base,
+            &x[..m],
+            &mut self.chart_input[..m],
+        );
+        &self.chart_input
+    }
+
+    /// The raw set point in the prefilter's chart, into `chart_input`.
+    fn chart_setpoint(&mut self) {
+        let m = self.task.dim();
+        let sp = self.setpoint.as_slice();
+        self.chart_input[m..].copy_from_slice(&sp[m..]);
+        self.chain.trajectory_chart(
+            &self.rows,
+            &self.chart_base,
+            &sp[..m],
+            &mut self.chart_input[..m],
+        );
     }
 
     /// x ⊖ x_d of two task vectors as the robot model defines it (`RobotModel::task_error`:
@@ -290,16 +328,25 @@ impl<R: SimRobot> ClosedLoop<R> {
     /// The desired trajectory at t from the prefilter state (or the raw set point) and the path.
     fn fill_desired(&mut self, t: f64, pf: &[f64]) -> Result<(), LoopFailure> {
         let m = self.task.dim();
+        if self.prefilter.is_some() {
+            self.chart_setpoint();
+        }
         match &self.prefilter {
             Some(p) => {
+                let [s, sd, sdd] = &mut self.chart_traj;
+                p.desired(pf, &self.chart_input, s, sd, sdd)?;
                 let d = &mut self.desired;
-                p.desired(
-                    pf,
-                    self.setpoint.as_slice(),
-                    &mut d.pos,
-                    &mut d.vel,
-                    &mut d.acc,
-                )?;
+                self.chain.trajectory_from_chart(
+                    &self.rows,
+                    &self.chart_base,
+                    &s[..m],
+                    &sd[..m],
+                    &sdd[..m],
+                    (&mut d.pos[..m], &mut d.vel[..m], &mut d.acc[..m]),
+                );
+                d.pos[m..].copy_from_slice(&s[m..]);
+                d.vel[m..].copy_from_slice(&sd[m..]);
+                d.acc[m..].copy_from_slice(&sdd[m..]);
             }
             None => {
                 self.desired.pos.copy_from_slice(self.setpoint.as_slice());
@@ -441,8 +488,11 @@ impl<R: SimRobot> OdeSystem for ClosedLoop<R> {
             dy[..n].copy_from_slice(qd);
             dy[n..2 * n].copy_from_slice(qdd.as_slice());
         }
+        if self.prefilter.is_some() {
+            self.chart_setpoint();
+        }
         if let Some(p) = &self.prefilter {
-            p.derivative(&y[off..], self.setpoint.as_slice(), &mut dy[off..])?;
+            p.derivative(&y[off..], &self.chart_input, &mut dy[off..])?;
         }
         Ok(())
     }

@@ -181,7 +181,9 @@ fn simulate<R: SimRobot>(
     }
     let off = lp.prefilter_offset();
     if lp.has_prefilter() {
-        y[off..off + n].copy_from_slice(xa0);
+        // At rest at the initial set point, in the prefilter's chart around it.
+        let start = lp.start_chart(xa0);
+        y[off..off + n].copy_from_slice(start);
     }
     lp.setpoint.copy_from_slice(xa0);
     let mut scratch = vec![0.0; y.len()];

@@ -11,6 +11,7 @@ mod cli;
 mod fuzz_scenario;
 mod fuzz_schedule;
 mod models;
+mod orientation_prefilter;
 mod output_targets;
 mod precision;
 mod reliability;

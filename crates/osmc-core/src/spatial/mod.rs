@@ -168,6 +168,48 @@ impl RobotModel for SpatialChain {
             }
         }
     }
+    fn trajectory_chart(&self, task: &TaskRows, x0: &[f64], x: &[f64], out: &mut [f64]) {
+        let at = orientation_rows(task);
+        for (i, &r) in task.rows().iter().enumerate() {
+            if r < 3 {
+                out[i] = x[i];
+            }
+        }
+        if let Some(at) = at {
+            let s = kinematics::rotation_log(&(rotation_at(x, at) * rotation_at(x0, at).inverse()));
+            for k in 0..3 {
+                out[at[k]] = s[k];
+            }
+        }
+    }
+    fn trajectory_from_chart(
+        &self,
+        task: &TaskRows,
+        x0: &[f64],
+        s: &[f64],
+        sd: &[f64],
+        sdd: &[f64],
+        out: (&mut [f64], &mut [f64], &mut [f64]),
+    ) {
+        let (pos, vel, acc) = out;
+        for (i, &r) in task.rows().iter().enumerate() {
+            if r < 3 {
+                (pos[i], vel[i], acc[i]) = (s[i], sd[i], sdd[i]);
+            }
+        }
+        if let Some(at) = orientation_rows(task) {
+            let v = |x: &[f64]| nalgebra::Vector3::new(x[at[0]], x[at[1]], x[at[2]]);
+            let (s3, sd3, sdd3) = (v(s), v(sd), v(sdd));
+            let r = kinematics::rotation_log(
+                &(nalgebra::UnitQuaternion::from_scaled_axis(s3) * rotation_at(x0, at)),
+            );
+            let jl = so3::left_jacobian(&s3);
+            let (w, wd) = (jl * sd3, jl * sdd3 + so3::left_jacobian_rate(&s3, &sd3));
+            for k in 0..3 {
+                (pos[at[k]], vel[at[k]], acc[at[k]]) = (r[k], w[k], wd[k]);
+            }
+        }
+    }
     fn workspace(&self) -> SpatialWorkspace {
         SpatialWorkspace::new(self)
     }
@@ -304,4 +346,20 @@ impl RobotModel for SpatialChain {
             .map(|l| l.map_or([-PI, PI], |(a, b)| [a, b]))
             .collect()
     }
+}
+
+/// Where a task's orientation rows rx, ry, rz sit among its rows (all three or none).
+fn orientation_rows(task: &TaskRows) -> Option<[usize; 3]> {
+    let mut at = [usize::MAX; 3];
+    for (i, &r) in task.rows().iter().enumerate() {
+        if r >= 3 {
+            at[r - 3] = i;
+        }
+    }
+    (at[0] != usize::MAX).then_some(at)
+}
+
+/// The rotation a task vector's orientation rows (a rotation vector) describe.
+fn rotation_at(x: &[f64], at: [usize; 3]) -> nalgebra::UnitQuaternion<f64> {
+    nalgebra::UnitQuaternion::from_scaled_axis(nalgebra::Vector3::new(x[at[0]], x[at[1]], x[at[2]]))
 }
