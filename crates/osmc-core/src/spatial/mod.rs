@@ -97,21 +97,14 @@ impl RobotModel for SpatialChain {
         Ok(())
     }
     fn task_error(&self, task: &TaskRows, x: &[f64], x_d: &[f64], out: &mut [f64]) {
-        let mut at = [usize::MAX; 3];
         for (i, &r) in task.rows().iter().enumerate() {
-            if r >= 3 {
-                at[r - 3] = i;
-            } else {
+            if r < 3 {
                 out[i] = x[i] - x_d[i];
             }
         }
-        if at[0] != usize::MAX {
-            let rv = |v: &[f64]| {
-                nalgebra::UnitQuaternion::from_scaled_axis(nalgebra::Vector3::new(
-                    v[at[0]], v[at[1]], v[at[2]],
-                ))
-            };
-            let e = kinematics::rotation_log(&(rv(x) * rv(x_d).inverse()));
+        if let Some(at) = orientation_rows(task) {
+            let e =
+                kinematics::rotation_log(&(rotation_at(x, at) * rotation_at(x_d, at).inverse()));
             for k in 0..3 {
                 out[at[k]] = e[k];
             }
@@ -125,13 +118,7 @@ impl RobotModel for SpatialChain {
         out: &mut DMatrix<f64>,
     ) {
         out.copy_from(jacobian);
-        let mut at = [usize::MAX; 3];
-        for (i, &r) in task.rows().iter().enumerate() {
-            if r >= 3 {
-                at[r - 3] = i;
-            }
-        }
-        if at[0] != usize::MAX {
+        if let Some(at) = orientation_rows(task) {
             let e = nalgebra::Vector3::new(error[at[0]], error[at[1]], error[at[2]]);
             let inv = so3::left_jacobian_inverse(&e);
             for c in 0..jacobian.ncols() {
@@ -148,21 +135,13 @@ impl RobotModel for SpatialChain {
         }
     }
     fn task_offset(&self, task: &TaskRows, x0: &[f64], delta: &[f64], out: &mut [f64]) {
-        let mut at = [usize::MAX; 3];
         for (i, &r) in task.rows().iter().enumerate() {
-            if r >= 3 {
-                at[r - 3] = i;
-            } else {
+            if r < 3 {
                 out[i] = x0[i] + delta[i];
             }
         }
-        if at[0] != usize::MAX {
-            let rv = |v: &[f64]| {
-                nalgebra::UnitQuaternion::from_scaled_axis(nalgebra::Vector3::new(
-                    v[at[0]], v[at[1]], v[at[2]],
-                ))
-            };
-            let r = kinematics::rotation_log(&(rv(delta) * rv(x0)));
+        if let Some(at) = orientation_rows(task) {
+            let r = kinematics::rotation_log(&(rotation_at(delta, at) * rotation_at(x0, at)));
             for k in 0..3 {
                 out[at[k]] = r[k];
             }
