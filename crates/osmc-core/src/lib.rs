@@ -30,6 +30,7 @@ pub mod error;
 pub mod files;
 pub mod integrability;
 pub mod joint_numbers;
+pub mod limits;
 pub(crate) mod linalg;
 pub mod planar;
 pub mod robot;

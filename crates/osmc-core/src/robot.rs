@@ -301,6 +301,11 @@ pub trait RobotModel: Clone + Send + Sync + std::fmt::Debug + 'static {
     ) -> Option<Result<Coordinates>> {
         None
     }
+    /// Every joint's position, velocity, effort and effort-rate limits (none by default).
+    fn joint_limits(&self) -> &crate::limits::JointLimits {
+        static NO_LIMITS: crate::limits::JointLimits = crate::limits::JointLimits::NONE;
+        &NO_LIMITS
+    }
     /// The joint box a survey draws from when none is given: the model's position limits,
     /// [−π, π] for a joint without (the default for every joint).
     fn sampling_box(&self) -> Vec<[f64; 2]> {

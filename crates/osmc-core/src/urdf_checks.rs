@@ -56,6 +56,21 @@ pub(crate) fn check_limits(joint: &urdf_rs::Joint) -> Result<()> {
     Ok(())
 }
 
+/// A moving joint's velocity and effort limits, `None` where the URDF gives none (URDF
+/// readers write 0 for a missing attribute); a negative or non-finite one is refused.
+pub(crate) fn rate_limits(joint: &urdf_rs::Joint) -> Result<(Option<f64>, Option<f64>)> {
+    let (v, e) = (joint.limit.velocity, joint.limit.effort);
+    for (what, x) in [("velocity", v), ("effort", e)] {
+        if !x.is_finite() || x < 0.0 {
+            return Err(urdf_err(
+                joint_el(&joint.name),
+                format!("limit {what} = {x} must be finite and >= 0"),
+            ));
+        }
+    }
+    Ok(((v > 0.0).then_some(v), (e > 0.0).then_some(e)))
+}
+
 /// A moving joint with `<mimic>` would be simulated as an independent joint, which it is
 /// not: refused (joints that are locked anyway, off the spatial chain's path, may mimic).
 pub(crate) fn check_not_mimic(joint: &urdf_rs::Joint) -> Result<()> {

@@ -95,6 +95,9 @@ pub struct ClosedLoop<R: SimRobot> {
     no_self_motion: Vec<f64>,
     held: bool,
     snapshot: DVector<f64>,
+    /// The command at the step's grid state, and the law's own before saturation.
+    grid_command: Vec<f64>,
+    grid_law_command: Vec<f64>,
     xi: Vec<f64>,
     nbuf: DMatrix<f64>,
     tau_total: Vec<f64>,
@@ -168,6 +171,8 @@ impl<R: SimRobot> ClosedLoop<R> {
             no_self_motion: vec![0.0; n],
             held: false,
             snapshot: DVector::zeros(n),
+            grid_command: vec![0.0; n],
+            grid_law_command: vec![0.0; n],
             xi: vec![0.0; r],
             nbuf: DMatrix::zeros(r, n),
             tau_total: vec![0.0; n],
@@ -242,6 +247,17 @@ impl<R: SimRobot> ClosedLoop<R> {
     /// The desired trajectory of the last evaluation.
     pub fn desired(&self) -> &Desired {
         &self.desired
+    }
+
+    /// The command at the start of the last step (the state on the step grid).
+    pub fn grid_command(&self) -> &[f64] {
+        &self.grid_command
+    }
+
+    /// The law's command at the start of the last step before saturation to the effort
+    /// limits (the [`Self::grid_command`] where the controller does not saturate).
+    pub fn grid_law_command(&self) -> &[f64] {
+        &self.grid_law_command
     }
 
     /// f_a(q) at the start of the last step (the exact state on the step grid).
@@ -474,6 +490,17 @@ impl<R: SimRobot> OdeSystem for ClosedLoop<R> {
                 }
                 _ => self.fill_xa(q)?,
             }
+            let out = self.ctl.output().command;
+            self.grid_command.copy_from_slice(out);
+            self.grid_law_command.copy_from_slice(out);
+            let law = &mut self.grid_law_command;
+            self.ctl.diagnostics(&mut |name, d| {
+                if let ("tau_unsaturated", osmc_core::control::Diagnostic::Vector(v)) = (name, d)
+                    && v.len() == law.len()
+                {
+                    law.copy_from_slice(v);
+                }
+            });
         }
         let u = self.ctl.output().command;
         if self.kinematic {

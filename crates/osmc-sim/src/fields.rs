@@ -5,7 +5,7 @@
 use crate::log::StateMsg;
 
 /// The logged fields of a `/state` sample, in the log's order.
-pub const FIELDS: [&str; 17] = [
+pub const FIELDS: [&str; 18] = [
     "t",
     "q",
     "qd",
@@ -23,10 +23,12 @@ pub const FIELDS: [&str; 17] = [
     "energy",
     "sigma_min",
     "in_domain",
+    "limits",
 ];
 
 /// The values of `field` in one sample (`energy` = kinetic, potential, total; `in_domain`
-/// = 1 inside the coordinate model's domain, 0 outside); `None` for an unknown name.
+/// = 1 inside the coordinate model's domain, 0 outside; `limits` = the joints beyond each
+/// robot limit, then the joints saturated); `None` for an unknown name.
 pub fn values(s: &StateMsg, field: &str) -> Option<Vec<f64>> {
     Some(match field {
         "t" => vec![s.t],
@@ -46,6 +48,7 @@ pub fn values(s: &StateMsg, field: &str) -> Option<Vec<f64>> {
         "energy" => vec![s.energy.kinetic, s.energy.potential, s.energy.total],
         "sigma_min" => vec![s.sigma_min],
         "in_domain" => vec![if s.in_domain { 1.0 } else { 0.0 }],
+        "limits" => s.limits.to_vec(),
         _ => return None,
     })
 }

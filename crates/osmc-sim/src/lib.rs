@@ -38,6 +38,7 @@ pub mod model_support;
 pub mod output_file;
 pub mod rk4;
 pub mod robot;
+pub mod robot_limits;
 pub mod run;
 pub mod scenario;
 mod square;

@@ -104,6 +104,10 @@ pub struct StateMsg {
     /// False while q lies outside the coordinate model's domain (joint box, σ_min(J)
     /// threshold, task region of its training); true inside or when the model has none.
     pub in_domain: bool,
+    /// Joints beyond the robot's position, velocity, effort and effort-rate limits at this
+    /// step, then the joints whose torque saturation clamped (5 counts; zeros for a robot
+    /// without limits).
+    pub limits: [f64; 5],
 }
 
 /// `/status` (schema `osmc.Status`): written once at the end.
@@ -143,7 +147,9 @@ const STATE_SCHEMA: &str = r#"{
     "xdd_curv": {"type": "array", "items": {"type": "number"}, "description": "Jdot qdot (eq. 6.5)"},
     "xdd_cc": {"type": "array", "items": {"type": "number"}, "description": "J M^-1 C qdot (eq. 6.5)"},
     "energy": {"type": "object", "properties": {"kinetic": {"type": "number"}, "potential": {"type": "number"}, "total": {"type": "number"}}, "required": ["kinetic", "potential", "total"]},
-    "sigma_min": {"type": "number", "description": "smallest singular value of J_a"}
+    "sigma_min": {"type": "number", "description": "smallest singular value of J_a"},
+    "in_domain": {"type": "boolean", "description": "q inside the coordinate model's domain"},
+    "limits": {"type": "array", "items": {"type": "number"}, "minItems": 5, "maxItems": 5, "description": "joints beyond the robot's position, velocity, effort and effort-rate limits, then joints saturated"}
   },
   "required": ["timestamp", "t", "q", "qd", "tau", "tau_ext", "x", "x_d", "x_set", "xi", "xi_d", "xi_set", "xdd_err", "xdd_curv", "xdd_cc", "energy", "sigma_min"]
 }"#;

@@ -99,6 +99,8 @@ pub struct Metrics {
     /// Whether the run stayed inside the coordinate model's domain (None: the coordinates
     /// record no domain, e.g. analytic ones).
     pub domain: Option<DomainReport>,
+    /// The robot's own limits over the run (None: the robot declares none).
+    pub robot_limits: Option<crate::robot_limits::LimitReport>,
 }
 
 struct PhaseAcc {
@@ -327,6 +329,7 @@ impl MetricsAcc {
             cycles,
             wall_time,
             domain: None,
+            robot_limits: None,
         }
     }
 }
@@ -405,6 +408,11 @@ impl Metrics {
                 "warning: the state left the coordinates' domain at t = {t:.3} s ({why}); {:.3} s outside in all: the learned coordinates are not trustworthy there",
                 d.time_outside
             );
+        }
+        if let Some(r) = &self.robot_limits {
+            for line in r.lines() {
+                let _ = writeln!(s, "{line}");
+            }
         }
         if let Some(c) = &self.cycles {
             let list = |v: &[f64]| {

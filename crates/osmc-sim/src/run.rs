@@ -14,7 +14,9 @@ use crate::log::{Energy, RunLog, Stamp, StateMsg, StatusMsg};
 use crate::metrics::{Metrics, MetricsAcc};
 use crate::rk4::Rk4;
 use crate::robot::SimRobot;
+use crate::robot_limits::LimitWatch;
 use crate::scenario::Scenario;
+use osmc_core::limits::{Crossing, LimitKind};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -251,6 +253,14 @@ fn simulate<R: SimRobot>(
     let qd_bound = spec.limits.max_joint_velocity;
     let min_sigma = spec.limits.min_sigma;
     let mut q_prev = vec![0.0; n];
+    let mut qd_prev = vec![0.0; n];
+    let limits = lp.robot().joint_limits();
+    let declares_limits = LimitKind::ALL.iter().any(|k| limits.has(*k));
+    let mut limit_watch = LimitWatch::new(limits.clone(), n, !kinematic);
+    let stop_at_limits = spec.limits.stop_at_robot_limits;
+    // The step whose grid state the limit watch has seen (a logged step's is seen before it
+    // is logged, every other one's after the RK4 step computed its command).
+    let mut observed = usize::MAX;
     let mut snap = vec![0.0; n];
     if let Some(w) = watch.as_mut() {
         // The initial state counts too (an initial configuration outside the domain is the
@@ -293,6 +303,14 @@ fn simulate<R: SimRobot>(
             } else {
                 y[n..2 * n].to_vec()
             };
+            observed = k;
+            if let Some(c) =
+                limit_watch.observe(t, (q, &qd), (lp.grid_command(), lp.grid_law_command()), h)
+                && stop_at_limits
+            {
+                failure = Some(robot_limit_failure(t, &c));
+                break;
+            }
             let d = match lp.diagnostics(q, &qd) {
                 Ok(d) => d,
                 Err(e) => {
@@ -323,6 +341,7 @@ fn simulate<R: SimRobot>(
                 },
                 sigma_min: d.sigma_min,
                 in_domain: watch.as_ref().is_none_or(|w| w.inside),
+                limits: limit_watch.counts.map(|c| c as f64),
             };
             // A sample with an infinite or NaN entry ends the run here: JSON has no such
             // numbers (the log would hold nulls).
@@ -386,6 +405,9 @@ fn simulate<R: SimRobot>(
             break;
         }
         q_prev.copy_from_slice(&y[..n]);
+        if !kinematic {
+            qd_prev.copy_from_slice(&y[n..2 * n]);
+        }
         let e_prev = if passive {
             lp.energy(&y[..n], &y[n..2 * n]).unwrap_or(f64::NAN)
         } else {
@@ -407,6 +429,21 @@ fn simulate<R: SimRobot>(
         snap.copy_from_slice(lp.snapshot().as_slice());
         acc.record(t, &snap, &q_prev, e_prev);
         acc.count_step();
+        if observed != k {
+            if kinematic {
+                qd_prev.copy_from_slice(lp.grid_command());
+            }
+            if let Some(c) = limit_watch.observe(
+                t,
+                (&q_prev, &qd_prev),
+                (lp.grid_command(), lp.grid_law_command()),
+                h,
+            ) && stop_at_limits
+            {
+                failure = Some(robot_limit_failure(t, &c));
+                break;
+            }
+        }
         k += 1;
         let tn = k as f64 * h;
         if let Some(w) = watch.as_mut() {
@@ -481,6 +518,7 @@ fn simulate<R: SimRobot>(
     }
     let mut metrics = acc.finish(h, started.elapsed().as_secs_f64());
     metrics.domain = watch.as_ref().map(DomainWatch::report);
+    metrics.robot_limits = declares_limits.then(|| limit_watch.report().clone());
     let t_reached = if failure.is_some() || interrupted.is_some() {
         t
     } else {
@@ -519,4 +557,12 @@ fn simulate<R: SimRobot>(
         interrupted,
         samples,
     })
+}
+
+/// The failure of a run stopped at a robot limit (`limits.stop_at_robot_limits`).
+fn robot_limit_failure(t: f64, c: &Crossing) -> SimError {
+    SimError::failed(
+        t,
+        format!("stopped at the robot's limits (limits.stop_at_robot_limits): {c}"),
+    )
 }

@@ -132,3 +132,129 @@ fn the_chart_trajectory_gives_the_angular_velocity_of_the_desired_rotation() {
         }
     }
 }
+
+/// The torque controllers that take a 6-D pose task on the Panda, each with the scenario keys
+/// of its gains (the task gains of the runs above; ξ or the posture on joint 3 at 20 N·m/rad).
+const POSE_CONTROLLERS: [(&str, &str, f64); 8] = [
+    ("augmented_impedance", COORDINATE_GAINS, SETTLED_EVERY_RAD),
+    ("augmented_feedforward", COORDINATE_GAINS, SETTLED_EVERY_RAD),
+    ("projected_osmc", COORDINATE_GAINS, SETTLED_EVERY_RAD),
+    ("nullspace", POSTURE_GAINS, SETTLED_EVERY_RAD),
+    (
+        "cartesian_impedance",
+        POSTURE_GAINS,
+        KINEMATIC_PROJECTOR_OFFSET_RAD,
+    ),
+    ("operational_space", POSTURE_GAINS, SETTLED_EVERY_RAD),
+    ("task_impedance", TASK_GAINS, SETTLED_EVERY_RAD),
+    ("jacobian_transpose", TASK_GAINS, SETTLED_EVERY_RAD),
+];
+const COORDINATE_GAINS: &str =
+    "stiffness_x = [1500.0, 1500.0, 1500.0, 150.0, 150.0, 150.0]\nstiffness_xi = 20.0";
+const POSTURE_GAINS: &str = "stiffness_x = [1500.0, 1500.0, 1500.0, 150.0, 150.0, 150.0]\nstiffness_xi = 20.0\njoints = [3]";
+const TASK_GAINS: &str = "stiffness = [1500.0, 1500.0, 1500.0, 150.0, 150.0, 150.0]";
+/// Orientation error (rad) left 2.5 s after the step (a wrapped rotation vector would leave
+/// ≈ 2π − 0.3, a turn the long way round would not have settled).
+const SETTLED_EVERY_RAD: f64 = 5e-3;
+/// franka_ros's Cartesian impedance settles with an offset: its kinematic (not dynamically
+/// consistent) null-space projector lets the posture torque reach the task, and its
+/// orientation error sin(θ/2) u halves the rotational stiffness (measured: 8.3e-3 rad at the
+/// ready pose, 6.6e-3 across the half turn).
+const KINEMATIC_PROJECTOR_OFFSET_RAD: f64 = 2e-2;
+
+/// A 3 s run from `q0` with an orientation step `turn` (a rotation vector, world frame) at
+/// 0.5 s under `controller`; returns the orientation error at the end, the angle the set
+/// point turned by, and the start's rotation angle.
+fn turn_under(controller: (&str, &str, f64), q0: &[f64], turn: [f64; 3]) -> (f64, f64, f64) {
+    let q0: Vec<String> = q0.iter().map(|v| format!("{v:?}")).collect();
+    let text = format!(
+        r#"
+name = "turn"
+duration = 3.0
+[robot]
+kind = "spatial"
+urdf = "../models/urdf/panda.urdf"
+tip = "panda_hand_tcp"
+task = "pose"
+[coordinates]
+analytic = "swivel"
+[controller]
+kind = "{}"
+{}
+[prefilter]
+omega0 = 6.283185307179586
+zeta = 1.0
+[initial]
+q0 = [{}]
+[[schedule]]
+t = 0.5
+dx = [0.0, 0.0, 0.0, {:?}, {:?}, {:?}]
+[log]
+scene = false
+"#,
+        controller.0,
+        controller.1,
+        q0.join(", "),
+        turn[0],
+        turn[1],
+        turn[2]
+    );
+    let sc = Scenario::from_str_in(&text, "turn.toml", &scenarios()).expect("scenario");
+    let res = run_scenario(&sc, &RunOptions::default()).expect("runs");
+    assert!(res.failure.is_none(), "{}: {:?}", controller.0, res.failure);
+    let (rows, m, x) = res.array("x").expect("x");
+    let (_, _, x_set) = res.array("x_set").expect("x_set");
+    let last = &x[(rows - 1) * m..rows * m];
+    let goal = &x_set[(rows - 1) * m..rows * m];
+    let err = (rotation(last) * rotation(goal).inverse()).angle();
+    let turned = (rotation(goal) * rotation(&x[..m]).inverse()).angle();
+    (err, turned, rotation(&x[..m]).angle())
+}
+
+#[test]
+fn a_turn_at_the_ready_pose_settles_under_every_pose_controller() {
+    for c in POSE_CONTROLLERS {
+        let (err, turned, start) = turn_under(c, &READY, [0.0, 0.0, 0.3]);
+        assert!(
+            (start - std::f64::consts::PI).abs() < 1e-9,
+            "ready: {start}"
+        );
+        assert!((turned - 0.3).abs() < 1e-9, "{}: turned {turned}", c.0);
+        assert!(err < c.2, "{}: orientation error {err} rad", c.0);
+    }
+}
+
+/// From a hand turned by joint 5 so that its rotation angle is π − 0.12, a turn of 0.3 rad about its
+/// own rotation axis ends at π + 0.18: the rotation vector of the goal wraps to the other
+/// side (angle π − 0.18 about −u), and every controller still turns the short way to it.
+#[test]
+fn a_turn_across_the_half_turn_settles_under_every_pose_controller() {
+    let mut q0 = READY;
+    q0[4] += 0.12;
+    let arm = osmc_core::spatial::urdf::load_spatial_urdf(
+        &scenarios().join("../models/urdf/panda.urdf"),
+        Some("panda_hand_tcp"),
+    )
+    .expect("panda");
+    let mut x0 = [0.0; 6];
+    arm.tip_pose(&mut arm.workspace(), &q0, &mut x0)
+        .expect("pose");
+    let r0 = rotation(&x0);
+    let axis = r0.axis().expect("a rotation");
+    assert!(
+        (r0.angle() - (std::f64::consts::PI - 0.12)).abs() < 1e-6,
+        "the start is {} rad from the base frame",
+        r0.angle()
+    );
+    let turn = axis.into_inner() * 0.3;
+    let goal = UnitQuaternion::from_scaled_axis(turn) * r0;
+    assert!(
+        goal.axis().expect("axis").dot(&axis) < 0.0,
+        "the goal's rotation vector wraps"
+    );
+    for c in POSE_CONTROLLERS {
+        let (err, turned, _) = turn_under(c, &q0, [turn.x, turn.y, turn.z]);
+        assert!((turned - 0.3).abs() < 1e-9, "{}: turned {turned}", c.0);
+        assert!(err < c.2, "{}: orientation error {err} rad", c.0);
+    }
+}

@@ -15,6 +15,7 @@ mod orientation_prefilter;
 mod output_targets;
 mod precision;
 mod reliability;
+mod robot_limits;
 mod scenario_schema_doc;
 mod simulation;
 mod spatial;

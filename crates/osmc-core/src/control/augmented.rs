@@ -401,6 +401,7 @@ pub(crate) const REGISTRATION: Registration = Registration {
         SINGULAR_THRESHOLD,
         DAMPING_DESIGN,
         COMPENSATE_VELOCITY,
+        crate::control::saturation::SATURATE,
     ],
     build: build_fns!(build),
 };

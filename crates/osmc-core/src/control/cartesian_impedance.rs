@@ -256,6 +256,7 @@ pub(crate) const POSTURE_CONTROLLER_PARAMS: &[Param] = &[
     JOINT_STIFFNESS,
     JOINT_DAMPING,
     COMPENSATE_VELOCITY,
+    crate::control::saturation::SATURATE,
 ];
 
 fn build<R: RobotModel>(

@@ -435,6 +435,7 @@ pub(crate) const REGISTRATION: Registration = Registration {
         DAMPING_RATIO,
         SINGULAR_THRESHOLD,
         FEEDFORWARD_VELOCITY,
+        crate::control::saturation::SATURATE,
     ],
     build: build_fns!(build),
 };

@@ -410,6 +410,7 @@ pub(crate) const REGISTRATION: Registration = Registration {
         TASK_DAMPING_RATIO,
         SINGULAR_THRESHOLD,
         COMPENSATE_VELOCITY,
+        crate::control::saturation::SATURATE,
     ],
     build: build_fns!(build),
 };

@@ -164,6 +164,7 @@ pub(crate) const REGISTRATION: Registration = Registration {
         TASK_DAMPING_RATIO,
         COMPENSATE_VELOCITY,
         JOINT_DAMPING,
+        crate::control::saturation::SATURATE,
     ],
     build: build_fns!(build),
 };

@@ -64,6 +64,7 @@ pub mod projected;
 pub mod registry;
 pub mod resolve;
 pub mod resolved_rate;
+pub mod saturation;
 pub(crate) mod task_dynamics;
 
 pub use cartesian_impedance::CartesianImpedance;

@@ -485,6 +485,7 @@ pub(crate) const REGISTRATION: Registration = Registration {
         JOINT_DAMPING,
         JOINT_GAINS_AT,
         COMPENSATE_VELOCITY,
+        crate::control::saturation::SATURATE,
     ],
     build: build_fns!(build),
 };

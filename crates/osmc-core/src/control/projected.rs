@@ -370,6 +370,7 @@ pub(crate) const REGISTRATION: Registration = Registration {
         SINGULAR_THRESHOLD,
         PROJECTION,
         COMPENSATE_VELOCITY,
+        crate::control::saturation::SATURATE,
     ],
     build: build_fns!(build),
 };

@@ -213,7 +213,18 @@ pub fn build_resolved<R: RegistryRobot>(
                 .into(),
         });
     }
-    (R::constructor(&reg.build))(chain, coords, task, params)
+    let controller = (R::constructor(&reg.build))(chain, coords, task, params)?;
+    let saturate = reg.command == Command::Torque
+        && reg.params.contains(&crate::control::saturation::SATURATE)
+        && crate::control::saturation::saturation_enabled(chain, params)?;
+    Ok(if saturate {
+        Box::new(crate::control::saturation::Saturated::new(
+            controller,
+            chain.joint_limits().clone(),
+        ))
+    } else {
+        controller
+    })
 }
 
 /// The coordinates of a controller that requires them (checked by [`build`]).

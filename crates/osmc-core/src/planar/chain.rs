@@ -8,6 +8,7 @@
 //! joint as in thesis Fig. 6.9). Gravity acts along −y of the base with magnitude `gravity`.
 
 use crate::error::{OsmcError, Result, check_finite};
+use crate::limits::JointLimits;
 use nalgebra::{DMatrix, DVector};
 
 pub use crate::robot::{MAX_DOF, STANDARD_GRAVITY};
@@ -45,7 +46,7 @@ pub struct PlanarChain {
     links: Vec<Link>,
     gravity: f64,
     joint_names: Vec<String>,
-    limits: Vec<Option<(f64, f64)>>,
+    joint_limits: JointLimits,
     placement: Placement,
 }
 
@@ -131,7 +132,7 @@ impl PlanarChain {
         }
         Ok(PlanarChain {
             joint_names: (1..=n).map(|i| format!("joint{i}")).collect(),
-            limits: vec![None; n],
+            joint_limits: JointLimits::positions(vec![None; n]),
             placement: Placement::identity(n),
             links,
             gravity,
@@ -194,8 +195,30 @@ impl PlanarChain {
             }
         }
         self.joint_names = names;
-        self.limits = limits;
+        self.joint_limits = JointLimits::positions(limits);
         Ok(self)
+    }
+
+    /// The velocity, effort and effort-rate limits of every joint (one entry per joint,
+    /// each absent where not given), beside the position limits. The error names the joint.
+    pub fn with_rate_limits(
+        mut self,
+        velocity: Vec<Option<f64>>,
+        effort: Vec<Option<f64>>,
+        effort_rate: Vec<Option<f64>>,
+    ) -> Result<Self> {
+        self.joint_limits = JointLimits::new(
+            self.joint_limits.position_limits().to_vec(),
+            velocity,
+            effort,
+            effort_rate,
+        )?;
+        Ok(self)
+    }
+
+    /// Every limit of every joint.
+    pub fn joint_limits(&self) -> &JointLimits {
+        &self.joint_limits
     }
 
     /// Places the chain in the plane (base position, angle offsets, axis signs); see
@@ -267,7 +290,7 @@ impl PlanarChain {
 
     /// Joint position limits where known.
     pub fn limits(&self) -> &[Option<(f64, f64)>] {
-        &self.limits
+        self.joint_limits.position_limits()
     }
 
     /// Sum of the link lengths: the reach of the arm.

@@ -154,6 +154,9 @@ impl RobotModel for PlanarChain {
         );
         Ok(())
     }
+    fn joint_limits(&self) -> &crate::limits::JointLimits {
+        self.joint_limits()
+    }
     fn kind(&self) -> &'static str {
         "planar"
     }

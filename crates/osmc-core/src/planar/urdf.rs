@@ -30,6 +30,7 @@ use std::path::Path;
 pub use crate::urdf_checks::MAX_URDF_MAGNITUDE;
 pub(crate) use crate::urdf_checks::{
     check_inertia, check_limits, check_not_mimic, check_root, finite,
+    rate_limits as check_rate_limits,
 };
 
 /// Axes and angles closer to zero than this count as zero (URDF files carry rounded decimals).
@@ -512,7 +513,16 @@ pub fn parse_urdf(xml: &str, tip: Option<&str>) -> Result<PlanarChain> {
     };
     let names = revolutes.iter().map(|r| r.joint.name.clone()).collect();
     let limits = revolutes.iter().map(|r| r.limit).collect();
+    let rates = revolutes
+        .iter()
+        .map(|r| check_rate_limits(r.joint))
+        .collect::<Result<Vec<_>>>()?;
     PlanarChain::new(chain_links, STANDARD_GRAVITY)?
         .with_placement(placement)?
-        .with_joint_info(names, limits)
+        .with_joint_info(names, limits)?
+        .with_rate_limits(
+            rates.iter().map(|r| r.0).collect(),
+            rates.iter().map(|r| r.1).collect(),
+            vec![crate::limits::data_sheet_effort_rate(&robot.name); n],
+        )
 }

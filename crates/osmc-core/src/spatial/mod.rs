@@ -318,6 +318,9 @@ impl RobotModel for SpatialChain {
     fn own_analytic_names(&self) -> &'static [&'static str] {
         record::OWN_ANALYTIC_NAMES
     }
+    fn joint_limits(&self) -> &crate::limits::JointLimits {
+        self.joint_limits()
+    }
     fn sampling_box(&self) -> Vec<[f64; 2]> {
         use std::f64::consts::PI;
         self.limits()

@@ -3,6 +3,7 @@
 //! moves (with every fixed-joint child merged into it), plus the tip frame and gravity.
 
 use crate::error::{OsmcError, Result};
+use crate::limits::JointLimits;
 use nalgebra::{Isometry3, Matrix3, Vector3};
 
 /// Largest number of moving joints of a spatial chain.
@@ -110,7 +111,7 @@ pub struct SpatialChain {
     pub(crate) tip_name: String,
     pub(crate) gravity: Vector3<f64>,
     pub(crate) names: Vec<String>,
-    pub(crate) limits: Vec<Option<(f64, f64)>>,
+    pub(crate) joint_limits: JointLimits,
 }
 
 fn finite(what: &str, v: &[f64]) -> Result<()> {
@@ -203,7 +204,7 @@ impl SpatialChain {
                 .map(|j| cross_matrix(&j.axis) * cross_matrix(&j.axis))
                 .collect(),
             names: joints.iter().map(|j| j.name.clone()).collect(),
-            limits: joints.iter().map(|j| j.limits).collect(),
+            joint_limits: JointLimits::positions(joints.iter().map(|j| j.limits).collect()),
             joints,
             tip_rot: tip.rotation.to_rotation_matrix().into_inner(),
             tip,
@@ -227,9 +228,32 @@ impl SpatialChain {
         &self.names
     }
 
-    /// The joint limits, where given.
+    /// The joint position limits, where given.
     pub fn limits(&self) -> &[Option<(f64, f64)>] {
-        &self.limits
+        self.joint_limits.position_limits()
+    }
+
+    /// The velocity, effort and effort-rate limits of every joint (one entry per joint,
+    /// each absent where not given; a URDF's `velocity` and `effort`), beside the position
+    /// limits the joints carry. The error names the joint.
+    pub fn with_rate_limits(
+        mut self,
+        velocity: Vec<Option<f64>>,
+        effort: Vec<Option<f64>>,
+        effort_rate: Vec<Option<f64>>,
+    ) -> Result<Self> {
+        self.joint_limits = JointLimits::new(
+            self.joint_limits.position_limits().to_vec(),
+            velocity,
+            effort,
+            effort_rate,
+        )?;
+        Ok(self)
+    }
+
+    /// Every limit of every joint.
+    pub fn joint_limits(&self) -> &JointLimits {
+        &self.joint_limits
     }
 
     /// The tip frame in the last body's frame.

@@ -190,6 +190,7 @@ pub fn parse_spatial_urdf(xml: &str, tip: Option<&str>) -> Result<SpatialChain> 
     }
 
     let mut joints: Vec<SpatialJoint> = Vec::new();
+    let mut rates: Vec<(Option<f64>, Option<f64>)> = Vec::new();
     // The current link frame in the current body frame (the world before the first joint).
     let mut acc = Isometry3::identity();
     for j in &path {
@@ -230,6 +231,7 @@ pub fn parse_spatial_urdf(xml: &str, tip: Option<&str>) -> Result<SpatialChain> 
                         (lo < hi).then_some((lo, hi))
                     }
                 };
+                rates.push(crate::urdf_checks::rate_limits(j)?);
                 joints.push(SpatialJoint {
                     name: j.name.clone(),
                     kind,
@@ -253,7 +255,14 @@ pub fn parse_spatial_urdf(xml: &str, tip: Option<&str>) -> Result<SpatialChain> 
             format!("no revolute or prismatic joint between the root '{root}' and the tip '{tip}'"),
         ));
     }
-    SpatialChain::new(joints, acc, tip, Vector3::new(0.0, 0.0, -STANDARD_GRAVITY))
+    let rate = crate::limits::data_sheet_effort_rate(&robot.name);
+    let n = joints.len();
+    SpatialChain::new(joints, acc, tip, Vector3::new(0.0, 0.0, -STANDARD_GRAVITY))?
+        .with_rate_limits(
+            rates.iter().map(|r| r.0).collect(),
+            rates.iter().map(|r| r.1).collect(),
+            vec![rate; n],
+        )
 }
 
 #[cfg(test)]

@@ -327,6 +327,11 @@ pub struct LimitsSpec {
     /// run goes on and the exit is reported in the metrics and the `/state` flag.
     #[serde(default)]
     pub stop_outside_domain: bool,
+    /// Stop the run (as failed) at the first step beyond one of the robot's own limits
+    /// (position, velocity, effort, effort rate); by default the run goes on and every
+    /// crossing is reported in the metrics and the `/state` field `limits`.
+    #[serde(default)]
+    pub stop_at_robot_limits: bool,
 }
 
 impl Default for LimitsSpec {
@@ -335,6 +340,7 @@ impl Default for LimitsSpec {
             max_joint_velocity: DEFAULT_MAX_JOINT_VELOCITY,
             min_sigma: DEFAULT_MIN_SIGMA,
             stop_outside_domain: false,
+            stop_at_robot_limits: false,
         }
     }
 }
