@@ -226,6 +226,7 @@ class Controller:
         damping_ratio: _Gain | None = None,
         singular_threshold: float | None = None,
         compensate_velocity: bool | None = None,
+        saturate: str | None = None,
         damping_design: str | None = None,
         feedforward_velocity: str | None = None,
         joints: Sequence[int] | None = None,
