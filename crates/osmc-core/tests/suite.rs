@@ -32,6 +32,7 @@ mod energy_conservation;
 mod fuzz_parsers;
 mod integrability_allocations;
 mod kinematics;
+mod robot_limits;
 mod robot_model_generic;
 mod spatial;
 mod urdf;

@@ -113,3 +113,76 @@ fn a_run_asked_to_stop_at_the_limits_stops_at_the_first_crossing() {
     );
     assert!(res.metrics.t_end < 3.1, "{}", res.metrics.t_end);
 }
+
+/// The Panda holding its hand's position (task "xyz") while the null-space controller turns
+/// joint 1 by 3.2 rad: the self-motion that follows drives joint 2 beyond its lower limit
+/// (−1.7628 rad) within 3 s, unless the joint-limit potential holds it back.
+fn base_turn(extra: &str) -> osmc_sim::RunResult {
+    let text = format!(
+        r#"
+name = "base_turn"
+duration = 3.0
+[robot]
+kind = "spatial"
+urdf = "../models/urdf/panda.urdf"
+tip = "panda_hand_tcp"
+task = "xyz"
+[coordinates]
+analytic = "joint_subset"
+joints = [1, 3, 6, 7]
+[controller]
+kind = "nullspace"
+stiffness_x = [1500.0, 1500.0, 1500.0]
+stiffness_xi = 20.0
+damping_ratio = 1.0
+{extra}
+[prefilter]
+omega = 3.141592653589793
+zeta = 1.0
+[initial]
+q0 = [0.0, -0.3, 0.0, -2.2, 0.0, 0.8, -1.6]
+[[schedule]]
+t = 0.2
+dxi = [3.2, 0.0, 0.0, 0.0]
+[log]
+scene = false
+"#
+    );
+    let sc = Scenario::from_str_in(&text, "base_turn.toml", &scenarios()).expect("scenario");
+    let res = run_scenario(&sc, &RunOptions::default()).expect("runs");
+    assert!(res.failure.is_none(), "{:?}", res.failure);
+    res
+}
+
+#[test]
+fn the_joint_limit_potential_keeps_a_joint_within_its_limit_through_the_null_space() {
+    let free = base_turn("");
+    let r = free.metrics.robot_limits.as_ref().expect("report");
+    let w = r
+        .position
+        .worst
+        .expect("joint 2 crosses its limit without the potential");
+    assert_eq!((w.joint, w.bound), (2, -1.7628), "{:?}", r.lines());
+    let held = base_turn("joint_limit_stiffness = 200.0\njoint_limit_margin = 0.2");
+    let r = held.metrics.robot_limits.as_ref().expect("report");
+    assert_eq!(r.position.steps, 0, "{:?}", r.lines());
+    let (rows, n, q) = held.array("q").expect("q");
+    let lowest = (0..rows)
+        .map(|k| q[k * n + 1])
+        .fold(f64::INFINITY, f64::min);
+    assert!(lowest > -1.7628, "joint 2 reached {lowest}");
+    // The potential's torque is projected: the hand holds its position as well as without it.
+    let peak = |res: &osmc_sim::RunResult| {
+        res.metrics
+            .phases
+            .iter()
+            .map(|p| p.peak_task_deviation)
+            .fold(0.0, f64::max)
+    };
+    assert!(
+        peak(&held) <= 1.01 * peak(&free),
+        "{} vs {}",
+        peak(&held),
+        peak(&free)
+    );
+}

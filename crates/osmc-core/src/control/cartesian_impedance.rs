@@ -257,6 +257,8 @@ pub(crate) const POSTURE_CONTROLLER_PARAMS: &[Param] = &[
     JOINT_DAMPING,
     COMPENSATE_VELOCITY,
     crate::control::saturation::SATURATE,
+    crate::control::joint_limit_potential::JOINT_LIMIT_STIFFNESS,
+    crate::control::joint_limit_potential::JOINT_LIMIT_MARGIN,
 ];
 
 fn build<R: RobotModel>(

@@ -54,6 +54,7 @@ pub mod feedforward;
 pub mod gains;
 pub mod impedance;
 pub mod jacobian_transpose;
+pub mod joint_limit_potential;
 pub mod kinematic;
 pub mod nullspace;
 pub mod operational_space;

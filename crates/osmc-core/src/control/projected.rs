@@ -371,6 +371,8 @@ pub(crate) const REGISTRATION: Registration = Registration {
         PROJECTION,
         COMPENSATE_VELOCITY,
         crate::control::saturation::SATURATE,
+        crate::control::joint_limit_potential::JOINT_LIMIT_STIFFNESS,
+        crate::control::joint_limit_potential::JOINT_LIMIT_MARGIN,
     ],
     build: build_fns!(build),
 };

@@ -213,7 +213,15 @@ pub fn build_resolved<R: RegistryRobot>(
                 .into(),
         });
     }
-    let controller = (R::constructor(&reg.build))(chain, coords, task, params)?;
+    let mut controller = (R::constructor(&reg.build))(chain, coords, task, params)?;
+    use crate::control::joint_limit_potential as jl;
+    if reg.params.contains(&jl::JOINT_LIMIT_STIFFNESS)
+        && let Some(potential) = jl::JointLimitPotential::from_params(chain, params)?
+    {
+        controller = Box::new(jl::WithJointLimits::new(
+            controller, chain, task, potential,
+        )?);
+    }
     let saturate = reg.command == Command::Torque
         && reg.params.contains(&crate::control::saturation::SATURATE)
         && crate::control::saturation::saturation_enabled(chain, params)?;

@@ -233,6 +233,8 @@ class Controller:
         joint_stiffness: _Gain | None = None,
         joint_damping: _Gain | None = None,
         joint_gains_at: _Gain | None = None,
+        joint_limit_stiffness: float | None = None,
+        joint_limit_margin: float | None = None,
         correction_gain: float | None = None,
         xi_gain: float | None = None,
         projection: str | None = None,
