@@ -133,7 +133,7 @@ def part_mujoco(s: Any) -> None:
         return
     s.row("M and C q̇ + g against MuJoCo (mj_fullM, qfrc_bias), 20 random states",
           "(an independent physics engine)", "; ".join(f"{f}: max abs ΔM ≤ {m}, max abs Δbias ≤ {b}" for f, m, b in mm), "yes")
-    s.row("osmc's controller around MuJoCo's RK4 (g_panda_nullspace_elbow, 1 kHz, 5 s) against osmc-sim",
+    s.row("osmc's controller around MuJoCo's RK4 (g_panda_nullspace_elbow's schedule unfiltered, 1 kHz, 5 s) against osmc-sim",
           "within 1e-3 rad", f"max abs Δq = {dq.group(1)} rad", "yes" if float(dq.group(1)) <= 1e-3 else "no")
 
 

@@ -255,7 +255,7 @@ def test_cartesian_impedance_matches_franka_ros(panda, compensate):
     worst = 0.0
     for (q0, qd0), (q, qd) in zip(states, states[1:] + states[:1]):
         ctl = osmc.Controller(
-            "cartesian_impedance", panda, coords=subset, stiffness=k, damping_ratio=zeta,
+            "cartesian_impedance", panda, saturate="off", coords=subset, stiffness=k, damping_ratio=zeta,
             compensate_velocity=compensate,
         )
         assert ctl.setpoint_dim == 7
@@ -276,7 +276,7 @@ def test_cartesian_impedance_matches_franka_ros(panda, compensate):
             check_pose_log(panda, qs, log["x"])
         # Every joint driven, explicit joint gains.
         ctl = osmc.Controller(
-            "cartesian_impedance", panda, task="pose", stiffness=k, damping_ratio=zeta,
+            "cartesian_impedance", panda, saturate="off", task="pose", stiffness=k, damping_ratio=zeta,
             joint_stiffness=k0_all, joint_damping=d0_all, compensate_velocity=compensate,
         )
         assert ctl.setpoint_dim == 13
@@ -364,7 +364,7 @@ def test_operational_space_matches_robosuite(panda, compensate):
         states = random_states(panda, rng, task=task)
         for (q0, qd0), (q, qd) in zip(states, states[1:] + states[:1]):
             ctl = osmc.Controller(
-                "operational_space", panda, coords=coords, stiffness=k, damping_ratio=zeta,
+                "operational_space", panda, saturate="off", coords=coords, stiffness=k, damping_ratio=zeta,
                 compensate_velocity=compensate,
             )
             assert ctl.setpoint_dim == 7
@@ -428,7 +428,7 @@ def test_projected_osmc_on_the_swivel_angle(panda, projection, compensate):
     zeta = np.array([0.7, 0.8, 1.0, 0.9, 0.7, 0.6, 0.8])
     project = projection != "off"
     ctl = osmc.Controller(
-        "projected_osmc", panda, coords=swivel, stiffness=k, damping_ratio=zeta,
+        "projected_osmc", panda, saturate="off", coords=swivel, stiffness=k, damping_ratio=zeta,
         projection=projection, compensate_velocity=compensate,
     )
     assert ctl.setpoint_dim == 7
@@ -466,8 +466,8 @@ def test_nullspace_velocity_compensation_adds_jt_mu(panda):
         coords=subset, stiffness=[700.0] * 3 + [50.0] * 3 + [10.0], damping_ratio=0.8,
         joint_stiffness=rng.uniform(5.0, 20.0, 7), joint_damping=rng.uniform(1.0, 6.0, 7),
     )
-    plain = osmc.Controller("nullspace", panda, **kwargs)
-    compensated = osmc.Controller("nullspace", panda, compensate_velocity=True, **kwargs)
+    plain = osmc.Controller("nullspace", panda, saturate="off", **kwargs)
+    compensated = osmc.Controller("nullspace", panda, saturate="off", compensate_velocity=True, **kwargs)
     worst = 0.0
     for q, qd in random_states(panda, rng):
         x_d, xd_d = pose_setpoint(panda, q, rng)
@@ -530,17 +530,17 @@ def test_bad_arguments_are_refused_by_name(panda):
     swivel = osmc.Coordinates.analytic("swivel", panda, task="pose")
     subset = osmc.Coordinates.analytic("joint_subset", panda, joints=[3], task="pose")
     with pytest.raises(ValueError, match=r'projection: unknown projection "sideways"'):
-        osmc.Controller("projected_osmc", panda, coords=swivel, stiffness=100.0, projection="sideways")
+        osmc.Controller("projected_osmc", panda, saturate="off", coords=swivel, stiffness=100.0, projection="sideways")
     with pytest.raises(ValueError, match=r"projection: nullspace does not take projection.*projected_osmc"):
         osmc.Controller(
-            "nullspace", panda, coords=subset, stiffness=100.0, joint_stiffness=10.0,
+            "nullspace", panda, saturate="off", coords=subset, stiffness=100.0, joint_stiffness=10.0,
             joint_damping=2.0, projection="on",
         )
     with pytest.raises(ValueError, match=r"compensate_velocity: augmented_feedforward does not take compensate_velocity"):
         osmc.Controller(
-            "augmented_feedforward", panda, coords=swivel, stiffness=100.0, compensate_velocity=True
+            "augmented_feedforward", panda, saturate="off", coords=swivel, stiffness=100.0, compensate_velocity=True
         )
-    ctl = osmc.Controller("projected_osmc", panda, coords=swivel, stiffness=100.0)
+    ctl = osmc.Controller("projected_osmc", panda, saturate="off", coords=swivel, stiffness=100.0)
     q = np.array([0.3, -0.3, 0.2, -2.2, 0.1, 2.0, 0.8])
     with pytest.raises(ValueError, match=r"pos: expected shape \(7,\), got \(6,\)"):
         ctl.step(q, np.zeros(7), np.zeros(6))

@@ -96,9 +96,24 @@ def test_mass_matrix_and_bias_forces_match_mujoco(file, tip):
     assert worst_b < DYNAMICS_TOL
 
 
-def test_panda_closed_loop_in_mujoco_follows_osmc_sim():
-    spec = tomllib.loads(PANDA_SCENARIO.read_text())
-    run = osmc.simulate(PANDA_SCENARIO)
+def unfiltered_scenario(tmp_path: Path) -> Path:
+    """The Panda scenario without its prefilter: its set points then hold over each step, so
+    the MuJoCo loop below can replay them from the log (the prefilter's set points move within
+    a step, at every RK4 stage)."""
+    text = PANDA_SCENARIO.read_text()
+    start = text.index("[prefilter]")
+    text = text[:start] + text[text.index("[initial]", start):]
+    text = text.replace('urdf = "../models/', f'urdf = "{ROOT}/models/')
+    path = tmp_path / "unfiltered.toml"
+    path.write_text(text)
+    return path
+
+
+def test_panda_closed_loop_in_mujoco_follows_osmc_sim(tmp_path):
+    scenario = unfiltered_scenario(tmp_path)
+    spec = tomllib.loads(scenario.read_text())
+    assert "prefilter" not in spec
+    run = osmc.simulate(scenario)
     assert run["failure"] is None
     t_log, q_log = run["arrays"]["t"][:, 0], run["arrays"]["q"]
     x_set, xi_set = run["arrays"]["x_set"], run["arrays"]["xi_set"]
@@ -106,9 +121,7 @@ def test_panda_closed_loop_in_mujoco_follows_osmc_sim():
     assert h == 1e-3 and duration == 5.0
 
     ctrl = spec["controller"]
-    arm = osmc.SpatialChain.from_urdf(
-        (PANDA_SCENARIO.parent / spec["robot"]["urdf"]).resolve(), tip=spec["robot"]["tip"]
-    )
+    arm = osmc.SpatialChain.from_urdf(spec["robot"]["urdf"], tip=spec["robot"]["tip"])
     coords = osmc.Coordinates.analytic("joint_subset", arm, joints=spec["coordinates"]["joints"], task="pose")
     q0 = np.array(spec["initial"]["q0"])
     controller = osmc.Controller(
