@@ -47,6 +47,7 @@
 pub mod augmented;
 pub(crate) mod augmented_state;
 pub mod cartesian_impedance;
+pub mod chart_prefilter;
 pub mod controller;
 pub mod damping;
 pub mod diagnostics;
@@ -90,6 +91,7 @@ pub use augmented::{
     AugmentedImpedanceStepper, AugmentedImpedanceWorkspace,
 };
 pub use augmented_state::DEFAULT_SINGULAR_THRESHOLD;
+pub use chart_prefilter::ChartPrefilter;
 pub use damping::{DampingDesign, DampingStructure, INVERSE_MASS_RELATIVE_FLOOR};
 pub use feedforward::{
     FeedforwardConfig, FeedforwardController, FeedforwardOutput, FeedforwardStepper,

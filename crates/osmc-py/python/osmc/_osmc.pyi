@@ -303,7 +303,14 @@ class FeedforwardController:
 
 @final
 class Prefilter:
-    def __new__(cls, x0: ArrayLike, omega0: float = 6.283185307179586, zeta: float = 0.7) -> Prefilter: ...
+    def __new__(
+        cls,
+        x0: ArrayLike,
+        omega0: float = 6.283185307179586,
+        zeta: float = 0.7,
+        chain: PlanarChain | SpatialChain | None = None,
+        task: str | None = None,
+    ) -> Prefilter: ...
     @property
     def position(self) -> NDArray[np.float64]: ...
     @property

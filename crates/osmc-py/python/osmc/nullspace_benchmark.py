@@ -316,7 +316,13 @@ def run_mujoco(robot: Robot, arm: osmc.SpatialChain, case: ControllerCase, q0: n
     times = np.array([s[0] for s in sched])
     setpoints = [np.concatenate([x0, [xi0]])] + [np.concatenate([x0 + np.asarray(dx), [xi0 + dxi]]) for _, dx, dxi in sched]
     zeros = np.zeros(ctl.setpoint_dim)
-    prefilter = osmc.Prefilter(setpoints[0], prefilter_omega(k_xi), PREFILTER_ZETA) if case.style == "feedforward" else None
+    # On the pose's rotation group, as the simulator filters (orientation rows in the chart
+    # log(R R0ᵀ)).
+    prefilter = (
+        osmc.Prefilter(setpoints[0], prefilter_omega(k_xi), PREFILTER_ZETA, chain=arm, task="pose")
+        if case.style == "feedforward"
+        else None
+    )
 
     def policy(t: float, q: np.ndarray, qd: np.ndarray) -> Any:
         target = setpoints[int(np.searchsorted(times, t + 0.5 * STEP, side="right"))]
