@@ -21,3 +21,16 @@ def osmc_binary() -> Path:
         return max(builds, key=lambda p: p.stat().st_mtime)
     subprocess.run(["cargo", "build", "--quiet", "-p", "osmc-sim", "--bin", "osmc"], cwd=ROOT, check=True)
     return target / "debug" / "osmc"
+
+
+def osmc_franka_binary() -> Path:
+    """The osmc-franka binary (crates/osmc-franka): $OSMC_FRANKA_BIN, else the newest release or
+    debug build (`cargo test` builds it), built (debug) if neither exists."""
+    if os.environ.get("OSMC_FRANKA_BIN"):
+        return Path(os.environ["OSMC_FRANKA_BIN"])
+    target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+    builds = [p for p in (target / "release" / "osmc-franka", target / "debug" / "osmc-franka") if p.is_file()]
+    if builds:
+        return max(builds, key=lambda p: p.stat().st_mtime)
+    subprocess.run(["cargo", "build", "--quiet", "-p", "osmc-franka", "--bin", "osmc-franka"], cwd=ROOT, check=True)
+    return target / "debug" / "osmc-franka"

@@ -365,6 +365,60 @@ impl<R: SimRobot> ClosedLoop<R> {
         Ok(())
     }
 
+    /// One controller step at (q, q̇) on the desired trajectory of the last [`Self::fill_desired`].
+    fn step_controller(&mut self, q: &[f64], qd: &[f64]) -> Result<(), LoopFailure> {
+        let k = self.ctl.setpoint_dim();
+        let d = &self.desired;
+        self.ctl.step(
+            State { q, qd },
+            Setpoint {
+                pos: &d.pos[..k],
+                vel: &d.vel[..k],
+                acc: &d.acc[..k],
+            },
+        )?;
+        Ok(())
+    }
+
+    /// The controller's step on a measured state (q, q̇) of a plant outside this loop, at
+    /// time t with the prefilter state `pf` (empty without a prefilter): the desired
+    /// trajectory from the set point, then one controller step; allocation-free.
+    pub(crate) fn control_measured(
+        &mut self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        pf: &[f64],
+    ) -> Result<(), LoopFailure> {
+        self.fill_desired(t, pf)?;
+        self.step_controller(q, qd)
+    }
+
+    /// d/dt of the prefilter state `pf` under the held set point (nothing without a prefilter).
+    pub(crate) fn prefilter_derivative(
+        &mut self,
+        pf: &[f64],
+        dpf: &mut [f64],
+    ) -> Result<(), LoopFailure> {
+        if self.prefilter.is_some() {
+            self.chart_setpoint();
+        }
+        if let Some(p) = &self.prefilter {
+            p.derivative(pf, &self.chart_input, dpf)?;
+        }
+        Ok(())
+    }
+
+    /// The controller's output of its last step.
+    pub fn output(&self) -> osmc_core::control::StepView<'_> {
+        self.ctl.output()
+    }
+
+    /// The controller's registered name.
+    pub fn controller_name(&self) -> &'static str {
+        self.ctl.name()
+    }
+
     /// Evaluates everything at (t, y) without advancing (used before logging).
     pub fn evaluate(&mut self, t: f64, y: &[f64], scratch: &mut [f64]) -> Result<(), LoopFailure> {
         self.derivative(t, y, scratch)
@@ -452,16 +506,7 @@ impl<R: SimRobot> OdeSystem for ClosedLoop<R> {
         self.fill_desired(t, &y[off..])?;
         let first = !self.held;
         if !(self.zoh && self.held) {
-            let k = self.ctl.setpoint_dim();
-            let d = &self.desired;
-            self.ctl.step(
-                State { q, qd },
-                Setpoint {
-                    pos: &d.pos[..k],
-                    vel: &d.vel[..k],
-                    acc: &d.acc[..k],
-                },
-            )?;
+            self.step_controller(q, qd)?;
             self.held = true;
         }
         if first {

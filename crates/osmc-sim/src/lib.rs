@@ -9,7 +9,8 @@
 //! (robot, coordinates, a controller from osmc-core's registry, initial state, schedule) and
 //! the loop in [`run`] integrates, logs ([`fields::FIELDS`] names what) and measures it. Both
 //! are generic over the robot ([`robot::SimRobot`]: a planar chain, or a spatial arm from
-//! URDF with `robot.kind = "spatial"`); [`run_scenario`] picks the type once.
+//! URDF with `robot.kind = "spatial"`); [`run_scenario`] picks the type once. A plant outside
+//! osmc (a robot) runs the same prepared controller through [`measured_loop::MeasuredLoop`].
 //!
 //! Entry points (also for the Python binding `osmc.simulate(scenario, model=None, out=None)`):
 //! [`run_scenario_file`] / [`run_scenario`] with [`RunOptions`] (model override, log path,
@@ -33,6 +34,7 @@ pub mod interrupt;
 mod kin;
 pub mod limits;
 pub mod log;
+pub mod measured_loop;
 pub mod metrics;
 pub mod model_support;
 pub mod output_file;

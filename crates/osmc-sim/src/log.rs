@@ -345,6 +345,29 @@ impl RunLog {
         self.put(self.tf, 0.0)
     }
 
+    /// Registers one more topic of JSON messages with its jsonschema (a front end's own
+    /// quantities beside `/state`, e.g. osmc-franka's `/franka`); returns its channel for
+    /// [`RunLog::write_json`].
+    pub fn add_json_channel(&mut self, name: &str, schema: &str, topic: &str) -> SimResult<u16> {
+        let out = self.out.clone();
+        let w = self
+            .writer
+            .as_mut()
+            .ok_or_else(|| SimError::output(&out, "log already finished"))?;
+        let sid = w
+            .add_schema(name, "jsonschema", schema.as_bytes())
+            .map_err(|e| mcap_err(&out, e))?;
+        w.add_channel(sid, topic, "json", &BTreeMap::new())
+            .map_err(|e| mcap_err(&out, e))
+    }
+
+    /// Writes one JSON message at time `t` (s) on a channel of [`RunLog::add_json_channel`].
+    pub fn write_json<T: Serialize>(&mut self, channel: u16, t: f64, msg: &T) -> SimResult<()> {
+        self.buf.clear();
+        serde_json::to_writer(&mut self.buf, msg).map_err(|e| SimError::output(&self.out, e))?;
+        self.put(channel, t)
+    }
+
     /// Writes one `/state` sample.
     pub fn write_state(&mut self, msg: &StateMsg) -> SimResult<()> {
         self.buf.clear();

@@ -1,0 +1,119 @@
+//! The torques a Franka accepts: each joint's effort limit from the URDF the robot serves, and
+//! the torque rate the Franka documents (1000 N·m/s, libfranka's `kMaxTorqueRate`), applied to
+//! every command before it is sent. Kept here, local to the torque loop, as a saturation of
+//! the command; the controllers themselves know nothing of it.
+
+use crate::error::{FrankaLoopError, Result};
+
+/// The Franka's documented limit of the rate of the commanded torque (N·m/s, every joint).
+pub const MAX_TORQUE_RATE: f64 = 1000.0;
+
+/// The Franka's control period (s): the torque rate is limited per period of this length.
+pub const CONTROL_PERIOD: f64 = 1e-3;
+
+/// Effort and rate limits of the commanded joint torques.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TorqueLimits {
+    /// |τ_i| ≤ effort[i] (N·m), from the URDF's `<limit effort>`.
+    pub effort: Vec<f64>,
+    /// |τ_i(k) − τ_i(k−1)| ≤ rate · [`CONTROL_PERIOD`] (N·m/s).
+    pub rate: f64,
+}
+
+/// How much a command was changed by the limits (for the run's summary).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Clipped {
+    /// Joints cut to their effort limit.
+    pub effort: usize,
+    /// Joints whose change was cut to the rate limit.
+    pub rate: usize,
+}
+
+impl TorqueLimits {
+    /// Reads the effort limits of `joints` (names, in the chain's order) from URDF text.
+    pub fn from_urdf(urdf: &str, joints: &[String]) -> Result<Self> {
+        let doc = roxmltree::Document::parse(urdf).map_err(|e| {
+            FrankaLoopError::bad("the robot's URDF", format!("does not parse: {e}"))
+        })?;
+        let mut effort = Vec::with_capacity(joints.len());
+        for name in joints {
+            let joint = doc
+                .descendants()
+                .find(|n| n.has_tag_name("joint") && n.attribute("name") == Some(name.as_str()))
+                .ok_or_else(|| {
+                    FrankaLoopError::bad("the robot's URDF", format!("no joint named {name:?}"))
+                })?;
+            let value = joint
+                .children()
+                .find(|n| n.has_tag_name("limit"))
+                .and_then(|l| l.attribute("effort"))
+                .ok_or_else(|| {
+                    FrankaLoopError::bad(
+                        "the robot's URDF",
+                        format!("joint {name:?} has no <limit effort=…>: the loop needs its torque limit"),
+                    )
+                })?;
+            let e: f64 = value.trim().parse().map_err(|_| {
+                FrankaLoopError::bad(
+                    "the robot's URDF",
+                    format!("joint {name:?}: effort {value:?} is not a number"),
+                )
+            })?;
+            if !(e.is_finite() && e > 0.0) {
+                return Err(FrankaLoopError::bad(
+                    "the robot's URDF",
+                    format!("joint {name:?}: effort {e} must be finite and > 0"),
+                ));
+            }
+            effort.push(e);
+        }
+        Ok(TorqueLimits {
+            effort,
+            rate: MAX_TORQUE_RATE,
+        })
+    }
+
+    /// Limits `tau` in place: first the change from `previous` to ± rate · [`CONTROL_PERIOD`],
+    /// then the effort limit. A non-finite entry becomes `previous` (then limited), so no NaN
+    /// reaches the robot.
+    pub fn apply(&self, tau: &mut [f64], previous: &[f64]) -> Clipped {
+        let step = self.rate * CONTROL_PERIOD;
+        let mut clipped = Clipped::default();
+        for i in 0..tau.len() {
+            let prev = previous[i];
+            let mut t = if tau[i].is_finite() { tau[i] } else { prev };
+            let change = t - prev;
+            if change.abs() > step {
+                t = prev + step.copysign(change);
+                clipped.rate += 1;
+            }
+            let e = self.effort[i];
+            if t.abs() > e {
+                t = e.copysign(t);
+                clipped.effort += 1;
+            }
+            tau[i] = t;
+        }
+        clipped
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rate_then_effort() {
+        let lim = TorqueLimits {
+            effort: vec![87.0, 12.0],
+            rate: MAX_TORQUE_RATE,
+        };
+        let mut tau = [5.0, -20.0];
+        let c = lim.apply(&mut tau, &[0.0, -11.5]);
+        assert_eq!(tau, [1.0, -12.0]);
+        assert_eq!(c, Clipped { effort: 1, rate: 2 });
+        let mut nan = [f64::NAN, 3.0];
+        lim.apply(&mut nan, &[2.0, 3.0]);
+        assert_eq!(nan, [2.0, 3.0]);
+    }
+}
