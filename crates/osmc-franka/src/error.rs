@@ -27,9 +27,9 @@ pub enum FrankaLoopError {
         address: String,
         /// What was being done (connecting, reading the state, the torque loop, …).
         action: &'static str,
-        /// franka-rs's error.
+        /// franka-rs's error (boxed: a control exception carries the robot's last states).
         #[source]
-        source: franka::FrankaError,
+        source: Box<franka::FrankaError>,
     },
     /// The controller refused a measured state (non-finite, singular J_a, …); the loop sent the
     /// robot its last torques rate-limited towards zero and finished the motion.
@@ -59,6 +59,15 @@ impl FrankaLoopError {
             FrankaLoopError::Robot { .. }
             | FrankaLoopError::Controller { .. }
             | FrankaLoopError::Output { .. } => 1,
+        }
+    }
+
+    /// A [`FrankaLoopError::Robot`].
+    pub fn robot(address: &str, action: &'static str, source: franka::FrankaError) -> Self {
+        FrankaLoopError::Robot {
+            address: address.to_string(),
+            action,
+            source: Box::new(source),
         }
     }
 

@@ -65,10 +65,8 @@ pub fn move_to(
             true,
             franka::MAX_CUTOFF_FREQUENCY,
         )
-        .map_err(|source| FrankaLoopError::Robot {
-            address: address.to_string(),
-            action: "moving to the scenario's initial.q0",
-            source,
+        .map_err(|source| {
+            FrankaLoopError::robot(address, "moving to the scenario's initial.q0", source)
         })?;
     Ok(t)
 }

@@ -100,7 +100,7 @@ impl RobotUrdf {
             .iter()
             .filter(|j| moving(j))
             .filter_map(|j| link_of(j, "child"))
-            .last()?;
+            .next_back()?;
         loop {
             let below: Vec<_> = joints
                 .iter()

@@ -15,20 +15,15 @@ pub fn connect(address: &str, realtime: bool) -> Result<Robot> {
     } else {
         RealtimeConfig::Ignore
     };
-    Robot::new(address, config).map_err(|source| FrankaLoopError::Robot {
-        address: address.to_string(),
-        action: "connecting",
-        source,
-    })
+    Robot::new(address, config)
+        .map_err(|source| FrankaLoopError::robot(address, "connecting", source))
 }
 
 /// One robot state.
 pub fn read_state(robot: &Robot, address: &str) -> Result<RobotState> {
-    robot.read_once().map_err(|source| FrankaLoopError::Robot {
-        address: address.to_string(),
-        action: "reading the state",
-        source,
-    })
+    robot
+        .read_once()
+        .map_err(|source| FrankaLoopError::robot(address, "reading the state", source))
 }
 
 /// The robot's URDF: the one it serves, else `fallback` (an FCI v5 robot serves none).
@@ -37,11 +32,11 @@ pub fn robot_urdf(robot: &Robot, address: &str, fallback: Option<&Path>) -> Resu
         Ok(text) => RobotUrdf::served(text, address),
         Err(source) => match fallback {
             Some(path) => RobotUrdf::file(path),
-            None => Err(FrankaLoopError::Robot {
-                address: address.to_string(),
-                action: "fetching its URDF (give --urdf for a robot that serves none)",
+            None => Err(FrankaLoopError::robot(
+                address,
+                "fetching its URDF (give --urdf for a robot that serves none)",
                 source,
-            }),
+            )),
         },
     }
 }

@@ -14,7 +14,7 @@ pub const CONTROL_PERIOD: f64 = 1e-3;
 /// Effort and rate limits of the commanded joint torques.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TorqueLimits {
-    /// |τ_i| ≤ effort[i] (N·m), from the URDF's `<limit effort>`.
+    /// |τ_i| ≤ effort_i (N·m), from the URDF's `<limit effort>`.
     pub effort: Vec<f64>,
     /// |τ_i(k) − τ_i(k−1)| ≤ rate · [`CONTROL_PERIOD`] (N·m/s).
     pub rate: f64,

@@ -110,11 +110,7 @@ impl CallbackState {
     pub fn finish(self, address: &str, result: franka::FrankaResult<()>) -> LoopOutcome {
         let failure = match (self.stopped, result) {
             (Some((time, reason)), _) => Some(FrankaLoopError::Controller { time, reason }),
-            (None, Err(source)) => Some(FrankaLoopError::Robot {
-                address: address.to_string(),
-                action: "the torque loop",
-                source,
-            }),
+            (None, Err(source)) => Some(FrankaLoopError::robot(address, "the torque loop", source)),
             (None, Ok(())) => None,
         };
         LoopOutcome {

@@ -1,8 +1,8 @@
 //! A prepared run's controller on the measured states of a plant outside osmc (a robot, another
 //! simulator): the scenario's set-point schedule on the plant's clock, the prefilter (if the
 //! scenario has one) integrated with RK4 over each measured period, and one controller step per
-//! measured state. The same [`ClosedLoop`](crate::closed_loop::ClosedLoop) the simulator
-//! integrates, with the plant left out; nothing allocates per step.
+//! measured state. The same [`ClosedLoop`] the simulator integrates, with the plant left out;
+//! nothing allocates per step.
 //!
 //! ```text
 //! let mut lp = MeasuredLoop::new(build::prepare(&scenario, &opts, robot)?);
