@@ -70,6 +70,8 @@ pytest_suite() {
 # The end-to-end file that runs every code block of the docs goes to the Python lane, which
 # is shorter without it.
 E2E_IN_PYTHON_LANE=(tests/test_docs_run.py)
+# The end-to-end suite includes tests/test_franka_sim.py: osmc-franka's torque loop against
+# franka-sim, whose venv (tests/franka_sim_server.py) is kept under target/franka-sim/.
 lane_rust_e2e() {
   echo "== cargo test =="
   cargo test --workspace --exclude osmc-py || return

@@ -13,7 +13,7 @@ import osmc
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The metadata files of the project's packages.
-MANIFESTS = ["Cargo.toml", "crates/osmc-core/Cargo.toml", "crates/osmc-sim/Cargo.toml",
+MANIFESTS = ["Cargo.toml", "crates/osmc-core/Cargo.toml", "crates/osmc-sim/Cargo.toml", "crates/osmc-franka/Cargo.toml",
              "crates/osmc-py/Cargo.toml", "crates/osmc-py/pyproject.toml", "trainer/pyproject.toml"]
 
 
