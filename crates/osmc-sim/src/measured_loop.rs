@@ -79,8 +79,8 @@ impl<R: SimRobot> MeasuredLoop<R> {
         }
     }
 
-    /// One step at plant time `t` (s, from the start) on the measured (q, q̇): the set points
-    /// due by then, the prefilter advanced from the last step's time, the controller stepped.
+    /// One step at plant time `t` (s, from the start) on the measured (q, q̇): the prefilter
+    /// advanced from the last step's time, the set points due by then, the controller stepped.
     /// Returns the controller's command (torques for a torque controller). `period` is the
     /// plant's step (s), the half-step tolerance with which a scheduled change is due.
     pub fn step(
@@ -90,14 +90,8 @@ impl<R: SimRobot> MeasuredLoop<R> {
         q: &[f64],
         qd: &[f64],
     ) -> Result<&[f64], LoopFailure> {
-        while self.next_change < self.changes.len()
-            && self.changes[self.next_change].0 <= t + 0.5 * period
-        {
-            self.lp
-                .setpoint
-                .copy_from_slice(&self.changes[self.next_change].1);
-            self.next_change += 1;
-        }
+        // The prefilter over [t_last, t] under the set point held since t_last (as the
+        // simulator integrates a step), then the changes due at t.
         if let Some(t_last) = self.last_t
             && !self.pf.is_empty()
             && t > t_last
@@ -110,6 +104,14 @@ impl<R: SimRobot> MeasuredLoop<R> {
             )?;
         }
         self.last_t = Some(t);
+        while self.next_change < self.changes.len()
+            && self.changes[self.next_change].0 <= t + 0.5 * period
+        {
+            self.lp
+                .setpoint
+                .copy_from_slice(&self.changes[self.next_change].1);
+            self.next_change += 1;
+        }
         self.lp.control_measured(t, q, qd, &self.pf)?;
         Ok(self.lp.command())
     }

@@ -10,6 +10,7 @@ mod counting_alloc;
 mod cli;
 mod fuzz_scenario;
 mod fuzz_schedule;
+mod measured_loop;
 mod models;
 mod orientation_prefilter;
 mod output_targets;
