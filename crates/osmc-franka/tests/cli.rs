@@ -23,7 +23,7 @@ fn dry_run_without_a_robot_prints_model_controller_schedule_and_first_torques() 
         "gravity: left to the robot",
         "controller: projected_osmc",
         "t = 0.300 s",
-        "t = 2.000 s",
+        "t = 2.300 s",
         "first step on the scenario's initial.q0 at rest",
         "commanded (limited)",
     ] {
