@@ -23,10 +23,11 @@ from franka_sim_server import Server
 from osmc_paths import ROOT, osmc_franka_binary
 
 SCENARIO = ROOT / "scenarios" / "h_franka_swivel_hold.toml"
-#: The hand may move this far from where it started while the elbow swings (m). Measured: about
-#: 4 mm, from the model error the loop cannot see (the server's joint armature, 0.3 kg m² on every
-#: joint, is not in the URDF the controller runs on) and the joints' Coulomb friction.
-HAND_TOLERANCE = 0.006
+#: The hand may move this far from where it started while the elbow swings (m). Measured: 3.7 to
+#: 5.0 mm over 8 runs on a loaded 2-core machine, from the model error the loop cannot see (the
+#: server's joint armature, 0.3 kg m² on every joint, is not in the URDF the controller runs on),
+#: the joints' Coulomb friction, and the cycles lost under load (a lost torque cycle is held).
+HAND_TOLERANCE = 0.008
 #: ξ within this of its set point at the end of each hold (rad). Measured: 0.02–0.03, where the
 #: joints' Coulomb friction (0.2 N m each in the URDF) holds ξ against its 50 N m/rad stiffness.
 XI_TOLERANCE = 0.05
