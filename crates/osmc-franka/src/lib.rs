@@ -7,7 +7,7 @@
 //! initial configuration; the controller then runs on measured states
 //! ([`osmc_sim::measured_loop::MeasuredLoop`]) inside franka-rs's 1 kHz callback:
 //!
-//! - [`robot_session`]: connecting, the state, the robot's URDF;
+//! - [`robot_connection`]: connecting, the state, the robot's URDF;
 //! - [`robot_model`]: the scenario on the robot (URDF, tip, gravity left to the robot, q₀);
 //! - [`controller_setup`]: the controller and the torque limits built from them;
 //! - [`torque_loop`]: the callback; [`torque_limits`]: effort and rate limits of the command;
@@ -25,8 +25,8 @@ pub mod controller_setup;
 pub mod dry_run;
 pub mod error;
 pub mod move_to_start;
+pub mod robot_connection;
 pub mod robot_model;
-pub mod robot_session;
 pub mod run_summary;
 pub mod step_record;
 pub mod torque_limits;

@@ -7,8 +7,8 @@
 use clap::{Parser, Subcommand};
 use osmc_franka::dry_run::{self, StateSource};
 use osmc_franka::move_to_start;
+use osmc_franka::robot_connection::{connect, read_state, robot_urdf};
 use osmc_franka::robot_model::{FRANKA_DOF, RobotUrdf};
-use osmc_franka::robot_session::{connect, read_state, robot_urdf};
 use osmc_franka::run_summary::RunSummary;
 use osmc_franka::{FrankaController, FrankaLoopError, Result, torque_loop};
 use osmc_sim::Scenario;
