@@ -2,7 +2,8 @@
 tests and for docs/franka.md: its own venv, an offline MJCF, the server on 127.0.0.1.
 
 - ``ensure_venv()`` makes ``target/franka-sim/venv`` with ``franka-sim==VERSION`` (kept between
-  runs: a second call only checks the marker file);
+  runs: a second call only checks the marker file; ``$FRANKA_SIM_WHEEL`` names a wheel file to
+  install instead of the index's);
 - ``build_mjcf(python, out)`` turns the FR3 URDF the server ships (and serves to the client) into
   the MJCF the server simulates: meshes removed (the server would otherwise fetch a model from the
   network) and joint armature ``ARMATURE`` (at 0.1 the server's own hold servo vibrates at about
@@ -18,6 +19,7 @@ prints its address and PID and serves until interrupted.
 from __future__ import annotations
 
 import argparse
+import atexit
 import os
 import signal
 import socket
@@ -123,6 +125,7 @@ class Server:
                 [str(self.python), "-c", _SERVER_SCRIPT, str(self.port), "1" if enforce_comm_constraints else "0"],
                 stdout=out, stderr=subprocess.STDOUT, env=env, start_new_session=True)
         self.pid = self.process.pid
+        atexit.register(self.stop)
         try:
             self._wait_ready()
         except BaseException:
@@ -146,7 +149,7 @@ class Server:
             return ""
 
     def stop(self) -> None:
-        """SIGTERM to the server's PID, SIGKILL after 10 s."""
+        """SIGTERM to the server's PID, SIGKILL after 10 s (also at the interpreter's exit)."""
         if self.process.poll() is not None:
             return
         os.kill(self.pid, signal.SIGTERM)
