@@ -30,7 +30,7 @@ pub fn panda_urdf() -> osmc_franka::robot_model::RobotUrdf {
 }
 
 /// The scenario's initial configuration.
-pub const Q0: [f64; 7] = [0.0, -0.3, 0.0, -2.0, 0.0, 1.7, 0.785];
+pub const Q0: [f64; 7] = [0.0, -0.3, 0.0, -2.0, 0.0, 1.2, 0.785];
 
 #[test]
 fn every_test_file_is_declared() {
