@@ -63,7 +63,7 @@ impl FrankaController {
                 ),
             ));
         }
-        let limits = TorqueLimits::from_urdf(&urdf.text, chain.joint_names())?;
+        let limits = TorqueLimits::from_model(chain.joint_limits(), chain.joint_names())?;
         let opts = RunOptions {
             model: model.map(Path::to_path_buf),
             ..RunOptions::default()

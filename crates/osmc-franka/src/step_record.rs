@@ -144,6 +144,15 @@ impl StepRecords {
                 },
                 sigma_min: s.sigma_min,
                 in_domain: true,
+                // Position and velocity are the robot's to keep; the command was limited to
+                // the efforts and the torque rate before it was sent (the joints it clipped).
+                limits: [
+                    0.0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    s.clipped_effort.max(s.clipped_rate) as f64,
+                ],
             };
             log.write_state(&msg)?;
             let step = FrankaStepMsg {

@@ -4,9 +4,10 @@
 //! the command; the controllers themselves know nothing of it.
 
 use crate::error::{FrankaLoopError, Result};
+use osmc_core::limits::{FRANKA_TORQUE_RATE_LIMIT, JointLimits, LimitKind};
 
 /// The Franka's documented limit of the rate of the commanded torque (N·m/s, every joint).
-pub const MAX_TORQUE_RATE: f64 = 1000.0;
+pub const MAX_TORQUE_RATE: f64 = FRANKA_TORQUE_RATE_LIMIT;
 
 /// The Franka's control period (s): the torque rate is limited per period of this length.
 pub const CONTROL_PERIOD: f64 = 1e-3;
@@ -30,47 +31,26 @@ pub struct Clipped {
 }
 
 impl TorqueLimits {
-    /// Reads the effort limits of `joints` (names, in the chain's order) from URDF text.
-    pub fn from_urdf(urdf: &str, joints: &[String]) -> Result<Self> {
-        let doc = roxmltree::Document::parse(urdf).map_err(|e| {
-            FrankaLoopError::bad("the robot's URDF", format!("does not parse: {e}"))
-        })?;
+    /// The effort and effort-rate limits of the robot model (`RobotModel::joint_limits`: the
+    /// URDF's `<limit effort>`, the Franka's data-sheet torque rate). A joint without an
+    /// effort limit is refused: the loop needs every joint's torque limit.
+    pub fn from_model(limits: &JointLimits, joints: &[String]) -> Result<Self> {
         let mut effort = Vec::with_capacity(joints.len());
-        for name in joints {
-            let joint = doc
-                .descendants()
-                .find(|n| n.has_tag_name("joint") && n.attribute("name") == Some(name.as_str()))
-                .ok_or_else(|| {
-                    FrankaLoopError::bad("the robot's URDF", format!("no joint named {name:?}"))
-                })?;
-            let value = joint
-                .children()
-                .find(|n| n.has_tag_name("limit"))
-                .and_then(|l| l.attribute("effort"))
-                .ok_or_else(|| {
-                    FrankaLoopError::bad(
-                        "the robot's URDF",
-                        format!("joint {name:?} has no <limit effort=…>: the loop needs its torque limit"),
-                    )
-                })?;
-            let e: f64 = value.trim().parse().map_err(|_| {
+        let mut rate = MAX_TORQUE_RATE;
+        for (i, name) in joints.iter().enumerate() {
+            effort.push(limits.effort(i).ok_or_else(|| {
                 FrankaLoopError::bad(
                     "the robot's URDF",
-                    format!("joint {name:?}: effort {value:?} is not a number"),
+                    format!(
+                        "joint {name:?} has no <limit effort=…>: the loop needs its torque limit"
+                    ),
                 )
-            })?;
-            if !(e.is_finite() && e > 0.0) {
-                return Err(FrankaLoopError::bad(
-                    "the robot's URDF",
-                    format!("joint {name:?}: effort {e} must be finite and > 0"),
-                ));
+            })?);
+            if let Some((_, r)) = limits.range(LimitKind::EffortRate, i) {
+                rate = rate.min(r);
             }
-            effort.push(e);
         }
-        Ok(TorqueLimits {
-            effort,
-            rate: MAX_TORQUE_RATE,
-        })
+        Ok(TorqueLimits { effort, rate })
     }
 
     /// Limits `tau` in place: first the change from `previous` to ± rate · [`CONTROL_PERIOD`],

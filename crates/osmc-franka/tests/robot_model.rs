@@ -83,7 +83,13 @@ fn the_tip_falls_back_to_the_flange_of_a_urdf_without_the_scenarios() {
 /// model with gravity, less g(q) — what the robot, which compensates gravity itself, needs.
 #[test]
 fn gravity_is_left_to_the_robot() {
-    let sc = swivel_scenario();
+    // The law itself: saturation off (at this q, far from the set point, it would clamp τ − g
+    // in one and τ in the other).
+    let path = repo().join("scenarios/h_franka_swivel_hold.toml");
+    let text = std::fs::read_to_string(&path).expect("scenario");
+    let text = text.replace("[controller]\n", "[controller]\nsaturate = \"off\"\n");
+    let sc = osmc_sim::Scenario::from_str_in(&text, "h.toml", &repo().join("scenarios"))
+        .expect("scenario");
     let mut ctl = FrankaController::new(&sc, panda_urdf(), None, &Q0, None).expect("builds");
     let mut with_g_sc = sc.clone();
     with_g_sc.spec.robot.urdf = Some(repo().join("models/urdf/panda.urdf").display().to_string());

@@ -17,7 +17,7 @@ use crate::task::Task;
 /// robot model).
 trait Chart: Send + Sync + std::fmt::Debug {
     fn to_chart(&self, base: &[f64], x: &[f64], out: &mut [f64]);
-    fn from_chart(
+    fn chart_to_task(
         &self,
         base: &[f64],
         s: (&[f64], &[f64], &[f64]),
@@ -35,7 +35,7 @@ impl<R: RobotModel> Chart for RobotChart<R> {
     fn to_chart(&self, base: &[f64], x: &[f64], out: &mut [f64]) {
         self.robot.trajectory_chart(&self.rows, base, x, out);
     }
-    fn from_chart(
+    fn chart_to_task(
         &self,
         base: &[f64],
         (s, sd, sdd): (&[f64], &[f64], &[f64]),
@@ -136,13 +136,11 @@ impl ChartPrefilter {
             .filter()
             .desired(self.state.state(), &self.input, s, sd, sdd)?;
         let m = self.m;
-        for k in m..d {
-            out.0[k] = s[k];
-            out.1[k] = sd[k];
-            out.2[k] = sdd[k];
-        }
+        out.0[m..].copy_from_slice(&s[m..]);
+        out.1[m..].copy_from_slice(&sd[m..]);
+        out.2[m..].copy_from_slice(&sdd[m..]);
         let (p, v, a) = out;
-        self.chart.from_chart(
+        self.chart.chart_to_task(
             &self.base,
             (&s[..m], &sd[..m], &sdd[..m]),
             (&mut p[..m], &mut v[..m], &mut a[..m]),
