@@ -101,14 +101,20 @@ impl AnyRobot {
 
     /// The robot a URDF file describes: a spatial chain ending at `tip` when a tip is given,
     /// else a planar chain if the file is one (joints about parallel axes in one plane), else a
-    /// spatial chain. A file that is neither is refused with both readers' reasons.
+    /// spatial chain. A file that is neither is refused with both readers' reasons; the
+    /// error names the file.
     pub fn from_urdf(path: &std::path::Path, tip: Option<&str>) -> crate::Result<Self> {
+        crate::planar::urdf::load_with(path, |xml| Self::parse_urdf(xml, tip))
+    }
+
+    /// [`Self::from_urdf`] on URDF text (a front end that holds the document, not a file).
+    pub fn parse_urdf(xml: &str, tip: Option<&str>) -> crate::Result<Self> {
         if tip.is_some() {
-            return crate::spatial::urdf::load_spatial_urdf(path, tip).map(Self::from);
+            return crate::spatial::urdf::parse_spatial_urdf(xml, tip).map(Self::from);
         }
-        match crate::planar::urdf::load_urdf(path, None) {
+        match crate::planar::urdf::parse_urdf(xml, None) {
             Ok(chain) => Ok(chain.into()),
-            Err(planar) => crate::spatial::urdf::load_spatial_urdf(path, None)
+            Err(planar) => crate::spatial::urdf::parse_spatial_urdf(xml, None)
                 .map(Self::from)
                 .map_err(|spatial| crate::OsmcError::Urdf {
                     element: "file".into(),
