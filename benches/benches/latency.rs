@@ -151,7 +151,10 @@ fn main() {
     let x0 = task_error::task_vector(&arm, &mut ws, &Q0, &task).expect("x(q0)");
 
     println!("CPU: {}", cpu_model());
-    println!("load average (1, 5, 15 min) at the start: {}", load_average());
+    println!(
+        "load average (1, 5, 15 min) at the start: {}",
+        load_average()
+    );
     println!(
         "{} timed steps per controller after {WARM_UP} warm-up steps, seed {}, Panda, task \"pose\"\n",
         o.steps, o.seed
@@ -194,7 +197,10 @@ fn main() {
                 black_box(r).map(|_| ns)
             };
             if let Err(e) = step(&mut ctl, &pos, 0) {
-                skipped.push(format!("{} ({label}): the first step failed: {e}", reg.name));
+                skipped.push(format!(
+                    "{} ({label}): the first step failed: {e}",
+                    reg.name
+                ));
                 continue;
             }
             if let Some(xi) = ctl.output().xi
@@ -228,7 +234,10 @@ fn main() {
             );
         }
     }
-    println!("\nload average (1, 5, 15 min) at the end: {}", load_average());
+    println!(
+        "\nload average (1, 5, 15 min) at the end: {}",
+        load_average()
+    );
     if !skipped.is_empty() {
         println!("\nNot timed (they do not build or step on the Panda with these coordinates):");
         for s in skipped {

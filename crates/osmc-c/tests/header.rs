@@ -27,10 +27,7 @@ fn the_committed_header_is_the_generated_one() {
             .lines()
             .zip(generated.lines())
             .position(|(a, b)| a != b)
-            .map_or_else(
-                || committed.lines().count().min(generated.lines().count()),
-                |i| i,
-            );
+            .unwrap_or_else(|| committed.lines().count().min(generated.lines().count()));
         panic!(
             "include/osmc.h is stale from line {}: regenerate it with \
              `OSMC_BLESS=1 cargo test -p osmc-c --test suite header`\n\
