@@ -165,8 +165,12 @@ fn main() {
     let mut skipped = Vec::new();
     for reg in control::REGISTRY {
         for (label, coords) in [("panda_pose_inverse_mass", &learned), ("swivel", &swivel)] {
+            // One stiffness for every row (a number broadcasts over any shape), the
+            // posture and null-space baselines on joint 3; cut to what `reg` declares.
             let spec = ControllerSpec::new(task)
-                .with("joints", vec![2usize]) // the posture/null-space baselines drive joint 3
+                .with("stiffness", 100.0)
+                .with("damping_ratio", 0.7)
+                .with("joints", vec![2usize])
                 .with("joint_gains_at", &Q0[..])
                 .for_controller(reg);
             let mut ctl = match control::build(reg.name, &arm, Some(coords), &spec) {

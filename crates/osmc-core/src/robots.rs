@@ -123,3 +123,25 @@ impl AnyRobot {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn urdf_text_and_file_give_the_same_robot_and_a_missing_file_is_named() {
+        let arm = AnyRobot::parse_urdf(crate::spatial::urdf::EXAMPLE_URDF, None).expect("arm");
+        assert_eq!(arm.kind(), "spatial");
+        let dir = tempfile::tempdir().expect("scratch");
+        let path = dir.path().join("arm.urdf");
+        std::fs::write(&path, crate::spatial::urdf::EXAMPLE_URDF).expect("write");
+        let from_file = AnyRobot::from_urdf(&path, None).expect("file");
+        assert_eq!((from_file.kind(), from_file.dof()), (arm.kind(), arm.dof()));
+        let missing = dir.path().join("none.urdf");
+        let e = AnyRobot::from_urdf(&missing, None).expect_err("missing");
+        assert!(matches!(e, crate::OsmcError::Io { .. }), "{e}");
+        assert!(e.to_string().contains("none.urdf"), "{e}");
+        let e = AnyRobot::parse_urdf("<robot name='r'/>", None).expect_err("no joints");
+        assert!(e.to_string().contains("nor a spatial one"), "{e}");
+    }
+}
