@@ -13,6 +13,8 @@ mod counting_alloc;
 mod c_programs;
 mod calls;
 mod header;
+mod params;
+mod status;
 mod step_allocations;
 
 #[test]
