@@ -131,6 +131,8 @@ pub unsafe fn give<T>(out: *mut *mut T, value: T) {
 pub unsafe fn take_back<T>(ptr: *mut T) {
     if !ptr.is_null() {
         // SAFETY: it came from Box::into_raw in `give` and is freed this once.
-        drop(unsafe { Box::from_raw(ptr) });
+        let value = unsafe { Box::from_raw(ptr) };
+        // A free returns nothing to report a panic through; none unwinds into C.
+        let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| drop(value)));
     }
 }
