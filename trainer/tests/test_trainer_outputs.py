@@ -269,10 +269,17 @@ def _wait_for_training(p: subprocess.Popen, parent: Path) -> None:
 def test_sigterm_and_sighup_end_a_run_like_ctrl_c(tmp_path, sig, code):
     cfg = _config(tmp_path / "cfg", epochs=100000)
     out = tmp_path / "o"
-    p = _start(cfg, out)
-    _wait_for_training(p, tmp_path)
-    p.send_signal(sig)
-    _, err = p.communicate(timeout=60)
+    # The signal's default disposition in the child, whatever the suite inherited (under nohup
+    # SIGHUP arrives ignored, and an inherited ignored SIGHUP stays ignored: the test below).
+    p = _start(cfg, out, preexec=lambda: signal.signal(sig, signal.SIG_DFL))
+    try:
+        _wait_for_training(p, tmp_path)
+        p.send_signal(sig)
+        _, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.communicate()
     assert p.returncode == code, err
     assert "Traceback" not in err and f"interrupted ({sig.name})" in err and "o.incomplete" in err, err
     assert not out.exists()
