@@ -266,7 +266,7 @@ fn jacobian_dot_times_matches_finite_differences() {
 
 #[test]
 fn rate_matches_finite_differences_of_n_and_the_quadratic_form() {
-    // Ṅ(q, q̇) from one sweep ([a | A | Ȧ], or reverse + polarisation for wide inputs)
+    // Ṅ(q, q̇) from one sweep [a | A | Ȧ] (for every shape, wide inputs included)
     // against (N(q + h q̇) − N(q − h q̇)) / 2h, and Ṅ(q, q̇) q̇ against jacobian_dot_times;
     // φ and N as value_and_jacobian gives them.
     for c in random_cases() {

@@ -164,8 +164,10 @@ impl Mlp {
     /// φ(q), N(q) and Ṅ(q, q̇) (the trait's `value_jacobian_and_rate`, in any scalar): one
     /// forward sweep of the blocks [a | A | Ȧ] (1 + 2n columns; the layer rule is in
     /// `activation::tanh_layer_with_rate`; input [q̃ | diag(s) | 0]; the linear output layer
-    /// gives [φ | N | Ṅ]). Where the accumulation order would be reverse (many joints, few
-    /// coordinates), N comes from the reverse sweep and Ṅ by polarisation instead.
+    /// gives [φ | N | Ṅ]), whatever the shape: for many joints and few coordinates N alone is
+    /// cheaper in reverse, but Ṅ would then take 2n Hessian–vector products by polarisation
+    /// (on the Panda's 7 → 256 → 128 → 1 network 14 of them, ≈ 7× the one sweep of 15
+    /// columns).
     pub(super) fn value_jacobian_and_rate_in<T: MlpScalar>(
         &self,
         ws: &mut MlpWorkspace<T>,
@@ -182,12 +184,6 @@ impl Mlp {
         self.check_jac(jac)?;
         self.check_jac(jac_dot)?;
         self.check_workspace(ws)?;
-        if !Accumulation::Auto.is_forward(n, r) {
-            self.jacobian_reverse(ws, q, phi, jac);
-            return crate::coords::rate_by_polarisation((n, r), qd, jac_dot, |v, out| {
-                self.jacobian_dot_times_in(ws, q, v, out)
-            });
-        }
         let k = 1 + 2 * n;
         let p = T::params(self);
         self.load_input(ws, q);
