@@ -316,8 +316,7 @@ def run_mujoco(robot: Robot, arm: osmc.SpatialChain, case: ControllerCase, q0: n
     times = np.array([s[0] for s in sched])
     setpoints = [np.concatenate([x0, [xi0]])] + [np.concatenate([x0 + np.asarray(dx), [xi0 + dxi]]) for _, dx, dxi in sched]
     zeros = np.zeros(ctl.setpoint_dim)
-    # On the pose's rotation group, as the simulator filters (orientation rows in the chart
-    # log(R R0ᵀ)).
+    # On the pose's rotation group (orientation in the chart log(R R0ᵀ)), as the simulator filters.
     prefilter = (
         osmc.Prefilter(setpoints[0], prefilter_omega(k_xi), PREFILTER_ZETA, chain=arm, task="pose")
         if case.style == "feedforward"
