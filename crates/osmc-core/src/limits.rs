@@ -184,6 +184,17 @@ impl JointLimits {
         })
     }
 
+    /// The same position limits with these velocity, effort and effort-rate limits (one entry
+    /// per joint each, checked as [`JointLimits::new`] checks them).
+    pub fn with_rates(
+        self,
+        velocity: Vec<Option<f64>>,
+        effort: Vec<Option<f64>>,
+        effort_rate: Vec<Option<f64>>,
+    ) -> Result<Self> {
+        JointLimits::new(self.position, velocity, effort, effort_rate)
+    }
+
     /// The same limits with the effort rate set on every joint that has none (a data
     /// sheet's figure the description lacks).
     pub fn with_default_effort_rate(mut self, rate: f64) -> Result<Self> {

@@ -207,12 +207,9 @@ impl PlanarChain {
         effort: Vec<Option<f64>>,
         effort_rate: Vec<Option<f64>>,
     ) -> Result<Self> {
-        self.joint_limits = JointLimits::new(
-            self.joint_limits.position_limits().to_vec(),
-            velocity,
-            effort,
-            effort_rate,
-        )?;
+        self.joint_limits = self
+            .joint_limits
+            .with_rates(velocity, effort, effort_rate)?;
         Ok(self)
     }
 
