@@ -47,6 +47,14 @@ def _parser() -> argparse.ArgumentParser:
                    help="write the evaluation (JSON) to FILE and its figures beside it (default: print only, write nothing)")
     e.add_argument("--force", action="store_true", help="with --out: replace FILE even if it is not an evaluation or used more samples")
     e.add_argument("--no-figures", action="store_true")
+    f = sub.add_parser("front", help="train one config at several widths and depths and measure accuracy against cost (front.json, front.png)")
+    f.add_argument("config", help="TOML config (trainer/configs/*.toml)")
+    f.add_argument("--hidden", action="append", required=True, metavar="W,W,...", help="hidden widths of one architecture (repeat)")
+    f.add_argument("--out", required=True, help="directory of the front: one trained model per architecture, front.json, front.png")
+    f.add_argument("--reference", help="a trained model directory to compare with (the shipped model)")
+    f.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key of every run")
+    f.add_argument("--jobs", type=_positive_int, default=1, help="trainings at once (each uses the config's threads)")
+    f.add_argument("--no-timing", action="store_true", help="skip timing φ + N through the runtime")
     s = sub.add_parser("summary", help="markdown table of trained models (directories with model.safetensors)")
     s.add_argument("dirs", nargs="+")
     return p
@@ -118,6 +126,15 @@ def _main(argv: list[str] | None) -> int:
                   f"{res.wall_time_s:.1f} s, {res.steps_per_s:.1f} steps/s -> {out}")
             if ev is not None:
                 _print_eval(ev, verbose=not args.quiet)
+        elif args.command == "front":
+            from .front import parse_hidden, run_front, table
+
+            hiddens = [parse_hidden(h) for h in args.hidden]
+            reference = None if args.reference is None else Path(args.reference)
+            if reference is not None and not (reference / "evaluation.json").is_file():
+                raise ConfigError(f"--reference {reference}: not a trained model directory (no evaluation.json)")
+            doc = run_front(Path(args.config), hiddens, Path(args.out), reference, args.overrides, args.jobs, timing=not args.no_timing)
+            print(table(doc))
         elif args.command == "summary":
             print(summary_table([Path(d) for d in args.dirs]))
         else:

@@ -85,3 +85,37 @@ def scatter_3d(points: np.ndarray, colour: np.ndarray, path: str | Path, title: 
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
+
+
+def front_figure(doc: dict[str, Any], path: str | Path) -> None:
+    """The accuracy–cost front (``front.json``): the metric angle (median, p95) and the eq. 5.10 loss
+    against the multiply–adds of φ + N, log–log; the reference as a star, architectures no worse than
+    it in every statistic filled, the others hollow."""
+    points, ref = doc["points"], doc.get("reference")
+    fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.0))
+    panels = ((axes[0], (("median", "o", "median"), ("p95", "s", "p95")), "|angle − 90°| in the metric [deg]"),
+              (axes[1], (("loss", "o", "eq. 5.10 loss"),), "eq. 5.10 loss"))
+    for ax, series, ylabel in panels:
+        for key, marker, name in series:
+            xs = [p["macs_phi_n"] for p in points]
+            ys = [p[key] for p in points]
+            filled = [bool(p.get("no_worse")) for p in points]
+            line = ax.plot(xs, ys, linestyle="none", marker=marker, markerfacecolor="none", label=name)[0]
+            ax.plot([x for x, f in zip(xs, filled) if f], [y for y, f in zip(ys, filled) if f], linestyle="none", marker=marker,
+                    color=line.get_color())
+            for p in points:
+                ax.annotate("×".join(str(w) for w in p["widths"][1:-1]), (p["macs_phi_n"], p[key]), fontsize=6,
+                            xytext=(3, 2), textcoords="offset points")
+            if ref is not None:
+                ax.plot([ref["macs_phi_n"]], [ref[key]], marker="*", markersize=12, color=line.get_color(), linestyle="none")
+                ax.axhline(ref[key], color=line.get_color(), linewidth=0.6, alpha=0.5)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("multiply–adds per φ + N")
+        ax.set_ylabel(ylabel)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].legend(fontsize=8, title="★ shipped reference, ● no worse", title_fontsize=7)
+    fig.suptitle(f"{doc['config']}: accuracy against cost, {doc['domain'].split(':')[0]}", fontsize=9)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)

@@ -10,8 +10,6 @@ use crate::coords::activation::{
     tanh_layer_with_rate,
 };
 use crate::error::{OsmcError, Result};
-use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par};
 use nalgebra::DMatrix;
 
 impl Mlp {
@@ -105,14 +103,7 @@ impl Mlp {
             scale_by_tanh_derivative(self.arch, src, h);
             let inw = w.ncols();
             let dst = &mut dst[..inw * r];
-            matmul(
-                MatMut::from_column_major_slice_mut(dst, inw, r),
-                Accum::Replace,
-                p.op(l, true, r),
-                MatRef::from_column_major_slice(src, width, r),
-                T::ONE,
-                Par::Seq,
-            );
+            p.packed_t[l].product_chunked(self.arch, src, r, dst);
             width = inw;
             cur = 1 - cur;
         }

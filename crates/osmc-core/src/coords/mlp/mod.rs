@@ -24,7 +24,9 @@
 //!   z = W a + b, ż = W ȧ, z̈ = W ä; a' = tanh z, ȧ' = (1 − a'²) ż,
 //!   ä' = (1 − a'²) z̈ − 2 a' (1 − a'²) ż²; input ȧ₀ = s ⊙ q̇, ä₀ = 0; output z̈_L = Ṅ q̇.
 //!
-//! Layer products use faer (single-threaded, `Par::Seq`), elementwise work (tanh, the
+//! Layer products — forward blocks and the reverse rows alike — run through the panel
+//! kernel (`panel/`: W and Wᵀ packed once, blocks wider than its 8 columns in chunks), so
+//! a small layer pays no general-product packing or dispatch; elementwise work (tanh, the
 //! derivative factors) runs vectorised under `pulp`'s runtime dispatch. The network
 //! evaluates in f64 (the default, `SelfMotionCoordinates<f64>`) or in f32
 //! (`SelfMotionCoordinates<f32>`, with the weights as trained: an F32 weight file's numbers

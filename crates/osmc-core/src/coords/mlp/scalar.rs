@@ -11,7 +11,7 @@ use super::panel::{PackedLayer, PanelElem};
 use crate::coords::Real;
 use crate::coords::activation::Act;
 use crate::coords::tensors::RawLayer;
-use faer::{Mat, MatRef};
+use faer::Mat;
 
 /// A scalar an [`Mlp`] evaluates in: f64 (the default) or f32 (the network at the
 /// precision it was trained in). Sealed: the network stores its parameters in exactly these.
@@ -73,11 +73,10 @@ pub(crate) mod sealed {
 pub struct Params<T> {
     /// W_l, shape out_l × in_l (faer, column-major).
     pub(super) weights: Vec<Mat<T>>,
-    /// W_lᵀ, shape in_l × out_l, column-major (i.e. W_l row-major): the same numbers in the
-    /// other layout, see [`Params::op`].
-    pub(super) transposed: Vec<Mat<T>>,
     /// W_l packed in panels for the skinny products of the sweeps (`panel/`).
     pub(super) packed: Vec<PackedLayer<T>>,
+    /// W_lᵀ packed the same way, for reverse accumulation's Gᵀ ← W_lᵀ D_l Gᵀ (r columns).
+    pub(super) packed_t: Vec<PackedLayer<T>>,
     /// b_l, length out_l.
     pub(super) biases: Vec<Vec<T>>,
     /// o and s; identity (o = 0, s = 1) when absent.
@@ -90,7 +89,6 @@ impl<T: MlpScalar> Params<T> {
     /// stored, f64 ones rounded for T = f32).
     pub(super) fn from_raw(layers: &[RawLayer], offset: &[f64], scale: &[f64]) -> Self {
         let mut weights = Vec::with_capacity(layers.len());
-        let mut transposed = Vec::with_capacity(layers.len());
         let mut biases = Vec::with_capacity(layers.len());
         for layer in layers {
             let [rows, cols] = layer.shape;
@@ -98,19 +96,20 @@ impl<T: MlpScalar> Params<T> {
             weights.push(Mat::from_fn(rows, cols, |i, j| {
                 T::tensor_elem(w, i * cols + j)
             }));
-            transposed.push(Mat::from_fn(cols, rows, |i, j| {
-                T::tensor_elem(w, j * cols + i)
-            }));
             biases.push((0..rows).map(|i| T::tensor_elem(&layer.bias, i)).collect());
         }
         let packed = weights
             .iter()
             .map(|w| PackedLayer::new(pulp::Arch::new(), w.nrows(), w.ncols(), |i, j| w[(i, j)]))
             .collect();
+        let packed_t = weights
+            .iter()
+            .map(|w| PackedLayer::new(pulp::Arch::new(), w.ncols(), w.nrows(), |i, j| w[(j, i)]))
+            .collect();
         let mut p = Params {
             weights,
-            transposed,
             packed,
+            packed_t,
             biases,
             offset: Vec::new(),
             scale: Vec::new(),
@@ -122,20 +121,5 @@ impl<T: MlpScalar> Params<T> {
     pub(super) fn set_normalisation(&mut self, offset: &[f64], scale: &[f64]) {
         self.offset = offset.iter().map(|&x| T::cast_f64(x)).collect();
         self.scale = scale.iter().map(|&x| T::cast_f64(x)).collect();
-    }
-
-    /// W_l (or W_lᵀ when `transpose`) as the left factor of a product with `k` right-hand
-    /// columns, in the stored layout for which faer's kernel is fastest. Measured on the
-    /// thesis's sizes (benches/BASELINES.md): a matrix–vector product (k = 1) is ≈ 1.7×
-    /// faster with a row-major matrix (dot products) than with a column-major one (axpys),
-    /// while a k ≥ 2 product is 3–4× faster with a column-major left factor. Keeping both
-    /// layouts costs memory only.
-    pub(super) fn op(&self, l: usize, transpose: bool, k: usize) -> MatRef<'_, T> {
-        match (transpose, k == 1) {
-            (false, true) => self.transposed[l].transpose(),
-            (false, false) => self.weights[l].as_ref(),
-            (true, true) => self.weights[l].transpose(),
-            (true, false) => self.transposed[l].as_ref(),
-        }
     }
 }

@@ -6,8 +6,6 @@ use super::panel::MAX_PANEL_COLUMNS;
 use super::{Accumulation, MixedValue, Mlp, MlpScalar, MlpWorkspace, Params};
 use crate::coords::activation::tanh_layer;
 use crate::error::{OsmcError, Result};
-use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par};
 use nalgebra::DMatrix;
 
 impl Mlp {
@@ -17,8 +15,8 @@ impl Mlp {
     }
 
     /// Allocates the workspace of an evaluation in `T`. It also runs one evaluation of each
-    /// kind, because faer's matrix–matrix kernel allocates a per-thread packing buffer on
-    /// its first use; after this (on the same thread) no call allocates.
+    /// kind, so that anything allocated lazily on first use (per thread) is allocated here;
+    /// after this (on the same thread) no call allocates.
     pub fn workspace_in<T: MlpScalar>(&self) -> MlpWorkspace<T> {
         let (n, r) = (self.n(), self.r());
         let p = T::params(self);
@@ -169,11 +167,12 @@ impl Mlp {
     }
 
     /// The product of layer `l` in a forward sweep on `k` columns: `ws.layer[l]` ←
-    /// W_l [a_{l−1} | …] (the panel kernel for k ≤ 8, faer beyond).
+    /// W_l [a_{l−1} | …], by the panel kernel in chunks of at most
+    /// [`MAX_PANEL_COLUMNS`] columns (the Panda's rate sweep carries 15).
     fn layer_product<T: MlpScalar>(&self, ws: &mut MlpWorkspace<T>, l: usize, k: usize) {
         let p: &Params<T> = T::params(self);
-        let w = &p.weights[l];
-        let (out, inn) = (w.nrows(), w.ncols());
+        let packed = &p.packed[l];
+        let (out, inn) = (packed.rows(), packed.cols());
         let (before, rest) = ws.layer.split_at_mut(l);
         let rhs: &[T] = if l == 0 {
             &ws.input[..inn * k]
@@ -181,38 +180,20 @@ impl Mlp {
             &before[l - 1][..inn * k]
         };
         let dst = &mut rest[0][..out * k];
-        if let (Some(m), true) = (&mut ws.mixed, k <= MAX_PANEL_COLUMNS) {
-            let (before64, rest64) = m.layers.split_at_mut(l);
-            let v64: &[f64] = if l == 0 { &m.input } else { &before64[l - 1] };
-            T::product_mixed(
-                self.arch,
-                &p.packed[l],
-                (rhs, k, dst),
-                (v64, &mut rest64[0]),
-            );
-        } else if k <= MAX_PANEL_COLUMNS {
-            p.packed[l].product(self.arch, rhs, k, dst);
-        } else {
-            matmul(
-                MatMut::from_column_major_slice_mut(dst, out, k),
-                Accum::Replace,
-                p.op(l, false, k),
-                MatRef::from_column_major_slice(rhs, inn, k),
-                T::ONE,
-                Par::Seq,
-            );
-            if let Some(m) = &mut ws.mixed {
-                // Wider than the panel kernel: the f64 value in a pass of its own (with
-                // column 0 recomputed beside it, the same sums).
+        match &mut ws.mixed {
+            Some(m) => {
+                // The f64 value column rides with the first chunk.
+                let first = k.min(MAX_PANEL_COLUMNS);
                 let (before64, rest64) = m.layers.split_at_mut(l);
                 let v64: &[f64] = if l == 0 { &m.input } else { &before64[l - 1] };
-                T::product_mixed(
-                    self.arch,
-                    &p.packed[l],
-                    (&rhs[..inn], 1, &mut dst[..out]),
-                    (v64, &mut rest64[0]),
-                );
+                let (b0, b1) = rhs.split_at(first * inn);
+                let (d0, d1) = dst.split_at_mut(first * out);
+                T::product_mixed(self.arch, packed, (b0, first, d0), (v64, &mut rest64[0]));
+                if k > first {
+                    packed.product_chunked(self.arch, b1, k - first, d1);
+                }
             }
+            None => packed.product_chunked(self.arch, rhs, k, dst),
         }
     }
 

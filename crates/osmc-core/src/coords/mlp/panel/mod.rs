@@ -27,7 +27,8 @@
 mod kernel;
 mod mixed;
 
-/// The most right-hand columns the panel kernel carries; wider blocks use faer.
+/// The most right-hand columns the panel kernel carries in one pass; wider blocks are
+/// multiplied in chunks.
 pub(crate) const MAX_PANEL_COLUMNS: usize = 8;
 
 /// One layer's W (out × in) packed in panels (see the module docs).
@@ -152,6 +153,16 @@ impl<T: PanelElem> PackedLayer<T> {
         }
     }
 
+    /// Rows of W (the layer's outputs).
+    pub(crate) fn rows(&self) -> usize {
+        self.out
+    }
+
+    /// Columns of W (the layer's inputs).
+    pub(crate) fn cols(&self) -> usize {
+        self.inn
+    }
+
     /// dst (out × k, column-major) = W · B with B (in × k, column-major), k ≤ 8, with the
     /// `arch` the layer was packed for.
     pub(crate) fn product(&self, arch: pulp::Arch, b: &[T], k: usize, dst: &mut [T]) {
@@ -166,6 +177,26 @@ impl<T: PanelElem> PackedLayer<T> {
             self.out * k
         );
         T::panel_product(arch, self, b, k, dst);
+    }
+
+    /// [`Self::product`] for any k ≥ 1: chunks of at most [`MAX_PANEL_COLUMNS`] columns,
+    /// balanced (9 → 5 + 4, not 8 + 1: the kernel is fastest with several columns). Each
+    /// chunk streams W once more; a compact network's W stays in L1, and for the thesis's
+    /// the kernel is FMA-bound from 4 columns on.
+    pub(crate) fn product_chunked(&self, arch: pulp::Arch, b: &[T], k: usize, dst: &mut [T]) {
+        let (out, inn) = (self.out, self.inn);
+        let chunks = k.div_ceil(MAX_PANEL_COLUMNS);
+        let mut c0 = 0;
+        for c in 0..chunks {
+            let width = (k - c0).div_ceil(chunks - c);
+            self.product(
+                arch,
+                &b[c0 * inn..(c0 + width) * inn],
+                width,
+                &mut dst[c0 * out..(c0 + width) * out],
+            );
+            c0 += width;
+        }
     }
 }
 
