@@ -1,5 +1,6 @@
 //! Controller steps for the thesis's 3-DoF robot (`PlanarChain::thesis(3)`, task "x")
-//! with a random 3→512→256→2 tanh network as ξ = φ(q) (thesis Table 6.1, model 5):
+//! with a random tanh network as ξ = φ(q) of each size in [`NETWORKS`]: the thesis's
+//! 3→512→256→2 (Table 6.1, model 5) and the compact 3→64→64→64→2 that model 5 ships as:
 //!
 //! * `phi_and_N` — the bare MLP value + Jacobian, the baseline of the ratios;
 //! * `augmented_step` — the full augmented impedance step (4.27–4.29): kinematics, CRBA,
@@ -24,16 +25,30 @@ use osmc_core::coords::{Coordinates, JointSubset, Mlp, SelfMotionCoordinates};
 use osmc_core::{PlanarChain, Task};
 use std::hint::black_box;
 
+/// The networks the steps are timed with: the thesis's and the shipped compact one.
+const NETWORKS: [&[usize]; 2] = [&[3, 512, 256, 2], &[3, 64, 64, 64, 2]];
+
 fn controllers(c: &mut Criterion) {
+    for sizes in NETWORKS {
+        controllers_with(c, sizes);
+    }
+}
+
+fn controllers_with(c: &mut Criterion, sizes: &[usize]) {
     let chain = PlanarChain::thesis(3).expect("valid chain");
     let task = Task::parse("x").expect("valid task");
-    let mlp = Mlp::random(&[3, 512, 256, 2], 42).expect("valid sizes");
+    let mlp = Mlp::random(sizes, 42).expect("valid sizes");
     let gains = Gains::uniform(50.0, 0.7, 3).expect("valid gains");
     let q = [0.4, 0.9, -0.7];
     let qd = [0.3, -0.5, 0.8];
     let (x_d, xi_d) = ([0.3], [0.1, -0.2]);
 
-    let mut g = c.benchmark_group("control/thesis3_x_mlp_3-512-256-2");
+    let label = sizes
+        .iter()
+        .map(|s| s.to_string())
+        .collect::<Vec<_>>()
+        .join("-");
+    let mut g = c.benchmark_group(format!("control/thesis3_x_mlp_{label}"));
 
     let mut mws = mlp.workspace();
     let mut phi = [0.0; 2];

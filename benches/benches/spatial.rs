@@ -155,17 +155,27 @@ fn bench_panda_nullspace_controllers(c: &mut Criterion) {
     g.finish();
 }
 
-/// The augmented impedance step (4.27–4.29) on the Panda with its shipped pose model.
+/// The pose networks of the Panda's augmented step: the thesis-sized 7→256→128→1 and the
+/// compact one `panda_pose_inverse_mass` ships as (random weights of the same shapes, so that
+/// builds before and after a change of the shipped model time the same work).
+const PANDA_NETWORKS: [&[usize]; 2] = [&[7, 256, 128, 1], &[7, 48, 48, 48, 1]];
+
+/// The augmented impedance step (4.27–4.29) on the Panda with a pose model of each size.
 fn bench_panda_controller(c: &mut Criterion) {
+    for sizes in PANDA_NETWORKS {
+        bench_panda_controller_with(c, sizes);
+    }
+}
+
+fn bench_panda_controller_with(c: &mut Criterion, sizes: &[usize]) {
     use nalgebra::DMatrix;
     use osmc_core::control::{AugmentedImpedance, AugmentedImpedanceConfig, Gains};
-    use osmc_core::coords::{Coordinates, SelfMotionCoordinates, load_weights};
+    use osmc_core::coords::{Coordinates, Mlp, SelfMotionCoordinates};
     use osmc_core::{RobotModel, Task};
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models");
     let arm = urdf::load_spatial_urdf(&root.join("urdf/panda.urdf"), Some("panda_hand_tcp"))
         .expect("shipped URDF");
-    let (mlp, _) = load_weights(root.join("panda_pose_inverse_mass/model.safetensors"))
-        .expect("shipped Panda model");
+    let mlp = Mlp::random(sizes, 7).expect("valid sizes");
     let task = Task::parse("pose").expect("pose task");
     let gains = Gains::uniform(50.0, 0.7, 7).expect("gains");
     let q = [0.1, -0.3, 0.1, -2.0, 0.05, 1.8, 0.7];
@@ -175,7 +185,12 @@ fn bench_panda_controller(c: &mut Criterion) {
     arm.tip_pose(&mut arm.workspace(), &q, &mut pose)
         .expect("pose");
     let xi_d = [0.0];
-    let mut g = c.benchmark_group("spatial/panda_pose_mlp");
+    let label = sizes
+        .iter()
+        .map(|s| s.to_string())
+        .collect::<Vec<_>>()
+        .join("-");
+    let mut g = c.benchmark_group(format!("spatial/panda_pose_mlp_{label}"));
     let (n, r) = (mlp.input_dim(), mlp.output_dim());
     let mut mws = mlp.workspace();
     let (mut phi, mut jac) = (vec![0.0; r], DMatrix::zeros(r, n));
