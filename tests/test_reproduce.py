@@ -18,7 +18,8 @@ from osmc_paths import osmc_binary
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPT = ROOT / "scripts" / "reproduce.py"
-SECTIONS = ("Training", "Kinematic decoupling", "Dynamic decoupling", "Feed-forward", "null-space projection", "Square tracing", "Performance",
+SECTIONS = ("Training", "Compact coordinates",
+            "Kinematic decoupling", "Dynamic decoupling", "Feed-forward", "null-space projection", "Square tracing", "Performance",
             "Thesis figures of chapters 5 and 6")
 #: Figures of scripts/report/figures.py: each has a row and a caption carrying its thesis number.
 THESIS_FIGURES = ("Fig. 5.4", "Fig. 6.3(b)", "Fig. 6.5", "Fig. 6.6", "Fig. 6.7", "Fig. A.4", "Table 6.2", "Fig. 6.12", "Fig. A.7")

@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 from typing import Callable
 
-from . import chapter6, chapter7, control, figures, nullspace, performance, spatial, training
+from . import chapter6, chapter7, compact, control, figures, nullspace, performance, spatial, training
 from .base import ROOT, Report, Section, say
 from .runs import find_osmc, run_all
 
@@ -59,7 +59,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--osmc", default=None, help="the osmc binary (default: $OSMC_BIN, target/release/osmc, PATH)")
     ap.add_argument("--out", default=str(ROOT / "docs"), help="directory for REPORT.md and report/*.png")
-    ap.add_argument("--models", default=str(ROOT / "models"))
+    ap.add_argument("--models", default=str(ROOT / "models"), help="the shipped (compact) models the scenarios use")
+    ap.add_argument("--thesis-models", default=str(ROOT / "models" / "thesis"),
+                    help="the thesis-sized models of Table 6.1 and the training study (the training section and the thesis's figures)")
     ap.add_argument("--scenarios", default=str(ROOT / "scenarios"))
     ap.add_argument("--work", default=None, help="directory for the MCAP logs (default: target/reproduce)")
     ap.add_argument("--fast", action="store_true", help="5 s runs, tiny loops, 20 training steps (for the test)")
@@ -76,6 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     work = Path(args.work) if args.work else ROOT / "target" / ("reproduce-fast" if args.fast else "reproduce")
     work.mkdir(parents=True, exist_ok=True)
     models_dir = Path(args.models).resolve()
+    thesis_dir = Path(args.thesis_models).resolve()
     osmc_bin = find_osmc(args.osmc)
     try:
         import osmc  # noqa: F401
@@ -86,9 +89,10 @@ def main(argv: list[str] | None = None) -> int:
     train_sec_wall: list[float | None] = [None]
 
     def tr() -> None:
-        train_sec_wall[0] = training.section_training(rep, models_dir)
+        train_sec_wall[0] = training.section_training(rep, thesis_dir)
 
     tr_safe(rep, tr)
+    tr_safe(rep, lambda: compact.section_compact(rep, models_dir=models_dir))
     runs = run_all(osmc_bin, Path(args.scenarios), work, 5.0 if args.fast else None, args.max_duration, args.jobs)
     truncated = [n for n, r in runs.items() if r.ok and r.why.startswith("truncated")]
     if truncated:
@@ -106,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
             say(f"{fn.__name__} failed: {e}")
     say("decoupling across model 5's domain")
     tr_safe(rep, lambda: chapter7.section_domain_decoupling(rep, models_dir, args.fast))
-    tr_safe(rep, lambda: figures.section_thesis_figures(rep, models_dir, args.fast))
+    tr_safe(rep, lambda: figures.section_thesis_figures(rep, thesis_dir, args.fast))
     say("spatial arms, integrability, MuJoCo, a sweep")
     tr_safe(rep, lambda: spatial.section_spatial(rep, models_dir, osmc_bin, args.fast))
     say("null-space control on 7-DoF arms (projected OSMC and the practitioners' controllers)")

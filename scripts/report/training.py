@@ -18,7 +18,8 @@ def read_log_csv(path: Path) -> list[dict[str, float]]:
 def section_training(rep: Report, models_dir: Path) -> float | None:
     s = rep.add(Section(
         "Training: the five models of thesis Table 6.1 (sec. 6.1, Fig. 6.3–6.6)",
-        "Read from the shipped models (`models/<name>/`: `config.toml`, `log.csv`, `evaluation.json` and the "
+        "Read from the thesis-sized models (`models/thesis/<name>/`, the networks of Table 6.1; the compact defaults are in "
+        "the next section): `config.toml`, `log.csv`, `evaluation.json` and the "
         "trainer's figures, copied here). Final loss = training loss (eq. 5.10) at the last logged step; "
         "angles = |angle(v_i, n_j) − 90°| *in the model's metric A* (cos = vᵀAn / √(vᵀAv · nᵀAn), the angle that "
         "sets the dynamic coupling J M⁻¹ Nᵀ), beside it the thesis's normalisation vᵀAn / (|Av|·|n|) (equal for A = I), "
@@ -102,5 +103,5 @@ def section_training(rep: Report, models_dir: Path) -> float | None:
                 shutil.copyfile(d / png, rep.fig_dir / dst)
                 s.figures.append((dst, f"Model {num} ({desc}): {cap}"))
     if not any(f[0].endswith("isolines.png") for f in s.figures):
-        s.missing("2-DoF isolines (Fig. 6.4)", "isolines of f and φ cross orthogonally", "models/m1_2dof_x_identity/isolines.png missing")
+        s.missing("2-DoF isolines (Fig. 6.4)", "isolines of f and φ cross orthogonally", "models/thesis/m1_2dof_x_identity/isolines.png missing")
     return total_wall if have_wall else None

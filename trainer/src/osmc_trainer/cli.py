@@ -37,6 +37,7 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key (value parsed as TOML)")
     t.add_argument("--out", default=None, help="output directory (default: out/<name> under the repository root)")
     t.add_argument("--no-eval", action="store_true", help="skip the evaluation after training")
+    t.add_argument("--no-figures", action="store_true", help="evaluate without drawing the evaluation's figures (angles, isolines, self-motion)")
     t.add_argument("--quiet", action="store_true", help="no progress bar and no diagnostics, only the result")
     t.add_argument("--force", action="store_true",
                    help="replace --out even if it is not a previous training output (never an input of the run)")
@@ -55,6 +56,10 @@ def _parser() -> argparse.ArgumentParser:
     f.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a config key of every run")
     f.add_argument("--jobs", type=_positive_int, default=1, help="trainings at once (each uses the config's threads)")
     f.add_argument("--no-timing", action="store_true", help="skip timing φ + N through the runtime")
+    c = sub.add_parser("copy", help="copy a trained model folder, its recorded URDF paths rewritten for the new place")
+    c.add_argument("src", help="a training output (a folder train wrote)")
+    c.add_argument("dst", help="the new folder (absent, empty or a previous training output)")
+    c.add_argument("--force", action="store_true", help="replace dst even if it is not a previous training output")
     s = sub.add_parser("summary", help="markdown table of trained models (directories with model.safetensors)")
     s.add_argument("dirs", nargs="+")
     return p
@@ -121,7 +126,7 @@ def _main(argv: list[str] | None) -> int:
                 if not args.no_eval:
                     from .evaluate import evaluate
 
-                    ev = evaluate(tmp / "model.safetensors", out=tmp / "evaluation.json", update_model=True)
+                    ev = evaluate(tmp / "model.safetensors", out=tmp / "evaluation.json", update_model=True, figures=not args.no_figures)
             print(f"trained {cfg.name}: final train loss {res.final_train_loss:.4e}, val loss {res.final_val_loss:.4e}, "
                   f"{res.wall_time_s:.1f} s, {res.steps_per_s:.1f} steps/s -> {out}")
             if ev is not None:
@@ -135,6 +140,10 @@ def _main(argv: list[str] | None) -> int:
                 raise ConfigError(f"--reference {reference}: not a trained model directory (no evaluation.json)")
             doc = run_front(Path(args.config), hiddens, Path(args.out), reference, args.overrides, args.jobs, timing=not args.no_timing)
             print(table(doc))
+        elif args.command == "copy":
+            from .relocate import copy_model
+
+            print(f"copied {args.src} -> {copy_model(Path(args.src), Path(args.dst), args.force)}")
         elif args.command == "summary":
             print(summary_table([Path(d) for d in args.dirs]))
         else:

@@ -70,8 +70,10 @@ class TrainConfig:
     task: str = "x"
     #: Metric A(q) of the orthogonality condition J A Nᵀ = 0 (eq. 5.1): "identity" or "inverse_mass".
     metric: str = "identity"
-    #: Hidden layer widths of the tanh MLP (eq. 5.5 has two hidden layers; any depth works).
-    hidden: list[int] = field(default_factory=lambda: [512, 128])
+    #: Hidden layer widths of the tanh MLP (eq. 5.5 has two hidden layers of 512/128–1024/512; any
+    #: depth works). Three of 64 are the measured best of the accuracy–cost fronts (trainer/README.md,
+    #: "Compact coordinates"): at least the thesis-sized networks' accuracy at 1/4–1/15 of the work.
+    hidden: list[int] = field(default_factory=lambda: [64, 64, 64])
     #: Normalise the input: q̃ = (q - offset) * scale maps the sampling bounds onto [-1, 1].
     normalise: bool = False
     #: Joint sampling bounds (Algorithm 1, line 4): one value (all joints) or one per joint; on a

@@ -104,7 +104,7 @@ def point_of(model_dir: Path, name: str | None = None) -> Point:
     from .export import read_metadata
 
     ev = json.loads((model_dir / "evaluation.json").read_text())["sets"]["training"]
-    widths = _widths(model_dir / "model.safetensors")
+    widths = widths_of(model_dir / "model.safetensors")
     m = macs(widths)
     xi = ev.get("self_motion_vs_self_motion")
     return Point(
@@ -121,7 +121,7 @@ def point_of(model_dir: Path, name: str | None = None) -> Point:
     )
 
 
-def _widths(path: Path) -> list[int]:
+def widths_of(path: Path) -> list[int]:
     """[n, hidden…, r] from the tensor shapes of a weight file."""
     from safetensors import safe_open
 
@@ -171,14 +171,14 @@ def time_models(paths: list[str]) -> list[tuple[float, float]]:
 
 def _finished(out: Path, hidden: list[int]) -> bool:
     try:
-        return (out / "evaluation.json").is_file() and _widths(out / "model.safetensors")[1:-1] == hidden
+        return (out / "evaluation.json").is_file() and widths_of(out / "model.safetensors")[1:-1] == hidden
     except Exception:  # noqa: BLE001 - anything unreadable is retrained
         return False
 
 
 def train_one(config: Path, hidden: list[int], out: Path, overrides: list[str], log: Path) -> float:
     """Trains one architecture into ``out`` in a child process; returns its wall time (s)."""
-    cmd = [sys.executable, "-m", "osmc_trainer", "train", str(config), "--set", f"hidden={hidden}", "--out", str(out), "--quiet", "--force"]
+    cmd = [sys.executable, "-m", "osmc_trainer", "train", str(config), "--set", f"hidden={hidden}", "--out", str(out), "--quiet", "--force", "--no-figures"]
     for o in overrides:
         cmd += ["--set", o]
     t0 = time.perf_counter()
@@ -207,7 +207,7 @@ def run_front(config: Path, hiddens: list[list[int]], out: Path, reference: Path
     with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
         list(pool.map(job, todo))
     points = [point_of(out / label(h)) for h in hiddens]
-    ref = point_of(reference, name="reference " + label(_widths(reference / "model.safetensors")[1:-1])) if reference is not None else None
+    ref = point_of(reference, name="reference " + label(widths_of(reference / "model.safetensors")[1:-1])) if reference is not None else None
     if timing:
         every = points + ([ref] if ref is not None else [])
         for p, (t64, t32) in zip(every, time_models([p.model for p in every])):
