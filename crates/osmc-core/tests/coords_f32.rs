@@ -68,10 +68,13 @@ impl Agreement {
 /// Configurations drawn inside each model's domain.
 const CONFIGS: usize = 256;
 
+/// Every shipped model: the compact defaults in models/ and the thesis-sized ones in
+/// models/thesis/.
 fn models() -> Vec<PathBuf> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../models");
-    let mut found: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .expect("models/ exists")
+    let mut found: Vec<PathBuf> = [dir.clone(), dir.join("thesis")]
+        .iter()
+        .flat_map(|d| std::fs::read_dir(d).expect("models/ and models/thesis/ exist"))
         .filter_map(|e| {
             let p = e.expect("entry").path().join("model.safetensors");
             p.exists().then_some(p)

@@ -13,6 +13,7 @@ training output, and it appears whole or not at all.
 from __future__ import annotations
 
 import json
+import os
 import re
 import shutil
 from pathlib import Path
@@ -21,25 +22,29 @@ from safetensors.numpy import load_file, save_file
 
 from .config import ConfigError
 from .files import atomic_write, write_text
-from .outdir import MANIFEST, Staging, check_target, output_problem
-from .paths import recorded_urdf, relative_to
+from .outdir import Staging, check_target, output_problem
+from .paths import recorded_urdf
 
 _URDF_LINE = re.compile(r'(?m)^urdf = "([^"]*)"$')
 
 
 def _moved(path: str, src: Path, dst: Path) -> str:
-    """A path recorded relative to ``src``, written relative to ``dst`` (absolute paths stay)."""
+    """A path recorded relative to ``src``, written relative to ``dst`` (absolute paths stay). Both
+    ends are taken with their symlinks resolved, so the new path does not depend on a link that
+    happened to lie on the old one."""
     if Path(path).is_absolute():
         return path
-    return relative_to(recorded_urdf(src, path), dst)
+    return os.path.relpath(os.path.realpath(recorded_urdf(src, path)), os.path.realpath(dst))
 
 
 def copy_model(src: Path, dst: Path, force: bool = False) -> Path:
     """Copies the training output ``src`` to ``dst`` with its recorded URDF paths rewritten; returns ``dst``."""
     src = Path(src)
-    problem = output_problem(src) if src.is_dir() else f"'{src}' is not a folder"
-    if problem is not None or not (src / MANIFEST).is_file():
-        raise ConfigError(f"copy: '{src}' is not a training output ({problem or 'no ' + MANIFEST})")
+    problem = output_problem(src) if src.is_dir() else "not a folder"
+    if problem is None and not (src / "model.safetensors").is_file():
+        problem = "it holds no model.safetensors"
+    if problem is not None:
+        raise ConfigError(f"copy: '{src}' is not a training output: {problem}")
     check_target(Path(dst), [src], force)
     with Staging(Path(dst), [src], force) as tmp:
         for f in sorted(p for p in src.iterdir() if p.is_file()):
