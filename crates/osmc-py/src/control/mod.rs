@@ -16,7 +16,7 @@ use osmc_core::control::{
 use osmc_core::coords::Coordinates;
 use osmc_core::{RobotVisitor, Task};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyDict, PyString, PyTuple};
 use std::sync::{Mutex, MutexGuard};
 
 mod classes;
@@ -53,10 +53,40 @@ pub(super) fn task_of(task: Option<&str>, coords: Option<&PyCoordinates>) -> PyR
     }
 }
 
+/// A registry-built controller and the Python strings of its diagnostics' names.
+#[derive(Debug)]
+struct Locked {
+    ctl: Box<dyn Controller>,
+    /// The names `Controller::diagnostics` visits, in its order, as Python strings: made
+    /// once, so a step's log does not create and hash a new key string per entry.
+    keys: Vec<(&'static str, Py<PyString>)>,
+}
+
+/// The Python string of the `i`-th name visited, `name`, from `keys` (made and kept there
+/// the first time, or when a controller visits other names than the last step).
+fn key<'py>(
+    py: Python<'py>,
+    keys: &mut Vec<(&'static str, Py<PyString>)>,
+    i: usize,
+    name: &'static str,
+) -> Bound<'py, PyString> {
+    match keys.get(i) {
+        Some((k, s)) if *k == name => s.bind(py).clone(),
+        _ => {
+            let s = PyString::intern(py, name);
+            keys.truncate(i);
+            keys.push((name, s.clone().unbind()));
+            s
+        }
+    }
+}
+
 /// A registry-built controller behind a lock: converts, steps, converts back.
 #[derive(Debug)]
 pub(super) struct Stepper {
-    ctl: Mutex<Box<dyn Controller>>,
+    ctl: Mutex<Locked>,
+    /// The zeros an omitted `qd`, `vel` or `acc` stands for (max(n, dim) entries).
+    zeros: Vec<f64>,
     pub(super) n: usize,
     pub(super) m: usize,
     pub(super) dim: usize,
@@ -99,11 +129,15 @@ impl Stepper {
         let c: Option<&Coordinates> = coords.map(|c| &c.coords);
         let ctl = control::build(name, chain, c, spec).py_err()?;
         Ok(Stepper {
+            zeros: vec![0.0; ctl.dof().max(ctl.setpoint_dim())],
             n: ctl.dof(),
             m: ctl.task().dim(),
             dim: ctl.setpoint_dim(),
             task: *ctl.task(),
-            ctl: Mutex::new(ctl),
+            ctl: Mutex::new(Locked {
+                ctl,
+                keys: Vec::new(),
+            }),
         })
     }
 
@@ -117,24 +151,29 @@ impl Stepper {
         vel: Option<&[f64]>,
         acc: Option<&[f64]>,
     ) -> PyResult<Log<'py>> {
-        let zeros_n = vec![0.0; self.n];
-        let zeros_d = vec![0.0; self.dim];
-        let mut ctl = lock(&self.ctl);
-        ctl.step(
-            State {
-                q,
-                qd: qd.unwrap_or(&zeros_n),
-            },
-            Setpoint {
-                pos,
-                vel: vel.unwrap_or(&zeros_d),
-                acc: acc.unwrap_or(&zeros_d),
-            },
-        )
-        .py_err()?;
+        let (zeros_n, zeros_d) = (&self.zeros[..self.n], &self.zeros[..self.dim]);
+        let mut locked = lock(&self.ctl);
+        locked
+            .ctl
+            .step(
+                State {
+                    q,
+                    qd: qd.unwrap_or(zeros_n),
+                },
+                Setpoint {
+                    pos,
+                    vel: vel.unwrap_or(zeros_d),
+                    acc: acc.unwrap_or(zeros_d),
+                },
+            )
+            .py_err()?;
         let log = PyDict::new(py);
         let mut failed = None;
+        let Locked { ctl, keys } = &mut *locked;
+        let mut i = 0;
         ctl.diagnostics(&mut |k, v| {
+            let k = key(py, keys, i, k);
+            i += 1;
             let r = match v {
                 Diagnostic::Vector(v) => log.set_item(k, out1(py, v)),
                 Diagnostic::Scalar(s) => log.set_item(k, s),
