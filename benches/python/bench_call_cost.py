@@ -16,7 +16,7 @@ build of the benches the first time) and prints the Python step minus the Rust s
 average is printed at the start and the end: on a shared machine the same-run ratios are the
 figures to compare.
 
-Usage: python benches/python/bench_call_cost.py [--calls 20000] [--repeats 7] [--rust]
+Usage: python benches/python/bench_call_cost.py [--calls 20000] [--repeats 7] [--rust] [--cpu-time]
 """
 
 from __future__ import annotations
@@ -50,13 +50,19 @@ RUST_BENCHES = {
 }
 
 
+# The clock of every Python figure: wall time, or with --cpu-time this thread's CPU time (on a
+# loaded machine it leaves out the time the process waits for a core; criterion's is wall time).
+CLOCK = [time.perf_counter]
+
+
 def per_call_us(fn, calls: int, repeats: int) -> float:
+    clock = CLOCK[0]
     rounds = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         for _ in range(calls):
             fn()
-        rounds.append((time.perf_counter() - t0) / calls * 1e6)
+        rounds.append((clock() - t0) / calls * 1e6)
     return statistics.median(rounds)
 
 
@@ -106,7 +112,10 @@ def main() -> None:
     ap.add_argument("--calls", type=int, default=20000)
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--rust", action="store_true", help="also run the Rust steps (cargo bench)")
+    ap.add_argument("--cpu-time", action="store_true", help="time the Python calls by this thread's CPU time")
     a = ap.parse_args()
+    if a.cpu_time:
+        CLOCK[0] = time.thread_time
     print(f"CPU: {cpu_model()}; load average at the start: {os.getloadavg()}")
     arm = osmc.SpatialChain.from_urdf(URDF, tip=TIP)
     model, _ = pinocchio_model(URDF, TIP)
