@@ -19,13 +19,14 @@ use osmc_core::coords::{Accumulation, Mlp, MlpScalar, SelfMotionCoordinates};
 use std::hint::black_box;
 
 /// The thesis's networks: [n, hidden…, r].
-const SIZES: [&[usize]; 6] = [
+const SIZES: [&[usize]; 7] = [
     &[2, 512, 128, 1],
     &[3, 512, 256, 1],
     &[3, 512, 256, 2],
     &[4, 1024, 512, 2],
     &[3, 64, 64, 64, 2],
     &[7, 48, 48, 48, 1],
+    &[7, 48, 48, 48, 48, 1],
 ];
 
 /// The products of one φ + N evaluation, on buffers of the runtime's layout and with the

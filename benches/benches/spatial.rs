@@ -155,10 +155,15 @@ fn bench_panda_nullspace_controllers(c: &mut Criterion) {
     g.finish();
 }
 
-/// The pose networks of the Panda's augmented step: the thesis-sized 7→256→128→1 and the
-/// compact one `panda_pose_inverse_mass` ships as (random weights of the same shapes, so that
-/// builds before and after a change of the shipped model time the same work).
-const PANDA_NETWORKS: [&[usize]; 2] = [&[7, 256, 128, 1], &[7, 48, 48, 48, 1]];
+/// The pose networks of the Panda's augmented step: the thesis-sized 7→256→128→1, a compact
+/// three-layer one and the four-layer one `panda_pose_inverse_mass` ships as (random weights of
+/// the same shapes, so that builds before and after a change of the shipped model time the same
+/// work).
+const PANDA_NETWORKS: [&[usize]; 3] = [
+    &[7, 256, 128, 1],
+    &[7, 48, 48, 48, 1],
+    &[7, 48, 48, 48, 48, 1],
+];
 
 /// The augmented impedance step (4.27–4.29) on the Panda with a pose model of each size.
 fn bench_panda_controller(c: &mut Criterion) {
