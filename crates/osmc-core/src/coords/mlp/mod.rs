@@ -24,10 +24,11 @@
 //!   z = W a + b, ż = W ȧ, z̈ = W ä; a' = tanh z, ȧ' = (1 − a'²) ż,
 //!   ä' = (1 − a'²) z̈ − 2 a' (1 − a'²) ż²; input ȧ₀ = s ⊙ q̇, ä₀ = 0; output z̈_L = Ṅ q̇.
 //!
-//! Layer products — forward blocks and the reverse rows alike — run through the panel
-//! kernel (`panel/`: W and Wᵀ packed once, blocks wider than its 8 columns in chunks), so
-//! a small layer pays no general-product packing or dispatch; elementwise work (tanh, the
-//! derivative factors) runs vectorised under `pulp`'s runtime dispatch. The network
+//! Layer products run through the panel kernel (`panel/`: W and Wᵀ packed once) — forward
+//! blocks of up to 8 columns and the r reverse rows, so a small layer pays no general-product
+//! packing or dispatch there — and through faer's product for wider forward blocks (the
+//! Panda's one-sweep rate); elementwise work (tanh, the derivative factors) runs vectorised
+//! under `pulp`'s runtime dispatch. The network
 //! evaluates in f64 (the default, `SelfMotionCoordinates<f64>`) or in f32
 //! (`SelfMotionCoordinates<f32>`, with the weights as trained: an F32 weight file's numbers
 //! are kept, not rounded back from f64) by one implementation generic over [`MlpScalar`]

@@ -6,6 +6,8 @@ use super::panel::MAX_PANEL_COLUMNS;
 use super::{Accumulation, MixedValue, Mlp, MlpScalar, MlpWorkspace, Params};
 use crate::coords::activation::tanh_layer;
 use crate::error::{OsmcError, Result};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
 use nalgebra::DMatrix;
 
 impl Mlp {
@@ -167,8 +169,10 @@ impl Mlp {
     }
 
     /// The product of layer `l` in a forward sweep on `k` columns: `ws.layer[l]` ←
-    /// W_l [a_{l−1} | …], by the panel kernel in chunks of at most
-    /// [`MAX_PANEL_COLUMNS`] columns (the Panda's rate sweep carries 15).
+    /// W_l [a_{l−1} | …], by the panel kernel for k ≤ [`MAX_PANEL_COLUMNS`] and faer's
+    /// matrix product beyond (the Panda's one-sweep rate carries 15 columns: a general
+    /// kernel reads W once for all of them, measured faster than two panel passes of 8 + 7
+    /// also on a 48-wide network, benches/BASELINES.md).
     fn layer_product<T: MlpScalar>(&self, ws: &mut MlpWorkspace<T>, l: usize, k: usize) {
         let p: &Params<T> = T::params(self);
         let packed = &p.packed[l];
@@ -180,20 +184,36 @@ impl Mlp {
             &before[l - 1][..inn * k]
         };
         let dst = &mut rest[0][..out * k];
-        match &mut ws.mixed {
-            Some(m) => {
-                // The f64 value column rides with the first chunk.
-                let first = k.min(MAX_PANEL_COLUMNS);
-                let (before64, rest64) = m.layers.split_at_mut(l);
-                let v64: &[f64] = if l == 0 { &m.input } else { &before64[l - 1] };
-                let (b0, b1) = rhs.split_at(first * inn);
-                let (d0, d1) = dst.split_at_mut(first * out);
-                T::product_mixed(self.arch, packed, (b0, first, d0), (v64, &mut rest64[0]));
-                if k > first {
-                    packed.product_chunked(self.arch, b1, k - first, d1);
+        if k <= MAX_PANEL_COLUMNS {
+            match &mut ws.mixed {
+                Some(m) => {
+                    let (before64, rest64) = m.layers.split_at_mut(l);
+                    let v64: &[f64] = if l == 0 { &m.input } else { &before64[l - 1] };
+                    T::product_mixed(self.arch, packed, (rhs, k, dst), (v64, &mut rest64[0]));
                 }
+                None => packed.product(self.arch, rhs, k, dst),
             }
-            None => packed.product_chunked(self.arch, rhs, k, dst),
+            return;
+        }
+        matmul(
+            MatMut::from_column_major_slice_mut(dst, out, k),
+            Accum::Replace,
+            p.weights[l].as_ref(),
+            MatRef::from_column_major_slice(rhs, inn, k),
+            T::ONE,
+            Par::Seq,
+        );
+        if let Some(m) = &mut ws.mixed {
+            // Wider than the panel kernel: the f64 value in a pass of its own (with column 0
+            // recomputed beside it, the same sums).
+            let (before64, rest64) = m.layers.split_at_mut(l);
+            let v64: &[f64] = if l == 0 { &m.input } else { &before64[l - 1] };
+            T::product_mixed(
+                self.arch,
+                packed,
+                (&rhs[..inn], 1, &mut dst[..out]),
+                (v64, &mut rest64[0]),
+            );
         }
     }
 

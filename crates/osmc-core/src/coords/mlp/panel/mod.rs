@@ -27,8 +27,8 @@
 mod kernel;
 mod mixed;
 
-/// The most right-hand columns the panel kernel carries in one pass; wider blocks are
-/// multiplied in chunks.
+/// The most right-hand columns the panel kernel carries in one pass; the forward sweeps
+/// use faer's product for wider blocks.
 pub(crate) const MAX_PANEL_COLUMNS: usize = 8;
 
 /// One layer's W (out × in) packed in panels (see the module docs).
@@ -180,9 +180,8 @@ impl<T: PanelElem> PackedLayer<T> {
     }
 
     /// [`Self::product`] for any k ≥ 1: chunks of at most [`MAX_PANEL_COLUMNS`] columns,
-    /// balanced (9 → 5 + 4, not 8 + 1: the kernel is fastest with several columns). Each
-    /// chunk streams W once more; a compact network's W stays in L1, and for the thesis's
-    /// the kernel is FMA-bound from 4 columns on.
+    /// balanced (9 → 5 + 4, not 8 + 1: the kernel is fastest with several columns), each
+    /// streaming W once more (the reverse rows: r columns, one chunk for r ≤ 8).
     pub(crate) fn product_chunked(&self, arch: pulp::Arch, b: &[T], k: usize, dst: &mut [T]) {
         let (out, inn) = (self.out, self.inn);
         let chunks = k.div_ceil(MAX_PANEL_COLUMNS);
