@@ -33,6 +33,16 @@ MODELS = [
 NAIVE_4DOF = "a_kinematic_4dof_naive"
 
 
+def model_dir(models_dir: Path, name: str) -> Path:
+    """The folder of model ``name`` under ``models_dir``. For the thesis-sized models
+    (``models/thesis/``): where no compact network was as accurate, the thesis-sized one is itself the
+    default and lives in ``models/<name>/`` only."""
+    d = Path(models_dir) / name
+    if not d.is_dir() and Path(models_dir).name == "thesis":
+        return Path(models_dir).parent / name
+    return d
+
+
 def say(msg: str) -> None:
     print(f"[reproduce {time.strftime('%H:%M:%S')}] {msg}", flush=True)
 

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from .base import ROOT, Report, Section, fmt, guarded, plt, say
+from .base import ROOT, Report, Section, fmt, guarded, model_dir, plt, say
 from .figures_dynamics import fig_6_7, fig_6_12, table_6_2
 from .figures_geometry import (
     RESULTS,
@@ -161,7 +161,7 @@ def fig_5_4(rep: Any, s: Any) -> None:
 
 def fig_6_3b(rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
     label, thesis = "Fig. 6.3(b): |angle − 90°| over joint space, model 1", "worse in regions singular or close to singular"
-    path = models_dir / "m1_2dof_x_identity" / "model.safetensors"
+    path = model_dir(models_dir, "m1_2dof_x_identity") / "model.safetensors"
     if not path.is_file():
         missing_row(s, label, thesis, f"{rel_path(path)} is missing")
         return
@@ -348,7 +348,7 @@ def fig_6_5(rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
         "yes (median ≤ 1°)"
         if np.median(ang) <= 1.0
         else f"partly: normal to within {fmt(float(np.median(ang)))}° in median, above the 1° goal, with a tail to {fmt(float(np.percentile(ang, 95)))}° "
-        f"(model 2's evaluation: median {_eval_median(models_dir / 'm2_3dof_xy_identity')}° over its domain, but per row of J — the angle to the "
+        f"(model 2's evaluation: median {_eval_median(model_dir(models_dir, 'm2_3dof_xy_identity'))}° over its domain, but per row of J — the angle to the "
         "null line of both rows is the larger one); the error depends on the leaf: "
         f"median per curve {', '.join(f'{v:.2f}°' for v in per_curve)}",
     )

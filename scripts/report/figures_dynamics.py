@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from .base import fmt, plt
+from .base import fmt, model_dir, plt
 from .figures_geometry import (
     RK4_REAL_LIMIT,
     SCENARIOS,
@@ -150,7 +150,8 @@ def table_6_2(rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
     chain = coords.chain()
     # q₀ as the simulator finds it (its inverse kinematics from the scenario's q_guess).
     run = osmc.simulate(
-        str(SCENARIOS / "a_kinematic_4dof.toml"), model=str(models_dir / "m4_4dof_xy_identity" / "model.safetensors"), duration=2 * float(sc.get("step", 0.001))
+        str(SCENARIOS / "a_kinematic_4dof.toml"), model=str(model_dir(models_dir, "m4_4dof_xy_identity") / "model.safetensors"),
+        duration=2 * float(sc.get("step", 0.001)),
     )
     q0 = np.asarray(run["arrays"]["q"][0], float)
     x0 = np.asarray(sc["initial"]["x0"], float)
@@ -243,7 +244,7 @@ def fig_6_12(rep: Any, s: Any, models_dir: Path, fast: bool) -> None:
 
     chain = coords.chain()
     lengths = np.asarray(chain.lengths)
-    model = str(models_dir / "m5_3dof_x_inverse_mass" / "model.safetensors")
+    model = str(model_dir(models_dir, "m5_3dof_x_inverse_mass") / "model.safetensors")
     dur_c = 2.0 if fast else 14.0
     sc_path = SCENARIOS / "c_long_3dof.toml"
     if not sc_path.is_file():

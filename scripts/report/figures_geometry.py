@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from .base import ROOT
+from .base import ROOT, model_dir
 
 RESULTS = ROOT / "trainer" / "results"
 SCENARIOS = ROOT / "scenarios"
@@ -42,7 +42,7 @@ def rel_path(p: Path) -> str:
 
 def load_model(s: Any, models_dir: Path, name: str, label: str, thesis: str):
     """osmc.Coordinates of models/<name>, or None after a "not available" row."""
-    path = models_dir / name / "model.safetensors"
+    path = model_dir(models_dir, name) / "model.safetensors"
     if not path.is_file():
         missing_row(s, label, thesis, f"{rel_path(path)} is missing (not trained yet?)")
         return None

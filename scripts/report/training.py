@@ -7,7 +7,7 @@ import json
 import shutil
 from pathlib import Path
 
-from .base import ANGLE_GOAL_DEG, MODELS, ROOT, THESIS_M1_LOSS, Report, Section, fmt
+from .base import ANGLE_GOAL_DEG, MODELS, ROOT, THESIS_M1_LOSS, Report, Section, fmt, model_dir
 
 
 def read_log_csv(path: Path) -> list[dict[str, float]]:
@@ -29,7 +29,7 @@ def section_training(rep: Report, models_dir: Path) -> float | None:
     total_wall = 0.0
     have_wall = False
     for name, num, desc in MODELS:
-        d = models_dir / name
+        d = model_dir(models_dir, name)
         if not (d / "model.safetensors").is_file():
             s.missing(f"model {num} ({desc})", "trained (Table 6.1)", f"{d.relative_to(ROOT) if d.is_relative_to(ROOT) else d}/model.safetensors is "
                                                                       "missing (not trained yet?)")
