@@ -9,7 +9,7 @@ Rows, one configuration per call (µs; the median over ``--repeats`` rounds of `
 - ``osmc.Controller.step`` of the controllers of criterion's ``spatial`` bench, built with the
   same parameters at the same state: ``projected_osmc`` on the swivel angle
   (``spatial/panda_nullspace_step/projected_osmc_swivel``) and ``augmented_impedance`` on the
-  shipped ``panda_pose_inverse_mass`` model (``spatial/panda_pose_mlp/augmented_step``).
+  shipped ``panda_pose_inverse_mass`` model (``spatial/panda_pose_mlp_7-48-48-48-48-1/augmented_step``, a network of its shape).
 
 With ``--rust`` the script then runs those two criterion benches (``cargo bench``, a release
 build of the benches the first time) and prints the Python step minus the Rust step. The load
@@ -46,7 +46,7 @@ NULLSPACE_STIFFNESS = [1500.0, 1500.0, 1500.0, 150.0, 150.0, 150.0, 20.0]
 # Criterion's names of the same steps.
 RUST_BENCHES = {
     "projected_osmc (swivel)": "spatial/panda_nullspace_step/projected_osmc_swivel",
-    "augmented_impedance (learned)": "spatial/panda_pose_mlp/augmented_step",
+    "augmented_impedance (learned)": "spatial/panda_pose_mlp_7-48-48-48-48-1/augmented_step",
 }
 
 
