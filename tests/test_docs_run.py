@@ -61,6 +61,8 @@ SMALLER = {
     "osmc_trainer train": ["--set", "epochs=1", "--set", "steps_per_epoch=2", "--set", "samples_per_epoch=64",
                            "--set", "val_samples=64", "--set", "eval_samples=200", "--set", "threads=1"],
     "osmc_trainer evaluate": ["--samples", "200", "--no-figures"],
+    "osmc_trainer front": ["--set", "epochs=1", "--set", "steps_per_epoch=2", "--set", "samples_per_epoch=64",
+                           "--set", "val_samples=64", "--set", "eval_samples=200", "--set", "threads=1", "--no-timing"],
     "osmc.nullspace_benchmark": ["--starts", "1", "--experiments", "swing", "--quiet",
                                  "--controllers", "DC projector, swivel angle"],
     "osmc demo": ["--duration", "0.5"],
