@@ -137,6 +137,7 @@ def test_previous_outputs_are_recognised_exactly(tmp_path):
     # an output from before the manifest (the shipped models): the names, and a model with a training record
     legacy = tmp_path / "m1"
     shutil.copytree(ROOT / "models" / "m1_2dof_x_identity", legacy)
+    (legacy / MANIFEST).unlink(missing_ok=True)  # the shipped folders were since copied, which marks them
     assert output_problem(legacy) is None
     (legacy / "model.safetensors").write_text("not a model")
     assert output_problem(legacy) is not None
@@ -375,14 +376,24 @@ def test_main_in_process_gives_the_callers_signal_handlers_back(tmp_path, capsys
     assert {s: signal.getsignal(s) for s in handled} == before
 
 
-def test_the_readme_table_of_the_shipped_models_is_what_summary_prints():
-    """trainer/README.md's table "All five shipped models" is the output of
-    `python -m osmc_trainer summary models/m*` on the shipped models, row for row."""
+#: The headings of trainer/README.md's summary tables and the model folders each is printed from.
+SUMMARY_TABLES = {
+    "### All five shipped models (`python -m osmc_trainer summary models/m*`)":
+        lambda: sorted((ROOT / "models").glob("m[1-5]_*")),
+    "### The five thesis-sized models (`python -m osmc_trainer summary models/thesis/m* models/m3_3dof_x_identity`)":
+        lambda: sorted([*(ROOT / "models" / "thesis").glob("m[1-5]_*"), ROOT / "models" / "m3_3dof_x_identity"], key=lambda p: p.name),
+}
+
+
+@pytest.mark.parametrize("heading", list(SUMMARY_TABLES))
+def test_the_readme_table_of_the_shipped_models_is_what_summary_prints(heading):
+    """trainer/README.md's summary tables — the shipped defaults and the thesis-sized networks — are the
+    output of `python -m osmc_trainer summary` on those folders, row for row."""
     from osmc_trainer.cli import summary_table
 
-    printed = summary_table(sorted((ROOT / "models").glob("m[1-5]_*"))).splitlines()
+    printed = summary_table(SUMMARY_TABLES[heading]()).splitlines()
     readme = (ROOT / "trainer" / "README.md").read_text()
-    section = readme.split("### All five shipped models (`python -m osmc_trainer summary models/m*`)", 1)[1]
+    section = readme.split(heading, 1)[1]
     rows = [ln for ln in section.splitlines() if ln.startswith("|")]
     table = rows[:len(printed)]
     assert table == printed
