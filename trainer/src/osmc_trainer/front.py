@@ -142,7 +142,7 @@ def no_worse(p: Point, ref: Point) -> bool:
 
 
 _TIMING = """
-import sys, time, numpy as np, osmc
+import json, sys, time, numpy as np, osmc
 out = []
 for path in sys.argv[3:]:
     row = []
@@ -154,7 +154,7 @@ for path in sys.argv[3:]:
         best = min((lambda t0: (c.jacobians(q), time.perf_counter() - t0)[1])(time.perf_counter()) for _ in range(int(sys.argv[2])))
         row.append(best / len(q) * 1e6)
     out.append(row)
-print(repr(out))
+print(json.dumps(out))
 """
 
 
@@ -166,7 +166,7 @@ def time_models(paths: list[str]) -> list[tuple[float, float]]:
                          env=env, capture_output=True, text=True, check=False)
     if res.returncode != 0:
         raise RuntimeError(f"timing the models failed: {res.stderr.strip()[-400:]}")
-    return [tuple(r) for r in eval(res.stdout.strip().splitlines()[-1])]  # noqa: S307 - our own child's repr of floats
+    return [tuple(r) for r in json.loads(res.stdout.strip().splitlines()[-1])]
 
 
 def _finished(out: Path, hidden: list[int]) -> bool:
